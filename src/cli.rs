@@ -28,7 +28,7 @@ pub struct GlobalOptions {
     #[arg(long, global = true, value_name = "PATH")]
     pub port: Option<String>,
     /// Bus speed after initialisation (the boards start at 19200).
-    #[arg(long, global = true, default_value_t = 115_200, value_parser = parse_baud)]
+    #[arg(long, global = true, default_value_t = 115_200, value_parser = parse_baud, allow_negative_numbers = true)]
     pub baud: u32,
     /// Where the run's log goes [default: a new file under the data folder's logs/].
     #[arg(long, global = true, value_name = "FILE.mcap")]
@@ -44,6 +44,13 @@ pub struct GlobalOptions {
     /// ~/.local/share/nurse].
     #[arg(long, global = true, value_name = "DIR", env = "NURSE_DATA_DIR")]
     pub data_dir: Option<PathBuf>,
+    /// Something to go wrong with the simulated device (repeatable), to rehearse faults:
+    /// NAME@SECONDS on the device's clock for cable, supply, block, mute:m1|m2, reset:m1|m2,
+    /// jump:m1|m2:COUNTS (e.g. cable@3, jump@2.5:m1:3000); NAME=VALUE for noise per byte,
+    /// drop=P, corrupt=P, duplicate=P, delay=MS, seed=N; hand=N for a patient pulling F with
+    /// up to N newtons.
+    #[arg(long, global = true, value_name = "FAULT")]
+    pub sim_fault: Vec<String>,
 }
 
 /// The subcommands.
@@ -79,6 +86,10 @@ pub enum Command {
     /// The history of runs on the device, and a patient's progress over them.
     #[command(subcommand)]
     Session(crate::commands::session::SessionCommand),
+    /// VARONE, the passive wrist: simulate an exercise, assess a recorded IMU stream, its
+    /// kinematics (moves nothing on NURSE).
+    #[command(subcommand)]
+    Varone(crate::commands::varone::VaroneCommand),
 }
 
 /// `kin ik` and `kin fk`.
@@ -112,7 +123,7 @@ pub enum KinCommand {
 #[derive(Debug, Args)]
 pub struct WorkspaceArgs {
     /// Grid spacing, mm.
-    #[arg(long, default_value_t = 5.0, value_parser = positive_number)]
+    #[arg(long, default_value_t = 5.0, value_parser = positive_number, allow_negative_numbers = true)]
     pub step: f64,
     /// Also write every grid point (reachable or not, with the reason) to this CSV file.
     #[arg(long, value_name = "FILE")]

@@ -140,6 +140,24 @@ enum SideName {
     Right,
 }
 
+/// The slowest status watchdog accepted, ms.
+const MAX_STATUS_TIMEOUT_MS: f64 = 1000.0;
+
+/// Ceiling of `max_rate_deg_s`: six times the default, which is already eight times the
+/// figure eight's peak.
+const MAX_RATE_CEILING_DEG_S: f64 = 720.0;
+
+/// Ceiling of `max_accel_deg_s2`: twenty times the default, which is already seven times the
+/// figure eight's peak.
+const MAX_ACCEL_CEILING_DEG_S2: f64 = 7200.0;
+
+/// Ceiling of `max_following_error_deg`: beyond it the boards' own position-error limit
+/// (4000 counts, 5 degrees at the default gains) trips first anyway.
+const MAX_FOLLOWING_ERROR_CEILING_DEG: f64 = 30.0;
+
+/// The slowest approach to an exercise's start accepted, mm/s (as `goto --speed`).
+const MIN_APPROACH_SPEED_MM_S: f64 = 1.0;
+
 /// PIC-SERVO gains are 15-bit.
 const MAX_GAIN: u16 = 32_767;
 
@@ -173,7 +191,7 @@ impl Config {
 
     /// Parses and validates the text of a configuration file.
     fn parse(text: &str) -> Result<Self, String> {
-        let file: ConfigFile = toml::from_str(text).map_err(|e| e.message().to_owned())?;
+        let file: ConfigFile = toml::from_str(text).map_err(|e| toml_error(text, &e))?;
         let geometry = geometry_of(&file.geometry)?;
         let mut run = RunSettings::prototype();
         apply_gains(&file.gains, &mut run)?;
@@ -268,6 +286,41 @@ impl Config {
     }
 }
 
+/// A TOML error on one line: where it is (line and column, and the line itself, which names
+/// the key; `toml`'s own rendering puts these on further lines under a snippet of the file) and
+/// what is wrong.
+fn toml_error(text: &str, e: &toml::de::Error) -> String {
+    /// Enough of a line to recognise it.
+    const QUOTED_CHARS: usize = 60;
+    let message = e.message().trim();
+    let Some(span) = e.span() else {
+        return message.to_owned();
+    };
+    // Bytes, not chars: a span need not fall on a character boundary.
+    let bytes = text.as_bytes();
+    let at = span.start.min(bytes.len());
+    let line_start = bytes[..at]
+        .iter()
+        .rposition(|&b| b == b'\n')
+        .map_or(0, |i| i + 1);
+    let line_end = bytes[at..]
+        .iter()
+        .position(|&b| b == b'\n')
+        .map_or(bytes.len(), |i| at + i);
+    let line = bytes[..at].iter().filter(|&&b| b == b'\n').count() + 1;
+    let column = at - line_start + 1;
+    let quoted: String = String::from_utf8_lossy(&bytes[line_start..line_end])
+        .trim()
+        .chars()
+        .take(QUOTED_CHARS)
+        .collect();
+    if quoted.is_empty() {
+        format!("line {line}, column {column}: {message}")
+    } else {
+        format!("line {line}, column {column} ({quoted}): {message}")
+    }
+}
+
 fn geometry_of(g: &GeometrySection) -> Result<Geometry, String> {
     let p = GeometryParams::PROTOTYPE;
     let params = GeometryParams {
@@ -355,12 +408,50 @@ fn apply_limits(s: &LimitsSection, run: &mut RunSettings) -> Result<(), String> 
         l.max_following_error_rad,
     )?;
     l.max_current_a = positive("limits", "max_current_a", s.max_current_a, l.max_current_a)?;
-    l.status_timeout_s = positive(
+    // A limit far above what the hardware can do switches its check off in effect: refuse it.
+    for (key, value, ceiling) in [
+        (
+            "max_rate_deg_s",
+            l.max_rate_rad_s.to_degrees(),
+            MAX_RATE_CEILING_DEG_S,
+        ),
+        (
+            "max_accel_deg_s2",
+            l.max_accel_rad_s2.to_degrees(),
+            MAX_ACCEL_CEILING_DEG_S2,
+        ),
+        (
+            "max_following_error_deg",
+            l.max_following_error_rad.to_degrees(),
+            MAX_FOLLOWING_ERROR_CEILING_DEG,
+        ),
+        // The current sense reads 8 bits: no larger current can ever be seen.
+        (
+            "max_current_a",
+            l.max_current_a,
+            255.0 * run.amps_per_adc_count,
+        ),
+    ] {
+        if value > ceiling * (1.0 + 1e-9) {
+            return Err(format!(
+                "[limits] {key} = {value} must be at most {ceiling:.1}: a limit beyond it could never trip"
+            ));
+        }
+    }
+    let timeout_ms = positive(
         "limits",
         "status_timeout_ms",
         s.status_timeout_ms,
         l.status_timeout_s * 1e3,
-    )? / 1e3;
+    )?;
+    // The watchdog that notices a silent bus: slower than a second, a pulled cable would go
+    // unnoticed while the arm moves on the last set-point.
+    if timeout_ms > MAX_STATUS_TIMEOUT_MS {
+        return Err(format!(
+            "[limits] status_timeout_ms = {timeout_ms} must be at most {MAX_STATUS_TIMEOUT_MS}"
+        ));
+    }
+    l.status_timeout_s = timeout_ms / 1e3;
     Ok(())
 }
 
@@ -416,6 +507,12 @@ fn apply_device(
         s.approach_speed_mm_s,
         run.approach_speed_mm_s,
     )?;
+    if run.approach_speed_mm_s < MIN_APPROACH_SPEED_MM_S {
+        return Err(format!(
+            "[device] approach_speed_mm_s = {} is below the slowest move, {MIN_APPROACH_SPEED_MM_S}",
+            run.approach_speed_mm_s
+        ));
+    }
     Ok(())
 }
 
@@ -456,6 +553,11 @@ mod tests {
             ("[gains]\nkp = 40000\n", "kp = 40000"),
             ("[gains]\nsr = 0\n", "sr = 0"),
             ("[limits]\nmax_rate_deg_s = -1\n", "max_rate_deg_s = -1"),
+            (
+                "[limits]\nmax_rate_deg_s = 1e308\n",
+                "must be at most 720.0",
+            ),
+            ("[limits]\nmax_current_a = 7\n", "must be at most 6.5"),
             ("[limits]\nmax_current_a = nan\n", "max_current_a = NaN"),
             ("[device]\ncycle_ms = 1000\n", "cycle_ms = 1000"),
             (
@@ -468,6 +570,94 @@ mod tests {
         for (text, needle) in cases {
             let err = Config::parse(text).unwrap_err();
             assert!(err.contains(needle), "{text:?}: {err}");
+        }
+    }
+
+    #[test]
+    fn a_toml_error_names_its_line() {
+        let err = Config::parse("[geometry]\n\nh_mm = \n").unwrap_err();
+        assert!(err.starts_with("line 3, column "), "{err}");
+        assert!(!err.contains('\n'), "{err}");
+    }
+
+    /// Every key the file may hold, with values of every kind a hand edit could give it.
+    fn config_text() -> impl proptest::strategy::Strategy<Value = String> {
+        use proptest::prelude::*;
+        let keys = prop::sample::select(vec![
+            ("geometry", "h_mm"),
+            ("geometry", "l5_mm"),
+            ("geometry", "l7_mm"),
+            ("geometry", "ab_mm"),
+            ("geometry", "joint_min_deg"),
+            ("geometry", "joint_max_deg"),
+            ("geometry", "pantograph_side"),
+            ("gains", "kp"),
+            ("gains", "sr"),
+            ("gains", "ol"),
+            ("limits", "joint_margin_deg"),
+            ("limits", "max_rate_deg_s"),
+            ("limits", "status_timeout_ms"),
+            ("device", "port"),
+            ("device", "cycle_ms"),
+            ("device", "home_theta1_deg"),
+            ("device", "counts_per_rev"),
+            ("device", "approach_speed_mm_s"),
+            ("wheels", "x"),
+        ]);
+        let values = prop_oneof![
+            any::<f64>().prop_map(|v| format!("{v:?}")),
+            any::<i64>().prop_map(|v| v.to_string()),
+            prop::sample::select(vec![
+                "nan",
+                "inf",
+                "-inf",
+                "0",
+                "-0.0",
+                "1e308",
+                "\"left\"",
+                "\"\"",
+                "true",
+                "[1]",
+                "{}",
+                "\"/dev/null\"",
+                "180.0",
+                "45",
+                "135.0",
+            ])
+            .prop_map(str::to_owned),
+            "[ -~]{0,12}",
+        ];
+        prop::collection::vec((keys, values), 0..8).prop_map(|entries| {
+            entries
+                .into_iter()
+                .map(|((section, key), value)| format!("[{section}]\n{key} = {value}\n"))
+                .collect()
+        })
+    }
+
+    proptest::proptest! {
+        /// The parser refuses or accepts, never panics, whatever the text; a refusal is one
+        /// line, and an accepted file gives a geometry and settings the run loop can use.
+        #[test]
+        fn parsing_never_panics(text in proptest::prelude::any::<String>()) {
+            if let Err(e) = Config::parse(&text) {
+                proptest::prop_assert!(!e.contains('\n'), "{}", e);
+            }
+        }
+
+        #[test]
+        fn every_key_with_any_value_is_checked(text in config_text()) {
+            match Config::parse(&text) {
+                Ok(c) => {
+                    let r = &c.run;
+                    proptest::prop_assert!(r.cycle >= Duration::from_millis(2));
+                    proptest::prop_assert!(r.limits.max_rate_rad_s.is_finite());
+                    proptest::prop_assert!(r.limits.status_timeout_s.is_finite());
+                    proptest::prop_assert!(r.approach_speed_mm_s > 0.0);
+                    proptest::prop_assert!(c.geometry.forward(r.home).is_ok());
+                }
+                Err(e) => proptest::prop_assert!(!e.contains('\n'), "{}", e),
+            }
         }
     }
 }

@@ -5,7 +5,8 @@ use std::path::PathBuf;
 use anyhow::Context as _;
 
 use crate::cli::GlobalOptions;
-use crate::store::Store;
+use crate::failure::Refusal;
+use crate::store::{Store, StoreError};
 
 /// File name of the database inside the data folder.
 pub const DATABASE_FILE: &str = "nurse.sqlite3";
@@ -30,14 +31,29 @@ pub fn data_dir(global: &GlobalOptions) -> PathBuf {
 
 /// Opens (creating the folder and the file if needed) the database in the data folder.
 ///
+/// Every command opens the store before it moves anything, so a folder or a file that is
+/// wrong (not a folder, not a database, written by a newer nurse-ctl) is refused input, exit
+/// status 2, with what to do about it; the file itself is left as found.
+///
 /// # Errors
-/// The folder cannot be created or the database cannot be opened.
+/// A [`Refusal`]: the folder cannot be created or the database cannot be opened.
 pub fn open_store(global: &GlobalOptions) -> anyhow::Result<Store> {
     let dir = data_dir(global);
     std::fs::create_dir_all(&dir)
-        .with_context(|| format!("cannot create the data folder {}", dir.display()))?;
+        .with_context(|| format!("cannot create the data folder {}", dir.display()))
+        .map_err(|e| Refusal::new(format!("{e:#}; choose another with --data-dir")))?;
     let path = dir.join(DATABASE_FILE);
-    Store::open(&path).with_context(|| format!("cannot open the database {}", path.display()))
+    Store::open(&path).map_err(|e| {
+        let advice = match e {
+            StoreError::TooNew { .. } => "",
+            _ => "; move it aside or choose another folder with --data-dir",
+        };
+        Refusal::new(format!(
+            "cannot open the database {}: {e}{advice}",
+            path.display()
+        ))
+        .into()
+    })
 }
 
 /// A new log path under the data folder's `logs/`, named after the time and the run.

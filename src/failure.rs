@@ -92,11 +92,50 @@ pub fn report_usage_error(err: &clap::Error) -> ExitCode {
         .find(|l| !l.trim().is_empty())
         .unwrap_or("invalid command line");
     let first = first.strip_prefix("error: ").unwrap_or(first);
-    eprintln!("error: {} (see --help)", first.trim());
+    let first = whole_argument(first, err, std::env::args_os().skip(1));
+    eprintln!("error: {} (see --help)", one_line(&first));
     ExitCode::from(REFUSED)
 }
 
-/// Joins a possibly multi-line message into one line.
+/// clap reads `-inf` or `-10mm` where a value belongs as the short flags `-i`, `-n`, `-f`
+/// and names only the first of them ("unexpected argument '-i'"); this names the argument as
+/// it was typed instead, so that the line says which value was refused.
+fn whole_argument(
+    line: &str,
+    err: &clap::Error,
+    args: impl Iterator<Item = std::ffi::OsString>,
+) -> String {
+    use clap::error::{ContextKind, ContextValue};
+    let Some(ContextValue::String(flag)) = err.get(ContextKind::InvalidArg) else {
+        return line.to_owned();
+    };
+    if flag.len() != 2 || !flag.starts_with('-') || flag.starts_with("--") {
+        return line.to_owned();
+    }
+    let typed = args
+        .filter_map(|a| a.into_string().ok())
+        .find(|a| a.len() > 2 && a.starts_with(flag.as_str()) && !a.starts_with("--"));
+    match typed {
+        Some(t) => line.replacen(&format!("'{flag}'"), &format!("'{t}'"), 1),
+        None => line.to_owned(),
+    }
+}
+
+/// Joins a possibly multi-line message into one line. Other control characters (a name typed
+/// with an escape sequence or a NUL in it) are shown escaped, so that the line stays one line
+/// on the terminal and in a log, and names the value as it was given.
 fn one_line(message: &str) -> String {
-    message.split_whitespace().collect::<Vec<_>>().join(" ")
+    message
+        .split_whitespace()
+        .collect::<Vec<_>>()
+        .join(" ")
+        .chars()
+        .map(|c| {
+            if c.is_control() {
+                c.escape_default().to_string()
+            } else {
+                c.to_string()
+            }
+        })
+        .collect()
 }

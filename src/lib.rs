@@ -11,6 +11,7 @@
 //! - [`output`]: JSON or human-readable results.
 //! - [`run`]: the run loop, generic over the transport and its clock.
 //! - [`runlog`]: the MCAP log of each run.
+//! - [`sim_faults`]: `--sim-fault`, faults and noise for the simulated device.
 //! - [`store`]: patients, prescriptions, recordings and sessions in SQLite.
 
 pub mod cli;
@@ -22,6 +23,7 @@ pub mod link;
 pub mod output;
 pub mod run;
 pub mod runlog;
+pub mod sim_faults;
 pub mod store;
 
 use crate::cli::{Cli, Command};
@@ -51,5 +53,6 @@ pub fn run(cli: &Cli) -> anyhow::Result<()> {
         Command::Sim(cmd) => commands::sim::run(cmd, &config, global),
         Command::Patient(cmd) => commands::patient::run(cmd, global),
         Command::Session(cmd) => commands::session::run(cmd, global),
+        Command::Varone(cmd) => commands::varone::run(cmd, global),
     }
 }

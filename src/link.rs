@@ -7,37 +7,45 @@ use std::time::Duration;
 use anyhow::Context as _;
 use nurse_kinematics::JointAngles;
 use nurse_picservo::driver::{Clock, POWER_UP_BAUD, SerialTransport, Transport, TransportError};
-use nurse_sim::{PlantConfig, SimulatedBus, simulated_bus};
+use nurse_sim::{CommandLimits, FaultPlan, PlantConfig, SimulatedDevice};
 
 /// The device link of one run.
 pub enum DeviceLink {
     /// A real bus, in wall time.
     Serial(SerialTransport),
-    /// The simulated device, in virtual time.
-    Simulated(Box<SimulatedBus>),
+    /// The simulated device, in virtual time, behind its bus monitor.
+    Simulated(Box<SimulatedDevice>),
 }
 
 impl DeviceLink {
     /// Opens `port` at the boards' power-up speed, or builds the simulated device with its
-    /// linkage at `home` when there is no port.
+    /// linkage at `home` when there is no port: every command it takes checked against
+    /// `limits`, and `faults` striking it.
     ///
     /// # Errors
     /// The port cannot be opened, or the simulated device cannot be built.
-    pub fn open(port: Option<&str>, plant: PlantConfig, home: JointAngles) -> anyhow::Result<Self> {
+    pub fn open(
+        port: Option<&str>,
+        plant: PlantConfig,
+        home: JointAngles,
+        limits: CommandLimits,
+        faults: &FaultPlan,
+    ) -> anyhow::Result<Self> {
         match port {
             Some(path) => Ok(Self::Serial(
                 SerialTransport::open(path, POWER_UP_BAUD)
                     .with_context(|| format!("cannot open the serial port {path}"))?,
             )),
             None => Ok(Self::Simulated(Box::new(
-                simulated_bus(plant, home).context("cannot build the simulated device")?,
+                SimulatedDevice::new(plant, home, limits, faults)
+                    .context("cannot build the simulated device")?,
             ))),
         }
     }
 
     /// The simulated device, if this is one.
     #[must_use]
-    pub fn simulated(&self) -> Option<&SimulatedBus> {
+    pub fn simulated(&self) -> Option<&SimulatedDevice> {
         match self {
             Self::Simulated(bus) => Some(bus),
             Self::Serial(_) => None,
@@ -45,7 +53,7 @@ impl DeviceLink {
     }
 
     /// The simulated device, mutably.
-    pub fn simulated_mut(&mut self) -> Option<&mut SimulatedBus> {
+    pub fn simulated_mut(&mut self) -> Option<&mut SimulatedDevice> {
         match self {
             Self::Simulated(bus) => Some(bus),
             Self::Serial(_) => None,

@@ -132,6 +132,60 @@ pub fn report(result: &ExerciseResult, global: &GlobalOptions) -> anyhow::Result
     }
 }
 
+/// The longest exercise one run plays, s (four hours). The workspace and pace checks sample
+/// the whole exercise before it starts, so a duration typed as 1e308 would hang them rather
+/// than run.
+pub const MAX_EXERCISE_S: f64 = 4.0 * 3600.0;
+
+/// The shortest repetition, s. The pace check samples an exercise every 5 ms, so one of a few
+/// microseconds would slip between its samples and "play" in a single cycle.
+pub const MIN_PERIOD_S: f64 = 0.1;
+
+/// The smallest size factor: below it F would move a few millimetres, which is no exercise.
+pub const MIN_SCALE: f64 = 0.05;
+
+/// Refuses an exercise of `repetitions` of `period_s` that lasts longer than
+/// [`MAX_EXERCISE_S`].
+///
+/// # Errors
+/// The [`Refusal`].
+pub fn refuse_too_long(name: &str, period_s: f64, repetitions: u32) -> Result<(), Refusal> {
+    let total_s = period_s * f64::from(repetitions);
+    if total_s <= MAX_EXERCISE_S {
+        return Ok(());
+    }
+    Err(Refusal::new(format!(
+        "exercise {name}: {repetitions} x {period_s} s is longer than the {MAX_EXERCISE_S} s one run may last: fewer repetitions (--repeat) or a shorter --duration"
+    )))
+}
+
+/// Refuses a size factor or a repetition time too small to make an exercise, and an exercise
+/// too long for one run: `exercise run` and `patient prescribe` check the same.
+///
+/// # Errors
+/// The [`Refusal`], naming the option.
+pub fn refuse_odd_dose(
+    name: &str,
+    scale: f64,
+    period_s: Option<f64>,
+    repetitions: u32,
+) -> Result<(), Refusal> {
+    if scale < MIN_SCALE {
+        return Err(Refusal::new(format!(
+            "exercise {name}: --scale {scale} is below the smallest, {MIN_SCALE}"
+        )));
+    }
+    if let Some(period_s) = period_s {
+        if period_s < MIN_PERIOD_S {
+            return Err(Refusal::new(format!(
+                "exercise {name}: --duration {period_s} s is shorter than the shortest repetition, {MIN_PERIOD_S} s"
+            )));
+        }
+        refuse_too_long(name, period_s, repetitions)?;
+    }
+    Ok(())
+}
+
 /// The exercise a user asked for, customised and checked, or the refusal that says why not.
 fn prepare(
     args: &RunArgs,
@@ -159,7 +213,10 @@ fn prepare(
             forearm_mm: patient.forearm_mm,
             ..ArmModel::MEAN_ADULT
         };
-        if let Some(rx) = store.latest_prescription(id, kind.name())? {
+        if let Some(rx) = store
+            .latest_prescription(id, kind.name())
+            .map_err(refuse_user_errors)?
+        {
             params.scale = rx.scale;
             params.repetitions = rx.repetitions;
             if let Some([x, y]) = rx.center_mm {
@@ -182,6 +239,12 @@ fn prepare(
     if let Some(d) = args.duration {
         params.period_s = d;
     }
+    refuse_odd_dose(
+        kind.name(),
+        params.scale,
+        Some(params.period_s),
+        params.repetitions,
+    )?;
     let exercise = Exercise::new(kind, &params)
         .map_err(|e| Refusal::new(format!("exercise {}: {e}", kind.name())))?;
     let check =
@@ -237,12 +300,14 @@ pub fn play_checked(
         .setpoint(0.0)
         .map_err(|e| Refusal::new(format!("exercise {name}: {e}")))?
         .f;
-    let mut motion = Motion::open(global, config, &name)?;
+    // The store first: a data folder or database that is wrong is refused before the device
+    // is brought up or a log is started.
     let store = open_store(global)?;
+    let mut motion = Motion::open(global, config, &name)?;
     let session = store.begin_session(&SessionStart {
         patient_id: patient.map(str::to_owned),
         exercise: name.clone(),
-        log_path: global.log.as_ref().map(|p| p.display().to_string()),
+        log_path: motion.log_path().map(|p| p.display().to_string()),
     })?;
     let mut stopped = motion.move_to(start, config.run.approach_speed_mm_s, |_| {})?;
     let mut stats = RunStats::new(config.run.cycle.as_secs_f64());

@@ -36,12 +36,28 @@ struct GotoResult {
     log: String,
 }
 
+/// The slowest peak speed accepted, mm/s: the longest line over the table then takes under
+/// an hour. Slower (1e-300 typed for 1e3) would plan a move that never ends.
+pub const MIN_SPEED_MM_S: f64 = 1.0;
+
+/// The fastest peak speed accepted, mm/s: ten metres a second, far beyond what the rate limit
+/// lets F do anywhere on the table. The pace check refuses what the motors cannot follow, but
+/// a short move is stretched to its minimum time and would pass with 1e308 typed.
+pub const MAX_SPEED_MM_S: f64 = 10_000.0;
+
 /// Settling time after a move before F is measured, s.
 const SETTLE_S: f64 = 0.3;
 
 /// Runs `goto`.
 pub fn run(args: &GotoArgs, config: &Config, global: &GlobalOptions) -> anyhow::Result<()> {
     let target = Point::new(args.x_mm, args.y_mm);
+    if !(MIN_SPEED_MM_S..=MAX_SPEED_MM_S).contains(&args.speed) {
+        return Err(crate::failure::Refusal::new(format!(
+            "--speed {} mm/s is outside {MIN_SPEED_MM_S} to {MAX_SPEED_MM_S} mm/s",
+            args.speed
+        ))
+        .into());
+    }
     refuse_unreachable(config, target)?;
     let mut motion = Motion::open(global, config, "goto")?;
     let mut stopped = motion.move_to(target, args.speed, |_| {})?;

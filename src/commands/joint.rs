@@ -35,11 +35,21 @@ struct JointResult {
     log: String,
 }
 
+/// The slowest peak rate accepted, deg/s: a move across the whole joint range then takes a
+/// few minutes. Slower (1e-300 typed for 1e3) would plan a move that never ends.
+pub const MIN_SPEED_DEG_S: f64 = 1.0;
+
 /// Refuses targets outside the joint limits less the safety margin, poses the linkage cannot
 /// take, and speeds above the supervisor's rate limit.
 fn check(args: &JointArgs, config: &Config) -> Result<JointAngles, Refusal> {
     let target = JointAngles::from_degrees(args.theta1_deg, args.theta2_deg);
     let limits = &config.run.limits;
+    if args.speed < MIN_SPEED_DEG_S {
+        return Err(Refusal::new(format!(
+            "--speed {} deg/s is below the slowest move, {MIN_SPEED_DEG_S} deg/s",
+            args.speed
+        )));
+    }
     if args.speed.to_radians() > limits.max_rate_rad_s {
         return Err(Refusal::limit(
             format!(

@@ -20,7 +20,7 @@ use crate::config::Config;
 use crate::data::open_store;
 use crate::failure::Refusal;
 use crate::output::emit;
-use crate::store::{Recording, RecordingSample};
+use crate::store::{Recording, RecordingSample, StoreError};
 
 /// `learn` subcommands.
 #[derive(Debug, Subcommand)]
@@ -33,6 +33,7 @@ pub enum LearnCommand {
 
 /// Options of `learn record`.
 #[derive(Debug, Args)]
+#[command(allow_negative_numbers = true)]
 pub struct RecordArgs {
     /// Name to store the recording under (letters, digits, '-', '_').
     pub name: String,
@@ -46,6 +47,7 @@ pub struct RecordArgs {
 
 /// Options of `learn replay`.
 #[derive(Debug, Args)]
+#[command(allow_negative_numbers = true)]
 pub struct ReplayArgs {
     /// The recording's name.
     pub name: String,
@@ -71,6 +73,10 @@ struct RecordResult {
 /// The longest recording accepted, s (10 minutes at 50 Hz is 30,000 samples).
 const MAX_RECORDING_S: f64 = 600.0;
 
+/// The shortest recording accepted, s: anything shorter holds too few samples to replay, and
+/// would only be found out after the motors had been released and the hand had moved.
+const MIN_RECORDING_S: f64 = 1.0;
+
 /// The simulated therapist: pulls F, stiffly enough to overcome the free motors' friction,
 /// towards a target that starts on F (so nothing jerks at the start) and wanders slowly over a
 /// 160 x 80 mm patch about it.
@@ -95,15 +101,20 @@ pub fn run(cmd: &LearnCommand, config: &Config, global: &GlobalOptions) -> anyho
 
 fn record(args: &RecordArgs, config: &Config, global: &GlobalOptions) -> anyhow::Result<()> {
     crate::commands::check_key("recording name", &args.name, 64)?;
-    if args.duration > MAX_RECORDING_S {
+    if !(MIN_RECORDING_S..=MAX_RECORDING_S).contains(&args.duration) {
         return Err(Refusal::new(format!(
-            "--duration {} s is longer than the {MAX_RECORDING_S} s a recording may last",
+            "--duration {} s: a recording lasts {MIN_RECORDING_S} to {MAX_RECORDING_S} s",
             args.duration
         ))
         .into());
     }
     let store = open_store(global)?;
-    if store.recording(&args.name).is_ok() {
+    // Any answer but "not found" means the name is taken, a damaged row included: saving over
+    // it would fail only after the whole recording was made.
+    if !matches!(
+        store.recording(&args.name),
+        Err(StoreError::NotFound { .. })
+    ) {
         return Err(Refusal::new(format!(
             "recording '{}' exists already: choose another name",
             args.name
@@ -184,6 +195,21 @@ fn replay(args: &ReplayArgs, config: &Config, global: &GlobalOptions) -> anyhow:
     if let Some(id) = &args.patient {
         store.patient(id).map_err(refuse_user_errors)?;
     }
+    // A stored row may have been edited: a recording longer than any `learn record` makes
+    // would have the resampling and the checks below run for ever.
+    if recording.duration_s() > MAX_RECORDING_S {
+        return Err(Refusal::new(format!(
+            "recording '{}' lasts {} s, longer than the {MAX_RECORDING_S} s a recording may last: the stored row is damaged",
+            args.name,
+            recording.duration_s()
+        ))
+        .into());
+    }
+    crate::commands::exercise::refuse_too_long(
+        &format!("replay-{}", args.name),
+        recording.duration_s(),
+        args.repeat,
+    )?;
     let mut recorder = Recorder::default();
     for s in &recording.samples {
         recorder.record(s.t_s, JointAngles::new(s.theta1_rad, s.theta2_rad));

@@ -12,6 +12,7 @@ pub mod repeatability;
 pub mod session;
 pub mod sim;
 pub mod status;
+pub mod varone;
 pub mod workspace;
 
 use nurse_kinematics::{Point, Unreachable};

@@ -10,7 +10,8 @@ use nurse_controller::exercise::{CheckError, CheckedExercise, Exercise, Workspac
 use nurse_controller::mode::{ModeMachine, Recorder};
 use nurse_controller::safety::{SafetyLimits, Supervisor};
 use nurse_kinematics::{Geometry, JointAngles, Point};
-use nurse_sim::PlantConfig;
+use nurse_picservo::driver::Clock as _;
+use nurse_sim::{CommandLimits, PlantConfig};
 
 use crate::cli::GlobalOptions;
 use crate::config::Config;
@@ -19,7 +20,7 @@ use crate::failure::Refusal;
 use crate::link::DeviceLink;
 use crate::run::{CycleRecord, Device, Player, RunSettings, Stopped};
 use crate::runlog::RunLog;
-use crate::runlog::messages::ModeChange;
+use crate::runlog::messages::{ModeChange, SafetyEvent};
 
 /// The process-wide emergency stop: set by Ctrl-C, polled by the run loop every cycle.
 fn estop_flag() -> Arc<AtomicBool> {
@@ -111,14 +112,18 @@ impl Motion {
         let settings = config.run.clone();
         let geometry = config.geometry;
         refuse_short_cycle(&settings, global.baud)?;
-        let link = DeviceLink::open(global.port.as_deref(), plant, settings.home)?;
-        let simulated = link.simulated().is_some();
-        let device = Device::connect(link, global.baud, settings.clone())
-            .map_err(|e| anyhow::anyhow!("the device did not come up: {e}"))?;
         let log_path = global
             .log
             .clone()
             .unwrap_or_else(|| new_log_path(global, run_name));
+        refuse_unwritable_log(&log_path, global.log.is_some())?;
+        let link = open_link(global, config, plant)?;
+        let simulated = link.simulated().is_some();
+        let params = geometry.params();
+        let device = Device::connect(link, global.baud, settings.clone())
+            .map_err(|e| anyhow::anyhow!("the device did not come up: {e}"))?
+            .with_joint_range(params.joint_min_rad, params.joint_max_rad)
+            .map_err(|e| anyhow::anyhow!("joint limits: {e}"))?;
         let mut metadata = config.metadata();
         metadata.insert("run".into(), run_name.into());
         metadata.insert(
@@ -165,6 +170,11 @@ impl Motion {
     #[must_use]
     pub const fn geometry(&self) -> &Geometry {
         &self.geometry
+    }
+
+    /// The run's log file.
+    pub fn log_path(&mut self) -> Option<PathBuf> {
+        self.player.log().map(|log| log.path().to_path_buf())
     }
 
     /// The motor angles now.
@@ -256,6 +266,7 @@ impl Motion {
             .map_err(|e| anyhow::anyhow!("move to ({}, {}) mm: {e}", target.x_mm, target.y_mm))?;
         self.note_mode("cartesian", "move")?;
         let stopped = self.player.play(&mut self.mode, None, record)?;
+        let stopped = self.judged(stopped)?;
         self.note_mode("idle", stopped.word())?;
         Ok(stopped)
     }
@@ -276,6 +287,7 @@ impl Motion {
             .map_err(|e| anyhow::anyhow!("exercise {name}: {e}"))?;
         self.note_mode("exercise", name)?;
         let stopped = self.player.play(&mut self.mode, None, record)?;
+        let stopped = self.judged(stopped)?;
         self.note_mode("idle", stopped.word())?;
         Ok(stopped)
     }
@@ -296,6 +308,7 @@ impl Motion {
             .map_err(|e| anyhow::anyhow!("joint move: {e}"))?;
         self.note_mode("joint", "move")?;
         let stopped = self.player.play(&mut self.mode, None, record)?;
+        let stopped = self.judged(stopped)?;
         self.note_mode("idle", stopped.word())?;
         Ok(stopped)
     }
@@ -306,7 +319,8 @@ impl Motion {
     /// Only a failure to write the log.
     pub fn hold(&mut self, duration_s: f64) -> anyhow::Result<Stopped> {
         let deadline = self.player.t_s() + duration_s;
-        self.player.play(&mut self.mode, Some(deadline), |_| {})
+        let stopped = self.player.play(&mut self.mode, Some(deadline), |_| {})?;
+        self.judged(stopped)
     }
 
     /// Learning mode for `duration_s`: the motors are released and their positions recorded
@@ -321,6 +335,7 @@ impl Motion {
         self.note_mode("learning", "record")?;
         let deadline = self.player.t_s() + duration_s;
         let stopped = self.player.play(&mut self.mode, Some(deadline), |_| {})?;
+        let stopped = self.judged(stopped)?;
         let here = self.measured()?;
         let recorder = self
             .mode
@@ -336,6 +351,46 @@ impl Motion {
         Ok((stopped, recorder))
     }
 
+    /// A motion's end as the simulated device's bus monitor sees it: a command that broke a
+    /// joint, speed or acceleration limit turns a completed motion into a fault, logged as a
+    /// `bus_monitor` safety event. On the real device there is no monitor.
+    fn judged(&mut self, stopped: Stopped) -> anyhow::Result<Stopped> {
+        let Some(device) = self.player.device().transport().simulated() else {
+            return Ok(stopped);
+        };
+        let guard = device.guard();
+        let Some(first) = guard.violations().first() else {
+            return Ok(stopped);
+        };
+        let message = format!(
+            "bus monitor: {first} ({} command(s) out of limits)",
+            guard.violation_count()
+        );
+        self.safety_note("bus_monitor", &message, "none")?;
+        Ok(match stopped {
+            Stopped::Completed => Stopped::Fault(message),
+            other => other,
+        })
+    }
+
+    /// Writes one safety event, stamped now.
+    fn safety_note(&mut self, kind: &str, message: &str, action: &str) -> anyhow::Result<()> {
+        let t_s = self.player.t_s();
+        if let Some(log) = self.player.log() {
+            log.write(
+                crate::runlog::Topic::Safety,
+                std::time::Duration::from_secs_f64(t_s),
+                &SafetyEvent {
+                    t_s,
+                    kind: kind.into(),
+                    message: message.into(),
+                    action: action.into(),
+                },
+            )?;
+        }
+        Ok(())
+    }
+
     /// Where F really is: on the simulated device the physics' own end-effector (what an
     /// external measuring instrument would see, backlash and compliance included); on the
     /// real device, forward kinematics of the encoders.
@@ -343,8 +398,8 @@ impl Motion {
     /// # Errors
     /// The device does not answer, or the encoders give no pose.
     pub fn true_f(&mut self) -> anyhow::Result<(Point, &'static str)> {
-        if let Some(bus) = self.player.device().transport().simulated() {
-            return Ok((bus.plant().plant().f_mm(), "simulated_plant"));
+        if let Some(device) = self.player.device().transport().simulated() {
+            return Ok((device.bus().plant().plant().f_mm(), "simulated_plant"));
         }
         let q = self.measured()?;
         let f = self
@@ -360,13 +415,144 @@ impl Motion {
     /// # Errors
     /// The log cannot be finished; a device that no longer answers is reported in the log
     /// rather than as an error, since its motors are off or unreachable either way.
-    pub fn close(self) -> anyhow::Result<PathBuf> {
+    pub fn close(mut self) -> anyhow::Result<PathBuf> {
+        let epoch = self
+            .player
+            .device()
+            .now()
+            .saturating_sub(std::time::Duration::from_secs_f64(self.player.t_s()));
         let (device, log) = self.player.into_parts();
-        let _ = device.close();
-        match log {
-            Some(log) => log.finish(),
-            None => Ok(PathBuf::new()),
+        let mut transport = match device.close() {
+            Ok(t) | Err((_, t)) => t,
+        };
+        let Some(mut log) = log else {
+            return Ok(PathBuf::new());
+        };
+        if let Some(simulated) = transport.simulated_mut() {
+            log_injected_faults(simulated, epoch, &mut log)?;
         }
+        log.finish()
+    }
+}
+
+/// How long the simulated device is watched after a run with faults, s of its clock: long
+/// enough for a board left cruising by a silent host to reach its goal and stop.
+const WATCH_AFTER_RUN: std::time::Duration = std::time::Duration::from_secs(2);
+
+/// On the simulated device, one `injected_fault` safety event per fault that struck: what,
+/// when, and how long after it the motors had no drive and the linkage was at rest (watched
+/// for a while after the run, as the hardware would carry on without the host).
+fn log_injected_faults(
+    device: &mut nurse_sim::SimulatedDevice,
+    epoch: std::time::Duration,
+    log: &mut RunLog,
+) -> anyhow::Result<()> {
+    if device.fired().is_empty() {
+        return Ok(());
+    }
+    nurse_picservo::driver::Transport::delay(device, WATCH_AFTER_RUN);
+    let run_s = |t: std::time::Duration| t.saturating_sub(epoch).as_secs_f64();
+    let end_s = run_s(device.now());
+    for fired in device.fired() {
+        let at = fired.scheduled.at;
+        let after = |since: Option<std::time::Duration>, done: &str, not: &str| {
+            since.map_or_else(
+                || not.to_owned(),
+                |t| format!("{done} {:.3} s later", t.saturating_sub(at).as_secs_f64()),
+            )
+        };
+        let message = format!(
+            "{} at t = {:.3} s: {}; {}",
+            fired.scheduled.fault,
+            run_s(at),
+            after(
+                fired.undriven_since,
+                "motors without drive",
+                "a motor still driven (holding its goal) at the end"
+            ),
+            after(
+                fired.at_rest_since,
+                "linkage at rest",
+                "the linkage still moving at the end"
+            ),
+        );
+        log.write(
+            crate::runlog::Topic::Safety,
+            std::time::Duration::from_secs_f64(end_s),
+            &SafetyEvent {
+                t_s: run_s(at),
+                kind: "injected_fault".into(),
+                message,
+                action: "none".into(),
+            },
+        )?;
+    }
+    Ok(())
+}
+
+/// Opens `--port` (or the configuration's port), or builds the simulated device (with the
+/// `--sim-fault` plan, and its bus monitor set to the configuration's limits). A port that
+/// cannot be opened (a path that does not exist, a device that is not a serial port, one
+/// another program holds) is refused input: nothing has been sent to the boards yet.
+///
+/// # Errors
+/// A [`Refusal`] for a port that cannot be opened; a failure to build the simulated device.
+pub fn open_link(
+    global: &GlobalOptions,
+    config: &Config,
+    plant: PlantConfig,
+) -> anyhow::Result<DeviceLink> {
+    let faults = crate::sim_faults::parse_plan(&global.sim_fault)?;
+    if global.port.is_some() && !faults.is_empty() {
+        return Err(Refusal::new(
+            "--sim-fault acts on the simulated device only: leave out --port (and the configuration's [device] port)",
+        )
+        .into());
+    }
+    let params = config.geometry.params();
+    let limits = CommandLimits {
+        joint_min_rad: params.joint_min_rad,
+        joint_max_rad: params.joint_max_rad,
+        max_rate_rad_s: config.run.limits.max_rate_rad_s,
+        max_accel_rad_s2: config.run.limits.max_accel_rad_s2,
+    };
+    let home = config.run.home;
+    DeviceLink::open(global.port.as_deref(), plant, home, limits, &faults).map_err(
+        |e| match &global.port {
+            Some(_) => Refusal::new(format!(
+                "{e:#}; check --port or [device] port in the configuration"
+            ))
+            .into(),
+            None => e,
+        },
+    )
+}
+
+/// Refuses a log path the run could not create, before the device is brought up: the path
+/// must not be a folder, and its folder must exist or be creatable (as the log would create
+/// it).
+fn refuse_unwritable_log(path: &std::path::Path, given: bool) -> Result<(), Refusal> {
+    let what = if given { "--log" } else { "the log" };
+    if path.is_dir() {
+        return Err(Refusal::new(format!(
+            "{what} {} is a folder: name a file such as run.mcap",
+            path.display()
+        )));
+    }
+    let advice = if given {
+        "choose another --log"
+    } else {
+        "choose another data folder with --data-dir"
+    };
+    match path.parent().filter(|p| !p.as_os_str().is_empty()) {
+        Some(folder) => std::fs::create_dir_all(folder).map_err(|e| {
+            Refusal::new(format!(
+                "{what} {}: cannot create its folder {}: {e}; {advice}",
+                path.display(),
+                folder.display()
+            ))
+        }),
+        None => Ok(()),
     }
 }
 

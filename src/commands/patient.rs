@@ -42,6 +42,7 @@ pub enum ArmArg {
 
 /// Options of `patient add`.
 #[derive(Debug, Args)]
+#[command(allow_negative_numbers = true)]
 pub struct AddArgs {
     /// A short id: letters, digits, '-' and '_' (at most 32).
     pub id: String,
@@ -95,10 +96,12 @@ pub(crate) fn parse_point(s: &str) -> Result<[f64; 2], String> {
 /// Human arm segments outside this range are almost certainly typing errors (cm for mm).
 const PLAUSIBLE_SEGMENT_MM: std::ops::RangeInclusive<f64> = 150.0..=600.0;
 
-/// Store errors that are the user's input (unknown or duplicate ids) become refusals.
+/// Store errors that are the user's input (unknown or duplicate ids) or a stored row that
+/// cannot be used (damaged or hand-edited) become refusals: either way nothing has moved, and
+/// the message names the row.
 pub(crate) fn refuse_user_errors(e: StoreError) -> anyhow::Error {
     match e {
-        StoreError::NotFound { .. } | StoreError::Exists { .. } => {
+        StoreError::NotFound { .. } | StoreError::Exists { .. } | StoreError::Corrupt { .. } => {
             Refusal::new(e.to_string()).into()
         }
         other => other.into(),
@@ -151,7 +154,7 @@ pub fn run(cmd: &PatientCommand, global: &GlobalOptions) -> anyhow::Result<()> {
             })
         }
         PatientCommand::List => {
-            let patients = open_store(global)?.patients()?;
+            let patients = open_store(global)?.patients().map_err(refuse_user_errors)?;
             emit(global.json, &patients, |list| {
                 if list.is_empty() {
                     return "no patients yet: add one with `nurse-ctl patient add ID`".into();
@@ -175,8 +178,8 @@ pub fn run(cmd: &PatientCommand, global: &GlobalOptions) -> anyhow::Result<()> {
             let store = open_store(global)?;
             let patient = store.patient(id).map_err(refuse_user_errors)?;
             let details = PatientDetails {
-                prescriptions: store.prescriptions(id)?,
-                sessions: store.sessions(Some(id))?.len(),
+                prescriptions: store.prescriptions(id).map_err(refuse_user_errors)?,
+                sessions: store.sessions(Some(id)).map_err(refuse_user_errors)?.len(),
                 patient,
             };
             emit(global.json, &details, |d| {
@@ -206,6 +209,25 @@ pub fn run(cmd: &PatientCommand, global: &GlobalOptions) -> anyhow::Result<()> {
             })
         }
         PatientCommand::Prescribe(args) => {
+            // A prescription of an exercise the library does not have could never be played.
+            if nurse_controller::exercise::ExerciseKind::from_name(&args.exercise).is_none() {
+                let names: Vec<_> = nurse_controller::exercise::ExerciseKind::ALL
+                    .iter()
+                    .map(|k| k.name())
+                    .collect();
+                return Err(Refusal::new(format!(
+                    "unknown exercise '{}': the library has {}",
+                    args.exercise,
+                    names.join(", ")
+                ))
+                .into());
+            }
+            crate::commands::exercise::refuse_odd_dose(
+                &args.exercise,
+                args.scale,
+                args.duration,
+                args.repeat,
+            )?;
             let store = open_store(global)?;
             let rx = store
                 .prescribe(&Prescription {

@@ -33,11 +33,20 @@ pub const ISO_MARGIN_DEG: f64 = 0.2;
 /// Settling time at each position before the measurement, s.
 const SETTLE_S: f64 = 0.3;
 
+/// The heaviest load on F the simulated device models, kg: an arm resting on the handle
+/// weighs a few kilograms; far beyond, the contact model leaves its range (1e308 kg gives an
+/// infinite force).
+const MAX_LOAD_KG: f64 = 20.0;
+
+/// The largest gearhead backlash the simulated device models, degrees.
+const MAX_BACKLASH_DEG: f64 = 10.0;
+
 /// Standard gravity, m/s^2.
 const G: f64 = 9.81;
 
 /// Options of `repeatability`.
 #[derive(Debug, Args)]
+#[command(allow_negative_numbers = true)]
 pub struct RepeatabilityArgs {
     /// Visits of each position (ISO 9283 asks for 30).
     #[arg(long, default_value_t = 30, value_parser = clap::value_parser!(u32).range(2..=1000))]
@@ -65,33 +74,58 @@ fn non_negative(s: &str) -> Result<f64, String> {
     }
 }
 
-#[derive(Serialize)]
-struct PositionResult {
-    name: &'static str,
-    x_mm: f64,
-    y_mm: f64,
+/// The figures of one critical position.
+#[derive(Debug, Serialize)]
+pub struct PositionResult {
+    /// The position's name in the paper (A to E).
+    pub name: &'static str,
+    /// Commanded point, mm.
+    pub x_mm: f64,
+    /// Commanded point, mm.
+    pub y_mm: f64,
     /// ISO 9283 positioning accuracy AP: distance from the commanded point to the mean, mm.
-    accuracy_mm: f64,
+    pub accuracy_mm: f64,
     /// ISO 9283 repeatability RP = L + 3 S, mm.
-    repeatability_mm: f64,
+    pub repeatability_mm: f64,
     /// Mean attained point, mm.
-    mean_x_mm: f64,
+    pub mean_x_mm: f64,
     /// Mean attained point, mm.
-    mean_y_mm: f64,
+    pub mean_y_mm: f64,
 }
 
-#[derive(Serialize)]
-struct RepeatabilityResult {
-    cycles: u32,
-    speed_deg_s: f64,
-    load_kg: f64,
-    backlash_deg: f64,
+/// The result of `repeatability`, as `--json` prints it.
+#[derive(Debug, Serialize)]
+pub struct RepeatabilityResult {
+    /// Visits of each position.
+    pub cycles: u32,
+    /// Peak motor rate of the moves, deg/s.
+    pub speed_deg_s: f64,
+    /// Load on F, kg.
+    pub load_kg: f64,
+    /// Gearhead backlash, degrees.
+    pub backlash_deg: f64,
     /// `simulated_plant` (the physics' own F, as an external instrument would measure it) or
     /// `encoders`.
-    measured_by: &'static str,
-    positions: Vec<PositionResult>,
-    stopped: &'static str,
-    log: String,
+    pub measured_by: &'static str,
+    /// The figures per position that was visited at least once.
+    pub positions: Vec<PositionResult>,
+    /// `completed`, `estop` or `fault`.
+    pub stopped: &'static str,
+    /// The run's MCAP log.
+    pub log: String,
+}
+
+/// What a `repeatability` test measured: its result, and every point F attained (for the
+/// scatter about each critical position).
+#[derive(Debug)]
+pub struct RepeatabilityRun {
+    /// The figures `nurse-ctl repeatability` prints.
+    pub result: RepeatabilityResult,
+    /// Per critical position (in [`CRITICAL_POSITIONS`] order), where F was after each visit,
+    /// mm; fewer than `cycles` if the run stopped early.
+    pub attained: Vec<Vec<Point>>,
+    /// How the run ended.
+    pub stopped: Stopped,
 }
 
 /// Runs `repeatability`.
@@ -100,6 +134,32 @@ pub fn run(
     config: &Config,
     global: &GlobalOptions,
 ) -> anyhow::Result<()> {
+    let run = measure(args, config, global)?;
+    emit(global.json, &run.result, |r| {
+        let mut text = format!(
+            "ISO 9283, {} cycles at {} deg/s, {} kg on F (measured by {}):",
+            r.cycles, r.speed_deg_s, r.load_kg, r.measured_by
+        );
+        for p in &r.positions {
+            text.push_str(&format!(
+                "\n  {} ({:>6.1}, {:>5.1}) mm: accuracy {:.3} mm, repeatability {:.3} mm",
+                p.name, p.x_mm, p.y_mm, p.accuracy_mm, p.repeatability_mm
+            ));
+        }
+        text
+    })?;
+    stopped_to_result(&run.stopped)
+}
+
+/// Carries out the test of `args`, printing nothing, and returns what it measured.
+///
+/// # Errors
+/// A refusal (nothing moved), or a failure to bring up the device or write the log.
+pub fn measure(
+    args: &RepeatabilityArgs,
+    config: &Config,
+    global: &GlobalOptions,
+) -> anyhow::Result<RepeatabilityRun> {
     let mut config = config.clone();
     let margin = &mut config.run.limits.joint_margin_rad;
     *margin = margin.min(ISO_MARGIN_DEG.to_radians());
@@ -115,6 +175,25 @@ pub fn run(
             "rate",
         )
         .into());
+    }
+    if args.speed < crate::commands::joint::MIN_SPEED_DEG_S {
+        return Err(Refusal::new(format!(
+            "--speed {} deg/s is below the slowest move, {} deg/s",
+            args.speed,
+            crate::commands::joint::MIN_SPEED_DEG_S
+        ))
+        .into());
+    }
+    for (option, value, max) in [
+        ("--load-kg", args.load_kg, MAX_LOAD_KG),
+        ("--backlash-deg", args.backlash_deg, MAX_BACKLASH_DEG),
+    ] {
+        if value > max {
+            return Err(Refusal::new(format!(
+                "{option} {value} is above the {max} the simulated device models"
+            ))
+            .into());
+        }
     }
     if global.port.is_some() && (args.load_kg != 0.529 || args.backlash_deg != 0.0) {
         return Err(Refusal::new("--load-kg and --backlash-deg set the simulated device; on the real robot put the load on F and leave them out").into());
@@ -185,18 +264,9 @@ pub fn run(
         stopped: stopped.word(),
         log: log.display().to_string(),
     };
-    emit(global.json, &result, |r| {
-        let mut text = format!(
-            "ISO 9283, {} cycles at {} deg/s, {} kg on F (measured by {}):",
-            r.cycles, r.speed_deg_s, r.load_kg, r.measured_by
-        );
-        for p in &r.positions {
-            text.push_str(&format!(
-                "\n  {} ({:>6.1}, {:>5.1}) mm: accuracy {:.3} mm, repeatability {:.3} mm",
-                p.name, p.x_mm, p.y_mm, p.accuracy_mm, p.repeatability_mm
-            ));
-        }
-        text
-    })?;
-    stopped_to_result(&stopped)
+    Ok(RepeatabilityRun {
+        result,
+        attained,
+        stopped,
+    })
 }

@@ -21,6 +21,7 @@ pub enum SessionCommand {
     /// Shows one session.
     Show {
         /// The session number (from `session list`).
+        #[arg(allow_negative_numbers = true)]
         id: i64,
     },
     /// A patient's progress: tracking error over their completed sessions.
@@ -80,7 +81,9 @@ pub fn run(cmd: &SessionCommand, global: &GlobalOptions) -> anyhow::Result<()> {
             if let Some(id) = patient {
                 store.patient(id).map_err(refuse_user_errors)?;
             }
-            let sessions = store.sessions(patient.as_deref())?;
+            let sessions = store
+                .sessions(patient.as_deref())
+                .map_err(refuse_user_errors)?;
             emit(global.json, &sessions, |list| {
                 if list.is_empty() {
                     "no sessions yet".to_owned()
@@ -105,7 +108,8 @@ pub fn run(cmd: &SessionCommand, global: &GlobalOptions) -> anyhow::Result<()> {
         SessionCommand::Progress { patient } => {
             store.patient(patient).map_err(refuse_user_errors)?;
             let sessions: Vec<Session> = store
-                .sessions(Some(patient))?
+                .sessions(Some(patient))
+                .map_err(refuse_user_errors)?
                 .into_iter()
                 .filter(|s| s.stopped == "completed" && s.rms_error_mm.is_some())
                 .collect();

@@ -50,8 +50,13 @@ pub fn run(cmd: &SimCommand, config: &Config, global: &GlobalOptions) -> anyhow:
             std::fs::remove_file(path)
                 .with_context(|| format!("cannot replace {}", path.display()))?;
         }
-        std::os::unix::fs::symlink(&port, path)
-            .with_context(|| format!("cannot link {} to {port}", path.display()))?;
+        // Before anything is served: a --link that cannot be made is the user's to fix.
+        std::os::unix::fs::symlink(&port, path).map_err(|e| {
+            crate::failure::Refusal::new(format!(
+                "--link {}: cannot make it a link to {port}: {e}",
+                path.display()
+            ))
+        })?;
     }
     let serving = Serving {
         port: port.clone(),

@@ -8,7 +8,6 @@ use serde::Serialize;
 
 use crate::cli::GlobalOptions;
 use crate::config::Config;
-use crate::link::DeviceLink;
 use crate::output::emit;
 
 #[derive(Serialize)]
@@ -52,7 +51,7 @@ pub fn run(config: &Config, global: &GlobalOptions) -> anyhow::Result<()> {
         geometry: config.geometry,
         ..PlantConfig::default()
     };
-    let link = DeviceLink::open(global.port.as_deref(), plant, config.run.home)?;
+    let link = crate::commands::motion::open_link(global, config, plant)?;
     let net_config = NetworkConfig {
         bits_per_second: global.baud,
         ..NetworkConfig::NURSE

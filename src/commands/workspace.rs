@@ -29,8 +29,19 @@ struct WorkspaceResult {
     y_max_mm: f64,
 }
 
+/// The finest grid step, mm: at 0.5 mm the window holds a few million points, a minute's
+/// work; a step typed as 1e-9 would never finish.
+pub const MIN_STEP_MM: f64 = 0.5;
+
 /// Maps the workspace over the pantograph's reach window and prints its figures.
 pub fn run(args: &WorkspaceArgs, config: &Config, global: &GlobalOptions) -> anyhow::Result<()> {
+    if args.step < MIN_STEP_MM {
+        return Err(Refusal::new(format!(
+            "--step {} mm is finer than the {MIN_STEP_MM} mm the map is computed at (the points grow as 1 / step^2)",
+            args.step
+        ))
+        .into());
+    }
     let g = &config.geometry;
     let grid = || {
         WorkspaceGrid::new(g, g.reach_window(), args.step)
@@ -73,7 +84,13 @@ pub fn run(args: &WorkspaceArgs, config: &Config, global: &GlobalOptions) -> any
 
 /// One row per grid point: coordinates, whether reachable, the limit if not, angles and TI if so.
 fn write_csv(path: &Path, grid: WorkspaceGrid<'_>) -> anyhow::Result<()> {
-    let file = File::create(path).with_context(|| format!("cannot create {}", path.display()))?;
+    // A path that cannot be created is the user's to fix: refused, like any other input.
+    let file = File::create(path).map_err(|e| {
+        Refusal::new(format!(
+            "--csv {}: cannot create it: {e}; choose another file",
+            path.display()
+        ))
+    })?;
     let mut out = BufWriter::new(file);
     writeln!(out, "x_mm,y_mm,reachable,limit,theta1_deg,theta2_deg,ti")?;
     for s in grid {

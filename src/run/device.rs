@@ -22,6 +22,17 @@ use super::settings::RunSettings;
 /// from 0.85 on at three times the size).
 pub const LAG_CORRECTION: f64 = 0.7;
 
+/// How far beyond its reported command position each board's goal lies, in cycles at the
+/// commanded velocity, before the braking distance is added. The report is about a cycle old
+/// when the next command goes out, so this leaves half a cycle of slack.
+///
+/// Measured alternatives, left for a later change: a goal 1.5 cycles beyond the *next
+/// set-point* instead tracks the figure eight to 0.20 mm RMS at F (0.62 mm now) and rides out
+/// late cycles better, but its overshoot at the end of point-to-point moves locked the
+/// simulated linkage near ISO position A with 0.2 degrees of gearhead backlash (current
+/// trip), which this lead does not.
+pub const LEAD_CYCLES: f64 = 1.5;
+
 /// What one cycle's replies said about both axes.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct Readout {
@@ -45,11 +56,13 @@ pub struct Device<T: Transport + Clock> {
     settings: RunSettings,
     /// Goals sent in the last cycle, counts: the next cycle's velocity is worked out from them.
     last_goal_counts: Option<GoalHistory>,
+    /// The lowest and highest goal each board may be sent, counts: the joint limits.
+    goal_range_counts: [(i32, i32); 2],
 }
 
 /// The last two goals sent, for telling where each board's command position should be at the
 /// moment it reported it.
-#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+#[derive(Debug, Clone, Copy, PartialEq)]
 struct GoalHistory {
     /// The set-point of the cycle in which `last` was sent.
     before: [i32; 2],
@@ -82,9 +95,27 @@ impl<T: Transport + Clock> Device<T> {
             encoders: settings.encoders(),
             settings,
             last_goal_counts: None,
+            goal_range_counts: [(i32::MIN, i32::MAX); 2],
         };
         device.enable()?;
         Ok(device)
+    }
+
+    /// Keeps every goal sent from now on between the motor angles `min_rad` and `max_rad`
+    /// (the joint limits). The set-points stay inside them by the safety margin already;
+    /// this bounds the lead a goal carries beyond its set-point, so that a board left alone
+    /// by a silent host still never drives a joint past its limit.
+    ///
+    /// # Errors
+    /// A limit whose count does not fit the boards' position register.
+    pub fn with_joint_range(mut self, min_rad: f64, max_rad: f64) -> Result<Self, EncoderError> {
+        for (range, encoder) in self.goal_range_counts.iter_mut().zip(&self.encoders) {
+            *range = (
+                encoder.counts_from_rad(min_rad)?,
+                encoder.counts_from_rad(max_rad)?,
+            );
+        }
+        Ok(self)
     }
 
     /// The encoders (count zero at home).
@@ -164,9 +195,9 @@ impl<T: Transport + Clock> Device<T> {
     /// cycle. Instead each axis is given a velocity, the set-point's own pace plus
     /// [`LAG_CORRECTION`] of the distance its command position (encoder plus position error,
     /// from `from`) lagged behind where the set-points put it at the instant it was sampled,
-    /// and a goal that far on plus the braking distance at that velocity and half a cycle
-    /// more: the profile then cruises through the cycle and never starts to brake before the
-    /// next command replaces it. If the host falls silent, each board stops on its own at that
+    /// and a goal [`LEAD_CYCLES`] on at that velocity plus the braking distance: the profile
+    /// then cruises through the cycle and never starts to brake before the next command
+    /// replaces it. If the host falls silent, each board stops on its own at that
     /// goal, where a stop at the acceleration limit would end anyway. The acceleration is the
     /// supervisor's limit, which a board-side smooth stop also uses.
     ///
@@ -185,8 +216,17 @@ impl<T: Transport + Clock> Device<T> {
         });
         let cycle_s = self.settings.cycle.as_secs_f64();
         let accel_counts_s2 = self.encoders[0].counts_per_s(self.settings.limits.max_accel_rad_s2);
+        let max_rate_counts_s = self.encoders[0].counts_per_s(self.settings.limits.max_rate_rad_s);
+        // Each set-point is due one cycle after it is issued, so two of them are as far apart
+        // in time as their issues: a full cycle normally, less after a late cycle (a retried
+        // exchange), when the loop catches up with its schedule. Dividing by the full cycle
+        // there would slow the boards down for a cycle and make them surge after it.
+        let between_s = issued_at
+            .saturating_sub(history.issued_at)
+            .as_secs_f64()
+            .clamp(0.25 * cycle_s, 2.0 * cycle_s);
         let trajectories = [0, 1].map(|axis| {
-            let pace = f64::from(goal_counts[axis] - history.last[axis]) / cycle_s;
+            let pace = f64::from(goal_counts[axis] - history.last[axis]) / between_s;
             // Where the set-points put this board when it sampled its status.
             let elapsed = from.sampled_at[axis]
                 .saturating_sub(history.issued_at)
@@ -195,10 +235,14 @@ impl<T: Transport + Clock> Device<T> {
             let due = f64::from(history.before[axis])
                 + f64::from(history.last[axis] - history.before[axis]) * share;
             let lag = due - f64::from(from.command_counts[axis]);
-            let velocity = pace + LAG_CORRECTION * lag / cycle_s;
-            let lead =
-                velocity.abs() * 1.5 * cycle_s + velocity * velocity / (2.0 * accel_counts_s2);
-            let aim = f64::from(from.command_counts[axis]) + velocity.signum() * lead;
+            // Never faster than the supervisor allows: the lag is made up over more cycles.
+            let velocity = (pace + LAG_CORRECTION * lag / cycle_s)
+                .clamp(-max_rate_counts_s, max_rate_counts_s);
+            let lead = velocity.abs() * LEAD_CYCLES * cycle_s
+                + velocity * velocity / (2.0 * accel_counts_s2);
+            let (lowest, highest) = self.goal_range_counts[axis];
+            let aim = (f64::from(from.command_counts[axis]) + velocity.signum() * lead)
+                .clamp(f64::from(lowest), f64::from(highest));
             LoadTrajectory {
                 mode: TrajectoryMode::SERVO_ON,
                 position: Some(Counts::new(

@@ -11,6 +11,7 @@ use nurse_controller::exercise::JointSetpoint;
 use nurse_controller::mode::{Command, ModeMachine, ModeName};
 use nurse_controller::safety::{Cycle, Supervisor};
 use nurse_kinematics::{Geometry, Point};
+use nurse_picservo::codec::StatusFlags;
 use nurse_picservo::driver::{Clock, Transport};
 
 use super::device::{Device, Readout};
@@ -203,6 +204,22 @@ impl<T: Transport + Clock> Player<T> {
             readout.measured.status_t_s = sample_s;
             for (filtered, now) in current_a.iter_mut().zip(readout.measured.current_a) {
                 *filtered += (now.abs() - *filtered) * smoothing;
+            }
+            if let Some(board) = readout
+                .replies
+                .iter()
+                .position(|r| !r.status.contains(StatusFlags::POWER_ON))
+            {
+                // Without the motor supply the servos cannot hold the arm, and their integrators
+                // wind up towards a jump when it returns: switch off now, before it does.
+                return self.stop(
+                    Stopped::Fault(format!(
+                        "motor supply lost: POWER_ON clear on the board of motor {} (t = {sample_s:.3} s); check the 24 V supply and the emergency-stop switch",
+                        2 - board
+                    )),
+                    "power_lost",
+                    t_s,
+                );
             }
             if let Some(sent) = sent {
                 // The set-point at the instant the boards sampled what they reported.

@@ -1,7 +1,6 @@
 //! The figures of a run: tracking error at F and, per joint, range, peak rate, acceleration
 //! and torque — the numbers of `exercise run`'s JSON result and the design paper's tables.
 
-use nurse_controller::analysis::TrackingError;
 use nurse_kinematics::Point;
 use serde::Serialize;
 
@@ -20,15 +19,40 @@ pub struct JointFigures {
     pub peak_torque_nmm: f64,
 }
 
-/// Accumulates a run cycle by cycle.
+/// Accumulates a run cycle by cycle, in constant memory: an hour-long session is 180,000
+/// cycles, and nothing here needs more than the last two of them.
 #[derive(Debug, Clone, Default)]
 pub struct RunStats {
-    commanded: Vec<Point>,
-    measured: Vec<Point>,
-    angles_rad: [Vec<f64>; 2],
-    rates_rad_s: [Vec<f64>; 2],
-    peak_torque_nmm: [f64; 2],
+    samples: usize,
+    sum_sq_error_mm2: f64,
+    max_error_mm: f64,
+    joints: [JointAccumulator; 2],
     cycle_s: f64,
+}
+
+/// One joint's running figures.
+#[derive(Debug, Clone, Copy)]
+struct JointAccumulator {
+    min_rad: f64,
+    max_rad: f64,
+    max_abs_rate_rad_s: f64,
+    /// The last two rates, oldest first, for the central difference.
+    recent_rates_rad_s: [Option<f64>; 2],
+    max_abs_accel_rad_s2: f64,
+    peak_torque_nmm: f64,
+}
+
+impl Default for JointAccumulator {
+    fn default() -> Self {
+        Self {
+            min_rad: f64::INFINITY,
+            max_rad: f64::NEG_INFINITY,
+            max_abs_rate_rad_s: 0.0,
+            recent_rates_rad_s: [None; 2],
+            max_abs_accel_rad_s2: 0.0,
+            peak_torque_nmm: 0.0,
+        }
+    }
 }
 
 impl RunStats {
@@ -50,49 +74,52 @@ impl RunStats {
         rates_rad_s: [f64; 2],
         torque_nmm: [f64; 2],
     ) {
-        self.commanded.push(commanded);
-        self.measured.push(measured);
-        for j in 0..2 {
-            self.angles_rad[j].push(angles_rad[j]);
-            self.rates_rad_s[j].push(rates_rad_s[j]);
-            self.peak_torque_nmm[j] = self.peak_torque_nmm[j].max(torque_nmm[j].abs());
+        self.samples += 1;
+        let d = commanded.distance(measured);
+        self.sum_sq_error_mm2 += d * d;
+        self.max_error_mm = self.max_error_mm.max(d);
+        for (j, joint) in self.joints.iter_mut().enumerate() {
+            joint.min_rad = joint.min_rad.min(angles_rad[j]);
+            joint.max_rad = joint.max_rad.max(angles_rad[j]);
+            joint.max_abs_rate_rad_s = joint.max_abs_rate_rad_s.max(rates_rad_s[j].abs());
+            // Central differences of the rate: the acceleration at each interior cycle.
+            if let [Some(before), Some(_)] = joint.recent_rates_rad_s {
+                let accel = (rates_rad_s[j] - before) / (2.0 * self.cycle_s);
+                joint.max_abs_accel_rad_s2 = joint.max_abs_accel_rad_s2.max(accel.abs());
+            }
+            joint.recent_rates_rad_s = [joint.recent_rates_rad_s[1], Some(rates_rad_s[j])];
+            joint.peak_torque_nmm = joint.peak_torque_nmm.max(torque_nmm[j].abs());
         }
     }
 
     /// Cycles recorded.
     #[must_use]
-    pub fn samples(&self) -> usize {
-        self.commanded.len()
+    pub const fn samples(&self) -> usize {
+        self.samples
     }
 
     /// RMS and largest distance between commanded and measured F, mm (zero for no samples).
     #[must_use]
     pub fn tracking_error_mm(&self) -> (f64, f64) {
-        TrackingError::new(&self.commanded, &self.measured)
-            .map_or((0.0, 0.0), |e| (e.rms_mm, e.max_mm))
+        if self.samples == 0 {
+            return (0.0, 0.0);
+        }
+        (
+            (self.sum_sq_error_mm2 / self.samples as f64).sqrt(),
+            self.max_error_mm,
+        )
     }
 
     /// The figures of joint `j`.
     #[must_use]
     pub fn joint(&self, j: usize) -> JointFigures {
-        let angles = &self.angles_rad[j];
-        let rates = &self.rates_rad_s[j];
-        let fold = |v: &[f64], f: fn(f64, f64) -> f64, init: f64| v.iter().copied().fold(init, f);
-        // Central differences of the rate: the acceleration at each interior cycle.
-        let accel = rates
-            .windows(3)
-            .map(|w| ((w[2] - w[0]) / (2.0 * self.cycle_s)).abs())
-            .fold(0.0, f64::max);
+        let joint = &self.joints[j];
         JointFigures {
-            min_deg: fold(angles, f64::min, f64::INFINITY).to_degrees(),
-            max_deg: fold(angles, f64::max, f64::NEG_INFINITY).to_degrees(),
-            max_abs_vel_deg_s: rates
-                .iter()
-                .map(|r| r.abs())
-                .fold(0.0, f64::max)
-                .to_degrees(),
-            max_abs_acc_deg_s2: accel.to_degrees(),
-            peak_torque_nmm: self.peak_torque_nmm[j],
+            min_deg: joint.min_rad.to_degrees(),
+            max_deg: joint.max_rad.to_degrees(),
+            max_abs_vel_deg_s: joint.max_abs_rate_rad_s.to_degrees(),
+            max_abs_acc_deg_s2: joint.max_abs_accel_rad_s2.to_degrees(),
+            peak_torque_nmm: joint.peak_torque_nmm,
         }
     }
 }
@@ -117,6 +144,13 @@ mod tests {
         }
         let (rms, max) = stats.tracking_error_mm();
         assert!((rms - 1.0).abs() < 1e-12 && (max - 2.0).abs() < 1e-12);
+        // The same figures as the analysis crate's, which takes whole series.
+        let commanded: Vec<Point> = (0..4).map(|i| Point::new(f64::from(i), 0.0)).collect();
+        let mut measured = commanded.clone();
+        measured[2].y_mm = 2.0;
+        let reference =
+            nurse_controller::analysis::TrackingError::new(&commanded, &measured).unwrap();
+        assert!((rms - reference.rms_mm).abs() < 1e-12 && max == reference.max_mm);
         let j0 = stats.joint(0);
         assert!((j0.max_deg - 0.3f64.to_degrees()).abs() < 1e-12);
         assert!((j0.max_abs_vel_deg_s - 3f64.to_degrees()).abs() < 1e-12);

@@ -2,7 +2,7 @@
 
 use nurse_kinematics::Pose;
 use schemars::JsonSchema;
-use serde::Serialize;
+use serde::{Deserialize, Serialize};
 
 /// A Foxglove time: seconds and nanoseconds since the Unix epoch.
 #[derive(Debug, Clone, Copy, Serialize, JsonSchema)]
@@ -137,7 +137,7 @@ pub struct Vector3 {
 }
 
 /// `foxglove.Quaternion`.
-#[derive(Debug, Clone, Copy, Serialize, JsonSchema)]
+#[derive(Debug, Clone, Copy, Serialize, Deserialize, JsonSchema)]
 pub struct Quaternion {
     /// x.
     pub x: f64,
@@ -177,4 +177,40 @@ impl FrameTransforms {
                 .collect(),
         }
     }
+}
+
+/// One reading of the IMU in VARONE's handgrip (`/varone/imu`): the handgrip frame's
+/// orientation in VARONE's base frame and the gyro's rate in the handgrip frame.
+#[derive(Debug, Clone, Copy, Serialize, Deserialize, JsonSchema)]
+pub struct VaroneImu {
+    /// Run time, s.
+    pub t_s: f64,
+    /// Orientation (unit quaternion, Foxglove's x, y, z, w).
+    pub orientation: Quaternion,
+    /// Angular rate about the handgrip's x axis, rad/s.
+    pub rate_x_rad_s: f64,
+    /// About y, rad/s.
+    pub rate_y_rad_s: f64,
+    /// About z, rad/s.
+    pub rate_z_rad_s: f64,
+}
+
+/// VARONE's joints against the prescription (`/varone/joints`); the simulator knows them
+/// exactly, so its logs carry them beside the IMU for plots (the paper's figures 17, 18).
+#[derive(Debug, Clone, Copy, Serialize, Deserialize, JsonSchema)]
+pub struct VaroneJoints {
+    /// Run time, s.
+    pub t_s: f64,
+    /// The exercised joint's prescribed angle, deg.
+    pub prescribed_deg: f64,
+    /// Pronosupination, deg.
+    pub theta2_deg: f64,
+    /// Ulnar/radial deviation, deg.
+    pub theta3_deg: f64,
+    /// Flexion/extension, deg.
+    pub theta4_deg: f64,
+    /// The brakes' torques on theta2, theta3, theta4, N mm.
+    pub resistance_nmm: [f64; 3],
+    /// The hand's torques on theta2, theta3, theta4, N mm.
+    pub hand_nmm: [f64; 3],
 }

@@ -43,6 +43,18 @@ impl RunLog {
     /// # Errors
     /// The file cannot be created or written.
     pub fn create(path: &Path, configuration: &BTreeMap<String, String>) -> anyhow::Result<Self> {
+        Self::create_with_topics(path, configuration, &Topic::ALL)
+    }
+
+    /// [`RunLog::create`] with only `topics` as channels (a VARONE log has its own).
+    ///
+    /// # Errors
+    /// The file cannot be created or written.
+    pub fn create_with_topics(
+        path: &Path,
+        configuration: &BTreeMap<String, String>,
+        topics: &[Topic],
+    ) -> anyhow::Result<Self> {
         if let Some(parent) = path.parent().filter(|p| !p.as_os_str().is_empty()) {
             std::fs::create_dir_all(parent)
                 .with_context(|| format!("cannot create the log folder {}", parent.display()))?;
@@ -56,7 +68,7 @@ impl RunLog {
             .create(BufWriter::new(file))
             .with_context(|| format!("cannot start log {}", path.display()))?;
         let mut channel_ids = BTreeMap::new();
-        for topic in Topic::ALL {
+        for &topic in topics {
             let schema = serde_json::to_vec(&topic.schema()).expect("schemas serialise");
             let schema_id = writer.add_schema(topic.schema_name(), "jsonschema", &schema)?;
             let channel_id =

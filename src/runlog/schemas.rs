@@ -5,7 +5,10 @@
 use schemars::generate::SchemaSettings;
 use serde_json::Value;
 
-use super::messages::{BoardStatus, EndEffector, FrameTransforms, Joints, ModeChange, SafetyEvent};
+use super::messages::{
+    BoardStatus, EndEffector, FrameTransforms, Joints, ModeChange, SafetyEvent, VaroneImu,
+    VaroneJoints,
+};
 
 /// A topic of the run log.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, PartialOrd, Ord)]
@@ -24,6 +27,10 @@ pub enum Topic {
     Mode,
     /// The linkage for Foxglove's 3D panel ([`FrameTransforms`]).
     Linkage,
+    /// VARONE's handgrip IMU ([`VaroneImu`]); only in VARONE logs.
+    VaroneImu,
+    /// VARONE's joints, prescription and torques ([`VaroneJoints`]); only in VARONE logs.
+    VaroneJoints,
 }
 
 impl Topic {
@@ -38,6 +45,9 @@ impl Topic {
         Topic::Linkage,
     ];
 
+    /// The topics of a VARONE log (`nurse-ctl varone simulate`).
+    pub const VARONE: [Topic; 2] = [Topic::VaroneImu, Topic::VaroneJoints];
+
     /// The channel's topic name.
     #[must_use]
     pub const fn name(self) -> &'static str {
@@ -49,6 +59,8 @@ impl Topic {
             Topic::Safety => "/safety",
             Topic::Mode => "/mode",
             Topic::Linkage => "/tf",
+            Topic::VaroneImu => "/varone/imu",
+            Topic::VaroneJoints => "/varone/joints",
         }
     }
 
@@ -62,6 +74,8 @@ impl Topic {
             Topic::Safety => "nurse.SafetyEvent",
             Topic::Mode => "nurse.ModeChange",
             Topic::Linkage => "foxglove.FrameTransforms",
+            Topic::VaroneImu => "nurse.VaroneImu",
+            Topic::VaroneJoints => "nurse.VaroneJoints",
         }
     }
 
@@ -80,6 +94,8 @@ impl Topic {
             Topic::Safety => generator.into_root_schema_for::<SafetyEvent>(),
             Topic::Mode => generator.into_root_schema_for::<ModeChange>(),
             Topic::Linkage => generator.into_root_schema_for::<FrameTransforms>(),
+            Topic::VaroneImu => generator.into_root_schema_for::<VaroneImu>(),
+            Topic::VaroneJoints => generator.into_root_schema_for::<VaroneJoints>(),
         };
         schema.to_value()
     }
@@ -91,12 +107,14 @@ mod tests {
 
     #[test]
     fn schemas_are_inline_and_name_their_unit_carrying_fields() {
-        for topic in Topic::ALL {
+        for topic in Topic::ALL.into_iter().chain(Topic::VARONE) {
             let text = topic.schema().to_string();
             assert!(!text.contains("$ref"), "{topic:?} has a $ref: {text}");
         }
         let joints = Topic::JointCommand.schema();
         assert!(joints["properties"]["theta1_deg"].is_object(), "{joints}");
+        let imu = Topic::VaroneImu.schema();
+        assert!(imu["properties"]["rate_x_rad_s"].is_object(), "{imu}");
         let tf = Topic::Linkage.schema();
         let transform = &tf["properties"]["transforms"]["items"]["properties"];
         assert!(

@@ -63,6 +63,43 @@ pub enum StoreError {
     },
 }
 
+/// A column that does not hold the type its field needs (text where a number belongs, an
+/// integer out of range: a hand-edited or damaged row) is that row's fault, not the
+/// database's: it becomes [`StoreError::Corrupt`] naming the row, so the command refuses it
+/// with the reason instead of failing as if SQLite had.
+pub(crate) fn damaged(
+    table: &'static str,
+    id: impl ToString,
+) -> impl FnOnce(rusqlite::Error) -> StoreError {
+    move |e| match e {
+        rusqlite::Error::InvalidColumnType(..)
+        | rusqlite::Error::FromSqlConversionFailure(..)
+        | rusqlite::Error::IntegralValueOutOfRange(..) => StoreError::Corrupt {
+            table,
+            id: id.to_string(),
+            reason: e.to_string(),
+        },
+        other => StoreError::Sql(other),
+    }
+}
+
+/// Reads one row with `read`, naming the row by its `key_column` if a field cannot be read.
+/// The outer error is SQLite's own (the key column itself is missing); the inner one the row's.
+pub(crate) fn read_row<T>(
+    table: &'static str,
+    row: &rusqlite::Row<'_>,
+    key_column: &str,
+    read: impl FnOnce(&rusqlite::Row<'_>) -> rusqlite::Result<T>,
+) -> rusqlite::Result<Result<T, StoreError>> {
+    use rusqlite::types::Value;
+    let key = match row.get::<_, Value>(key_column)? {
+        Value::Text(s) => s,
+        Value::Integer(i) => i.to_string(),
+        other => format!("{other:?}"),
+    };
+    Ok(read(row).map_err(damaged(table, key)))
+}
+
 /// The open database.
 pub struct Store {
     conn: Connection,

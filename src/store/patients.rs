@@ -3,7 +3,7 @@
 use rusqlite::{OptionalExtension as _, Row, params};
 use serde::Serialize;
 
-use super::{Store, StoreError};
+use super::{Store, StoreError, read_row};
 
 /// The arm a patient trains; exercises are mirrored for the left arm.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize)]
@@ -72,7 +72,11 @@ pub struct Prescription {
     pub repetitions: u32,
 }
 
-fn patient_from_row(row: &Row<'_>) -> rusqlite::Result<(Patient, String)> {
+fn patient_from_row(row: &Row<'_>) -> rusqlite::Result<Result<(Patient, String), StoreError>> {
+    read_row("patients", row, "id", patient_fields)
+}
+
+fn patient_fields(row: &Row<'_>) -> rusqlite::Result<(Patient, String)> {
     let arm: String = row.get("arm")?;
     Ok((
         Patient {
@@ -88,13 +92,60 @@ fn patient_from_row(row: &Row<'_>) -> rusqlite::Result<(Patient, String)> {
     ))
 }
 
+/// The arm side parsed, and the segment lengths checked: a hand edit that leaves a length of
+/// 0 or 1e999 (which the schema's `> 0` lets through) would shape exercises round an arm that
+/// cannot exist.
 fn with_arm((mut patient, arm): (Patient, String)) -> Result<Patient, StoreError> {
-    patient.arm = Arm::parse(&arm).ok_or_else(|| StoreError::Corrupt {
+    let corrupt = |reason: String| StoreError::Corrupt {
         table: "patients",
         id: patient.id.clone(),
-        reason: format!("arm '{arm}' is neither left nor right"),
-    })?;
+        reason,
+    };
+    patient.arm = Arm::parse(&arm)
+        .ok_or_else(|| corrupt(format!("arm '{arm}' is neither left nor right")))?;
+    for (key, value) in [
+        ("upper_arm_mm", patient.upper_arm_mm),
+        ("forearm_mm", patient.forearm_mm),
+    ] {
+        if !(value.is_finite() && value > 0.0) {
+            return Err(corrupt(format!("{key} {value} is not a positive length")));
+        }
+    }
     Ok(patient)
+}
+
+/// The most repetitions a prescription may ask for (as `patient prescribe --repeat`).
+const MAX_REPETITIONS: u32 = 1000;
+
+/// A stored prescription whose numbers the command line would have refused (a hand-edited
+/// row: a scale of 0 or 1e999, a centre at infinity, a million repetitions) is damaged: played,
+/// it would make no exercise or one that runs for days.
+fn checked_prescription(rx: Prescription) -> Result<Prescription, StoreError> {
+    let corrupt = |reason: String| StoreError::Corrupt {
+        table: "prescriptions",
+        id: rx.id.to_string(),
+        reason,
+    };
+    let positive = |v: f64| v.is_finite() && v > 0.0;
+    if !positive(rx.scale) {
+        return Err(corrupt(format!(
+            "scale {} is not a positive number",
+            rx.scale
+        )));
+    }
+    if let Some(d) = rx.duration_s.filter(|&d| !positive(d)) {
+        return Err(corrupt(format!("duration_s {d} is not a positive number")));
+    }
+    if let Some([x, y]) = rx.center_mm.filter(|c| !c.iter().all(|v| v.is_finite())) {
+        return Err(corrupt(format!("centre ({x}, {y}) mm is not finite")));
+    }
+    if !(1..=MAX_REPETITIONS).contains(&rx.repetitions) {
+        return Err(corrupt(format!(
+            "{} repetitions is outside 1..={MAX_REPETITIONS}",
+            rx.repetitions
+        )));
+    }
+    Ok(rx)
 }
 
 impl Store {
@@ -137,6 +188,7 @@ impl Store {
                 patient_from_row,
             )
             .optional()?
+            .transpose()?
             .ok_or_else(|| StoreError::NotFound {
                 what: "patient",
                 key: id.to_owned(),
@@ -151,7 +203,7 @@ impl Store {
     pub fn patients(&self) -> Result<Vec<Patient>, StoreError> {
         let mut stmt = self.conn.prepare("SELECT * FROM patients ORDER BY id")?;
         let rows = stmt.query_map([], patient_from_row)?;
-        rows.map(|r| with_arm(r?)).collect()
+        rows.map(|r| with_arm(r??)).collect()
     }
 
     /// Prescribes an exercise to a patient; returns it with its row id.
@@ -183,7 +235,7 @@ impl Store {
     /// A patient's prescriptions, oldest first.
     ///
     /// # Errors
-    /// A database error.
+    /// A database error, or [`StoreError::Corrupt`] for a row the command line would refuse.
     pub fn prescriptions(&self, patient_id: &str) -> Result<Vec<Prescription>, StoreError> {
         let mut stmt = self.conn.prepare(
             "SELECT id, patient_id, exercise, scale, center_x_mm, center_y_mm, duration_s,
@@ -191,18 +243,20 @@ impl Store {
              FROM prescriptions WHERE patient_id = ?1 ORDER BY id",
         )?;
         let rows = stmt.query_map([patient_id], |r| {
-            let (cx, cy): (Option<f64>, Option<f64>) = (r.get(4)?, r.get(5)?);
-            Ok(Prescription {
-                id: r.get(0)?,
-                patient_id: r.get(1)?,
-                exercise: r.get(2)?,
-                scale: r.get(3)?,
-                center_mm: cx.zip(cy).map(|(x, y)| [x, y]),
-                duration_s: r.get(6)?,
-                repetitions: r.get(7)?,
+            read_row("prescriptions", r, "id", |r| {
+                let (cx, cy): (Option<f64>, Option<f64>) = (r.get(4)?, r.get(5)?);
+                Ok(Prescription {
+                    id: r.get(0)?,
+                    patient_id: r.get(1)?,
+                    exercise: r.get(2)?,
+                    scale: r.get(3)?,
+                    center_mm: cx.zip(cy).map(|(x, y)| [x, y]),
+                    duration_s: r.get(6)?,
+                    repetitions: r.get(7)?,
+                })
             })
         })?;
-        Ok(rows.collect::<Result<_, _>>()?)
+        rows.map(|r| checked_prescription(r??)).collect()
     }
 
     /// The most recent prescription of `exercise` for a patient, if any.

@@ -70,7 +70,8 @@ impl Store {
                 [name],
                 |r| Ok((r.get(0)?, r.get(1)?, r.get(2)?)),
             )
-            .optional()?;
+            .optional()
+            .map_err(super::damaged("recordings", name))?;
         let (patient_id, json, created_at) = row.ok_or_else(|| StoreError::NotFound {
             what: "recording",
             key: name.to_owned(),
@@ -119,6 +120,7 @@ impl Store {
 #[cfg(test)]
 mod tests {
     use super::*;
+    use proptest::strategy::Strategy as _;
 
     fn rec(name: &str) -> Recording {
         Recording {
@@ -170,5 +172,38 @@ mod tests {
                 .to_string()
                 .contains("samples")
         );
+    }
+
+    proptest::proptest! {
+        /// Whatever a damaged row's JSON holds, reading it never panics, and what is accepted
+        /// is finite and strictly in time order: what replay relies on.
+        #[test]
+        fn any_stored_json_is_refused_or_replayable(
+            json in proptest::prop_oneof![
+                proptest::prelude::any::<String>(),
+                proptest::collection::vec(
+                    (-1e3f64..1e3, proptest::prelude::any::<f64>(), -10f64..10.0),
+                    0..6,
+                )
+                .prop_map(|v| serde_json::to_string(&v.iter().map(|(t, a, b)| {
+                    serde_json::json!({"t_s": t, "theta1_rad": a, "theta2_rad": b})
+                }).collect::<Vec<_>>()).unwrap()),
+            ]
+        ) {
+            let store = Store::in_memory().unwrap();
+            store.save_recording(&rec("r")).unwrap();
+            store
+                .conn
+                .execute("UPDATE recordings SET samples_json = ?1", [&json])
+                .unwrap();
+            if let Ok(r) = store.recording("r") {
+                for pair in r.samples.windows(2) {
+                    proptest::prop_assert!(pair[1].t_s > pair[0].t_s);
+                }
+                for s in &r.samples {
+                    proptest::prop_assert!(s.t_s.is_finite() && s.theta1_rad.is_finite());
+                }
+            }
+        }
     }
 }

@@ -57,7 +57,11 @@ pub struct Session {
     pub max_error_mm: Option<f64>,
 }
 
-fn session_from_row(r: &Row<'_>) -> rusqlite::Result<Session> {
+fn session_from_row(r: &Row<'_>) -> rusqlite::Result<Result<Session, StoreError>> {
+    super::read_row("sessions", r, "id", session_fields)
+}
+
+fn session_fields(r: &Row<'_>) -> rusqlite::Result<Session> {
     Ok(Session {
         id: r.get("id")?,
         patient_id: r.get("patient_id")?,
@@ -130,6 +134,7 @@ impl Store {
                 session_from_row,
             )
             .optional()?
+            .transpose()?
             .ok_or_else(|| StoreError::NotFound {
                 what: "session",
                 key: id.to_string(),
@@ -146,7 +151,7 @@ impl Store {
              WHERE ?1 IS NULL OR patient_id = ?1 ORDER BY started_at, id"
         ))?;
         let rows = stmt.query_map([patient_id], session_from_row)?;
-        Ok(rows.collect::<Result<_, _>>()?)
+        rows.map(|r| r?).collect()
     }
 }
 

@@ -24,6 +24,9 @@
 //!   run after a trip.
 //! - [`analysis`]: ISO 9283 accuracy and repeatability, tracking error, path length ratio,
 //!   speed, SPARC, range of motion.
+//! - [`varone`]: the VARONE wrist's electromagnet resistance and per-patient levels, its
+//!   prescribed motion, and the assessment of a recorded IMU stream (angles through the
+//!   inverse kinematics, zero-phase Butterworth filter, RMS, range of motion, SPARC).
 //!
 //! ```
 //! use nurse_controller::exercise::{Exercise, ExerciseKind, ExerciseParams, WorkspaceCheck};
@@ -81,3 +84,4 @@ pub mod exercise;
 pub mod mode;
 pub mod path;
 pub mod safety;
+pub mod varone;

@@ -1,5 +1,6 @@
-//! The driver over a damaged link to emulated boards: a link that falls silent fails within a
-//! bounded time, and a command the boards received damaged is never run.
+//! The driver over a damaged link to emulated boards: light noise is retried away, a link
+//! that falls silent fails within a bounded time, and a command the boards received damaged
+//! is never run.
 
 mod driver_support;
 
@@ -67,5 +68,37 @@ fn a_board_that_never_got_its_move_stays_where_it_was() {
             "axis {axis} moved: {status:?}"
         );
         assert!(status.status.contains(StatusFlags::MOVE_DONE));
+    }
+}
+
+#[test]
+fn light_noise_is_retried_and_every_update_lands() {
+    // One byte in 10,000 dropped, one flipped and one doubled, both ways: about one update in
+    // thirty needs a retry, and three attempts make a lost update a one-in-a-million event.
+    let noise = Faults {
+        drop: 1e-4,
+        corrupt: 1e-4,
+        duplicate: 1e-4,
+        ..Faults::NONE
+    };
+    let mut network = ready(damaged_bus(Faults::NONE, 5), 115_200);
+    network.clear_all().unwrap();
+    network.transport_mut().set_faults(noise);
+    for update in 0..1000 {
+        let goal = update * 20;
+        network
+            .move_together(&[to(goal), to(goal)])
+            .unwrap_or_else(|e| panic!("update {update}: {e}"));
+        network.transport_mut().delay(Duration::from_millis(15));
+    }
+    let stats = network.link_stats();
+    assert!(stats.retries > 0, "the noise did bite: {stats:?}");
+    assert!(network.transport().damaged() > 0);
+    for axis in 0..2 {
+        let status = network.axis(axis).unwrap().status().unwrap();
+        assert!(
+            !status.status.contains(StatusFlags::POS_ERROR),
+            "axis {axis}: {status:?}"
+        );
     }
 }

@@ -281,6 +281,15 @@ impl Drive {
     pub(crate) fn reset_counts(&mut self, rotor_output_rad: f64) {
         self.zero_output_rad = rotor_output_rad;
     }
+
+    /// Shifts every later count by `counts` without the rotor moving: a glitch on the
+    /// quadrature lines (noise counted as edges).
+    pub(crate) fn slip_counts(&mut self, counts: i32) {
+        let per_output_rad = f64::from(self.params.encoder.counts_per_motor_rev())
+            * self.params.gearhead.ratio
+            / core::f64::consts::TAU;
+        self.zero_output_rad -= f64::from(counts) / per_output_rad;
+    }
 }
 
 #[cfg(test)]

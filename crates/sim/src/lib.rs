@@ -23,6 +23,15 @@
 //! - Wiring ([`simulated_bus`]): the plant behind two emulated PIC-SERVO SC boards on one
 //!   bus ([`SimulatedBus`]), which is the driver's `Transport` and `Clock` in virtual time. This
 //!   is the only way the rest of the project reaches the simulated device.
+//! - The device as the host reaches it ([`SimulatedDevice`]): the bus behind a monitor
+//!   ([`CommandGuard`]) that checks every command a board takes against the joint, speed and
+//!   acceleration limits, with faults struck on schedule ([`FaultPlan`], [`DeviceFault`]: a
+//!   pulled cable, a mute or resetting board, a lost motor supply, a blocked arm, an encoder
+//!   jump) and noise on the wire.
+//! - VARONE ([`varone`]): the passive wrist on its own, a serial gimbal integrated directly
+//!   from its Lagrangian model (no rapier), moved by a simulated hand against the
+//!   electromagnet brakes and read by a simulated IMU; it produces the IMU streams the
+//!   assessment is tested on.
 //! - Time ([`VirtualClock`], [`SimInstant`], [`SimDuration`]): integer nanoseconds advanced
 //!   only by the physics; the wall clock is never read, so runs are bit-for-bit repeatable.
 //!
@@ -34,24 +43,31 @@
 mod axis;
 mod clock;
 mod contact;
+mod device;
 mod drive;
 mod encoder;
 mod error;
+mod faults;
 mod gearhead;
+mod guard;
 mod linkage;
 mod motor;
 mod patient;
 mod plant;
 mod structure;
+pub mod varone;
 mod wiring;
 
 pub use axis::Axis;
 pub use clock::{SimDuration, SimInstant, VirtualClock};
 pub use contact::{ContactParams, StickSlip, TableFriction};
+pub use device::SimulatedDevice;
 pub use drive::{CurrentSenseParams, DriveParams, PwmCommand};
 pub use encoder::EncoderParams;
 pub use error::SimError;
+pub use faults::{DeviceFault, FaultPlan, FiredFault, ScheduledFault};
 pub use gearhead::GearheadParams;
+pub use guard::{CommandGuard, CommandLimits, Violation, ViolationKind};
 pub use linkage::{ClosureGap, SolverParams};
 pub use motor::DcMotorParams;
 pub use patient::{ForceSample, Patient, RecordedForce, SpringDamperHand};

@@ -278,6 +278,12 @@ impl Plant {
         self.drives[axis.index()].reset_counts(at);
     }
 
+    /// Makes the encoder of `axis` jump by `counts` while nothing moves (electrical noise
+    /// counted as edges): a fault for the reliability campaign.
+    pub fn jump_encoder(&mut self, axis: Axis, counts: i32) {
+        self.drives[axis.index()].slip_counts(counts);
+    }
+
     /// Motor current of `axis`, A (signed: positive drives towards increasing counts).
     #[must_use]
     pub fn current_a(&self, axis: Axis) -> f64 {

@@ -13,6 +13,9 @@
 //! - [`VaroneGeometry::forward`]: angles -> the handgrip frame in VARONE's base frame (origin
 //!   at F, NURSE's axes). [`VaroneGeometry::inverse`]: that pose -> angles in closed form, or
 //!   the [`WristIkError`] saying why not, including the gimbal-lock singularity at theta3 = 0.
+//! - [`VaroneGeometry::inverse_orientation`]: the same from the handgrip's orientation alone
+//!   (what the IMU measures), with a hint choosing between the two twin postures;
+//!   [`UnitQuaternion`] carries the IMU's orientation to and from rotation matrices.
 //! - [`VaroneGeometry::jacobian`]: the 6x3 geometric Jacobian ([`WristJacobian`]).
 //! - [`VaroneGeometry::forward_on_nurse`] and [`VaroneGeometry::jacobian_on_nurse`]: the
 //!   5-DoF device in NURSE's frame.
@@ -37,6 +40,8 @@ mod geometry;
 mod inverse;
 mod jacobian;
 mod nurse;
+mod orientation;
+mod quaternion;
 
 pub use dh::{DhRow, Mat3, Transform, Vec3};
 pub use dynamics::{LinkInertia, WristDynamics};
@@ -45,3 +50,4 @@ pub use geometry::{VaroneGeometry, VaroneParams, WristAngles};
 pub use inverse::{PoseTolerance, ROTATION_TOLERANCE, SINGULAR_THETA3_RAD};
 pub use jacobian::WristJacobian;
 pub use nurse::CombinedJacobian;
+pub use quaternion::{QuaternionError, UNIT_NORM_TOLERANCE, UnitQuaternion};

@@ -107,6 +107,8 @@ pub struct Board {
     position_wrapped: bool,
     last_inputs: BoardInputs,
     drive: AxisDrive,
+    /// The motor supply on the amplifier (sensed on VOLT_SENSE, reported as `POWER_ON`).
+    supply_on: bool,
 }
 
 impl Default for Board {
@@ -144,6 +146,7 @@ impl Board {
             position_wrapped: false,
             last_inputs: BoardInputs::default(),
             drive: AxisDrive::default(),
+            supply_on: true,
         }
     }
 
@@ -164,9 +167,30 @@ impl Board {
     fn reset(&mut self) {
         let encoder_counts = self.last_inputs.encoder_counts;
         let last_inputs = self.last_inputs;
+        let supply_on = self.supply_on;
         *self = Self::with_device_id(self.device);
         self.position_offset_counts = encoder_counts.wrapping_neg();
         self.last_inputs = last_inputs;
+        self.supply_on = supply_on;
+    }
+
+    /// A brown-out of the logic supply: the chip restarts with every register at its
+    /// power-up value (address 0, 19200 baud, servo off, ADDR_OUT high), exactly as after a
+    /// Hard Reset. For fault campaigns.
+    pub fn power_cycle(&mut self) {
+        self.reset();
+    }
+
+    /// Connects or disconnects the motor supply. Without it the amplifier drives nothing
+    /// whatever the firmware asks, and the status byte's `POWER_ON` is clear; the firmware
+    /// itself keeps running, so its position error grows if the arm is moved meanwhile.
+    pub fn set_motor_supply(&mut self, on: bool) {
+        self.supply_on = on;
+    }
+
+    /// Whether the motor supply is connected.
+    pub const fn motor_supply(&self) -> bool {
+        self.supply_on
     }
 
     // ----- the UART -------------------------------------------------------------------------
@@ -246,7 +270,7 @@ impl Board {
             current_sense: inputs.current_sense,
         });
         self.drive = AxisDrive {
-            pwm: output.drive.pwm,
+            pwm: if self.supply_on { output.drive.pwm } else { 0 },
             reverse: output.drive.reverse,
             amplifier_enabled: output.amplifier_enable,
         };

@@ -74,6 +74,8 @@ pub struct Bus<P: Plant> {
     status_line: StatusLine,
     host_rx: VecDeque<u8>,
     monitor: Option<Box<dyn BusMonitor + Send>>,
+    /// Boards whose transmitter is dead: they obey but never answer.
+    muted: Vec<bool>,
 }
 
 impl<P: Plant> Bus<P> {
@@ -115,6 +117,7 @@ impl<P: Plant> Bus<P> {
         Ok(Self {
             now_ns: 0,
             drives: vec![AxisDrive::default(); boards.len()],
+            muted: vec![false; boards.len()],
             boards,
             plant,
             plant_step_ns,
@@ -139,6 +142,19 @@ impl<P: Plant> Bus<P> {
     /// The boards, in chain order (0 nearest the host).
     pub fn boards(&self) -> &[Board] {
         &self.boards
+    }
+
+    /// One board, to inject a fault into it (a brown-out, a lost motor supply).
+    pub fn board_mut(&mut self, index: usize) -> Option<&mut Board> {
+        self.boards.get_mut(index)
+    }
+
+    /// Kills or restores the transmitter of board `index` (out of range: nothing): a muted
+    /// board still receives and obeys commands, but its replies never reach the status pair.
+    pub fn set_board_muted(&mut self, index: usize, muted: bool) {
+        if let Some(m) = self.muted.get_mut(index) {
+            *m = muted;
+        }
     }
 
     /// The plant.
@@ -314,7 +330,9 @@ impl<P: Plant> Bus<P> {
                     command,
                 });
             }
-            if let Some(reply) = report.reply {
+            if let Some(reply) = report.reply
+                && !self.muted[axis]
+            {
                 self.status_line.transmit(
                     self.now_ns,
                     board.baud().bits_per_second(),

@@ -14,13 +14,13 @@ fn saturate_i16(value: i32) -> i16 {
 impl Board {
     /// The status byte: the firmware's flags with those the board owns.
     ///
-    /// Choice: `POWER_ON` is always set (the emulated supply is always within 0.9–4.5 V on
-    /// VOLT_SENSE).
+    /// `POWER_ON` follows the motor supply ([`Board::set_motor_supply`]): connected, its sense
+    /// voltage is within the 0.9–4.5 V window on VOLT_SENSE.
     pub fn status_flags(&self) -> StatusFlags {
         let firmware = self.servo.status();
         let pins = self.last_inputs.pins;
         let mut status = StatusFlags::from_bits_truncate(firmware.status_byte_bits());
-        status.insert(StatusFlags::POWER_ON);
+        status.set(StatusFlags::POWER_ON, self.supply_on);
         status.set(StatusFlags::CKSUM_ERROR, self.checksum_error);
         status.set(StatusFlags::LIMIT1, pins.limit1);
         status.set(StatusFlags::LIMIT2, pins.limit2);

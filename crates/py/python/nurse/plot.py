@@ -1,0 +1,251 @@
+"""The NURSE papers' figures, drawn with matplotlib from the bindings' arrays.
+
+Each function builds a new ``matplotlib.figure.Figure`` (no pyplot state, so any backend,
+Agg included, works), returns it, and also saves it as a PNG when ``path`` is given.
+
+- ``workspace``: the reachable workspace coloured by transmission index over the patient's
+  arm reach (design paper figure 4, operation-safety paper figure 11).
+- ``exercise_tracking``: commanded vs measured path of F, and the joint angle, velocity,
+  acceleration and torque series (figure 5).
+- ``repeatability``: the attained points about each of the five ISO 9283 critical positions
+  (figure 13).
+- ``progress``: a patient's tracking error over their sessions, from ``nurse-ctl``'s database.
+"""
+
+from __future__ import annotations
+
+import os
+import sqlite3
+from pathlib import Path
+from typing import Optional, Sequence, Tuple, Union
+
+import numpy as np
+from matplotlib.figure import Figure
+
+from nurse import _nurse
+from nurse.simulation import Run
+
+PathLike = Union[str, "os.PathLike[str]"]
+
+#: The design paper's mean adult (``ArmModel::MEAN_ADULT``) at the default exercise centre
+#: (0, 424) mm: shoulder 450 mm beyond it, 667.5 mm from shoulder to mid-hand.
+MEAN_ADULT_SHOULDER_MM = (0.0, 874.0)
+MEAN_ADULT_REACH_MM = 667.5
+
+#: The database file inside a data folder (``nurse::data::DATABASE_FILE``).
+DATABASE_FILE = "nurse.sqlite3"
+
+
+def _save(fig: Figure, path: Optional[PathLike], dpi: int = 120) -> Figure:
+    if path is not None:
+        fig.savefig(os.fspath(path), dpi=dpi, format="png")
+    return fig
+
+
+def workspace(
+    geometry: Optional[_nurse.Geometry] = None,
+    *,
+    step_mm: float = 5.0,
+    workspace_map: Optional[_nurse.WorkspaceMap] = None,
+    shoulder_mm: Optional[Tuple[float, float]] = MEAN_ADULT_SHOULDER_MM,
+    arm_reach_mm: float = MEAN_ADULT_REACH_MM,
+    pose_rad: Optional[Tuple[float, float]] = (np.radians(135.0), np.radians(45.0)),
+    path: Optional[PathLike] = None,
+) -> Figure:
+    """The reachable set of F coloured by the transmission index, with the patient's arm
+    reach (a circle of ``arm_reach_mm`` about ``shoulder_mm``; None leaves it out) and the
+    linkage drawn at ``pose_rad`` (None leaves it out).
+
+    ``workspace_map`` reuses a map from ``Geometry.workspace``; otherwise one is computed at
+    ``step_mm``.
+    """
+    geometry = geometry or _nurse.Geometry.prototype()
+    m = workspace_map or geometry.workspace(step_mm)
+    fig = Figure(figsize=(8.0, 6.0), layout="constrained")
+    ax = fig.add_subplot()
+    x, y = np.asarray(m.x_mm), np.asarray(m.y_mm)
+    half = m.step_mm / 2.0
+    image = ax.imshow(
+        np.asarray(m.ti),
+        origin="lower",
+        extent=(x[0] - half, x[-1] + half, y[0] - half, y[-1] + half),
+        cmap="jet",
+        vmin=0.0,
+        vmax=1.0,
+        interpolation="nearest",
+    )
+    fig.colorbar(image, ax=ax, label="transmission index TI")
+    ax.contour(x, y, np.asarray(m.reachable).astype(float), levels=[0.5], colors="k", linewidths=1.0)
+    if shoulder_mm is not None:
+        theta = np.linspace(0.0, 2.0 * np.pi, 361)
+        ax.plot(
+            shoulder_mm[0] + arm_reach_mm * np.cos(theta),
+            shoulder_mm[1] + arm_reach_mm * np.sin(theta),
+            "--",
+            color="0.3",
+            label="patient's arm reach",
+        )
+        ax.plot(*shoulder_mm, "o", color="0.3", label="shoulder")
+    if pose_rad is not None:
+        pose = geometry.forward(np.asarray(pose_rad, dtype=float))
+        for a, b in [("O", "P1"), ("P1", "E"), ("O", "P2"), ("P2", "E"), ("A", "C"), ("B", "E"), ("E", "D"), ("C", "F")]:
+            ax.plot(*np.stack([pose[a], pose[b]]).T, "-", color="w", linewidth=2.5)
+            ax.plot(*np.stack([pose[a], pose[b]]).T, "-", color="k", linewidth=1.0)
+        ax.plot(*pose["F"], "s", color="k", label="F (end-effector)")
+    ax.set_xlabel("x (mm)")
+    ax.set_ylabel("y (mm), towards the patient")
+    ax.set_title(
+        "Workspace and transmission index\n"
+        f"TI >= 0.8 over {100.0 * m.ti_ge_0_8_fraction:.1f} % of {m.area_mm2 / 1e6:.3f} m^2"
+    )
+    ax.set_aspect("equal")
+    ax.legend(loc="lower right", fontsize="small")
+    return _save(fig, path)
+
+
+def _series(run: Union[Run, dict]) -> dict:
+    return run.series if isinstance(run, Run) else run
+
+
+def exercise_tracking(
+    run: Union[Run, dict],
+    *,
+    exercise_only: bool = True,
+    path: Optional[PathLike] = None,
+) -> Figure:
+    """An exercise run: commanded vs measured path of F (left), and the angle, velocity,
+    acceleration and torque of both motors against time (right).
+
+    ``run`` is a ``Run`` or a ``log_series`` dict. With ``exercise_only`` the series are cut
+    to the exercise mode (leaving out the approach to the start) when the log has it.
+    Velocity and acceleration are finite differences of the measured angles; torque is the
+    estimate from the boards' current readings (a magnitude), see ``log_series``.
+    """
+    s = _series(run)
+    t = np.asarray(s["t_s"])
+    keep = np.ones(t.shape, dtype=bool)
+    if exercise_only and s.get("exercise_window_s"):
+        t0, t1 = s["exercise_window_s"]
+        keep = (t >= t0) & (t <= t1)
+    fig = Figure(figsize=(12.0, 7.0), layout="constrained")
+    grid = fig.add_gridspec(4, 2, width_ratios=(1.1, 1.0))
+    path_ax = fig.add_subplot(grid[:, 0])
+    fc, fm = np.asarray(s["f_commanded_mm"])[keep], np.asarray(s["f_measured_mm"])[keep]
+    path_ax.plot(fc[:, 0], fc[:, 1], "-", color="tab:blue", label="commanded")
+    path_ax.plot(fm[:, 0], fm[:, 1], "--", color="tab:red", label="measured")
+    path_ax.set_xlabel("x (mm)")
+    path_ax.set_ylabel("y (mm)")
+    path_ax.set_aspect("equal", adjustable="datalim")
+    path_ax.set_title("End-effector path")
+    path_ax.legend()
+    rows = [
+        ("theta_measured_rad", "angle (deg)", np.degrees),
+        ("velocity_rad_s", "velocity (deg/s)", np.degrees),
+        ("acceleration_rad_s2", "acceleration (deg/s^2)", np.degrees),
+        ("torque_nmm", "|torque| (N mm)", lambda v: v),
+    ]
+    tt = t[keep]
+    axes = []
+    for i, (key, label, convert) in enumerate(rows):
+        ax = fig.add_subplot(grid[i, 1], sharex=axes[0] if axes else None)
+        values = convert(np.asarray(s[key])[keep])
+        ax.plot(tt, values[:, 0], color="tab:blue", label="M1 (theta1)")
+        ax.plot(tt, values[:, 1], color="tab:orange", label="M2 (theta2)")
+        if key == "theta_measured_rad":
+            cmd = np.degrees(np.asarray(s["theta_commanded_rad"])[keep])
+            ax.plot(tt, cmd[:, 0], ":", color="k", linewidth=0.8, label="commanded")
+            ax.plot(tt, cmd[:, 1], ":", color="k", linewidth=0.8)
+            ax.legend(fontsize="small", ncol=3)
+        ax.set_ylabel(label)
+        axes.append(ax)
+    axes[-1].set_xlabel("run time (s)")
+    return _save(fig, path)
+
+
+def repeatability(rep: dict, *, path: Optional[PathLike] = None) -> Figure:
+    """The ISO 9283 test of ``simulate_repeatability``: one panel with the five critical
+    positions on the workspace, and one per position with the attained points as deviations
+    from the commanded point (micrometres), their mean (the accuracy AP) and the circle of
+    radius RP = L + 3 S about the mean (the repeatability).
+    """
+    names: Sequence[str] = rep["names"]
+    targets = np.asarray(rep["targets_mm"])
+    attained = np.asarray(rep["attained_mm"])
+    figures = {p["name"]: p for p in rep["result"]["positions"]}
+    fig = Figure(figsize=(12.0, 7.5), layout="constrained")
+    overview = fig.add_subplot(2, 3, 1)
+    overview.plot(targets[:, 0], targets[:, 1], "o", color="tab:blue")
+    for name, (x, y) in zip(names, targets):
+        overview.annotate(name, (x, y), textcoords="offset points", xytext=(6, 6))
+    overview.set_aspect("equal", adjustable="datalim")
+    overview.set_title("Critical positions")
+    overview.set_xlabel("x (mm)")
+    overview.set_ylabel("y (mm)")
+    for k, name in enumerate(names):
+        ax = fig.add_subplot(2, 3, k + 2)
+        d_um = (attained[k] - targets[k]) * 1000.0
+        d_um = d_um[np.isfinite(d_um).all(axis=1)]
+        ax.plot(d_um[:, 0], d_um[:, 1], ".", color="tab:blue", label="attained")
+        ax.plot(0.0, 0.0, "+", color="k", markersize=12, label="commanded")
+        p = figures.get(name)
+        if p is not None:
+            mean = ((p["mean_x_mm"] - p["x_mm"]) * 1000.0, (p["mean_y_mm"] - p["y_mm"]) * 1000.0)
+            ax.plot(*mean, "x", color="tab:red", label="mean")
+            theta = np.linspace(0.0, 2.0 * np.pi, 181)
+            r = p["repeatability_mm"] * 1000.0
+            ax.plot(mean[0] + r * np.cos(theta), mean[1] + r * np.sin(theta), "-", color="tab:red", linewidth=0.8)
+            ax.set_title(f"{name}: AP {p['accuracy_mm'] * 1000:.1f} um, RP {p['repeatability_mm'] * 1000:.1f} um")
+        else:
+            ax.set_title(name)
+        ax.set_aspect("equal", adjustable="datalim")
+        ax.set_xlabel("dx (um)")
+        ax.set_ylabel("dy (um)")
+        if k == 0:
+            ax.legend(fontsize="small")
+    return _save(fig, path)
+
+
+def patient_sessions(data_dir: PathLike, patient_id: str) -> list:
+    """A patient's sessions from the ``nurse-ctl`` database in ``data_dir`` (or the database
+    file itself), oldest first: dicts with id, exercise, started_at, stopped, rms_error_mm,
+    max_error_mm, log_path. Read-only.
+    """
+    db = Path(data_dir)
+    if db.is_dir():
+        db = db / DATABASE_FILE
+    with sqlite3.connect(f"file:{db}?mode=ro", uri=True) as conn:
+        conn.row_factory = sqlite3.Row
+        rows = conn.execute(
+            "SELECT id, exercise, started_at, stopped, rms_error_mm, max_error_mm, log_path "
+            "FROM sessions WHERE patient_id = ? ORDER BY started_at, id",
+            (patient_id,),
+        ).fetchall()
+    return [dict(r) for r in rows]
+
+
+def progress(data_dir: PathLike, patient_id: str, *, path: Optional[PathLike] = None) -> Figure:
+    """A patient's progress: the RMS and largest tracking error at F of each session, in
+    order, one colour per exercise (sessions that stopped early hollow), as ``nurse-ctl
+    session progress`` lists them.
+    """
+    sessions = [s for s in patient_sessions(data_dir, patient_id) if s["rms_error_mm"] is not None]
+    fig = Figure(figsize=(8.0, 4.5), layout="constrained")
+    ax = fig.add_subplot()
+    exercises = sorted({s["exercise"] for s in sessions})
+    colours = {name: f"C{i}" for i, name in enumerate(exercises)}
+    for name in exercises:
+        idx = [i + 1 for i, s in enumerate(sessions) if s["exercise"] == name]
+        rms = [s["rms_error_mm"] for s in sessions if s["exercise"] == name]
+        peak = [s["max_error_mm"] for s in sessions if s["exercise"] == name]
+        done = [s["stopped"] == "completed" for s in sessions if s["exercise"] == name]
+        ax.plot(idx, rms, "-", color=colours[name], label=f"{name}: RMS error")
+        ax.plot(idx, peak, ":", color=colours[name], label=f"{name}: max error")
+        for i, r, ok in zip(idx, rms, done):
+            ax.plot(i, r, "o", color=colours[name], markerfacecolor=colours[name] if ok else "none")
+    ax.set_xlabel("session")
+    ax.set_ylabel("tracking error at F (mm)")
+    ax.set_title(f"Progress of patient {patient_id} ({len(sessions)} sessions)")
+    if sessions:
+        ax.legend(fontsize="small")
+        ax.set_xticks(range(1, len(sessions) + 1))
+    return _save(fig, path)

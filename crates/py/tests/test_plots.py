@@ -1,0 +1,83 @@
+"""Each plot builds a figure with the expected artists and writes a PNG."""
+
+import sqlite3
+
+import numpy as np
+import pytest
+from matplotlib.image import AxesImage
+from matplotlib.lines import Line2D
+
+import nurse
+from nurse import plot
+
+PNG = b"\x89PNG\r\n\x1a\n"
+
+
+def _is_png(path):
+    return path.exists() and path.read_bytes()[:8] == PNG and path.stat().st_size > 1000
+
+
+def test_workspace_ti_map(tmp_path, geometry):
+    out = tmp_path / "workspace.png"
+    fig = plot.workspace(geometry, step_mm=10.0, path=out)
+    assert _is_png(out)
+    ax = fig.axes[0]
+    images = [a for a in ax.get_children() if isinstance(a, AxesImage)]
+    assert len(images) == 1
+    ti = images[0].get_array()
+    assert ti.shape == geometry.workspace(10.0).ti.shape
+    assert float(np.nanmax(ti)) <= 1.0
+    labels = [line.get_label() for line in ax.get_lines()]
+    assert "patient's arm reach" in labels and "F (end-effector)" in labels
+    assert len(fig.axes) == 2  # the map and its colour bar
+    assert "TI >= 0.8" in ax.get_title()
+
+
+def test_exercise_tracking_figure(tmp_path, figure_eight_run):
+    out = tmp_path / "fig5.png"
+    fig = plot.exercise_tracking(figure_eight_run, path=out)
+    assert _is_png(out)
+    assert len(fig.axes) == 5
+    path_ax = fig.axes[0]
+    labels = [line.get_label() for line in path_ax.get_lines()]
+    assert labels == ["commanded", "measured"]
+    ylabels = [ax.get_ylabel() for ax in fig.axes[1:]]
+    assert ylabels == ["angle (deg)", "velocity (deg/s)", "acceleration (deg/s^2)", "|torque| (N mm)"]
+    for ax in fig.axes[1:]:
+        assert len(ax.get_lines()) >= 2
+        assert len(ax.get_lines()[0].get_xdata()) > 10
+
+
+def test_repeatability_scatter(tmp_path, repeatability_run):
+    out = tmp_path / "fig13.png"
+    fig = plot.repeatability(repeatability_run, path=out)
+    assert _is_png(out)
+    assert len(fig.axes) == 6
+    assert [a.get_title()[0] for a in fig.axes[1:]] == list("ABCDE")
+    attained = fig.axes[1].get_lines()[0]
+    assert attained.get_label() == "attained"
+    assert len(attained.get_xdata()) == np.isfinite(repeatability_run["attained_mm"][0]).all(axis=1).sum()
+
+
+def test_progress_over_sessions(tmp_path):
+    data = tmp_path / "data"
+    # The first run creates the database; a patient is then added the way `nurse-ctl patient
+    # add` stores one, and two sessions are run for them.
+    nurse.simulate_exercise("circle", data_dir=data, scale=0.5, period_s=4.0)
+    with sqlite3.connect(data / "nurse.sqlite3") as conn:
+        conn.execute(
+            "INSERT INTO patients (id, arm, upper_arm_mm, forearm_mm) VALUES ('P-001', 'right', 320, 347.5)"
+        )
+    runs = [nurse.simulate_exercise("circle", data_dir=data, scale=s, period_s=4.0, patient="P-001") for s in (0.5, 0.6)]
+    sessions = plot.patient_sessions(data, "P-001")
+    assert [s["id"] for s in sessions] == [r.result["session"] for r in runs]
+    assert sessions[0]["rms_error_mm"] == pytest.approx(runs[0].result["rms_error_mm"])
+    out = tmp_path / "progress.png"
+    fig = plot.progress(data, "P-001", path=out)
+    assert _is_png(out)
+    ax = fig.axes[0]
+    rms = [line for line in ax.get_lines() if line.get_label() == "circle: RMS error"]
+    assert len(rms) == 1
+    np.testing.assert_allclose(rms[0].get_ydata(), [r.result["rms_error_mm"] for r in runs])
+    assert "2 sessions" in ax.get_title()
+    assert isinstance(rms[0], Line2D)

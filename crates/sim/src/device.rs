@@ -1,0 +1,302 @@
+//! The simulated device as the host reaches it: the emulated bus with its plant, behind the
+//! bus monitor that checks every command against the limits, with faults struck on schedule
+//! and noise on the wire. This is the [`Transport`] and [`Clock`] `nurse-ctl` drives when it
+//! has no serial port.
+
+use std::collections::VecDeque;
+use std::sync::{Arc, Mutex, PoisonError};
+use std::time::Duration;
+
+use nurse_kinematics::{JointAngles, Point};
+use nurse_picservo::driver::{Clock, FaultInjector, Transport, TransportError};
+use nurse_picservo::emulator::CommandRecord;
+
+use crate::error::SimError;
+use crate::faults::{DeviceFault, FaultPlan, FiredFault, ScheduledFault};
+use crate::guard::{CommandGuard, CommandLimits};
+use crate::patient::{Patient, SpringDamperHand};
+use crate::plant::PlantConfig;
+use crate::wiring::{SimulatedBus, simulated_bus};
+
+/// The obstacle of [`DeviceFault::ArmBlocked`]: far stiffer than the motors are strong (they
+/// push F with a few newtons), and strong enough never to give way.
+const OBSTACLE: SpringDamperHand = SpringDamperHand {
+    centre_mm: Point::ORIGIN,
+    amplitude_mm: Point::ORIGIN,
+    frequency_hz: [0.0, 0.0],
+    stiffness_n_per_mm: 20.0,
+    damping_n_s_per_mm: 0.2,
+    max_force_n: 400.0,
+};
+
+/// Below this joint speed the linkage counts as at rest, rad/s (0.57 deg/s): above the
+/// count-by-count hunting of a servo holding its goal, far below any motion.
+const REST_RATE_RAD_S: f64 = 1e-2;
+
+/// Once a fault has struck, time passes in steps no longer than this, so the moments the
+/// device comes to rest and loses its drive are caught to within a millisecond.
+const WATCH_STEP: Duration = Duration::from_millis(1);
+
+/// The simulated NURSE behind its bus monitor and its faults.
+pub struct SimulatedDevice {
+    link: FaultInjector<Watched>,
+}
+
+/// The bus as seen through the monitor, with the scheduled faults.
+struct Watched {
+    bus: SimulatedBus,
+    records: Arc<Mutex<Vec<CommandRecord>>>,
+    guard: CommandGuard,
+    pending: VecDeque<ScheduledFault>,
+    fired: Vec<FiredFault>,
+    cable_pulled: bool,
+}
+
+impl SimulatedDevice {
+    /// The plant of `config` assembled at `q0`, on two emulated boards, every command checked
+    /// against `limits`, suffering `plan`.
+    ///
+    /// # Errors
+    /// A configuration the physics refuses.
+    pub fn new(
+        config: PlantConfig,
+        q0: JointAngles,
+        limits: CommandLimits,
+        plan: &FaultPlan,
+    ) -> Result<Self, SimError> {
+        let mut config = config;
+        if let Some(patient) = &plan.patient {
+            config.patient = patient.clone();
+        }
+        let mut bus = simulated_bus(config, q0)?;
+        let records: Arc<Mutex<Vec<CommandRecord>>> = Arc::default();
+        let sink = Arc::clone(&records);
+        bus.set_monitor(move |record: &CommandRecord| {
+            sink.lock()
+                .unwrap_or_else(PoisonError::into_inner)
+                .push(*record);
+        });
+        let mut pending: Vec<ScheduledFault> = plan.faults.clone();
+        pending.sort_by_key(|f| f.at);
+        let watched = Watched {
+            bus,
+            records,
+            guard: CommandGuard::new(limits),
+            pending: pending.into(),
+            fired: Vec::new(),
+            cable_pulled: false,
+        };
+        Ok(Self {
+            link: FaultInjector::new(watched, plan.noise, plan.seed),
+        })
+    }
+
+    /// The emulated bus and its plant.
+    #[must_use]
+    pub fn bus(&self) -> &SimulatedBus {
+        &self.link.inner().bus
+    }
+
+    /// The emulated bus and its plant, mutably (to place a patient's hand).
+    pub fn bus_mut(&mut self) -> &mut SimulatedBus {
+        &mut self.link.inner_mut().bus
+    }
+
+    /// The bus monitor: commands checked and limits broken.
+    #[must_use]
+    pub fn guard(&self) -> &CommandGuard {
+        &self.link.inner().guard
+    }
+
+    /// The faults that have struck so far, with the state the device is in since.
+    #[must_use]
+    pub fn fired(&self) -> &[FiredFault] {
+        &self.link.inner().fired
+    }
+
+    /// Bytes the noise has damaged so far.
+    #[must_use]
+    pub const fn damaged_bytes(&self) -> u64 {
+        self.link.damaged()
+    }
+}
+
+impl Watched {
+    /// Strikes every fault due by now, checks the commands the boards took, and notes the
+    /// safe state of faults that wait for it.
+    fn settle(&mut self) {
+        let now = self.bus.now();
+        while self.pending.front().is_some_and(|f| f.at <= now) {
+            let scheduled = self.pending.pop_front().expect("checked above");
+            self.strike(scheduled.fault);
+            self.fired.push(FiredFault {
+                scheduled,
+                undriven_since: None,
+                at_rest_since: None,
+            });
+        }
+        let records =
+            std::mem::take(&mut *self.records.lock().unwrap_or_else(PoisonError::into_inner));
+        for record in &records {
+            self.guard.check(record, &self.bus);
+        }
+        if !self.fired.is_empty() {
+            let (undriven, at_rest) = self.state();
+            for fired in &mut self.fired {
+                fired.undriven_since = undriven.then(|| fired.undriven_since.unwrap_or(now));
+                fired.at_rest_since = at_rest.then(|| fired.at_rest_since.unwrap_or(now));
+            }
+        }
+    }
+
+    /// Whether both motors are without drive, and whether the linkage is at rest.
+    fn state(&self) -> (bool, bool) {
+        let undriven = self
+            .bus
+            .boards()
+            .iter()
+            .all(|b| b.drive().pwm == 0 || !b.drive().amplifier_enabled);
+        let at_rest = self
+            .bus
+            .plant()
+            .plant()
+            .joint_rates_rad_s()
+            .iter()
+            .all(|r| r.abs() < REST_RATE_RAD_S);
+        (undriven, at_rest)
+    }
+
+    fn strike(&mut self, fault: DeviceFault) {
+        match fault {
+            DeviceFault::CablePulled => self.cable_pulled = true,
+            DeviceFault::BoardMute { board } => self.bus.set_board_muted(board, true),
+            DeviceFault::BoardReset { board } => {
+                if let Some(b) = self.bus.board_mut(board) {
+                    b.power_cycle();
+                }
+            }
+            DeviceFault::SupplyLost => {
+                for index in 0..self.bus.boards().len() {
+                    if let Some(b) = self.bus.board_mut(index) {
+                        b.set_motor_supply(false);
+                    }
+                }
+            }
+            DeviceFault::ArmBlocked => {
+                let plant = self.bus.plant_mut().plant_mut();
+                let here = plant.f_mm();
+                plant.set_patient(Patient::SpringDamper(SpringDamperHand {
+                    centre_mm: here,
+                    ..OBSTACLE
+                }));
+            }
+            DeviceFault::EncoderJump { axis, counts } => {
+                self.bus.plant_mut().plant_mut().jump_encoder(axis, counts);
+            }
+        }
+    }
+
+    /// How long time may pass before something must be looked at: the next fault, or the
+    /// watch step while a struck fault waits for its safe state.
+    fn horizon(&self, wanted: Duration) -> Duration {
+        let now = self.bus.now();
+        let mut step = wanted;
+        if let Some(next) = self.pending.front() {
+            step = step.min(next.at.saturating_sub(now));
+        }
+        if !self.fired.is_empty() {
+            step = step.min(WATCH_STEP);
+        }
+        step
+    }
+}
+
+impl Transport for Watched {
+    fn write_all(&mut self, bytes: &[u8]) -> Result<(), TransportError> {
+        self.settle();
+        if !self.cable_pulled {
+            self.bus.write_all(bytes)?;
+        }
+        self.settle();
+        Ok(())
+    }
+
+    fn read(&mut self, buf: &mut [u8], timeout: Duration) -> Result<usize, TransportError> {
+        let end = self.bus.now() + timeout;
+        loop {
+            self.settle();
+            // A fault due now has a zero horizon; `settle` strikes it on the next turn.
+            let step = self.horizon(end.saturating_sub(self.bus.now()));
+            let n = if self.cable_pulled {
+                self.bus.delay(step);
+                0
+            } else {
+                self.bus.read(buf, step)?
+            };
+            if n > 0 || self.bus.now() >= end {
+                self.settle();
+                return Ok(n);
+            }
+        }
+    }
+
+    fn set_baud(&mut self, bits_per_second: u32) -> Result<(), TransportError> {
+        self.bus.set_baud(bits_per_second)
+    }
+
+    fn clear_input(&mut self) -> Result<(), TransportError> {
+        self.settle();
+        self.bus.clear_input()
+    }
+
+    fn delay(&mut self, duration: Duration) {
+        let end = self.bus.now() + duration;
+        loop {
+            self.settle();
+            let left = end.saturating_sub(self.bus.now());
+            if left.is_zero() {
+                return;
+            }
+            let step = self.horizon(left);
+            if step.is_zero() {
+                // A fault is due now: `settle` strikes it on the next turn.
+                continue;
+            }
+            self.bus.delay(step);
+        }
+    }
+}
+
+impl Clock for Watched {
+    fn now(&self) -> Duration {
+        self.bus.now()
+    }
+}
+
+impl Transport for SimulatedDevice {
+    fn write_all(&mut self, bytes: &[u8]) -> Result<(), TransportError> {
+        self.link.write_all(bytes)
+    }
+
+    fn read(&mut self, buf: &mut [u8], timeout: Duration) -> Result<usize, TransportError> {
+        self.link.read(buf, timeout)
+    }
+
+    fn set_baud(&mut self, bits_per_second: u32) -> Result<(), TransportError> {
+        self.link.set_baud(bits_per_second)
+    }
+
+    fn clear_input(&mut self) -> Result<(), TransportError> {
+        self.link.clear_input()
+    }
+
+    fn delay(&mut self, duration: Duration) {
+        self.link.delay(duration);
+    }
+}
+
+impl Clock for SimulatedDevice {
+    fn now(&self) -> Duration {
+        self.link.now()
+    }
+}

@@ -1,0 +1,212 @@
+//! The bus monitor on the device side: every command a board takes is checked against the
+//! joint limits and the speed and acceleration limits, whatever the host believed it sent.
+//! It judges with the plant's own state (where each rotor is, what each board's counter
+//! reads), so it shares no arithmetic with the host's unit conversions and catches their
+//! mistakes too.
+
+use std::fmt;
+use std::time::Duration;
+
+use nurse_picservo::codec::{Command, TrajectoryMode};
+use nurse_picservo::emulator::{CommandRecord, ReceivedCommand};
+
+use crate::wiring::{BOARD_AXES, SimulatedBus};
+
+/// Slack on the joint limits for the encoder's resolution: the guard maps counts to angles
+/// through a floored encoder count, one count off at most; two counts is 22 micro-radians.
+const POSITION_SLACK_COUNTS: f64 = 2.0;
+
+/// Relative slack on the speed and acceleration limits for their 16.16 fixed-point words.
+const RATE_SLACK: f64 = 1e-3;
+
+/// The limits no command may break.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct CommandLimits {
+    /// Lowest motor angle a goal may have, rad.
+    pub joint_min_rad: f64,
+    /// Highest motor angle a goal may have, rad.
+    pub joint_max_rad: f64,
+    /// Highest speed a trajectory may ask for, rad/s at the joint.
+    pub max_rate_rad_s: f64,
+    /// Highest acceleration a trajectory may ask for, rad/s^2 at the joint.
+    pub max_accel_rad_s2: f64,
+}
+
+/// One command that broke a limit.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Violation {
+    /// Bus time the board took it.
+    pub time: Duration,
+    /// The board (chain order).
+    pub board: usize,
+    /// What was wrong.
+    pub kind: ViolationKind,
+}
+
+/// What a command asked for that it must not.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub enum ViolationKind {
+    /// A goal outside the joint limits.
+    Position {
+        /// The goal, as a motor angle, rad.
+        goal_rad: f64,
+    },
+    /// A speed above the limit.
+    Speed {
+        /// The speed asked for, rad/s.
+        rate_rad_s: f64,
+    },
+    /// An acceleration above the limit.
+    Acceleration {
+        /// The acceleration asked for, rad/s^2.
+        accel_rad_s2: f64,
+    },
+    /// Raw PWM with the servo off: no limit can be checked, so none is allowed.
+    RawPwm {
+        /// The duty asked for, of 255.
+        pwm: u8,
+    },
+}
+
+impl fmt::Display for Violation {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        let t = self.time.as_secs_f64();
+        let b = self.board;
+        match self.kind {
+            ViolationKind::Position { goal_rad } => write!(
+                f,
+                "board {b} was sent a goal at {:.3} deg at t = {t:.3} s, outside the joint limits",
+                goal_rad.to_degrees()
+            ),
+            ViolationKind::Speed { rate_rad_s } => write!(
+                f,
+                "board {b} was sent a speed of {:.1} deg/s at t = {t:.3} s, above the limit",
+                rate_rad_s.to_degrees()
+            ),
+            ViolationKind::Acceleration { accel_rad_s2 } => write!(
+                f,
+                "board {b} was sent an acceleration of {:.1} deg/s^2 at t = {t:.3} s, above the limit",
+                accel_rad_s2.to_degrees()
+            ),
+            ViolationKind::RawPwm { pwm } => {
+                write!(f, "board {b} was sent raw PWM {pwm} at t = {t:.3} s")
+            }
+        }
+    }
+}
+
+/// Checks commands as the boards take them.
+#[derive(Debug, Clone)]
+pub struct CommandGuard {
+    limits: CommandLimits,
+    checked: u64,
+    violation_count: u64,
+    violations: Vec<Violation>,
+}
+
+/// The violations kept in full; later ones are only counted.
+const KEPT_VIOLATIONS: usize = 16;
+
+impl CommandGuard {
+    /// A guard for `limits`.
+    #[must_use]
+    pub const fn new(limits: CommandLimits) -> Self {
+        Self {
+            limits,
+            checked: 0,
+            violation_count: 0,
+            violations: Vec::new(),
+        }
+    }
+
+    /// The limits.
+    #[must_use]
+    pub const fn limits(&self) -> &CommandLimits {
+        &self.limits
+    }
+
+    /// Commands checked so far.
+    #[must_use]
+    pub const fn checked(&self) -> u64 {
+        self.checked
+    }
+
+    /// Violations found so far, all of them.
+    #[must_use]
+    pub const fn violation_count(&self) -> u64 {
+        self.violation_count
+    }
+
+    /// The first violations (at most 16).
+    #[must_use]
+    pub fn violations(&self) -> &[Violation] {
+        &self.violations
+    }
+
+    /// Judges `record`, which a board of `bus` has just taken. Maps the board's counts to a
+    /// motor angle through the plant: the rotor's angle now, less what the board's counter
+    /// reads now, is the angle of count zero.
+    pub fn check(&mut self, record: &CommandRecord, bus: &SimulatedBus) {
+        let ReceivedCommand::Executed { request, .. } = record.command else {
+            return;
+        };
+        let Command::LoadTrajectory(lt) = request.command else {
+            return;
+        };
+        self.checked += 1;
+        let board = record.board;
+        let Some(state) = bus.boards().get(board) else {
+            return;
+        };
+        let axis = BOARD_AXES[board];
+        let plant = bus.plant().plant();
+        let counts_per_rad =
+            plant.drive_params(axis).counts_per_output_rev() / core::f64::consts::TAU;
+        let mut found = Vec::new();
+        if !lt.mode.contains(TrajectoryMode::SERVO_ON) {
+            if let Some(pwm) = lt.pwm.filter(|p| p.get() > 0) {
+                found.push(ViolationKind::RawPwm { pwm: pwm.get() });
+            }
+        } else {
+            let velocity_mode = lt.mode.contains(TrajectoryMode::VELOCITY_MODE);
+            if let (Some(goal), false) = (lt.position, velocity_mode) {
+                let here = f64::from(state.position_counts());
+                let goal_counts = if lt.mode.contains(TrajectoryMode::RELATIVE) {
+                    here + f64::from(goal.get())
+                } else {
+                    f64::from(goal.get())
+                };
+                let zero_rad = plant.rotor_angle_rad(axis) - here / counts_per_rad;
+                let goal_rad = zero_rad + goal_counts / counts_per_rad;
+                let slack = POSITION_SLACK_COUNTS / counts_per_rad;
+                if goal_rad < self.limits.joint_min_rad - slack
+                    || goal_rad > self.limits.joint_max_rad + slack
+                {
+                    found.push(ViolationKind::Position { goal_rad });
+                }
+            }
+            if let Some(v) = lt.velocity {
+                let rate_rad_s = v.counts_per_second().abs() / counts_per_rad;
+                if rate_rad_s > self.limits.max_rate_rad_s * (1.0 + RATE_SLACK) {
+                    found.push(ViolationKind::Speed { rate_rad_s });
+                }
+            }
+            if let Some(a) = lt.acceleration {
+                let accel_rad_s2 = a.counts_per_second2().abs() / counts_per_rad;
+                if accel_rad_s2 > self.limits.max_accel_rad_s2 * (1.0 + RATE_SLACK) {
+                    found.push(ViolationKind::Acceleration { accel_rad_s2 });
+                }
+            }
+        }
+        for kind in found {
+            self.violation_count += 1;
+            if self.violations.len() < KEPT_VIOLATIONS {
+                self.violations.push(Violation {
+                    time: record.time,
+                    board,
+                    kind,
+                });
+            }
+        }
+    }
+}

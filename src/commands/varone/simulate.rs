@@ -1,0 +1,230 @@
+//! `varone simulate`: a simulated patient follows the prescribed motion on VARONE at a
+//! resistance level; the IMU stream goes to an MCAP log (and a CSV if asked).
+
+use std::collections::BTreeMap;
+use std::path::PathBuf;
+use std::time::Duration;
+
+use clap::Args;
+use nurse_controller::varone::{LevelScale, PatientResistance, PrescribedMotion, WristJoint};
+use nurse_sim::varone::{ImuNoise, WristRunConfig, simulate_wrist};
+use serde::Serialize;
+
+use super::{MotionArg, refused, stream};
+use crate::cli::{GlobalOptions, finite_number, positive_number};
+use crate::failure::Refusal;
+use crate::output::emit;
+use crate::runlog::messages::VaroneJoints;
+use crate::runlog::{RunLog, Topic};
+
+/// Arguments of `varone simulate`.
+#[derive(Debug, Args)]
+pub struct SimulateArgs {
+    /// The joint that follows p = 30 cos(2 t) deg; the others rest (deviation at 15 deg).
+    #[arg(long, value_enum, default_value_t = MotionArg::Flexion)]
+    pub motion: MotionArg,
+    /// Resistance level on every joint, 0 (coils off) to 10 (full current).
+    #[arg(long, default_value_t = 0, value_parser = clap::value_parser!(u8).range(0..=10))]
+    pub level: u8,
+    /// A patient's levels per joint instead: pronosupination, deviation, flexion (e.g. 2,5,8).
+    #[arg(long, value_name = "P,D,F", value_parser = parse_levels, conflicts_with = "level")]
+    pub levels: Option<[u8; 3]>,
+    /// How long, s.
+    #[arg(long, default_value_t = 10.0, value_parser = positive_number)]
+    pub duration: f64,
+    /// IMU sample rate, Hz (a divisor of the 1 kHz physics step: 1000, 500, 250, 200, 100, ...).
+    #[arg(long, default_value_t = 100.0, value_parser = positive_number)]
+    pub rate_hz: f64,
+    /// Orientation noise of the IMU, deg (standard deviation per axis).
+    #[arg(long, default_value_t = 0.0, value_parser = finite_number)]
+    pub noise_deg: f64,
+    /// Gyro noise of the IMU, deg/s (standard deviation per axis).
+    #[arg(long, default_value_t = 0.0, value_parser = finite_number)]
+    pub gyro_noise_deg_s: f64,
+    /// Seed of the noise.
+    #[arg(long, default_value_t = 1)]
+    pub seed: u64,
+    /// Also write the IMU stream to this CSV file.
+    #[arg(long, value_name = "FILE")]
+    pub csv: Option<PathBuf>,
+}
+
+/// Three levels 0..=10 separated by commas.
+fn parse_levels(s: &str) -> Result<[u8; 3], String> {
+    let parts: Vec<&str> = s.split(',').map(str::trim).collect();
+    let [p, d, f] = parts.as_slice() else {
+        return Err(format!(
+            "'{s}' must be three levels, pronosupination,deviation,flexion"
+        ));
+    };
+    let level = |v: &str| -> Result<u8, String> {
+        let l: u8 = v
+            .parse()
+            .map_err(|_| format!("'{v}' is not a level 0..=10"))?;
+        LevelScale::DEFAULT
+            .command(l)
+            .map(|_| l)
+            .map_err(|e| e.to_string())
+    };
+    Ok([level(p)?, level(d)?, level(f)?])
+}
+
+#[derive(Serialize)]
+struct JointSummary {
+    joint: &'static str,
+    level: u8,
+    min_deg: f64,
+    max_deg: f64,
+    peak_resistance_nmm: f64,
+    peak_hand_torque_nmm: f64,
+}
+
+#[derive(Serialize)]
+struct SimulateResult {
+    motion: &'static str,
+    /// The exercised joint's level.
+    level: u8,
+    duration_s: f64,
+    rate_hz: f64,
+    samples: usize,
+    /// The exercised joint's true angle against the prescription.
+    rms_error_deg: f64,
+    joints: Vec<JointSummary>,
+    hand_work_j: f64,
+    dissipated_j: f64,
+    log: String,
+    csv: Option<String>,
+}
+
+/// Runs `varone simulate`.
+pub fn run(args: &SimulateArgs, global: &GlobalOptions) -> anyhow::Result<()> {
+    let joint = args.motion.joint();
+    let patient = PatientResistance {
+        scale: LevelScale::DEFAULT,
+        levels: args.levels.unwrap_or([args.level; 3]),
+    };
+    let commands = patient.commands().map_err(|e| refused("--level", e))?;
+    let mut config =
+        WristRunConfig::prototype(PrescribedMotion::paper(joint), commands, args.duration);
+    config.imu_rate_hz = args.rate_hz;
+    config.noise = ImuNoise {
+        orientation_deg: args.noise_deg,
+        rate_deg_s: args.gyro_noise_deg_s,
+        seed: args.seed,
+    };
+    config
+        .steps_per_sample()
+        .map_err(|e| Refusal::new(e.to_string()))?;
+    let run = simulate_wrist(&config).map_err(|e| Refusal::new(e.to_string()))?;
+
+    let path = global
+        .log
+        .clone()
+        .unwrap_or_else(|| crate::data::new_log_path(global, &format!("varone-{}", joint.name())));
+    let motion = &config.wrist.motion;
+    let metadata = BTreeMap::from([
+        ("varone.motion".to_owned(), joint.name().to_owned()),
+        ("varone.level".to_owned(), patient.level(joint).to_string()),
+        (
+            "varone.levels".to_owned(),
+            patient.levels.map(|l| l.to_string()).join(","),
+        ),
+        (
+            "varone.amplitude_deg".to_owned(),
+            motion.amplitude_deg.to_string(),
+        ),
+        (
+            "varone.rate_rad_s".to_owned(),
+            motion.rate_rad_s.to_string(),
+        ),
+        ("varone.duration_s".to_owned(), args.duration.to_string()),
+        ("varone.imu_rate_hz".to_owned(), args.rate_hz.to_string()),
+        ("varone.noise_deg".to_owned(), args.noise_deg.to_string()),
+        (
+            "varone.gyro_noise_deg_s".to_owned(),
+            args.gyro_noise_deg_s.to_string(),
+        ),
+        ("varone.seed".to_owned(), args.seed.to_string()),
+        (
+            "source".to_owned(),
+            "nurse-sim varone (simulated)".to_owned(),
+        ),
+    ]);
+    let mut log = RunLog::create_with_topics(&path, &metadata, &Topic::VARONE)?;
+    for r in &run.records {
+        let t = Duration::from_secs_f64(r.imu.t_s);
+        log.write(Topic::VaroneImu, t, &stream::to_message(&r.imu))?;
+        let [theta2_deg, theta3_deg, theta4_deg] = r.angles.to_array().map(f64::to_degrees);
+        log.write(
+            Topic::VaroneJoints,
+            t,
+            &VaroneJoints {
+                t_s: r.imu.t_s,
+                prescribed_deg: r.prescribed_deg,
+                theta2_deg,
+                theta3_deg,
+                theta4_deg,
+                resistance_nmm: r.resistance_nmm,
+                hand_nmm: r.hand_nmm,
+            },
+        )?;
+    }
+    let log = log.finish()?;
+    if let Some(csv) = &args.csv {
+        stream::write_csv(csv, &run.imu())?;
+    }
+
+    let peak_brake = run.peak_resistance_nmm();
+    let peak_hand = run.peak_hand_nmm();
+    let joints = WristJoint::ALL
+        .into_iter()
+        .map(|j| {
+            let i = j.index();
+            let angles = run
+                .records
+                .iter()
+                .map(|r| r.angles.to_array()[i].to_degrees());
+            let (min_deg, max_deg) = angles
+                .fold((f64::INFINITY, f64::NEG_INFINITY), |(lo, hi), a| {
+                    (lo.min(a), hi.max(a))
+                });
+            JointSummary {
+                joint: j.name(),
+                level: patient.level(j),
+                min_deg,
+                max_deg,
+                peak_resistance_nmm: peak_brake[i],
+                peak_hand_torque_nmm: peak_hand[i],
+            }
+        })
+        .collect();
+    let result = SimulateResult {
+        motion: joint.name(),
+        level: patient.level(joint),
+        duration_s: args.duration,
+        rate_hz: args.rate_hz,
+        samples: run.records.len(),
+        rms_error_deg: run.rms_error_deg(),
+        joints,
+        hand_work_j: run.hand_work_j,
+        dissipated_j: run.dissipated_j,
+        log: log.display().to_string(),
+        csv: args.csv.as_ref().map(|p| p.display().to_string()),
+    };
+    emit(global.json, &result, |r| {
+        let mut text = format!(
+            "{} at level {}: {} samples over {} s, RMS {:.2} deg from the prescription\n  log: {}",
+            r.motion, r.level, r.samples, r.duration_s, r.rms_error_deg, r.log
+        );
+        for j in &r.joints {
+            text.push_str(&format!(
+                "\n  {:<15} {:7.2} .. {:7.2} deg, brake peak {:6.1} N mm, hand peak {:6.1} N mm",
+                j.joint, j.min_deg, j.max_deg, j.peak_resistance_nmm, j.peak_hand_torque_nmm
+            ));
+        }
+        if let Some(csv) = &r.csv {
+            text.push_str(&format!("\n  csv: {csv}"));
+        }
+        text
+    })
+}

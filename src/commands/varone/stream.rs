@@ -1,0 +1,257 @@
+//! Recorded VARONE IMU streams on disk: the CSV a script or a logger writes, and the
+//! `/varone/imu` channel of an MCAP log. Both read into the controller's `ImuSample`s; every
+//! refusal names the file and the line (CSV) or message (MCAP) at fault.
+//!
+//! CSV: a header line `t_s,qw,qx,qy,qz,wx_rad_s,wy_rad_s,wz_rad_s`, then one sample per
+//! line: time in s, the orientation as a unit quaternion (w first; the handgrip frame in
+//! VARONE's base frame), the gyro rate in the handgrip frame in rad/s.
+
+use std::fs::File;
+use std::io::{BufWriter, Write as _};
+use std::path::Path;
+
+use anyhow::Context as _;
+use nurse_controller::varone::ImuSample;
+use nurse_kinematics::varone::{UnitQuaternion, Vec3};
+
+use crate::failure::Refusal;
+use crate::runlog::messages::{Quaternion, VaroneImu};
+
+/// The CSV header, column by column.
+pub const CSV_COLUMNS: [&str; 8] = [
+    "t_s", "qw", "qx", "qy", "qz", "wx_rad_s", "wy_rad_s", "wz_rad_s",
+];
+
+/// Writes `samples` as CSV.
+///
+/// # Errors
+/// The file cannot be created or written.
+pub fn write_csv(path: &Path, samples: &[ImuSample]) -> anyhow::Result<()> {
+    let file = File::create(path).with_context(|| format!("cannot create {}", path.display()))?;
+    let mut out = BufWriter::new(file);
+    writeln!(out, "{}", CSV_COLUMNS.join(","))?;
+    for s in samples {
+        let [w, x, y, z] = s.orientation.to_array();
+        let r = s.rate_rad_s;
+        // Shortest round-trip formatting: reading the file back gives the same numbers.
+        writeln!(out, "{},{w},{x},{y},{z},{},{},{}", s.t_s, r.x, r.y, r.z)?;
+    }
+    out.flush()
+        .with_context(|| format!("cannot write {}", path.display()))
+}
+
+/// Parses a CSV IMU stream; `name` is how refusals call the file.
+///
+/// # Errors
+/// A [`Refusal`] naming the line (and column) of the first bad record: a wrong header, a
+/// wrong number of columns, a value that is not a finite number, a quaternion that is not a
+/// unit one, or a time not later than the one before.
+pub fn parse_csv(name: &str, text: &str) -> Result<Vec<ImuSample>, Refusal> {
+    let mut lines = text.lines().enumerate();
+    let header = lines
+        .next()
+        .map(|(_, l)| l.trim())
+        .ok_or_else(|| Refusal::new(format!("{name}: empty file, expected a CSV header")))?;
+    let expected = CSV_COLUMNS.join(",");
+    let got: Vec<&str> = header.split(',').map(str::trim).collect();
+    if got != CSV_COLUMNS {
+        return Err(Refusal::new(format!(
+            "{name} line 1: header is '{header}', expected '{expected}'"
+        )));
+    }
+    let mut samples: Vec<ImuSample> = Vec::new();
+    for (index, line) in lines {
+        let line_no = index + 1;
+        if line.trim().is_empty() {
+            continue;
+        }
+        let fields: Vec<&str> = line.split(',').map(str::trim).collect();
+        if fields.len() != CSV_COLUMNS.len() {
+            return Err(Refusal::new(format!(
+                "{name} line {line_no}: {} columns, expected {}",
+                fields.len(),
+                CSV_COLUMNS.len()
+            )));
+        }
+        let mut v = [0.0; 8];
+        for (c, (field, slot)) in fields.iter().zip(&mut v).enumerate() {
+            let column = CSV_COLUMNS[c];
+            let value: f64 = field.parse().map_err(|_| {
+                Refusal::new(format!(
+                    "{name} line {line_no} column {} ({column}): '{field}' is not a number",
+                    c + 1
+                ))
+            })?;
+            if !value.is_finite() {
+                return Err(Refusal::new(format!(
+                    "{name} line {line_no} column {} ({column}): '{field}' is not a finite number",
+                    c + 1
+                )));
+            }
+            *slot = value;
+        }
+        let sample = sample(v, || format!("{name} line {line_no}"))?;
+        if let Some(prev) = samples.last()
+            && sample.t_s <= prev.t_s
+        {
+            return Err(Refusal::new(format!(
+                "{name} line {line_no} column 1 (t_s): {} s is not later than the previous sample's {} s",
+                sample.t_s, prev.t_s
+            )));
+        }
+        samples.push(sample);
+    }
+    Ok(samples)
+}
+
+/// A sample from `[t, qw, qx, qy, qz, wx, wy, wz]`, refusing a non-unit quaternion.
+fn sample(v: [f64; 8], place: impl Fn() -> String) -> Result<ImuSample, Refusal> {
+    let orientation = UnitQuaternion::new(v[1], v[2], v[3], v[4])
+        .map_err(|e| Refusal::new(format!("{}: {e}", place())))?;
+    Ok(ImuSample {
+        t_s: v[0],
+        orientation,
+        rate_rad_s: Vec3::new(v[5], v[6], v[7]),
+    })
+}
+
+/// The log message of a sample.
+#[must_use]
+pub fn to_message(s: &ImuSample) -> VaroneImu {
+    let [w, x, y, z] = s.orientation.to_array();
+    VaroneImu {
+        t_s: s.t_s,
+        orientation: Quaternion { x, y, z, w },
+        rate_x_rad_s: s.rate_rad_s.x,
+        rate_y_rad_s: s.rate_rad_s.y,
+        rate_z_rad_s: s.rate_rad_s.z,
+    }
+}
+
+/// What an MCAP log holds for the assessment: the IMU stream and the configuration
+/// metadata (a simulated run records its motion there).
+pub struct McapStream {
+    /// The `/varone/imu` samples in log order.
+    pub samples: Vec<ImuSample>,
+    /// The `configuration` metadata record, if any.
+    pub configuration: std::collections::BTreeMap<String, String>,
+}
+
+/// Reads the `/varone/imu` channel of an MCAP log.
+///
+/// # Errors
+/// A [`Refusal`] for a file that is not MCAP, has no `/varone/imu` messages, or holds a
+/// message that is not a valid IMU reading (named by its position on the channel).
+pub fn read_mcap(name: &str, bytes: &[u8]) -> Result<McapStream, Refusal> {
+    let not_mcap =
+        |e: mcap::McapError| Refusal::new(format!("{name}: not a readable MCAP log: {e}"));
+    let mut configuration = std::collections::BTreeMap::new();
+    for record in mcap::read::LinearReader::new(bytes).map_err(not_mcap)? {
+        if let mcap::records::Record::Metadata(m) = record.map_err(not_mcap)?
+            && m.name == "configuration"
+        {
+            configuration = m.metadata;
+        }
+    }
+    let mut samples: Vec<ImuSample> = Vec::new();
+    for message in mcap::MessageStream::new(bytes).map_err(not_mcap)? {
+        let message = message.map_err(not_mcap)?;
+        if message.channel.topic != "/varone/imu" {
+            continue;
+        }
+        let n = samples.len() + 1;
+        let place = || format!("{name} /varone/imu message {n}");
+        let m: VaroneImu = serde_json::from_slice(&message.data)
+            .map_err(|e| Refusal::new(format!("{}: {e}", place())))?;
+        let q = m.orientation;
+        let v = [
+            m.t_s,
+            q.w,
+            q.x,
+            q.y,
+            q.z,
+            m.rate_x_rad_s,
+            m.rate_y_rad_s,
+            m.rate_z_rad_s,
+        ];
+        if v.iter().any(|x| !x.is_finite()) {
+            return Err(Refusal::new(format!(
+                "{}: a value is not a finite number",
+                place()
+            )));
+        }
+        let s = sample(v, place)?;
+        if let Some(prev) = samples.last()
+            && s.t_s <= prev.t_s
+        {
+            return Err(Refusal::new(format!(
+                "{}: t_s = {} s is not later than the previous message's {} s",
+                place(),
+                s.t_s,
+                prev.t_s
+            )));
+        }
+        samples.push(s);
+    }
+    if samples.is_empty() {
+        return Err(Refusal::new(format!(
+            "{name}: no /varone/imu messages in this log"
+        )));
+    }
+    Ok(McapStream {
+        samples,
+        configuration,
+    })
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    const GOOD: &str =
+        "t_s,qw,qx,qy,qz,wx_rad_s,wy_rad_s,wz_rad_s\n0,1,0,0,0,0,0,0\n0.01,1,0,0,0,0.1,0,0\n";
+
+    #[test]
+    fn parses_a_good_stream() {
+        let s = parse_csv("a.csv", GOOD).unwrap();
+        assert_eq!(s.len(), 2);
+        assert_eq!(s[1].rate_rad_s.x, 0.1);
+    }
+
+    #[test]
+    fn names_the_line_and_column_of_a_bad_value() {
+        let bad = GOOD.replace("0.01,1,0,0,0,0.1", "0.01,1,0,x,0,0.1");
+        let e = parse_csv("a.csv", &bad).unwrap_err();
+        assert_eq!(e.message, "a.csv line 3 column 4 (qy): 'x' is not a number");
+        let nan = GOOD.replace("0.01,1", "NaN,1");
+        let e = parse_csv("a.csv", &nan).unwrap_err();
+        assert!(e.message.contains("line 3 column 1 (t_s)"), "{}", e.message);
+        let short = GOOD.replace("0.01,1,0,0,0,0.1,0,0", "0.01,1,0,0");
+        assert!(
+            parse_csv("a.csv", &short)
+                .unwrap_err()
+                .message
+                .contains("4 columns")
+        );
+        let big = GOOD.replace("0.01,1,0,0,0", "0.01,2,0,0,0");
+        assert!(
+            parse_csv("a.csv", &big)
+                .unwrap_err()
+                .message
+                .contains("norm")
+        );
+        let back = GOOD.replace("0.01,1", "0,1");
+        assert!(
+            parse_csv("a.csv", &back)
+                .unwrap_err()
+                .message
+                .contains("not later")
+        );
+        assert!(
+            parse_csv("a.csv", "t,q\n")
+                .unwrap_err()
+                .message
+                .contains("line 1")
+        );
+    }
+}

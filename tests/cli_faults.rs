@@ -1,0 +1,214 @@
+//! The fault campaign, end to end: `nurse-ctl --sim-fault ... exercise run figure-eight` on
+//! the simulated device, one fault per run, struck mid-exercise (the approach to the figure
+//! eight's start takes the first few seconds). For each: the exit status, the reason, the
+//! safety event in the log, the session row, and how soon both motors had no drive and the
+//! linkage was at rest, as the simulated hardware saw it (the `injected_fault` event).
+//! RELIABILITY.md is the table of these runs.
+
+mod common;
+
+use std::path::Path;
+
+use common::Scratch;
+use serde_json::Value;
+
+/// Mid-exercise, on the device's clock: the exercise starts at about 3.6 s and lasts 8 s.
+const AT: &str = "6";
+
+/// What one faulty run left behind.
+struct Outcome {
+    status: Option<i32>,
+    stderr: String,
+    result: Value,
+    events: Vec<Value>,
+    sessions: Value,
+}
+
+impl Outcome {
+    fn event(&self, kind: &str) -> &Value {
+        self.events
+            .iter()
+            .find(|e| e["kind"] == kind)
+            .unwrap_or_else(|| panic!("no {kind} event in {:?}", self.events))
+    }
+
+    /// The `injected_fault` message's "X s later" figure after `what`, if it has one.
+    fn seconds_after(&self, what: &str) -> Option<f64> {
+        let message = self.event("injected_fault")["message"].as_str().unwrap();
+        let rest = message.split(what).nth(1)?;
+        rest.split_whitespace().next()?.parse().ok()
+    }
+}
+
+fn safety_events(log: &Path) -> Vec<Value> {
+    let bytes = std::fs::read(log).unwrap();
+    mcap::MessageStream::new(&bytes)
+        .unwrap()
+        .map(Result::unwrap)
+        .filter(|m| m.channel.topic == "/safety")
+        .map(|m| serde_json::from_slice(&m.data).unwrap())
+        .collect()
+}
+
+fn run_with(name: &str, faults: &[&str]) -> Outcome {
+    let s = Scratch::new(name);
+    let mut args = vec!["--json"];
+    for f in faults {
+        args.extend(["--sim-fault", f]);
+    }
+    args.extend(["exercise", "run", "figure-eight"]);
+    let out = s.run(&args);
+    let result: Value = serde_json::from_slice(&out.stdout).unwrap_or_else(|e| {
+        panic!(
+            "{faults:?}: {e}; stderr {}",
+            String::from_utf8_lossy(&out.stderr)
+        )
+    });
+    let log = result["log"].as_str().unwrap().to_owned();
+    Outcome {
+        status: out.status.code(),
+        stderr: String::from_utf8_lossy(&out.stderr).into_owned(),
+        events: safety_events(Path::new(&log)),
+        sessions: s.json(&["session", "list"]),
+        result,
+    }
+}
+
+/// A run that ended on a fault: exit 1, one line on stderr, the session row and the log say
+/// so, and the safety event of `kind` says what the device did.
+fn stopped_on(o: &Outcome, kind: &str, action: &str) {
+    assert_eq!(o.status, Some(1), "{}", o.stderr);
+    assert_eq!(o.stderr.trim_end().lines().count(), 1, "{}", o.stderr);
+    assert_eq!(o.result["stopped"], "fault");
+    let session = &o.sessions[0];
+    assert_eq!(session["stopped"], "fault");
+    assert_eq!(session["reason"], o.result["reason"]);
+    assert_eq!(
+        session["log_path"], o.result["log"],
+        "the session row points at its log"
+    );
+    let event = o.event(kind);
+    assert_eq!(event["action"], action, "{event}");
+}
+
+#[test]
+fn a_pulled_cable_leaves_the_boards_braking_to_rest_on_their_own() {
+    let o = run_with("cable", &[&format!("cable@{AT}")]);
+    // Nothing reaches the boards, so neither the smooth stop nor the motor-off does.
+    stopped_on(&o, "communication", "bus_unreachable");
+    assert!(o.stderr.contains("no reply"), "{}", o.stderr);
+    // Each board runs out its last goal (1.5 cycles and the braking distance) and stops.
+    let rest = o.seconds_after("linkage at rest").expect("at rest");
+    assert!(rest < 0.1, "at rest after {rest} s");
+    assert!(o.seconds_after("motors without drive").is_none());
+}
+
+#[test]
+fn a_mute_board_is_stopped_and_switched_off_though_it_cannot_answer() {
+    let o = run_with("mute", &[&format!("mute@{AT}:m1")]);
+    stopped_on(&o, "communication", "bus_unreachable");
+    let off = o.seconds_after("motors without drive").expect("motors off");
+    assert!(off < 0.5, "motors off after {off} s");
+}
+
+#[test]
+fn a_reset_of_the_near_board_ends_in_both_motors_off() {
+    let o = run_with("reset-near", &[&format!("reset@{AT}:m2")]);
+    stopped_on(&o, "communication", "bus_unreachable");
+    let off = o.seconds_after("motors without drive").expect("motors off");
+    assert!(off < 0.5, "motors off after {off} s");
+}
+
+#[test]
+fn a_reset_of_the_far_board_deafens_the_near_one_which_holds_its_goal() {
+    // The far board's ADDR_OUT goes high as it resets, and the near board's ADDR_IN follows:
+    // the near board hears nothing more, so only the hardware emergency stop can switch it
+    // off. It stops at its last goal; the reset board's servo is off.
+    let o = run_with("reset-far", &[&format!("reset@{AT}:m1")]);
+    stopped_on(&o, "communication", "bus_unreachable");
+    assert!(o.seconds_after("motors without drive").is_none());
+    assert!(o.seconds_after("linkage at rest").is_some());
+}
+
+#[test]
+fn a_lost_motor_supply_is_seen_in_the_next_status_and_the_motors_go_off() {
+    let o = run_with("supply", &[&format!("supply@{AT}")]);
+    stopped_on(&o, "power_lost", "smooth_stop_then_motor_off");
+    assert!(o.stderr.contains("POWER_ON"), "{}", o.stderr);
+    let off = o.seconds_after("motors without drive").expect("motors off");
+    assert!(off < 0.05, "motors off after {off} s");
+}
+
+#[test]
+fn a_blocked_arm_trips_the_supervisor_and_stops_smoothly() {
+    let o = run_with("block", &[&format!("block@{AT}")]);
+    assert_eq!(o.status, Some(1), "{}", o.stderr);
+    let kind = o.result["reason"].as_str().unwrap();
+    assert!(
+        kind.contains("current") || kind.contains("following error"),
+        "{kind}"
+    );
+    let off = o.seconds_after("motors without drive").expect("motors off");
+    assert!(off < 0.5, "motors off after {off} s");
+}
+
+#[test]
+fn an_encoder_jump_trips_the_supervisor() {
+    let o = run_with("jump", &[&format!("jump@{AT}:m1:3000")]);
+    stopped_on(&o, "rate", "smooth_stop_then_motor_off");
+    let off = o.seconds_after("motors without drive").expect("motors off");
+    assert!(off < 0.5, "motors off after {off} s");
+}
+
+#[test]
+fn light_noise_on_the_wire_is_retried_and_the_exercise_completes() {
+    for seed in ["1", "2"] {
+        let o = run_with(
+            &format!("noise-{seed}"),
+            &[
+                "drop=0.00001",
+                "corrupt=0.00001",
+                "duplicate=0.00001",
+                &format!("seed={seed}"),
+            ],
+        );
+        assert_eq!(o.status, Some(0), "seed {seed}: {}", o.stderr);
+        assert!(o.result["rms_error_mm"].as_f64().unwrap() < 1.0);
+        assert!(o.events.iter().all(|e| e["kind"] != "bus_monitor"));
+    }
+}
+
+#[test]
+fn heavy_noise_ends_in_a_fault_with_the_motors_off() {
+    let o = run_with(
+        "heavy-noise",
+        &["drop=0.003", "corrupt=0.003", "duplicate=0.003", "seed=2"],
+    );
+    assert_eq!(o.status, Some(1), "{}", o.stderr);
+    assert_eq!(o.sessions[0]["stopped"], "fault");
+    let stop = o
+        .events
+        .iter()
+        .find(|e| e["kind"] != "injected_fault")
+        .expect("a stop event");
+    assert_ne!(stop["action"], "none", "{stop}");
+}
+
+#[test]
+fn a_fault_for_the_real_device_is_refused() {
+    let s = Scratch::new("fault-port");
+    let out = s.run(&[
+        "--port",
+        "/dev/null",
+        "--sim-fault",
+        "cable@1",
+        "exercise",
+        "run",
+        "figure-eight",
+    ]);
+    common::refused(&out, "--sim-fault");
+    common::refused(
+        &s.run(&["--sim-fault", "melt@1", "exercise", "run", "figure-eight"]),
+        "unknown fault 'melt'",
+    );
+}
