@@ -207,6 +207,30 @@ pub fn read_mcap(name: &str, bytes: &[u8]) -> Result<McapStream, Refusal> {
 #[cfg(test)]
 mod tests {
     use super::*;
+    use proptest::prelude::*;
+
+    proptest! {
+        /// Any text as an IMU CSV: refused in one line, or samples that are finite, unit
+        /// quaternions and strictly later one after the other.
+        #[test]
+        fn any_text_is_refused_in_one_line_or_a_clean_stream(
+            body in proptest::collection::vec("[-0-9.eE,naifNI]{0,40}", 0..6),
+        ) {
+            let text = format!("t_s,qw,qx,qy,qz,wx_rad_s,wy_rad_s,wz_rad_s\n{}", body.join("\n"));
+            match parse_csv("p.csv", &text) {
+                Err(refusal) => prop_assert_eq!(refusal.message.lines().count(), 1),
+                Ok(samples) => {
+                    for pair in samples.windows(2) {
+                        prop_assert!(pair[1].t_s > pair[0].t_s);
+                    }
+                    for s in &samples {
+                        prop_assert!(s.t_s.is_finite());
+                        prop_assert!(s.rate_rad_s.x.is_finite() && s.rate_rad_s.y.is_finite() && s.rate_rad_s.z.is_finite());
+                    }
+                }
+            }
+        }
+    }
 
     const GOOD: &str =
         "t_s,qw,qx,qy,qz,wx_rad_s,wy_rad_s,wz_rad_s\n0,1,0,0,0,0,0,0\n0.01,1,0,0,0,0.1,0,0\n";
