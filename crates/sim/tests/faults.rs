@@ -1,39 +1,26 @@
 //! Each scheduled fault does to the simulated device what it says, at the time it says, as the
 //! driver sees it.
 
+mod support;
+
 use std::f64::consts::PI;
 use std::time::Duration;
 
 use nurse_kinematics::JointAngles;
 use nurse_picservo::codec::{
-    Acceleration, Counts, Gains, LoadTrajectory, SetGain, StatusFlags, TrajectoryMode, Velocity,
+    Acceleration, Counts, LoadTrajectory, StatusFlags, TrajectoryMode, Velocity,
 };
 use nurse_picservo::driver::{Clock, DriverError, Network, NetworkConfig, Timing, Transport};
 use nurse_sim::{
     Axis, CommandLimits, DeviceFault, FaultPlan, PlantConfig, ScheduledFault, SimulatedDevice,
 };
+use support::GAINS;
 
 const LIMITS: CommandLimits = CommandLimits {
     joint_min_rad: 0.0,
     joint_max_rad: PI,
     max_rate_rad_s: 120.0 * PI / 180.0,
     max_accel_rad_s2: 360.0 * PI / 180.0,
-};
-
-/// The prototype's gains (as `nurse-ctl` sets them).
-const GAINS: SetGain = SetGain {
-    gains: Gains {
-        kp: 250,
-        kd: 400,
-        ki: 20,
-        integration_limit: 200,
-        output_limit: 255,
-        current_limit: 0,
-        position_error_limit_counts: 4000,
-        derivative_lookback_ticks: 1,
-        deadband: 0,
-    },
-    step_multiplier: Some(1),
 };
 
 /// Bus time by which the network is up (it takes about 0.3 s).
