@@ -1,4 +1,4 @@
-"""Reproduces the NURSE papers' figures from the simulated device, in one command:
+"""Reproduces the NURSE and VARONE papers' figures from the simulated devices, in one command:
 
     python crates/py/examples/papers_figures.py [OUT_DIR] [--cycles N]
 
@@ -10,6 +10,10 @@ into OUT_DIR (default ``nurse-figures``):
   measured path and the joint angle, velocity, acceleration and torque series;
 - ``fig13_repeatability.png``: the ISO 9283 test at the five critical positions;
 - ``progress.png``: a patient's tracking error over a few sessions of growing size;
+- ``varone_fig17_18_flexion.png``: VARONE's flexion following p = 30 cos(2 t) deg at
+  resistance level ``--varone-level`` with a noisy IMU: prescribed vs simulated and
+  IMU-assessed angle, and the brake's and the hand's torque, per joint (VARONE paper
+  figures 17 and 18);
 
 and prints the figures' numbers. The simulated runs' logs and database stay in
 OUT_DIR/data.
@@ -28,6 +32,7 @@ def main() -> None:
     parser.add_argument("out_dir", nargs="?", default="nurse-figures", type=Path)
     parser.add_argument("--cycles", type=int, default=30, help="ISO 9283 visits per position (30)")
     parser.add_argument("--step-mm", type=float, default=2.0, help="workspace grid step (2 mm)")
+    parser.add_argument("--varone-level", type=int, default=6, help="VARONE resistance level 0..10 (6)")
     args = parser.parse_args()
     out, data = args.out_dir, args.out_dir / "data"
     out.mkdir(parents=True, exist_ok=True)
@@ -55,6 +60,20 @@ def main() -> None:
     for scale in (0.6, 0.8, 1.0):
         nurse.simulate_exercise("circle", data_dir=data, scale=scale, patient="DEMO")
     plot.progress(data, "DEMO", path=out / "progress.png")
+
+    # VARONE: two periods of flexion, an IMU with about an MPU-9250's noise, assessed as
+    # `nurse-ctl varone assess` does.
+    wrist = nurse.varone_simulate(
+        "flexion", args.varone_level, duration_s=6.3, noise_deg=0.2, gyro_noise_deg_s=1.0, seed=2024
+    )
+    a = nurse.varone_assess(wrist["t_s"], wrist["imu_quaternion"], wrist["imu_rate_rad_s"], motion="flexion")
+    plot.varone_tracking(wrist, a, path=out / "varone_fig17_18_flexion.png")
+    flexion = nurse.VARONE_JOINTS.index("flexion")
+    print(
+        f"VARONE flexion at level {args.varone_level}: RMS {wrist['rms_error_deg']:.2f} deg "
+        f"(IMU-assessed {a['rms_error_deg']:.2f}), lag {a['lag_s']:.3f} s, ROM {a['rom_deg'][flexion]:.1f} deg, "
+        f"SPARC {a['sparc']:.2f}, brake peak {wrist['peak_resistance_nmm'][flexion]:.0f} N mm"
+    )
     print(f"figures written to {out}/")
 
 

@@ -112,7 +112,7 @@ impl Blocks {
         what: &str,
     ) -> PyResult<Self> {
         let shape = array.shape();
-        if shape.len() < tail.len() || shape[shape.len() - tail.len()..] != *tail {
+        if !Self::ends_with(shape, tail) {
             return Err(PyValueError::new_err(format!(
                 "{what} must have shape (..., {}), not {shape:?}",
                 tail.iter()

@@ -5,7 +5,10 @@
 //! (`pantograph_reach`, `joint_limit`, ...) and `details` the numbers involved, in the units
 //! their keys name.
 
+use nurse_controller::analysis::AnalysisError;
 use nurse_controller::exercise::Refusal;
+use nurse_controller::varone::VaroneError as WristError;
+use nurse_kinematics::varone::{QuaternionError, VaroneGeometryError, WristIkError};
 use nurse_kinematics::{GeometryError, GridError, Unreachable};
 use pyo3::IntoPyObjectExt as _;
 use pyo3::exceptions::{PyException, PyValueError};
@@ -44,6 +47,12 @@ pyo3::create_exception!(
 );
 pyo3::create_exception!(
     nurse,
+    VaroneError,
+    NurseError,
+    "A VARONE input refused by the Rust crates: an orientation the wrist's inverse kinematics cannot solve (gimbal lock, not a rotation, a pose the joints cannot take), a quaternion that is not a unit one, a resistance level above the scale, or an IMU stream that cannot be assessed. Attributes: `limit` (stable name, the one `nurse-ctl varone ... --json` reports for the inverse kinematics), `details` (dict of the numbers involved), `index` (position of the offending sample or row, or None)."
+);
+pyo3::create_exception!(
+    nurse,
     LogError,
     NurseError,
     "An MCAP log that cannot be read."
@@ -60,6 +69,7 @@ pub(crate) fn register(m: &Bound<'_, PyModule>) -> PyResult<()> {
     )?;
     m.add("ExerciseError", py.get_type::<ExerciseError>())?;
     m.add("SimulationError", py.get_type::<SimulationError>())?;
+    m.add("VaroneError", py.get_type::<VaroneError>())?;
     m.add("LogError", py.get_type::<LogError>())?;
     Ok(())
 }
@@ -221,4 +231,166 @@ pub(crate) fn simulation(py: Python<'_>, error: &anyhow::Error) -> PyErr {
 /// `LogError` for a log that cannot be read.
 pub(crate) fn log(path: &str, why: impl std::fmt::Display) -> PyErr {
     LogError::new_err(format!("{path}: {why}"))
+}
+
+/// `InvalidGeometryError` for VARONE dimensions that cannot make the wrist.
+pub(crate) fn varone_geometry(py: Python<'_>, why: &VaroneGeometryError) -> PyErr {
+    let limit = match why {
+        VaroneGeometryError::BadLength { .. } => "bad_length",
+        VaroneGeometryError::BadMountAngle { .. } => "bad_mount_angle",
+    };
+    let attributes = limit.into_bound_py_any(py).map(|l| vec![("limit", l)]);
+    with_attributes::<InvalidGeometryError>(py, why.to_string(), attributes)
+}
+
+/// The numbers of a [`WristIkError`], keyed by name and unit.
+fn wrist_ik_details<'py>(py: Python<'py>, why: &WristIkError) -> PyResult<Bound<'py, PyDict>> {
+    let d = PyDict::new(py);
+    match *why {
+        WristIkError::NonFinite => {}
+        WristIkError::NotARotation { defect } => d.set_item("defect", defect)?,
+        WristIkError::DeviationOutOfReach { offset_mm, a3_mm } => {
+            d.set_item("offset_mm", offset_mm)?;
+            d.set_item("a3_mm", a3_mm)?;
+        }
+        WristIkError::Singular {
+            theta3_rad,
+            theta2_plus_theta4_rad,
+        } => {
+            d.set_item("theta3_rad", theta3_rad)?;
+            d.set_item("theta2_plus_theta4_rad", theta2_plus_theta4_rad)?;
+        }
+        WristIkError::PoseMismatch {
+            position_error_mm,
+            rotation_error,
+        } => {
+            d.set_item("position_error_mm", position_error_mm)?;
+            d.set_item("rotation_error", rotation_error)?;
+        }
+    }
+    Ok(d)
+}
+
+/// `message` prefixed by the input index it is about, if any.
+fn at_index(message: String, index: Option<&Vec<usize>>) -> String {
+    match index {
+        Some(i) if !i.is_empty() => format!("at index {i:?}: {message}"),
+        _ => message,
+    }
+}
+
+/// `VaroneError` with `limit`, `details` and `index`.
+fn varone_error(
+    py: Python<'_>,
+    message: String,
+    limit: Option<&'static str>,
+    details: PyResult<Bound<'_, PyDict>>,
+    index: Option<Vec<usize>>,
+) -> PyErr {
+    let attributes = (|| {
+        let index = match index {
+            Some(i) => PyTuple::new(py, i)?.into_any(),
+            None => py.None().into_bound(py),
+        };
+        Ok(vec![
+            ("limit", limit.into_bound_py_any(py)?),
+            ("details", details?.into_any()),
+            ("index", index),
+        ])
+    })();
+    with_attributes::<VaroneError>(py, message, attributes)
+}
+
+/// `VaroneError` for an orientation or pose the wrist's inverse kinematics refuses; `limit` is
+/// [`WristIkError::reason_name`], as `nurse-ctl varone ik --json` reports it.
+pub(crate) fn wrist_ik(py: Python<'_>, why: &WristIkError, index: Option<Vec<usize>>) -> PyErr {
+    varone_error(
+        py,
+        at_index(why.to_string(), index.as_ref()),
+        Some(why.reason_name()),
+        wrist_ik_details(py, why),
+        index,
+    )
+}
+
+/// `VaroneError` for four numbers that are not an orientation (`non_finite`, `not_unit`).
+pub(crate) fn quaternion(
+    py: Python<'_>,
+    why: &QuaternionError,
+    index: Option<Vec<usize>>,
+) -> PyErr {
+    let details = (|| {
+        let d = PyDict::new(py);
+        if let QuaternionError::NotUnit { norm } = *why {
+            d.set_item("norm", norm)?;
+        }
+        Ok(d)
+    })();
+    let limit = match why {
+        QuaternionError::NonFinite => "non_finite",
+        QuaternionError::NotUnit { .. } => "not_unit",
+    };
+    varone_error(
+        py,
+        at_index(why.to_string(), index.as_ref()),
+        Some(limit),
+        details,
+        index,
+    )
+}
+
+/// `VaroneError` for a refused level, parameter or IMU stream (the controller's
+/// `VaroneError`); a sample the inverse kinematics refused carries its reason as `limit`.
+pub(crate) fn varone(py: Python<'_>, why: &WristError) -> PyErr {
+    let d = PyDict::new(py);
+    let (limit, index, filled) = match *why {
+        WristError::BadCommand { value } => ("bad_command", None, d.set_item("value", value)),
+        WristError::BadLevel { level, max } => (
+            "bad_level",
+            None,
+            d.set_item("level", level).and(d.set_item("max", max)),
+        ),
+        WristError::BadParameter { what, value } => (
+            "bad_parameter",
+            None,
+            d.set_item("what", what).and(d.set_item("value", value)),
+        ),
+        WristError::TimeNotIncreasing { index } => ("time_not_increasing", Some(index), Ok(())),
+        WristError::NonFinite { index } => ("non_finite", Some(index), Ok(())),
+        WristError::UnevenSampling { worst_ratio } => (
+            "uneven_sampling",
+            None,
+            d.set_item("worst_ratio", worst_ratio),
+        ),
+        WristError::Inverse { index, error } => {
+            return varone_error(
+                py,
+                why.to_string(),
+                Some(error.reason_name()),
+                wrist_ik_details(py, &error),
+                Some(vec![index]),
+            );
+        }
+        WristError::Analysis(e) => match e {
+            AnalysisError::TooFewSamples { count, min } => (
+                "too_few_samples",
+                None,
+                d.set_item("count", count).and(d.set_item("min", min)),
+            ),
+            AnalysisError::LengthMismatch { .. } => ("length_mismatch", None, Ok(())),
+            AnalysisError::NotPositive { what, value } => (
+                "not_positive",
+                None,
+                d.set_item("what", what).and(d.set_item("value", value)),
+            ),
+        },
+    };
+    // The controller's message already names the sample.
+    varone_error(
+        py,
+        why.to_string(),
+        Some(limit),
+        filled.map(|()| d),
+        index.map(|i| vec![i]),
+    )
 }

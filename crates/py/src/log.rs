@@ -1,10 +1,11 @@
 //! Reading a run log (`nurse-ctl`'s MCAP file) into numpy arrays, channel by channel.
 //!
 //! Each message is a JSON object; its fields become columns (nested objects flattened with
-//! dotted names, e.g. `translation.x`). Numbers and booleans give float64 arrays, with NaN
-//! where a message lacks the field or has `null` (a status item the board did not send);
-//! strings give lists. Lists inside a message (the `/tf` channel's `transforms`) are left
-//! out: the forward kinematics of `/joints/measured` gives the same joint points.
+//! dotted names, e.g. `translation.x`, and lists of plain values by position, e.g.
+//! `resistance_nmm.0` of `/varone/joints`). Numbers and booleans give float64 arrays, with
+//! NaN where a message lacks the field or has `null` (a status item the board did not send);
+//! strings give lists. Lists of objects inside a message (the `/tf` channel's `transforms`)
+//! are left out: the forward kinematics of `/joints/measured` gives the same joint points.
 
 use std::collections::BTreeMap;
 
@@ -43,7 +44,8 @@ impl Channel {
     }
 }
 
-/// The scalar leaves of `value`, with dotted names below `prefix`.
+/// The scalar leaves of `value`, with dotted names below `prefix` (a list of scalars by
+/// position; a list of objects is left out).
 fn flatten(prefix: &str, value: &Value, out: &mut Vec<(String, Value)>) {
     match value {
         Value::Object(map) => {
@@ -54,6 +56,11 @@ fn flatten(prefix: &str, value: &Value, out: &mut Vec<(String, Value)>) {
                     format!("{prefix}.{k}")
                 };
                 flatten(&name, v, out);
+            }
+        }
+        Value::Array(items) if items.iter().all(|v| !(v.is_object() || v.is_array())) => {
+            for (i, v) in items.iter().enumerate() {
+                out.push((format!("{prefix}.{i}"), v.clone()));
             }
         }
         Value::Array(_) => {}

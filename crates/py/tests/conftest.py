@@ -49,3 +49,21 @@ def figure_eight_run(tmp_path_factory):
 def repeatability_run(tmp_path_factory):
     """A short ISO 9283 test: 3 visits of each critical position."""
     return nurse.simulate_repeatability(data_dir=tmp_path_factory.mktemp("iso"), cycles=3)
+
+
+#: The settings of the Rust golden VARONE run (crates/sim/tests/varone_golden.rs): flexion at
+#: level 6 for two periods, a seeded noisy IMU.
+VARONE_GOLDEN = dict(motion="flexion", level=6, duration_s=6.3, noise_deg=0.2, gyro_noise_deg_s=1.0, seed=2024)
+
+
+@pytest.fixture(scope="session")
+def varone_run():
+    """The golden VARONE run, simulated in process."""
+    return nurse.varone_simulate(**VARONE_GOLDEN)
+
+
+@pytest.fixture(scope="session")
+def varone_assessment(varone_run):
+    """The assessment of the golden run's IMU stream."""
+    r = varone_run
+    return nurse.varone_assess(r["t_s"], r["imu_quaternion"], r["imu_rate_rad_s"], motion=r["motion"])

@@ -81,3 +81,41 @@ def test_progress_over_sessions(tmp_path):
     np.testing.assert_allclose(rms[0].get_ydata(), [r.result["rms_error_mm"] for r in runs])
     assert "2 sessions" in ax.get_title()
     assert isinstance(rms[0], Line2D)
+
+
+def test_varone_tracking_figures_17_and_18(tmp_path, varone_run, varone_assessment):
+    out = tmp_path / "fig17_18.png"
+    fig = plot.varone_tracking(varone_run, varone_assessment, path=out)
+    assert _is_png(out)
+    assert len(fig.axes) == 6
+    top, bottom = fig.axes[:3], fig.axes[3:]
+    assert [ax.get_ylabel() for ax in top] == ["angle (deg)"] * 3
+    assert [ax.get_ylabel() for ax in bottom] == ["torque (N mm)"] * 3
+    flexion = nurse.VARONE_JOINTS.index("flexion")
+    for j, ax in enumerate(top):
+        lines = {line.get_label(): line for line in ax.get_lines()}
+        assert list(lines) == ["prescribed", "simulated", "IMU, filtered"]
+        np.testing.assert_array_equal(lines["simulated"].get_ydata(), varone_run["angles_deg"][:, j])
+        np.testing.assert_array_equal(lines["IMU, filtered"].get_ydata(), varone_assessment["filtered_deg"][:, j])
+        prescribed = lines["prescribed"].get_ydata()
+        if j == flexion:
+            np.testing.assert_array_equal(prescribed, varone_run["prescribed_deg"])
+        else:
+            np.testing.assert_array_equal(prescribed, varone_run["rest_deg"][j])
+    assert f"RMS {varone_run['rms_error_deg']:.2f} deg" in top[flexion].get_title()
+    assert f"IMU RMS {varone_assessment['rms_error_deg']:.2f} deg" in top[flexion].get_title()
+    assert "lag" in top[flexion].get_title() and "RMS" not in top[0].get_title()
+    for j, ax in enumerate(bottom):
+        lines = {line.get_label(): line for line in ax.get_lines() if not line.get_label().startswith("_")}
+        assert list(lines) == ["brake", "hand"]
+        np.testing.assert_array_equal(lines["brake"].get_ydata(), varone_run["resistance_nmm"][:, j])
+        np.testing.assert_array_equal(lines["hand"].get_ydata(), varone_run["hand_nmm"][:, j])
+    # The flexion brake at level 6: 3 + 160 x 0.6 = 99 N mm once the joint moves.
+    assert np.abs(bottom[flexion].get_lines()[0].get_ydata()).max() == pytest.approx(99.0, abs=1e-6)
+    assert "levels (6, 6, 6)" in fig.get_suptitle()
+
+
+def test_varone_tracking_one_joint_without_assessment(varone_run):
+    fig = plot.varone_tracking(varone_run, joints=["flexion"])
+    assert len(fig.axes) == 2
+    assert [line.get_label() for line in fig.axes[0].get_lines()] == ["prescribed", "simulated"]

@@ -10,6 +10,8 @@ Agg included, works), returns it, and also saves it as a PNG when ``path`` is gi
 - ``repeatability``: the attained points about each of the five ISO 9283 critical positions
   (figure 13).
 - ``progress``: a patient's tracking error over their sessions, from ``nurse-ctl``'s database.
+- ``varone_tracking``: a VARONE exercise, prescribed vs measured wrist angle and the joint
+  torques, per joint (VARONE paper figures 17 and 18).
 """
 
 from __future__ import annotations
@@ -248,4 +250,86 @@ def progress(data_dir: PathLike, patient_id: str, *, path: Optional[PathLike] = 
     if sessions:
         ax.legend(fontsize="small")
         ax.set_xticks(range(1, len(sessions) + 1))
+    return _save(fig, path)
+
+
+#: Axis labels of the VARONE joints, in the chain's order (``nurse.VARONE_JOINTS``).
+VARONE_JOINT_LABELS = {
+    "pronosupination": "pronosupination theta2",
+    "deviation": "ulnar/radial deviation theta3",
+    "flexion": "flexion/extension theta4",
+}
+
+
+def varone_tracking(
+    run: dict,
+    assessment: Optional[dict] = None,
+    *,
+    joints: Optional[Sequence[str]] = None,
+    path: Optional[PathLike] = None,
+) -> Figure:
+    """A VARONE exercise from ``nurse.varone_simulate`` (or ``nurse.varone_log_series`` of a
+    ``nurse-ctl varone simulate`` log): for each joint (columns, by default
+    all three), the prescribed against the simulated angle (top row, the paper's figure 17)
+    and the brake's and the hand's torque on it (bottom row, figure 18).
+
+    The exercised joint's prescription is ``run["prescribed_deg"]``; the other joints' is
+    their rest posture ``run["rest_deg"]``. The true angle and torques need the
+    simulator's series (``angles_deg``, ``resistance_nmm``, ``hand_nmm``). With ``assessment`` (``nurse.varone_assess`` of
+    the run's IMU stream) the angle the assessment recovered and filtered is drawn too, and
+    the exercised joint's title gives its RMS error and lag.
+    """
+    names = list(_nurse.VARONE_JOINTS)
+    joints = list(joints) if joints is not None else names
+    t = np.asarray(run["t_s"])
+    angles = np.asarray(run["angles_deg"])
+    brake = np.asarray(run["resistance_nmm"])
+    hand = np.asarray(run["hand_nmm"])
+    motion = run["motion"]
+    fig = Figure(figsize=(4.2 * len(joints) + 1.0, 6.5), layout="constrained")
+    grid = fig.add_gridspec(2, len(joints))
+    top: list = []
+    for k, joint in enumerate(joints):
+        j = names.index(joint)
+        ax = fig.add_subplot(grid[0, k], sharex=top[0] if top else None)
+        prescribed = None
+        if joint == motion:
+            prescribed = np.asarray(run["prescribed_deg"])
+        elif "rest_deg" in run:
+            prescribed = np.full(t.shape, float(np.asarray(run["rest_deg"])[j]))
+        if prescribed is not None:
+            ax.plot(t, prescribed, "-", color="k", linewidth=1.0, label="prescribed")
+        ax.plot(t, angles[:, j], "--", color="tab:blue", label="simulated")
+        title = VARONE_JOINT_LABELS.get(joint, joint)
+        if assessment is not None:
+            ta = np.asarray(assessment["t_s"]) + t[0]
+            ax.plot(ta, np.asarray(assessment["filtered_deg"])[:, j], "-", color="tab:red", linewidth=0.9, label="IMU, filtered")
+        if joint == motion:
+            parts = []
+            if "rms_error_deg" in run:
+                parts.append(f"RMS {run['rms_error_deg']:.2f} deg")
+            if assessment is not None:
+                parts.append(f"IMU RMS {assessment['rms_error_deg']:.2f} deg, lag {assessment['lag_s']:.3f} s")
+            if parts:
+                title += "\n" + "; ".join(parts)
+        ax.set_title(title, fontsize="medium")
+        ax.set_ylabel("angle (deg)")
+        if k == 0:
+            ax.legend(fontsize="small")
+        top.append(ax)
+    for k, joint in enumerate(joints):
+        j = names.index(joint)
+        tax = fig.add_subplot(grid[1, k], sharex=top[0])
+        tax.plot(t, brake[:, j], "-", color="tab:purple", label="brake")
+        tax.plot(t, hand[:, j], "-", color="tab:green", linewidth=0.9, label="hand")
+        tax.axhline(0.0, color="0.6", linewidth=0.6)
+        tax.set_ylabel("torque (N mm)")
+        tax.set_xlabel("time (s)")
+        if k == 0:
+            tax.legend(fontsize="small")
+    levels = run.get("levels")
+    fig.suptitle(
+        f"VARONE: {motion} following {run.get('amplitude_deg', 30.0):g} cos({run.get('rate_prescribed_rad_s', 2.0):g} t) deg"
+        + (f", resistance levels {tuple(levels)}" if levels is not None else "")
+    )
     return _save(fig, path)
