@@ -146,14 +146,16 @@ fn learning_records_by_hand_and_replays_the_same_path() {
 
 #[test]
 fn sim_serve_is_a_real_serial_port_for_another_nurse_ctl() {
+    let _turn = one_real_time_run_at_a_time();
     let s = Scratch::new("serve");
     let link = s.0.join("nurse.pty");
-    let mut server = s
-        .command(&["sim", "serve", "--link", link.to_str().unwrap()])
-        .stdout(Stdio::piped())
-        .stderr(Stdio::null())
-        .spawn()
-        .unwrap();
+    let mut server = KillOnDrop(
+        s.command(&["sim", "serve", "--link", link.to_str().unwrap()])
+            .stdout(Stdio::piped())
+            .stderr(Stdio::null())
+            .spawn()
+            .unwrap(),
+    );
     let deadline = Instant::now() + Duration::from_secs(10);
     while !link.exists() {
         assert!(Instant::now() < deadline, "no link appeared");
@@ -182,7 +184,7 @@ fn sim_serve_is_a_real_serial_port_for_another_nurse_ctl() {
 fn ctrl_c_during_an_exercise_stops_smoothly_with_a_valid_log() {
     let s = Scratch::new("ctrlc");
     // Paced to the wall clock through a pseudo-terminal, so that there is time to press it.
-    let (mut server, link) = serve(&s);
+    let (mut server, link, _turn) = serve(&s);
     let exercise = exercise_under_way(&s, &link);
     nix_interrupt(exercise.id());
     let out = exited_with_1(exercise);
@@ -218,7 +220,47 @@ fn ctrl_c_during_an_exercise_stops_smoothly_with_a_valid_log() {
 
 /// Starts `sim serve` in the scratch folder and waits for its port; the simulated device is
 /// then paced to the wall clock, so a run on it lasts as long as on the robot.
-fn serve(s: &Scratch) -> (std::process::Child, PathBuf) {
+/// The tests that run the simulated device in real time behind a pseudo-terminal take turns:
+/// two of them at once, each a server and a client, overload two cores, the served physics
+/// falls behind the wall clock, and the late cycles end the run on a current trip (see
+/// RELIABILITY.md on late cycles).
+fn one_real_time_run_at_a_time() -> std::sync::MutexGuard<'static, ()> {
+    static REAL_TIME: std::sync::Mutex<()> = std::sync::Mutex::new(());
+    REAL_TIME
+        .lock()
+        .unwrap_or_else(std::sync::PoisonError::into_inner)
+}
+
+/// A child process that is killed if the test ends without reaping it (a failed assertion
+/// would otherwise leave a real-time server running, loading the machine for every later
+/// test).
+struct KillOnDrop(std::process::Child);
+
+impl std::ops::Deref for KillOnDrop {
+    type Target = std::process::Child;
+    fn deref(&self) -> &Self::Target {
+        &self.0
+    }
+}
+
+impl std::ops::DerefMut for KillOnDrop {
+    fn deref_mut(&mut self) -> &mut Self::Target {
+        &mut self.0
+    }
+}
+
+impl Drop for KillOnDrop {
+    fn drop(&mut self) {
+        if matches!(self.0.try_wait(), Ok(None)) {
+            let _ = self.0.kill();
+            let _ = self.0.wait();
+        }
+    }
+}
+
+/// `sim serve` on a pseudo-terminal in the scratch folder, and the turn to use it.
+fn serve(s: &Scratch) -> (KillOnDrop, PathBuf, std::sync::MutexGuard<'static, ()>) {
+    let turn = one_real_time_run_at_a_time();
     let link = s.0.join("nurse.pty");
     let server = s
         .command(&["sim", "serve", "--link", link.to_str().unwrap()])
@@ -231,7 +273,7 @@ fn serve(s: &Scratch) -> (std::process::Child, PathBuf) {
         assert!(Instant::now() < deadline, "no link appeared");
         std::thread::sleep(Duration::from_millis(20));
     }
-    (server, link)
+    (KillOnDrop(server), link, turn)
 }
 
 /// A circle exercise started on the served device, three seconds into its run.
@@ -277,7 +319,7 @@ fn nix_interrupt(pid: u32) {
 #[test]
 fn a_pulled_cable_mid_exercise_ends_the_run_with_exit_1_and_a_readable_log() {
     let s = Scratch::new("cable");
-    let (mut server, link) = serve(&s);
+    let (mut server, link, _turn) = serve(&s);
     let exercise = exercise_under_way(&s, &link);
     // The device vanishes at once, as when the USB adapter is pulled.
     server.kill().unwrap();
@@ -329,7 +371,7 @@ fn backlash_makes_the_simulated_arm_less_repeatable() {
 #[test]
 fn the_estop_command_stops_a_run_in_another_process() {
     let s = Scratch::new("estop");
-    let (mut server, link) = serve(&s);
+    let (mut server, link, _turn) = serve(&s);
     let exercise = exercise_under_way(&s, &link);
     let pressed = s.json(&["estop"]);
     assert!(pressed["file"].as_str().unwrap().ends_with("ESTOP"));
@@ -348,7 +390,7 @@ fn the_estop_command_stops_a_run_in_another_process() {
 #[test]
 fn a_killed_run_leaves_the_database_intact_and_the_log_readable_to_its_last_chunk() {
     let s = Scratch::new("sigkill");
-    let (mut server, link) = serve(&s);
+    let (mut server, link, _turn) = serve(&s);
     let log = s.0.join("killed.mcap");
     let mut run = s
         .command(&[
