@@ -4,7 +4,7 @@
 //! - `NAME@SECONDS[:ARG...]`, a fault striking at that time on the device's clock (which
 //!   starts at power-up, about 0.3 s before the first motion): `cable@T` (the cable comes
 //!   out), `mute@T:m1` (the board of motor 1 stops answering), `reset@T:m2` (the board of
-//!   motor 2 browns out), `supply@T` (the motor supply goes), `block@T` (something blocks
+//!   motor 2 browns out), `supply@T[:m1]` (the motor supply goes, or one motor's), `block@T` (something blocks
 //!   the arm), `jump@T:m1:COUNTS` (the encoder of motor 1 jumps);
 //! - `NAME=VALUE`, noise on the wire, per byte and both ways: `drop=P`, `corrupt=P` (one bit
 //!   flipped), `duplicate=P`, `delay=MS` (every read waits longer), `seed=N`;
@@ -19,7 +19,12 @@ use nurse_sim::{
     Axis, BOARD_AXES, DeviceFault, FaultPlan, Patient, ScheduledFault, SpringDamperHand,
 };
 
+use nurse_picservo::driver::{Clock as _, Transport};
+use nurse_sim::SimulatedDevice;
+
 use crate::failure::Refusal;
+use crate::runlog::messages::SafetyEvent;
+use crate::runlog::{RunLog, Topic};
 
 /// The plan of all the `--sim-fault` values, in order.
 ///
@@ -53,7 +58,10 @@ fn apply(value: &str, plan: &mut FaultPlan) -> Result<(), String> {
     let args: Vec<&str> = parts.collect();
     let fault = match (name, args.as_slice()) {
         ("cable", []) => DeviceFault::CablePulled,
-        ("supply", []) => DeviceFault::SupplyLost,
+        ("supply", []) => DeviceFault::SupplyLost { board: None },
+        ("supply", [motor]) => DeviceFault::SupplyLost {
+            board: Some(board_of(motor)?),
+        },
         ("block", []) => DeviceFault::ArmBlocked,
         ("mute", [motor]) => DeviceFault::BoardMute {
             board: board_of(motor)?,
@@ -67,7 +75,8 @@ fn apply(value: &str, plan: &mut FaultPlan) -> Result<(), String> {
                 .parse()
                 .map_err(|_| format!("'{counts}' is not a whole number of counts"))?,
         },
-        ("cable" | "supply" | "block", _) => return Err(format!("{name} takes no arguments")),
+        ("cable" | "block", _) => return Err(format!("{name} takes no arguments")),
+        ("supply", _) => return Err("supply takes at most the motor: supply@T:m1".into()),
         ("mute" | "reset", _) => return Err(format!("{name} needs the motor: {name}@T:m1")),
         ("jump", _) => return Err("jump needs the motor and the counts: jump@T:m1:500".into()),
         _ => {
@@ -160,6 +169,82 @@ fn board_of(motor: &str) -> Result<usize, String> {
         .iter()
         .position(|a| *a == axis)
         .expect("both motors are wired"))
+}
+
+/// How long the simulated device is watched after a run with faults, s of its clock: long
+/// enough for a board left cruising by a silent host to reach its goal and stop.
+const WATCH_AFTER_RUN: Duration = Duration::from_secs(2);
+
+/// On the simulated device, one `injected_fault` safety event per scheduled fault: when it
+/// struck (run time and device clock) and how long after it the motors had no drive and the
+/// linkage was at rest, watched for a while after the run as the hardware would carry on
+/// without the host; or that it never struck because the run ended first.
+///
+/// # Errors
+/// The log cannot be written.
+pub fn log_injected_faults(
+    device: &mut SimulatedDevice,
+    epoch: Duration,
+    log: &mut RunLog,
+) -> anyhow::Result<()> {
+    if device.fired().is_empty() && device.pending().is_empty() {
+        return Ok(());
+    }
+    Transport::delay(device, WATCH_AFTER_RUN);
+    let run_s = |t: Duration| t.saturating_sub(epoch).as_secs_f64();
+    let end_s = run_s(device.now());
+    let mut events = Vec::new();
+    for fired in device.fired() {
+        let at = fired.scheduled.at;
+        let after = |since: Option<Duration>, done: &str, not: &str| {
+            since.map_or_else(
+                || not.to_owned(),
+                |t| format!("{done} {:.3} s later", t.saturating_sub(at).as_secs_f64()),
+            )
+        };
+        events.push((
+            run_s(at),
+            format!(
+                "{} at t = {:.3} s (device clock {:.3} s): {}; {}",
+                fired.scheduled.fault,
+                run_s(at),
+                at.as_secs_f64(),
+                after(
+                    fired.undriven_since,
+                    "motors without drive",
+                    "a motor still driven (holding its goal) at the end"
+                ),
+                after(
+                    fired.at_rest_since,
+                    "linkage at rest",
+                    "the linkage still moving at the end"
+                ),
+            ),
+        ));
+    }
+    for pending in device.pending() {
+        events.push((
+            run_s(pending.at),
+            format!(
+                "never struck ({}): it was due at device clock {:.3} s, and the run ended at t = {end_s:.3} s",
+                pending.fault,
+                pending.at.as_secs_f64()
+            ),
+        ));
+    }
+    for (t_s, message) in events {
+        log.write(
+            Topic::Safety,
+            Duration::from_secs_f64(end_s),
+            &SafetyEvent {
+                t_s,
+                kind: "injected_fault".into(),
+                message,
+                action: "none".into(),
+            },
+        )?;
+    }
+    Ok(())
 }
 
 #[cfg(test)]

@@ -12,8 +12,14 @@ use std::path::Path;
 use common::Scratch;
 use serde_json::Value;
 
-/// Mid-exercise, on the device's clock: the exercise starts at about 3.6 s and lasts 8 s.
+/// On the device's clock, which runs about 0.27 s ahead of the run's: the approach to the
+/// figure eight's start ends at about 5.0 s of run time and the figure eight at 13.0 s, so
+/// this strikes 0.7 s into the exercise.
 const AT: &str = "6";
+
+/// Just after the figure eight's last set-point, while the run winds up and switches the
+/// motors off (deterministic: the device runs on virtual time).
+const AS_IT_ENDS: &str = "13.27";
 
 /// What one faulty run left behind.
 struct Outcome {
@@ -89,6 +95,11 @@ fn stopped_on(o: &Outcome, kind: &str, action: &str) {
     );
     let event = o.event(kind);
     assert_eq!(event["action"], action, "{event}");
+    assert!(
+        o.events.iter().all(|e| e["kind"] != "bus_monitor"),
+        "no command broke a limit: {:?}",
+        o.events
+    );
 }
 
 #[test]
@@ -137,6 +148,20 @@ fn a_lost_motor_supply_is_seen_in_the_next_status_and_the_motors_go_off() {
     assert!(o.stderr.contains("POWER_ON"), "{}", o.stderr);
     let off = o.seconds_after("motors without drive").expect("motors off");
     assert!(off < 0.05, "motors off after {off} s");
+}
+
+#[test]
+fn the_supply_message_names_the_motor_that_lost_it() {
+    for (motor, other) in [("m1", "motor 2"), ("m2", "motor 1")] {
+        let o = run_with(
+            &format!("supply-{motor}"),
+            &[&format!("supply@{AT}:{motor}")],
+        );
+        stopped_on(&o, "power_lost", "smooth_stop_then_motor_off");
+        let wanted = format!("board of motor {}", &motor[1..]);
+        assert!(o.stderr.contains(&wanted), "{motor}: {}", o.stderr);
+        assert!(!o.stderr.contains(other), "{motor}: {}", o.stderr);
+    }
 }
 
 #[test]
@@ -192,6 +217,27 @@ fn heavy_noise_ends_in_a_fault_with_the_motors_off() {
         .find(|e| e["kind"] != "injected_fault")
         .expect("a stop event");
     assert_ne!(stop["action"], "none", "{stop}");
+}
+
+#[test]
+fn a_cable_pulled_as_the_run_ends_is_a_fault_not_a_completed_run() {
+    // The exercise is over, but the motor-off at the end cannot reach the boards.
+    let o = run_with("cable-at-end", &[&format!("cable@{AS_IT_ENDS}")]);
+    stopped_on(&o, "communication", "bus_unreachable");
+    let reason = o.result["reason"].as_str().unwrap();
+    assert!(reason.contains("could not be switched off"), "{reason}");
+    assert!(
+        o.result["samples"].as_u64().unwrap() > 300,
+        "the exercise ran"
+    );
+}
+
+#[test]
+fn a_fault_due_after_the_run_is_reported_as_never_struck() {
+    let o = run_with("too-late", &["cable@60"]);
+    assert_eq!(o.status, Some(0), "{}", o.stderr);
+    let message = o.event("injected_fault")["message"].as_str().unwrap();
+    assert!(message.contains("never struck"), "{message}");
 }
 
 #[test]

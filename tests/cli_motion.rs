@@ -332,10 +332,19 @@ fn a_pulled_cable_mid_exercise_ends_the_run_with_exit_1_and_a_readable_log() {
     assert_eq!(v["stopped"], "fault");
     let log = PathBuf::from(v["log"].as_str().unwrap());
     let events = messages(&log, "/safety");
-    assert_eq!(events.len(), 1, "{events:?}");
-    assert_eq!(events[0]["kind"], "communication");
-    // With the bus gone nothing more can be sent; the log says so.
-    assert_eq!(events[0]["action"], "bus_unreachable");
+    // The stop, then the motor-off at the close: with the bus gone neither can be sent, and
+    // the log says so each time.
+    assert_eq!(events.len(), 2, "{events:?}");
+    for event in &events {
+        assert_eq!(event["kind"], "communication", "{event}");
+        assert_eq!(event["action"], "bus_unreachable", "{event}");
+    }
+    assert!(
+        events[1]["message"]
+            .as_str()
+            .unwrap()
+            .starts_with("closing the bus")
+    );
     assert!(
         mcap::Summary::read(&std::fs::read(&log).unwrap())
             .unwrap()

@@ -329,7 +329,7 @@ pub fn play_checked(
         })?;
         progress.finish_and_clear();
     }
-    let log = motion.close()?;
+    let log = motion.close(&mut stopped)?;
     let (rms_error_mm, max_error_mm) = stats.tracking_error_mm();
     let reason = match &stopped {
         Stopped::Completed => None,

@@ -134,8 +134,8 @@ fn record(args: &RecordArgs, config: &Config, global: &GlobalOptions) -> anyhow:
         ..PlantConfig::default()
     };
     let mut motion = Motion::open_with(global, config, &format!("learn-{}", args.name), plant)?;
-    let (stopped, recorder) = motion.learn(args.duration)?;
-    let log = motion.close()?;
+    let (mut stopped, recorder) = motion.learn(args.duration)?;
+    let log = motion.close(&mut stopped)?;
     let samples = to_samples(&recorder);
     let path_length_mm = samples
         .windows(2)

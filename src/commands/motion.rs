@@ -10,7 +10,6 @@ use nurse_controller::exercise::{CheckError, CheckedExercise, Exercise, Workspac
 use nurse_controller::mode::{ModeMachine, Recorder};
 use nurse_controller::safety::{SafetyLimits, Supervisor};
 use nurse_kinematics::{Geometry, JointAngles, Point};
-use nurse_picservo::driver::Clock as _;
 use nurse_sim::{CommandLimits, PlantConfig};
 
 use crate::cli::GlobalOptions;
@@ -43,6 +42,8 @@ pub struct Motion {
     geometry: Geometry,
     check: WorkspaceCheck,
     limits: SafetyLimits,
+    /// Bus-monitor violations already reported, so that each motion is judged on its own.
+    violations_judged: u64,
     _watcher: EstopWatcher,
 }
 
@@ -156,6 +157,7 @@ impl Motion {
             geometry,
             check: WorkspaceCheck::with_margin(settings.limits.joint_margin_rad),
             limits: settings.limits,
+            violations_judged: 0,
             _watcher: watcher,
         })
     }
@@ -359,13 +361,21 @@ impl Motion {
             return Ok(stopped);
         };
         let guard = device.guard();
-        let Some(first) = guard.violations().first() else {
+        let count = guard.violation_count();
+        if count == self.violations_judged {
             return Ok(stopped);
-        };
-        let message = format!(
-            "bus monitor: {first} ({} command(s) out of limits)",
-            guard.violation_count()
+        }
+        let new = usize::try_from(self.violations_judged).unwrap_or(usize::MAX);
+        let message = guard.violations().get(new).map_or_else(
+            || format!("bus monitor: {count} command(s) out of limits in all"),
+            |first| {
+                format!(
+                    "bus monitor: {first} ({} command(s) out of limits in this motion)",
+                    count - self.violations_judged
+                )
+            },
         );
+        self.violations_judged = count;
         self.safety_note("bus_monitor", &message, "none")?;
         Ok(match stopped {
             Stopped::Completed => Stopped::Fault(message),
@@ -412,82 +422,51 @@ impl Motion {
     /// Ends the run: motors off, the bus back to 19200 baud, the log finished. Returns the
     /// log's path.
     ///
+    /// If the motors could not be switched off (the bus stopped answering after the last
+    /// motion), that is a `communication` safety event in the log, and a run that had
+    /// `Completed` ends as a fault instead: a servo may still be holding its goal.
+    ///
     /// # Errors
-    /// The log cannot be finished; a device that no longer answers is reported in the log
-    /// rather than as an error, since its motors are off or unreachable either way.
-    pub fn close(mut self) -> anyhow::Result<PathBuf> {
+    /// The log cannot be finished.
+    pub fn close(mut self, stopped: &mut Stopped) -> anyhow::Result<PathBuf> {
         let epoch = self
             .player
             .device()
             .now()
             .saturating_sub(std::time::Duration::from_secs_f64(self.player.t_s()));
+        let end_s = self.player.t_s();
         let (device, log) = self.player.into_parts();
-        let mut transport = match device.close() {
-            Ok(t) | Err((_, t)) => t,
+        let (mut transport, closing_error) = match device.close() {
+            Ok(t) => (t, None),
+            Err((e, t)) => (t, Some(e)),
         };
+        if let Some(e) = &closing_error
+            && *stopped == Stopped::Completed
+        {
+            *stopped = Stopped::Fault(format!(
+                "device: the motors could not be switched off at the end ({e}); a servo may still hold its goal: use the emergency stop"
+            ));
+        }
         let Some(mut log) = log else {
             return Ok(PathBuf::new());
         };
+        if let Some(e) = closing_error {
+            log.write(
+                crate::runlog::Topic::Safety,
+                std::time::Duration::from_secs_f64(end_s),
+                &SafetyEvent {
+                    t_s: end_s,
+                    kind: "communication".into(),
+                    message: format!("closing the bus: {e}"),
+                    action: "bus_unreachable".into(),
+                },
+            )?;
+        }
         if let Some(simulated) = transport.simulated_mut() {
-            log_injected_faults(simulated, epoch, &mut log)?;
+            crate::sim_faults::log_injected_faults(simulated, epoch, &mut log)?;
         }
         log.finish()
     }
-}
-
-/// How long the simulated device is watched after a run with faults, s of its clock: long
-/// enough for a board left cruising by a silent host to reach its goal and stop.
-const WATCH_AFTER_RUN: std::time::Duration = std::time::Duration::from_secs(2);
-
-/// On the simulated device, one `injected_fault` safety event per fault that struck: what,
-/// when, and how long after it the motors had no drive and the linkage was at rest (watched
-/// for a while after the run, as the hardware would carry on without the host).
-fn log_injected_faults(
-    device: &mut nurse_sim::SimulatedDevice,
-    epoch: std::time::Duration,
-    log: &mut RunLog,
-) -> anyhow::Result<()> {
-    if device.fired().is_empty() {
-        return Ok(());
-    }
-    nurse_picservo::driver::Transport::delay(device, WATCH_AFTER_RUN);
-    let run_s = |t: std::time::Duration| t.saturating_sub(epoch).as_secs_f64();
-    let end_s = run_s(device.now());
-    for fired in device.fired() {
-        let at = fired.scheduled.at;
-        let after = |since: Option<std::time::Duration>, done: &str, not: &str| {
-            since.map_or_else(
-                || not.to_owned(),
-                |t| format!("{done} {:.3} s later", t.saturating_sub(at).as_secs_f64()),
-            )
-        };
-        let message = format!(
-            "{} at t = {:.3} s: {}; {}",
-            fired.scheduled.fault,
-            run_s(at),
-            after(
-                fired.undriven_since,
-                "motors without drive",
-                "a motor still driven (holding its goal) at the end"
-            ),
-            after(
-                fired.at_rest_since,
-                "linkage at rest",
-                "the linkage still moving at the end"
-            ),
-        );
-        log.write(
-            crate::runlog::Topic::Safety,
-            std::time::Duration::from_secs_f64(end_s),
-            &SafetyEvent {
-                t_s: run_s(at),
-                kind: "injected_fault".into(),
-                message,
-                action: "none".into(),
-            },
-        )?;
-    }
-    Ok(())
 }
 
 /// Opens `--port` (or the configuration's port), or builds the simulated device (with the

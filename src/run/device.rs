@@ -102,9 +102,10 @@ impl<T: Transport + Clock> Device<T> {
     }
 
     /// Keeps every goal sent from now on between the motor angles `min_rad` and `max_rad`
-    /// (the joint limits). The set-points stay inside them by the safety margin already;
-    /// this bounds the lead a goal carries beyond its set-point, so that a board left alone
-    /// by a silent host still never drives a joint past its limit.
+    /// (the joint limits), and every speed towards a limit low enough to stop before it at
+    /// the acceleration limit. The set-points stay inside by the safety margin already; this
+    /// bounds the lead a goal carries beyond its set-point, so that a board left alone by a
+    /// silent host does not drive a joint past its limit.
     ///
     /// # Errors
     /// A limit whose count does not fit the boards' position register.
@@ -221,10 +222,14 @@ impl<T: Transport + Clock> Device<T> {
         // in time as their issues: a full cycle normally, less after a late cycle (a retried
         // exchange), when the loop catches up with its schedule. Dividing by the full cycle
         // there would slow the boards down for a cycle and make them surge after it.
-        let between_s = issued_at
-            .saturating_sub(history.issued_at)
-            .as_secs_f64()
-            .clamp(0.25 * cycle_s, 2.0 * cycle_s);
+        let between_s = if self.last_goal_counts.is_some() {
+            issued_at
+                .saturating_sub(history.issued_at)
+                .as_secs_f64()
+                .clamp(0.25 * cycle_s, 2.0 * cycle_s)
+        } else {
+            cycle_s
+        };
         let trajectories = [0, 1].map(|axis| {
             let pace = f64::from(goal_counts[axis] - history.last[axis]) / between_s;
             // Where the set-points put this board when it sampled its status.
@@ -238,11 +243,21 @@ impl<T: Transport + Clock> Device<T> {
             // Never faster than the supervisor allows: the lag is made up over more cycles.
             let velocity = (pace + LAG_CORRECTION * lag / cycle_s)
                 .clamp(-max_rate_counts_s, max_rate_counts_s);
+            // Never faster than the board can brake before the joint limit ahead: the goal is
+            // clamped to the limit, and a board that arrives too fast overshoots its goal.
+            let (lowest, highest) = self.goal_range_counts[axis];
+            let command = f64::from(from.command_counts[axis]);
+            let room = if velocity > 0.0 {
+                f64::from(highest) - command
+            } else {
+                command - f64::from(lowest)
+            };
+            let stoppable = (2.0 * accel_counts_s2 * room.max(0.0)).sqrt();
+            let velocity = velocity.clamp(-stoppable, stoppable);
             let lead = velocity.abs() * LEAD_CYCLES * cycle_s
                 + velocity * velocity / (2.0 * accel_counts_s2);
-            let (lowest, highest) = self.goal_range_counts[axis];
-            let aim = (f64::from(from.command_counts[axis]) + velocity.signum() * lead)
-                .clamp(f64::from(lowest), f64::from(highest));
+            let aim =
+                (command + velocity.signum() * lead).clamp(f64::from(lowest), f64::from(highest));
             LoadTrajectory {
                 mode: TrajectoryMode::SERVO_ON,
                 position: Some(Counts::new(

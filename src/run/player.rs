@@ -205,7 +205,7 @@ impl<T: Transport + Clock> Player<T> {
             for (filtered, now) in current_a.iter_mut().zip(readout.measured.current_a) {
                 *filtered += (now.abs() - *filtered) * smoothing;
             }
-            if let Some(board) = readout
+            if let Some(axis) = readout
                 .replies
                 .iter()
                 .position(|r| !r.status.contains(StatusFlags::POWER_ON))
@@ -215,7 +215,7 @@ impl<T: Transport + Clock> Player<T> {
                 return self.stop(
                     Stopped::Fault(format!(
                         "motor supply lost: POWER_ON clear on the board of motor {} (t = {sample_s:.3} s); check the 24 V supply and the emergency-stop switch",
-                        2 - board
+                        axis + 1
                     )),
                     "power_lost",
                     t_s,

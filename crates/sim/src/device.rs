@@ -114,6 +114,12 @@ impl SimulatedDevice {
         &self.link.inner().fired
     }
 
+    /// The faults still to strike (the run may end before they are due).
+    #[must_use]
+    pub fn pending(&self) -> Vec<ScheduledFault> {
+        self.link.inner().pending.iter().copied().collect()
+    }
+
     /// Bytes the noise has damaged so far.
     #[must_use]
     pub const fn damaged_bytes(&self) -> u64 {
@@ -126,6 +132,13 @@ impl Watched {
     /// safe state of faults that wait for it.
     fn settle(&mut self) {
         let now = self.bus.now();
+        // The commands first: the boards took them before any fault due now, and the guard
+        // judges them with the counters and rotors as they are (a reset zeroes a counter).
+        let records =
+            std::mem::take(&mut *self.records.lock().unwrap_or_else(PoisonError::into_inner));
+        for record in &records {
+            self.guard.check(record, &self.bus);
+        }
         while self.pending.front().is_some_and(|f| f.at <= now) {
             let scheduled = self.pending.pop_front().expect("checked above");
             self.strike(scheduled.fault);
@@ -134,11 +147,6 @@ impl Watched {
                 undriven_since: None,
                 at_rest_since: None,
             });
-        }
-        let records =
-            std::mem::take(&mut *self.records.lock().unwrap_or_else(PoisonError::into_inner));
-        for record in &records {
-            self.guard.check(record, &self.bus);
         }
         if !self.fired.is_empty() {
             let (undriven, at_rest) = self.state();
@@ -149,7 +157,8 @@ impl Watched {
         }
     }
 
-    /// Whether both motors are without drive, and whether the linkage is at rest.
+    /// Whether both motors are without drive, and whether the linkage is at rest (in that
+    /// order).
     fn state(&self) -> (bool, bool) {
         let undriven = self
             .bus
@@ -175,9 +184,11 @@ impl Watched {
                     b.power_cycle();
                 }
             }
-            DeviceFault::SupplyLost => {
+            DeviceFault::SupplyLost { board } => {
                 for index in 0..self.bus.boards().len() {
-                    if let Some(b) = self.bus.board_mut(index) {
+                    if board.is_none_or(|b| b == index)
+                        && let Some(b) = self.bus.board_mut(index)
+                    {
                         b.set_motor_supply(false);
                     }
                 }
@@ -222,6 +233,9 @@ impl Transport for Watched {
     }
 
     fn read(&mut self, buf: &mut [u8], timeout: Duration) -> Result<usize, TransportError> {
+        if buf.is_empty() {
+            return Ok(0);
+        }
         let end = self.bus.now() + timeout;
         loop {
             self.settle();

@@ -23,14 +23,18 @@ pub enum DeviceFault {
         board: usize,
     },
     /// One board browns out and restarts with its power-up defaults (address 0, 19200 baud,
-    /// servo off); the boards after it in the chain stop listening, as their ADDR_IN follows
-    /// its ADDR_OUT.
+    /// servo off); the board nearer the host stops listening, as its ADDR_IN follows the
+    /// reset board's ADDR_OUT.
     BoardReset {
         /// Board index in chain order (0 nearest the host).
         board: usize,
     },
-    /// The motor supply goes: no drive on either motor, `POWER_ON` clear on both boards.
-    SupplyLost,
+    /// The motor supply goes: no drive, `POWER_ON` clear: on both boards, or on one (its
+    /// fuse blown).
+    SupplyLost {
+        /// The one board (chain order) that loses it, or `None` for both.
+        board: Option<usize>,
+    },
     /// Something blocks the arm: F is held by a stiff obstacle where it is.
     ArmBlocked,
     /// The encoder of one motor jumps by `counts` while nothing moves.
@@ -50,7 +54,7 @@ impl DeviceFault {
             Self::CablePulled => "cable_pulled",
             Self::BoardMute { .. } => "board_mute",
             Self::BoardReset { .. } => "board_reset",
-            Self::SupplyLost => "supply_lost",
+            Self::SupplyLost { .. } => "supply_lost",
             Self::ArmBlocked => "arm_blocked",
             Self::EncoderJump { .. } => "encoder_jump",
         }
@@ -65,7 +69,10 @@ impl fmt::Display for DeviceFault {
                 write!(f, "the board of {} stops answering", motor_of(*board))
             }
             Self::BoardReset { board } => write!(f, "the board of {} resets", motor_of(*board)),
-            Self::SupplyLost => f.write_str("the motor supply is lost"),
+            Self::SupplyLost { board: None } => f.write_str("the motor supply is lost"),
+            Self::SupplyLost { board: Some(board) } => {
+                write!(f, "the motor supply of {} is lost", motor_of(*board))
+            }
             Self::ArmBlocked => f.write_str("the arm is blocked"),
             Self::EncoderJump { axis, counts } => {
                 write!(f, "the encoder of {axis:?} jumps by {counts} counts")

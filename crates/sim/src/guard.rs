@@ -1,8 +1,8 @@
 //! The bus monitor on the device side: every command a board takes is checked against the
 //! joint limits and the speed and acceleration limits, whatever the host believed it sent.
-//! It judges with the plant's own state (where each rotor is, what each board's counter
-//! reads), so it shares no arithmetic with the host's unit conversions and catches their
-//! mistakes too.
+//! It judges positions with the plant's own state (where each rotor is, what each board's
+//! counter reads), so it shares none of the host's angle-to-count conversions and catches
+//! their mistakes too; speeds and accelerations go through the codec's fixed-point words.
 
 use std::fmt;
 use std::time::Duration;
@@ -66,6 +66,12 @@ pub enum ViolationKind {
         /// The duty asked for, of 255.
         pwm: u8,
     },
+    /// A motion with no goal to check (velocity mode, path points): it could run a joint
+    /// through its limit, and the run loop never sends one.
+    Unbounded {
+        /// What was sent.
+        what: &'static str,
+    },
 }
 
 impl fmt::Display for Violation {
@@ -90,6 +96,12 @@ impl fmt::Display for Violation {
             ),
             ViolationKind::RawPwm { pwm } => {
                 write!(f, "board {b} was sent raw PWM {pwm} at t = {t:.3} s")
+            }
+            ViolationKind::Unbounded { what } => {
+                write!(
+                    f,
+                    "board {b} was sent {what} at t = {t:.3} s, a motion with no goal to check"
+                )
             }
         }
     }
@@ -150,11 +162,22 @@ impl CommandGuard {
         let ReceivedCommand::Executed { request, .. } = record.command else {
             return;
         };
-        let Command::LoadTrajectory(lt) = request.command else {
-            return;
+        let board = record.board;
+        let lt = match request.command {
+            Command::LoadTrajectory(lt) => lt,
+            Command::AddPathPoints(_) | Command::StartPath(_) => {
+                self.checked += 1;
+                self.found(
+                    record,
+                    ViolationKind::Unbounded {
+                        what: "path points",
+                    },
+                );
+                return;
+            }
+            _ => return,
         };
         self.checked += 1;
-        let board = record.board;
         let Some(state) = bus.boards().get(board) else {
             return;
         };
@@ -169,10 +192,17 @@ impl CommandGuard {
             }
         } else {
             let velocity_mode = lt.mode.contains(TrajectoryMode::VELOCITY_MODE);
+            if velocity_mode && lt.velocity.is_some_and(|v| v.counts_per_second() != 0.0) {
+                found.push(ViolationKind::Unbounded {
+                    what: "a velocity-mode move",
+                });
+            }
             if let (Some(goal), false) = (lt.position, velocity_mode) {
                 let here = f64::from(state.position_counts());
+                // A relative goal counts from the command position (encoder plus error).
+                let command = here + f64::from(state.servo().position_error_counts());
                 let goal_counts = if lt.mode.contains(TrajectoryMode::RELATIVE) {
-                    here + f64::from(goal.get())
+                    command + f64::from(goal.get())
                 } else {
                     f64::from(goal.get())
                 };
@@ -199,14 +229,18 @@ impl CommandGuard {
             }
         }
         for kind in found {
-            self.violation_count += 1;
-            if self.violations.len() < KEPT_VIOLATIONS {
-                self.violations.push(Violation {
-                    time: record.time,
-                    board,
-                    kind,
-                });
-            }
+            self.found(record, kind);
+        }
+    }
+
+    fn found(&mut self, record: &CommandRecord, kind: ViolationKind) {
+        self.violation_count += 1;
+        if self.violations.len() < KEPT_VIOLATIONS {
+            self.violations.push(Violation {
+                time: record.time,
+                board: record.board,
+                kind,
+            });
         }
     }
 }

@@ -103,7 +103,7 @@ fn a_reset_board_is_back_at_its_power_up_defaults() {
 
 #[test]
 fn a_lost_supply_clears_power_on_and_the_drive() {
-    let mut network = device_with(DeviceFault::SupplyLost);
+    let mut network = device_with(DeviceFault::SupplyLost { board: None });
     past_the_fault(&mut network);
     for axis in 0..2 {
         let status = network.axis(axis).unwrap().status().unwrap();
