@@ -54,19 +54,29 @@ impl Rows {
     }
 
     /// The multi-index of flat row `i` in the leading shape.
-    pub(crate) fn index_of(&self, mut i: usize) -> Vec<usize> {
-        let mut index = vec![0; self.lead.len()];
-        for (slot, &n) in index.iter_mut().zip(&self.lead).rev() {
-            *slot = i % n;
-            i /= n;
-        }
-        index
+    pub(crate) fn index_of(&self, i: usize) -> Vec<usize> {
+        multi_index(&self.lead, i)
     }
 
     /// The leading shape followed by `tail`.
     pub(crate) fn shape_with(&self, tail: &[usize]) -> Vec<usize> {
-        self.lead.iter().chain(tail).copied().collect()
+        lead_then(&self.lead, tail)
     }
+}
+
+/// The multi-index, in a C-ordered array of shape `lead`, of flat element `i`.
+fn multi_index(lead: &[usize], mut i: usize) -> Vec<usize> {
+    let mut index = vec![0; lead.len()];
+    for (slot, &n) in index.iter_mut().zip(lead).rev() {
+        *slot = i % n;
+        i /= n;
+    }
+    index
+}
+
+/// `lead` followed by `tail`.
+fn lead_then(lead: &[usize], tail: &[usize]) -> Vec<usize> {
+    lead.iter().chain(tail).copied().collect()
 }
 
 /// Runs `f` with the GIL released when `rows` is large enough to be worth it.
@@ -145,17 +155,12 @@ impl Blocks {
     }
 
     /// The multi-index of block `i` in the leading shape.
-    pub(crate) fn index_of(&self, mut i: usize) -> Vec<usize> {
-        let mut index = vec![0; self.lead.len()];
-        for (slot, &n) in index.iter_mut().zip(&self.lead).rev() {
-            *slot = i % n;
-            i /= n;
-        }
-        index
+    pub(crate) fn index_of(&self, i: usize) -> Vec<usize> {
+        multi_index(&self.lead, i)
     }
 
     /// The leading shape followed by `tail`.
     pub(crate) fn shape_with(&self, tail: &[usize]) -> Vec<usize> {
-        self.lead.iter().chain(tail).copied().collect()
+        lead_then(&self.lead, tail)
     }
 }
