@@ -55,31 +55,3 @@ pub fn open_store(global: &GlobalOptions) -> anyhow::Result<Store> {
         .into()
     })
 }
-
-/// A new log path under the data folder's `logs/`, named after the time and the run.
-#[must_use]
-pub fn new_log_path(global: &GlobalOptions, run_name: &str) -> PathBuf {
-    let stamp = std::time::SystemTime::now()
-        .duration_since(std::time::UNIX_EPOCH)
-        .map_or(0, |d| d.as_millis());
-    let safe: String = run_name
-        .chars()
-        .map(|c| {
-            if c.is_ascii_alphanumeric() || c == '-' {
-                c
-            } else {
-                '_'
-            }
-        })
-        .collect();
-    data_dir(global)
-        .join("logs")
-        .join(format!("{stamp}-{safe}.mcap"))
-}
-
-/// The emergency-stop file in the data folder: `nurse-ctl estop` touches it, and every run
-/// using that folder stops smoothly when it changes.
-#[must_use]
-pub fn estop_path(global: &GlobalOptions) -> PathBuf {
-    data_dir(global).join("ESTOP")
-}

@@ -8,10 +8,12 @@
 //! - [`data`]: where the database and the logs live.
 //! - [`failure`]: one-line errors and the exit statuses (1 fault, 2 refused).
 //! - [`link`]: the serial port or the simulated device.
+//! - [`lock`]: one device, one run: the run lock and the serial port's lock.
 //! - [`output`]: JSON or human-readable results.
 //! - [`run`]: the run loop, generic over the transport and its clock.
 //! - [`runlog`]: the MCAP log of each run.
 //! - [`sim_faults`]: `--sim-fault`, faults and noise for the simulated device.
+//! - [`stop`]: the emergency stop: signals and the data folder's emergency-stop file.
 //! - [`store`]: patients, prescriptions, recordings and sessions in SQLite.
 
 pub mod cli;
@@ -20,10 +22,12 @@ pub mod config;
 pub mod data;
 pub mod failure;
 pub mod link;
+pub mod lock;
 pub mod output;
 pub mod run;
 pub mod runlog;
 pub mod sim_faults;
+pub mod stop;
 pub mod store;
 
 use crate::cli::{Cli, Command};
@@ -34,6 +38,8 @@ use crate::cli::{Cli, Command};
 /// A [`failure::Refusal`] for input that cannot be carried out (exit status 2), any other error
 /// for a fault (exit status 1).
 pub fn run(cli: &Cli) -> anyhow::Result<()> {
+    // An emergency stop pressed from now on stops this command's run, whatever it does first.
+    stop::EstopFile::note_command_start(data::data_dir(&cli.global).join(stop::ESTOP_FILE));
     let config = config::Config::load(cli.global.config.as_deref())?;
     // The configuration file may name the serial port; `--port` wins over it.
     let global = &cli::GlobalOptions {

@@ -7,6 +7,11 @@ use nurse::cli::Cli;
 use nurse::failure;
 
 fn main() -> ExitCode {
+    // First of all: from here on Ctrl-C, SIGTERM and SIGHUP press the emergency stop.
+    if let Err(e) = nurse::stop::install() {
+        eprintln!("error: cannot catch the stop signals: {e}");
+        return ExitCode::from(1);
+    }
     let cli = match Cli::try_parse() {
         Ok(cli) => cli,
         Err(err) => return failure::report_usage_error(&err),

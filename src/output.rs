@@ -1,6 +1,54 @@
 //! Printing a command's result: one JSON document with `--json`, readable lines otherwise.
 
+use std::fs::{File, OpenOptions};
+use std::os::unix::fs::OpenOptionsExt as _;
+use std::path::Path;
+
 use serde::Serialize;
+
+use crate::failure::Refusal;
+
+/// Creates the output file `path` that the user named with `option` (`--log`, `--csv`), new,
+/// readable by its owner only: a result of a run is health data. A path that exists, whatever
+/// it is (the patient database, a device, an earlier result), is refused and left as it is.
+/// The folder is created if it is missing.
+///
+/// # Errors
+/// A [`Refusal`] naming the option and the path.
+pub fn create_new_file(path: &Path, option: &str) -> Result<File, Refusal> {
+    if path.is_dir() {
+        return Err(Refusal::new(format!(
+            "{option} {} is a folder: name a new file in it",
+            path.display()
+        )));
+    }
+    if std::fs::symlink_metadata(path).is_ok() {
+        return Err(Refusal::new(format!(
+            "{option} {} exists already: nurse-ctl never writes over a file; name a new one",
+            path.display()
+        )));
+    }
+    if let Some(folder) = path.parent().filter(|p| !p.as_os_str().is_empty()) {
+        std::fs::create_dir_all(folder).map_err(|e| {
+            Refusal::new(format!(
+                "{option} {}: cannot create its folder {}: {e}; choose another {option}",
+                path.display(),
+                folder.display()
+            ))
+        })?;
+    }
+    OpenOptions::new()
+        .write(true)
+        .create_new(true)
+        .mode(0o600)
+        .open(path)
+        .map_err(|e| {
+            Refusal::new(format!(
+                "{option} {}: cannot create it: {e}; choose another {option}",
+                path.display()
+            ))
+        })
+}
 
 /// Prints `value` as JSON if `json`, else the text that `human` writes. A reader that has
 /// gone (`nurse-ctl ... | head`) is not an error: the result has been produced, and the run

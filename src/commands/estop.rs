@@ -1,45 +1,105 @@
 //! `estop`: the digital emergency stop. Every run on this data folder (another terminal, a
 //! script) sees it within a control cycle, stops smoothly, turns the motors off and exits with
 //! status 1.
+//!
+//! Pressing it rewrites the data folder's emergency-stop file: a new file written beside it and
+//! renamed over it, which replaces whatever was there (a link, a file of the wrong kind), so
+//! the press cannot be swallowed by something in its way. A folder in its place is moved
+//! aside first. Runs watch the file for any change at all, and also stop when it cannot be
+//! looked at. If the file cannot be written, the run holding the data folder's run lock is sent
+//! SIGTERM, which it takes as an emergency stop, and the command says so and exits 1.
 
 use std::fs::OpenOptions;
 use std::io::Write as _;
+use std::os::unix::fs::OpenOptionsExt as _;
+use std::path::Path;
 
-use anyhow::Context as _;
 use serde::Serialize;
 
 use crate::cli::GlobalOptions;
-use crate::data::{data_dir, estop_path};
+use crate::data::data_dir;
 use crate::output::emit;
+use crate::stop::ESTOP_FILE;
 
 #[derive(Serialize)]
 struct Pressed {
     file: String,
+    /// A folder that stood in the file's place and was moved aside, if any.
+    moved_aside: Option<String>,
+}
+
+/// Writes the press into `dir/ESTOP`, replacing whatever is there (a folder is moved aside).
+fn press_file(dir: &Path) -> std::io::Result<Option<String>> {
+    std::fs::create_dir_all(dir)?;
+    let path = dir.join(ESTOP_FILE);
+    let stamp = std::time::SystemTime::now()
+        .duration_since(std::time::UNIX_EPOCH)
+        .map_or(0, |d| d.as_nanos());
+    let fresh = dir.join(format!(".{ESTOP_FILE}.{}.{stamp}", std::process::id()));
+    let mut file = OpenOptions::new()
+        .write(true)
+        .create_new(true)
+        .mode(0o644)
+        .open(&fresh)?;
+    let written = writeln!(file, "{stamp}").and_then(|()| file.sync_all());
+    if let Err(e) = written {
+        let _ = std::fs::remove_file(&fresh);
+        return Err(e);
+    }
+    let mut moved_aside = None;
+    if std::fs::symlink_metadata(&path).is_ok_and(|m| m.is_dir()) {
+        let aside = dir.join(format!("{ESTOP_FILE}.moved-aside-{stamp}"));
+        std::fs::rename(&path, &aside)?;
+        moved_aside = Some(aside.display().to_string());
+    }
+    let renamed = std::fs::rename(&fresh, &path);
+    if let Err(e) = renamed {
+        let _ = std::fs::remove_file(&fresh);
+        return Err(e);
+    }
+    Ok(moved_aside)
 }
 
 /// Runs `estop`.
 pub fn run(global: &GlobalOptions) -> anyhow::Result<()> {
     let dir = data_dir(global);
-    std::fs::create_dir_all(&dir)
-        .with_context(|| format!("cannot create the data folder {}", dir.display()))?;
-    let path = estop_path(global);
-    let stamp = std::time::SystemTime::now()
-        .duration_since(std::time::UNIX_EPOCH)
-        .map_or(0, |d| d.as_nanos());
-    // Rewriting the file changes its modification time, which is what the runs watch.
-    let mut file = OpenOptions::new()
-        .create(true)
-        .write(true)
-        .truncate(true)
-        .open(&path)
-        .with_context(|| format!("cannot press the emergency stop at {}", path.display()))?;
-    writeln!(file, "{stamp}")?;
-    file.sync_all()?;
-    emit(
-        global.json,
-        &Pressed {
-            file: path.display().to_string(),
-        },
-        |p| format!("emergency stop pressed ({})", p.file),
-    )
+    let path = dir.join(ESTOP_FILE);
+    match press_file(&dir) {
+        Ok(moved_aside) => emit(
+            global.json,
+            &Pressed {
+                file: path.display().to_string(),
+                moved_aside,
+            },
+            |p| match &p.moved_aside {
+                None => format!("emergency stop pressed ({})", p.file),
+                Some(aside) => format!(
+                    "emergency stop pressed ({}; the folder in its place was moved to {aside})",
+                    p.file
+                ),
+            },
+        ),
+        Err(e) => {
+            let signalled = crate::lock::run_under_way(&dir).map(|pid| {
+                let sent = nix::sys::signal::kill(
+                    nix::unistd::Pid::from_raw(i32::try_from(pid).unwrap_or(0)),
+                    nix::sys::signal::Signal::SIGTERM,
+                );
+                (pid, sent)
+            });
+            let what = match signalled {
+                Some((pid, Ok(()))) => {
+                    format!("the run under way (pid {pid}) was sent SIGTERM and stops")
+                }
+                Some((pid, Err(e))) => format!(
+                    "the run under way (pid {pid}) could not be signalled either ({e}): stop it with Ctrl-C or the hardware emergency stop"
+                ),
+                None => "no run is under way on this data folder".to_owned(),
+            };
+            Err(anyhow::anyhow!(
+                "the emergency-stop file {} cannot be written ({e}); {what}",
+                path.display()
+            ))
+        }
+    }
 }

@@ -62,8 +62,11 @@ struct LibraryEntry {
 pub struct ExerciseResult {
     /// Exercise name.
     pub exercise: String,
-    /// Duration of the exercise (all repetitions, without the approach), s.
+    /// How long the exercise played (without the approach), s: the whole of it when it
+    /// completed, up to the stop otherwise.
     pub duration_s: f64,
+    /// How long the exercise was to last (all repetitions, without the approach), s.
+    pub planned_s: f64,
     /// Control cycles recorded during the exercise.
     pub samples: usize,
     /// RMS distance between commanded and measured F, mm.
@@ -113,8 +116,13 @@ pub fn run(cmd: &ExerciseCommand, config: &Config, global: &GlobalOptions) -> an
 /// The [`Fault`] of a run that did not complete.
 pub fn report(result: &ExerciseResult, global: &GlobalOptions) -> anyhow::Result<()> {
     emit(global.json, result, |r| {
+        let of_planned = if r.stopped == "completed" {
+            String::new()
+        } else {
+            format!(" of {:.1} s", r.planned_s)
+        };
         let mut text = format!(
-            "{}: {} after {:.1} s, {} samples; tracking error at F: RMS {:.3} mm, max {:.3} mm",
+            "{}: {} after {:.1} s{of_planned}, {} samples; tracking error at F: RMS {:.3} mm, max {:.3} mm",
             r.exercise, r.stopped, r.duration_s, r.samples, r.rms_error_mm, r.max_error_mm
         );
         for (name, j) in ["M1", "M2"].iter().zip(&r.joints) {
@@ -304,41 +312,57 @@ pub fn play_checked(
     // is brought up or a log is started.
     let store = open_store(global)?;
     let mut motion = Motion::open(global, config, &name)?;
+    // The approach is planned before the session starts: a refusal leaves no session behind.
+    motion.plan_line(start, config.run.approach_speed_mm_s)?;
     let session = store.begin_session(&SessionStart {
         patient_id: patient.map(str::to_owned),
         exercise: name.clone(),
         log_path: motion.log_path().map(|p| p.display().to_string()),
     })?;
-    let mut stopped = motion.move_to(start, config.run.approach_speed_mm_s, |_| {})?;
+    // From here on every way out ends the session row; the device stops on its own if the
+    // command leaves early (dropping the motion stops the motors).
+    let mut stopped = motion
+        .move_to(start, config.run.approach_speed_mm_s, |_| {})
+        .unwrap_or_else(|e| Stopped::Fault(format!("{e:#}")));
     let mut stats = RunStats::new(config.run.cycle.as_secs_f64());
+    let mut played = None::<(f64, f64)>;
     if stopped == Stopped::Completed {
         let cycles = (duration_s / config.run.cycle.as_secs_f64()).ceil() as u64;
         let progress = crate::output::progress(cycles, &name);
-        stopped = motion.play(play, |rec| {
-            progress.inc(1);
-            stats.push(
-                rec.setpoint.f,
-                rec.measured_f,
-                [
-                    rec.readout.measured.angles.theta1_rad,
-                    rec.readout.measured.angles.theta2_rad,
-                ],
-                rec.readout.measured.rates_rad_s,
-                rec.torque_nmm,
-            );
-        })?;
+        stopped = motion
+            .play(play, |rec| {
+                progress.inc(1);
+                played = Some(played.map_or((rec.t_s, rec.t_s), |(first, _)| (first, rec.t_s)));
+                stats.push(
+                    rec.setpoint.f,
+                    rec.measured_f,
+                    [
+                        rec.readout.measured.angles.theta1_rad,
+                        rec.readout.measured.angles.theta2_rad,
+                    ],
+                    rec.readout.measured.rates_rad_s,
+                    rec.torque_nmm,
+                );
+            })
+            .unwrap_or_else(|e| Stopped::Fault(format!("{e:#}")));
         progress.finish_and_clear();
     }
-    let log = motion.close(&mut stopped)?;
+    let log = motion.close(&mut stopped);
     let (rms_error_mm, max_error_mm) = stats.tracking_error_mm();
     let reason = match &stopped {
         Stopped::Completed => None,
         Stopped::Estop => Some("emergency stop".to_owned()),
         Stopped::Fault(r) => Some(r.clone()),
     };
+    let played_s = match (&stopped, played) {
+        (Stopped::Completed, _) => duration_s,
+        (_, Some((first, last))) => (last - first).clamp(0.0, duration_s),
+        (_, None) => 0.0,
+    };
     let result = ExerciseResult {
         exercise: name,
-        duration_s,
+        duration_s: played_s,
+        planned_s: duration_s,
         samples: stats.samples(),
         rms_error_mm,
         max_error_mm,

@@ -65,7 +65,7 @@ pub fn run(args: &GotoArgs, config: &Config, global: &GlobalOptions) -> anyhow::
         stopped = motion.hold(SETTLE_S)?;
     }
     let (reached, measured_by) = motion.true_f()?;
-    let log = motion.close(&mut stopped)?;
+    let log = motion.close(&mut stopped);
     let result = GotoResult {
         x_mm: reached.x_mm,
         y_mm: reached.y_mm,

@@ -100,7 +100,7 @@ pub fn run(args: &JointArgs, config: &Config, global: &GlobalOptions) -> anyhow:
         stopped = motion.hold(0.3)?;
     }
     let reached = motion.measured()?;
-    let log = motion.close(&mut stopped)?;
+    let log = motion.close(&mut stopped);
     let result = JointResult {
         theta1_deg: reached.theta1_deg(),
         theta2_deg: reached.theta2_deg(),

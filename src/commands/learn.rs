@@ -135,7 +135,7 @@ fn record(args: &RecordArgs, config: &Config, global: &GlobalOptions) -> anyhow:
     };
     let mut motion = Motion::open_with(global, config, &format!("learn-{}", args.name), plant)?;
     let (mut stopped, recorder) = motion.learn(args.duration)?;
-    let log = motion.close(&mut stopped)?;
+    let log = motion.close(&mut stopped);
     let samples = to_samples(&recorder);
     let path_length_mm = samples
         .windows(2)

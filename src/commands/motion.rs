@@ -3,8 +3,6 @@
 //! one motion after another through the run loop.
 
 use std::path::PathBuf;
-use std::sync::atomic::{AtomicBool, Ordering};
-use std::sync::{Arc, OnceLock};
 
 use nurse_controller::exercise::{CheckError, CheckedExercise, Exercise, WorkspaceCheck};
 use nurse_controller::mode::{ModeMachine, Recorder};
@@ -14,28 +12,20 @@ use nurse_sim::{CommandLimits, PlantConfig};
 
 use crate::cli::GlobalOptions;
 use crate::config::Config;
-use crate::data::new_log_path;
+use crate::data::data_dir;
 use crate::failure::Refusal;
 use crate::link::DeviceLink;
+use crate::lock::RunLock;
 use crate::run::{CycleRecord, Device, Player, RunSettings, Stopped};
-use crate::runlog::RunLog;
 use crate::runlog::messages::{ModeChange, SafetyEvent};
-
-/// The process-wide emergency stop: set by Ctrl-C, polled by the run loop every cycle.
-fn estop_flag() -> Arc<AtomicBool> {
-    static FLAG: OnceLock<Arc<AtomicBool>> = OnceLock::new();
-    FLAG.get_or_init(|| {
-        let flag = Arc::new(AtomicBool::new(false));
-        let handler_flag = Arc::clone(&flag);
-        // If a handler cannot be installed (one already is), Ctrl-C falls back to the default
-        // and kills the process; the boards' position-error limit then stops the motors.
-        let _ = ctrlc::set_handler(move || handler_flag.store(true, Ordering::SeqCst));
-        flag
-    })
-    .clone()
-}
+use crate::runlog::{LogPlace, RunLog};
+use crate::stop::{ESTOP_FILE, EmergencyStop, EstopFile, Watch};
 
 /// One run on the device.
+///
+/// Between [`Motion::open`] and [`Motion::close`] a run holds the run lock (one device, one
+/// run), watches the emergency stop, and owns the device: if the command leaves early on an
+/// error, dropping the device stops the motors (see [`Device`]).
 pub struct Motion {
     player: Player<DeviceLink>,
     mode: ModeMachine,
@@ -44,50 +34,21 @@ pub struct Motion {
     limits: SafetyLimits,
     /// Bus-monitor violations already reported, so that each motion is judged on its own.
     violations_judged: u64,
-    _watcher: EstopWatcher,
-}
-
-/// Watches the data folder's emergency-stop file (`nurse-ctl estop` touches it) and presses
-/// the run's emergency stop when it changes after the run began. Stops when dropped.
-struct EstopWatcher {
-    done: Arc<AtomicBool>,
-}
-
-/// How often the file is looked at: a few times per control cycle.
-const ESTOP_POLL: std::time::Duration = std::time::Duration::from_millis(10);
-
-impl EstopWatcher {
-    fn start(path: PathBuf, estop: Arc<AtomicBool>) -> Self {
-        let done = Arc::new(AtomicBool::new(false));
-        let stop_watching = Arc::clone(&done);
-        let modified = |p: &std::path::Path| std::fs::metadata(p).and_then(|m| m.modified()).ok();
-        let baseline = modified(&path);
-        std::thread::spawn(move || {
-            while !stop_watching.load(Ordering::Relaxed) {
-                let now = modified(&path);
-                if now.is_some() && now != baseline {
-                    estop.store(true, Ordering::SeqCst);
-                    return;
-                }
-                std::thread::sleep(ESTOP_POLL);
-            }
-        });
-        Self { done }
-    }
-}
-
-impl Drop for EstopWatcher {
-    fn drop(&mut self) {
-        self.done.store(true, Ordering::Relaxed);
-    }
+    _watch: Watch,
+    _lock: RunLock,
 }
 
 impl Motion {
     /// Opens the device (`--port`, or the simulated device), brings the boards up, and starts
     /// the run's log (`--log`, or a new file in the data folder) named after `run_name`.
     ///
+    /// Everything that can be refused is refused before the boards are brought up: another run
+    /// under way on the data folder or the port, an emergency stop that could not be pressed
+    /// or watched, a log that exists already or cannot be written. An emergency stop pressed
+    /// at any time since the command started stops the run at its first motion.
+    ///
     /// # Errors
-    /// The device does not come up or the log cannot be created.
+    /// A [`Refusal`] as above; a device that does not come up.
     pub fn open(global: &GlobalOptions, config: &Config, run_name: &str) -> anyhow::Result<Self> {
         Self::open_with(
             global,
@@ -113,18 +74,13 @@ impl Motion {
         let settings = config.run.clone();
         let geometry = config.geometry;
         refuse_short_cycle(&settings, global.baud)?;
-        let log_path = global
-            .log
-            .clone()
-            .unwrap_or_else(|| new_log_path(global, run_name));
-        refuse_unwritable_log(&log_path, global.log.is_some())?;
+        let folder = data_dir(global);
+        let lock = RunLock::acquire(&folder)?;
+        let stop = EmergencyStop::new();
+        let mut estop_file = EstopFile::since_command_start(folder.join(ESTOP_FILE));
+        estop_file.prepare(&stop)?;
         let link = open_link(global, config, plant)?;
         let simulated = link.simulated().is_some();
-        let params = geometry.params();
-        let device = Device::connect(link, global.baud, settings.clone())
-            .map_err(|e| anyhow::anyhow!("the device did not come up: {e}"))?
-            .with_joint_range(params.joint_min_rad, params.joint_max_rad)
-            .map_err(|e| anyhow::anyhow!("joint limits: {e}"))?;
         let mut metadata = config.metadata();
         metadata.insert("run".into(), run_name.into());
         metadata.insert(
@@ -136,13 +92,35 @@ impl Motion {
             },
         );
         metadata.insert("baud".into(), global.baud.to_string());
-        let log = RunLog::create(&log_path, &metadata)?;
         let supervisor = Supervisor::new(&geometry, settings.limits)
             .map_err(|e| anyhow::anyhow!("safety limits: {e}"))?;
-        let estop = estop_flag();
-        estop.store(false, Ordering::SeqCst);
-        let watcher = EstopWatcher::start(crate::data::estop_path(global), Arc::clone(&estop));
-        let mut player = Player::new(device, geometry, supervisor, Some(log), estop);
+        let place = match &global.log {
+            Some(path) => LogPlace::Given(path.clone()),
+            None => LogPlace::InFolder {
+                folder: folder.join("logs"),
+                run_name: run_name.to_owned(),
+            },
+        };
+        let log = RunLog::create(&place, &metadata)?;
+        let watch = estop_file.watch(stop.clone());
+        let params = geometry.params();
+        let device = Device::connect(link, global.baud, settings.clone())
+            .map_err(|e| anyhow::anyhow!("the device did not come up: {e}"))
+            .and_then(|d| {
+                d.with_joint_range(params.joint_min_rad, params.joint_max_rad)
+                    .map_err(|e| anyhow::anyhow!("joint limits: {e}"))
+            });
+        let device = match device {
+            Ok(d) => d,
+            Err(e) => {
+                // Nothing was logged: a log of no run is no record.
+                let path = log.path().to_path_buf();
+                drop(log);
+                let _ = std::fs::remove_file(path);
+                return Err(e);
+            }
+        };
+        let mut player = Player::new(device, geometry, supervisor, Some(log), stop);
         let here = player
             .device()
             .read()
@@ -158,7 +136,8 @@ impl Motion {
             check: WorkspaceCheck::with_margin(settings.limits.joint_margin_rad),
             limits: settings.limits,
             violations_judged: 0,
-            _watcher: watcher,
+            _watch: watch,
+            _lock: lock,
         })
     }
 
@@ -198,10 +177,12 @@ impl Motion {
         self.player.device()
     }
 
-    fn note_mode(&mut self, mode: &str, reason: &str) -> anyhow::Result<()> {
+    /// Logs a change of mode. A log that cannot be written is failed, and the next motion
+    /// (or the close) makes that a fault.
+    fn note_mode(&mut self, mode: &str, reason: &str) {
         let t_s = self.player.t_s();
         if let Some(log) = self.player.log() {
-            log.write(
+            let _ = log.write(
                 crate::runlog::Topic::Mode,
                 std::time::Duration::from_secs_f64(t_s),
                 &ModeChange {
@@ -209,9 +190,8 @@ impl Motion {
                     mode: mode.into(),
                     reason: reason.into(),
                 },
-            )?;
+            );
         }
-        Ok(())
     }
 
     /// The straight line from where F is now to `target`, its peak speed `speed_mm_s`, checked
@@ -266,10 +246,10 @@ impl Motion {
         self.mode
             .start_cartesian(now, target, speed_mm_s, &self.check)
             .map_err(|e| anyhow::anyhow!("move to ({}, {}) mm: {e}", target.x_mm, target.y_mm))?;
-        self.note_mode("cartesian", "move")?;
-        let stopped = self.player.play(&mut self.mode, None, record)?;
-        let stopped = self.judged(stopped)?;
-        self.note_mode("idle", stopped.word())?;
+        self.note_mode("cartesian", "move");
+        let stopped = self.player.play(&mut self.mode, None, record);
+        let stopped = self.judged(stopped);
+        self.note_mode("idle", stopped.word());
         Ok(stopped)
     }
 
@@ -287,10 +267,10 @@ impl Motion {
         self.mode
             .start_exercise(now, play)
             .map_err(|e| anyhow::anyhow!("exercise {name}: {e}"))?;
-        self.note_mode("exercise", name)?;
-        let stopped = self.player.play(&mut self.mode, None, record)?;
-        let stopped = self.judged(stopped)?;
-        self.note_mode("idle", stopped.word())?;
+        self.note_mode("exercise", name);
+        let stopped = self.player.play(&mut self.mode, None, record);
+        let stopped = self.judged(stopped);
+        self.note_mode("idle", stopped.word());
         Ok(stopped)
     }
 
@@ -308,10 +288,10 @@ impl Motion {
         self.mode
             .start_joint(now, target, peak_rate_rad_s)
             .map_err(|e| anyhow::anyhow!("joint move: {e}"))?;
-        self.note_mode("joint", "move")?;
-        let stopped = self.player.play(&mut self.mode, None, record)?;
-        let stopped = self.judged(stopped)?;
-        self.note_mode("idle", stopped.word())?;
+        self.note_mode("joint", "move");
+        let stopped = self.player.play(&mut self.mode, None, record);
+        let stopped = self.judged(stopped);
+        self.note_mode("idle", stopped.word());
         Ok(stopped)
     }
 
@@ -321,8 +301,8 @@ impl Motion {
     /// Only a failure to write the log.
     pub fn hold(&mut self, duration_s: f64) -> anyhow::Result<Stopped> {
         let deadline = self.player.t_s() + duration_s;
-        let stopped = self.player.play(&mut self.mode, Some(deadline), |_| {})?;
-        self.judged(stopped)
+        let stopped = self.player.play(&mut self.mode, Some(deadline), |_| {});
+        Ok(self.judged(stopped))
     }
 
     /// Learning mode for `duration_s`: the motors are released and their positions recorded
@@ -334,10 +314,10 @@ impl Motion {
         self.mode
             .start_learning()
             .map_err(|e| anyhow::anyhow!("learning mode: {e}"))?;
-        self.note_mode("learning", "record")?;
+        self.note_mode("learning", "record");
         let deadline = self.player.t_s() + duration_s;
-        let stopped = self.player.play(&mut self.mode, Some(deadline), |_| {})?;
-        let stopped = self.judged(stopped)?;
+        let stopped = self.player.play(&mut self.mode, Some(deadline), |_| {});
+        let stopped = self.judged(stopped);
         let here = self.measured()?;
         let recorder = self
             .mode
@@ -349,21 +329,21 @@ impl Motion {
                 .enable()
                 .map_err(|e| anyhow::anyhow!("re-enabling the servos: {e}"))?;
         }
-        self.note_mode("idle", stopped.word())?;
+        self.note_mode("idle", stopped.word());
         Ok((stopped, recorder))
     }
 
     /// A motion's end as the simulated device's bus monitor sees it: a command that broke a
     /// joint, speed or acceleration limit turns a completed motion into a fault, logged as a
     /// `bus_monitor` safety event. On the real device there is no monitor.
-    fn judged(&mut self, stopped: Stopped) -> anyhow::Result<Stopped> {
+    fn judged(&mut self, stopped: Stopped) -> Stopped {
         let Some(device) = self.player.device().transport().simulated() else {
-            return Ok(stopped);
+            return stopped;
         };
         let guard = device.guard();
         let count = guard.violation_count();
         if count == self.violations_judged {
-            return Ok(stopped);
+            return stopped;
         }
         let new = usize::try_from(self.violations_judged).unwrap_or(usize::MAX);
         let message = guard.violations().get(new).map_or_else(
@@ -376,18 +356,18 @@ impl Motion {
             },
         );
         self.violations_judged = count;
-        self.safety_note("bus_monitor", &message, "none")?;
-        Ok(match stopped {
+        self.safety_note("bus_monitor", &message, "none");
+        match stopped {
             Stopped::Completed => Stopped::Fault(message),
             other => other,
-        })
+        }
     }
 
-    /// Writes one safety event, stamped now.
-    fn safety_note(&mut self, kind: &str, message: &str, action: &str) -> anyhow::Result<()> {
+    /// Writes one safety event, stamped now (a failed log is the next motion's fault).
+    fn safety_note(&mut self, kind: &str, message: &str, action: &str) {
         let t_s = self.player.t_s();
         if let Some(log) = self.player.log() {
-            log.write(
+            let _ = log.write(
                 crate::runlog::Topic::Safety,
                 std::time::Duration::from_secs_f64(t_s),
                 &SafetyEvent {
@@ -396,9 +376,8 @@ impl Motion {
                     message: message.into(),
                     action: action.into(),
                 },
-            )?;
+            );
         }
-        Ok(())
     }
 
     /// Where F really is: on the simulated device the physics' own end-effector (what an
@@ -420,22 +399,22 @@ impl Motion {
     }
 
     /// Ends the run: motors off, the bus back to 19200 baud, the log finished. Returns the
-    /// log's path.
+    /// log's path. Never fails: what goes wrong here becomes the run's fault.
     ///
     /// If the motors could not be switched off (the bus stopped answering after the last
     /// motion), that is a `communication` safety event in the log, and a run that had
-    /// `Completed` ends as a fault instead: a servo may still be holding its goal.
-    ///
-    /// # Errors
-    /// The log cannot be finished.
-    pub fn close(mut self, stopped: &mut Stopped) -> anyhow::Result<PathBuf> {
+    /// `Completed` ends as a fault instead: a servo may still be holding its goal. A log that
+    /// cannot be finished (or failed before) keeps every chunk that reached the disk whole,
+    /// and a run that had `Completed` ends as a fault that says so.
+    pub fn close(mut self, stopped: &mut Stopped) -> PathBuf {
         let epoch = self
             .player
             .device()
             .now()
             .saturating_sub(std::time::Duration::from_secs_f64(self.player.t_s()));
         let end_s = self.player.t_s();
-        let (device, log) = self.player.into_parts();
+        let Self { player, .. } = self;
+        let (device, log) = player.into_parts();
         let (mut transport, closing_error) = match device.close() {
             Ok(t) => (t, None),
             Err((e, t)) => (t, Some(e)),
@@ -448,10 +427,11 @@ impl Motion {
             ));
         }
         let Some(mut log) = log else {
-            return Ok(PathBuf::new());
+            return PathBuf::new();
         };
+        let path = log.path().to_path_buf();
         if let Some(e) = closing_error {
-            log.write(
+            let _ = log.write(
                 crate::runlog::Topic::Safety,
                 std::time::Duration::from_secs_f64(end_s),
                 &SafetyEvent {
@@ -460,12 +440,17 @@ impl Motion {
                     message: format!("closing the bus: {e}"),
                     action: "bus_unreachable".into(),
                 },
-            )?;
+            );
         }
         if let Some(simulated) = transport.simulated_mut() {
-            crate::sim_faults::log_injected_faults(simulated, epoch, &mut log)?;
+            let _ = crate::sim_faults::log_injected_faults(simulated, epoch, &mut log);
         }
-        log.finish()
+        if let Err(e) = log.finish()
+            && *stopped == Stopped::Completed
+        {
+            *stopped = Stopped::Fault(format!("{e:#}; the log keeps what reached the disk"));
+        }
+        path
     }
 }
 
@@ -495,6 +480,9 @@ pub fn open_link(
         max_rate_rad_s: config.run.limits.max_rate_rad_s,
         max_accel_rad_s2: config.run.limits.max_accel_rad_s2,
     };
+    if let Some(port) = &global.port {
+        crate::lock::refuse_port_in_use(port)?;
+    }
     let home = config.run.home;
     DeviceLink::open(global.port.as_deref(), plant, home, limits, &faults).map_err(
         |e| match &global.port {
@@ -505,34 +493,6 @@ pub fn open_link(
             None => e,
         },
     )
-}
-
-/// Refuses a log path the run could not create, before the device is brought up: the path
-/// must not be a folder, and its folder must exist or be creatable (as the log would create
-/// it).
-fn refuse_unwritable_log(path: &std::path::Path, given: bool) -> Result<(), Refusal> {
-    let what = if given { "--log" } else { "the log" };
-    if path.is_dir() {
-        return Err(Refusal::new(format!(
-            "{what} {} is a folder: name a file such as run.mcap",
-            path.display()
-        )));
-    }
-    let advice = if given {
-        "choose another --log"
-    } else {
-        "choose another data folder with --data-dir"
-    };
-    match path.parent().filter(|p| !p.as_os_str().is_empty()) {
-        Some(folder) => std::fs::create_dir_all(folder).map_err(|e| {
-            Refusal::new(format!(
-                "{what} {}: cannot create its folder {}: {e}; {advice}",
-                path.display(),
-                folder.display()
-            ))
-        }),
-        None => Ok(()),
-    }
 }
 
 /// Refuses a target F the linkage cannot reach with the safety margin kept from the joint

@@ -237,7 +237,7 @@ pub fn measure(
         }
     }
     progress.finish_and_clear();
-    let log = motion.close(&mut stopped)?;
+    let log = motion.close(&mut stopped);
     let positions = CRITICAL_POSITIONS
         .iter()
         .zip(&attained)

@@ -1,9 +1,7 @@
 //! `sim serve`: the simulated device in real time behind a pseudo-terminal, so that any serial
 //! client (this program with `--port`, Kerr's library, a terminal) can drive it.
 
-use std::path::PathBuf;
-use std::sync::Arc;
-use std::sync::atomic::{AtomicBool, Ordering};
+use std::path::{Path, PathBuf};
 
 use anyhow::Context as _;
 use clap::Subcommand;
@@ -14,6 +12,7 @@ use serialport::SerialPort as _;
 
 use crate::cli::GlobalOptions;
 use crate::config::Config;
+use crate::failure::Refusal;
 
 /// `sim` subcommands.
 #[derive(Debug, Subcommand)]
@@ -46,17 +45,7 @@ pub fn run(cmd: &SimCommand, config: &Config, global: &GlobalOptions) -> anyhow:
         serialport::TTYPort::pair().context("cannot open a pseudo-terminal")?;
     let port = slave.name().context("the pseudo-terminal has no name")?;
     if let Some(path) = link {
-        if std::fs::symlink_metadata(path).is_ok_and(|m| m.file_type().is_symlink()) {
-            std::fs::remove_file(path)
-                .with_context(|| format!("cannot replace {}", path.display()))?;
-        }
-        // Before anything is served: a --link that cannot be made is the user's to fix.
-        std::os::unix::fs::symlink(&port, path).map_err(|e| {
-            crate::failure::Refusal::new(format!(
-                "--link {}: cannot make it a link to {port}: {e}",
-                path.display()
-            ))
-        })?;
+        claim_link(path, &port)?;
     }
     let serving = Serving {
         port: port.clone(),
@@ -72,16 +61,43 @@ pub fn run(cmd: &SimCommand, config: &Config, global: &GlobalOptions) -> anyhow:
         );
         eprintln!("drive it with: nurse-ctl --port {port} ...; stop with Ctrl-C");
     }
-    let stop = Arc::new(AtomicBool::new(false));
-    let handler_stop = Arc::clone(&stop);
-    ctrlc::set_handler(move || handler_stop.store(true, Ordering::SeqCst))
-        .context("cannot catch Ctrl-C")?;
+    // Ctrl-C, SIGTERM and SIGHUP end the serving (see `crate::stop`).
+    let stop = crate::stop::signal_flag();
     // The slave stays open here, so a client closing its end does not hang up the master.
-    let result = serve_pty(&mut bus, &mut master, &stop);
+    let result = serve_pty(&mut bus, &mut master, stop);
     drop(slave);
     if let Some(path) = link {
-        let _ = std::fs::remove_file(path);
+        release_link(path, &port);
     }
     result.context("the simulated device's port failed")?;
     Ok(())
+}
+
+/// Makes `link` a symbolic link to `port`, before anything is served: a stale link (to a port
+/// that no longer exists) is replaced, but the link of a simulated device still served by
+/// another `sim serve` is refused, and anything else at that path is left alone.
+fn claim_link(link: &Path, port: &str) -> Result<(), Refusal> {
+    let refuse = |why: String| Refusal::new(format!("--link {}: {why}", link.display()));
+    if let Ok(meta) = std::fs::symlink_metadata(link)
+        && meta.file_type().is_symlink()
+    {
+        let target = std::fs::read_link(link).unwrap_or_default();
+        if std::fs::metadata(link).is_ok() {
+            return Err(refuse(format!(
+                "is the link to {}, which is still there: another `sim serve` serves it; stop that one or choose another --link",
+                target.display()
+            )));
+        }
+        std::fs::remove_file(link)
+            .map_err(|e| refuse(format!("cannot replace the stale link: {e}")))?;
+    }
+    std::os::unix::fs::symlink(port, link)
+        .map_err(|e| refuse(format!("cannot make it a link to {port}: {e}")))
+}
+
+/// Removes `link` if it is still the link to `port` (another server may have taken it over).
+fn release_link(link: &Path, port: &str) {
+    if std::fs::read_link(link).is_ok_and(|target| target == Path::new(port)) {
+        let _ = std::fs::remove_file(link);
+    }
 }

@@ -58,28 +58,16 @@ pub fn run(config: &Config, global: &GlobalOptions) -> anyhow::Result<()> {
     };
     let mut network = Network::init(link, &net_config, Timing::default())
         .map_err(|e| anyhow::anyhow!("the device did not come up: {e}"))?;
-    let mut boards = Vec::new();
-    for (axis, info) in network.boards().to_vec().into_iter().enumerate() {
-        let reply = network.axis(axis)?.read_status(StatusItems::POSITION)?;
-        boards.push(Board {
-            address: info.address.get(),
-            device_type: info.device.device_type.get(),
-            version: info.device.version,
-            status: reply.status.bits(),
-            flags: FLAG_NAMES
-                .iter()
-                .filter(|(flag, _)| reply.status.contains(*flag))
-                .map(|&(_, name)| name)
-                .collect(),
-            position_counts: reply.position.map_or(0, |p| p.get()),
-        });
-    }
+    // Whatever the reading gives, the bus is closed (boards back at their power-up speed).
+    let read = read_boards(&mut network);
+    let baud = network.bits_per_second();
+    let _ = network.close();
+    let boards = read?;
     let result = StatusResult {
         device: global.port.clone().unwrap_or_else(|| "simulated".into()),
-        baud: network.bits_per_second(),
+        baud,
         boards,
     };
-    let _ = network.close();
     emit(global.json, &result, |r| {
         let mut text = format!(
             "{} at {} baud: {} board(s)",
@@ -100,4 +88,27 @@ pub fn run(config: &Config, global: &GlobalOptions) -> anyhow::Result<()> {
         }
         text
     })
+}
+
+/// Every board's identity, status bits and position.
+fn read_boards<T: nurse_picservo::driver::Transport>(
+    network: &mut Network<T>,
+) -> anyhow::Result<Vec<Board>> {
+    let mut boards = Vec::new();
+    for (axis, info) in network.boards().to_vec().into_iter().enumerate() {
+        let reply = network.axis(axis)?.read_status(StatusItems::POSITION)?;
+        boards.push(Board {
+            address: info.address.get(),
+            device_type: info.device.device_type.get(),
+            version: info.device.version,
+            status: reply.status.bits(),
+            flags: FLAG_NAMES
+                .iter()
+                .filter(|(flag, _)| reply.status.contains(*flag))
+                .map(|&(_, name)| name)
+                .collect(),
+            position_counts: reply.position.map_or(0, |p| p.get()),
+        });
+    }
+    Ok(boards)
 }

@@ -1,6 +1,5 @@
 //! `workspace`: which points of the table F can reach, and how well force gets there.
 
-use std::fs::File;
 use std::io::{BufWriter, Write as _};
 use std::path::Path;
 
@@ -85,12 +84,7 @@ pub fn run(args: &WorkspaceArgs, config: &Config, global: &GlobalOptions) -> any
 /// One row per grid point: coordinates, whether reachable, the limit if not, angles and TI if so.
 fn write_csv(path: &Path, grid: WorkspaceGrid<'_>) -> anyhow::Result<()> {
     // A path that cannot be created is the user's to fix: refused, like any other input.
-    let file = File::create(path).map_err(|e| {
-        Refusal::new(format!(
-            "--csv {}: cannot create it: {e}; choose another file",
-            path.display()
-        ))
-    })?;
+    let file = crate::output::create_new_file(path, "--csv")?;
     let mut out = BufWriter::new(file);
     writeln!(out, "x_mm,y_mm,reachable,limit,theta1_deg,theta2_deg,ti")?;
     for s in grid {

@@ -50,8 +50,17 @@ pub struct Readout {
 }
 
 /// NURSE's two boards.
+///
+/// A device that is dropped without [`Device::close`] (an error on the host side, I/O
+/// included, that leaves a command early; a panic) still stops the way the run loop does:
+/// both axes decelerate smoothly if they were driven, then the motors go off and the boards
+/// go back to their power-up speed, so that the next program finds them.
 pub struct Device<T: Transport + Clock> {
-    network: Network<T>,
+    /// Always there until [`Device::close`] takes it.
+    network: Option<Network<T>>,
+    /// Whether a servo may be holding or moving (set by enabling or commanding, cleared by
+    /// switching the motors off or releasing them).
+    energised: bool,
     encoders: [Encoder; 2],
     settings: RunSettings,
     /// Goals sent in the last cycle, counts: the next cycle's velocity is worked out from them.
@@ -78,27 +87,43 @@ impl<T: Transport + Clock> Device<T> {
     ///
     /// # Errors
     /// A bus that does not come up, or a board that does not take its gains.
+    /// If a step fails after the bus came up, the boards are left as [`Device::close`] leaves
+    /// them (motors off, power-up speed), not half set up.
     pub fn connect(transport: T, baud: u32, settings: RunSettings) -> Result<Self, DriverError> {
         let config = NetworkConfig {
             bits_per_second: baud,
             ..NetworkConfig::NURSE
         };
-        let mut network = Network::init(transport, &config, Timing::default())?;
-        for axis in 0..2 {
-            let mut a = network.axis(axis)?;
-            a.set_gains(settings.gains)?;
-            a.reset_position()?;
-            a.clear_bits()?;
-        }
+        let network = Network::init(transport, &config, Timing::default())?;
         let mut device = Self {
-            network,
+            network: Some(network),
+            energised: false,
             encoders: settings.encoders(),
             settings,
             last_goal_counts: None,
             goal_range_counts: [(i32::MIN, i32::MAX); 2],
         };
+        for axis in 0..2 {
+            let gains = device.settings.gains;
+            let mut a = device.net().axis(axis)?;
+            a.set_gains(gains)?;
+            a.reset_position()?;
+            a.clear_bits()?;
+        }
         device.enable()?;
         Ok(device)
+    }
+
+    fn net(&mut self) -> &mut Network<T> {
+        self.network
+            .as_mut()
+            .expect("a device is open until closed")
+    }
+
+    fn net_ref(&self) -> &Network<T> {
+        self.network
+            .as_ref()
+            .expect("a device is open until closed")
     }
 
     /// Keeps every goal sent from now on between the motor angles `min_rad` and `max_rad`
@@ -145,21 +170,21 @@ impl<T: Transport + Clock> Device<T> {
     /// Time on the link's clock.
     #[must_use]
     pub fn now(&self) -> Duration {
-        self.network.transport().now()
+        self.net_ref().transport().now()
     }
 
     /// Lets time pass on the link's clock until `t`.
     pub fn wait_until(&mut self, t: Duration) {
         let now = self.now();
         if t > now {
-            self.network.transport_mut().delay(t - now);
+            self.net().transport_mut().delay(t - now);
         }
     }
 
     /// The transport (on the simulator: the bus and its plant).
     #[must_use]
     pub fn transport(&self) -> &T {
-        self.network.transport()
+        self.net_ref().transport()
     }
 
     /// Both axes' status now (No Op), without moving.
@@ -180,10 +205,11 @@ impl<T: Transport + Clock> Device<T> {
             &mut nurse_picservo::driver::Axis<'_, T>,
         ) -> Result<StatusReply, DriverError>,
     ) -> Result<(StatusReply, Duration), DriverError> {
-        let reply = exchange(&mut self.network.axis(axis)?)?;
+        let reply = exchange(&mut self.net().axis(axis)?)?;
+        let network = self.net_ref();
         let on_the_wire = wire_time(
-            self.network.status_items().reply_len(),
-            self.network.bits_per_second(),
+            network.status_items().reply_len(),
+            network.bits_per_second(),
         );
         Ok((reply, self.now().saturating_sub(on_the_wire)))
     }
@@ -269,9 +295,10 @@ impl<T: Transport + Clock> Device<T> {
             }
         });
         let [first, second] = trajectories;
+        self.energised = true;
         let (a, at_a) = self.exchange_timed(0, |axis| axis.load_trajectory(first))?;
         let (b, at_b) = self.exchange_timed(1, |axis| axis.load_trajectory(second))?;
-        self.network.start_group()?;
+        self.net().start_group()?;
         self.last_goal_counts = Some(GoalHistory {
             before: history.last,
             last: goal_counts,
@@ -287,7 +314,10 @@ impl<T: Transport + Clock> Device<T> {
     /// The bus failed; every step is still attempted.
     pub fn stop_smoothly(&mut self) -> Result<(), DriverError> {
         self.last_goal_counts = None;
-        self.network.stop_smoothly(self.settings.stop_timeout)
+        let timeout = self.settings.stop_timeout;
+        let result = self.net().stop_smoothly(timeout);
+        self.energised = result.is_err();
+        result
     }
 
     /// Switches both servos on where the motors are (after [`Device::release`]).
@@ -296,8 +326,9 @@ impl<T: Transport + Clock> Device<T> {
     /// The bus failed.
     pub fn enable(&mut self) -> Result<(), DriverError> {
         self.last_goal_counts = None;
+        self.energised = true;
         for axis in 0..2 {
-            self.network.axis(axis)?.enable()?;
+            self.net().axis(axis)?.enable()?;
         }
         Ok(())
     }
@@ -310,10 +341,11 @@ impl<T: Transport + Clock> Device<T> {
     pub fn release(&mut self) -> Result<(), DriverError> {
         self.last_goal_counts = None;
         for axis in 0..2 {
-            self.network
+            self.net()
                 .axis(axis)?
                 .stop(StopMotor::new(StopFlags::MOTOR_OFF))?;
         }
+        self.energised = false;
         Ok(())
     }
 
@@ -323,7 +355,9 @@ impl<T: Transport + Clock> Device<T> {
     /// The bus failed.
     pub fn motors_off(&mut self) -> Result<(), DriverError> {
         self.last_goal_counts = None;
-        self.network.all_motors_off()
+        let result = self.net().all_motors_off();
+        self.energised = result.is_err();
+        result
     }
 
     /// Closes the bus as the library recommends (motors off, back to 19200 baud) and returns
@@ -331,8 +365,12 @@ impl<T: Transport + Clock> Device<T> {
     ///
     /// # Errors
     /// The motors could not be turned off.
-    pub fn close(self) -> Result<T, (DriverError, T)> {
-        self.network.close()
+    pub fn close(mut self) -> Result<T, (DriverError, T)> {
+        self.energised = false;
+        self.network
+            .take()
+            .expect("a device is open until closed")
+            .close()
     }
 
     fn readout(&self, replies: [StatusReply; 2], sampled_at: [Duration; 2]) -> Readout {
@@ -369,5 +407,17 @@ impl<T: Transport + Clock> Device<T> {
             },
             replies,
         }
+    }
+}
+
+impl<T: Transport + Clock> Drop for Device<T> {
+    fn drop(&mut self) {
+        let Some(mut network) = self.network.take() else {
+            return;
+        };
+        if self.energised {
+            let _ = network.stop_smoothly(self.settings.stop_timeout);
+        }
+        let _ = network.close();
     }
 }

@@ -3,8 +3,6 @@
 //! pair, and everything is logged. On any trip, emergency stop or bus failure the boards stop
 //! smoothly on their own and the motors are switched off.
 
-use std::sync::Arc;
-use std::sync::atomic::{AtomicBool, Ordering};
 use std::time::Duration;
 
 use nurse_controller::exercise::JointSetpoint;
@@ -17,6 +15,7 @@ use nurse_picservo::driver::{Clock, Transport};
 use super::device::{Device, Readout};
 use crate::runlog::messages::{BoardStatus, EndEffector, FrameTransforms, Joints, SafetyEvent};
 use crate::runlog::{RunLog, Topic};
+use crate::stop::EmergencyStop;
 
 /// Linkage frames are logged every this many cycles (10 Hz at 50 Hz cycles): enough for
 /// Foxglove's 3D panel, a fraction of the log.
@@ -104,7 +103,7 @@ pub struct Player<T: Transport + Clock> {
     geometry: Geometry,
     supervisor: Supervisor,
     log: Option<RunLog>,
-    estop: Arc<AtomicBool>,
+    estop: EmergencyStop,
     /// Run time zero on the link's clock.
     epoch: Duration,
     cycles: u64,
@@ -117,7 +116,7 @@ impl<T: Transport + Clock> Player<T> {
         geometry: Geometry,
         supervisor: Supervisor,
         log: Option<RunLog>,
-        estop: Arc<AtomicBool>,
+        estop: EmergencyStop,
     ) -> Self {
         let epoch = device.now();
         Self {
@@ -163,16 +162,23 @@ impl<T: Transport + Clock> Player<T> {
 
     /// Plays the motion `mode` has been started on until it returns to Idle (or, with a
     /// `deadline_s`, until that run time: for learning mode, which never ends by itself),
-    /// calling `record` each cycle. Ends the motion smoothly on any stop.
+    /// calling `record` each cycle.
     ///
-    /// # Errors
-    /// Only a failure to write the log; device failures end the run as [`Stopped::Fault`].
+    /// Nothing leaves this loop without the stop sequence: a trip, the emergency stop, a bus
+    /// failure and a log that cannot be written (a full disk, a file-size limit) all end the
+    /// motion smoothly with the motors off, as [`Stopped::Estop`] or [`Stopped::Fault`]. A log
+    /// that failed before the motion starts means no motion at all.
     pub fn play(
         &mut self,
         mode: &mut ModeMachine,
         deadline_s: Option<f64>,
         mut record: impl FnMut(&CycleRecord),
-    ) -> anyhow::Result<Stopped> {
+    ) -> Stopped {
+        if let Some(reason) = self.log.as_ref().and_then(RunLog::failure) {
+            let reason = reason.to_owned();
+            let t_s = self.t_s();
+            return self.stop(Stopped::Fault(reason), "log", t_s);
+        }
         let cycle = self.device.settings().cycle;
         let cycle_s = cycle.as_secs_f64();
         let mut readout = match self.device.read() {
@@ -188,7 +194,7 @@ impl<T: Transport + Clock> Player<T> {
         let mut released: Option<bool> = None;
         loop {
             let t_s = self.t_s();
-            if self.estop.load(Ordering::Relaxed) {
+            if self.estop.pressed() {
                 return self.stop(Stopped::Estop, "emergency stop pressed", t_s);
             }
             // Measured rates from the position change between samples: the board's velocity item
@@ -259,17 +265,22 @@ impl<T: Transport + Clock> Player<T> {
                     readout,
                     torque_nmm,
                 };
-                self.log_cycle(&rec)?;
+                let logged = self.log_cycle(&rec);
+                if let Err(e) = logged {
+                    return self.stop(Stopped::Fault(format!("{e:#}")), "log", t_s);
+                }
                 record(&rec);
-            } else if released == Some(true) {
-                self.log_measured(sample_s, &readout)?;
+            } else if released == Some(true)
+                && let Err(e) = self.log_measured(sample_s, &readout)
+            {
+                return self.stop(Stopped::Fault(format!("{e:#}")), "log", t_s);
             }
             let done = match deadline_s {
                 Some(deadline) => t_s >= deadline,
                 None => mode.mode() == ModeName::Idle && sent.is_some(),
             };
             if done {
-                return Ok(Stopped::Completed);
+                return Stopped::Completed;
             }
             let command = match mode.tick(t_s + cycle_s, readout.measured.angles) {
                 Ok(c) => c,
@@ -328,7 +339,8 @@ impl<T: Transport + Clock> Player<T> {
     }
 
     /// Ends the motion: the boards decelerate smoothly on their own, then the motors go off.
-    fn stop(&mut self, stopped: Stopped, kind: &str, t_s: f64) -> anyhow::Result<Stopped> {
+    /// The stop is logged if the log still takes messages; it happens either way.
+    fn stop(&mut self, stopped: Stopped, kind: &str, t_s: f64) -> Stopped {
         let message = match &stopped {
             Stopped::Fault(reason) => reason.clone(),
             Stopped::Estop => "emergency stop".to_owned(),
@@ -341,12 +353,13 @@ impl<T: Transport + Clock> Player<T> {
                 Err(_) => "bus_unreachable",
             },
         };
-        self.log_event(t_s, kind, &message, action)?;
-        Ok(stopped)
+        // A log that fails here is failed for the caller to see; the stop is done.
+        let _ = self.log_event(t_s, kind, &message, action);
+        stopped
     }
 
     /// A bus failure: try to stop, say so.
-    fn fault(&mut self, reason: String) -> anyhow::Result<Stopped> {
+    fn fault(&mut self, reason: String) -> Stopped {
         let t_s = self.t_s();
         self.stop(
             Stopped::Fault(format!("device: {reason}")),

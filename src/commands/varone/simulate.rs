@@ -117,10 +117,19 @@ pub fn run(args: &SimulateArgs, global: &GlobalOptions) -> anyhow::Result<()> {
         .map_err(|e| Refusal::new(e.to_string()))?;
     let run = simulate_wrist(&config).map_err(|e| Refusal::new(e.to_string()))?;
 
-    let path = global
-        .log
-        .clone()
-        .unwrap_or_else(|| crate::data::new_log_path(global, &format!("varone-{}", joint.name())));
+    // The outputs are made before the work: a refused one leaves nothing behind.
+    let csv = args
+        .csv
+        .as_ref()
+        .map(|path| crate::output::create_new_file(path, "--csv").map(|f| (f, path)))
+        .transpose()?;
+    let place = match &global.log {
+        Some(path) => crate::runlog::LogPlace::Given(path.clone()),
+        None => crate::runlog::LogPlace::InFolder {
+            folder: crate::data::data_dir(global).join("logs"),
+            run_name: format!("varone-{}", joint.name()),
+        },
+    };
     let motion = &config.wrist.motion;
     let metadata = BTreeMap::from([
         ("varone.motion".to_owned(), joint.name().to_owned()),
@@ -150,7 +159,7 @@ pub fn run(args: &SimulateArgs, global: &GlobalOptions) -> anyhow::Result<()> {
             "nurse-sim varone (simulated)".to_owned(),
         ),
     ]);
-    let mut log = RunLog::create_with_topics(&path, &metadata, &Topic::VARONE)?;
+    let mut log = RunLog::create_with_topics(&place, &metadata, &Topic::VARONE)?;
     for r in &run.records {
         let t = Duration::from_secs_f64(r.imu.t_s);
         log.write(Topic::VaroneImu, t, &stream::to_message(&r.imu))?;
@@ -170,8 +179,8 @@ pub fn run(args: &SimulateArgs, global: &GlobalOptions) -> anyhow::Result<()> {
         )?;
     }
     let log = log.finish()?;
-    if let Some(csv) = &args.csv {
-        stream::write_csv(csv, &run.imu())?;
+    if let Some((file, path)) = csv {
+        stream::write_csv(file, path, &run.imu())?;
     }
 
     let peak_brake = run.peak_resistance_nmm();

@@ -22,12 +22,12 @@ pub const CSV_COLUMNS: [&str; 8] = [
     "t_s", "qw", "qx", "qy", "qz", "wx_rad_s", "wy_rad_s", "wz_rad_s",
 ];
 
-/// Writes `samples` as CSV.
+/// Writes `samples` as CSV into `file`, created new at `path` (see
+/// [`crate::output::create_new_file`]).
 ///
 /// # Errors
-/// The file cannot be created or written.
-pub fn write_csv(path: &Path, samples: &[ImuSample]) -> anyhow::Result<()> {
-    let file = File::create(path).with_context(|| format!("cannot create {}", path.display()))?;
+/// The file cannot be written.
+pub fn write_csv(file: File, path: &Path, samples: &[ImuSample]) -> anyhow::Result<()> {
     let mut out = BufWriter::new(file);
     writeln!(out, "{}", CSV_COLUMNS.join(","))?;
     for s in samples {
