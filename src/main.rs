@@ -2,17 +2,33 @@
 
 use std::process::ExitCode;
 
-use clap::Parser as _;
+use clap::{CommandFactory as _, FromArgMatches as _};
 use nurse::cli::Cli;
+use nurse::data::{DATA_DIR_ENV, empty_data_dir_env};
 use nurse::failure;
 
 fn main() -> ExitCode {
-    let cli = match Cli::try_parse() {
+    let cli = match parse() {
         Ok(cli) => cli,
         Err(err) => return failure::report_usage_error(&err),
     };
+    // An empty NURSE_DATA_DIR is not read as a `--data-dir` value (clap would call it a
+    // missing one); it is refused here unless `--data-dir` was given.
+    if let Some(refusal) = empty_data_dir_env(&cli.global) {
+        return failure::report(&refusal.into(), cli.global.json);
+    }
     match nurse::run(&cli) {
         Ok(()) => ExitCode::SUCCESS,
         Err(err) => failure::report(&err, cli.global.json),
     }
+}
+
+/// The command line, with `NURSE_DATA_DIR` left unread when it is set but empty.
+fn parse() -> Result<Cli, clap::Error> {
+    let mut command = Cli::command();
+    if std::env::var_os(DATA_DIR_ENV).is_some_and(|v| v.is_empty()) {
+        command = command.mut_arg("data_dir", |arg| arg.env(None));
+    }
+    let mut matches = command.try_get_matches()?;
+    Cli::from_arg_matches_mut(&mut matches).map_err(|e| e.format(&mut Cli::command()))
 }

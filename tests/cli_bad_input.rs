@@ -442,7 +442,7 @@ fn config_files() {
 }
 
 /// The data folder and the database: a folder that is a file, a database that is not SQLite,
-/// one from a newer nurse-ctl, and where the run's log or the workspace CSV cannot go.
+/// one from a newer nurse-ctl, one of another program, and where the run's log or the workspace CSV cannot go.
 #[test]
 fn data_folder_and_database() {
     let data = Scratch::new("bad-data");
@@ -477,21 +477,34 @@ fn data_folder_and_database() {
     let mut header = b"SQLite format 3\0".to_vec();
     header.extend(std::iter::repeat_n(0xA5u8, 4000));
     std::fs::write(truncated.join("nurse.sqlite3"), header).unwrap();
+    // A newer nurse-ctl's file carries nurse-ctl's application_id ("NRSE"); without it, the
+    // same file is another program's.
     let future = data.0.join("future");
     std::fs::create_dir_all(&future).unwrap();
     {
         let c = rusqlite::Connection::open(future.join("nurse.sqlite3")).unwrap();
+        c.execute_batch(
+            "PRAGMA application_id = 1314018117;
+             CREATE TABLE sessions (id INTEGER); PRAGMA user_version = 99;",
+        )
+        .unwrap();
+    }
+    let unmarked = data.0.join("unmarked");
+    std::fs::create_dir_all(&unmarked).unwrap();
+    {
+        let c = rusqlite::Connection::open(unmarked.join("nurse.sqlite3")).unwrap();
         c.execute_batch("CREATE TABLE sessions (id INTEGER); PRAGMA user_version = 99;")
             .unwrap();
     }
     let folder_as_db = data.0.join("folder-as-db");
     std::fs::create_dir_all(folder_as_db.join("nurse.sqlite3")).unwrap();
-    let dirs: [(&Path, &str); 6] = [
+    let dirs: [(&Path, &str); 7] = [
         (&file, "not-a-folder"),
         (&below, "not-a-folder"),
         (&garbage, "not a database"),
         (&truncated, "nurse.sqlite3"),
         (&future, "newer than this nurse-ctl"),
+        (&unmarked, "not a nurse-ctl database"),
         (&folder_as_db, "nurse.sqlite3"),
     ];
     let mut count = 0;

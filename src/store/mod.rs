@@ -1,18 +1,22 @@
 //! Patients, their prescribed exercises, recorded paths and the session history, in one
 //! embedded SQLite file (rusqlite with the bundled library, so no system package is needed).
 //!
-//! The file opens in WAL mode: a process killed mid-write loses at most the transaction in
-//! flight, never the database. A session row is written when a run starts (`running`) and
+//! A file is looked at on a read-only connection before anything may write to it (see
+//! `check`): one that is not nurse-ctl's, or has a schema this build does not know, is refused
+//! and left as found. Then it is migrated under a write lock, and switched to WAL mode: a
+//! process killed mid-write loses at most the transaction in flight, never the database. A session row is written when a run starts (`running`) and
 //! updated when it ends, so a killed run leaves a row that says it never finished.
 
+mod check;
 mod migrations;
 mod patients;
 mod recordings;
 mod sessions;
+mod writable;
 
-use std::path::Path;
+use std::path::{Path, PathBuf};
 
-use rusqlite::Connection;
+use rusqlite::{Connection, OpenFlags};
 use thiserror::Error;
 
 pub use patients::{Arm, Patient, Prescription};
@@ -45,6 +49,33 @@ pub enum StoreError {
         /// The newest version this build knows.
         known: i64,
     },
+    /// The file is another program's: its header names another program, or it has no
+    /// nurse-ctl mark and not the schema an earlier nurse-ctl wrote.
+    #[error("it is not a nurse-ctl database: {0}")]
+    Foreign(String),
+    /// The file carries the nurse-ctl mark but a schema no nurse-ctl writes.
+    #[error("it is damaged: {0}")]
+    BadSchema(String),
+    /// A folder, or something else that is not a regular file, where the database belongs.
+    #[error("it is not a regular file")]
+    NotAFile,
+    /// The data folder may not be written (permissions, a read-only mount).
+    #[error("the data folder {} is not writable ({reason})", folder.display())]
+    FolderNotWritable {
+        /// The folder.
+        folder: PathBuf,
+        /// What the system said.
+        reason: String,
+    },
+    /// The database file may not be written or read.
+    #[error("the file is not writable ({reason})")]
+    FileNotUsable {
+        /// What the system said.
+        reason: String,
+    },
+    /// The file system refused something else.
+    #[error("{0}")]
+    Io(#[from] std::io::Error),
     /// Something asked for does not exist.
     #[error("{what} '{key}' does not exist")]
     NotFound {
@@ -83,6 +114,22 @@ pub(crate) fn damaged(
     }
 }
 
+/// An insert that lost a race to another nurse-ctl inserting the same key (the check before
+/// it saw none) is [`StoreError::Exists`], as if the check had seen it, not a database error.
+pub(crate) fn taken(what: &'static str, key: &str) -> impl FnOnce(rusqlite::Error) -> StoreError {
+    move |e| match &e {
+        rusqlite::Error::SqliteFailure(f, _)
+            if f.extended_code.get() == rusqlite::ffi::SQLITE_CONSTRAINT_PRIMARYKEY =>
+        {
+            StoreError::Exists {
+                what,
+                key: key.to_owned(),
+            }
+        }
+        _ => StoreError::Sql(e),
+    }
+}
+
 /// Reads one row with `read`, naming the row by its `key_column` if a field cannot be read.
 /// The outer error is SQLite's own (the key column itself is missing); the inner one the row's.
 pub(crate) fn read_row<T>(
@@ -108,10 +155,30 @@ pub struct Store {
 impl Store {
     /// Opens (creating if needed) the database at `path` and brings its schema up to date.
     ///
+    /// Check first, write after: the file is looked at read-only, and a file that is not
+    /// nurse-ctl's (or not one this build understands) is refused unchanged. Only then does a
+    /// connection that may write open it; if the file or its folder may not be written, that
+    /// is the error, before anything was changed.
+    ///
     /// # Errors
-    /// The file cannot be opened, is not a database, or has a newer schema.
+    /// The file cannot be opened, is not a database, is another program's, has a newer or a
+    /// damaged schema, or it or its folder may not be written.
     pub fn open(path: &Path) -> Result<Self, StoreError> {
-        Self::init(Connection::open(path)?)
+        check::look(path).map_err(|e| writable::explain(path, e))?;
+        let flags = OpenFlags::SQLITE_OPEN_READ_WRITE
+            | OpenFlags::SQLITE_OPEN_CREATE
+            | OpenFlags::SQLITE_OPEN_NO_MUTEX;
+        let conn = Connection::open_with_flags(path, flags)
+            .map_err(|e| writable::explain(path, e.into()))?;
+        // SQLite quietly falls back to read-only when the file may not be written.
+        if conn.is_readonly(rusqlite::MAIN_DB)? {
+            return Err(
+                writable::diagnose(path).unwrap_or_else(|| StoreError::FileNotUsable {
+                    reason: "SQLite can open it only for reading".to_owned(),
+                }),
+            );
+        }
+        Self::init(conn).map_err(|e| writable::explain(path, e))
     }
 
     /// A database in memory, for tests.
@@ -123,12 +190,14 @@ impl Store {
     }
 
     fn init(mut conn: Connection) -> Result<Self, StoreError> {
-        // WAL keeps the file consistent if the process dies; a busy timeout lets a second
-        // nurse-ctl (a `session list` during a run) wait instead of failing.
-        conn.pragma_update(None, "journal_mode", "WAL")?;
+        // The busy timeout comes first: a second nurse-ctl (a `session list` during a run, or
+        // one opening a new data folder at the same moment) waits instead of failing.
+        conn.busy_timeout(check::BUSY_TIMEOUT)?;
         conn.pragma_update(None, "foreign_keys", "ON")?;
-        conn.busy_timeout(std::time::Duration::from_secs(5))?;
         migrations::migrate(&mut conn)?;
+        // WAL keeps the file consistent if the process dies. Switched on only now that the
+        // file is known to be ours: it rewrites the header.
+        conn.pragma_update(None, "journal_mode", "WAL")?;
         Ok(Self { conn })
     }
 

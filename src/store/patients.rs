@@ -3,7 +3,7 @@
 use rusqlite::{OptionalExtension as _, Row, params};
 use serde::Serialize;
 
-use super::{Store, StoreError, read_row};
+use super::{Store, StoreError, read_row, taken};
 
 /// The arm a patient trains; exercises are mirrored for the left arm.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize)]
@@ -160,18 +160,20 @@ impl Store {
                 key: p.id.clone(),
             });
         }
-        self.conn.execute(
-            "INSERT INTO patients (id, name, arm, upper_arm_mm, forearm_mm, notes)
+        self.conn
+            .execute(
+                "INSERT INTO patients (id, name, arm, upper_arm_mm, forearm_mm, notes)
              VALUES (?1, ?2, ?3, ?4, ?5, ?6)",
-            params![
-                p.id,
-                p.name,
-                p.arm.as_str(),
-                p.upper_arm_mm,
-                p.forearm_mm,
-                p.notes
-            ],
-        )?;
+                params![
+                    p.id,
+                    p.name,
+                    p.arm.as_str(),
+                    p.upper_arm_mm,
+                    p.forearm_mm,
+                    p.notes
+                ],
+            )
+            .map_err(taken("patient", &p.id))?;
         self.patient(&p.id)
     }
 
@@ -314,6 +316,27 @@ mod tests {
             store.patient("nobody"),
             Err(StoreError::NotFound { .. })
         ));
+    }
+
+    /// A patient added by another nurse-ctl between the check and the insert is "exists
+    /// already" (before, the UNIQUE constraint failed as a database error, exit 1). The other
+    /// process is played by a trigger that inserts the same id first.
+    #[test]
+    fn a_patient_added_meanwhile_by_another_process_exists_already() {
+        let store = Store::in_memory().unwrap();
+        store
+            .conn
+            .execute_batch(
+                "CREATE TEMP TRIGGER racer BEFORE INSERT ON main.patients
+                 WHEN NOT EXISTS (SELECT 1 FROM main.patients WHERE id = NEW.id)
+                 BEGIN
+                     INSERT INTO main.patients (id, arm, upper_arm_mm, forearm_mm)
+                     VALUES (NEW.id, 'right', 300, 360);
+                 END",
+            )
+            .unwrap();
+        let err = store.add_patient(&patient("P1")).unwrap_err();
+        assert!(matches!(err, StoreError::Exists { .. }), "{err}");
     }
 
     #[test]

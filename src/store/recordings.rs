@@ -50,11 +50,13 @@ impl Store {
             });
         }
         let json = serde_json::to_string(&rec.samples).expect("samples serialise");
-        self.conn.execute(
-            "INSERT INTO recordings (name, patient_id, duration_s, samples_json)
+        self.conn
+            .execute(
+                "INSERT INTO recordings (name, patient_id, duration_s, samples_json)
              VALUES (?1, ?2, ?3, ?4)",
-            params![rec.name, rec.patient_id, rec.duration_s(), json],
-        )?;
+                params![rec.name, rec.patient_id, rec.duration_s(), json],
+            )
+            .map_err(super::taken("recording", &rec.name))?;
         Ok(())
     }
 
