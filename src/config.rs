@@ -2,8 +2,15 @@
 //! prototype's value. Unknown keys are refused, so a typo cannot silently fall back to a
 //! default, and every value is checked, the refusal naming the key and the reason.
 //!
+//! Beyond its type, each value must lie in what the device can run (the comments give the
+//! accepted ranges; the defaults pass the same check, which runs also when no file is given).
+//! The gain ranges were measured on the simulated device with the other gains at their
+//! defaults, and hold for the prototype's 284,000-count encoders: gains act on counts, so an
+//! encoder of another resolution needs its gains tuned again. The file is read only if it is a
+//! regular file (a link to one is fine) of at most 1 MiB.
+//!
 //! ```toml
-//! [geometry]
+//! [geometry]             # each link 1/4 to 3 times the prototype's
 //! h_mm = 180.0           # L1 = L2 = L3 = L4
 //! l5_mm = 180.0          # O to the pantograph pivot A
 //! l6_mm = 360.0          # AC
@@ -16,44 +23,44 @@
 //! pantograph_side = "right"
 //!
 //! [gains]                # PIC-SERVO SC Set Gain, both boards
-//! kp = 250
-//! kd = 400
-//! ki = 20
-//! il = 200
-//! ol = 255
-//! cl = 0
-//! el = 4000
-//! sr = 1
-//! db = 0
+//! kp = 250               # 50 to 350
+//! kd = 400               # 0 to 800
+//! ki = 20                # 0 to kp / 4
+//! il = 200               # 0 to 32767
+//! ol = 255               # 50 to 255
+//! cl = 0                 # 0 or 255 (off), or odd, at least 1.5 A of current sense (59)
+//! el = 4000              # counts: the following-error limit to 30 deg (2367 to 23667)
+//! sr = 1                 # 1 to 4
+//! db = 0                 # 0 to 10
 //!
 //! [limits]               # the safety supervisor
-//! joint_margin_deg = 2.0
-//! max_rate_deg_s = 120.0
-//! max_accel_deg_s2 = 360.0
-//! max_following_error_deg = 3.0
-//! max_current_a = 3.0
-//! status_timeout_ms = 50.0
+//! joint_margin_deg = 2.0           # 0 to 45
+//! max_rate_deg_s = 120.0           # up to 720
+//! max_accel_deg_s2 = 360.0         # up to 7200
+//! max_following_error_deg = 3.0    # up to 30, and at most el's 32767 counts
+//! max_current_a = 3.0              # up to the current sense's 255 counts (6.5 A)
+//! status_timeout_ms = 50.0         # up to 1000
 //!
 //! [device]
 //! port = "/dev/ttyUSB0"  # the RS-485 adapter; leave out for the simulated device
-//! cycle_ms = 20.0        # one coordinated set-point per cycle
+//! cycle_ms = 20.0        # one coordinated set-point per cycle; 2 to 200
 //! home_theta1_deg = 135.0  # the pose in which the boards are powered up
 //! home_theta2_deg = 45.0
-//! counts_per_rev = 284000
+//! counts_per_rev = 284000  # 12000 to 1250000
 //! amps_per_adc_count = 0.02564
 //! torque_nmm_per_a = 1104.7
-//! approach_speed_mm_s = 60.0
+//! approach_speed_mm_s = 60.0  # at least 1
 //! ```
 
 use std::collections::BTreeMap;
 use std::path::Path;
 use std::time::Duration;
 
-use anyhow::Context as _;
 use nurse_kinematics::{Geometry, GeometryParams, JointAngles, Side};
 use serde::Deserialize;
 
 use crate::failure::Refusal;
+use crate::input::{MIB, read_user_file};
 use crate::run::RunSettings;
 
 /// The validated configuration every command works with.
@@ -161,6 +168,64 @@ const MIN_APPROACH_SPEED_MM_S: f64 = 1.0;
 /// PIC-SERVO gains are 15-bit.
 const MAX_GAIN: u16 = 32_767;
 
+/// One mebibyte holds a thousand times the longest configuration anyone writes by hand.
+const MAX_CONFIG_BYTES: u64 = MIB;
+
+/// Shortest link accepted, as a fraction of the prototype's same link (device.md): a quarter
+/// leaves F a reach of 180 mm about the pivot, a quarter of a patient's arm.
+const MIN_LINK_FRACTION: f64 = 0.25;
+
+/// Longest link accepted, as a multiple of the prototype's: the load torques grow with the
+/// lever arms, and the figure eight's peak of 1.82 N m (design paper) times 3 is still within
+/// the motors' 6.2 N m intermittent torque; 3.4 times would not be.
+const MAX_LINK_FACTOR: f64 = 3.0;
+
+// The gain bounds below were measured on the simulated device (its 284,000-count encoders,
+// the other gains at their defaults unless said): `joint 120 60` and `exercise run
+// figure-eight`, keeping the range in which both complete without a trip and the figure eight
+// is tracked to within about 1.5 mm at F, with margin to where that stops.
+
+/// Smallest Kp: at 25 the figure eight's error at F grows to 3.9 mm, at 20 to 9 mm; at 50 it
+/// is 1.2 mm as at the default 250 (Kd 0 or 800 alike).
+const MIN_KP: u16 = 50;
+
+/// Largest Kp: 400 still completes (peak current 2.2 A), 450 trips the 3 A current limit on
+/// `joint 120 60`; 350 leaves a fifth of margin (with Kd 0 or 800 alike).
+const MAX_KP: u16 = 350;
+
+/// Largest Kd: 800 tracks with a peak current of 1.8 A; from 1200 the current rings past the
+/// 3 A trip level (3.4 A), and 32767 trips at once. Kd 0 holds and tracks (1.4 mm).
+const MAX_KD: u16 = 800;
+
+/// Largest Ki as a share of Kp: Ki = 0.4 Kp (100 at Kp 250) and 0.5 Kp (25 at 50) track,
+/// 0.8 Kp (200 at 250) rings to 5.4 A and Kp = Ki = 50 loses the arm to 4.6 mm; a quarter
+/// is half the largest share that worked.
+const MAX_KI_PER_KP: u16 = 4;
+
+/// Smallest output limit OL: at 10 the arm falls behind by more than the 3 deg following-error
+/// limit, from 25 it tracks as at 255; 50 is twice that.
+const MIN_OL: u8 = 50;
+
+/// Largest deadband DB: 10 tracks (peak 2.4 A), 20 rings to 3.7 A, 50 trips.
+const MAX_DB: u8 = 10;
+
+/// Largest derivative look-back SR: 8 ticks track, 16 trip on current in `joint 120 60`.
+const MAX_SR: u8 = 4;
+
+/// Lowest current an odd current limit CL may stand for, A: the motors' nominal current
+/// (device.md), which the figure eight comes close to. A judgement: on the simulator even
+/// 0.54 A (CL 21) completed, the limiter cutting only briefly.
+const MIN_CURRENT_LIMIT_A: f64 = 1.5;
+
+/// Fewest encoder counts per output turn: one count is then 0.03 deg, a hundredth of the
+/// prototype's 3 deg following-error limit, and about 0.4 mm at F.
+const MIN_COUNTS_PER_REV: u32 = 12_000;
+
+/// Most encoder counts per output turn: at the supervisor's highest rate ceiling, 720 deg/s
+/// (two turns a second), the boards' velocity register (at most 1280 counts per 0.512 ms
+/// tick, 2.5 M counts/s) is then full.
+const MAX_COUNTS_PER_REV: u32 = 1_250_000;
+
 impl Default for Config {
     fn default() -> Self {
         Self {
@@ -179,11 +244,19 @@ impl Config {
     /// of range: a [`Refusal`] naming the file, the key and the reason.
     pub fn load(path: Option<&Path>) -> anyhow::Result<Self> {
         let Some(path) = path else {
-            return Ok(Self::default());
+            let config = Self::default();
+            config
+                .check_the_device_can_run()
+                .map_err(|reason| Refusal::new(format!("built-in configuration: {reason}")))?;
+            return Ok(config);
         };
-        let text = std::fs::read_to_string(path)
-            .with_context(|| format!("cannot read configuration {}", path.display()))
-            .map_err(|e| Refusal::new(format!("{e:#}")))?;
+        let bytes = read_user_file(path, "configuration", MAX_CONFIG_BYTES)?;
+        let text = String::from_utf8(bytes).map_err(|e| {
+            Refusal::new(format!(
+                "cannot read configuration {}: not UTF-8 text ({e})",
+                path.display()
+            ))
+        })?;
         Self::parse(&text).map_err(|reason| {
             Refusal::new(format!("configuration {}: {reason}", path.display())).into()
         })
@@ -206,11 +279,28 @@ impl Config {
             }
             other => other,
         };
-        Ok(Self {
+        let config = Self {
             geometry,
             run,
             port,
-        })
+        };
+        config.check_the_device_can_run()?;
+        Ok(config)
+    }
+
+    /// Checks the settings against what the device can do, whatever their source (a file or
+    /// the built-in defaults): link lengths of a table-top device, gains with which the servo
+    /// holds and tracks, an encoder resolution the boards' registers and the supervisor can
+    /// work with, and a board position-error limit that backs the supervisor up. Each key was
+    /// checked on its own before; these bounds are about the device, and some join two keys.
+    ///
+    /// # Errors
+    /// One line naming the key, its value, the accepted range and why.
+    pub fn check_the_device_can_run(&self) -> Result<(), String> {
+        check_links(&self.geometry.params())?;
+        check_gains(&self.run)?;
+        check_encoder(&self.run)?;
+        check_position_error_limit(&self.run)
     }
 
     /// Every setting as `section.key = value`, for a run log's metadata.
@@ -516,6 +606,157 @@ fn apply_device(
     Ok(())
 }
 
+/// `[section] key = value` unless it lies in `min..=max`; the refusal names the range and `why`.
+fn within<T>(key: &str, value: T, min: T, max: T, why: &str) -> Result<(), String>
+where
+    T: PartialOrd + std::fmt::Display,
+{
+    if value < min || value > max {
+        return Err(format!("{key} = {value} is outside {min} to {max}: {why}"));
+    }
+    Ok(())
+}
+
+/// Each link within [`MIN_LINK_FRACTION`] to [`MAX_LINK_FACTOR`] times the prototype's.
+fn check_links(p: &GeometryParams) -> Result<(), String> {
+    let proto = GeometryParams::PROTOTYPE;
+    for (key, value, prototype) in [
+        ("h_mm", p.h_mm, proto.h_mm),
+        ("l5_mm", p.l5_mm, proto.l5_mm),
+        ("l6_mm", p.l6_mm, proto.l6_mm),
+        ("ab_mm", p.ab_mm, proto.ab_mm),
+        ("l7_mm", p.l7_mm, proto.l7_mm),
+        ("l8_mm", p.l8_mm, proto.l8_mm),
+        ("l9_mm", p.l9_mm, proto.l9_mm),
+    ] {
+        within(
+            &format!("[geometry] {key}"),
+            value,
+            prototype * MIN_LINK_FRACTION,
+            prototype * MAX_LINK_FACTOR,
+            "a table-top device's links lie within a quarter and three times the prototype's \
+             (longer ones ask the motors for more than their intermittent torque)",
+        )?;
+    }
+    Ok(())
+}
+
+/// The gains within the ranges measured on the simulated device.
+fn check_gains(run: &RunSettings) -> Result<(), String> {
+    let g = &run.gains.gains;
+    within(
+        "[gains] kp",
+        g.kp,
+        MIN_KP,
+        MAX_KP,
+        "below it the servo does not hold the arm, above it the loop rings and trips",
+    )?;
+    within(
+        "[gains] kd",
+        g.kd,
+        0,
+        MAX_KD,
+        "a larger damping gain makes the motor current ring up to the current trip",
+    )?;
+    within(
+        "[gains] ki",
+        g.ki,
+        0,
+        g.kp / MAX_KI_PER_KP,
+        "a quarter of kp; a larger integral gain winds the arm into oscillation",
+    )?;
+    within(
+        "[gains] ol",
+        g.output_limit,
+        MIN_OL,
+        u8::MAX,
+        "below it the motors cannot drive the arm along an exercise",
+    )?;
+    within(
+        "[gains] db",
+        g.deadband,
+        0,
+        MAX_DB,
+        "a larger deadband kicks the motor at every count of error",
+    )?;
+    within(
+        "[gains] sr",
+        g.derivative_lookback_ticks,
+        1,
+        MAX_SR,
+        "a longer derivative look-back lags the damping until the loop rings",
+    )?;
+    // CL: 0 and 255 switch current limiting off; an even CL limits while the reading is
+    // *below* it, which with the prototype's current sense (reading proportional to current)
+    // chokes the motor at rest; an odd CL limits above CL counts.
+    let cl = g.current_limit;
+    if cl != 0 && cl != u8::MAX {
+        let min_cl = (MIN_CURRENT_LIMIT_A / run.amps_per_adc_count).ceil();
+        if cl % 2 == 0 {
+            return Err(format!(
+                "[gains] cl = {cl} is even: an even current limit cuts the output while the \
+                 current sense reads below it, so the motors could not hold; use 0 (off) or an \
+                 odd value from {min_cl} to 253"
+            ));
+        }
+        if f64::from(cl) < min_cl {
+            return Err(format!(
+                "[gains] cl = {cl} ({:.2} A) is outside {min_cl} to 253: below \
+                 {MIN_CURRENT_LIMIT_A} A the boards cut the current an exercise needs",
+                f64::from(cl) * run.amps_per_adc_count
+            ));
+        }
+    }
+    Ok(())
+}
+
+/// `counts_per_rev` within [`MIN_COUNTS_PER_REV`] to [`MAX_COUNTS_PER_REV`].
+fn check_encoder(run: &RunSettings) -> Result<(), String> {
+    within(
+        "[device] counts_per_rev",
+        run.counts_per_rev,
+        MIN_COUNTS_PER_REV,
+        MAX_COUNTS_PER_REV,
+        "fewer make one count a large part of the 3 deg following-error limit, more make the \
+         fastest rate overflow the boards' velocity register",
+    )
+}
+
+/// EL at least the supervisor's following-error limit and at most its ceiling, in counts.
+fn check_position_error_limit(run: &RunSettings) -> Result<(), String> {
+    let counts_per_deg = f64::from(run.counts_per_rev) / 360.0;
+    let following_deg = run.limits.max_following_error_rad.to_degrees();
+    let el = run.gains.gains.position_error_limit_counts;
+    // As typed: degrees come back from radians with a last-bit error.
+    let shown_deg = (following_deg * 1e9).round() / 1e9;
+    // Rounded up: EL is an integer, and the supervisor's limit may fall between two counts.
+    let min_el = (following_deg * counts_per_deg).ceil().max(1.0);
+    let max_el = (MAX_FOLLOWING_ERROR_CEILING_DEG * counts_per_deg)
+        .ceil()
+        .min(f64::from(MAX_GAIN));
+    if min_el > max_el {
+        return Err(format!(
+            "[limits] max_following_error_deg = {shown_deg} is {min_el} counts, more than \
+             the boards' position-error limit can hold ({max_el}): lower it"
+        ));
+    }
+    let el_deg = f64::from(el) / counts_per_deg;
+    if f64::from(el) < min_el {
+        return Err(format!(
+            "[gains] el = {el} ({el_deg:.2} deg) is outside {min_el} to {max_el}: below the \
+             supervisor's max_following_error_deg = {shown_deg} the boards cut the servo \
+             before the supervisor can stop smoothly"
+        ));
+    }
+    if f64::from(el) > max_el {
+        return Err(format!(
+            "[gains] el = {el} ({el_deg:.2} deg) is outside {min_el} to {max_el}: beyond \
+             {MAX_FOLLOWING_ERROR_CEILING_DEG} deg the boards' own stop comes too late to matter"
+        ));
+    }
+    Ok(())
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -570,6 +811,128 @@ mod tests {
         for (text, needle) in cases {
             let err = Config::parse(text).unwrap_err();
             assert!(err.contains(needle), "{text:?}: {err}");
+        }
+    }
+
+    /// The defaults pass the device check that every file passes, also when no file is given.
+    #[test]
+    fn the_defaults_pass_the_device_check() {
+        let c = Config::default();
+        assert_eq!(c.check_the_device_can_run(), Ok(()));
+        assert_eq!(Config::load(None).unwrap().run, RunSettings::prototype());
+    }
+
+    /// The example in this module's documentation is a configuration the device can run.
+    #[test]
+    fn the_documented_example_is_accepted() {
+        let source = include_str!("config.rs");
+        let example: String = source
+            .lines()
+            .skip_while(|l| *l != "//! ```toml")
+            .skip(1)
+            .take_while(|l| *l != "//! ```")
+            .map(|l| format!("{}\n", l.trim_start_matches("//!").trim_start()))
+            .collect();
+        assert!(example.contains("[device]"), "{example}");
+        let c = Config::parse(&example).unwrap();
+        assert_eq!(c.run.gains, RunSettings::prototype().gains);
+        assert_eq!(c.geometry, Geometry::prototype());
+    }
+
+    /// Before the device check these were all accepted, and the motors energised before the
+    /// supervisor tripped (or never held the arm). Each bound accepts its edge and refuses
+    /// one step past it, naming the key, the value and the range.
+    #[test]
+    fn each_device_bound_takes_its_edge_and_refuses_past_it() {
+        let edges = [
+            (
+                "[gains]\nkp = 50\nki = 12\n",
+                "[gains]\nkp = 49\n",
+                "kp = 49 is outside 50 to 350",
+            ),
+            (
+                "[gains]\nkp = 350\n",
+                "[gains]\nkp = 351\n",
+                "kp = 351 is outside 50 to 350",
+            ),
+            (
+                "[gains]\nkd = 0\n",
+                "[gains]\nkd = 801\n",
+                "kd = 801 is outside 0 to 800",
+            ),
+            ("[gains]\nkd = 800\n", "[gains]\nkd = 32767\n", "kd = 32767"),
+            (
+                "[gains]\nki = 62\n",
+                "[gains]\nki = 63\n",
+                "ki = 63 is outside 0 to 62",
+            ),
+            (
+                "[gains]\nol = 50\n",
+                "[gains]\nol = 49\n",
+                "ol = 49 is outside 50 to 255",
+            ),
+            (
+                "[gains]\ndb = 10\n",
+                "[gains]\ndb = 11\n",
+                "db = 11 is outside 0 to 10",
+            ),
+            (
+                "[gains]\nsr = 4\n",
+                "[gains]\nsr = 5\n",
+                "sr = 5 is outside 1 to 4",
+            ),
+            (
+                "[gains]\ncl = 59\n",
+                "[gains]\ncl = 57\n",
+                "cl = 57 (1.46 A) is outside 59",
+            ),
+            (
+                "[gains]\ncl = 255\n",
+                "[gains]\ncl = 254\n",
+                "cl = 254 is even",
+            ),
+            (
+                "[gains]\nel = 2367\n",
+                "[gains]\nel = 2366\n",
+                "el = 2366 (3.00 deg) is outside 2367 to 23667",
+            ),
+            (
+                "[gains]\nel = 23667\n",
+                "[gains]\nel = 23668\n",
+                "el = 23668",
+            ),
+            (
+                "[device]\ncounts_per_rev = 12000\n[gains]\nel = 100\n",
+                "[device]\ncounts_per_rev = 11999\n",
+                "counts_per_rev = 11999 is outside 12000 to 1250000",
+            ),
+            (
+                "[device]\ncounts_per_rev = 1250000\n[gains]\nel = 10417\n",
+                "[device]\ncounts_per_rev = 1250001\n",
+                "counts_per_rev = 1250001",
+            ),
+            (
+                "[limits]\nmax_following_error_deg = 30\n[gains]\nel = 23667\n",
+                "[limits]\nmax_following_error_deg = 30\n",
+                "el = 4000 (5.07 deg) is outside 23667 to 23667",
+            ),
+            (
+                "[geometry]\nh_mm = 45\n",
+                "[geometry]\nh_mm = 44.9\n",
+                "h_mm = 44.9 is outside 45 to 540",
+            ),
+            (
+                "[geometry]\nl5_mm = 540\nh_mm = 540\nl6_mm = 1080\nab_mm = 270\nl7_mm = 810\nl8_mm = 270\nl9_mm = 1080\n",
+                "[geometry]\nl5_mm = 541\nh_mm = 540\nl6_mm = 1080\nab_mm = 270\nl7_mm = 810\nl8_mm = 270\nl9_mm = 1080\n",
+                "l5_mm = 541 is outside 45 to 540",
+            ),
+        ];
+        for (edge, past, needle) in edges {
+            if let Err(e) = Config::parse(edge) {
+                panic!("{edge:?} refused: {e}");
+            }
+            let err = Config::parse(past).unwrap_err();
+            assert!(err.contains(needle), "{past:?}: {err}");
         }
     }
 

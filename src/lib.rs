@@ -7,6 +7,7 @@
 //! - [`config`]: the TOML device configuration, validated with the key and the reason.
 //! - [`data`]: where the database and the logs live.
 //! - [`failure`]: one-line errors and the exit statuses (1 fault, 2 refused).
+//! - [`input`]: files the user names, read only when regular and never beyond a bound.
 //! - [`link`]: the serial port or the simulated device.
 //! - [`output`]: JSON or human-readable results.
 //! - [`run`]: the run loop, generic over the transport and its clock.
@@ -19,6 +20,7 @@ pub mod commands;
 pub mod config;
 pub mod data;
 pub mod failure;
+pub mod input;
 pub mod link;
 pub mod output;
 pub mod run;

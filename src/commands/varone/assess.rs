@@ -10,7 +10,12 @@ use serde::Serialize;
 use super::{MotionArg, refused, stream};
 use crate::cli::{GlobalOptions, finite_number, positive_number};
 use crate::failure::Refusal;
+use crate::input::{MIB, read_user_file};
 use crate::output::emit;
+
+/// The largest stream file read, bytes: twice the run log of the longest run `nurse-ctl`
+/// allows (4 h at about 16 kB/s is about 230 MB); the whole file is read into memory.
+const MAX_STREAM_BYTES: u64 = 512 * MIB;
 
 /// Arguments of `varone assess`.
 #[derive(Debug, Args)]
@@ -70,8 +75,7 @@ struct AssessResult {
 /// Runs `varone assess`.
 pub fn run(args: &AssessArgs, global: &GlobalOptions) -> anyhow::Result<()> {
     let name = args.file.display().to_string();
-    let bytes =
-        std::fs::read(&args.file).map_err(|e| Refusal::new(format!("cannot read {name}: {e}")))?;
+    let bytes = read_user_file(&args.file, "IMU stream", MAX_STREAM_BYTES)?;
     let is_mcap = args
         .file
         .extension()
