@@ -10,7 +10,7 @@
 //! regular file (a link to one is fine) of at most 1 MiB.
 //!
 //! ```toml
-//! [geometry]             # each link 1/4 to 3 times the prototype's
+//! [geometry]             # each link 1/4 to 1.5 times the prototype's
 //! h_mm = 180.0           # L1 = L2 = L3 = L4
 //! l5_mm = 180.0          # O to the pantograph pivot A
 //! l6_mm = 360.0          # AC
@@ -172,13 +172,15 @@ const MAX_GAIN: u16 = 32_767;
 const MAX_CONFIG_BYTES: u64 = MIB;
 
 /// Shortest link accepted, as a fraction of the prototype's same link (device.md): a quarter
-/// leaves F a reach of 180 mm about the pivot, a quarter of a patient's arm.
+/// leaves F a reach of 180 mm about the pivot, a quarter of a patient's arm (on the simulated
+/// device a quarter-size linkage runs `joint 120 60` and a quarter-size circle to 0.2 mm).
 const MIN_LINK_FRACTION: f64 = 0.25;
 
-/// Longest link accepted, as a multiple of the prototype's: the load torques grow with the
-/// lever arms, and the figure eight's peak of 1.82 N m (design paper) times 3 is still within
-/// the motors' 6.2 N m intermittent torque; 3.4 times would not be.
-const MAX_LINK_FACTOR: f64 = 3.0;
+/// Longest link accepted, as a multiple of the prototype's: measured on the simulated device
+/// with every link scaled alike, 1.75 times still runs `joint 120 60` and the figure eight
+/// (1.8 mm at F), twice trips the 3 A current limit within 0.2 s of `joint 120 60` (the
+/// links' inertia grows faster than their length); 1.5 keeps one step of margin.
+const MAX_LINK_FACTOR: f64 = 1.5;
 
 // The gain bounds below were measured on the simulated device (its 284,000-count encoders,
 // the other gains at their defaults unless said): `joint 120 60` and `exercise run
@@ -297,7 +299,7 @@ impl Config {
     /// # Errors
     /// One line naming the key, its value, the accepted range and why.
     pub fn check_the_device_can_run(&self) -> Result<(), String> {
-        check_links(&self.geometry.params())?;
+        check_links(self.geometry.params())?;
         check_gains(&self.run)?;
         check_encoder(&self.run)?;
         check_position_error_limit(&self.run)
@@ -634,8 +636,8 @@ fn check_links(p: &GeometryParams) -> Result<(), String> {
             value,
             prototype * MIN_LINK_FRACTION,
             prototype * MAX_LINK_FACTOR,
-            "a table-top device's links lie within a quarter and three times the prototype's \
-             (longer ones ask the motors for more than their intermittent torque)",
+            "the motors drive links from a quarter to one and a half times the prototype's \
+             (longer ones trip the current limit)",
         )?;
     }
     Ok(())
@@ -692,7 +694,7 @@ fn check_gains(run: &RunSettings) -> Result<(), String> {
     let cl = g.current_limit;
     if cl != 0 && cl != u8::MAX {
         let min_cl = (MIN_CURRENT_LIMIT_A / run.amps_per_adc_count).ceil();
-        if cl % 2 == 0 {
+        if cl.is_multiple_of(2) {
             return Err(format!(
                 "[gains] cl = {cl} is even: an even current limit cuts the output while the \
                  current sense reads below it, so the motors could not hold; use 0 (off) or an \
@@ -919,12 +921,12 @@ mod tests {
             (
                 "[geometry]\nh_mm = 45\n",
                 "[geometry]\nh_mm = 44.9\n",
-                "h_mm = 44.9 is outside 45 to 540",
+                "h_mm = 44.9 is outside 45 to 270",
             ),
             (
-                "[geometry]\nl5_mm = 540\nh_mm = 540\nl6_mm = 1080\nab_mm = 270\nl7_mm = 810\nl8_mm = 270\nl9_mm = 1080\n",
-                "[geometry]\nl5_mm = 541\nh_mm = 540\nl6_mm = 1080\nab_mm = 270\nl7_mm = 810\nl8_mm = 270\nl9_mm = 1080\n",
-                "l5_mm = 541 is outside 45 to 540",
+                "[geometry]\nl5_mm = 270\nh_mm = 270\nl6_mm = 540\nab_mm = 135\nl7_mm = 405\nl8_mm = 135\nl9_mm = 540\n",
+                "[geometry]\nl5_mm = 271\nh_mm = 270\nl6_mm = 540\nab_mm = 135\nl7_mm = 405\nl8_mm = 135\nl9_mm = 540\n",
+                "l5_mm = 271 is outside 45 to 270",
             ),
         ];
         for (edge, past, needle) in edges {

@@ -106,7 +106,7 @@ fn settings_the_device_cannot_run_are_refused_before_anything_moves() {
         ),
         (
             "[geometry]\nh_mm = 44\n",
-            "[geometry] h_mm = 44 is outside 45 to 540",
+            "[geometry] h_mm = 44 is outside 45 to 270",
         ),
     ];
     for (i, (text, needle)) in cases.iter().enumerate() {
@@ -118,6 +118,41 @@ fn settings_the_device_cannot_run_are_refused_before_anything_moves() {
             &["joint", "120", "60"],
             needle,
         );
+    }
+}
+
+/// The bounds are where the device still works: the gains at the stiff and at the soft end of
+/// their ranges, and the longest links, each run on the simulated device without a trip. A
+/// bound set too loose (or the simulated device changed so that it no longer holds) fails
+/// here.
+#[test]
+fn settings_at_the_bounds_run_on_the_simulated_device() {
+    let data = Scratch::new("device-bounds");
+    let stiff = "[gains]\nkp = 350\nkd = 800\nki = 87\nol = 50\ndb = 10\nsr = 4\n";
+    let soft = "[gains]\nkp = 50\nkd = 0\nki = 12\nol = 50\ncl = 59\nel = 2367\n";
+    let long = "[geometry]\nh_mm = 270\nl5_mm = 270\nl6_mm = 540\nab_mm = 135\n\
+                l7_mm = 405\nl8_mm = 135\nl9_mm = 540\n";
+    let runs: &[(&str, &[&str])] = &[
+        (stiff, &["joint", "120", "60"]),
+        (stiff, &["exercise", "run", "figure-eight"]),
+        (soft, &["joint", "120", "60"]),
+        (soft, &["exercise", "run", "figure-eight"]),
+        (long, &["joint", "120", "60"]),
+        (
+            long,
+            &["exercise", "run", "figure-eight", "--center", "0,636"],
+        ),
+    ];
+    for (i, (text, args)) in runs.iter().enumerate() {
+        let path = data.0.join(format!("bound-{i}.toml"));
+        std::fs::write(&path, text).unwrap();
+        let mut all = vec!["--config", path.to_str().unwrap()];
+        all.extend_from_slice(args);
+        let v = data.json(&all);
+        assert_eq!(v["stopped"], "completed", "{text:?} {args:?}: {v}");
+        if let Some(rms) = v["rms_error_mm"].as_f64() {
+            assert!(rms < 1.5, "{text:?} {args:?}: RMS {rms} mm at F");
+        }
     }
 }
 
