@@ -1,4 +1,4 @@
-//! The command line, as `../shared/spec/cli.md` fixes it. Doc comments here are the `--help`
+//! The command line, as `docs/cli.md` fixes it. Doc comments here are the `--help`
 //! text.
 
 use std::path::PathBuf;

@@ -1,5 +1,5 @@
 //! How `nurse-ctl` ends when something goes wrong: one line on stderr and the exit status of
-//! cli.md (1 a fault after a safe stop, 2 input refused before anything moved).
+//! `docs/cli.md` (1 a fault after a safe stop, 2 input refused before anything moved).
 
 use std::process::ExitCode;
 

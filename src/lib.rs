@@ -2,7 +2,7 @@
 //! fails. `main.rs` only parses and dispatches; everything here is a library so that the
 //! end-to-end tests under `tests/` and later front ends reuse the same code.
 //!
-//! - [`cli`]: the command line of `../shared/spec/cli.md`, whose doc comments are `--help`.
+//! - [`cli`]: the command line of `docs/cli.md`, whose doc comments are `--help`.
 //! - [`commands`]: one module per subcommand, each with a `run()`.
 //! - [`config`]: the TOML device configuration, validated with the key and the reason.
 //! - [`data`]: where the database and the logs live.

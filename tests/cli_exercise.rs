@@ -32,7 +32,7 @@ fn the_figure_eight_runs_on_the_simulated_device_within_tolerance() {
     // 8 s at 50 Hz.
     let samples = v["samples"].as_u64().unwrap();
     assert!((395..=405).contains(&samples), "{samples}");
-    // device.md's targets for the default gains: RMS under 1 mm, maximum under 3 mm.
+    // The targets for the default gains: RMS under 1 mm, maximum under 3 mm.
     let rms = v["rms_error_mm"].as_f64().unwrap();
     let max = v["max_error_mm"].as_f64().unwrap();
     assert!(rms < 1.0 && max < 3.0, "rms {rms} max {max}");
@@ -48,7 +48,7 @@ fn the_figure_eight_runs_on_the_simulated_device_within_tolerance() {
         ] {
             assert!(j[key].is_number(), "{key} in {j}");
         }
-        // About 20 degrees of travel per motor, as device.md says.
+        // About 20 degrees of travel per motor (`docs/device.md`).
         let travel = j["max_deg"].as_f64().unwrap() - j["min_deg"].as_f64().unwrap();
         assert!((15.0..30.0).contains(&travel), "{travel}");
     }

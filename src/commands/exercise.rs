@@ -57,7 +57,7 @@ struct LibraryEntry {
     duration_s: f64,
 }
 
-/// The result of `exercise run` (cli.md), plus the patient and session.
+/// The result of `exercise run` (`docs/cli.md`), plus the patient and session.
 #[derive(Debug, Serialize)]
 pub struct ExerciseResult {
     /// Exercise name.

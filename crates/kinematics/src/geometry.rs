@@ -25,7 +25,7 @@ pub enum Side {
 /// Link lengths and limits as a user writes them down (for example in a configuration file).
 /// Turn it into a [`Geometry`] with [`Geometry::new`], which checks that it can close.
 ///
-/// The defaults are the prototype's (device.md): a rhombic five-bar with 180 mm links and a
+/// The defaults are the prototype's (`docs/device.md`): a rhombic five-bar with 180 mm links and a
 /// 4x pantograph pivoted at A = (0, 180) mm.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct GeometryParams {

@@ -8,7 +8,7 @@ use nurse_picservo::codec::{
 };
 use nurse_picservo::driver::{DriverError, Link, ScriptedTransport, Timing};
 
-/// The reply `09 D0 07 00 00 E0` of picservo.md section 11: status 0x09, position 2000.
+/// The reply `09 D0 07 00 00 E0` (`docs/protocol.md`): status 0x09, position 2000.
 const POSITION_2000: [u8; 6] = [0x09, 0xD0, 0x07, 0x00, 0x00, 0xE0];
 
 fn is_command(bytes: &[u8]) -> bool {

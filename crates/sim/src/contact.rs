@@ -9,7 +9,7 @@ pub enum TableFriction {
     None,
     /// Rolling resistance of the ball wheels: a force of `coefficient` x normal load against
     /// the motion, also the force needed to start rolling. The default: the wheels are
-    /// balls that roll (device.md).
+    /// balls that roll (`docs/device.md`).
     Rolling {
         /// Rolling-resistance coefficient, dimensionless.
         coefficient: f64,

@@ -33,7 +33,7 @@ impl PwmCommand {
 /// The current-sense path into the board's 8-bit A/D converter.
 ///
 /// The PIC-SERVO reads 0-5 V as 0-255. The default scale, 39 counts per amp, is the one
-/// figure on record for a PIC-SERVO board's current input (the SC 3PH board, picservo.md);
+/// figure on record for a PIC-SERVO board's current input (the SC 3PH board, `docs/device.md`);
 /// it saturates at 255 counts, 6.5 A. The sense is of magnitude only, like the bridge's
 /// current-sense output.
 #[derive(Debug, Clone, Copy, PartialEq)]

@@ -10,9 +10,9 @@
 //! They cannot agree closely, and the test does not pretend they should:
 //! - the paths differ: the paper's eight comes from a regression of healthy subjects' motion
 //!   and is not published; ours is a lemniscate of Gerono sized to the same motor travel
-//!   (device.md), started at its left tip;
+//!   (`docs/device.md`), started at its left tip;
 //! - the table contact differs: the paper slides its wheels with mu_k = 0.20 under the 37 N
-//!   arm; ours roll with a resistance coefficient of 0.01 (device.md: the wheels are balls), so
+//!   arm; ours roll with a resistance coefficient of 0.01 (`docs/device.md`), so
 //!   the torque that friction asks for is twenty times smaller;
 //! - our torque is what a real servo gives: a PID on the boards corrects the following error
 //!   every 0.512 ms with an 8-bit PWM, and the reflected rotor inertia (5.4e-3 kg m^2 per

@@ -5,7 +5,7 @@ use nurse_kinematics::Point;
 use super::error::{AnalysisError, at_least};
 
 /// Statistics of the positions attained when one commanded position is reached n times
-/// (`device.md`): l_i = |p_i - mean|, L = mean of l_i, S = sample standard deviation of l_i,
+/// (`docs/device.md`): l_i = |p_i - mean|, L = mean of l_i, S = sample standard deviation of l_i,
 /// repeatability R = L + 3 S, accuracy AP = |mean - commanded|.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct PoseStats {

@@ -10,7 +10,7 @@ pub enum ExerciseKind {
     Shoulder,
     /// Trajectory 2, the elbow: the hand sweeps an arc about the elbow, upper arm fixed.
     Elbow,
-    /// Trajectory 3, both joints: the figure eight of `device.md`.
+    /// Trajectory 3, both joints: the figure eight of `docs/device.md`.
     FigureEight,
     /// Trajectory 4, both joints: a circle about the centre.
     Circle,

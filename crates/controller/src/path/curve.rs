@@ -119,7 +119,7 @@ impl Curve for Arc {
     }
 }
 
-/// The horizontal lemniscate of Gerono of `device.md`, with `s` counted in loops:
+/// The horizontal lemniscate of Gerono of `docs/device.md`, with `s` counted in loops:
 /// x = cx - a cos(2 pi s), y = cy + b sin(4 pi s). It starts (s = 0) at its left tip and closes
 /// with period 1; at s = t / T this is the device's x = cx - a cos(2 pi t / T).
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -146,7 +146,7 @@ impl FigureEight {
         })
     }
 
-    /// The figure eight of `device.md`: centre (0, 424) mm, a = 150 mm, b = 75 mm.
+    /// The figure eight of `docs/device.md`: centre (0, 424) mm, a = 150 mm, b = 75 mm.
     #[must_use]
     pub const fn device_default() -> Self {
         Self {

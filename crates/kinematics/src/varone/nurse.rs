@@ -2,9 +2,9 @@
 //!
 //! NURSE moves F in the table plane (z = 0 in NURSE's frame) without turning VARONE's base:
 //! this project takes the mount to keep its orientation, with theta1 fixed relative to NURSE's
-//! axes, as device.md's "attached to F through theta1 (constant)" reads. (A mount bolted to the
-//! pantograph link CF would instead turn with that link's heading.) The handgrip pose in
-//! NURSE's frame is therefore `Trans(F_x, F_y, 0) 0T4`.
+//! axes, as `docs/device.md` describes it. (A mount bolted to the pantograph link CF would
+//! instead turn with that link's heading.) The handgrip pose in NURSE's frame is therefore
+//! `Trans(F_x, F_y, 0) 0T4`.
 
 use super::dh::{Transform, Vec3};
 use super::geometry::{VaroneGeometry, WristAngles};

@@ -1,4 +1,4 @@
-//! How long the bus takes, from the datasheet's timing (picservo.md section 9), so that every
+//! How long the bus takes, from the datasheet's timing (`docs/protocol.md`), so that every
 //! wait has a bound and nothing hangs.
 
 use std::time::Duration;

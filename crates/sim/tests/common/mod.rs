@@ -7,7 +7,7 @@ use std::f64::consts::TAU;
 use nurse_kinematics::{Encoder, Geometry, JointAngles, Point};
 use nurse_sim::{Axis, Plant};
 
-/// The project's default figure eight (device.md): a lemniscate of Gerono centred at
+/// The project's default figure eight (`docs/device.md`): a lemniscate of Gerono centred at
 /// (0, 424) mm, half-width 150, half-height 75, period `period_s`, from its left tip.
 pub fn figure_eight_mm(t_s: f64, period_s: f64) -> Point {
     let s = TAU * t_s / period_s;
