@@ -465,3 +465,29 @@ fn one_device_one_run_and_one_server_per_link() {
     assert!(server.0.wait().unwrap().success());
     assert!(std::fs::symlink_metadata(&link).is_err());
 }
+
+/// A move refused once the device was up (its pace is checked from where F is) left the boards
+/// initialised with the servos on (nothing closed the bus) and a log of nothing behind. Now the
+/// dropped device stops and closes the bus, and the log goes with the refusal.
+#[test]
+fn a_refusal_after_the_device_came_up_leaves_no_log_and_the_boards_closed() {
+    let _turn = one_real_time_run_at_a_time();
+    let s = Scratch::new("late-refusal");
+    let link = s.0.join("nurse.pty");
+    let mut server = serve(&s, &link);
+    let port = link.to_str().unwrap();
+    refused(
+        &s.run(&["--port", port, "goto", "300", "600", "--speed", "5000"]),
+        "move from",
+    );
+    let logs = s.0.join("logs");
+    let left: Vec<_> = std::fs::read_dir(&logs)
+        .map(|d| d.filter_map(Result::ok).map(|e| e.path()).collect())
+        .unwrap_or_default();
+    assert!(left.is_empty(), "no log of a refused move: {left:?}");
+    // The boards were put back to their power-up speed: the next program finds them.
+    let status = s.json(&["--port", port, "status"]);
+    assert_eq!(status["boards"].as_array().unwrap().len(), 2, "{status}");
+    signal(server.0.id(), "TERM");
+    assert!(server.0.wait().unwrap().success());
+}

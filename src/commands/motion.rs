@@ -34,6 +34,8 @@ pub struct Motion {
     limits: SafetyLimits,
     /// Bus-monitor violations already reported, so that each motion is judged on its own.
     violations_judged: u64,
+    /// Whether a motion has been played in this run.
+    moved: bool,
     _watch: Watch,
     _lock: RunLock,
 }
@@ -136,6 +138,7 @@ impl Motion {
             check: WorkspaceCheck::with_margin(settings.limits.joint_margin_rad),
             limits: settings.limits,
             violations_judged: 0,
+            moved: false,
             _watch: watch,
             _lock: lock,
         })
@@ -200,7 +203,21 @@ impl Motion {
     ///
     /// # Errors
     /// A [`Refusal`] naming the first sample that breaks a limit.
+    /// A refusal before the run's first motion also removes the run's log, which then holds
+    /// nothing: a refused command leaves no trace (the device stops when the motion drops).
     pub fn plan_line(&mut self, target: Point, speed_mm_s: f64) -> anyhow::Result<CheckedExercise> {
+        let planned = self.plan_line_unlogged(target, speed_mm_s);
+        if planned.is_err() && !self.moved {
+            self.player.discard_log();
+        }
+        planned
+    }
+
+    fn plan_line_unlogged(
+        &mut self,
+        target: Point,
+        speed_mm_s: f64,
+    ) -> anyhow::Result<CheckedExercise> {
         let here = self.measured()?;
         let from = self
             .geometry
@@ -224,7 +241,20 @@ impl Motion {
                 )),
                 other => refuse(other.to_string()),
             })?;
-        check_pace(&checked, &self.limits)?;
+        check_pace(&checked, &self.limits).map_err(|r| {
+            let message = r.message.replacen(
+                &format!("exercise {}", checked.exercise().name()),
+                "the line",
+                1,
+            );
+            Refusal {
+                message: format!(
+                    "move from ({:.1}, {:.1}) to ({}, {}) mm: {message}",
+                    from.x_mm, from.y_mm, target.x_mm, target.y_mm
+                ),
+                limit: r.limit,
+            }
+        })?;
         Ok(checked)
     }
 
@@ -247,6 +277,7 @@ impl Motion {
             .start_cartesian(now, target, speed_mm_s, &self.check)
             .map_err(|e| anyhow::anyhow!("move to ({}, {}) mm: {e}", target.x_mm, target.y_mm))?;
         self.note_mode("cartesian", "move");
+        self.moved = true;
         let stopped = self.player.play(&mut self.mode, None, record);
         let stopped = self.judged(stopped);
         self.note_mode("idle", stopped.word());
@@ -268,6 +299,7 @@ impl Motion {
             .start_exercise(now, play)
             .map_err(|e| anyhow::anyhow!("exercise {name}: {e}"))?;
         self.note_mode("exercise", name);
+        self.moved = true;
         let stopped = self.player.play(&mut self.mode, None, record);
         let stopped = self.judged(stopped);
         self.note_mode("idle", stopped.word());
@@ -289,6 +321,7 @@ impl Motion {
             .start_joint(now, target, peak_rate_rad_s)
             .map_err(|e| anyhow::anyhow!("joint move: {e}"))?;
         self.note_mode("joint", "move");
+        self.moved = true;
         let stopped = self.player.play(&mut self.mode, None, record);
         let stopped = self.judged(stopped);
         self.note_mode("idle", stopped.word());
@@ -301,6 +334,7 @@ impl Motion {
     /// Only a failure to write the log.
     pub fn hold(&mut self, duration_s: f64) -> anyhow::Result<Stopped> {
         let deadline = self.player.t_s() + duration_s;
+        self.moved = true;
         let stopped = self.player.play(&mut self.mode, Some(deadline), |_| {});
         Ok(self.judged(stopped))
     }
@@ -316,6 +350,7 @@ impl Motion {
             .map_err(|e| anyhow::anyhow!("learning mode: {e}"))?;
         self.note_mode("learning", "record");
         let deadline = self.player.t_s() + duration_s;
+        self.moved = true;
         let stopped = self.player.play(&mut self.mode, Some(deadline), |_| {});
         let stopped = self.judged(stopped);
         let here = self.measured()?;

@@ -154,6 +154,16 @@ impl<T: Transport + Clock> Player<T> {
         self.log.as_mut()
     }
 
+    /// Closes and removes the log: for a run refused before its first motion, whose log
+    /// holds nothing.
+    pub fn discard_log(&mut self) {
+        if let Some(log) = self.log.take() {
+            let path = log.path().to_path_buf();
+            drop(log);
+            let _ = std::fs::remove_file(path);
+        }
+    }
+
     /// Ends the run: gives back the device and the log.
     #[must_use]
     pub fn into_parts(self) -> (Device<T>, Option<RunLog>) {
