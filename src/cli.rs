@@ -145,7 +145,7 @@ fn parse_baud(s: &str) -> Result<u32, String> {
 }
 
 /// A finite decimal number (NaN and infinities are refused with the value named).
-pub(crate) fn finite_number(s: &str) -> Result<f64, String> {
+pub fn finite_number(s: &str) -> Result<f64, String> {
     let value: f64 = s
         .trim()
         .parse()
@@ -157,8 +157,16 @@ pub(crate) fn finite_number(s: &str) -> Result<f64, String> {
     }
 }
 
+/// `X,Y` in millimetres.
+pub fn parse_point(s: &str) -> Result<[f64; 2], String> {
+    let (x, y) = s
+        .split_once(',')
+        .ok_or_else(|| format!("'{s}' is not X_MM,Y_MM"))?;
+    Ok([finite_number(x)?, finite_number(y)?])
+}
+
 /// A finite number above zero.
-pub(crate) fn positive_number(s: &str) -> Result<f64, String> {
+pub fn positive_number(s: &str) -> Result<f64, String> {
     let value = finite_number(s)?;
     if value > 0.0 {
         Ok(value)

@@ -111,3 +111,15 @@ fn make_folder(dir: &Path) -> Result<(), Refusal> {
         ))
     })
 }
+
+/// Store errors that are the user's input (unknown or duplicate ids) or a stored row that
+/// cannot be used (damaged or hand-edited) become refusals: either way nothing has moved, and
+/// the message names the row.
+pub fn refuse_user_errors(e: StoreError) -> anyhow::Error {
+    match e {
+        StoreError::NotFound { .. } | StoreError::Exists { .. } | StoreError::Corrupt { .. } => {
+            Refusal::new(e.to_string()).into()
+        }
+        other => other.into(),
+    }
+}

@@ -10,7 +10,8 @@
 //! - [`input`]: files the user names, read only when regular and never beyond a bound.
 //! - [`link`]: the serial port or the simulated device.
 //! - [`lock`]: one device, one run: the run lock and the serial port's lock.
-//! - [`output`]: JSON or human-readable results.
+//! - [`output`]: JSON or human-readable results, and new output files.
+//! - [`preflight`]: the refusals before anything moves.
 //! - [`run`]: the run loop, generic over the transport and its clock.
 //! - [`runlog`]: the MCAP log of each run.
 //! - [`sim_faults`]: `--sim-fault`, faults and noise for the simulated device.
@@ -26,6 +27,7 @@ pub mod input;
 pub mod link;
 pub mod lock;
 pub mod output;
+pub mod preflight;
 pub mod run;
 pub mod runlog;
 pub mod sim_faults;

@@ -9,6 +9,10 @@ use nurse_kinematics::JointAngles;
 use nurse_picservo::driver::{Clock, POWER_UP_BAUD, SerialTransport, Transport, TransportError};
 use nurse_sim::{CommandLimits, FaultPlan, PlantConfig, SimulatedDevice};
 
+use crate::cli::GlobalOptions;
+use crate::config::Config;
+use crate::failure::Refusal;
+
 /// The device link of one run.
 pub enum DeviceLink {
     /// A real bus, in wall time.
@@ -105,4 +109,45 @@ impl Clock for DeviceLink {
             Self::Simulated(t) => t.now(),
         }
     }
+}
+
+/// Opens `--port` (or the configuration's port), or builds the simulated device (with the
+/// `--sim-fault` plan, and its bus monitor set to the configuration's limits). A port that
+/// cannot be opened (a path that does not exist, a device that is not a serial port, one
+/// another program holds) is refused input: nothing has been sent to the boards yet.
+///
+/// # Errors
+/// A [`Refusal`] for a port that cannot be opened; a failure to build the simulated device.
+pub fn open_link(
+    global: &GlobalOptions,
+    config: &Config,
+    plant: PlantConfig,
+) -> anyhow::Result<DeviceLink> {
+    let faults = crate::sim_faults::parse_plan(&global.sim_fault)?;
+    if global.port.is_some() && !faults.is_empty() {
+        return Err(Refusal::new(
+            "--sim-fault acts on the simulated device only: leave out --port (and the configuration's [device] port)",
+        )
+        .into());
+    }
+    let params = config.geometry.params();
+    let limits = CommandLimits {
+        joint_min_rad: params.joint_min_rad,
+        joint_max_rad: params.joint_max_rad,
+        max_rate_rad_s: config.run.limits.max_rate_rad_s,
+        max_accel_rad_s2: config.run.limits.max_accel_rad_s2,
+    };
+    if let Some(port) = &global.port {
+        crate::lock::refuse_port_in_use(port)?;
+    }
+    let home = config.run.home;
+    DeviceLink::open(global.port.as_deref(), plant, home, limits, &faults).map_err(
+        |e| match &global.port {
+            Some(_) => Refusal::new(format!(
+                "{e:#}; check --port or [device] port in the configuration"
+            ))
+            .into(),
+            None => e,
+        },
+    )
 }

@@ -225,7 +225,7 @@ fn after_a_full_disk_the_served_boards_are_off_and_found_again() {
     let mut server = serve(&s, &link);
     let out = in_small_tmpfs(
         &s,
-        "420k",
+        "380k",
         &format!(
             r#"
             "$BIN" --json --port {link} exercise run figure-eight > "$OUT/result.json" 2> "$OUT/stderr"

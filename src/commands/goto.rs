@@ -5,9 +5,10 @@ use nurse_kinematics::Point;
 use serde::Serialize;
 
 use crate::cli::{GlobalOptions, finite_number, positive_number};
-use crate::commands::motion::{Motion, refuse_unreachable, stopped_to_result};
 use crate::config::Config;
 use crate::output::emit;
+use crate::preflight::refuse_unreachable;
+use crate::run::DeviceRun;
 
 /// Options of `goto`.
 #[derive(Debug, Args)]
@@ -59,7 +60,7 @@ pub fn run(args: &GotoArgs, config: &Config, global: &GlobalOptions) -> anyhow::
         .into());
     }
     refuse_unreachable(config, target)?;
-    let mut motion = Motion::open(global, config, "goto")?;
+    let mut motion = DeviceRun::open(global, config, "goto")?;
     let mut stopped = motion.move_to(target, args.speed, |_| {})?;
     if stopped == crate::run::Stopped::Completed {
         stopped = motion.hold(SETTLE_S)?;
@@ -80,5 +81,5 @@ pub fn run(args: &GotoArgs, config: &Config, global: &GlobalOptions) -> anyhow::
             r.x_mm, r.y_mm, r.error_mm, r.stopped
         )
     })?;
-    stopped_to_result(&stopped)
+    stopped.into_result()
 }

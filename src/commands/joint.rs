@@ -5,10 +5,10 @@ use nurse_kinematics::JointAngles;
 use serde::Serialize;
 
 use crate::cli::{GlobalOptions, finite_number, positive_number};
-use crate::commands::motion::{Motion, stopped_to_result};
 use crate::config::Config;
 use crate::failure::Refusal;
 use crate::output::emit;
+use crate::run::DeviceRun;
 
 /// Options of `joint`.
 #[derive(Debug, Args)]
@@ -35,9 +35,7 @@ struct JointResult {
     log: String,
 }
 
-/// The slowest peak rate accepted, deg/s: a move across the whole joint range then takes a
-/// few minutes. Slower (1e-300 typed for 1e3) would plan a move that never ends.
-pub const MIN_SPEED_DEG_S: f64 = 1.0;
+use crate::preflight::MIN_JOINT_SPEED_DEG_S as MIN_SPEED_DEG_S;
 
 /// Refuses targets outside the joint limits less the safety margin, poses the linkage cannot
 /// take, and speeds above the supervisor's rate limit.
@@ -94,7 +92,7 @@ fn check(args: &JointArgs, config: &Config) -> Result<JointAngles, Refusal> {
 /// Runs `joint`.
 pub fn run(args: &JointArgs, config: &Config, global: &GlobalOptions) -> anyhow::Result<()> {
     let target = check(args, config)?;
-    let mut motion = Motion::open(global, config, "joint")?;
+    let mut motion = DeviceRun::open(global, config, "joint")?;
     let mut stopped = motion.move_joints(target, args.speed.to_radians(), |_| {})?;
     if stopped == crate::run::Stopped::Completed {
         stopped = motion.hold(0.3)?;
@@ -113,5 +111,5 @@ pub fn run(args: &JointArgs, config: &Config, global: &GlobalOptions) -> anyhow:
             r.theta1_deg, r.theta2_deg, r.stopped
         )
     })?;
-    stopped_to_result(&stopped)
+    stopped.into_result()
 }

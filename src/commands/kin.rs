@@ -6,10 +6,10 @@ use nurse_kinematics::{Encoder, JointAngles, Point};
 use serde::Serialize;
 
 use crate::cli::{GlobalOptions, KinCommand};
-use crate::commands::unreachable_point;
 use crate::config::Config;
 use crate::failure::Refusal;
 use crate::output::emit;
+use crate::preflight::unreachable_point;
 
 #[derive(Serialize)]
 struct IkResult {

@@ -13,13 +13,14 @@ use nurse_sim::{Patient, PlantConfig, SpringDamperHand};
 use serde::Serialize;
 
 use crate::cli::{GlobalOptions, positive_number};
-use crate::commands::exercise::{play_checked, report};
-use crate::commands::motion::{Motion, check_pace, stopped_to_result};
-use crate::commands::patient::refuse_user_errors;
 use crate::config::Config;
 use crate::data::open_store;
+use crate::data::refuse_user_errors;
 use crate::failure::Refusal;
 use crate::output::emit;
+use crate::preflight::refuse_pace;
+use crate::run::DeviceRun;
+use crate::run::exercise::{ExerciseResult, play_checked};
 use crate::store::{Recording, RecordingSample, StoreError};
 
 /// `learn` subcommands.
@@ -100,7 +101,7 @@ pub fn run(cmd: &LearnCommand, config: &Config, global: &GlobalOptions) -> anyho
 }
 
 fn record(args: &RecordArgs, config: &Config, global: &GlobalOptions) -> anyhow::Result<()> {
-    crate::commands::check_key("recording name", &args.name, 64)?;
+    crate::preflight::check_key("recording name", &args.name, 64)?;
     if !(MIN_RECORDING_S..=MAX_RECORDING_S).contains(&args.duration) {
         return Err(Refusal::new(format!(
             "--duration {} s: a recording lasts {MIN_RECORDING_S} to {MAX_RECORDING_S} s",
@@ -133,7 +134,7 @@ fn record(args: &RecordArgs, config: &Config, global: &GlobalOptions) -> anyhow:
         patient: simulated_therapist(home_f),
         ..PlantConfig::default()
     };
-    let mut motion = Motion::open_with(global, config, &format!("learn-{}", args.name), plant)?;
+    let mut motion = DeviceRun::open_with(global, config, &format!("learn-{}", args.name), plant)?;
     let (mut stopped, recorder) = motion.learn(args.duration)?;
     let log = motion.close(&mut stopped);
     let samples = to_samples(&recorder);
@@ -172,7 +173,7 @@ fn record(args: &RecordArgs, config: &Config, global: &GlobalOptions) -> anyhow:
             r.name, r.samples, r.duration_s, r.path_length_mm, r.stopped
         )
     })?;
-    stopped_to_result(&stopped)
+    stopped.into_result()
 }
 
 /// The recording's samples, with time counted from its first.
@@ -205,7 +206,7 @@ fn replay(args: &ReplayArgs, config: &Config, global: &GlobalOptions) -> anyhow:
         ))
         .into());
     }
-    crate::commands::exercise::refuse_too_long(
+    crate::preflight::refuse_too_long(
         &format!("replay-{}", args.name),
         recording.duration_s(),
         args.repeat,
@@ -231,7 +232,8 @@ fn replay(args: &ReplayArgs, config: &Config, global: &GlobalOptions) -> anyhow:
             ),
             other => Refusal::new(format!("recording '{}': {other}", args.name)),
         })?;
-    check_pace(&play, &config.run.limits)?;
+    refuse_pace(&play, &config.run.limits)?;
     let result = play_checked(play, &name, args.patient.as_deref(), config, global)?;
-    report(&result, global)
+    emit(global.json, &result, ExerciseResult::text)?;
+    result.into_result()
 }

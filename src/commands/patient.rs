@@ -4,11 +4,12 @@ use clap::{Args, Subcommand, ValueEnum};
 use nurse_controller::exercise::ArmModel;
 use serde::Serialize;
 
-use crate::cli::{GlobalOptions, finite_number, positive_number};
+use crate::cli::{GlobalOptions, parse_point, positive_number};
 use crate::data::open_store;
+use crate::data::refuse_user_errors;
 use crate::failure::Refusal;
 use crate::output::emit;
-use crate::store::{Arm, Patient, Prescription, StoreError};
+use crate::store::{Arm, Patient, Prescription};
 
 /// The exercise library's default arm: the design paper's mean shoulder-to-mid-hand length
 /// (667.5 mm) split into upper arm and forearm.
@@ -85,28 +86,8 @@ pub struct PrescribeArgs {
     pub repeat: u32,
 }
 
-/// `X,Y` in millimetres.
-pub(crate) fn parse_point(s: &str) -> Result<[f64; 2], String> {
-    let (x, y) = s
-        .split_once(',')
-        .ok_or_else(|| format!("'{s}' is not X_MM,Y_MM"))?;
-    Ok([finite_number(x)?, finite_number(y)?])
-}
-
 /// Human arm segments outside this range are almost certainly typing errors (cm for mm).
 const PLAUSIBLE_SEGMENT_MM: std::ops::RangeInclusive<f64> = 150.0..=600.0;
-
-/// Store errors that are the user's input (unknown or duplicate ids) or a stored row that
-/// cannot be used (damaged or hand-edited) become refusals: either way nothing has moved, and
-/// the message names the row.
-pub(crate) fn refuse_user_errors(e: StoreError) -> anyhow::Error {
-    match e {
-        StoreError::NotFound { .. } | StoreError::Exists { .. } | StoreError::Corrupt { .. } => {
-            Refusal::new(e.to_string()).into()
-        }
-        other => other.into(),
-    }
-}
 
 #[derive(Serialize)]
 struct PatientDetails {
@@ -120,7 +101,7 @@ struct PatientDetails {
 pub fn run(cmd: &PatientCommand, global: &GlobalOptions) -> anyhow::Result<()> {
     match cmd {
         PatientCommand::Add(args) => {
-            crate::commands::check_key("patient id", &args.id, 32)?;
+            crate::preflight::check_key("patient id", &args.id, 32)?;
             for (name, value) in [
                 ("--upper-arm-mm", args.upper_arm_mm),
                 ("--forearm-mm", args.forearm_mm),
@@ -222,7 +203,7 @@ pub fn run(cmd: &PatientCommand, global: &GlobalOptions) -> anyhow::Result<()> {
                 ))
                 .into());
             }
-            crate::commands::exercise::refuse_odd_dose(
+            crate::preflight::refuse_odd_dose(
                 &args.exercise,
                 args.scale,
                 args.duration,

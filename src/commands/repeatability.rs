@@ -9,10 +9,11 @@ use nurse_kinematics::Point;
 use serde::Serialize;
 
 use crate::cli::{GlobalOptions, positive_number};
-use crate::commands::motion::{Motion, refuse_unreachable, stopped_to_result};
 use crate::config::Config;
 use crate::failure::Refusal;
 use crate::output::emit;
+use crate::preflight::refuse_unreachable;
+use crate::run::DeviceRun;
 use crate::run::Stopped;
 
 /// The five critical positions of the design paper: corners and centre of a rectangle.
@@ -148,7 +149,7 @@ pub fn run(
         }
         text
     })?;
-    stopped_to_result(&run.stopped)
+    run.stopped.into_result()
 }
 
 /// Carries out the test of `args`, printing nothing, and returns what it measured.
@@ -176,11 +177,11 @@ pub fn measure(
         )
         .into());
     }
-    if args.speed < crate::commands::joint::MIN_SPEED_DEG_S {
+    if args.speed < crate::preflight::MIN_JOINT_SPEED_DEG_S {
         return Err(Refusal::new(format!(
             "--speed {} deg/s is below the slowest move, {} deg/s",
             args.speed,
-            crate::commands::joint::MIN_SPEED_DEG_S
+            crate::preflight::MIN_JOINT_SPEED_DEG_S
         ))
         .into());
     }
@@ -209,7 +210,7 @@ pub fn measure(
     for drive in &mut plant.drives {
         drive.gearhead.backlash_rad = args.backlash_deg.to_radians();
     }
-    let mut motion = Motion::open_with(global, config, "repeatability", plant)?;
+    let mut motion = DeviceRun::open_with(global, config, "repeatability", plant)?;
     let mut attained: Vec<Vec<Point>> = vec![Vec::new(); CRITICAL_POSITIONS.len()];
     let mut stopped = Stopped::Completed;
     let mut measured_by = "encoders";

@@ -4,8 +4,8 @@ use clap::Subcommand;
 use serde::Serialize;
 
 use crate::cli::GlobalOptions;
-use crate::commands::patient::refuse_user_errors;
 use crate::data::open_store;
+use crate::data::refuse_user_errors;
 use crate::output::emit;
 use crate::store::Session;
 

@@ -51,7 +51,7 @@ pub fn run(config: &Config, global: &GlobalOptions) -> anyhow::Result<()> {
         geometry: config.geometry,
         ..PlantConfig::default()
     };
-    let link = crate::commands::motion::open_link(global, config, plant)?;
+    let link = crate::link::open_link(global, config, plant)?;
     let net_config = NetworkConfig {
         bits_per_second: global.baud,
         ..NetworkConfig::NURSE

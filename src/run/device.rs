@@ -3,7 +3,6 @@
 
 use std::time::Duration;
 
-use nurse_controller::firmware::SERVO_TICK_HZ;
 use nurse_controller::safety::Measured;
 use nurse_kinematics::{Encoder, EncoderError, JointAngles};
 use nurse_picservo::codec::{
@@ -154,17 +153,6 @@ impl<T: Transport + Clock> Device<T> {
     #[must_use]
     pub const fn settings(&self) -> &RunSettings {
         &self.settings
-    }
-
-    /// `angles` in encoder counts.
-    ///
-    /// # Errors
-    /// An angle whose count does not fit the boards' position register.
-    pub fn counts_of(&self, angles: JointAngles) -> Result<[i32; 2], EncoderError> {
-        Ok([
-            self.encoders[0].counts_from_rad(angles.theta1_rad)?,
-            self.encoders[1].counts_from_rad(angles.theta2_rad)?,
-        ])
     }
 
     /// Time on the link's clock.
@@ -385,11 +373,6 @@ impl<T: Transport + Clock> Device<T> {
             self.encoders[0].rad_from_counts(counts[0]),
             self.encoders[1].rad_from_counts(counts[1]),
         );
-        let rate = |axis: usize| {
-            replies[axis].velocity.map_or(0.0, |v| {
-                f64::from(v.counts_per_tick()) * SERVO_TICK_HZ * self.encoders[axis].rad_per_count()
-            })
-        };
         let current = |axis: usize| {
             replies[axis].current_sense.map_or(0.0, |c| {
                 f64::from(c.get()) * self.settings.amps_per_adc_count
@@ -401,7 +384,10 @@ impl<T: Transport + Clock> Device<T> {
             sampled_at,
             measured: Measured {
                 angles,
-                rates_rad_s: [rate(0), rate(1)],
+                // The run loop measures rates from the change of position between samples
+                // (`Player::play`): the boards' velocity item resolves one count per servo
+                // tick, 2.5 deg/s here.
+                rates_rad_s: [0.0; 2],
                 current_a: [current(0), current(1)],
                 status_t_s: sampled_at[0].max(sampled_at[1]).as_secs_f64(),
             },

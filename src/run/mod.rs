@@ -6,15 +6,20 @@
 //!
 //! - [`settings`]: cycle rate, gains, limits, the home pose, the drive model.
 //! - [`device`]: the two boards as one device in radians and seconds.
+//! - [`device_run`]: one run on the device: lock, emergency stop, log, motions, close.
+//! - [`exercise`]: an exercise played as a session of a patient's history.
 //! - [`player`]: the cycle loop and the safe stop.
 //! - [`stats`]: the figures of a run.
 
 pub mod device;
+pub mod device_run;
+pub mod exercise;
 pub mod player;
 pub mod settings;
 pub mod stats;
 
 pub use device::{Device, Readout};
+pub use device_run::DeviceRun;
 pub use player::{CycleRecord, Player, Stopped};
 pub use settings::RunSettings;
 pub use stats::{JointFigures, RunStats};

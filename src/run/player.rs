@@ -39,6 +39,19 @@ pub enum Stopped {
 }
 
 impl Stopped {
+    /// The exit status of a motion: `Ok` if it completed, a
+    /// [`Fault`](crate::failure::Fault) (exit status 1) otherwise.
+    ///
+    /// # Errors
+    /// The fault.
+    pub fn into_result(&self) -> anyhow::Result<()> {
+        match self {
+            Stopped::Completed => Ok(()),
+            Stopped::Estop => Err(crate::failure::Fault("emergency stop".into()).into()),
+            Stopped::Fault(reason) => Err(crate::failure::Fault(reason.clone()).into()),
+        }
+    }
+
     /// The word of `exercise run`'s `stopped` key.
     #[must_use]
     pub const fn word(&self) -> &'static str {
@@ -305,7 +318,7 @@ impl<T: Transport + Clock> Player<T> {
             previous_counts = readout.counts;
             previous_sample_s = sample_s;
             let result = match command {
-                Command::Track(next) => match self.device.counts_of(next.angles) {
+                Command::Track(next) => match next.counts(self.device.encoders()) {
                     Ok(goal) => {
                         sent = Some(Sent {
                             issued_s: t_s,
@@ -403,15 +416,10 @@ impl<T: Transport + Clock> Player<T> {
             return Ok(());
         };
         let t = Duration::from_secs_f64(rec.t_s);
-        let encoders = self.device.encoders();
-        let sp_counts = [
-            encoders[0]
-                .counts_from_rad(rec.setpoint.angles.theta1_rad)
-                .unwrap_or(0),
-            encoders[1]
-                .counts_from_rad(rec.setpoint.angles.theta2_rad)
-                .unwrap_or(0),
-        ];
+        let sp_counts = rec
+            .setpoint
+            .counts(self.device.encoders())
+            .unwrap_or([0, 0]);
         log.write(
             Topic::JointCommand,
             t,

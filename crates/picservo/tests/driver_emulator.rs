@@ -213,6 +213,9 @@ fn the_driver_runs_two_boards_through_a_pseudo_terminal() {
     assert!((position(&mut network, 1) + 4000).abs() <= 1);
     assert!(network.transport().now() > Duration::ZERO);
     let master = network.close().map_err(|(e, _)| e).unwrap();
+    // Set Baud has no reply: give the server, a thread on a loaded machine, time to take the
+    // last bytes before it is stopped.
+    std::thread::sleep(Duration::from_millis(300));
     stop.store(true, Ordering::Release);
     let bus = server.join().unwrap().expect("the server stops cleanly");
     drop(master);

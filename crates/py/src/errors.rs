@@ -6,7 +6,7 @@
 //! their keys name.
 
 use nurse_controller::analysis::AnalysisError;
-use nurse_controller::exercise::Refusal;
+use nurse_controller::exercise::OutOfReach;
 use nurse_controller::varone::VaroneError as WristError;
 use nurse_kinematics::varone::{QuaternionError, VaroneGeometryError, WristIkError};
 use nurse_kinematics::{GeometryError, GridError, Unreachable};
@@ -185,7 +185,7 @@ pub(crate) fn grid(why: &GridError) -> PyErr {
 }
 
 /// `ExerciseError` for an exercise refused at a sample.
-pub(crate) fn exercise_refused(py: Python<'_>, name: &str, refusal: &Refusal) -> PyErr {
+pub(crate) fn exercise_refused(py: Python<'_>, name: &str, refusal: &OutOfReach) -> PyErr {
     let why = &refusal.reason;
     let message = format!(
         "exercise {name} leaves the workspace at t = {:.3} s (sample {}), F = ({:.1}, {:.1}) mm: {why}",

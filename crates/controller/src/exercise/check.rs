@@ -37,8 +37,12 @@ impl WorkspaceCheck {
         }
     }
 
-    /// The geometry with the narrowed limits, or why the check itself is malformed.
-    fn narrowed(&self, geometry: &Geometry) -> Result<Geometry, CheckError> {
+    /// The geometry with the joint limits narrowed by the margin (what every sample must reach
+    /// in), or why the check itself is malformed.
+    ///
+    /// # Errors
+    /// A rate or margin that makes no check.
+    pub fn narrowed(&self, geometry: &Geometry) -> Result<Geometry, CheckError> {
         if !(self.rate_hz.is_finite() && self.rate_hz > 0.0) {
             return Err(CheckError::BadRate {
                 rate_hz: self.rate_hz,
@@ -68,9 +72,9 @@ impl Default for WorkspaceCheck {
     }
 }
 
-/// The first sample of an exercise that breaks a limit.
+/// The first sample of an exercise that lies out of reach.
 #[derive(Debug, Clone, Copy, PartialEq)]
-pub struct Refusal {
+pub struct OutOfReach {
     /// Index of the sample at the check's rate.
     pub sample: usize,
     /// Its time from the start of the exercise, s.
@@ -84,8 +88,8 @@ pub struct Refusal {
 /// Why an exercise was not accepted.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub enum CheckError {
-    /// A sample breaks a limit.
-    Refused(Refusal),
+    /// A sample lies out of reach.
+    Refused(OutOfReach),
     /// The check's sampling rate is not a positive number.
     BadRate {
         /// The rate asked for, Hz.
@@ -143,7 +147,7 @@ impl Exercise {
             let t_s = (sample as f64 * step_s).min(duration_s);
             let point = self.position(t_s);
             if let Err(reason) = narrowed.inverse(point) {
-                return Err(CheckError::Refused(Refusal {
+                return Err(CheckError::Refused(OutOfReach {
                     sample,
                     t_s,
                     point,
@@ -188,7 +192,85 @@ impl JointSetpoint {
     }
 }
 
+/// Which of a joint's pace limits a sample breaks, with what it needs and what is allowed.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub enum PaceLimit {
+    /// The joint rate, rad/s.
+    Rate {
+        /// What the sample needs.
+        needed_rad_s: f64,
+        /// The limit.
+        limit_rad_s: f64,
+    },
+    /// The joint acceleration, rad/s^2.
+    Acceleration {
+        /// What the sample needs.
+        needed_rad_s2: f64,
+        /// The limit.
+        limit_rad_s2: f64,
+    },
+}
+
+/// The first sample of a checked exercise that asks a joint for more than its pace limits.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct TooFast {
+    /// Its time from the start of the exercise, s.
+    pub t_s: f64,
+    /// The motor: 0 for M1 (theta1), 1 for M2.
+    pub joint: usize,
+    /// The limit broken.
+    pub limit: PaceLimit,
+}
+
 impl CheckedExercise {
+    /// Samples the set-points at the check's rate, from t = 0 to the exact end, and returns
+    /// the first sample whose joint rate exceeds `max_rate_rad_s` or whose joint acceleration
+    /// (the change of rate from the sample before) exceeds `max_accel_rad_s2`. A time the
+    /// inverse kinematics refuses is skipped: the workspace check has already passed it.
+    ///
+    /// # Errors
+    /// The first [`TooFast`] sample.
+    pub fn check_pace(&self, max_rate_rad_s: f64, max_accel_rad_s2: f64) -> Result<(), TooFast> {
+        let rate_hz = self.check.rate_hz;
+        let duration_s = self.duration_s();
+        let samples = libm::ceil(duration_s * rate_hz) as usize;
+        let mut previous: Option<[f64; 2]> = None;
+        for i in 0..=samples {
+            let t_s = (i as f64 / rate_hz).min(duration_s);
+            let Ok(sp) = self.setpoint(t_s) else {
+                continue;
+            };
+            for joint in 0..2 {
+                let rate = sp.rates_rad_s[joint];
+                if libm::fabs(rate) > max_rate_rad_s {
+                    return Err(TooFast {
+                        t_s,
+                        joint,
+                        limit: PaceLimit::Rate {
+                            needed_rad_s: libm::fabs(rate),
+                            limit_rad_s: max_rate_rad_s,
+                        },
+                    });
+                }
+                if let Some(before) = previous {
+                    let accel = libm::fabs((rate - before[joint]) * rate_hz);
+                    if accel > max_accel_rad_s2 {
+                        return Err(TooFast {
+                            t_s,
+                            joint,
+                            limit: PaceLimit::Acceleration {
+                                needed_rad_s2: accel,
+                                limit_rad_s2: max_accel_rad_s2,
+                            },
+                        });
+                    }
+                }
+            }
+            previous = Some(sp.rates_rad_s);
+        }
+        Ok(())
+    }
+
     /// The exercise.
     #[must_use]
     pub const fn exercise(&self) -> &Exercise {

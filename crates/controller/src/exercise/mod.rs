@@ -20,7 +20,9 @@ mod library;
 mod replay;
 
 pub use arm::ArmModel;
-pub use check::{CheckError, CheckedExercise, JointSetpoint, Refusal, WorkspaceCheck};
+pub use check::{
+    CheckError, CheckedExercise, JointSetpoint, OutOfReach, PaceLimit, TooFast, WorkspaceCheck,
+};
 pub use error::ExerciseError;
 pub use library::ExerciseKind;
 #[cfg(feature = "alloc")]

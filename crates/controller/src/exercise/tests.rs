@@ -184,7 +184,7 @@ fn joint_margin_refuses_just_past_the_closest_approach_and_not_before() {
         .unwrap_err();
     assert!(matches!(
         err,
-        CheckError::Refused(Refusal {
+        CheckError::Refused(OutOfReach {
             reason: Unreachable::JointLimit { .. },
             ..
         })

@@ -1,6 +1,6 @@
-//! What every command that moves the device shares: opening the link (serial port or the
-//! simulated device), bringing the boards up, the run log, the emergency stop, and playing
-//! one motion after another through the run loop.
+//! One run on the device, as every command that moves it has it: the run lock, the emergency
+//! stop, the log, the boards brought up, and one motion after another through the run loop
+//! ([`Player`]), until [`DeviceRun::close`].
 
 use std::path::PathBuf;
 
@@ -8,7 +8,7 @@ use nurse_controller::exercise::{CheckError, CheckedExercise, Exercise, Workspac
 use nurse_controller::mode::{ModeMachine, Recorder};
 use nurse_controller::safety::{SafetyLimits, Supervisor};
 use nurse_kinematics::{Geometry, JointAngles, Point};
-use nurse_sim::{CommandLimits, PlantConfig};
+use nurse_sim::PlantConfig;
 
 use crate::cli::GlobalOptions;
 use crate::config::Config;
@@ -16,17 +16,17 @@ use crate::data::data_dir;
 use crate::failure::Refusal;
 use crate::link::DeviceLink;
 use crate::lock::RunLock;
-use crate::run::{CycleRecord, Device, Player, RunSettings, Stopped};
+use crate::run::{CycleRecord, Device, Player, Stopped};
 use crate::runlog::messages::{ModeChange, SafetyEvent};
 use crate::runlog::{LogPlace, RunLog};
 use crate::stop::{ESTOP_FILE, EmergencyStop, EstopFile, Watch};
 
 /// One run on the device.
 ///
-/// Between [`Motion::open`] and [`Motion::close`] a run holds the run lock (one device, one
+/// Between [`DeviceRun::open`] and [`DeviceRun::close`] a run holds the run lock (one device, one
 /// run), watches the emergency stop, and owns the device: if the command leaves early on an
 /// error, dropping the device stops the motors (see [`Device`]).
-pub struct Motion {
+pub struct DeviceRun {
     player: Player<DeviceLink>,
     mode: ModeMachine,
     geometry: Geometry,
@@ -40,7 +40,7 @@ pub struct Motion {
     _lock: RunLock,
 }
 
-impl Motion {
+impl DeviceRun {
     /// Opens the device (`--port`, or the simulated device), brings the boards up, and starts
     /// the run's log (`--log`, or a new file in the data folder) named after `run_name`.
     ///
@@ -63,10 +63,10 @@ impl Motion {
         )
     }
 
-    /// [`Motion::open`] with a given simulated plant (for the patient model in learning mode).
+    /// [`DeviceRun::open`] with a given simulated plant (for the patient model in learning mode).
     ///
     /// # Errors
-    /// As [`Motion::open`].
+    /// As [`DeviceRun::open`].
     pub fn open_with(
         global: &GlobalOptions,
         config: &Config,
@@ -75,13 +75,13 @@ impl Motion {
     ) -> anyhow::Result<Self> {
         let settings = config.run.clone();
         let geometry = config.geometry;
-        refuse_short_cycle(&settings, global.baud)?;
+        crate::preflight::refuse_short_cycle(&settings, global.baud)?;
         let folder = data_dir(global);
         let lock = RunLock::acquire(&folder)?;
         let stop = EmergencyStop::new();
         let mut estop_file = EstopFile::since_command_start(folder.join(ESTOP_FILE));
         estop_file.prepare(&stop)?;
-        let link = open_link(global, config, plant)?;
+        let link = crate::link::open_link(global, config, plant)?;
         let simulated = link.simulated().is_some();
         let mut metadata = config.metadata();
         metadata.insert("run".into(), run_name.into());
@@ -241,7 +241,7 @@ impl Motion {
                 )),
                 other => refuse(other.to_string()),
             })?;
-        check_pace(&checked, &self.limits).map_err(|r| {
+        crate::preflight::refuse_pace(&checked, &self.limits).map_err(|r| {
             let message = r.message.replacen(
                 &format!("exercise {}", checked.exercise().name()),
                 "the line",
@@ -259,7 +259,7 @@ impl Motion {
     }
 
     /// Moves F in a straight line to `target` at peak speed `speed_mm_s`, after
-    /// [`Motion::plan_line`] has accepted it.
+    /// [`DeviceRun::plan_line`] has accepted it.
     ///
     /// # Errors
     /// A refused line, or a failure to write the log.
@@ -487,144 +487,4 @@ impl Motion {
         }
         path
     }
-}
-
-/// Opens `--port` (or the configuration's port), or builds the simulated device (with the
-/// `--sim-fault` plan, and its bus monitor set to the configuration's limits). A port that
-/// cannot be opened (a path that does not exist, a device that is not a serial port, one
-/// another program holds) is refused input: nothing has been sent to the boards yet.
-///
-/// # Errors
-/// A [`Refusal`] for a port that cannot be opened; a failure to build the simulated device.
-pub fn open_link(
-    global: &GlobalOptions,
-    config: &Config,
-    plant: PlantConfig,
-) -> anyhow::Result<DeviceLink> {
-    let faults = crate::sim_faults::parse_plan(&global.sim_fault)?;
-    if global.port.is_some() && !faults.is_empty() {
-        return Err(Refusal::new(
-            "--sim-fault acts on the simulated device only: leave out --port (and the configuration's [device] port)",
-        )
-        .into());
-    }
-    let params = config.geometry.params();
-    let limits = CommandLimits {
-        joint_min_rad: params.joint_min_rad,
-        joint_max_rad: params.joint_max_rad,
-        max_rate_rad_s: config.run.limits.max_rate_rad_s,
-        max_accel_rad_s2: config.run.limits.max_accel_rad_s2,
-    };
-    if let Some(port) = &global.port {
-        crate::lock::refuse_port_in_use(port)?;
-    }
-    let home = config.run.home;
-    DeviceLink::open(global.port.as_deref(), plant, home, limits, &faults).map_err(
-        |e| match &global.port {
-            Some(_) => Refusal::new(format!(
-                "{e:#}; check --port or [device] port in the configuration"
-            ))
-            .into(),
-            None => e,
-        },
-    )
-}
-
-/// Refuses a target F the linkage cannot reach with the safety margin kept from the joint
-/// limits, naming the limit, before anything moves.
-///
-/// # Errors
-/// The [`Refusal`](crate::failure::Refusal).
-pub fn refuse_unreachable(config: &Config, target: Point) -> anyhow::Result<()> {
-    let margin = config.run.limits.joint_margin_rad;
-    let mut params = *config.geometry.params();
-    params.joint_min_rad += margin;
-    params.joint_max_rad -= margin;
-    let narrowed = Geometry::new(params).map_err(|e| anyhow::anyhow!("joint margin: {e}"))?;
-    narrowed
-        .inverse(target)
-        .map(drop)
-        .map_err(|why| super::unreachable_point(target, why).into())
-}
-
-/// Exit status of a motion: `Ok` if it completed, a [`Fault`](crate::failure::Fault) (exit
-/// status 1) otherwise.
-///
-/// # Errors
-/// The fault.
-pub fn stopped_to_result(stopped: &Stopped) -> anyhow::Result<()> {
-    match stopped {
-        Stopped::Completed => Ok(()),
-        Stopped::Estop => Err(crate::failure::Fault("emergency stop".into()).into()),
-        Stopped::Fault(reason) => Err(crate::failure::Fault(reason.clone()).into()),
-    }
-}
-
-/// Refuses a motion whose joint rates or accelerations would break the supervisor's limits,
-/// before anything moves, naming the first sample that does.
-///
-/// # Errors
-/// The [`Refusal`].
-pub fn check_pace(play: &CheckedExercise, limits: &SafetyLimits) -> Result<(), Refusal> {
-    let rate_hz = 200.0;
-    let samples = (play.duration_s() * rate_hz).ceil() as usize;
-    let mut previous: Option<[f64; 2]> = None;
-    for i in 0..=samples {
-        let t_s = (i as f64 / rate_hz).min(play.duration_s());
-        let Ok(sp) = play.setpoint(t_s) else { continue };
-        for j in 0..2 {
-            let rate = sp.rates_rad_s[j];
-            if rate.abs() > limits.max_rate_rad_s {
-                return Err(Refusal::limit(
-                    format!(
-                        "exercise {} needs theta{} at {:.1} deg/s at t = {t_s:.3} s, above the {:.1} deg/s limit: make it longer or smaller",
-                        play.exercise().name(),
-                        j + 1,
-                        rate.abs().to_degrees(),
-                        limits.max_rate_rad_s.to_degrees()
-                    ),
-                    "rate",
-                ));
-            }
-            if let Some(prev) = previous {
-                let accel = (rate - prev[j]) * rate_hz;
-                if accel.abs() > limits.max_accel_rad_s2 {
-                    return Err(Refusal::limit(
-                        format!(
-                            "exercise {} needs theta{} to accelerate at {:.0} deg/s^2 at t = {t_s:.3} s, above the {:.0} deg/s^2 limit: make it longer or smaller",
-                            play.exercise().name(),
-                            j + 1,
-                            accel.abs().to_degrees(),
-                            limits.max_accel_rad_s2.to_degrees()
-                        ),
-                        "acceleration",
-                    ));
-                }
-            }
-        }
-        previous = Some(sp.rates_rad_s);
-    }
-    Ok(())
-}
-
-/// Refuses a control cycle shorter than one coordinated update takes on the wire at `baud`
-/// (with a quarter to spare for the host), before the device is opened.
-///
-/// # Errors
-/// The [`Refusal`].
-pub fn refuse_short_cycle(settings: &RunSettings, baud: u32) -> Result<(), Refusal> {
-    let reply_len = nurse_picservo::driver::NetworkConfig::NURSE
-        .status_items
-        .reply_len();
-    let update = nurse_picservo::driver::coordinated_update_time(2, reply_len, baud);
-    let needed = update.mul_f64(1.25);
-    if settings.cycle < needed {
-        return Err(Refusal::new(format!(
-            "a {:.1} ms control cycle is too short at {baud} baud: one coordinated update takes up to {:.1} ms on the bus; set [device] cycle_ms to at least {:.0} or use --baud 115200",
-            settings.cycle.as_secs_f64() * 1e3,
-            update.as_secs_f64() * 1e3,
-            (needed.as_secs_f64() * 1e3).ceil()
-        )));
-    }
-    Ok(())
 }

@@ -1,0 +1,300 @@
+//! Playing one exercise on the device as a session of the patient's history: the request
+//! (the exercise and its customisation, from the command line, the interface or Python), the
+//! checks, the approach to its start, the run and the stored session, and the figures.
+
+use nurse_controller::exercise::{
+    ArmModel, ArmSide, CheckError, CheckedExercise, Exercise, ExerciseKind, ExerciseParams,
+};
+use nurse_kinematics::Point;
+use serde::Serialize;
+
+use super::{DeviceRun, JointFigures, RunStats, Stopped};
+use crate::cli::GlobalOptions;
+use crate::config::Config;
+use crate::data::{open_store, refuse_user_errors};
+use crate::failure::{Fault, Refusal};
+use crate::store::{Arm, SessionEnd, SessionStart};
+
+/// An exercise to play, customised; what is left out comes from the patient's prescription,
+/// else from the exercise's defaults.
+#[derive(Debug, Clone, Default, PartialEq)]
+pub struct ExerciseRequest {
+    /// The exercise's name in the library.
+    pub name: String,
+    /// Repetitions.
+    pub repeat: Option<u32>,
+    /// Size factor.
+    pub scale: Option<f64>,
+    /// Centre, mm.
+    pub center_mm: Option<[f64; 2]>,
+    /// Duration of one repetition, s.
+    pub duration_s: Option<f64>,
+    /// The patient: arm side and lengths, prescription, and the history the session joins.
+    pub patient: Option<String>,
+}
+
+/// The result of playing an exercise (`exercise run`, `learn replay`; `docs/cli.md`), plus
+/// the patient and session.
+#[derive(Debug, Serialize)]
+pub struct ExerciseResult {
+    /// Exercise name.
+    pub exercise: String,
+    /// How long the exercise played (without the approach), s: the whole of it when it
+    /// completed, up to the stop otherwise.
+    pub duration_s: f64,
+    /// How long the exercise was to last (all repetitions, without the approach), s.
+    pub planned_s: f64,
+    /// Control cycles recorded during the exercise.
+    pub samples: usize,
+    /// RMS distance between commanded and measured F, mm.
+    pub rms_error_mm: f64,
+    /// Largest distance between commanded and measured F, mm.
+    pub max_error_mm: f64,
+    /// Motor M1 then M2.
+    pub joints: [JointFigures; 2],
+    /// `completed`, `estop` or `fault`.
+    pub stopped: &'static str,
+    /// Why it stopped, for `estop` and `fault`.
+    pub reason: Option<String>,
+    /// The run's MCAP log.
+    pub log: String,
+    /// The patient, if any.
+    pub patient: Option<String>,
+    /// The session's number in the history, if stored.
+    pub session: Option<i64>,
+}
+
+impl ExerciseResult {
+    /// The result as lines for a person: the figures, each motor's, and the log.
+    #[must_use]
+    pub fn text(&self) -> String {
+        let of_planned = if self.stopped == "completed" {
+            String::new()
+        } else {
+            format!(" of {:.1} s", self.planned_s)
+        };
+        let mut text = format!(
+            "{}: {} after {:.1} s{of_planned}, {} samples; tracking error at F: RMS {:.3} mm, max {:.3} mm",
+            self.exercise,
+            self.stopped,
+            self.duration_s,
+            self.samples,
+            self.rms_error_mm,
+            self.max_error_mm
+        );
+        for (name, j) in ["M1", "M2"].iter().zip(&self.joints) {
+            text.push_str(&format!(
+                "\n  {name}: {:.2} .. {:.2} deg, |vel| <= {:.2} deg/s, |acc| <= {:.1} deg/s^2, |torque| <= {:.0} N mm",
+                j.min_deg, j.max_deg, j.max_abs_vel_deg_s, j.max_abs_acc_deg_s2, j.peak_torque_nmm
+            ));
+        }
+        text.push_str(&format!("\n  log: {}", self.log));
+        text
+    }
+
+    /// Exit status 1 for a run that did not complete: the [`Fault`] with its reason.
+    ///
+    /// # Errors
+    /// The fault.
+    pub fn into_result(&self) -> anyhow::Result<()> {
+        match self.stopped {
+            "completed" => Ok(()),
+            other => Err(Fault(self.reason.clone().unwrap_or_else(|| other.to_owned())).into()),
+        }
+    }
+}
+
+/// The exercise a user asked for, customised and checked, or the refusal that says why not.
+///
+/// # Errors
+/// A [`Refusal`] naming what is wrong.
+pub fn prepare(
+    args: &ExerciseRequest,
+    config: &Config,
+    global: &GlobalOptions,
+) -> anyhow::Result<(CheckedExercise, ExerciseParams)> {
+    let kind = ExerciseKind::from_name(&args.name).ok_or_else(|| {
+        let names: Vec<_> = ExerciseKind::ALL.iter().map(|k| k.name()).collect();
+        Refusal::new(format!(
+            "unknown exercise '{}': the library has {}",
+            args.name,
+            names.join(", ")
+        ))
+    })?;
+    let mut params = ExerciseParams::defaults(kind);
+    if let Some(id) = &args.patient {
+        let store = open_store(global)?;
+        let patient = store.patient(id).map_err(refuse_user_errors)?;
+        params.side = match patient.arm {
+            Arm::Left => ArmSide::Left,
+            Arm::Right => ArmSide::Right,
+        };
+        params.arm = ArmModel {
+            upper_arm_mm: patient.upper_arm_mm,
+            forearm_mm: patient.forearm_mm,
+            ..ArmModel::MEAN_ADULT
+        };
+        if let Some(rx) = store
+            .latest_prescription(id, kind.name())
+            .map_err(refuse_user_errors)?
+        {
+            params.scale = rx.scale;
+            params.repetitions = rx.repetitions;
+            if let Some([x, y]) = rx.center_mm {
+                params.centre = Point::new(x, y);
+            }
+            if let Some(d) = rx.duration_s {
+                params.period_s = d;
+            }
+        }
+    }
+    if let Some(s) = args.scale {
+        params.scale = s;
+    }
+    if let Some(n) = args.repeat {
+        params.repetitions = n;
+    }
+    if let Some([x, y]) = args.center_mm {
+        params.centre = Point::new(x, y);
+    }
+    if let Some(d) = args.duration_s {
+        params.period_s = d;
+    }
+    crate::preflight::refuse_odd_dose(
+        kind.name(),
+        params.scale,
+        Some(params.period_s),
+        params.repetitions,
+    )?;
+    let exercise = Exercise::new(kind, &params)
+        .map_err(|e| Refusal::new(format!("exercise {}: {e}", kind.name())))?;
+    let check =
+        nurse_controller::exercise::WorkspaceCheck::with_margin(config.run.limits.joint_margin_rad);
+    let play = exercise.check(&config.geometry, &check).map_err(|e| match e {
+        CheckError::Refused(r) => Refusal::limit(
+            format!(
+                "exercise {} leaves the workspace at t = {:.3} s (sample {}), F = ({:.1}, {:.1}) mm: {}; make it smaller or move its centre",
+                kind.name(),
+                r.t_s,
+                r.sample,
+                r.point.x_mm,
+                r.point.y_mm,
+                r.reason
+            ),
+            r.reason.limit_name(),
+        ),
+        other => Refusal::new(format!("exercise {}: {other}", kind.name())),
+    })?;
+    crate::preflight::refuse_pace(&play, &config.run.limits)?;
+    Ok((play, params))
+}
+
+/// Plays the exercise of `args` on the device and records the session.
+///
+/// # Errors
+/// A refusal (nothing moved), or a failure to bring up the device or write the log.
+pub fn run_exercise(
+    args: &ExerciseRequest,
+    config: &Config,
+    global: &GlobalOptions,
+) -> anyhow::Result<ExerciseResult> {
+    let (play, _params) = prepare(args, config, global)?;
+    let name = play.exercise().name().to_owned();
+    play_checked(play, &name, args.patient.as_deref(), config, global)
+}
+
+/// Moves F to the start of `play`, plays it, stores the session (for `patient`, if any) and
+/// returns the figures: `exercise run` and `learn replay` share this.
+///
+/// # Errors
+/// A failure to bring up the device or to write the log or the database.
+pub fn play_checked(
+    play: CheckedExercise,
+    name: &str,
+    patient: Option<&str>,
+    config: &Config,
+    global: &GlobalOptions,
+) -> anyhow::Result<ExerciseResult> {
+    let name = name.to_owned();
+    let duration_s = play.duration_s();
+    let start = play
+        .setpoint(0.0)
+        .map_err(|e| Refusal::new(format!("exercise {name}: {e}")))?
+        .f;
+    // The store first: a data folder or database that is wrong is refused before the device
+    // is brought up or a log is started.
+    let store = open_store(global)?;
+    let mut motion = DeviceRun::open(global, config, &name)?;
+    // The approach is planned before the session starts: a refusal leaves no session behind.
+    motion.plan_line(start, config.run.approach_speed_mm_s)?;
+    let session = store.begin_session(&SessionStart {
+        patient_id: patient.map(str::to_owned),
+        exercise: name.clone(),
+        log_path: motion.log_path().map(|p| p.display().to_string()),
+    })?;
+    // From here on every way out ends the session row; the device stops on its own if the
+    // command leaves early (dropping the motion stops the motors).
+    let mut stopped = motion
+        .move_to(start, config.run.approach_speed_mm_s, |_| {})
+        .unwrap_or_else(|e| Stopped::Fault(format!("{e:#}")));
+    let mut stats = RunStats::new(config.run.cycle.as_secs_f64());
+    let mut played = None::<(f64, f64)>;
+    if stopped == Stopped::Completed {
+        let cycles = (duration_s / config.run.cycle.as_secs_f64()).ceil() as u64;
+        let progress = crate::output::progress(cycles, &name);
+        stopped = motion
+            .play(play, |rec| {
+                progress.inc(1);
+                played = Some(played.map_or((rec.t_s, rec.t_s), |(first, _)| (first, rec.t_s)));
+                stats.push(
+                    rec.setpoint.f,
+                    rec.measured_f,
+                    [
+                        rec.readout.measured.angles.theta1_rad,
+                        rec.readout.measured.angles.theta2_rad,
+                    ],
+                    rec.readout.measured.rates_rad_s,
+                    rec.torque_nmm,
+                );
+            })
+            .unwrap_or_else(|e| Stopped::Fault(format!("{e:#}")));
+        progress.finish_and_clear();
+    }
+    let log = motion.close(&mut stopped);
+    let (rms_error_mm, max_error_mm) = stats.tracking_error_mm();
+    let reason = match &stopped {
+        Stopped::Completed => None,
+        Stopped::Estop => Some("emergency stop".to_owned()),
+        Stopped::Fault(r) => Some(r.clone()),
+    };
+    let played_s = match (&stopped, played) {
+        (Stopped::Completed, _) => duration_s,
+        (_, Some((first, last))) => (last - first).clamp(0.0, duration_s),
+        (_, None) => 0.0,
+    };
+    let result = ExerciseResult {
+        exercise: name,
+        duration_s: played_s,
+        planned_s: duration_s,
+        samples: stats.samples(),
+        rms_error_mm,
+        max_error_mm,
+        joints: [stats.joint(0), stats.joint(1)],
+        stopped: stopped.word(),
+        reason: reason.clone(),
+        log: log.display().to_string(),
+        patient: patient.map(str::to_owned),
+        session: Some(session),
+    };
+    store.end_session(
+        session,
+        &SessionEnd {
+            stopped: stopped.word(),
+            reason,
+            rms_error_mm: Some(rms_error_mm),
+            max_error_mm: Some(max_error_mm),
+            summary_json: serde_json::to_string(&result).ok(),
+        },
+    )?;
+    Ok(result)
+}
