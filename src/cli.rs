@@ -38,6 +38,8 @@ pub struct GlobalOptions {
     pub json: bool,
     /// Device configuration file (TOML: [geometry], [gains], [limits], [device]); what it leaves
     /// out keeps the prototype's value.
+    // The section names are `--help` text, not links.
+    #[allow(rustdoc::broken_intra_doc_links)]
     #[arg(long, global = true, value_name = "FILE")]
     pub config: Option<PathBuf>,
     /// Folder for the patient database and the run logs [default: $XDG_DATA_HOME/nurse, or

@@ -12,7 +12,7 @@
 //! - [`lock`]: one device, one run: the run lock and the serial port's lock.
 //! - [`output`]: JSON or human-readable results, and new output files.
 //! - [`preflight`]: the refusals before anything moves.
-//! - [`run`]: the run loop, generic over the transport and its clock.
+//! - [`run`](mod@run): the run loop, generic over the transport and its clock.
 //! - [`runlog`]: the MCAP log of each run.
 //! - [`sim_faults`]: `--sim-fault`, faults and noise for the simulated device.
 //! - [`stop`]: the emergency stop: signals and the data folder's emergency-stop file.

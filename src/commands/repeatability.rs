@@ -200,7 +200,10 @@ pub fn measure(
         return Err(Refusal::new("--load-kg and --backlash-deg set the simulated device; on the real robot put the load on F and leave them out").into());
     }
     for (name, point) in CRITICAL_POSITIONS {
-        refuse_unreachable(config, point).map_err(|e| anyhow::anyhow!("position {name}: {e:#}"))?;
+        refuse_unreachable(config, point).map_err(|e| Refusal {
+            message: format!("position {name}: {}", e.message),
+            limit: e.limit,
+        })?;
     }
     let mut plant = nurse_sim::PlantConfig {
         geometry: config.geometry,

@@ -4,7 +4,7 @@
 //! [`ExerciseKind`] names an exercise; [`ExerciseParams`] customises it (centre, scale, period,
 //! repetitions, arm side, the patient's [`ArmModel`]); [`Exercise::new`] builds the motion of F;
 //! [`Exercise::check`] samples it through the inverse kinematics and returns a
-//! [`CheckedExercise`], the only thing the exercise mode plays, or the [`Refusal`] naming the
+//! [`CheckedExercise`], the only thing the exercise mode plays, or the [`OutOfReach`] naming the
 //! first sample that breaks a limit.
 //!
 //! Shapes. Shoulder and elbow exercises are arcs about the modelled shoulder or elbow, swept out
