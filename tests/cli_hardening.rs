@@ -9,24 +9,16 @@
 mod common;
 
 use std::path::{Path, PathBuf};
-use std::process::{Child, Command, Output, Stdio};
+use std::process::{Command, Output, Stdio};
 use std::time::{Duration, Instant};
 
-use common::{Scratch, refused};
+use common::{
+    KillOnDrop, Scratch, messages, one_real_time_run_at_a_time, refused, serve_on, signal,
+    spawn_exercise,
+};
 use serde_json::Value;
 
 const BIN: &str = env!("CARGO_BIN_EXE_nurse-ctl");
-
-fn messages(log: &Path, topic: &str) -> Vec<Value> {
-    let bytes = std::fs::read(log).unwrap();
-    mcap::MessageStream::new(&bytes)
-        .unwrap()
-        .take_while(Result::is_ok)
-        .filter_map(Result::ok)
-        .filter(|m| m.channel.topic == topic)
-        .map(|m| serde_json::from_slice(&m.data).unwrap())
-        .collect()
-}
 
 /// How many messages a log holds, read the way a reader of a cut log reads it: up to the first
 /// record that does not parse.
@@ -36,53 +28,6 @@ fn readable_messages(log: &Path) -> usize {
         .unwrap()
         .take_while(Result::is_ok)
         .count()
-}
-
-/// Sends `signal` (`INT`, `TERM`, `HUP`) to `pid`.
-fn signal(pid: u32, signal: &str) {
-    let status = Command::new("kill")
-        .args([&format!("-{signal}"), &pid.to_string()])
-        .status()
-        .unwrap();
-    assert!(status.success());
-}
-
-/// A child process that is killed if the test ends without reaping it.
-struct KillOnDrop(Child);
-
-impl Drop for KillOnDrop {
-    fn drop(&mut self) {
-        if matches!(self.0.try_wait(), Ok(None)) {
-            let _ = self.0.kill();
-            let _ = self.0.wait();
-        }
-    }
-}
-
-/// The tests of this file take turns: a real-time run behind `sim serve` next to another busy
-/// test starves two cores, and the served boards answer late (see `cli_motion`, and
-/// RELIABILITY.md on late cycles).
-fn one_real_time_run_at_a_time() -> std::sync::MutexGuard<'static, ()> {
-    static REAL_TIME: std::sync::Mutex<()> = std::sync::Mutex::new(());
-    REAL_TIME
-        .lock()
-        .unwrap_or_else(std::sync::PoisonError::into_inner)
-}
-
-/// `sim serve --link LINK` in the scratch folder, once its link is there.
-fn serve(s: &Scratch, link: &Path) -> KillOnDrop {
-    let server = s
-        .command(&["sim", "serve", "--link", link.to_str().unwrap()])
-        .stdout(Stdio::null())
-        .stderr(Stdio::null())
-        .spawn()
-        .unwrap();
-    let deadline = Instant::now() + Duration::from_secs(10);
-    while !link.exists() {
-        assert!(Instant::now() < deadline, "no link appeared");
-        std::thread::sleep(Duration::from_millis(20));
-    }
-    KillOnDrop(server)
 }
 
 /// Waits for a child and returns its output, failing the test after `limit` (the child's
@@ -222,7 +167,7 @@ fn after_a_full_disk_the_served_boards_are_off_and_found_again() {
     let _turn = one_real_time_run_at_a_time();
     let s = Scratch::new("disk-full-served");
     let link = s.0.join("nurse.pty");
-    let mut server = serve(&s, &link);
+    let mut server = serve_on(&s, &link);
     let out = in_small_tmpfs(
         &s,
         "380k",
@@ -263,22 +208,9 @@ fn sigterm_and_sighup_stop_a_run_smoothly_and_sigterm_ends_sim_serve_cleanly() {
     let _turn = one_real_time_run_at_a_time();
     let s = Scratch::new("signals");
     let link = s.0.join("nurse.pty");
-    let mut server = serve(&s, &link);
+    let mut server = serve_on(&s, &link);
     for name in ["TERM", "HUP"] {
-        let run = KillOnDrop(
-            s.command(&[
-                "--json",
-                "--port",
-                link.to_str().unwrap(),
-                "exercise",
-                "run",
-                "circle",
-            ])
-            .stdout(Stdio::piped())
-            .stderr(Stdio::piped())
-            .spawn()
-            .unwrap(),
-        );
+        let run = KillOnDrop(spawn_exercise(&s, &link, "circle"));
         std::thread::sleep(Duration::from_secs(3));
         signal(run.0.id(), name);
         let out = finish_within(run, Duration::from_secs(20));
@@ -427,25 +359,12 @@ fn one_device_one_run_and_one_server_per_link() {
     let _turn = one_real_time_run_at_a_time();
     let s = Scratch::new("one-run");
     let link = s.0.join("nurse.pty");
-    let mut server = serve(&s, &link);
+    let mut server = serve_on(&s, &link);
     let second_server = s.run(&["sim", "serve", "--link", link.to_str().unwrap()]);
     refused(&second_server, "another `sim serve`");
     assert!(link.exists(), "the first server's link stays");
 
-    let first = KillOnDrop(
-        s.command(&[
-            "--json",
-            "--port",
-            link.to_str().unwrap(),
-            "exercise",
-            "run",
-            "circle",
-        ])
-        .stdout(Stdio::piped())
-        .stderr(Stdio::piped())
-        .spawn()
-        .unwrap(),
-    );
+    let first = KillOnDrop(spawn_exercise(&s, &link, "circle"));
     std::thread::sleep(Duration::from_secs(2));
     // The same data folder, even on the simulated device.
     let out = s.run(&["joint", "120", "60"]);
@@ -474,7 +393,7 @@ fn a_refusal_after_the_device_came_up_leaves_no_log_and_the_boards_closed() {
     let _turn = one_real_time_run_at_a_time();
     let s = Scratch::new("late-refusal");
     let link = s.0.join("nurse.pty");
-    let mut server = serve(&s, &link);
+    let mut server = serve_on(&s, &link);
     let port = link.to_str().unwrap();
     refused(
         &s.run(&["--port", port, "goto", "300", "600", "--speed", "5000"]),

@@ -4,22 +4,14 @@
 mod common;
 
 use std::path::{Path, PathBuf};
-use std::process::{Command, Output, Stdio};
+use std::process::{Output, Stdio};
 use std::time::{Duration, Instant};
 
-use common::{Scratch, refused};
+use common::{
+    KillOnDrop, Scratch, messages, one_real_time_run_at_a_time, refused, serve_on, signal,
+    spawn_exercise,
+};
 use serde_json::Value;
-
-fn messages(log: &Path, topic: &str) -> Vec<Value> {
-    let bytes = std::fs::read(log).unwrap();
-    mcap::MessageStream::new(&bytes)
-        .unwrap()
-        .take_while(Result::is_ok)
-        .filter_map(Result::ok)
-        .filter(|m| m.channel.topic == topic)
-        .map(|m| serde_json::from_slice(&m.data).unwrap())
-        .collect()
-}
 
 #[test]
 fn goto_and_joint_reach_their_targets() {
@@ -174,7 +166,7 @@ fn sim_serve_is_a_real_serial_port_for_another_nurse_ctl() {
     let v = s.json(&["--config", config.to_str().unwrap(), "status"]);
     assert_eq!(v["device"], link.to_str().unwrap());
     // Ctrl-C ends the server cleanly and removes the link.
-    nix_interrupt(server.id());
+    signal(server.id(), "INT");
     let status = server.wait().unwrap();
     assert!(status.success(), "{status:?}");
     assert!(!link.exists());
@@ -186,7 +178,7 @@ fn ctrl_c_during_an_exercise_stops_smoothly_with_a_valid_log() {
     // Paced to the wall clock through a pseudo-terminal, so that there is time to press it.
     let (mut server, link, _turn) = serve(&s);
     let exercise = exercise_under_way(&s, &link);
-    nix_interrupt(exercise.id());
+    signal(exercise.id(), "INT");
     let out = exited_with_1(exercise);
     let stderr = String::from_utf8_lossy(&out.stderr);
     assert!(stderr.contains("emergency stop"), "{stderr}");
@@ -214,83 +206,20 @@ fn ctrl_c_during_an_exercise_stops_smoothly_with_a_valid_log() {
             "{b}"
         );
     }
-    nix_interrupt(server.id());
+    signal(server.id(), "INT");
     assert!(server.wait().unwrap().success());
-}
-
-/// Starts `sim serve` in the scratch folder and waits for its port; the simulated device is
-/// then paced to the wall clock, so a run on it lasts as long as on the robot.
-/// The tests that run the simulated device in real time behind a pseudo-terminal take turns:
-/// two of them at once, each a server and a client, overload two cores, the served physics
-/// falls behind the wall clock, and the late cycles end the run on a current trip (see
-/// RELIABILITY.md on late cycles).
-fn one_real_time_run_at_a_time() -> std::sync::MutexGuard<'static, ()> {
-    static REAL_TIME: std::sync::Mutex<()> = std::sync::Mutex::new(());
-    REAL_TIME
-        .lock()
-        .unwrap_or_else(std::sync::PoisonError::into_inner)
-}
-
-/// A child process that is killed if the test ends without reaping it (a failed assertion
-/// would otherwise leave a real-time server running, loading the machine for every later
-/// test).
-struct KillOnDrop(std::process::Child);
-
-impl std::ops::Deref for KillOnDrop {
-    type Target = std::process::Child;
-    fn deref(&self) -> &Self::Target {
-        &self.0
-    }
-}
-
-impl std::ops::DerefMut for KillOnDrop {
-    fn deref_mut(&mut self) -> &mut Self::Target {
-        &mut self.0
-    }
-}
-
-impl Drop for KillOnDrop {
-    fn drop(&mut self) {
-        if matches!(self.0.try_wait(), Ok(None)) {
-            let _ = self.0.kill();
-            let _ = self.0.wait();
-        }
-    }
 }
 
 /// `sim serve` on a pseudo-terminal in the scratch folder, and the turn to use it.
 fn serve(s: &Scratch) -> (KillOnDrop, PathBuf, std::sync::MutexGuard<'static, ()>) {
     let turn = one_real_time_run_at_a_time();
     let link = s.0.join("nurse.pty");
-    let server = s
-        .command(&["sim", "serve", "--link", link.to_str().unwrap()])
-        .stdout(Stdio::null())
-        .stderr(Stdio::null())
-        .spawn()
-        .unwrap();
-    let deadline = Instant::now() + Duration::from_secs(10);
-    while !link.exists() {
-        assert!(Instant::now() < deadline, "no link appeared");
-        std::thread::sleep(Duration::from_millis(20));
-    }
-    (KillOnDrop(server), link, turn)
+    (serve_on(s, &link), link, turn)
 }
 
 /// A circle exercise started on the served device, three seconds into its run.
 fn exercise_under_way(s: &Scratch, link: &Path) -> std::process::Child {
-    let child = s
-        .command(&[
-            "--json",
-            "--port",
-            link.to_str().unwrap(),
-            "exercise",
-            "run",
-            "circle",
-        ])
-        .stdout(Stdio::piped())
-        .stderr(Stdio::piped())
-        .spawn()
-        .unwrap();
+    let child = spawn_exercise(s, link, "circle");
     std::thread::sleep(Duration::from_secs(3));
     child
 }
@@ -305,15 +234,6 @@ fn exited_with_1(child: std::process::Child) -> Output {
         String::from_utf8_lossy(&out.stderr)
     );
     out
-}
-
-/// Sends SIGINT, as Ctrl-C in a terminal does.
-fn nix_interrupt(pid: u32) {
-    let status = Command::new("kill")
-        .args(["-INT", &pid.to_string()])
-        .status()
-        .unwrap();
-    assert!(status.success());
 }
 
 #[test]
@@ -392,7 +312,7 @@ fn the_estop_command_stops_a_run_in_another_process() {
     // A run started after the press is not stopped by it.
     let later = s.json(&["--port", link.to_str().unwrap(), "joint", "120", "60"]);
     assert_eq!(later["stopped"], "completed");
-    nix_interrupt(server.id());
+    signal(server.id(), "INT");
     assert!(server.wait().unwrap().success());
 }
 
@@ -434,6 +354,6 @@ fn a_killed_run_leaves_the_database_intact_and_the_log_readable_to_its_last_chun
         recovered >= 100,
         "only {recovered} measured samples recovered"
     );
-    nix_interrupt(server.id());
+    signal(server.id(), "INT");
     assert!(server.wait().unwrap().success());
 }

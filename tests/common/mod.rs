@@ -3,8 +3,9 @@
 
 #![allow(dead_code)] // each test file uses its own part of this
 
-use std::path::PathBuf;
-use std::process::{Command, Output};
+use std::path::{Path, PathBuf};
+use std::process::{Child, Command, Output, Stdio};
+use std::time::{Duration, Instant};
 
 use serde_json::Value;
 
@@ -63,4 +64,97 @@ pub(crate) fn refused(out: &Output, needle: &str) {
     let stderr = String::from_utf8_lossy(&out.stderr);
     assert_eq!(stderr.trim_end().lines().count(), 1, "one line: {stderr}");
     assert!(stderr.contains(needle), "{needle:?} in {stderr}");
+}
+
+/// The messages of `topic` in the MCAP log at `log`, read up to its last readable record.
+pub(crate) fn messages(log: &Path, topic: &str) -> Vec<Value> {
+    let bytes = std::fs::read(log).unwrap();
+    mcap::MessageStream::new(&bytes)
+        .unwrap()
+        .take_while(Result::is_ok)
+        .filter_map(Result::ok)
+        .filter(|m| m.channel.topic == topic)
+        .map(|m| serde_json::from_slice(&m.data).unwrap())
+        .collect()
+}
+
+/// Sends `signal` (`INT`, `TERM`, `HUP`) to `pid`, as `kill -SIGNAL` does.
+pub(crate) fn signal(pid: u32, signal: &str) {
+    let status = Command::new("kill")
+        .args([&format!("-{signal}"), &pid.to_string()])
+        .status()
+        .unwrap();
+    assert!(status.success());
+}
+
+/// The tests of one file that run the simulated device in real time behind a pseudo-terminal
+/// (or load both cores beside one) take turns: two at once overload two cores, the served
+/// physics falls behind the wall clock, and the late cycles end the run on a current trip (see
+/// RELIABILITY.md on late cycles).
+pub(crate) fn one_real_time_run_at_a_time() -> std::sync::MutexGuard<'static, ()> {
+    static REAL_TIME: std::sync::Mutex<()> = std::sync::Mutex::new(());
+    REAL_TIME
+        .lock()
+        .unwrap_or_else(std::sync::PoisonError::into_inner)
+}
+
+/// A child process that is killed if the test ends without reaping it (a failed assertion
+/// would otherwise leave a real-time server running, loading the machine for every later
+/// test).
+pub(crate) struct KillOnDrop(pub(crate) Child);
+
+impl std::ops::Deref for KillOnDrop {
+    type Target = Child;
+    fn deref(&self) -> &Self::Target {
+        &self.0
+    }
+}
+
+impl std::ops::DerefMut for KillOnDrop {
+    fn deref_mut(&mut self) -> &mut Self::Target {
+        &mut self.0
+    }
+}
+
+impl Drop for KillOnDrop {
+    fn drop(&mut self) {
+        if matches!(self.0.try_wait(), Ok(None)) {
+            let _ = self.0.kill();
+            let _ = self.0.wait();
+        }
+    }
+}
+
+/// `sim serve --link LINK` with the scratch folder, once its link is there: the simulated
+/// device paced to the wall clock, so a run on it lasts as long as on the robot.
+pub(crate) fn serve_on(s: &Scratch, link: &Path) -> KillOnDrop {
+    let server = s
+        .command(&["sim", "serve", "--link", link.to_str().unwrap()])
+        .stdout(Stdio::null())
+        .stderr(Stdio::null())
+        .spawn()
+        .unwrap();
+    let server = KillOnDrop(server);
+    let deadline = Instant::now() + Duration::from_secs(10);
+    while !link.exists() {
+        assert!(Instant::now() < deadline, "no link appeared");
+        std::thread::sleep(Duration::from_millis(20));
+    }
+    server
+}
+
+/// `nurse-ctl --json --port LINK exercise run NAME`, started, its output piped.
+pub(crate) fn spawn_exercise(s: &Scratch, link: &Path, name: &str) -> Child {
+    s.command(&[
+        "--json",
+        "--port",
+        link.to_str().unwrap(),
+        "exercise",
+        "run",
+        name,
+    ])
+    .stdout(Stdio::piped())
+    .stderr(Stdio::piped())
+    .spawn()
+    .unwrap()
 }
