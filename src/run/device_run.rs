@@ -36,6 +36,8 @@ pub struct DeviceRun {
     violations_judged: u64,
     /// Whether a motion has been played in this run.
     moved: bool,
+    /// The line [`DeviceRun::plan_line`] accepted last (target, speed), while nothing moved.
+    planned: Option<(Point, f64)>,
     _watch: Watch,
     _lock: RunLock,
 }
@@ -139,6 +141,7 @@ impl DeviceRun {
             limits: settings.limits,
             violations_judged: 0,
             moved: false,
+            planned: None,
             _watch: watch,
             _lock: lock,
         })
@@ -207,8 +210,10 @@ impl DeviceRun {
     /// nothing: a refused command leaves no trace (the device stops when the motion drops).
     pub fn plan_line(&mut self, target: Point, speed_mm_s: f64) -> anyhow::Result<CheckedExercise> {
         let planned = self.plan_line_unlogged(target, speed_mm_s);
-        if planned.is_err() && !self.moved {
-            self.player.discard_log();
+        match &planned {
+            Ok(_) => self.planned = Some((target, speed_mm_s)),
+            Err(_) if !self.moved => self.player.discard_log(),
+            Err(_) => {}
         }
         planned
     }
@@ -270,14 +275,19 @@ impl DeviceRun {
         record: impl FnMut(&CycleRecord),
     ) -> anyhow::Result<Stopped> {
         // The mode machine checks the workspace again; the plan adds the pace check and the
-        // refusal that names the sample.
-        self.plan_line(target, speed_mm_s)?;
+        // refusal that names the sample. A plan the caller made just before, with nothing
+        // moved since, stands: planning again would cost another exchange with the boards.
+        if self.planned.take() != Some((target, speed_mm_s)) {
+            self.plan_line(target, speed_mm_s)?;
+            self.planned = None;
+        }
         let now = self.player.t_s();
         self.mode
             .start_cartesian(now, target, speed_mm_s, &self.check)
             .map_err(|e| anyhow::anyhow!("move to ({}, {}) mm: {e}", target.x_mm, target.y_mm))?;
         self.note_mode("cartesian", "move");
         self.moved = true;
+        self.planned = None;
         let stopped = self.player.play(&mut self.mode, None, record);
         let stopped = self.judged(stopped);
         self.note_mode("idle", stopped.word());
@@ -300,6 +310,7 @@ impl DeviceRun {
             .map_err(|e| anyhow::anyhow!("exercise {name}: {e}"))?;
         self.note_mode("exercise", name);
         self.moved = true;
+        self.planned = None;
         let stopped = self.player.play(&mut self.mode, None, record);
         let stopped = self.judged(stopped);
         self.note_mode("idle", stopped.word());
@@ -322,6 +333,7 @@ impl DeviceRun {
             .map_err(|e| anyhow::anyhow!("joint move: {e}"))?;
         self.note_mode("joint", "move");
         self.moved = true;
+        self.planned = None;
         let stopped = self.player.play(&mut self.mode, None, record);
         let stopped = self.judged(stopped);
         self.note_mode("idle", stopped.word());
@@ -335,6 +347,7 @@ impl DeviceRun {
     pub fn hold(&mut self, duration_s: f64) -> anyhow::Result<Stopped> {
         let deadline = self.player.t_s() + duration_s;
         self.moved = true;
+        self.planned = None;
         let stopped = self.player.play(&mut self.mode, Some(deadline), |_| {});
         Ok(self.judged(stopped))
     }
@@ -351,6 +364,7 @@ impl DeviceRun {
         self.note_mode("learning", "record");
         let deadline = self.player.t_s() + duration_s;
         self.moved = true;
+        self.planned = None;
         let stopped = self.player.play(&mut self.mode, Some(deadline), |_| {});
         let stopped = self.judged(stopped);
         let here = self.measured()?;

@@ -1,0 +1,109 @@
+//! Golden figures of the product's own run: `nurse-ctl --json exercise run figure-eight` on the
+//! simulated device, with a patient pulling at F (`--sim-fault hand=2`, its seeded wander), from
+//! the command line through the run loop of `src/run/`, the driver's bytes, the emulated boards
+//! and the physics, compared with the committed snapshot `tests/golden/figure_eight_run.json`.
+//!
+//! What the snapshot protects: any change that changes how the product moves the arm, even one
+//! every targeted test still accepts (the run loop's lead and lag, a set-point's timing, the
+//! supervisor's filter, a firmware rounding, the physics). The simulated device runs on virtual
+//! time, so the run repeats to the bit on one platform; the tolerance (1e-6 relative, integers
+//! exact) only absorbs what another `libm` or compiler could change. A deliberate change of
+//! behaviour means a new snapshot:
+//!
+//! ```text
+//! NURSE_UPDATE_GOLDEN=1 cargo test --test golden_run
+//! ```
+//!
+//! and the commit says why the figures moved.
+
+mod common;
+
+use std::path::PathBuf;
+
+use common::Scratch;
+use serde_json::Value;
+
+/// Relative tolerance on the snapshot's real figures.
+const RELATIVE_TOLERANCE: f64 = 1e-6;
+
+/// Below this magnitude a figure is compared absolutely (to [`RELATIVE_TOLERANCE`] of 1).
+const ABSOLUTE_FLOOR: f64 = 1e-3;
+
+/// The result's keys that say how the run moved (not where its log went).
+const FIGURES: [&str; 7] = [
+    "stopped",
+    "duration_s",
+    "planned_s",
+    "samples",
+    "rms_error_mm",
+    "max_error_mm",
+    "joints",
+];
+
+fn snapshot_path() -> PathBuf {
+    PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("tests/golden/figure_eight_run.json")
+}
+
+fn compare(key: &str, expected: &Value, actual: &Value, mismatches: &mut Vec<String>) {
+    match (expected, actual) {
+        (Value::Array(e), Value::Array(a)) if e.len() == a.len() => {
+            for (i, (e, a)) in e.iter().zip(a).enumerate() {
+                compare(&format!("{key}[{i}]"), e, a, mismatches);
+            }
+        }
+        (Value::Object(e), Value::Object(a)) => {
+            for (k, e) in e {
+                match a.get(k) {
+                    Some(a) => compare(&format!("{key}.{k}"), e, a, mismatches),
+                    None => mismatches.push(format!("{key}.{k}: missing")),
+                }
+            }
+        }
+        (Value::Number(e), Value::Number(a)) if e.is_f64() || a.is_f64() => {
+            let (e, a) = (e.as_f64().unwrap(), a.as_f64().unwrap());
+            let scale = e.abs().max(ABSOLUTE_FLOOR);
+            if (e - a).abs() > RELATIVE_TOLERANCE * scale {
+                mismatches.push(format!("{key}: snapshot {e}, now {a}"));
+            }
+        }
+        (e, a) if e != a => mismatches.push(format!("{key}: snapshot {e}, now {a}")),
+        _ => {}
+    }
+}
+
+#[test]
+fn the_figure_eight_run_matches_its_snapshot() {
+    let s = Scratch::new("golden-run");
+    let result = s.json(&["--sim-fault", "hand=2", "exercise", "run", "figure-eight"]);
+    let figures: serde_json::Map<String, Value> = FIGURES
+        .iter()
+        .map(|&k| (k.to_owned(), result[k].clone()))
+        .collect();
+    let mut now = serde_json::Map::new();
+    now.insert(
+        "scenario".into(),
+        Value::String(
+            "nurse-ctl --json --sim-fault hand=2 exercise run figure-eight (simulated device)"
+                .into(),
+        ),
+    );
+    now.extend(figures);
+    let now = Value::Object(now);
+    let path = snapshot_path();
+    if std::env::var_os("NURSE_UPDATE_GOLDEN").is_some() {
+        std::fs::create_dir_all(path.parent().unwrap()).unwrap();
+        std::fs::write(&path, serde_json::to_string_pretty(&now).unwrap() + "\n").unwrap();
+        return;
+    }
+    let snapshot: Value = serde_json::from_str(
+        &std::fs::read_to_string(&path).expect("the snapshot; make it with NURSE_UPDATE_GOLDEN=1"),
+    )
+    .unwrap();
+    let mut mismatches = Vec::new();
+    compare("", &snapshot, &now, &mut mismatches);
+    assert!(
+        mismatches.is_empty(),
+        "the run moved differently from the snapshot:\n{}",
+        mismatches.join("\n")
+    );
+}
