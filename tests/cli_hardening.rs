@@ -410,3 +410,31 @@ fn a_refusal_after_the_device_came_up_leaves_no_log_and_the_boards_closed() {
     signal(server.0.id(), "TERM");
     assert!(server.0.wait().unwrap().success());
 }
+
+/// A run killed with SIGKILL (which nothing can catch) leaves the boards at 115200 baud, the
+/// servos holding their last goal. The next bring-up found no board at the power-up speed, so
+/// nothing could switch them off short of a power cycle; now it resets them at every other
+/// speed when nobody answers at 19200, which switches their motors off, and finds them.
+#[test]
+fn after_a_killed_run_the_next_command_finds_and_resets_the_boards() {
+    let _turn = one_real_time_run_at_a_time();
+    let s = Scratch::new("killed-then-found");
+    let link = s.0.join("nurse.pty");
+    let mut server = serve_on(&s, &link);
+    let mut run = KillOnDrop(spawn_exercise(&s, &link, "circle"));
+    std::thread::sleep(Duration::from_secs(3));
+    run.0.kill().unwrap(); // SIGKILL: no handler, no stop, no close
+    run.0.wait().unwrap();
+    let status = s.json(&["--port", link.to_str().unwrap(), "status"]);
+    let boards = status["boards"].as_array().unwrap();
+    assert_eq!(boards.len(), 2, "{status}");
+    for b in boards {
+        let flags = b["flags"].as_array().unwrap();
+        assert!(
+            flags.iter().any(|f| f == "position_error"),
+            "servo off: {b}"
+        );
+    }
+    signal(server.0.id(), "TERM");
+    assert!(server.0.wait().unwrap().success());
+}

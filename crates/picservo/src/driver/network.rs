@@ -96,7 +96,11 @@ impl<T: Transport> Network<T> {
         link.transport_mut().delay(timing.reset_settle);
         link.resync(HardReset.into_code(), everyone.get())?;
 
-        let boards = Self::address_chain(&mut link)?;
+        let mut boards = Self::address_chain(&mut link)?;
+        if boards.is_empty() {
+            Self::reset_at_other_speeds(&mut link, timing)?;
+            boards = Self::address_chain(&mut link)?;
+        }
         if boards.len() != config.axes {
             return Err(DriverError::BoardCount {
                 expected: config.axes,
@@ -114,6 +118,28 @@ impl<T: Transport> Network<T> {
         network.form_group()?;
         network.define_status(config.status_items)?;
         Ok(network)
+    }
+
+    /// Sends the Hard Reset at every speed but the power-up one, then returns to it: boards
+    /// that a host left at another speed without closing the bus (a killed process, a computer
+    /// that lost power mid-run) hear nothing at 19200 baud, and may still hold their last goal
+    /// with the servo on. A reset switches their motors off and brings them back to address 0
+    /// at 19200 baud. Kerr's `NmcInit` resets at 19200 only; this runs only when nobody
+    /// answered there.
+    fn reset_at_other_speeds(link: &mut Link<T>, timing: Timing) -> Result<(), DriverError> {
+        let everyone = Address::UNIVERSAL;
+        let reset = HardReset.into_code();
+        for rate in BaudRate::ALL {
+            if rate == BaudRate::POWER_UP {
+                continue;
+            }
+            link.set_bits_per_second(rate.bits_per_second(), reset)?;
+            link.resync(reset, everyone.get())?;
+            link.send_unanswered(&Request::new(everyone, HardReset))?;
+            link.transport_mut().delay(timing.reset_settle);
+        }
+        link.set_bits_per_second(POWER_UP_BAUD, reset)?;
+        link.resync(reset, everyone.get())
     }
 
     /// Hands out addresses 1, 2, ... to whichever board is at the power-up address 0 (each
