@@ -10,10 +10,11 @@
 //!   It is `no_std`, allocates nothing and never panics on any input, so the same code can run
 //!   on a microcontroller, in the host driver and in the board emulator. Use it directly only
 //!   if you are writing one of those; everyone else wants the driver.
-//! - `driver` (to come, behind the `std` feature) owns the network: start-up and addressing,
-//!   baud changes, groups and leaders, one handle per axis, retries and resynchronisation, all
-//!   over a `Transport` trait so that a serial port, an in-memory loopback and the simulator are
-//!   interchangeable.
+//! - `driver` (behind the `std` feature) owns the network: start-up and addressing (with a
+//!   reset at every speed when a host that died left the boards at another), baud changes,
+//!   groups and leaders, one handle per axis, retries and resynchronisation, all over a
+//!   `Transport` trait so that a serial port, the board emulator's bus, a fault injector and the
+//!   simulated device are interchangeable.
 //! - [`emulator`] (behind the `std` feature) is a PIC-SERVO SC chip in software: the
 //!   byte-level receive state machine, the address chain, groups, and the servo firmware from
 //!   `nurse-controller`, driving a `Plant` of all axes at once. A `Bus` of boards keeps a
