@@ -7,8 +7,8 @@ use nurse_controller::firmware::SERVO_TICK_HZ;
 use nurse_controller::safety::Measured;
 use nurse_kinematics::{Encoder, EncoderError, JointAngles};
 use nurse_picservo::codec::{
-    Acceleration, Counts, LoadTrajectory, StatusReply, StopFlags, StopMotor, TrajectoryMode,
-    Velocity,
+    AccelerationWord, CommandCode, Counts, LoadTrajectory, StatusReply, StopFlags, StopMotor,
+    TrajectoryFlags, UnitError, VelocityWord,
 };
 use nurse_picservo::driver::{
     Clock, DriverError, Network, NetworkConfig, Timing, Transport, wire_time,
@@ -202,7 +202,7 @@ impl<T: Transport + Clock> Device<T> {
         &mut self,
         axis: usize,
         exchange: impl FnOnce(
-            &mut nurse_picservo::driver::Axis<'_, T>,
+            &mut nurse_picservo::driver::BoardHandle<'_, T>,
         ) -> Result<StatusReply, DriverError>,
     ) -> Result<(StatusReply, Duration), DriverError> {
         let reply = exchange(&mut self.net().axis(axis)?)?;
@@ -284,17 +284,33 @@ impl<T: Transport + Clock> Device<T> {
                 + velocity * velocity / (2.0 * accel_counts_s2);
             let aim =
                 (command + velocity.signum() * lead).clamp(f64::from(lowest), f64::from(highest));
-            LoadTrajectory {
-                mode: TrajectoryMode::SERVO_ON,
-                position: Some(Counts::new(
-                    aim.round().clamp(f64::from(i32::MIN), f64::from(i32::MAX)) as i32,
-                )),
-                velocity: Some(Velocity::from_counts_per_second(velocity.abs())),
-                acceleration: Some(Acceleration::from_counts_per_second2(accel_counts_s2)),
-                pwm: None,
-            }
+            // The settings keep both within the boards' words; refused should they not.
+            let words = VelocityWord::from_counts_per_s(velocity.abs()).and_then(|v| {
+                AccelerationWord::from_counts_per_s2(accel_counts_s2).map(|a| (v, a))
+            });
+            let refused = |reason: UnitError| DriverError::Encode {
+                command: CommandCode::LoadTrajectory,
+                address: self
+                    .net_ref()
+                    .boards()
+                    .get(axis)
+                    .map_or(0, |b| b.address.get()),
+                reason: reason.into(),
+            };
+            words
+                .map_err(refused)
+                .map(|(velocity, acceleration)| LoadTrajectory {
+                    flags: TrajectoryFlags::SERVO_ON,
+                    position: Some(Counts::new(
+                        aim.round().clamp(f64::from(i32::MIN), f64::from(i32::MAX)) as i32,
+                    )),
+                    velocity: Some(velocity.into()),
+                    acceleration: Some(acceleration.into()),
+                    pwm: None,
+                })
         });
         let [first, second] = trajectories;
+        let (first, second) = (first?, second?);
         self.energised = true;
         let (a, at_a) = self.exchange_timed(0, |axis| axis.load_trajectory(first))?;
         let (b, at_b) = self.exchange_timed(1, |axis| axis.load_trajectory(second))?;

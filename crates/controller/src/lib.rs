@@ -43,8 +43,8 @@
 //!
 //! ```
 //! use nurse_controller::firmware::{
-//!     AccelerationWord, Gains, Servo, StopCommand, StopMode, TickInput, TrajectoryCommand,
-//!     VelocityWord,
+//!     AccelerationWord, Gains, Servo, StatusFlags, StopCommand, StopMode, TickInput,
+//!     TrajectoryCommand, VelocityWord,
 //! };
 //!
 //! let mut servo = Servo::new();
@@ -68,7 +68,7 @@
 //!     servo.tick(TickInput { position_counts: motor_counts, current_sense: 0 });
 //!     motor_counts = servo.command_position_counts();
 //! }
-//! assert!(servo.status().move_done);
+//! assert!(servo.status_flags().contains(StatusFlags::MOVE_DONE));
 //! assert_eq!(servo.command_position_counts(), 200);
 //! ```
 #![cfg_attr(not(any(test, feature = "std")), no_std)]

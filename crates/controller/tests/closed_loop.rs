@@ -3,8 +3,8 @@
 //! a few counts and settles exactly on the goal.
 
 use nurse_controller::firmware::{
-    AccelerationWord, Gains, Servo, StopCommand, StopMode, TickInput, TickOutput,
-    TrajectoryCommand, VelocityWord,
+    AccelerationWord, AuxStatus, Gains, Servo, StatusFlags, StopCommand, StopMode, TickInput,
+    TickOutput, TrajectoryCommand, VelocityWord,
 };
 
 /// Velocity per PWM unit: 1/8 count per tick, in 16.16.
@@ -68,13 +68,16 @@ fn pid_and_plant_follow_a_trapezoid_and_settle() {
     let mut plant = IdealPlant::default();
     let mut worst_error_counts = 0;
     let mut ticks = 0;
-    while !servo.status().move_done {
+    while !servo.status_flags().contains(StatusFlags::MOVE_DONE) {
         run_tick(&mut servo, &mut plant);
         worst_error_counts = worst_error_counts.max(servo.position_error_counts().abs());
         ticks += 1;
         assert!(ticks < 10_000, "profile never finished");
     }
-    assert!(servo.status().servo_on, "no position-error trip");
+    assert!(
+        servo.aux_status().contains(AuxStatus::SERVO_ON),
+        "no position-error trip"
+    );
     // At 2 counts/tick the plant needs 16 PWM, i.e. about 4 counts of following error.
     assert!(
         worst_error_counts <= 6,

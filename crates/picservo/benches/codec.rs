@@ -13,7 +13,7 @@
 use divan::black_box;
 use nurse_picservo::codec::{
     Acceleration, Address, Command, Counts, LoadTrajectory, Request, StatusItems, StatusReply,
-    TrajectoryMode, Velocity, frame::MAX_PACKET_LEN, status::MAX_REPLY_LEN,
+    TrajectoryFlags, Velocity, frame::MAX_PACKET_LEN, status::MAX_REPLY_LEN,
 };
 
 fn main() {
@@ -26,7 +26,7 @@ fn encode_load_trajectory(bencher: divan::Bencher) {
     let request = Request {
         address: Address::new(1),
         command: Command::from(LoadTrajectory {
-            mode: TrajectoryMode::SERVO_ON | TrajectoryMode::START_NOW,
+            flags: TrajectoryFlags::SERVO_ON | TrajectoryFlags::START_NOW,
             position: Some(Counts::new(-1024)),
             velocity: Some(Velocity::from_raw(100_000)),
             acceleration: Some(Acceleration::from_raw(100)),

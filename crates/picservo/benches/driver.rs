@@ -8,8 +8,8 @@ use std::collections::VecDeque;
 use std::time::Duration;
 
 use nurse_picservo::codec::{
-    Acceleration, AdcReading, AuxStatus, Counts, LoadTrajectory, ShortCounts, StatusFlags,
-    StatusReply, TickVelocity, TrajectoryMode, Velocity,
+    AccelerationWord, AdcReading, AuxStatus, Counts, LoadTrajectory, ShortCounts, StatusFlags,
+    StatusReply, TickVelocity, TrajectoryFlags, VelocityWord,
 };
 use nurse_picservo::driver::{Network, NetworkConfig, Timing, Transport, TransportError};
 
@@ -103,10 +103,14 @@ fn coordinated_update(bencher: divan::Bencher) {
     )
     .expect("init");
     let load = |c: i32| LoadTrajectory {
-        mode: TrajectoryMode::SERVO_ON,
+        flags: TrajectoryFlags::SERVO_ON,
         position: Some(Counts::new(c)),
-        velocity: Some(Velocity::from_counts_per_second(20_000.0)),
-        acceleration: Some(Acceleration::from_counts_per_second2(284_000.0)),
+        velocity: Some(VelocityWord::from_counts_per_s(20_000.0).unwrap().into()),
+        acceleration: Some(
+            AccelerationWord::from_counts_per_s2(284_000.0)
+                .unwrap()
+                .into(),
+        ),
         pwm: None,
     };
     let mut i = 0;

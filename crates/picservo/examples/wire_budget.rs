@@ -6,7 +6,8 @@
 //! Run with `cargo run --release -p nurse-picservo --example wire_budget`.
 
 use nurse_picservo::codec::{
-    Acceleration, Address, Counts, LoadTrajectory, Request, StartMotion, TrajectoryMode, Velocity,
+    AccelerationWord, Address, Counts, LoadTrajectory, Request, StartMotion, TrajectoryFlags,
+    VelocityWord,
 };
 use nurse_picservo::driver::{
     Network, NetworkConfig, REPLY_LATENCY, Timing, coordinated_update_time, wire_time,
@@ -15,10 +16,14 @@ use nurse_picservo::emulator::{Bus, IdealPlant};
 
 fn trajectory(counts: i32) -> LoadTrajectory {
     LoadTrajectory {
-        mode: TrajectoryMode::SERVO_ON,
+        flags: TrajectoryFlags::SERVO_ON,
         position: Some(Counts::new(counts)),
-        velocity: Some(Velocity::from_counts_per_second(20_000.0)),
-        acceleration: Some(Acceleration::from_counts_per_second2(284_000.0)),
+        velocity: Some(VelocityWord::from_counts_per_s(20_000.0).unwrap().into()),
+        acceleration: Some(
+            AccelerationWord::from_counts_per_s2(284_000.0)
+                .unwrap()
+                .into(),
+        ),
         pwm: None,
     }
 }

@@ -29,13 +29,13 @@
 //! ```
 //! use nurse_picservo::codec::{
 //!     Acceleration, Address, Command, Counts, LoadTrajectory, Request, StatusItems,
-//!     StatusReply, TrajectoryMode, Velocity,
+//!     StatusReply, TrajectoryFlags, Velocity,
 //! };
 //!
 //! let request = Request {
 //!     address: Address::new(1),
 //!     command: Command::from(LoadTrajectory {
-//!         mode: TrajectoryMode::SERVO_ON | TrajectoryMode::START_NOW,
+//!         flags: TrajectoryFlags::SERVO_ON | TrajectoryFlags::START_NOW,
 //!         position: Some(Counts::new(-1024)),
 //!         velocity: Some(Velocity::from_raw(100_000)),
 //!         acceleration: Some(Acceleration::from_raw(100)),

@@ -10,7 +10,7 @@ use nurse_picservo::codec::{
     HomingFlags, IoControl, IoFlags, LoadTrajectory, NoOp, Packet, PathPoints, PathWord, Pwm,
     ReadStatus, Request, ResetPosition, SaveAsHome, SetAddress, SetBaud, SetGain, SetHoming,
     ShortCounts, StartMotion, StartPath, StatusFlags, StatusItems, StatusReply, StopFlags,
-    StopMotor, TickVelocity, TrajectoryMode, Velocity,
+    StopMotor, TickVelocity, TrajectoryFlags, Velocity,
 };
 use proptest::option;
 use proptest::prelude::*;
@@ -41,15 +41,15 @@ fn set_address() -> impl Strategy<Value = SetAddress> {
 
 fn load_trajectory() -> impl Strategy<Value = LoadTrajectory> {
     (
-        any::<u8>().prop_map(TrajectoryMode::from_bits_truncate),
+        any::<u8>().prop_map(TrajectoryFlags::from_bits_truncate),
         option::of(counts()),
         option::of(any::<u32>().prop_map(Velocity::from_raw)),
         option::of(any::<u32>().prop_map(Acceleration::from_raw)),
         option::of(any::<u8>().prop_map(Pwm::new)),
     )
         .prop_map(
-            |(mode, position, velocity, acceleration, pwm)| LoadTrajectory {
-                mode,
+            |(flags, position, velocity, acceleration, pwm)| LoadTrajectory {
+                flags,
                 position,
                 velocity,
                 acceleration,

@@ -10,21 +10,26 @@ use std::time::Duration;
 
 use driver_support::ready;
 use nurse_picservo::codec::{
-    Acceleration, Counts, LoadTrajectory, StatusFlags, StatusItems, TrajectoryMode, Velocity,
+    AccelerationWord, Counts, LoadTrajectory, StatusFlags, StatusItems, TrajectoryFlags,
+    VelocityWord,
 };
 use nurse_picservo::driver::{Clock, Network, NetworkConfig, SerialTransport, Timing, Transport};
 use nurse_picservo::emulator::{Bus, IdealPlant, serve_pty};
 
 fn move_to(counts: i32, start_now: bool) -> LoadTrajectory {
-    let mut mode = TrajectoryMode::SERVO_ON;
+    let mut flags = TrajectoryFlags::SERVO_ON;
     if start_now {
-        mode.insert(TrajectoryMode::START_NOW);
+        flags.insert(TrajectoryFlags::START_NOW);
     }
     LoadTrajectory {
-        mode,
+        flags,
         position: Some(Counts::new(counts)),
-        velocity: Some(Velocity::from_counts_per_second(20_000.0)),
-        acceleration: Some(Acceleration::from_counts_per_second2(100_000.0)),
+        velocity: Some(VelocityWord::from_counts_per_s(20_000.0).unwrap().into()),
+        acceleration: Some(
+            AccelerationWord::from_counts_per_s2(100_000.0)
+                .unwrap()
+                .into(),
+        ),
         pwm: None,
     }
 }

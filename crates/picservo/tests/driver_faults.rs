@@ -8,17 +8,21 @@ use std::time::Duration;
 
 use driver_support::ready;
 use nurse_picservo::codec::{
-    Acceleration, Counts, LoadTrajectory, StatusFlags, TrajectoryMode, Velocity,
+    AccelerationWord, Counts, LoadTrajectory, StatusFlags, TrajectoryFlags, VelocityWord,
 };
 use nurse_picservo::driver::{Clock, DriverError, FaultInjector, Faults, Transport};
 use nurse_picservo::emulator::{Bus, IdealPlant};
 
 fn to(counts: i32) -> LoadTrajectory {
     LoadTrajectory {
-        mode: TrajectoryMode::SERVO_ON,
+        flags: TrajectoryFlags::SERVO_ON,
         position: Some(Counts::new(counts)),
-        velocity: Some(Velocity::from_counts_per_second(50_000.0)),
-        acceleration: Some(Acceleration::from_counts_per_second2(500_000.0)),
+        velocity: Some(VelocityWord::from_counts_per_s(50_000.0).unwrap().into()),
+        acceleration: Some(
+            AccelerationWord::from_counts_per_s2(500_000.0)
+                .unwrap()
+                .into(),
+        ),
         pwm: None,
     }
 }

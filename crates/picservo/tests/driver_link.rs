@@ -4,7 +4,7 @@
 
 use nurse_picservo::codec::{
     Acceleration, Address, Counts, GroupAddress, LoadTrajectory, NoOp, Request, SetAddress,
-    StatusFlags, StatusItems, TrajectoryMode, Velocity,
+    StatusFlags, StatusItems, TrajectoryFlags, Velocity,
 };
 use nurse_picservo::driver::{DriverError, Link, ScriptedTransport, Timing};
 
@@ -103,7 +103,7 @@ fn a_relative_move_whose_reply_is_lost_is_not_sent_twice() {
     let transport = ScriptedTransport::new(|_| Vec::new());
     let mut link = Link::new(transport, 19_200, Timing::default());
     let relative = LoadTrajectory {
-        mode: TrajectoryMode::SERVO_ON | TrajectoryMode::RELATIVE | TrajectoryMode::START_NOW,
+        flags: TrajectoryFlags::SERVO_ON | TrajectoryFlags::RELATIVE | TrajectoryFlags::START_NOW,
         position: Some(Counts::new(500)),
         velocity: Some(Velocity::from_raw(100_000)),
         acceleration: Some(Acceleration::from_raw(100)),

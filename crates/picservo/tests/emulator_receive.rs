@@ -5,6 +5,7 @@ mod emulator_support;
 use std::time::Duration;
 
 use emulator_support::*;
+use nurse_picservo::codec::AuxStatus;
 use nurse_picservo::driver::Transport;
 
 /// CKSUM_ERROR in the status byte.
@@ -50,7 +51,12 @@ fn bad_checksum_is_answered_with_cksum_error_and_not_executed() {
     // Stop 0x05 (servo on) with a bad checksum: refused, the servo stays off.
     let reply = exchange(&mut bus, &[0xAA, 0x01, 0x17, 0x05, 0x00], 2);
     assert_ne!(reply[0] & CKSUM_ERROR, 0);
-    assert!(!bus.boards()[1].servo().status().servo_on);
+    assert!(
+        !bus.boards()[1]
+            .servo()
+            .aux_status()
+            .contains(AuxStatus::SERVO_ON)
+    );
     // A good packet clears the flag; reading aux proves Define Status never ran.
     let reply = exchange(&mut bus, &[0xAA, 0x01, 0x13, 0x08, 0x1C], 3);
     assert_eq!(reply.len(), 3);
@@ -77,5 +83,10 @@ fn a_well_formed_packet_that_is_no_command_is_answered_but_not_run() {
     // Load Trajectory whose control byte 0x97 announces 13 bytes, with only one sent.
     let reply = exchange(&mut bus, &packet(0x01, 0x14, &[0x97]), 2);
     assert_eq!(reply, [POWER_UP_STATUS, POWER_UP_STATUS]);
-    assert!(!bus.boards()[1].servo().status().servo_on);
+    assert!(
+        !bus.boards()[1]
+            .servo()
+            .aux_status()
+            .contains(AuxStatus::SERVO_ON)
+    );
 }

@@ -9,7 +9,7 @@ use std::time::Duration;
 
 use nurse_kinematics::JointAngles;
 use nurse_picservo::codec::{
-    Acceleration, Counts, Gains, LoadTrajectory, SetGain, TrajectoryMode, Velocity,
+    AccelerationWord, Counts, Gains, LoadTrajectory, SetGain, TrajectoryFlags, VelocityWord,
 };
 use nurse_picservo::driver::{Network, NetworkConfig, Timing, Transport};
 use nurse_sim::{PlantConfig, SimulatedBus, simulated_bus};
@@ -56,10 +56,14 @@ fn one_simulated_second(bencher: divan::Bencher<'_, '_>) {
             for k in 1..=50i32 {
                 // A slow sweep of both motors, 100 counts per cycle.
                 let goal = |sign: i32| LoadTrajectory {
-                    mode: TrajectoryMode::SERVO_ON,
+                    flags: TrajectoryFlags::SERVO_ON,
                     position: Some(Counts::new(sign * 100 * k)),
-                    velocity: Some(Velocity::from_counts_per_second(5_000.0)),
-                    acceleration: Some(Acceleration::from_counts_per_second2(284_000.0)),
+                    velocity: Some(VelocityWord::from_counts_per_s(5_000.0).unwrap().into()),
+                    acceleration: Some(
+                        AccelerationWord::from_counts_per_s2(284_000.0)
+                            .unwrap()
+                            .into(),
+                    ),
                     pwm: None,
                 };
                 network.move_together(&[goal(1), goal(-1)]).expect("update");

@@ -7,7 +7,7 @@
 use std::fmt;
 use std::time::Duration;
 
-use nurse_picservo::codec::{Command, TrajectoryMode};
+use nurse_picservo::codec::{Command, TrajectoryFlags};
 use nurse_picservo::emulator::{CommandRecord, ReceivedCommand};
 
 use crate::wiring::{BOARD_AXES, SimulatedBus};
@@ -186,13 +186,13 @@ impl CommandGuard {
         let counts_per_rad =
             plant.drive_params(axis).counts_per_output_rev() / core::f64::consts::TAU;
         let mut found = Vec::new();
-        if !lt.mode.contains(TrajectoryMode::SERVO_ON) {
+        if !lt.flags.contains(TrajectoryFlags::SERVO_ON) {
             if let Some(pwm) = lt.pwm.filter(|p| p.get() > 0) {
                 found.push(ViolationKind::RawPwm { pwm: pwm.get() });
             }
         } else {
-            let velocity_mode = lt.mode.contains(TrajectoryMode::VELOCITY_MODE);
-            if velocity_mode && lt.velocity.is_some_and(|v| v.counts_per_second() != 0.0) {
+            let velocity_mode = lt.flags.contains(TrajectoryFlags::VELOCITY_MODE);
+            if velocity_mode && lt.velocity.is_some_and(|v| v.raw() != 0) {
                 found.push(ViolationKind::Unbounded {
                     what: "a velocity-mode move",
                 });
@@ -201,7 +201,7 @@ impl CommandGuard {
                 let here = f64::from(state.position_counts());
                 // A relative goal counts from the command position (encoder plus error).
                 let command = here + f64::from(state.servo().position_error_counts());
-                let goal_counts = if lt.mode.contains(TrajectoryMode::RELATIVE) {
+                let goal_counts = if lt.flags.contains(TrajectoryFlags::RELATIVE) {
                     command + f64::from(goal.get())
                 } else {
                     f64::from(goal.get())
@@ -216,13 +216,14 @@ impl CommandGuard {
                 }
             }
             if let Some(v) = lt.velocity {
-                let rate_rad_s = v.counts_per_second().abs() / counts_per_rad;
+                // The speed the chip runs: a word beyond its range saturates there.
+                let rate_rad_s = v.word().counts_per_s() / counts_per_rad;
                 if rate_rad_s > self.limits.max_rate_rad_s * (1.0 + RATE_SLACK) {
                     found.push(ViolationKind::Speed { rate_rad_s });
                 }
             }
             if let Some(a) = lt.acceleration {
-                let accel_rad_s2 = a.counts_per_second2().abs() / counts_per_rad;
+                let accel_rad_s2 = a.word().counts_per_s2() / counts_per_rad;
                 if accel_rad_s2 > self.limits.max_accel_rad_s2 * (1.0 + RATE_SLACK) {
                     found.push(ViolationKind::Acceleration { accel_rad_s2 });
                 }

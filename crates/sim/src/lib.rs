@@ -71,6 +71,6 @@ pub use guard::{CommandGuard, CommandLimits, Violation, ViolationKind};
 pub use linkage::{ClosureGap, SolverParams};
 pub use motor::DcMotorParams;
 pub use patient::{ForceSample, Patient, RecordedForce, SpringDamperHand};
-pub use plant::{MAX_DT, Plant, PlantConfig, Readout};
+pub use plant::{MAX_DT, Plant, PlantConfig, PlantReadout};
 pub use structure::{BarMass, BarSection};
 pub use wiring::{BOARD_AXES, SimulatedBus, WiredPlant, simulated_bus};

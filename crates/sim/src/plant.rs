@@ -55,7 +55,7 @@ const STICK_SPEED_MM_S: f64 = 0.10;
 
 /// One snapshot of what the plant's sensors and logs report.
 #[derive(Debug, Clone, Copy, PartialEq)]
-pub struct Readout {
+pub struct PlantReadout {
     /// Simulated time of the snapshot.
     pub time: SimInstant,
     /// Measured proximal link angles (theta1 of L1, theta2 of L4), rad.
@@ -369,8 +369,8 @@ impl Plant {
 
     /// Everything at once, for logging.
     #[must_use]
-    pub fn readout(&self) -> Readout {
-        Readout {
+    pub fn readout(&self) -> PlantReadout {
+        PlantReadout {
             time: self.now(),
             angles: self.joint_angles(),
             rates_rad_s: self.joint_rates_rad_s(),

@@ -8,7 +8,7 @@ use std::time::Duration;
 
 use nurse_kinematics::JointAngles;
 use nurse_picservo::codec::{
-    Acceleration, Counts, LoadTrajectory, StatusFlags, TrajectoryMode, Velocity,
+    AccelerationWord, Counts, LoadTrajectory, StatusFlags, TrajectoryFlags, VelocityWord,
 };
 use nurse_picservo::driver::{Clock, DriverError, Network, NetworkConfig, Timing, Transport};
 use nurse_sim::{
@@ -74,10 +74,14 @@ fn a_mute_board_obeys_without_answering() {
     past_the_fault(&mut network);
     assert!(network.axis(1).unwrap().status().is_ok());
     let goal = LoadTrajectory {
-        mode: TrajectoryMode::SERVO_ON | TrajectoryMode::START_NOW,
+        flags: TrajectoryFlags::SERVO_ON | TrajectoryFlags::START_NOW,
         position: Some(Counts::new(2000)),
-        velocity: Some(Velocity::from_counts_per_second(20_000.0)),
-        acceleration: Some(Acceleration::from_counts_per_second2(100_000.0)),
+        velocity: Some(VelocityWord::from_counts_per_s(20_000.0).unwrap().into()),
+        acceleration: Some(
+            AccelerationWord::from_counts_per_s2(100_000.0)
+                .unwrap()
+                .into(),
+        ),
         pwm: None,
     };
     assert!(network.axis(0).unwrap().load_trajectory(goal).is_err());
@@ -144,10 +148,14 @@ fn a_blocked_arm_holds_f_until_the_board_gives_up_on_its_profile() {
     past_the_fault(&mut network);
     let f0 = network.transport().bus().plant().plant().f_mm();
     let goal = LoadTrajectory {
-        mode: TrajectoryMode::SERVO_ON | TrajectoryMode::START_NOW,
+        flags: TrajectoryFlags::SERVO_ON | TrajectoryFlags::START_NOW,
         position: Some(Counts::new(20_000)),
-        velocity: Some(Velocity::from_counts_per_second(20_000.0)),
-        acceleration: Some(Acceleration::from_counts_per_second2(100_000.0)),
+        velocity: Some(VelocityWord::from_counts_per_s(20_000.0).unwrap().into()),
+        acceleration: Some(
+            AccelerationWord::from_counts_per_s2(100_000.0)
+                .unwrap()
+                .into(),
+        ),
         pwm: None,
     };
     network.axis(0).unwrap().load_trajectory(goal).unwrap();

@@ -5,7 +5,9 @@ use std::f64::consts::PI;
 use std::time::Duration;
 
 use nurse_kinematics::JointAngles;
-use nurse_picservo::codec::{Acceleration, Counts, LoadTrajectory, TrajectoryMode, Velocity};
+use nurse_picservo::codec::{
+    AccelerationWord, Counts, LoadTrajectory, TrajectoryFlags, VelocityWord,
+};
 use nurse_picservo::driver::{Network, NetworkConfig, Timing, Transport};
 use nurse_sim::{CommandLimits, FaultPlan, PlantConfig, SimulatedDevice, ViolationKind};
 
@@ -28,14 +30,18 @@ fn device() -> Network<SimulatedDevice> {
 
 fn trajectory(goal_counts: i32, rate_rad_s: f64, accel_rad_s2: f64) -> LoadTrajectory {
     LoadTrajectory {
-        mode: TrajectoryMode::SERVO_ON | TrajectoryMode::START_NOW,
+        flags: TrajectoryFlags::SERVO_ON | TrajectoryFlags::START_NOW,
         position: Some(Counts::new(goal_counts)),
-        velocity: Some(Velocity::from_counts_per_second(
-            rate_rad_s * COUNTS_PER_RAD,
-        )),
-        acceleration: Some(Acceleration::from_counts_per_second2(
-            accel_rad_s2 * COUNTS_PER_RAD,
-        )),
+        velocity: Some(
+            VelocityWord::from_counts_per_s(rate_rad_s * COUNTS_PER_RAD)
+                .unwrap()
+                .into(),
+        ),
+        acceleration: Some(
+            AccelerationWord::from_counts_per_s2(accel_rad_s2 * COUNTS_PER_RAD)
+                .unwrap()
+                .into(),
+        ),
         pwm: None,
     }
 }

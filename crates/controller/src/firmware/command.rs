@@ -1,28 +1,63 @@
 //! The motion commands the servo understands, decoded from their control bytes but free of
-//! framing: Load Trajectory and Stop Motor. The emulator maps packet bytes onto these.
+//! framing: Load Trajectory and Stop Motor.
+//!
+//! The control bytes' bits are defined here once, as [`TrajectoryFlags`] and [`StopFlags`]:
+//! the wire codec (one layer up) carries them in its packets, and the servo reads them through
+//! [`TrajectoryMode::from_flags`] and [`StopCommand::from_flags`].
 
-use core::fmt;
+use bitflags::bitflags;
 
 use super::units::{AccelerationWord, VelocityWord};
 
-/// Load Trajectory control bits (datasheet §5.2).
-mod trajectory_bits {
-    pub(super) const SERVO: u8 = 0x10;
-    pub(super) const VELOCITY_PROFILE: u8 = 0x20;
-    pub(super) const REVERSE_OR_RELATIVE: u8 = 0x40;
-    pub(super) const START_NOW: u8 = 0x80;
+bitflags! {
+    /// Mode bits 4–7 of the Load Trajectory control byte (datasheet §5.2).
+    ///
+    /// Bits 0–3 say which fields follow and are the codec's to derive from the fields it
+    /// sends, so that they can never disagree with the data; `from_bits_truncate` drops them.
+    #[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Hash)]
+    pub struct TrajectoryFlags: u8 {
+        /// Run the PID position servo; clear for raw PWM mode.
+        const SERVO_ON = 0x10;
+        /// Velocity profile; clear for a trapezoidal profile (ignored in PWM mode).
+        const VELOCITY_MODE = 0x20;
+        /// Reverse direction in velocity or PWM mode; position relative to the current
+        /// *command* position in trapezoidal mode. Also spelled [`Self::REVERSE`] and
+        /// [`Self::RELATIVE`].
+        const REVERSE_OR_RELATIVE = 0x40;
+        /// Start at once instead of waiting for Start Motion.
+        const START_NOW = 0x80;
+    }
 }
 
-/// Stop Motor control bits (datasheet §5.2).
-mod stop_bits {
-    pub(super) const AMPLIFIER_ENABLE: u8 = 0x01;
-    pub(super) const MOTOR_OFF: u8 = 0x02;
-    pub(super) const ABRUPT: u8 = 0x04;
-    pub(super) const SMOOTH: u8 = 0x08;
-    pub(super) const HERE: u8 = 0x10;
+impl TrajectoryFlags {
+    /// Bit 6 as read in velocity and PWM modes.
+    pub const REVERSE: Self = Self::REVERSE_OR_RELATIVE;
+    /// Bit 6 as read in trapezoidal mode.
+    pub const RELATIVE: Self = Self::REVERSE_OR_RELATIVE;
 }
 
-/// Which layer a Load Trajectory drives (control bits 4, 5 and 6).
+bitflags! {
+    /// Stop Motor control byte, bits 0–3 (datasheet §5.2).
+    ///
+    /// Bit 4 (Stop Here) is not a flag here: it says that a position follows, which is the
+    /// codec's business, and the servo learns of it from that position
+    /// ([`StopCommand::from_flags`]). Bits 5–7 are ignored by the SC (the older CMC read bit 5
+    /// as "advanced features"), so `from_bits_truncate` drops them.
+    #[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Hash)]
+    pub struct StopFlags: u8 {
+        /// Enable the amplifier. Applied on every Stop: leaving it clear disables the amplifier.
+        const AMP_ENABLE = 0x01;
+        /// Disable the servo and set the PWM output to 0.
+        const MOTOR_OFF = 0x02;
+        /// Servo to the current command position at once.
+        const ABRUPT = 0x04;
+        /// Decelerate to rest at the programmed acceleration.
+        const SMOOTH = 0x08;
+    }
+}
+
+/// Which layer a Load Trajectory drives: what [`TrajectoryFlags`] bits 4, 5 and 6 mean
+/// together.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
 pub enum TrajectoryMode {
     /// Servo off, raw PWM output (bit 4 clear); `reverse` is bit 6.
@@ -43,36 +78,33 @@ pub enum TrajectoryMode {
 }
 
 impl TrajectoryMode {
-    /// Decodes bits 4-6 of a Load Trajectory control byte; the other bits are ignored.
-    pub const fn from_control_byte(control: u8) -> Self {
-        let bit6 = control & trajectory_bits::REVERSE_OR_RELATIVE != 0;
-        if control & trajectory_bits::SERVO == 0 {
+    /// The mode of bits 4–6; [`TrajectoryFlags::START_NOW`] is not part of it.
+    pub const fn from_flags(flags: TrajectoryFlags) -> Self {
+        let bit6 = flags.contains(TrajectoryFlags::REVERSE_OR_RELATIVE);
+        if !flags.contains(TrajectoryFlags::SERVO_ON) {
             Self::Pwm { reverse: bit6 }
-        } else if control & trajectory_bits::VELOCITY_PROFILE != 0 {
+        } else if flags.contains(TrajectoryFlags::VELOCITY_MODE) {
             Self::Velocity { reverse: bit6 }
         } else {
             Self::Trapezoidal { relative: bit6 }
         }
     }
 
-    /// Bits 4-6 of the control byte for this mode.
-    pub const fn control_bits(self) -> u8 {
-        let (servo, velocity_profile, bit6) = match self {
-            Self::Pwm { reverse } => (false, false, reverse),
-            Self::Velocity { reverse } => (true, true, reverse),
-            Self::Trapezoidal { relative } => (true, false, relative),
+    /// The flags that select this mode (never [`TrajectoryFlags::START_NOW`]).
+    pub const fn flags(self) -> TrajectoryFlags {
+        let (mode, bit6) = match self {
+            Self::Pwm { reverse } => (TrajectoryFlags::empty(), reverse),
+            Self::Velocity { reverse } => (
+                TrajectoryFlags::SERVO_ON.union(TrajectoryFlags::VELOCITY_MODE),
+                reverse,
+            ),
+            Self::Trapezoidal { relative } => (TrajectoryFlags::SERVO_ON, relative),
         };
-        let mut bits = 0;
-        if servo {
-            bits |= trajectory_bits::SERVO;
-        }
-        if velocity_profile {
-            bits |= trajectory_bits::VELOCITY_PROFILE;
-        }
         if bit6 {
-            bits |= trajectory_bits::REVERSE_OR_RELATIVE;
+            mode.union(TrajectoryFlags::REVERSE_OR_RELATIVE)
+        } else {
+            mode
         }
-        bits
     }
 }
 
@@ -124,12 +156,12 @@ impl TrajectoryCommand {
         }
     }
 
-    /// Decodes the mode and start bit from a control byte; the fields are given separately
-    /// because the packet layout (which fields follow) is the codec's business.
-    pub const fn from_control_byte(control: u8) -> Self {
+    /// The mode and start bit of `flags`; the fields are given separately because the packet
+    /// layout (which fields follow) is the codec's business.
+    pub const fn from_flags(flags: TrajectoryFlags) -> Self {
         Self {
-            start_now: control & trajectory_bits::START_NOW != 0,
-            ..Self::new(TrajectoryMode::from_control_byte(control))
+            start_now: flags.contains(TrajectoryFlags::START_NOW),
+            ..Self::new(TrajectoryMode::from_flags(flags))
         }
     }
 }
@@ -161,55 +193,28 @@ pub struct StopCommand {
     pub mode: StopMode,
 }
 
-/// A Stop Motor control byte that cannot be honoured.
-#[derive(Clone, Copy, Debug, PartialEq, Eq)]
-pub enum StopCommandError {
-    /// Bit 4 (Stop Here) was set but no position came with it.
-    MissingHerePosition {
-        /// The control byte.
-        control: u8,
-    },
-}
-
-impl fmt::Display for StopCommandError {
-    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
-        match self {
-            Self::MissingHerePosition { control } => write!(
-                f,
-                "Stop Motor control 0x{control:02X} asks for Stop Here but carries no position"
-            ),
-        }
-    }
-}
-
 impl StopCommand {
-    /// Decodes a Stop Motor control byte, with the position of the 5-byte form if present.
+    /// The stop that `flags` ask for, with the position of the Stop Here form if one came.
     ///
     /// Choice: the datasheet says to set at most one stop bit. If several are set, the most
-    /// protective wins: motor off, then abrupt, then smooth, then Stop Here. Bits 5-7 are
-    /// ignored.
-    pub const fn from_control_byte(
-        control: u8,
-        here_position_counts: Option<i32>,
-    ) -> Result<Self, StopCommandError> {
-        let mode = if control & stop_bits::MOTOR_OFF != 0 {
+    /// protective wins: motor off, then abrupt, then smooth, then Stop Here (a position with
+    /// no stop bit).
+    pub const fn from_flags(flags: StopFlags, here_position_counts: Option<i32>) -> Self {
+        let mode = if flags.contains(StopFlags::MOTOR_OFF) {
             StopMode::MotorOff
-        } else if control & stop_bits::ABRUPT != 0 {
+        } else if flags.contains(StopFlags::ABRUPT) {
             StopMode::Abrupt
-        } else if control & stop_bits::SMOOTH != 0 {
+        } else if flags.contains(StopFlags::SMOOTH) {
             StopMode::Smooth
-        } else if control & stop_bits::HERE != 0 {
-            match here_position_counts {
-                Some(position_counts) => StopMode::Here { position_counts },
-                None => return Err(StopCommandError::MissingHerePosition { control }),
-            }
+        } else if let Some(position_counts) = here_position_counts {
+            StopMode::Here { position_counts }
         } else {
             StopMode::AmplifierOnly
         };
-        Ok(Self {
-            amplifier_enable: control & stop_bits::AMPLIFIER_ENABLE != 0,
+        Self {
+            amplifier_enable: flags.contains(StopFlags::AMP_ENABLE),
             mode,
-        })
+        }
     }
 }
 
@@ -217,63 +222,68 @@ impl StopCommand {
 mod tests {
     use super::*;
 
+    /// Control bytes from the datasheet's examples; bits 0–3 (the fields) are dropped.
+    fn trajectory(control: u8) -> TrajectoryCommand {
+        TrajectoryCommand::from_flags(TrajectoryFlags::from_bits_truncate(control))
+    }
+
+    fn stop(control: u8, here: Option<i32>) -> StopCommand {
+        StopCommand::from_flags(StopFlags::from_bits_truncate(control), here)
+    }
+
     #[test]
     fn trajectory_control_bytes_from_the_datasheet() {
         // 0x97: position + velocity + acceleration, servo, trapezoidal absolute, start now.
-        let cmd = TrajectoryCommand::from_control_byte(0x97);
+        let cmd = trajectory(0x97);
         assert_eq!(cmd.mode, TrajectoryMode::Trapezoidal { relative: false });
         assert!(cmd.start_now);
         // 0xF2: velocity mode, reverse, start now.
-        let cmd = TrajectoryCommand::from_control_byte(0xF2);
+        let cmd = trajectory(0xF2);
         assert_eq!(cmd.mode, TrajectoryMode::Velocity { reverse: true });
         // 0x8E: PWM mode forward, start now.
         assert_eq!(
-            TrajectoryMode::from_control_byte(0x8E),
+            trajectory(0x8E).mode,
             TrajectoryMode::Pwm { reverse: false }
         );
+        assert!(!trajectory(0x17).start_now);
         for mode in [
             TrajectoryMode::Pwm { reverse: true },
             TrajectoryMode::Velocity { reverse: false },
             TrajectoryMode::Trapezoidal { relative: true },
         ] {
-            assert_eq!(TrajectoryMode::from_control_byte(mode.control_bits()), mode);
+            assert_eq!(TrajectoryMode::from_flags(mode.flags()), mode);
+            assert!(!mode.flags().contains(TrajectoryFlags::START_NOW));
         }
+        assert_eq!(
+            TrajectoryMode::Velocity { reverse: true }.flags().bits(),
+            0x70
+        );
     }
 
     #[test]
     fn stop_control_bytes_from_the_datasheet() {
         assert_eq!(
-            StopCommand::from_control_byte(0x02, None),
-            Ok(StopCommand {
+            stop(0x02, None),
+            StopCommand {
                 amplifier_enable: false,
                 mode: StopMode::MotorOff
-            })
+            }
         );
+        assert_eq!(stop(0x09, None).mode, StopMode::Smooth);
         assert_eq!(
-            StopCommand::from_control_byte(0x09, None).unwrap().mode,
-            StopMode::Smooth
-        );
-        assert_eq!(
-            StopCommand::from_control_byte(0x11, Some(100)),
-            Ok(StopCommand {
+            stop(0x11, Some(100)),
+            StopCommand {
                 amplifier_enable: true,
                 mode: StopMode::Here {
                     position_counts: 100
                 }
-            })
+            }
         );
-        assert_eq!(
-            StopCommand::from_control_byte(0x01, None).unwrap().mode,
-            StopMode::AmplifierOnly
-        );
-        assert_eq!(
-            StopCommand::from_control_byte(0x10, None),
-            Err(StopCommandError::MissingHerePosition { control: 0x10 })
-        );
-        // Several stop bits: the most protective wins.
-        assert_eq!(
-            StopCommand::from_control_byte(0x0D, None).unwrap().mode,
-            StopMode::Abrupt
-        );
+        assert_eq!(stop(0x01, None).mode, StopMode::AmplifierOnly);
+        // Several stop bits: the most protective wins, also over a Stop Here position.
+        assert_eq!(stop(0x0D, None).mode, StopMode::Abrupt);
+        assert_eq!(stop(0x0B, Some(100)).mode, StopMode::MotorOff);
+        // Bits 5-7 are dropped.
+        assert_eq!(StopFlags::from_bits_truncate(0xE5).bits(), 0x05);
     }
 }

@@ -6,7 +6,9 @@
 //! - [`profile`]: the command-position generator (velocity and trapezoidal profiles);
 //! - [`path`]: the path point buffer and its linear interpolation;
 //! - [`servo`]: one axis, composing the above with the operating and stop modes and the status
-//!   flags; [`command`] and [`status`] hold what goes in and comes out.
+//!   flags; [`command`] and [`status`] hold what goes in and comes out: the control bytes
+//!   and the status bytes as `bitflags` sets, defined here once for the chip model and the
+//!   wire codec above it.
 //!
 //! [`units`] has the tick rate and the 16.16 velocity and acceleration words. Nothing here
 //! allocates or needs `std`.
@@ -20,9 +22,11 @@ pub mod servo;
 pub mod status;
 pub mod units;
 
-pub use command::{StopCommand, StopCommandError, StopMode, TrajectoryCommand, TrajectoryMode};
+pub use command::{
+    StopCommand, StopFlags, StopMode, TrajectoryCommand, TrajectoryFlags, TrajectoryMode,
+};
 pub use path::{PathError, PathPoint, PathRate};
 pub use pid::{Drive, Gains, PositionErrorTrip};
 pub use servo::{Servo, TickInput, TickOutput};
-pub use status::Status;
+pub use status::{AuxStatus, StatusFlags};
 pub use units::{AccelerationWord, SERVO_TICK_HZ, UnitError, VelocityWord};

@@ -14,7 +14,7 @@ use super::current_limit::CurrentLimiter;
 use super::path::{PathError, PathInterpolator};
 use super::pid::{Drive, Gains, Pid, PositionErrorTrip};
 use super::profile::{ProfileGenerator, Ramp};
-use super::status::Status;
+use super::status::{AuxStatus, StatusFlags};
 use super::units::{AccelerationWord, VelocityWord};
 
 /// What the chip reads at the start of a tick.
@@ -273,17 +273,25 @@ impl Servo {
 
     // ----- read-outs ------------------------------------------------------------------------
 
-    /// The firmware's status flags.
-    pub fn status(&self) -> Status {
-        Status {
-            move_done: self.move_done(),
-            overcurrent: self.overcurrent_latched,
-            position_error: self.position_error_latched,
-            servo_on: !matches!(self.mode, Mode::Off { .. }),
-            accelerating: self.accelerating,
-            slewing: self.slewing,
-            path_mode: self.mode == Mode::Path,
-        }
+    /// The status byte's bits the firmware owns (`MOVE_DONE`, `OVERCURRENT`, `POS_ERROR`);
+    /// the others are clear.
+    pub fn status_flags(&self) -> StatusFlags {
+        let mut flags = StatusFlags::empty();
+        flags.set(StatusFlags::MOVE_DONE, self.move_done());
+        flags.set(StatusFlags::OVERCURRENT, self.overcurrent_latched);
+        flags.set(StatusFlags::POS_ERROR, self.position_error_latched);
+        flags
+    }
+
+    /// The auxiliary byte's bits the firmware owns (`SERVO_ON`, `ACCEL`, `SLEW`,
+    /// `PATH_MODE`); the others are clear.
+    pub fn aux_status(&self) -> AuxStatus {
+        let mut aux = AuxStatus::empty();
+        aux.set(AuxStatus::SERVO_ON, !matches!(self.mode, Mode::Off { .. }));
+        aux.set(AuxStatus::ACCEL, self.accelerating);
+        aux.set(AuxStatus::SLEW, self.slewing);
+        aux.set(AuxStatus::PATH_MODE, self.mode == Mode::Path);
+        aux
     }
 
     /// The command position, counts (32-bit, as the chip holds it).

@@ -1,62 +1,65 @@
-//! The status flags the firmware owns, and where they sit in the status and auxiliary bytes.
+//! The status byte and the auxiliary status byte, defined once for the servo that sets their
+//! bits and the codec that carries them.
 //!
-//! Bits that come from pins or from the communications layer (`CKSUM_ERROR`, `POWER_ON`,
-//! `LIMIT1/2`, `HOME_IN_PROG`, `INDEX`, `POS_WRAP`, `SERVO_OVERRUN`) are the emulator's to add.
+//! The servo sets the bits it owns ([`Servo::status_flags`], [`Servo::aux_status`]): `MOVE_DONE`,
+//! `OVERCURRENT`, `POS_ERROR`, `SERVO_ON`, `ACCEL`, `SLEW` and `PATH_MODE`. The others come
+//! from pins or from the communications layer (`CKSUM_ERROR`, `POWER_ON`, `LIMIT1/2`,
+//! `HOME_IN_PROGRESS`, `INDEX`, `POS_WRAP`, `SERVO_OVERRUN`) and are the board's to add.
+//!
+//! [`Servo::status_flags`]: super::Servo::status_flags
+//! [`Servo::aux_status`]: super::Servo::aux_status
 
-/// The firmware's status flags after a tick or a command.
-#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Hash)]
-pub struct Status {
-    /// `MOVE_DONE`: no trapezoidal move or velocity ramp (or smooth stop) under way.
-    pub move_done: bool,
-    /// `OVERCURRENT` (latched until Clear Bits).
-    pub overcurrent: bool,
-    /// `POS_ERR` (latched until Clear Bits): a position-error trip, or the servo was disabled.
-    pub position_error: bool,
-    /// `SERVO_ON`: the position servo is enabled.
-    pub servo_on: bool,
-    /// `ACCEL`: set while accelerating, cleared while decelerating, unchanged otherwise.
-    pub accelerating: bool,
-    /// `SLEW`: moving at constant velocity or standing still under the servo.
-    pub slewing: bool,
-    /// `PATH_MODE`: a path is running.
-    pub path_mode: bool,
-}
+use bitflags::bitflags;
 
-impl Status {
-    /// `MOVE_DONE` in the status byte.
-    pub const MOVE_DONE: u8 = 0x01;
-    /// `OVERCURRENT` in the status byte.
-    pub const OVERCURRENT: u8 = 0x04;
-    /// `POS_ERR` in the status byte.
-    pub const POS_ERR: u8 = 0x10;
-    /// `SERVO_ON` in the auxiliary byte.
-    pub const SERVO_ON: u8 = 0x04;
-    /// `ACCEL` in the auxiliary byte.
-    pub const ACCEL: u8 = 0x08;
-    /// `SLEW` in the auxiliary byte.
-    pub const SLEW: u8 = 0x10;
-    /// `PATH_MODE` in the auxiliary byte.
-    pub const PATH_MODE: u8 = 0x40;
-
-    /// This status's bits of the status byte (others zero).
-    pub const fn status_byte_bits(&self) -> u8 {
-        bit_if(self.move_done, Self::MOVE_DONE)
-            | bit_if(self.overcurrent, Self::OVERCURRENT)
-            | bit_if(self.position_error, Self::POS_ERR)
-    }
-
-    /// This status's bits of the auxiliary status byte (others zero).
-    pub const fn aux_byte_bits(&self) -> u8 {
-        bit_if(self.servo_on, Self::SERVO_ON)
-            | bit_if(self.accelerating, Self::ACCEL)
-            | bit_if(self.slewing, Self::SLEW)
-            | bit_if(self.path_mode, Self::PATH_MODE)
+bitflags! {
+    /// The status byte, sent first in every reply.
+    ///
+    /// OVERCURRENT and POS_ERROR latch until Clear Bits. After power-up MOVE_DONE and
+    /// POS_ERROR are set.
+    #[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Hash)]
+    pub struct StatusFlags: u8 {
+        /// Clear during a trapezoidal move or a velocity ramp (or a smooth stop); set
+        /// otherwise, including while the servo is off.
+        const MOVE_DONE = 0x01;
+        /// The last command received had a bad checksum, and was not executed.
+        const CKSUM_ERROR = 0x02;
+        /// Current limiting occurred (latched).
+        const OVERCURRENT = 0x04;
+        /// The VOLT_SENSE pin is between 0.9 V and 4.5 V.
+        const POWER_ON = 0x08;
+        /// The position error exceeded its limit (latched); also set while the servo is off.
+        const POS_ERROR = 0x10;
+        /// Level of the LIMIT1 input.
+        const LIMIT1 = 0x20;
+        /// Level of the LIMIT2 input.
+        const LIMIT2 = 0x40;
+        /// Homing is armed and has not captured yet.
+        const HOME_IN_PROGRESS = 0x80;
     }
 }
 
-/// `mask` if `flag` is set, else 0.
-const fn bit_if(flag: bool, mask: u8) -> u8 {
-    if flag { mask } else { 0 }
+bitflags! {
+    /// The auxiliary status byte, an optional item. Bit 7 is unused.
+    ///
+    /// The SC gives ACCEL and SLEW new meanings; older chips' `ACCEL_DONE`/`SLEW_DONE` names
+    /// do not apply.
+    #[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Hash)]
+    pub struct AuxStatus: u8 {
+        /// Level of the encoder index input.
+        const INDEX = 0x01;
+        /// The 32-bit position counter wrapped (latched).
+        const POS_WRAP = 0x02;
+        /// The position servo is enabled.
+        const SERVO_ON = 0x04;
+        /// Set while accelerating, cleared while decelerating, unchanged otherwise.
+        const ACCEL = 0x08;
+        /// At constant velocity, or standing still under the servo.
+        const SLEW = 0x10;
+        /// A servo cycle took longer than 0.51 ms (latched).
+        const SERVO_OVERRUN = 0x20;
+        /// A path motion is running.
+        const PATH_MODE = 0x40;
+    }
 }
 
 #[cfg(test)]
@@ -65,23 +68,13 @@ mod tests {
 
     #[test]
     fn bits_land_where_the_datasheet_puts_them() {
-        let all = Status {
-            move_done: true,
-            overcurrent: true,
-            position_error: true,
-            servo_on: true,
-            accelerating: true,
-            slewing: true,
-            path_mode: true,
-        };
-        assert_eq!(all.status_byte_bits(), 0x15);
-        assert_eq!(all.aux_byte_bits(), 0x5C);
-        let power_up = Status {
-            move_done: true,
-            position_error: true,
-            ..Status::default()
-        };
-        assert_eq!(power_up.status_byte_bits(), 0x11);
-        assert_eq!(power_up.aux_byte_bits(), 0);
+        let firmware_status =
+            StatusFlags::MOVE_DONE | StatusFlags::OVERCURRENT | StatusFlags::POS_ERROR;
+        assert_eq!(firmware_status.bits(), 0x15);
+        let firmware_aux =
+            AuxStatus::SERVO_ON | AuxStatus::ACCEL | AuxStatus::SLEW | AuxStatus::PATH_MODE;
+        assert_eq!(firmware_aux.bits(), 0x5C);
+        assert_eq!(StatusFlags::all().bits(), 0xFF);
+        assert_eq!(AuxStatus::from_bits_truncate(0xFF).bits(), 0x7F);
     }
 }

@@ -20,7 +20,7 @@ pub const FRACTION_BITS: u32 = 16;
 pub const ONE_Q16: i64 = 1 << FRACTION_BITS;
 
 /// A value that does not fit the range the datasheet allows for a Load Trajectory field.
-#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
 pub enum UnitError {
     /// Velocity word above 83,886,080 (1280 counts/tick), or a negative velocity.
     VelocityOutOfRange,
@@ -83,7 +83,17 @@ impl VelocityWord {
         }
     }
 
-    /// Counts per second, rounded to the nearest word (1 word ≈ 0.0298 counts/s).
+    /// Counts per second, rounded to the nearest word, halves up (1 word ≈ 0.0298
+    /// counts/s): the project's one conversion of a speed into the chip's word.
+    ///
+    /// A speed the word cannot hold is refused, never saturated: negative (the direction is a
+    /// control bit), above [`Self::MAX`], NaN or infinite. Every caller is a host choosing a
+    /// motion (the run loop, the tools, tests and benchmarks), and for each a speed the chip
+    /// cannot run is a mistake better reported than replaced by another speed: a saturated
+    /// word would move the arm at a speed nobody asked for, and NaN read as 0 would start a
+    /// move that never ends. The run loop's speeds are clamped to settings that are checked
+    /// against this range when loaded, so there it fails only on a bug. Words that arrive
+    /// out of range on the wire are another matter, decided where the emulator reads them.
     pub fn from_counts_per_s(counts_per_s: f64) -> Result<Self, UnitError> {
         if !counts_per_s.is_finite() {
             return Err(UnitError::NotFinite);
@@ -133,7 +143,9 @@ impl AccelerationWord {
         }
     }
 
-    /// Counts per second², rounded to the nearest word (1 word ≈ 58.2 counts/s²).
+    /// Counts per second², rounded to the nearest word, halves up (1 word ≈ 58.2
+    /// counts/s²); refused, never saturated, outside the word's range, for the reasons given
+    /// at [`VelocityWord::from_counts_per_s`].
     pub fn from_counts_per_s2(counts_per_s2: f64) -> Result<Self, UnitError> {
         if !counts_per_s2.is_finite() {
             return Err(UnitError::NotFinite);

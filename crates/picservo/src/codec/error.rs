@@ -2,6 +2,7 @@
 
 use core::fmt;
 
+use super::UnitError;
 use super::command::CommandCode;
 
 /// Why bytes could not be decoded, or a value could not be encoded.
@@ -58,6 +59,15 @@ pub enum Error {
         /// The code received.
         code: u8,
     },
+    /// A physical value asked of the chip does not fit its register word (encoding only: the
+    /// wire itself carries any word).
+    Unit(UnitError),
+}
+
+impl From<UnitError> for Error {
+    fn from(reason: UnitError) -> Self {
+        Self::Unit(reason)
+    }
 }
 
 impl fmt::Display for Error {
@@ -86,6 +96,7 @@ impl fmt::Display for Error {
                 write!(f, "{code}: control byte {control:#04x} is not valid here")
             }
             Self::UnknownBaudCode { code } => write!(f, "Set Baud: unknown rate code {code}"),
+            Self::Unit(reason) => write!(f, "{reason}"),
         }
     }
 }

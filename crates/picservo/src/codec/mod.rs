@@ -34,12 +34,17 @@ pub use command::{
     SaveAsHome, SetAddress, SetBaud, SetGain, SetHoming, StartMotion, StartPath, StopMotor,
 };
 pub use error::Error;
-pub use flags::{EepromFlags, HomingFlags, IoFlags, StopFlags, TrajectoryMode};
+pub use flags::{EepromFlags, HomingFlags, IoFlags};
 pub use frame::{CmdByte, Packet, checksum};
+/// The chip's words and flag sets that the servo firmware defines and the wire carries as they
+/// are: the Load Trajectory and Stop Motor control bits, the two status bytes, and the 16.16
+/// velocity and acceleration words with their one conversion from counts per second.
+pub use nurse_controller::firmware::{
+    AccelerationWord, AuxStatus, StatusFlags, StopFlags, TrajectoryFlags, UnitError, VelocityWord,
+};
 pub use path::{PathError, PathPoint, PathPoints, PathRate, PathWord};
 pub use status::{
-    AuxStatus, DeviceId, DeviceType, MAX_REPLY_LEN, StatusFlags, StatusItem, StatusItems,
-    StatusPacket, StatusReply,
+    DeviceId, DeviceType, MAX_REPLY_LEN, StatusItem, StatusItems, StatusPacket, StatusReply,
 };
 pub use units::{
     Acceleration, AdcReading, Counts, Pwm, SERVO_TICK_HZ, ShortCounts, TickVelocity, Velocity,

@@ -2,27 +2,17 @@
 //!
 //! Positions are quadrature encoder counts (4 per encoder line); time is the servo tick of
 //! 1/1953.125 s; velocity and acceleration are 16.16 fixed-point words per tick and per tick².
-//! Conversions from SI-like units say how they round and saturate.
 //!
-//! The tick rate and the range of the 16.16 words are the firmware's
-//! ([`nurse_controller::firmware::units`]); the wire words here only add what the wire needs.
+//! The tick rate, the 16.16 words and their one conversion from counts per second are the
+//! firmware's ([`nurse_controller::firmware::units`]): build a [`Velocity`] or an
+//! [`Acceleration`] from a [`VelocityWord`] or an [`AccelerationWord`]. The wire words here
+//! only add what the wire needs, a word outside the documented range.
 
 use nurse_controller::firmware::{AccelerationWord, VelocityWord};
 
 /// Servo ticks per second: the SC's fixed PID rate (0.512 ms per tick). The firmware's
 /// constant, so the codec, the driver and the emulator share one tick.
 pub use nurse_controller::firmware::SERVO_TICK_HZ;
-
-/// One in 16.16 fixed point.
-const FIXED_ONE: f64 = 65536.0;
-
-/// Rounds a non-negative finite `value` to the nearest integer, halves away from zero, and
-/// saturates to `0..=max`. NaN gives 0. No `libm` needed: the value is non-negative.
-fn round_saturating(value: f64, max: u32) -> u32 {
-    let clamped = value.clamp(0.0, f64::from(max));
-    // `as` saturates, and maps NaN to 0.
-    (clamped + 0.5) as u32
-}
 
 /// A 32-bit position in encoder counts (signed, wraps at ±2³¹ on the chip).
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, PartialOrd, Ord, Default)]
@@ -89,7 +79,7 @@ impl TickVelocity {
 /// the firmware's; the emulator uses nothing else.
 ///
 /// The direction is not part of the word: velocity mode takes it from
-/// [`TrajectoryMode::REVERSE`](super::TrajectoryMode::REVERSE).
+/// [`TrajectoryFlags::REVERSE`](super::TrajectoryFlags::REVERSE).
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, PartialOrd, Ord, Default)]
 pub struct Velocity(u32);
 
@@ -121,28 +111,6 @@ impl Velocity {
             Ok(word) => word,
             Err(_) => VelocityWord::MAX,
         }
-    }
-
-    /// The word closest to `counts_per_tick`, rounded to nearest and saturated to
-    /// `0..=MAX_RAW` (negative speeds give 0: the direction is a control bit).
-    pub fn from_counts_per_tick(counts_per_tick: f64) -> Self {
-        Self(round_saturating(counts_per_tick * FIXED_ONE, Self::MAX_RAW))
-    }
-
-    /// The word closest to `counts_per_second`, rounded and saturated as
-    /// [`Self::from_counts_per_tick`].
-    pub fn from_counts_per_second(counts_per_second: f64) -> Self {
-        Self::from_counts_per_tick(counts_per_second / SERVO_TICK_HZ)
-    }
-
-    /// The speed in counts per servo tick (exact, also beyond the documented range).
-    pub fn counts_per_tick(self) -> f64 {
-        f64::from(self.0) / FIXED_ONE
-    }
-
-    /// The speed in counts per second (exact).
-    pub fn counts_per_second(self) -> f64 {
-        self.counts_per_tick() * SERVO_TICK_HZ
     }
 }
 
@@ -186,31 +154,6 @@ impl Acceleration {
             Ok(word) => word,
             Err(_) => AccelerationWord::MAX,
         }
-    }
-
-    /// The word closest to `counts_per_tick2`, rounded to nearest and saturated to
-    /// `0..=MAX_RAW`.
-    pub fn from_counts_per_tick2(counts_per_tick2: f64) -> Self {
-        Self(round_saturating(
-            counts_per_tick2 * FIXED_ONE,
-            Self::MAX_RAW,
-        ))
-    }
-
-    /// The word closest to `counts_per_second2`, rounded and saturated as
-    /// [`Self::from_counts_per_tick2`].
-    pub fn from_counts_per_second2(counts_per_second2: f64) -> Self {
-        Self::from_counts_per_tick2(counts_per_second2 / (SERVO_TICK_HZ * SERVO_TICK_HZ))
-    }
-
-    /// The acceleration in counts per servo tick² (exact).
-    pub fn counts_per_tick2(self) -> f64 {
-        f64::from(self.0) / FIXED_ONE
-    }
-
-    /// The acceleration in counts per second² (exact).
-    pub fn counts_per_second2(self) -> f64 {
-        self.counts_per_tick2() * SERVO_TICK_HZ * SERVO_TICK_HZ
     }
 }
 
@@ -264,35 +207,6 @@ impl AdcReading {
 mod tests {
     use super::*;
 
-    /// The datasheet's worked example: a 500-line (2000-count) encoder at 1 rev/s is
-    /// 1.024 counts per tick, i.e. 67,109 after rounding.
-    #[test]
-    fn velocity_from_counts_per_second_rounds_to_nearest() {
-        assert_eq!(Velocity::from_counts_per_second(2000.0).raw(), 67_109);
-        assert_eq!(
-            Velocity::from_counts_per_tick(1280.0).raw(),
-            Velocity::MAX_RAW
-        );
-        assert_eq!(Velocity::from_counts_per_tick(1e9).raw(), Velocity::MAX_RAW);
-        assert_eq!(Velocity::from_counts_per_tick(-3.0).raw(), 0);
-        assert_eq!(Velocity::from_counts_per_tick(f64::NAN).raw(), 0);
-        assert!(!Velocity::from_raw(Velocity::MAX_RAW + 1).is_in_range());
-    }
-
-    /// 4 rev/s² of a 2000-count encoder is about 137 in the acceleration register.
-    #[test]
-    fn acceleration_from_counts_per_second2() {
-        assert_eq!(Acceleration::from_counts_per_second2(8000.0).raw(), 137);
-        let back = Acceleration::from_raw(137).counts_per_second2();
-        assert!((back - 8000.0).abs() < 0.5 * 65536f64.recip() * SERVO_TICK_HZ.powi(2));
-    }
-
-    #[test]
-    fn velocity_round_trip_through_counts_per_second() {
-        let v = Velocity::from_raw(100_000);
-        assert_eq!(Velocity::from_counts_per_second(v.counts_per_second()), v);
-    }
-
     /// The wire carries any word; the firmware sees the documented range.
     #[test]
     fn out_of_range_words_saturate_for_the_firmware() {
@@ -304,6 +218,7 @@ mod tests {
         );
         assert!(Acceleration::from_raw(i32::MAX as u32).is_in_range());
         assert_eq!(Velocity::from(VelocityWord::MAX).raw(), Velocity::MAX_RAW);
+        assert!(!Velocity::from_raw(Velocity::MAX_RAW + 1).is_in_range());
     }
 
     #[test]

@@ -9,14 +9,15 @@ use super::error::DriverError;
 use super::network::Network;
 use super::transport::Transport;
 
-/// A handle on one axis of a [`Network`]. Every method is one exchange and returns the board's
-/// reply with the network's status items.
-pub struct Axis<'n, T: Transport> {
+/// A handle on the board of one axis of a [`Network`] (the simulator's `Axis` names the motor
+/// itself). Every method is one exchange and returns the board's reply with the network's
+/// status items.
+pub struct BoardHandle<'n, T: Transport> {
     network: &'n mut Network<T>,
     address: Address,
 }
 
-impl<'n, T: Transport> Axis<'n, T> {
+impl<'n, T: Transport> BoardHandle<'n, T> {
     pub(super) fn new(network: &'n mut Network<T>, address: Address) -> Self {
         Self { network, address }
     }

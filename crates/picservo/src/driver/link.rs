@@ -3,7 +3,7 @@
 
 use crate::codec::{
     self, Command, CommandCode, Request, ResetPosition, StatusFlags, StatusItems, StatusReply,
-    TrajectoryMode,
+    TrajectoryFlags,
 };
 
 use super::error::DriverError;
@@ -314,9 +314,9 @@ pub fn is_idempotent(command: &Command) -> bool {
         Command::AddPathPoints(_) | Command::StartPath(_) => false,
         Command::ResetPosition(ResetPosition::RelativeToHome) => false,
         Command::LoadTrajectory(lt) => {
-            let trapezoidal = lt.mode.contains(TrajectoryMode::SERVO_ON)
-                && !lt.mode.contains(TrajectoryMode::VELOCITY_MODE);
-            !(trapezoidal && lt.mode.contains(TrajectoryMode::RELATIVE))
+            let trapezoidal = lt.flags.contains(TrajectoryFlags::SERVO_ON)
+                && !lt.flags.contains(TrajectoryFlags::VELOCITY_MODE);
+            !(trapezoidal && lt.flags.contains(TrajectoryFlags::RELATIVE))
         }
         _ => true,
     }

@@ -9,7 +9,7 @@
 //!   seed, or falls silent, for resilience tests.
 //! - [`ScriptedTransport`]: a far end written as a closure, for tests of the driver logic.
 //! - [`Network`]: start-up and addressing down the daisy chain, the bus speed, the group for
-//!   coordinated starts, and an [`Axis`] handle per motor.
+//!   coordinated starts, and a [`BoardHandle`] per motor.
 
 mod axis;
 mod error;
@@ -21,7 +21,7 @@ mod serial;
 mod timing;
 mod transport;
 
-pub use axis::Axis;
+pub use axis::BoardHandle;
 pub use error::DriverError;
 pub use fault::{FaultInjector, Faults};
 pub use link::{Link, LinkStats, is_idempotent};

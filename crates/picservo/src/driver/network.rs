@@ -9,7 +9,7 @@ use crate::codec::{
     StopFlags, StopMotor,
 };
 
-use super::axis::Axis;
+use super::axis::BoardHandle;
 use super::error::DriverError;
 use super::link::{Link, LinkStats};
 use super::timing::Timing;
@@ -268,7 +268,7 @@ impl<T: Transport> Network<T> {
     ///
     /// # Errors
     /// [`DriverError::NoSuchAxis`].
-    pub fn axis(&mut self, axis: usize) -> Result<Axis<'_, T>, DriverError> {
+    pub fn axis(&mut self, axis: usize) -> Result<BoardHandle<'_, T>, DriverError> {
         let address = self
             .boards
             .get(axis)
@@ -277,7 +277,7 @@ impl<T: Transport> Network<T> {
                 axes: self.boards.len(),
             })?
             .address;
-        Ok(Axis::new(self, address))
+        Ok(BoardHandle::new(self, address))
     }
 
     /// Loads one trajectory per axis without starting it (START_NOW is cleared), then starts
@@ -300,8 +300,8 @@ impl<T: Transport> Network<T> {
         for (axis, trajectory) in trajectories.iter().enumerate() {
             let mut buffered = *trajectory;
             buffered
-                .mode
-                .remove(crate::codec::TrajectoryMode::START_NOW);
+                .flags
+                .remove(crate::codec::TrajectoryFlags::START_NOW);
             replies.push(self.axis(axis)?.load_trajectory(buffered)?);
         }
         self.start_group()?;

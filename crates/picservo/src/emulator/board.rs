@@ -18,7 +18,7 @@ use super::plant::{AxisDrive, AxisInputs};
 use super::receiver::{ReceivedPacket, Receiver};
 use crate::codec::{
     Address, BaudRate, CmdByte, CommandCode, DeviceId, DeviceType, GroupAddress, IoFlags,
-    MAX_REPLY_LEN, StatusItems,
+    MAX_REPLY_LEN, StatusFlags, StatusItems,
 };
 
 pub use execute::{Addressing, ReceivedCommand};
@@ -275,11 +275,11 @@ impl Board {
             amplifier_enabled: output.amplifier_enable,
         };
 
-        let status = self.servo.status();
+        let status = self.servo.status_flags();
         let homing_inputs = HomingInputs {
             pins: inputs.pins,
-            position_error: status.position_error,
-            overcurrent: status.overcurrent,
+            position_error: status.contains(StatusFlags::POS_ERROR),
+            overcurrent: status.contains(StatusFlags::OVERCURRENT),
         };
         if let Some(stop) = self
             .homing

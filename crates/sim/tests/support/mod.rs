@@ -18,7 +18,8 @@ use nurse_controller::exercise::{
 };
 use nurse_kinematics::{Encoder, Geometry, JointAngles, Point};
 use nurse_picservo::codec::{
-    Acceleration, Counts, Gains, LoadTrajectory, SetGain, StatusReply, TrajectoryMode, Velocity,
+    AccelerationWord, Counts, Gains, LoadTrajectory, SetGain, StatusReply, TrajectoryFlags,
+    VelocityWord,
 };
 use nurse_picservo::driver::{Clock, Network, NetworkConfig, Timing, Transport};
 use nurse_picservo::emulator::{AxisDrive, Bus, Plant as BoardPlant};
@@ -245,10 +246,14 @@ impl<T: Transport + Clock> StreamingDevice<T> {
             let lead = velocity.abs() * 1.5 * cycle_s + velocity * velocity / (2.0 * accel);
             let aim = f64::from(from.command_counts[axis]) + velocity.signum() * lead;
             LoadTrajectory {
-                mode: TrajectoryMode::SERVO_ON,
+                flags: TrajectoryFlags::SERVO_ON,
                 position: Some(Counts::new(aim.round() as i32)),
-                velocity: Some(Velocity::from_counts_per_second(velocity.abs())),
-                acceleration: Some(Acceleration::from_counts_per_second2(accel)),
+                velocity: Some(
+                    VelocityWord::from_counts_per_s(velocity.abs())
+                        .unwrap()
+                        .into(),
+                ),
+                acceleration: Some(AccelerationWord::from_counts_per_s2(accel).unwrap().into()),
                 pwm: None,
             }
         });

@@ -2,6 +2,7 @@
 
 use super::*;
 use crate::firmware::path::{PathPoint, PathRate};
+use crate::firmware::status::{AuxStatus, StatusFlags};
 use crate::firmware::units::ONE_Q16;
 
 fn gains() -> Gains {
@@ -63,9 +64,9 @@ impl FollowingMotor {
 #[test]
 fn power_up_state() {
     let servo = Servo::new();
-    let status = servo.status();
-    assert!(status.move_done && status.position_error);
-    assert!(!status.servo_on && !status.overcurrent && !status.path_mode);
+    let (status, aux) = (servo.status_flags(), servo.aux_status());
+    assert_eq!(status, StatusFlags::MOVE_DONE | StatusFlags::POS_ERROR);
+    assert_eq!(aux, AuxStatus::empty());
     assert!(!servo.amplifier_enabled());
 }
 
@@ -93,8 +94,12 @@ fn abrupt_stop_enables_at_the_current_position() {
         current_sense: 0,
     });
     servo.stop(ABRUPT);
-    let status = servo.status();
-    assert!(status.servo_on && status.move_done && servo.amplifier_enabled());
+    let (status, aux) = (servo.status_flags(), servo.aux_status());
+    assert!(
+        aux.contains(AuxStatus::SERVO_ON)
+            && status.contains(StatusFlags::MOVE_DONE)
+            && servo.amplifier_enabled()
+    );
     let out = servo.tick(TickInput {
         position_counts: 321,
         current_sense: 0,
@@ -111,10 +116,10 @@ fn trapezoidal_move_through_the_servo() {
         velocity(4),
         accel(1 << 14),
     ));
-    assert!(!servo.status().move_done);
+    assert!(!servo.status_flags().contains(StatusFlags::MOVE_DONE));
     let mut motor = FollowingMotor { position_counts: 0 };
     let mut ticks = 0;
-    while !servo.status().move_done {
+    while !servo.status_flags().contains(StatusFlags::MOVE_DONE) {
         motor.tick(&mut servo);
         ticks += 1;
         assert!(ticks < 10_000);
@@ -122,9 +127,15 @@ fn trapezoidal_move_through_the_servo() {
     assert_eq!(servo.command_position_counts(), 1000);
     // 1000 counts at 4 counts/tick = 250 ticks, plus 16 for the two 16-tick ramps.
     assert!((265..=268).contains(&ticks), "{ticks}");
-    assert!(!servo.status().slewing, "landing tick still decelerates");
+    assert!(
+        !servo.aux_status().contains(AuxStatus::SLEW),
+        "landing tick still decelerates"
+    );
     motor.tick(&mut servo);
-    assert!(servo.status().move_done && servo.status().slewing);
+    assert!(
+        servo.status_flags().contains(StatusFlags::MOVE_DONE)
+            && servo.aux_status().contains(AuxStatus::SLEW)
+    );
     assert_eq!(servo.command_velocity_q16(), 0);
 }
 
@@ -138,18 +149,20 @@ fn accel_and_slew_flags_follow_the_ramp() {
     ));
     let mut motor = FollowingMotor { position_counts: 0 };
     motor.tick(&mut servo);
-    let status = servo.status();
-    assert!(status.accelerating && !status.slewing);
+    let aux = servo.aux_status();
+    assert!(aux.contains(AuxStatus::ACCEL) && !aux.contains(AuxStatus::SLEW));
     for _ in 0..50 {
         motor.tick(&mut servo);
     }
-    let status = servo.status();
-    assert!(status.slewing, "cruising");
+    assert!(servo.aux_status().contains(AuxStatus::SLEW), "cruising");
     for _ in 0..205 {
         motor.tick(&mut servo);
     }
-    let status = servo.status();
-    assert!(!status.accelerating && !status.slewing, "braking");
+    let aux = servo.aux_status();
+    assert!(
+        !aux.intersects(AuxStatus::ACCEL | AuxStatus::SLEW),
+        "braking"
+    );
 }
 
 #[test]
@@ -239,26 +252,27 @@ fn position_error_trip_disables_and_latches() {
         current_sense: 0,
     };
     let mut ticks = 0;
-    while servo.status().servo_on {
+    while servo.aux_status().contains(AuxStatus::SERVO_ON) {
         let out = servo.tick(stalled);
         ticks += 1;
         assert!(ticks < 1000);
-        if !servo.status().servo_on {
+        if !servo.aux_status().contains(AuxStatus::SERVO_ON) {
             assert_eq!(out.drive, Drive::OFF);
         }
     }
     let trip = servo.last_trip().unwrap();
     assert_eq!(trip.limit_counts, 4000);
     assert!(trip.error_counts > 4000 && trip.error_counts <= 4020);
-    let status = servo.status();
-    assert!(status.position_error && status.move_done && !status.servo_on);
+    let (status, aux) = (servo.status_flags(), servo.aux_status());
+    assert!(status.contains(StatusFlags::POS_ERROR | StatusFlags::MOVE_DONE));
+    assert!(!aux.contains(AuxStatus::SERVO_ON));
     assert_eq!(
         servo.command_position_counts(),
         0,
         "command back on the motor"
     );
     servo.clear_latched();
-    assert!(!servo.status().position_error);
+    assert!(!servo.status_flags().contains(StatusFlags::POS_ERROR));
 }
 
 #[test]
@@ -272,7 +286,10 @@ fn stop_here_beyond_el_trips_on_the_next_tick() {
         },
     });
     motor.tick(&mut servo);
-    assert!(servo.status().servo_on, "exactly EL is allowed");
+    assert!(
+        servo.aux_status().contains(AuxStatus::SERVO_ON),
+        "exactly EL is allowed"
+    );
     assert_eq!(servo.command_position_counts(), 4000);
 
     let mut servo = enabled_servo();
@@ -282,10 +299,10 @@ fn stop_here_beyond_el_trips_on_the_next_tick() {
             position_counts: -4001,
         },
     });
-    assert!(servo.status().move_done);
+    assert!(servo.status_flags().contains(StatusFlags::MOVE_DONE));
     FollowingMotor { position_counts: 0 }.tick(&mut servo);
-    assert!(!servo.status().servo_on);
-    assert!(servo.status().position_error);
+    assert!(!servo.aux_status().contains(AuxStatus::SERVO_ON));
+    assert!(servo.status_flags().contains(StatusFlags::POS_ERROR));
 }
 
 #[test]
@@ -304,8 +321,9 @@ fn motor_off_mid_move() {
         amplifier_enable: false,
         mode: StopMode::MotorOff,
     });
-    let status = servo.status();
-    assert!(status.move_done && status.position_error && !status.servo_on);
+    let (status, aux) = (servo.status_flags(), servo.aux_status());
+    assert!(status.contains(StatusFlags::MOVE_DONE | StatusFlags::POS_ERROR));
+    assert!(!aux.contains(AuxStatus::SERVO_ON));
     let out = motor.tick(&mut servo);
     assert_eq!(out.drive, Drive::OFF);
     assert!(!out.amplifier_enable);
@@ -326,7 +344,7 @@ fn abrupt_stop_mid_move_holds_the_command_position() {
     let held = servo.command_position_counts();
     // The motor lags 7 counts behind the command: the command position must win.
     servo.stop(ABRUPT);
-    assert!(servo.status().move_done);
+    assert!(servo.status_flags().contains(StatusFlags::MOVE_DONE));
     for _ in 0..5 {
         servo.tick(TickInput {
             position_counts: held - 7,
@@ -352,9 +370,9 @@ fn smooth_stop_decelerates_at_the_programmed_acceleration() {
         amplifier_enable: true,
         mode: StopMode::Smooth,
     });
-    assert!(!servo.status().move_done);
+    assert!(!servo.status_flags().contains(StatusFlags::MOVE_DONE));
     let mut ticks = 0;
-    while !servo.status().move_done {
+    while !servo.status_flags().contains(StatusFlags::MOVE_DONE) {
         let before = servo.command_velocity_q16();
         motor.tick(&mut servo);
         assert_eq!(before - servo.command_velocity_q16(), i64::from(a));
@@ -382,10 +400,10 @@ fn velocity_mode_ramps_then_reports_done() {
     let mut motor = FollowingMotor { position_counts: 0 };
     for _ in 0..5 {
         motor.tick(&mut servo);
-        assert!(!servo.status().move_done);
+        assert!(!servo.status_flags().contains(StatusFlags::MOVE_DONE));
     }
     motor.tick(&mut servo);
-    assert!(servo.status().move_done);
+    assert!(servo.status_flags().contains(StatusFlags::MOVE_DONE));
     assert_eq!(servo.command_velocity_q16(), -3 << 16);
     // 0.5 + 1 + … + 3 = 10.5 counts, floored toward −∞: −11.
     assert_eq!(servo.command_position_counts(), -11);
@@ -406,7 +424,7 @@ fn pwm_mode_is_raw_output_with_current_limit() {
         start_now: true,
         ..TrajectoryCommand::new(TrajectoryMode::Pwm { reverse: true })
     });
-    assert!(!servo.status().servo_on);
+    assert!(!servo.aux_status().contains(AuxStatus::SERVO_ON));
     let out = servo.tick(TickInput {
         position_counts: -3,
         current_sense: 50,
@@ -425,7 +443,7 @@ fn pwm_mode_is_raw_output_with_current_limit() {
         current_sense: 150,
     });
     assert_eq!(out.drive.pwm, 198);
-    assert!(servo.status().overcurrent);
+    assert!(servo.status_flags().contains(StatusFlags::OVERCURRENT));
     // A PWM-mode load without a PWM byte keeps the output asked for.
     servo.load_trajectory(TrajectoryCommand {
         start_now: true,
@@ -460,7 +478,10 @@ fn velocity_mode_from_pwm_mode_starts_at_the_motor_velocity() {
         start_now: true,
         ..TrajectoryCommand::new(TrajectoryMode::Velocity { reverse: false })
     });
-    assert!(servo.status().move_done, "already at the goal velocity");
+    assert!(
+        servo.status_flags().contains(StatusFlags::MOVE_DONE),
+        "already at the goal velocity"
+    );
     assert_eq!(servo.command_velocity_q16(), 2 << 16);
 }
 
@@ -487,9 +508,12 @@ fn current_limit_under_the_pid_and_overcurrent_latch() {
     assert_eq!(pwms, [48, 46, 44, 42]);
     let pwms: [u8; 5] = core::array::from_fn(|_| servo.tick(input(200)).drive.pwm);
     assert_eq!(pwms, [44, 46, 48, 50, 50]);
-    assert!(servo.status().overcurrent, "latched after recovery");
+    assert!(
+        servo.status_flags().contains(StatusFlags::OVERCURRENT),
+        "latched after recovery"
+    );
     servo.clear_latched();
-    assert!(!servo.status().overcurrent);
+    assert!(!servo.status_flags().contains(StatusFlags::OVERCURRENT));
 }
 
 #[test]
@@ -507,7 +531,7 @@ fn path_mode_interpolates_hand_computed_points() {
     motor.tick(&mut servo);
     assert_eq!(servo.command_position_counts(), 0, "not started");
     servo.start_path();
-    assert!(servo.status().path_mode);
+    assert!(servo.aux_status().contains(AuxStatus::PATH_MODE));
     let mut positions = [0i32; 128];
     for p in &mut positions {
         motor.tick(&mut servo);
@@ -521,10 +545,13 @@ fn path_mode_interpolates_hand_computed_points() {
     assert_eq!(positions[63], 32);
     assert_eq!(positions[64], 34);
     assert_eq!(positions[127], 160);
-    assert!(servo.status().path_mode, "last segment just finished");
-    assert!(servo.status().move_done);
+    assert!(
+        servo.aux_status().contains(AuxStatus::PATH_MODE),
+        "last segment just finished"
+    );
+    assert!(servo.status_flags().contains(StatusFlags::MOVE_DONE));
     motor.tick(&mut servo);
-    assert!(!servo.status().path_mode);
+    assert!(!servo.aux_status().contains(AuxStatus::PATH_MODE));
     assert_eq!(servo.command_position_counts(), 160);
     assert_eq!(servo.command_velocity_q16(), 0);
 }
@@ -562,7 +589,7 @@ fn stop_ends_path_mode_and_empties_the_buffer() {
     }
     assert_eq!(servo.path_points_buffered(), 3);
     servo.stop(ABRUPT);
-    assert!(!servo.status().path_mode);
+    assert!(!servo.aux_status().contains(AuxStatus::PATH_MODE));
     assert_eq!(servo.path_points_buffered(), 0);
     let held = servo.command_position_counts();
     motor.tick(&mut servo);
@@ -575,7 +602,7 @@ fn start_path_with_servo_off_is_ignored() {
     let word = PathPoint::new(10, PathRate::Hz60).to_word(false).unwrap();
     servo.add_path_points(&[word]).unwrap();
     servo.start_path();
-    assert!(!servo.status().path_mode);
+    assert!(!servo.aux_status().contains(AuxStatus::PATH_MODE));
     assert_eq!(servo.path_points_buffered(), 1);
 }
 
@@ -596,5 +623,5 @@ fn reset_position_rebases_without_a_jump() {
     let out = motor.tick(&mut servo);
     assert_eq!(out.drive, Drive::OFF);
     assert_eq!(servo.command_position_counts(), 0);
-    assert!(servo.status().move_done);
+    assert!(servo.status_flags().contains(StatusFlags::MOVE_DONE));
 }

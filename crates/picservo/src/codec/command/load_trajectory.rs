@@ -1,29 +1,58 @@
 //! Load Trajectory (0x4): position, velocity, acceleration and PWM, and the profile mode.
 
+use bitflags::bitflags;
+
 use super::{CommandCode, CommandData};
 use crate::codec::bytes::{Reader, Writer};
-use crate::codec::{Acceleration, Counts, Error, Pwm, TrajectoryMode, Velocity};
+use crate::codec::{Acceleration, Counts, Error, Pwm, TrajectoryFlags, Velocity};
 use nurse_controller::firmware::TrajectoryCommand;
 
-/// Control bit 0: a 4-byte position follows.
-const LOAD_POSITION: u8 = 0x01;
-/// Control bit 1: a 4-byte velocity follows.
-const LOAD_VELOCITY: u8 = 0x02;
-/// Control bit 2: a 4-byte acceleration follows.
-const LOAD_ACCELERATION: u8 = 0x04;
-/// Control bit 3: a 1-byte PWM follows.
-const LOAD_PWM: u8 = 0x08;
+bitflags! {
+    /// Control bits 0–3: which fields follow the control byte. The wire's own business, so
+    /// defined here rather than with the mode bits in [`TrajectoryFlags`].
+    #[derive(Clone, Copy, Debug, PartialEq, Eq)]
+    struct Fields: u8 {
+        /// A 4-byte position follows.
+        const POSITION = 0x01;
+        /// A 4-byte velocity follows.
+        const VELOCITY = 0x02;
+        /// A 4-byte acceleration follows.
+        const ACCELERATION = 0x04;
+        /// A 1-byte PWM follows.
+        const PWM = 0x08;
+    }
+}
+
+impl Fields {
+    /// The number of data bytes, control byte included, that these fields take.
+    const fn data_len(self) -> usize {
+        let mut len = 1;
+        if self.contains(Self::POSITION) {
+            len += 4;
+        }
+        if self.contains(Self::VELOCITY) {
+            len += 4;
+        }
+        if self.contains(Self::ACCELERATION) {
+            len += 4;
+        }
+        if self.contains(Self::PWM) {
+            len += 1;
+        }
+        len
+    }
+}
 
 /// Load Trajectory: `[ctrl][position i32]?[velocity u32]?[acceleration u32]?[pwm u8]?`.
 ///
 /// Each field is sent only if present, always in this order; the control byte's bits 0–3 are
 /// derived from which fields are present, so they cannot disagree with the data. Fields left
-/// out keep their previous value on the chip. Without [`TrajectoryMode::START_NOW`] the data
+/// out keep their previous value on the chip. Without [`TrajectoryFlags::START_NOW`] the data
 /// waits in a buffer for Start Motion, and a second Load Trajectory overwrites it.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, Default)]
 pub struct LoadTrajectory {
     /// Servo, profile, direction and start bits.
-    pub mode: TrajectoryMode,
+    pub flags: TrajectoryFlags,
     /// Goal position (trapezoidal mode), absolute or relative per the mode.
     pub position: Option<Counts>,
     /// Maximum (trapezoidal) or goal (velocity mode) speed.
@@ -35,20 +64,19 @@ pub struct LoadTrajectory {
 }
 
 impl LoadTrajectory {
+    /// The fields present.
+    fn fields(&self) -> Fields {
+        let mut fields = Fields::empty();
+        fields.set(Fields::POSITION, self.position.is_some());
+        fields.set(Fields::VELOCITY, self.velocity.is_some());
+        fields.set(Fields::ACCELERATION, self.acceleration.is_some());
+        fields.set(Fields::PWM, self.pwm.is_some());
+        fields
+    }
+
     /// The control byte: the mode bits with the field bits of the present fields.
     pub fn control(&self) -> u8 {
-        let mut control = self.mode.bits();
-        for (present, bit) in [
-            (self.position.is_some(), LOAD_POSITION),
-            (self.velocity.is_some(), LOAD_VELOCITY),
-            (self.acceleration.is_some(), LOAD_ACCELERATION),
-            (self.pwm.is_some(), LOAD_PWM),
-        ] {
-            if present {
-                control |= bit;
-            }
-        }
-        control
+        self.flags.bits() | self.fields().bits()
     }
 }
 
@@ -62,25 +90,9 @@ impl From<LoadTrajectory> for TrajectoryCommand {
             velocity: command.velocity.map(Velocity::word),
             acceleration: command.acceleration.map(Acceleration::word),
             pwm: command.pwm.map(Pwm::get),
-            ..Self::from_control_byte(command.control())
+            ..Self::from_flags(command.flags)
         }
     }
-}
-
-/// The number of data bytes a control byte announces.
-fn data_len_for(control: u8) -> usize {
-    let mut len = 1;
-    for (bit, size) in [
-        (LOAD_POSITION, 4),
-        (LOAD_VELOCITY, 4),
-        (LOAD_ACCELERATION, 4),
-        (LOAD_PWM, 1),
-    ] {
-        if control & bit != 0 {
-            len += size;
-        }
-    }
-    len
 }
 
 impl CommandData for LoadTrajectory {
@@ -111,30 +123,31 @@ impl CommandData for LoadTrajectory {
         };
         let mut reader = Reader::new(data);
         let control = reader.u8().ok_or(bad_length)?;
-        if data.len() != data_len_for(control) {
+        let fields = Fields::from_bits_truncate(control);
+        if data.len() != fields.data_len() {
             return Err(bad_length);
         }
         // The length matches the control byte, so every read below succeeds; `ok_or` keeps the
         // decoder free of panics all the same.
-        let present = |bit: u8| control & bit != 0;
-        let position = match present(LOAD_POSITION) {
+        let present = |field| fields.contains(field);
+        let position = match present(Fields::POSITION) {
             true => Some(Counts::new(reader.i32().ok_or(bad_length)?)),
             false => None,
         };
-        let velocity = match present(LOAD_VELOCITY) {
+        let velocity = match present(Fields::VELOCITY) {
             true => Some(Velocity::from_raw(reader.u32().ok_or(bad_length)?)),
             false => None,
         };
-        let acceleration = match present(LOAD_ACCELERATION) {
+        let acceleration = match present(Fields::ACCELERATION) {
             true => Some(Acceleration::from_raw(reader.u32().ok_or(bad_length)?)),
             false => None,
         };
-        let pwm = match present(LOAD_PWM) {
+        let pwm = match present(Fields::PWM) {
             true => Some(Pwm::new(reader.u8().ok_or(bad_length)?)),
             false => None,
         };
         Ok(Self {
-            mode: TrajectoryMode::from_bits_truncate(control),
+            flags: TrajectoryFlags::from_bits_truncate(control),
             position,
             velocity,
             acceleration,
@@ -151,7 +164,7 @@ mod tests {
     #[test]
     fn datasheet_trapezoidal_move_to_minus_1024() {
         let command = LoadTrajectory {
-            mode: TrajectoryMode::SERVO_ON | TrajectoryMode::START_NOW,
+            flags: TrajectoryFlags::SERVO_ON | TrajectoryFlags::START_NOW,
             position: Some(Counts::new(-1024)),
             velocity: Some(Velocity::from_raw(100_000)),
             acceleration: Some(Acceleration::from_raw(100)),
@@ -171,10 +184,10 @@ mod tests {
     #[test]
     fn datasheet_velocity_mode_reverse() {
         let command = LoadTrajectory {
-            mode: TrajectoryMode::SERVO_ON
-                | TrajectoryMode::VELOCITY_MODE
-                | TrajectoryMode::REVERSE
-                | TrajectoryMode::START_NOW,
+            flags: TrajectoryFlags::SERVO_ON
+                | TrajectoryFlags::VELOCITY_MODE
+                | TrajectoryFlags::REVERSE
+                | TrajectoryFlags::START_NOW,
             velocity: Some(Velocity::from_raw(100_000)),
             ..LoadTrajectory::default()
         };
@@ -188,7 +201,7 @@ mod tests {
     #[test]
     fn datasheet_pwm_mode_with_velocity_and_acceleration() {
         let command = LoadTrajectory {
-            mode: TrajectoryMode::START_NOW,
+            flags: TrajectoryFlags::START_NOW,
             velocity: Some(Velocity::from_raw(100_000)),
             acceleration: Some(Acceleration::from_raw(100)),
             pwm: Some(Pwm::new(0)),
@@ -207,7 +220,7 @@ mod tests {
     #[test]
     fn move_to_2000() {
         let command = LoadTrajectory {
-            mode: TrajectoryMode::SERVO_ON | TrajectoryMode::START_NOW,
+            flags: TrajectoryFlags::SERVO_ON | TrajectoryFlags::START_NOW,
             position: Some(Counts::new(2000)),
             velocity: Some(Velocity::from_raw(10_000)),
             acceleration: Some(Acceleration::from_raw(100)),
@@ -225,9 +238,9 @@ mod tests {
 
     #[test]
     fn maps_onto_the_firmware_command() {
-        use nurse_controller::firmware::{self, VelocityWord};
+        use nurse_controller::firmware::{TrajectoryMode, VelocityWord};
         let command = LoadTrajectory {
-            mode: TrajectoryMode::SERVO_ON | TrajectoryMode::START_NOW,
+            flags: TrajectoryFlags::SERVO_ON | TrajectoryFlags::START_NOW,
             position: Some(Counts::new(-1024)),
             velocity: Some(Velocity::from_raw(u32::MAX)),
             acceleration: Some(Acceleration::from_raw(100)),
@@ -236,7 +249,7 @@ mod tests {
         let firmware = TrajectoryCommand::from(command);
         assert_eq!(
             firmware.mode,
-            firmware::TrajectoryMode::Trapezoidal { relative: false }
+            TrajectoryMode::Trapezoidal { relative: false }
         );
         assert!(firmware.start_now);
         assert_eq!(firmware.position_counts, Some(-1024));
@@ -267,7 +280,7 @@ mod tests {
     #[test]
     fn all_fields_take_fourteen_bytes() {
         let command = LoadTrajectory {
-            mode: TrajectoryMode::all(),
+            flags: TrajectoryFlags::all(),
             position: Some(Counts::new(i32::MIN)),
             velocity: Some(Velocity::from_raw(u32::MAX)),
             acceleration: Some(Acceleration::from_raw(1)),

@@ -3,7 +3,7 @@
 use super::{CommandCode, CommandData};
 use crate::codec::bytes::Writer;
 use crate::codec::{Counts, Error, StopFlags};
-use nurse_controller::firmware::{StopCommand, StopMode};
+use nurse_controller::firmware::StopCommand;
 
 /// Control bit 4: Stop Here, with a 4-byte position (CMD `57` instead of `17`).
 const STOP_HERE: u8 = 0x10;
@@ -44,18 +44,11 @@ impl StopMotor {
     }
 }
 
-/// What the servo firmware runs for this command, read by the firmware's own control-byte
-/// decoder (which also decides what several stop bits at once mean).
+/// What the servo firmware runs for this command, read by the firmware's own decoder (which
+/// also decides what several stop bits at once mean).
 impl From<StopMotor> for StopCommand {
     fn from(command: StopMotor) -> Self {
-        let amplifier_enable = command.flags.contains(StopFlags::AMP_ENABLE);
-        // `control()` sets the Stop Here bit exactly when a position is present, so the
-        // firmware's "Stop Here without a position" error cannot occur; amplifier-only is the
-        // harmless reading should it ever.
-        Self::from_control_byte(command.control(), command.here.map(Counts::get)).unwrap_or(Self {
-            amplifier_enable,
-            mode: StopMode::AmplifierOnly,
-        })
+        Self::from_flags(command.flags, command.here.map(Counts::get))
     }
 }
 
@@ -97,6 +90,7 @@ impl CommandData for StopMotor {
 mod tests {
     use super::*;
     use crate::codec::command::vector::check;
+    use nurse_controller::firmware::StopMode;
 
     #[test]
     fn datasheet_motor_off_amplifier_disabled() {

@@ -1,12 +1,13 @@
 //! The optional status items and their sizes.
 
-use crate::codec::flags::flag_set;
+use bitflags::bitflags;
 
-flag_set! {
+bitflags! {
     /// A set of optional status items, as selected by Define Status or Read Status.
     ///
     /// Selected items follow the status byte in bit order.
-    pub struct StatusItems {
+    #[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Hash)]
+    pub struct StatusItems: u8 {
         /// Position, i32 counts.
         const POSITION = 0x01;
         /// CUR_SENSE A/D reading, u8.

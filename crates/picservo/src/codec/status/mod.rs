@@ -5,12 +5,10 @@
 //! [`Command::reply_items`](super::Command::reply_items)). The checksum is the 8-bit sum of
 //! every byte before it, so a reply with no items is the status byte twice.
 
-mod bits;
 mod device;
 mod items;
 mod reply;
 
-pub use bits::{AuxStatus, StatusFlags};
 pub use device::{DeviceId, DeviceType};
 pub use items::{StatusItem, StatusItems};
 pub use reply::{ITEMS_OFFSET, MAX_REPLY_LEN, STATUS_OFFSET, StatusPacket, StatusReply};

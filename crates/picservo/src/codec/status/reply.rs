@@ -1,9 +1,9 @@
 //! The status reply: a checked view over received bytes, and the typed reply.
 
-use super::{AuxStatus, DeviceId, DeviceType, StatusFlags, StatusItem, StatusItems};
+use super::{DeviceId, DeviceType, StatusItem, StatusItems};
 use crate::codec::bytes::Writer;
 use crate::codec::frame::checksum;
-use crate::codec::{AdcReading, Counts, Error, ShortCounts, TickVelocity};
+use crate::codec::{AdcReading, AuxStatus, Counts, Error, ShortCounts, StatusFlags, TickVelocity};
 
 /// Offset of the status byte.
 pub const STATUS_OFFSET: usize = 0;

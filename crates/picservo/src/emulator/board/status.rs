@@ -17,9 +17,8 @@ impl Board {
     /// `POWER_ON` follows the motor supply ([`Board::set_motor_supply`]): connected, its sense
     /// voltage is within the 0.9–4.5 V window on VOLT_SENSE.
     pub fn status_flags(&self) -> StatusFlags {
-        let firmware = self.servo.status();
         let pins = self.last_inputs.pins;
-        let mut status = StatusFlags::from_bits_truncate(firmware.status_byte_bits());
+        let mut status = self.servo.status_flags();
         status.set(StatusFlags::POWER_ON, self.supply_on);
         status.set(StatusFlags::CKSUM_ERROR, self.checksum_error);
         status.set(StatusFlags::LIMIT1, pins.limit1);
@@ -31,7 +30,7 @@ impl Board {
     /// The auxiliary status byte. `SERVO_OVERRUN` is never set: the emulated cycle always
     /// fits its 0.512 ms.
     pub fn aux_status(&self) -> AuxStatus {
-        let mut aux = AuxStatus::from_bits_truncate(self.servo.status().aux_byte_bits());
+        let mut aux = self.servo.aux_status();
         aux.set(AuxStatus::INDEX, self.last_inputs.pins.index);
         aux.set(AuxStatus::POS_WRAP, self.position_wrapped);
         aux
