@@ -423,7 +423,7 @@ impl Motion {
     /// The device does not answer, or the encoders give no pose.
     pub fn true_f(&mut self) -> anyhow::Result<(Point, &'static str)> {
         if let Some(device) = self.player.device().transport().simulated() {
-            return Ok((device.bus().plant().plant().f_mm(), "simulated_plant"));
+            return Ok((device.bus().plant().f_mm(), "simulated_plant"));
         }
         let q = self.measured()?;
         let f = self

@@ -3,13 +3,12 @@
 
 mod emulator_support;
 
-use std::sync::{Arc, Mutex};
 use std::time::Duration;
 
 use emulator_support::*;
 use nurse_picservo::codec::Command;
 use nurse_picservo::driver::Transport;
-use nurse_picservo::emulator::{CommandRecord, ReceivedCommand};
+use nurse_picservo::emulator::ReceivedCommand;
 
 /// Define Status position (0x01) + position error (0x40), then read the position.
 fn position_of(
@@ -87,19 +86,19 @@ fn one_group_start_motion_starts_both_axes_in_the_same_tick() {
         "nothing moves before Start Motion"
     );
 
-    let starts = Arc::new(Mutex::new(Vec::new()));
-    let log = Arc::clone(&starts);
-    bus.set_monitor(move |record: &CommandRecord| {
-        if let ReceivedCommand::Executed { request, .. } = record.command
-            && matches!(request.command, Command::StartMotion(_))
-        {
-            log.lock().unwrap().push((record.board, record.time));
-        }
-    });
+    bus.log_commands();
     // Start Motion to group 0x81: exactly one reply, from the leader.
     let reply = exchange(&mut bus, &[0xAA, 0x81, 0x05, 0x86], 4);
     assert_eq!(reply.len(), 2);
-    let starts = starts.lock().unwrap().clone();
+    let starts: Vec<_> = bus
+        .take_commands()
+        .into_iter()
+        .filter(|record| {
+            matches!(record.command, ReceivedCommand::Executed { request, .. }
+                if matches!(request.command, Command::StartMotion(_)))
+        })
+        .map(|record| (record.board, record.time))
+        .collect();
     assert_eq!(starts.len(), 2);
     assert_eq!(starts[0].1, starts[1].1, "same servo tick");
 

@@ -7,8 +7,10 @@
 //! (53x) real time; one step median 17.6 to 25.4 us depending on the load. Re-measure with
 //! `cargo bench -p nurse-sim --bench physics`.
 
+use std::time::Duration;
+
 use nurse_kinematics::{JointAngles, Point};
-use nurse_sim::{Axis, Patient, Plant, PlantConfig, SimDuration, SpringDamperHand};
+use nurse_sim::{Axis, Patient, Plant, PlantConfig, SpringDamperHand};
 
 fn main() {
     divan::main();
@@ -36,7 +38,7 @@ fn plant() -> Plant {
 #[divan::bench(sample_count = 20)]
 fn one_simulated_second(bencher: divan::Bencher<'_, '_>) {
     bencher.with_inputs(plant).bench_local_values(|mut p| {
-        p.advance(SimDuration::from_secs(1));
+        p.advance(Duration::from_secs(1));
         divan::black_box(p.encoder_counts(Axis::M1))
     });
 }

@@ -1,15 +1,13 @@
-//! The simulated device as the host reaches it: the emulated bus with its plant, behind the
-//! bus monitor that checks every command against the limits, with faults struck on schedule
-//! and noise on the wire. This is the [`Transport`] and [`Clock`] `nurse-ctl` drives when it
-//! has no serial port.
+//! The simulated device as the host reaches it: the emulated bus with its plant, every
+//! command the boards take checked against the limits, faults struck on schedule and noise on
+//! the wire. This is the [`Transport`] and [`Clock`] `nurse-ctl` drives when it has no serial
+//! port; the bytes go from here straight onto the bus, whose boards drive the plant.
 
 use std::collections::VecDeque;
-use std::sync::{Arc, Mutex, PoisonError};
 use std::time::Duration;
 
 use nurse_kinematics::{JointAngles, Point};
-use nurse_picservo::driver::{Clock, FaultInjector, Transport, TransportError};
-use nurse_picservo::emulator::CommandRecord;
+use nurse_picservo::driver::{Clock, LineNoise, Transport, TransportError};
 
 use crate::error::SimError;
 use crate::faults::{DeviceFault, FaultPlan, FiredFault, ScheduledFault};
@@ -37,16 +35,15 @@ const REST_RATE_RAD_S: f64 = 1e-2;
 /// device comes to rest and loses its drive are caught to within a millisecond.
 const WATCH_STEP: Duration = Duration::from_millis(1);
 
-/// The simulated NURSE behind its bus monitor and its faults.
+/// The simulated NURSE: its bus, the monitor of the commands its boards take, and what goes
+/// wrong with it. Every byte the driver writes is damaged by the noise, then (unless the cable
+/// is out) queued on the bus; time passes on the bus's clock, in pieces no longer than the
+/// next scheduled fault, and after every piece the commands the boards took are checked and
+/// the faults due are struck.
 pub struct SimulatedDevice {
-    link: FaultInjector<Watched>,
-}
-
-/// The bus as seen through the monitor, with the scheduled faults.
-struct Watched {
     bus: SimulatedBus,
-    records: Arc<Mutex<Vec<CommandRecord>>>,
     guard: CommandGuard,
+    noise: LineNoise,
     pending: VecDeque<ScheduledFault>,
     fired: Vec<FiredFault>,
     cable_pulled: bool,
@@ -69,74 +66,61 @@ impl SimulatedDevice {
             config.patient = patient.clone();
         }
         let mut bus = simulated_bus(config, q0)?;
-        let records: Arc<Mutex<Vec<CommandRecord>>> = Arc::default();
-        let sink = Arc::clone(&records);
-        bus.set_monitor(move |record: &CommandRecord| {
-            sink.lock()
-                .unwrap_or_else(PoisonError::into_inner)
-                .push(*record);
-        });
+        bus.log_commands();
         let mut pending: Vec<ScheduledFault> = plan.faults.clone();
         pending.sort_by_key(|f| f.at);
-        let watched = Watched {
+        Ok(Self {
             bus,
-            records,
             guard: CommandGuard::new(limits),
+            noise: LineNoise::new(plan.noise, plan.seed),
             pending: pending.into(),
             fired: Vec::new(),
             cable_pulled: false,
-        };
-        Ok(Self {
-            link: FaultInjector::new(watched, plan.noise, plan.seed),
         })
     }
 
     /// The emulated bus and its plant.
     #[must_use]
-    pub fn bus(&self) -> &SimulatedBus {
-        &self.link.inner().bus
+    pub const fn bus(&self) -> &SimulatedBus {
+        &self.bus
     }
 
     /// The emulated bus and its plant, mutably (to place a patient's hand).
     pub fn bus_mut(&mut self) -> &mut SimulatedBus {
-        &mut self.link.inner_mut().bus
+        &mut self.bus
     }
 
     /// The bus monitor: commands checked and limits broken.
     #[must_use]
-    pub fn guard(&self) -> &CommandGuard {
-        &self.link.inner().guard
+    pub const fn guard(&self) -> &CommandGuard {
+        &self.guard
     }
 
     /// The faults that have struck so far, with the state the device is in since.
     #[must_use]
     pub fn fired(&self) -> &[FiredFault] {
-        &self.link.inner().fired
+        &self.fired
     }
 
     /// The faults still to strike (the run may end before they are due).
     #[must_use]
     pub fn pending(&self) -> Vec<ScheduledFault> {
-        self.link.inner().pending.iter().copied().collect()
+        self.pending.iter().copied().collect()
     }
 
     /// Bytes the noise has damaged so far.
     #[must_use]
     pub const fn damaged_bytes(&self) -> u64 {
-        self.link.damaged()
+        self.noise.damaged()
     }
-}
 
-impl Watched {
     /// Strikes every fault due by now, checks the commands the boards took, and notes the
     /// safe state of faults that wait for it.
     fn settle(&mut self) {
         let now = self.bus.now();
         // The commands first: the boards took them before any fault due now, and the guard
         // judges them with the counters and rotors as they are (a reset zeroes a counter).
-        let records =
-            std::mem::take(&mut *self.records.lock().unwrap_or_else(PoisonError::into_inner));
-        for record in &records {
+        for record in &self.bus.take_commands() {
             self.guard.check(record, &self.bus);
         }
         while self.pending.front().is_some_and(|f| f.at <= now) {
@@ -168,7 +152,6 @@ impl Watched {
         let at_rest = self
             .bus
             .plant()
-            .plant()
             .joint_rates_rad_s()
             .iter()
             .all(|r| r.abs() < REST_RATE_RAD_S);
@@ -194,7 +177,7 @@ impl Watched {
                 }
             }
             DeviceFault::ArmBlocked => {
-                let plant = self.bus.plant_mut().plant_mut();
+                let plant = self.bus.plant_mut();
                 let here = plant.f_mm();
                 plant.set_patient(Patient::SpringDamper(SpringDamperHand {
                     centre_mm: here,
@@ -202,7 +185,7 @@ impl Watched {
                 }));
             }
             DeviceFault::EncoderJump { axis, counts } => {
-                self.bus.plant_mut().plant_mut().jump_encoder(axis, counts);
+                self.bus.plant_mut().jump_encoder(axis, counts);
             }
         }
     }
@@ -220,19 +203,10 @@ impl Watched {
         }
         step
     }
-}
 
-impl Transport for Watched {
-    fn write_all(&mut self, bytes: &[u8]) -> Result<(), TransportError> {
-        self.settle();
-        if !self.cable_pulled {
-            self.bus.write_all(bytes)?;
-        }
-        self.settle();
-        Ok(())
-    }
-
-    fn read(&mut self, buf: &mut [u8], timeout: Duration) -> Result<usize, TransportError> {
+    /// Waits up to `timeout` for reply bytes off the bus (none while the cable is out),
+    /// settling after every piece of time.
+    fn read_wire(&mut self, buf: &mut [u8], timeout: Duration) -> Result<usize, TransportError> {
         if buf.is_empty() {
             return Ok(0);
         }
@@ -254,16 +228,8 @@ impl Transport for Watched {
         }
     }
 
-    fn set_baud(&mut self, bits_per_second: u32) -> Result<(), TransportError> {
-        self.bus.set_baud(bits_per_second)
-    }
-
-    fn clear_input(&mut self) -> Result<(), TransportError> {
-        self.settle();
-        self.bus.clear_input()
-    }
-
-    fn delay(&mut self, duration: Duration) {
+    /// Lets `duration` pass on the bus, settling after every piece of time.
+    fn wait(&mut self, duration: Duration) {
         let end = self.bus.now() + duration;
         loop {
             self.settle();
@@ -281,36 +247,49 @@ impl Transport for Watched {
     }
 }
 
-impl Clock for Watched {
-    fn now(&self) -> Duration {
-        self.bus.now()
-    }
-}
-
 impl Transport for SimulatedDevice {
     fn write_all(&mut self, bytes: &[u8]) -> Result<(), TransportError> {
-        self.link.write_all(bytes)
+        if self.noise.silent_at(self.bus.now()) {
+            return Ok(());
+        }
+        let damaged = self.noise.damage(bytes);
+        self.settle();
+        if !self.cable_pulled {
+            self.bus.write_all(&damaged)?;
+        }
+        self.settle();
+        Ok(())
     }
 
     fn read(&mut self, buf: &mut [u8], timeout: Duration) -> Result<usize, TransportError> {
-        self.link.read(buf, timeout)
+        let delay = self.noise.faults().delay;
+        if !delay.is_zero() {
+            self.wait(delay);
+        }
+        if self.noise.silent_at(self.bus.now()) {
+            self.wait(timeout);
+            return Ok(0);
+        }
+        let n = self.read_wire(buf, timeout)?;
+        Ok(self.noise.damage_read(buf, n))
     }
 
     fn set_baud(&mut self, bits_per_second: u32) -> Result<(), TransportError> {
-        self.link.set_baud(bits_per_second)
+        self.bus.set_baud(bits_per_second)
     }
 
     fn clear_input(&mut self) -> Result<(), TransportError> {
-        self.link.clear_input()
+        self.settle();
+        self.bus.clear_input()
     }
 
     fn delay(&mut self, duration: Duration) {
-        self.link.delay(duration);
+        self.wait(duration);
     }
 }
 
 impl Clock for SimulatedDevice {
     fn now(&self) -> Duration {
-        self.link.now()
+        self.bus.now()
     }
 }

@@ -1,7 +1,7 @@
 //! Faults the simulated device can be made to suffer, at chosen moments of its virtual time:
 //! the reliability campaign's inputs. Damage to the bytes on the wire (drops, flips,
-//! duplicates, delays) is the driver's [`FaultInjector`](nurse_picservo::driver::FaultInjector);
-//! what is here happens to the hardware behind it.
+//! duplicates, delays) is the driver's [`LineNoise`](nurse_picservo::driver::LineNoise); what
+//! is here happens to the hardware behind it.
 
 use std::fmt;
 use std::time::Duration;

@@ -182,7 +182,7 @@ impl CommandGuard {
             return;
         };
         let axis = BOARD_AXES[board];
-        let plant = bus.plant().plant();
+        let plant = bus.plant();
         let counts_per_rad =
             plant.drive_params(axis).counts_per_output_rev() / core::f64::consts::TAU;
         let mut found = Vec::new();

@@ -20,20 +20,23 @@
 //!   default, the design paper's stick-slip law as the worst case, the 37 N arm load on F.
 //! - Patient ([`Patient`]): a hand on F, as a spring-damper to a wandering target or a
 //!   recorded force series.
-//! - Wiring ([`simulated_bus`]): the plant behind two emulated PIC-SERVO SC boards on one
-//!   bus ([`SimulatedBus`]), which is the driver's `Transport` and `Clock` in virtual time. This
-//!   is the only way the rest of the project reaches the simulated device.
-//! - The device as the host reaches it ([`SimulatedDevice`]): the bus behind a monitor
-//!   ([`CommandGuard`]) that checks every command a board takes against the joint, speed and
-//!   acceleration limits, with faults struck on schedule ([`FaultPlan`], [`DeviceFault`]: a
-//!   pulled cable, a mute or resetting board, a lost motor supply, a blocked arm, an encoder
-//!   jump) and noise on the wire.
+//! - Wiring ([`simulated_bus`]): the plant is the `Mechanism` of two emulated PIC-SERVO SC
+//!   boards on one bus ([`SimulatedBus`]), which is the driver's `Transport` and `Clock` in
+//!   virtual time. This is the only way the rest of the project reaches the simulated device.
+//! - The device as the host reaches it ([`SimulatedDevice`]): the driver's bytes, damaged by
+//!   the noise on the wire, go straight onto the bus; a monitor ([`CommandGuard`]) checks every
+//!   command a board takes against the joint, speed and acceleration limits, and faults strike
+//!   on schedule ([`FaultPlan`], [`DeviceFault`]: a pulled cable, a mute or resetting board, a
+//!   lost motor supply, a blocked arm, an encoder jump). One path, top-down: driver ->
+//!   [`SimulatedDevice`] (noise, faults, monitor) -> bus and boards -> [`Plant`].
 //! - VARONE ([`varone`]): the passive wrist on its own, a serial gimbal integrated directly
 //!   from its Lagrangian model (no rapier), moved by a simulated hand against the
 //!   electromagnet brakes and read by a simulated IMU; it produces the IMU streams the
 //!   assessment is tested on.
-//! - Time ([`VirtualClock`], [`SimInstant`], [`SimDuration`]): integer nanoseconds advanced
-//!   only by the physics; the wall clock is never read, so runs are bit-for-bit repeatable.
+//! - Time: one clock, the emulated bus's, a `std::time::Duration` since power-up, as in the
+//!   driver's `Clock`. The bus runs the plant up to every servo tick and the plant runs the
+//!   physics steps that are due ([`Plant::run_until`]); the wall clock is never read, so runs
+//!   are bit-for-bit repeatable.
 //!
 //! The physics runs in `f32` (rapier2d). The pivot gaps come from the iterative joint solver
 //! (about 2 um along a brisk figure eight at 1 kHz with the default [`SolverParams`]), not from
@@ -41,7 +44,6 @@
 #![forbid(unsafe_code)]
 
 mod axis;
-mod clock;
 mod contact;
 mod device;
 mod drive;
@@ -59,7 +61,6 @@ pub mod varone;
 mod wiring;
 
 pub use axis::Axis;
-pub use clock::{SimDuration, SimInstant, VirtualClock};
 pub use contact::{ContactParams, StickSlip, TableFriction};
 pub use device::SimulatedDevice;
 pub use drive::{CurrentSenseParams, DriveParams, PwmCommand};
@@ -73,4 +74,4 @@ pub use motor::DcMotorParams;
 pub use patient::{ForceSample, Patient, RecordedForce, SpringDamperHand};
 pub use plant::{MAX_DT, Plant, PlantConfig, Readout};
 pub use structure::{BarMass, BarSection};
-pub use wiring::{BOARD_AXES, SimulatedBus, WiredPlant, simulated_bus};
+pub use wiring::{BOARD_AXES, SimulatedBus, simulated_bus};

@@ -1,10 +1,11 @@
 //! The physical NURSE: linkage, two drives, table contact and the patient's hand, stepped
-//! together on the virtual clock.
+//! together in fixed physics steps.
+
+use std::time::Duration;
 
 use nurse_kinematics::{Geometry, JointAngles, Point};
 
 use crate::axis::Axis;
-use crate::clock::{SimDuration, SimInstant, VirtualClock};
 use crate::contact::ContactParams;
 use crate::drive::{Drive, DriveParams, PwmCommand};
 use crate::error::SimError;
@@ -26,7 +27,7 @@ pub struct PlantConfig {
     /// The patient's hand on F.
     pub patient: Patient,
     /// Physics step. 1 ms by default; must be at most 1 ms.
-    pub dt: SimDuration,
+    pub dt: Duration,
     /// Solver settings.
     pub solver: SolverParams,
 }
@@ -39,7 +40,7 @@ impl Default for PlantConfig {
             drives: [DriveParams::PROTOTYPE; 2],
             contact: ContactParams::PROTOTYPE,
             patient: Patient::Absent,
-            dt: SimDuration::from_millis(1),
+            dt: Duration::from_millis(1),
             solver: SolverParams::default(),
         }
     }
@@ -47,7 +48,17 @@ impl Default for PlantConfig {
 
 /// The longest physics step accepted: the drive train's mechanical time constant is a few
 /// milliseconds, and the explicit coupling of back-EMF and friction needs steps well below it.
-pub const MAX_DT: SimDuration = SimDuration::from_millis(1);
+pub const MAX_DT: Duration = Duration::from_millis(1);
+
+/// `duration` in seconds as the physics has always taken it: whole nanoseconds times 1e-9.
+///
+/// Not `Duration::as_secs_f64`, which adds the whole seconds to the nanoseconds divided by
+/// 1e9 and so differs in the last bit at many step times (9 ms, for one: 431 of the first
+/// thousand); the patient's hand is a function of time, so that bit changes every later state,
+/// and the golden runs are pinned to this rounding.
+fn seconds(duration: Duration) -> f64 {
+    duration.as_nanos() as f64 * 1e-9
+}
 
 /// Below this speed a wheel counts as resting on the table and sticks in every direction,
 /// mm/s: the design paper's static friction velocity.
@@ -56,8 +67,8 @@ const STICK_SPEED_MM_S: f64 = 0.10;
 /// One snapshot of what the plant's sensors and logs report.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct Readout {
-    /// Simulated time of the snapshot.
-    pub time: SimInstant,
+    /// Simulated time of the snapshot, since the plant was built.
+    pub time: Duration,
     /// Measured proximal link angles (theta1 of L1, theta2 of L4), rad.
     pub angles: JointAngles,
     /// Proximal link rates, rad/s.
@@ -84,13 +95,15 @@ pub struct Readout {
 /// advance time, read encoder counts and current.
 ///
 /// ```
+/// use std::time::Duration;
+///
 /// use nurse_kinematics::JointAngles;
-/// use nurse_sim::{Axis, Plant, PlantConfig, PwmCommand, SimDuration};
+/// use nurse_sim::{Axis, Plant, PlantConfig, PwmCommand};
 ///
 /// let q0 = JointAngles::from_degrees(120.0, 60.0);
 /// let mut plant = Plant::new(PlantConfig::default(), q0)?;
 /// plant.set_pwm(Axis::M1, PwmCommand { magnitude: 40, reverse: false });
-/// plant.advance(SimDuration::from_millis(20));
+/// plant.advance(Duration::from_millis(20));
 /// assert!(plant.encoder_counts(Axis::M1) > 94_666); // 120 degrees is 94,666.7 counts
 /// assert!(plant.current_adc(Axis::M1) > 0);
 /// # Ok::<(), nurse_sim::SimError>(())
@@ -101,11 +114,11 @@ pub struct Plant {
     contact: ContactParams,
     patient: Patient,
     patient_force_n: Point,
-    dt: SimDuration,
+    dt: Duration,
     dt_s: f64,
-    clock: VirtualClock,
-    /// Time asked for by [`Plant::advance`] that did not yet fill a whole step.
-    pending: SimDuration,
+    /// The moment the state is at: the end of the last physics step, since the plant was built.
+    /// On the simulated device this is the bus's clock, run up to its last servo tick.
+    now: Duration,
 }
 
 impl Plant {
@@ -120,7 +133,7 @@ impl Plant {
             d.validate()?;
         }
         config.contact.validate()?;
-        if config.dt == SimDuration::ZERO || config.dt > MAX_DT {
+        if config.dt.is_zero() || config.dt > MAX_DT {
             return Err(SimError::BadParameter {
                 name: "dt",
                 value: config.dt.as_secs_f64(),
@@ -147,7 +160,7 @@ impl Plant {
                 }
             }
         });
-        let dt_s = config.dt.as_secs_f64();
+        let dt_s = seconds(config.dt);
         let linkage = Linkage::new(
             &config.geometry,
             &config.section,
@@ -164,8 +177,7 @@ impl Plant {
             patient_force_n: Point::ORIGIN,
             dt: config.dt,
             dt_s,
-            clock: VirtualClock::new(),
-            pending: SimDuration::ZERO,
+            now: Duration::ZERO,
         })
     }
 
@@ -211,14 +223,20 @@ impl Plant {
 
     /// The physics step.
     #[must_use]
-    pub fn dt(&self) -> SimDuration {
+    pub const fn dt(&self) -> Duration {
         self.dt
     }
 
-    /// Simulated time: the end of the last physics step.
+    /// Simulated time: the end of the last physics step, since the plant was built.
     #[must_use]
-    pub fn now(&self) -> SimInstant {
-        self.clock.now()
+    pub const fn now(&self) -> Duration {
+        self.now
+    }
+
+    /// Simulated time in seconds, as the physics uses it (see [`seconds`]).
+    #[must_use]
+    pub fn now_s(&self) -> f64 {
+        seconds(self.now)
     }
 
     /// Runs one physics step.
@@ -230,26 +248,28 @@ impl Plant {
             self.linkage.add_drive_torque(axis, torque);
         }
         self.apply_table_contact();
-        let t_s = self.clock.now().as_secs_f64();
+        let t_s = self.now_s();
         let f = self.linkage.position_mm(TablePoint::F);
         let v = self.linkage.velocity_mm_s(TablePoint::F);
         self.patient_force_n = self.patient.force_n(t_s, f, v);
         self.linkage.add_force(TablePoint::F, self.patient_force_n);
         self.linkage.step();
-        self.clock.advance(self.dt);
+        self.now += self.dt;
     }
 
-    /// Advances simulated time by `duration`, in whole physics steps; a remainder shorter
-    /// than a step is carried over to the next call, so many short calls (one per servo tick,
-    /// 0.512 ms) keep the same time line as one long one.
-    pub fn advance(&mut self, duration: SimDuration) {
-        self.pending = self.pending + duration;
-        let steps = self.pending.whole_steps(self.dt);
-        self.pending =
-            SimDuration::from_nanos(self.pending.as_nanos() - steps * self.dt.as_nanos());
-        for _ in 0..steps {
+    /// Runs every physics step that ends by `time` (since the plant was built). The time is
+    /// the caller's clock: a caller that comes back at shorter intervals than a step (the bus,
+    /// every 0.512 ms servo tick) gets a step whenever one is due, and nothing carries over.
+    pub fn run_until(&mut self, time: Duration) {
+        while self.now + self.dt <= time {
             self.step();
         }
+    }
+
+    /// Runs the whole physics steps that fit in `duration` from now (rounded down: a span
+    /// shorter than a step runs nothing; use [`Plant::run_until`] from a clock instead).
+    pub fn advance(&mut self, duration: Duration) {
+        self.run_until(self.now + duration);
     }
 
     fn apply_table_contact(&mut self) {
@@ -399,7 +419,7 @@ impl Plant {
             out.push(d.current_a().to_bits());
             out.push(d.output_torque_nm().to_bits());
         }
-        out.push(self.clock.now().as_nanos());
+        out.push(u64::try_from(self.now.as_nanos()).unwrap_or(u64::MAX));
         out
     }
 

@@ -1,13 +1,13 @@
 //! The plant on the emulated RS-485 bus: the boards drive it exactly as the real boards drive
-//! the motors, so the simulated device is reached only through the driver's bytes.
+//! the motors, so the simulated device is reached only through the driver's bytes. The plant
+//! is the bus's [`Mechanism`] itself, on the bus's clock.
 
 use std::time::Duration;
 
 use nurse_kinematics::JointAngles;
-use nurse_picservo::emulator::{AxisDrive, Bus, Plant as BoardPlant};
+use nurse_picservo::emulator::{AxisDrive, BoardInputs, Bus, Mechanism};
 
 use crate::axis::Axis;
-use crate::clock::SimDuration;
 use crate::drive::PwmCommand;
 use crate::error::SimError;
 use crate::plant::{Plant, PlantConfig};
@@ -18,41 +18,18 @@ use crate::plant::{Plant, PlantConfig};
 /// driver's axis 0 (M1) is address 1, so M1's board is wired last.
 pub const BOARD_AXES: [Axis; 2] = [Axis::M2, Axis::M1];
 
-/// The simulated NURSE as two PIC-SERVO boards see it.
-pub struct WiredPlant {
-    plant: Plant,
-}
-
-impl WiredPlant {
-    /// Wraps `plant`.
-    #[must_use]
-    pub const fn new(plant: Plant) -> Self {
-        Self { plant }
-    }
-
-    /// The physics, for read-outs (F, torques, closure gaps).
-    #[must_use]
-    pub const fn plant(&self) -> &Plant {
-        &self.plant
-    }
-
-    /// The physics, mutably (to set the patient's hand).
-    pub fn plant_mut(&mut self) -> &mut Plant {
-        &mut self.plant
-    }
-}
-
-impl BoardPlant for WiredPlant {
+/// Board `i` drives motor `BOARD_AXES[i]`; the plant's time is the bus's (both start at
+/// power-up), so the bus runs it up to each servo tick and the physics steps that are due run.
+impl Mechanism for Plant {
     fn axis_count(&self) -> usize {
         BOARD_AXES.len()
     }
 
-    fn step(&mut self, dt: Duration, drives: &[AxisDrive]) {
+    fn run_to(&mut self, _from: Duration, to: Duration, drives: &[AxisDrive]) {
         for (board, drive) in drives.iter().enumerate() {
             let axis = BOARD_AXES[board];
-            self.plant
-                .set_amplifier_enabled(axis, drive.amplifier_enabled);
-            self.plant.set_pwm(
+            self.set_amplifier_enabled(axis, drive.amplifier_enabled);
+            self.set_pwm(
                 axis,
                 PwmCommand {
                     magnitude: drive.pwm,
@@ -60,28 +37,27 @@ impl BoardPlant for WiredPlant {
                 },
             );
         }
-        let nanos = u64::try_from(dt.as_nanos()).unwrap_or(u64::MAX);
-        self.plant.advance(SimDuration::from_nanos(nanos));
+        self.run_until(to);
     }
 
-    fn encoder_counts(&self, board: usize) -> i32 {
-        self.plant.encoder_counts(BOARD_AXES[board])
-    }
-
-    fn current_sense(&self, board: usize) -> u8 {
-        self.plant.current_adc(BOARD_AXES[board])
+    fn inputs(&self, board: usize) -> BoardInputs {
+        let axis = BOARD_AXES[board];
+        BoardInputs {
+            encoder_counts: self.encoder_counts(axis),
+            current_sense: self.current_adc(axis),
+            pins: Default::default(),
+        }
     }
 }
 
-/// The simulated device: two emulated PIC-SERVO SC boards on one bus, driving the physics,
-/// with the linkage assembled at `q0`.
-pub type SimulatedBus = Bus<WiredPlant>;
+/// The simulated device: two emulated PIC-SERVO SC boards on one bus, driving the physics.
+pub type SimulatedBus = Bus<Plant>;
 
-/// Builds the simulated device.
+/// Builds the simulated device with the linkage assembled at `q0`.
 ///
 /// # Errors
 /// A configuration the physics refuses, or a bus that cannot be built.
 pub fn simulated_bus(config: PlantConfig, q0: JointAngles) -> Result<SimulatedBus, SimError> {
     let plant = Plant::new(config, q0)?;
-    Bus::new(WiredPlant::new(plant), BOARD_AXES.len()).map_err(|e| SimError::Wiring(e.to_string()))
+    Bus::new(plant, BOARD_AXES.len()).map_err(|e| SimError::Wiring(e.to_string()))
 }

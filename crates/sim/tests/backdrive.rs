@@ -1,10 +1,12 @@
 //! Forces on F against the motors: back-driving with the amplifiers off, and the static
 //! balance tau = J^T f with the motors holding.
 
+use std::time::Duration;
+
 mod common;
 
 use nurse_kinematics::{Geometry, JointAngles, Point};
-use nurse_sim::{Axis, ContactParams, Patient, Plant, PlantConfig, SimDuration};
+use nurse_sim::{Axis, ContactParams, Patient, Plant, PlantConfig};
 
 #[test]
 fn with_the_amplifiers_off_a_hand_on_f_moves_the_linkage() {
@@ -19,7 +21,7 @@ fn with_the_amplifiers_off_a_hand_on_f_moves_the_linkage() {
         plant.set_amplifier_enabled(axis, false);
     }
     let f0 = plant.f_mm();
-    plant.advance(SimDuration::from_millis(100));
+    plant.advance(Duration::from_millis(100));
     let moved = plant.f_mm() - f0;
     eprintln!("F moved ({:.1}, {:.1}) mm", moved.x_mm, moved.y_mm);
     // Past the rolling resistance (0.37 N at F, 0.1 N at E) the linkage gives way...

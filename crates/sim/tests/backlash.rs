@@ -1,7 +1,9 @@
 //! Gearhead backlash: the motor turns through the play before the link follows.
 
+use std::time::Duration;
+
 use nurse_kinematics::JointAngles;
-use nurse_sim::{Axis, DriveParams, GearheadParams, Plant, PlantConfig, SimDuration};
+use nurse_sim::{Axis, DriveParams, GearheadParams, Plant, PlantConfig};
 
 const PLAY_RAD: f64 = 0.0175; // 1 degree at the output
 
@@ -23,7 +25,7 @@ fn reversing_crosses_a_dead_zone_of_the_configured_width() {
 
     // Push forward until the play is taken up on the positive side.
     plant.set_duty(Axis::M1, 0.04).unwrap();
-    plant.advance(SimDuration::from_millis(300));
+    plant.advance(Duration::from_millis(300));
     let forward = play(&plant);
 
     // Reverse: the rotor crosses the play while the link stays put, then drags it back.

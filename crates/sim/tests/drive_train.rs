@@ -1,7 +1,9 @@
 //! Encoder mapping, no-load speed and current sense of the drive train in the linkage.
 
+use std::time::Duration;
+
 use nurse_kinematics::{Encoder, JointAngles};
-use nurse_sim::{Axis, BarSection, ContactParams, Plant, PlantConfig, PwmCommand, SimDuration};
+use nurse_sim::{Axis, BarSection, ContactParams, Plant, PlantConfig, PwmCommand};
 
 fn frictionless(q0: JointAngles) -> Plant {
     let config = PlantConfig {
@@ -69,7 +71,7 @@ fn constant_pwm_gives_the_no_load_speed() {
     // Both motors at the same duty turn the five-bar about O without changing its shape.
     plant.set_pwm(Axis::M1, pwm);
     plant.set_pwm(Axis::M2, pwm);
-    plant.advance(SimDuration::from_millis(100));
+    plant.advance(Duration::from_millis(100));
     let expected = plant
         .drive_params(Axis::M1)
         .no_load_output_speed_rad_s(pwm.duty());
@@ -77,7 +79,7 @@ fn constant_pwm_gives_the_no_load_speed() {
         plant.encoder_counts(Axis::M1),
         plant.encoder_counts(Axis::M2),
     ];
-    plant.advance(SimDuration::from_millis(50));
+    plant.advance(Duration::from_millis(50));
     let c1 = [
         plant.encoder_counts(Axis::M1),
         plant.encoder_counts(Axis::M2),

@@ -126,7 +126,7 @@ fn an_encoder_jump_shifts_the_count_by_its_size() {
         counts: 700,
     });
     let counts =
-        |n: &Network<SimulatedDevice>| n.transport().bus().plant().plant().encoder_counts(Axis::M2);
+        |n: &Network<SimulatedDevice>| n.transport().bus().plant().encoder_counts(Axis::M2);
     let now = network.transport().now();
     network
         .transport_mut()
@@ -142,7 +142,7 @@ fn an_encoder_jump_shifts_the_count_by_its_size() {
 fn a_blocked_arm_holds_f_until_the_board_gives_up_on_its_profile() {
     let mut network = device_with(DeviceFault::ArmBlocked);
     past_the_fault(&mut network);
-    let f0 = network.transport().bus().plant().plant().f_mm();
+    let f0 = network.transport().bus().plant().f_mm();
     let goal = LoadTrajectory {
         mode: TrajectoryMode::SERVO_ON | TrajectoryMode::START_NOW,
         position: Some(Counts::new(20_000)),
@@ -152,7 +152,7 @@ fn a_blocked_arm_holds_f_until_the_board_gives_up_on_its_profile() {
     };
     network.axis(0).unwrap().load_trajectory(goal).unwrap();
     network.transport_mut().delay(Duration::from_millis(500));
-    let plant = network.transport().bus().plant().plant();
+    let plant = network.transport().bus().plant();
     let moved = (plant.f_mm() - f0).norm();
     assert!(moved < 2.0, "F moved {moved} mm against the obstacle");
     // The motor cannot follow its profile, and the board's own position-error limit (4000

@@ -242,9 +242,9 @@ fn runs_are_deterministic_and_the_tap_is_transparent() {
     let bus = simulated_bus(quiet, start).expect("simulated device");
     let hand = config().patient;
     let plain = support::stream(bus, &exercise, start, |bus| {
-        bus.plant_mut().plant_mut().set_patient(hand);
+        bus.plant_mut().set_patient(hand);
     });
-    let plain_fingerprint = plain.device.transport().plant().plant().state_fingerprint();
+    let plain_fingerprint = plain.device.transport().plant().state_fingerprint();
     assert_eq!(plain.final_counts, first.final_counts);
     assert_eq!(plain_fingerprint, first.fingerprint);
 }

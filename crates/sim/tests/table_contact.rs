@@ -1,7 +1,9 @@
 //! The rolling resistance under F resists F's motion with coefficient x load.
 
+use std::time::Duration;
+
 use nurse_kinematics::JointAngles;
-use nurse_sim::{Axis, Plant, PlantConfig, SimDuration};
+use nurse_sim::{Axis, Plant, PlantConfig};
 
 #[test]
 fn rolling_resistance_at_f_opposes_its_motion() {
@@ -12,7 +14,7 @@ fn rolling_resistance_at_f_opposes_its_motion() {
     .unwrap();
     plant.set_duty(Axis::M1, 0.03).unwrap();
     plant.set_duty(Axis::M2, 0.03).unwrap();
-    plant.advance(SimDuration::from_millis(200));
+    plant.advance(Duration::from_millis(200));
     let v = plant.f_velocity_mm_s();
     let f = plant.table_force_f_n();
     eprintln!("v {v:?} mm/s, table force {f:?} N");

@@ -32,35 +32,32 @@ impl Faults {
     };
 }
 
-/// Wraps `inner`, damaging bytes in both directions as `faults` says, with a seeded generator
-/// so that a failing run can be replayed exactly.
-pub struct FaultInjector<T: Transport + Clock> {
-    inner: T,
+/// The damage itself, with no link attached: what a byte becomes on its way, drawn from a
+/// seeded generator so that a failing run can be replayed exactly. [`FaultInjector`] puts it
+/// in front of any transport; the simulated device applies it on its own wire.
+#[derive(Debug, Clone)]
+pub struct LineNoise {
     faults: Faults,
     state: u64,
     /// Bytes damaged so far (dropped, corrupted or duplicated).
     damaged: u64,
 }
 
-impl<T: Transport + Clock> FaultInjector<T> {
-    /// `inner` behind `faults`, the damage drawn from `seed`.
-    pub fn new(inner: T, faults: Faults, seed: u64) -> Self {
+impl LineNoise {
+    /// `faults`, the damage drawn from `seed`.
+    #[must_use]
+    pub const fn new(faults: Faults, seed: u64) -> Self {
         Self {
-            inner,
             faults,
             state: seed ^ 0x9E37_79B9_7F4A_7C15,
             damaged: 0,
         }
     }
 
-    /// The undamaged link.
-    pub fn inner(&self) -> &T {
-        &self.inner
-    }
-
-    /// The undamaged link, mutably.
-    pub fn inner_mut(&mut self) -> &mut T {
-        &mut self.inner
+    /// The damage it does.
+    #[must_use]
+    pub const fn faults(&self) -> &Faults {
+        &self.faults
     }
 
     /// How many bytes have been damaged so far.
@@ -74,6 +71,12 @@ impl<T: Transport + Clock> FaultInjector<T> {
         self.faults = faults;
     }
 
+    /// Whether the link is silent at `now` on its clock.
+    #[must_use]
+    pub fn silent_at(&self, now: Duration) -> bool {
+        self.faults.silent_after.is_some_and(|t| now >= t)
+    }
+
     /// SplitMix64: small, fast, and the same sequence on every platform.
     fn next_unit(&mut self) -> f64 {
         self.state = self.state.wrapping_add(0x9E37_79B9_7F4A_7C15);
@@ -84,14 +87,8 @@ impl<T: Transport + Clock> FaultInjector<T> {
         (z >> 11) as f64 / (1u64 << 53) as f64
     }
 
-    fn silent(&self) -> bool {
-        self.faults
-            .silent_after
-            .is_some_and(|t| self.inner.now() >= t)
-    }
-
     /// `bytes` as they come out of the damaged link.
-    fn damage(&mut self, bytes: &[u8]) -> Vec<u8> {
+    pub fn damage(&mut self, bytes: &[u8]) -> Vec<u8> {
         let mut out = Vec::with_capacity(bytes.len() + 2);
         for &byte in bytes {
             if self.next_unit() < self.faults.drop {
@@ -111,33 +108,76 @@ impl<T: Transport + Clock> FaultInjector<T> {
         }
         out
     }
+
+    /// Damages the `n` bytes a read put at the start of `buf` in place; returns how many the
+    /// read returns now. A duplicated byte may not fit: the buffer bounds what one read
+    /// returns.
+    pub fn damage_read(&mut self, buf: &mut [u8], n: usize) -> usize {
+        let damaged = self.damage(&buf[..n]);
+        let len = damaged.len().min(buf.len());
+        buf[..len].copy_from_slice(&damaged[..len]);
+        len
+    }
+}
+
+/// Wraps `inner`, damaging bytes in both directions as a [`LineNoise`] says.
+pub struct FaultInjector<T: Transport + Clock> {
+    inner: T,
+    noise: LineNoise,
+}
+
+impl<T: Transport + Clock> FaultInjector<T> {
+    /// `inner` behind `faults`, the damage drawn from `seed`.
+    pub const fn new(inner: T, faults: Faults, seed: u64) -> Self {
+        Self {
+            inner,
+            noise: LineNoise::new(faults, seed),
+        }
+    }
+
+    /// The undamaged link.
+    pub const fn inner(&self) -> &T {
+        &self.inner
+    }
+
+    /// The undamaged link, mutably.
+    pub fn inner_mut(&mut self) -> &mut T {
+        &mut self.inner
+    }
+
+    /// How many bytes have been damaged so far.
+    #[must_use]
+    pub const fn damaged(&self) -> u64 {
+        self.noise.damaged()
+    }
+
+    /// Changes the damage from now on (to pull the cable mid-run, say).
+    pub fn set_faults(&mut self, faults: Faults) {
+        self.noise.set_faults(faults);
+    }
 }
 
 impl<T: Transport + Clock> Transport for FaultInjector<T> {
     fn write_all(&mut self, bytes: &[u8]) -> Result<(), TransportError> {
-        if self.silent() {
+        if self.noise.silent_at(self.inner.now()) {
             return Ok(());
         }
-        let damaged = self.damage(bytes);
+        let damaged = self.noise.damage(bytes);
         self.inner.write_all(&damaged)
     }
 
     fn read(&mut self, buf: &mut [u8], timeout: Duration) -> Result<usize, TransportError> {
-        if !self.faults.delay.is_zero() {
-            self.inner.delay(self.faults.delay);
+        let delay = self.noise.faults().delay;
+        if !delay.is_zero() {
+            self.inner.delay(delay);
         }
-        if self.silent() {
+        if self.noise.silent_at(self.inner.now()) {
             self.inner.delay(timeout);
             return Ok(0);
         }
         let n = self.inner.read(buf, timeout)?;
-        let damaged = self.damage(&buf[..n]);
-        // A duplicated byte may not fit: the caller's buffer bounds what one read returns.
-        let len = damaged.len().min(buf.len());
-        buf[..len].copy_from_slice(&damaged[..len]);
-        Ok(len)
+        Ok(self.noise.damage_read(buf, n))
     }
-
     fn set_baud(&mut self, bits_per_second: u32) -> Result<(), TransportError> {
         self.inner.set_baud(bits_per_second)
     }

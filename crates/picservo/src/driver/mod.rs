@@ -6,7 +6,7 @@
 //! - [`Link`]: one command and its reply, with framing, bounded waits from the datasheet's
 //!   timing, resynchronisation and retries of what is safe to repeat.
 //! - [`FaultInjector`]: a transport that drops, corrupts, duplicates and delays bytes from a
-//!   seed, or falls silent, for resilience tests.
+//!   seed ([`LineNoise`]), or falls silent, for resilience tests.
 //! - [`ScriptedTransport`]: a far end written as a closure, for tests of the driver logic.
 //! - [`Network`]: start-up and addressing down the daisy chain, the bus speed, the group for
 //!   coordinated starts, and an [`Axis`] handle per motor.
@@ -23,13 +23,13 @@ mod transport;
 
 pub use axis::Axis;
 pub use error::DriverError;
-pub use fault::{FaultInjector, Faults};
+pub use fault::{FaultInjector, Faults, LineNoise};
 pub use link::{Link, LinkStats, is_idempotent};
 pub use network::{BoardInfo, MAX_BOARDS, Network, NetworkConfig, POWER_UP_BAUD};
 pub use scripted::ScriptedTransport;
 pub use serial::SerialTransport;
 pub use timing::{
-    BITS_PER_BYTE, LOAD_TRAJECTORY_LEN, REPLY_LATENCY, START_MOTION_LEN, Timing,
-    coordinated_update_time, wire_time,
+    BITS_PER_BYTE, LOAD_TRAJECTORY_LEN, REPLY_LATENCY, SERVO_TICK, START_MOTION_LEN, Timing,
+    coordinated_update_time, wire_time, wire_time_ceil,
 };
 pub use transport::{Clock, Transport, TransportError};

@@ -3,18 +3,37 @@
 
 use std::time::Duration;
 
+use nurse_controller::firmware::units::SERVO_TICK_NS;
+
 /// Bits per byte on the wire: start, 8 data, stop (8N1).
 pub const BITS_PER_BYTE: u32 = 10;
 
-/// Longest time from a command's last byte to the start of its reply: the command runs at the
-/// end of the servo cycle in which it completes (0.512 ms).
-pub const REPLY_LATENCY: Duration = Duration::from_micros(512);
+/// One servo cycle of the chip, 0.512 ms (exact): every board ticks at this period.
+pub const SERVO_TICK: Duration = Duration::from_nanos(SERVO_TICK_NS as u64);
 
-/// How long the bytes of `len` take at `bits_per_second`.
+/// Longest time from a command's last byte to the start of its reply: the command runs at the
+/// end of the servo cycle in which it completes.
+pub const REPLY_LATENCY: Duration = SERVO_TICK;
+
+/// How long the bytes of `len` take at `bits_per_second`, rounded down to the nanosecond.
 #[must_use]
 pub fn wire_time(len: usize, bits_per_second: u32) -> Duration {
+    let (bits_ns, rate) = wire_bits(len, bits_per_second);
+    Duration::from_nanos(bits_ns / rate)
+}
+
+/// How long the bytes of `len` take at `bits_per_second`, rounded up to the nanosecond: when
+/// the last of them has fully arrived, stop bit included (a byte is never early).
+#[must_use]
+pub fn wire_time_ceil(len: usize, bits_per_second: u32) -> Duration {
+    let (bits_ns, rate) = wire_bits(len, bits_per_second);
+    Duration::from_nanos(bits_ns.div_ceil(rate))
+}
+
+/// The bits of `len` bytes times a second in nanoseconds, and the rate to divide them by.
+fn wire_bits(len: usize, bits_per_second: u32) -> (u64, u64) {
     let bits = len as u64 * u64::from(BITS_PER_BYTE);
-    Duration::from_nanos(bits * 1_000_000_000 / u64::from(bits_per_second.max(1)))
+    (bits * 1_000_000_000, u64::from(bits_per_second.max(1)))
 }
 
 /// The driver's timing policy.
@@ -84,6 +103,10 @@ mod tests {
         // 17 bytes at 19200 baud: 170 bits, 8.854 ms.
         assert_eq!(wire_time(17, 19_200), Duration::from_nanos(8_854_166));
         assert_eq!(wire_time(17, 115_200), Duration::from_nanos(1_475_694));
+        assert_eq!(wire_time_ceil(17, 19_200), Duration::from_nanos(8_854_167));
+        assert_eq!(wire_time_ceil(1, 19_200), Duration::from_nanos(520_834));
+        // One rounding for the whole burst, not one per byte.
+        assert_eq!(wire_time_ceil(4, 19_200), Duration::from_nanos(2_083_334));
     }
 
     #[test]

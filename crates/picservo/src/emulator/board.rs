@@ -14,7 +14,7 @@ mod status;
 use nurse_controller::firmware::{Servo, TickInput};
 
 use super::homing::{Homing, HomingInputs};
-use super::plant::{AxisDrive, AxisInputs};
+use super::mechanism::{AxisDrive, BoardInputs};
 use super::receiver::{ReceivedPacket, Receiver};
 use crate::codec::{
     Address, BaudRate, CmdByte, CommandCode, DeviceId, DeviceType, GroupAddress, IoFlags,
@@ -32,17 +32,6 @@ pub const PIC_SERVO_SC_DEVICE_ID: DeviceId = DeviceId {
     device_type: DeviceType::PIC_SERVO,
     version: 10,
 };
-
-/// What a board reads at the start of a servo tick.
-#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
-pub struct BoardInputs {
-    /// The encoder counter (hardware quadrature count, before Reset Position offsets).
-    pub encoder_counts: i32,
-    /// The CUR_SENSE A/D reading.
-    pub current_sense: u8,
-    /// The limit and index pins.
-    pub pins: AxisInputs,
-}
 
 /// A status reply ready for the status pair.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]

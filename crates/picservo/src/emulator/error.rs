@@ -5,20 +5,17 @@ use thiserror::Error;
 /// Why a bus could not be built or served.
 #[derive(Debug, Error)]
 pub enum EmulatorError {
-    /// The plant has fewer axes than there are boards to drive them.
-    #[error("{boards} boards need {boards} plant axes, the plant has {axes}")]
+    /// The mechanism has fewer axes than there are boards to drive them.
+    #[error("{boards} boards need {boards} axes, the mechanism has {axes}")]
     TooFewAxes {
         /// Boards on the bus.
         boards: usize,
-        /// Axes of the plant.
+        /// Axes of the mechanism.
         axes: usize,
     },
     /// A bus needs at least one board.
     #[error("a bus needs at least one board")]
     NoBoards,
-    /// The plant step must be longer than zero.
-    #[error("the plant step must be longer than zero")]
-    ZeroPlantStep,
     /// The pseudo-terminal failed.
     #[error("pseudo-terminal: {0}")]
     Io(#[from] std::io::Error),

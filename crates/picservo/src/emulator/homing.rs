@@ -7,7 +7,7 @@
 
 use nurse_controller::firmware::{StopCommand, StopMode};
 
-use super::plant::AxisInputs;
+use super::mechanism::AxisInputs;
 use crate::codec::HomingFlags;
 
 /// What the chip sees this tick that a homing condition can fire on.

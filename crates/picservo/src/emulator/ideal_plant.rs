@@ -2,7 +2,7 @@
 
 use std::time::Duration;
 
-use super::plant::{AxisDrive, AxisInputs, Plant};
+use super::mechanism::{AxisDrive, AxisInputs, BoardInputs, Mechanism};
 
 /// The parameters of one [`IdealPlant`] axis.
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -87,14 +87,9 @@ impl IdealPlant {
             ..AxisState::default()
         };
     }
-}
 
-impl Plant for IdealPlant {
-    fn axis_count(&self) -> usize {
-        self.axes.len()
-    }
-
-    fn step(&mut self, dt: Duration, drives: &[AxisDrive]) {
+    /// Runs every axis for `dt` with `drives[i]` on axis `i`, integrating the lag exactly.
+    pub fn step(&mut self, dt: Duration, drives: &[AxisDrive]) {
         let dt_s = dt.as_secs_f64();
         for ((axis, parameters), drive) in self.axes.iter_mut().zip(&self.parameters).zip(drives) {
             axis.duty = drive.duty();
@@ -112,12 +107,14 @@ impl Plant for IdealPlant {
         }
     }
 
-    fn encoder_counts(&self, axis: usize) -> i32 {
+    /// The encoder counter of `axis`.
+    pub fn encoder_counts(&self, axis: usize) -> i32 {
         // Two's-complement wrap like the chip's 32-bit counter.
         self.axes[axis].position_counts.floor() as i64 as i32
     }
 
-    fn current_sense(&self, axis: usize) -> u8 {
+    /// The CUR_SENSE reading of `axis`.
+    pub fn current_sense(&self, axis: usize) -> u8 {
         let (state, parameters) = (&self.axes[axis], &self.parameters[axis]);
         let back_emf = state.speed_counts_per_s / parameters.full_scale_speed_counts_per_s;
         // An open bridge carries no current whatever the motor does.
@@ -131,13 +128,32 @@ impl Plant for IdealPlant {
             .min(255.0) as u8
     }
 
-    fn axis_inputs(&self, axis: usize) -> AxisInputs {
+    /// The index input of `axis` (no limit switches).
+    pub fn axis_inputs(&self, axis: usize) -> AxisInputs {
         let period = self.parameters[axis].index_period_counts;
         let index =
             period != 0 && i64::from(self.encoder_counts(axis)).rem_euclid(i64::from(period)) == 0;
         AxisInputs {
             index,
             ..AxisInputs::default()
+        }
+    }
+}
+
+impl Mechanism for IdealPlant {
+    fn axis_count(&self) -> usize {
+        self.axes.len()
+    }
+
+    fn run_to(&mut self, from: Duration, to: Duration, drives: &[AxisDrive]) {
+        self.step(to.saturating_sub(from), drives);
+    }
+
+    fn inputs(&self, axis: usize) -> BoardInputs {
+        BoardInputs {
+            encoder_counts: self.encoder_counts(axis),
+            current_sense: self.current_sense(axis),
+            pins: self.axis_inputs(axis),
         }
     }
 }

@@ -6,13 +6,14 @@
 //!   universal reset) runs at the end of the servo cycle on the firmware's [`Servo`], and the
 //!   reply carries the defined (or, for Read Status, the requested) items. Address chain,
 //!   groups and leaders, latched bits, homing ([`homing`]) and baud changes are the chip's.
-//! - [`Plant`]: the motors and the load of all axes, stepped together because NURSE's two
+//! - [`Mechanism`]: the motors and the load of all axes, run together because NURSE's two
 //!   motors drive one linkage; [`IdealPlant`] is a frictionless first-order stand-in.
-//! - [`Bus`]: boards daisy-chained, a plant, and a virtual clock in integer nanoseconds: wire
-//!   time for every byte, the reply latency of the servo cycle, ticks and plant steps in order,
-//!   pre-emption and collisions on the shared status pair. It implements the driver's
-//!   [`Transport`](crate::driver::Transport) in virtual time, and a [`BusMonitor`] sees every
-//!   packet each board takes.
+//! - [`Bus`]: boards daisy-chained, the mechanism, and the one clock of the emulated device (a
+//!   [`Duration`](std::time::Duration) since power-up): wire time for every byte, the reply
+//!   latency of the servo cycle, ticks and the mechanism's run in order, pre-emption and
+//!   collisions on the shared status pair. It implements the driver's
+//!   [`Transport`](crate::driver::Transport) and [`Clock`](crate::driver::Clock) in virtual
+//!   time, and keeps a log of every packet each board takes ([`CommandRecord`]) on request.
 //! - [`serve_pty`]: the same bus in real time behind a pseudo-terminal.
 //!
 //! Every choice made where the datasheet is silent is documented where it is made.
@@ -24,20 +25,18 @@ mod bus;
 mod error;
 pub mod homing;
 mod ideal_plant;
+mod mechanism;
 mod monitor;
-mod plant;
 mod pty;
 pub mod receiver;
 mod status_line;
 mod transport;
 pub mod wire;
 
-pub use board::{
-    Addressing, Board, BoardInputs, PIC_SERVO_SC_DEVICE_ID, ReceivedCommand, Reply, TickReport,
-};
-pub use bus::{Bus, BusConfig};
+pub use board::{Addressing, Board, PIC_SERVO_SC_DEVICE_ID, ReceivedCommand, Reply, TickReport};
+pub use bus::Bus;
 pub use error::EmulatorError;
 pub use ideal_plant::{IdealAxisParameters, IdealPlant};
-pub use monitor::{BusMonitor, CommandRecord};
-pub use plant::{AxisDrive, AxisInputs, Plant};
+pub use mechanism::{AxisDrive, AxisInputs, BoardInputs, Mechanism};
+pub use monitor::CommandRecord;
 pub use pty::{POLL_INTERVAL, serve_pty};

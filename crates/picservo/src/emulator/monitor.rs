@@ -1,7 +1,8 @@
 //! Watching the bus: every packet a board takes, decoded, with its time and board.
 //!
-//! A safety check (no command may ask for an unsafe position) or a protocol log installs a
-//! [`BusMonitor`] with [`Bus::set_monitor`](super::Bus::set_monitor).
+//! A safety check (no command may ask for an unsafe position) or a protocol log asks the bus
+//! to keep them with [`Bus::log_commands`](super::Bus::log_commands) and takes them with
+//! [`Bus::take_commands`](super::Bus::take_commands).
 
 use std::time::Duration;
 
@@ -16,16 +17,4 @@ pub struct CommandRecord {
     pub board: usize,
     /// What the board made of it.
     pub command: ReceivedCommand,
-}
-
-/// Sees every packet every board takes. A group command appears once per board it reaches.
-pub trait BusMonitor {
-    /// Called once per packet per board, in bus-time order.
-    fn on_command(&mut self, record: &CommandRecord);
-}
-
-impl<F: FnMut(&CommandRecord)> BusMonitor for F {
-    fn on_command(&mut self, record: &CommandRecord) {
-        self(record);
-    }
 }

@@ -10,7 +10,7 @@ use serialport::{SerialPort as _, TTYPort};
 
 use super::bus::Bus;
 use super::error::EmulatorError;
-use super::plant::Plant;
+use super::mechanism::Mechanism;
 
 /// How long one wait for host bytes may block: the pacing granularity of real-time mode.
 pub const POLL_INTERVAL: Duration = Duration::from_millis(1);
@@ -31,8 +31,8 @@ pub const POLL_INTERVAL: Duration = Duration::from_millis(1);
 ///
 /// # Errors
 /// Reading or writing the port failed.
-pub fn serve_pty<P: Plant>(
-    bus: &mut Bus<P>,
+pub fn serve_pty<M: Mechanism>(
+    bus: &mut Bus<M>,
     port: &mut TTYPort,
     stop: &AtomicBool,
 ) -> Result<(), EmulatorError> {
@@ -68,7 +68,7 @@ pub fn serve_pty<P: Plant>(
 }
 
 /// Sets the bus's host rate to the port's if the port's setting changed since `last_rate`.
-fn follow_host_rate<P: Plant>(bus: &mut Bus<P>, port: &TTYPort, last_rate: &mut Option<u32>) {
+fn follow_host_rate<M: Mechanism>(bus: &mut Bus<M>, port: &TTYPort, last_rate: &mut Option<u32>) {
     let Ok(bits_per_second) = port.baud_rate() else {
         return;
     };

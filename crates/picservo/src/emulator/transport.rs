@@ -3,10 +3,10 @@
 use std::time::Duration;
 
 use super::bus::Bus;
-use super::plant::Plant;
+use super::mechanism::Mechanism;
 use crate::driver::{Clock, Transport, TransportError};
 
-impl<P: Plant> Transport for Bus<P> {
+impl<M: Mechanism> Transport for Bus<M> {
     /// Queues the bytes on the command pair from now; returns at once (a UART's transmit
     /// buffer), the bytes arrive over the following bit times.
     fn write_all(&mut self, bytes: &[u8]) -> Result<(), TransportError> {
@@ -17,8 +17,7 @@ impl<P: Plant> Transport for Bus<P> {
     /// Runs the bus until at least one reply byte has arrived or `timeout` has passed, then
     /// returns what has arrived by that moment.
     fn read(&mut self, buf: &mut [u8], timeout: Duration) -> Result<usize, TransportError> {
-        let timeout_ns = u64::try_from(timeout.as_nanos()).unwrap_or(u64::MAX);
-        let deadline_ns = self.clock_ns().saturating_add(timeout_ns);
+        let deadline = self.now().saturating_add(timeout);
         loop {
             if buf.is_empty() {
                 return Ok(0);
@@ -27,12 +26,10 @@ impl<P: Plant> Transport for Bus<P> {
             if count > 0 {
                 return Ok(count);
             }
-            let now_ns = self.clock_ns();
-            if now_ns >= deadline_ns {
+            if self.now() >= deadline {
                 return Ok(0);
             }
-            let next_ns = self.next_event_ns().min(deadline_ns);
-            self.advance_to_ns(next_ns);
+            self.advance_to(self.next_event().min(deadline));
         }
     }
 
@@ -56,7 +53,7 @@ impl<P: Plant> Transport for Bus<P> {
 }
 
 /// The bus's virtual time is the link's clock.
-impl<P: Plant> Clock for Bus<P> {
+impl<M: Mechanism> Clock for Bus<M> {
     fn now(&self) -> Duration {
         Bus::now(self)
     }

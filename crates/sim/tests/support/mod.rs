@@ -21,10 +21,8 @@ use nurse_picservo::codec::{
     Acceleration, Counts, Gains, LoadTrajectory, SetGain, StatusReply, TrajectoryMode, Velocity,
 };
 use nurse_picservo::driver::{Clock, Network, NetworkConfig, Timing, Transport};
-use nurse_picservo::emulator::{AxisDrive, Bus, Plant as BoardPlant};
-use nurse_sim::{
-    Axis, BOARD_AXES, Patient, Plant, PlantConfig, SimInstant, SpringDamperHand, WiredPlant,
-};
+use nurse_picservo::emulator::{AxisDrive, BoardInputs, Bus, Mechanism};
+use nurse_sim::{Axis, BOARD_AXES, Patient, Plant, PlantConfig, SpringDamperHand};
 
 /// The run loop's control cycle.
 pub const CYCLE: Duration = Duration::from_millis(20);
@@ -83,7 +81,7 @@ pub struct StepSample {
 impl StepSample {
     fn of(plant: &Plant) -> Self {
         Self {
-            t_s: plant.now().as_secs_f64(),
+            t_s: plant.now_s(),
             angles: plant.joint_angles(),
             rates_rad_s: plant.joint_rates_rad_s(),
             f_mm: plant.f_mm(),
@@ -96,13 +94,14 @@ impl StepSample {
     }
 }
 
-/// The simulated device's plant exactly as `nurse_sim::simulated_bus` wires it (a
-/// [`WiredPlant`] behind the boards), plus a record of the physics after every physics step.
+/// The simulated device's plant exactly as `nurse_sim::simulated_bus` wires it (the
+/// [`Plant`] as the boards' [`Mechanism`]), plus a record of the physics after every physics
+/// step.
 /// The tap only reads, so a tapped run is bit-identical to an untapped one (the golden test
 /// checks that).
 pub struct Tap {
-    inner: WiredPlant,
-    last_step: SimInstant,
+    inner: Plant,
+    last_step: Duration,
     samples: Vec<StepSample>,
 }
 
@@ -111,7 +110,7 @@ impl Tap {
     pub fn new(plant: Plant) -> Self {
         let last_step = plant.now();
         Self {
-            inner: WiredPlant::new(plant),
+            inner: plant,
             last_step,
             samples: Vec::new(),
         }
@@ -119,12 +118,12 @@ impl Tap {
 
     /// The physics.
     pub fn plant(&self) -> &Plant {
-        self.inner.plant()
+        &self.inner
     }
 
     /// The physics, mutably (to set the patient's hand).
     pub fn plant_mut(&mut self) -> &mut Plant {
-        self.inner.plant_mut()
+        &mut self.inner
     }
 
     /// Every physics step so far.
@@ -133,28 +132,24 @@ impl Tap {
     }
 }
 
-impl BoardPlant for Tap {
+impl Mechanism for Tap {
     fn axis_count(&self) -> usize {
         self.inner.axis_count()
     }
 
-    fn step(&mut self, dt: Duration, drives: &[AxisDrive]) {
-        self.inner.step(dt, drives);
-        // The boards tick at 0.512 ms and the physics steps at 1 ms, so only some board steps
-        // run a physics step.
-        let now = self.inner.plant().now();
+    fn run_to(&mut self, from: Duration, to: Duration, drives: &[AxisDrive]) {
+        self.inner.run_to(from, to, drives);
+        // The boards tick at 0.512 ms and the physics steps at 1 ms, so only some ticks run a
+        // physics step.
+        let now = self.inner.now();
         if now != self.last_step {
             self.last_step = now;
-            self.samples.push(StepSample::of(self.inner.plant()));
+            self.samples.push(StepSample::of(&self.inner));
         }
     }
 
-    fn encoder_counts(&self, board: usize) -> i32 {
-        self.inner.encoder_counts(board)
-    }
-
-    fn current_sense(&self, board: usize) -> u8 {
-        self.inner.current_sense(board)
+    fn inputs(&self, board: usize) -> BoardInputs {
+        self.inner.inputs(board)
     }
 }
 
