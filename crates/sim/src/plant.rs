@@ -233,7 +233,8 @@ impl Plant {
         self.now
     }
 
-    /// Simulated time in seconds, as the physics uses it (see [`seconds`]).
+    /// Simulated time in seconds, as the physics uses it: whole nanoseconds times 1e-9, the
+    /// rounding the golden runs are pinned to (not `Duration::as_secs_f64`).
     #[must_use]
     pub fn now_s(&self) -> f64 {
         seconds(self.now)
