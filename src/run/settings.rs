@@ -32,26 +32,13 @@ pub struct RunSettings {
 }
 
 impl RunSettings {
-    /// The prototype at the device: 50 Hz cycles and the project's default gains, tuned on the
-    /// simulated device along the figure eight (Kp 250, Kd 400, Ki 20 gave 0.34 mm RMS and
-    /// 1.0 mm peak tracking error at F with the current below 1.6 A; a larger Kd tracked
-    /// slightly better but made the current ring towards the 3 A trip).
+    /// The prototype at the device: 50 Hz cycles and the project's gains ([`Gains::NURSE`]).
     #[must_use]
     pub fn prototype() -> Self {
         Self {
             cycle: Duration::from_millis(20),
             gains: SetGain {
-                gains: Gains {
-                    kp: 250,
-                    kd: 400,
-                    ki: 20,
-                    integration_limit: 200,
-                    output_limit: 255,
-                    current_limit: 0,
-                    position_error_limit_counts: 4000,
-                    derivative_lookback_ticks: 1,
-                    deadband: 0,
-                },
+                gains: Gains::NURSE,
                 step_multiplier: Some(1),
             },
             limits: SafetyLimits::PROTOTYPE,

@@ -28,15 +28,7 @@ fn ready() -> Network<SimulatedBus> {
     for axis in 0..2 {
         let mut a = network.axis(axis).expect("axis");
         a.set_gains(SetGain {
-            gains: Gains {
-                kp: 250,
-                kd: 400,
-                ki: 20,
-                integration_limit: 200,
-                output_limit: 255,
-                position_error_limit_counts: 4000,
-                ..Gains::default()
-            },
+            gains: Gains::NURSE,
             step_multiplier: Some(1),
         })
         .expect("gains");

@@ -40,6 +40,23 @@ impl Gains {
     /// 16-bit word; this is the range the host should stay within).
     pub const MAX_GAIN: u16 = 32_767;
 
+    /// NURSE's gains, the same for both boards: tuned on the simulated device along the figure
+    /// eight (Kp 250, Kd 400, Ki 20 gave 0.34 mm RMS and 1.0 mm peak tracking error at F with
+    /// the current below 1.6 A; a larger Kd tracked slightly better but made the current ring
+    /// towards the 3 A trip). The current limit is off (0); the position-error limit, 4000
+    /// counts (5 degrees at the joint with the prototype's encoders), backs up the supervisor.
+    pub const NURSE: Self = Self {
+        kp: 250,
+        kd: 400,
+        ki: 20,
+        integration_limit: 200,
+        output_limit: 255,
+        current_limit: 0,
+        position_error_limit_counts: 4000,
+        derivative_lookback_ticks: 1,
+        deadband: 0,
+    };
+
     /// The power-up values: every gain and limit 0, SR = 1 (datasheet "Powerup and Reset").
     pub const RESET: Self = Self {
         kp: 0,

@@ -37,19 +37,9 @@ pub const MAX_ACCEL_DEG_S2: f64 = 360.0;
 /// Encoder counts per output revolution (4 x 1000 lines x 71).
 pub const COUNTS_PER_REV: u32 = 284_000;
 
-/// The project's default board gains (the run loop's `RunSettings::prototype`).
+/// The project's board gains (as the run loop's `RunSettings::prototype` sends them).
 pub const GAINS: SetGain = SetGain {
-    gains: Gains {
-        kp: 250,
-        kd: 400,
-        ki: 20,
-        integration_limit: 200,
-        output_limit: 255,
-        current_limit: 0,
-        position_error_limit_counts: 4000,
-        derivative_lookback_ticks: 1,
-        deadband: 0,
-    },
+    gains: Gains::NURSE,
     step_multiplier: Some(1),
 };
 
