@@ -54,3 +54,64 @@ fn workspace_map_1mm(bencher: Bencher) {
         WorkspaceStats::from_grid(grid)
     });
 }
+
+/// The Jacobian's solve: motor rates for an end-effector velocity.
+#[divan::bench]
+fn jacobian_joint_rates(bencher: Bencher) {
+    let g = Geometry::prototype();
+    let j = g.jacobian(JointAngles::from_degrees(128.0, 52.0));
+    bencher.bench_local(|| black_box(j).joint_rates(black_box(Point::new(35.0, -12.0))));
+}
+
+mod varone {
+    use divan::{Bencher, black_box};
+    use nurse_kinematics::varone::{UnitQuaternion, VaroneGeometry, WristAngles, WristDynamics};
+
+    const Q: WristAngles = WristAngles::new(0.35, -0.26, 0.64);
+
+    /// The four DH transforms chained: angles -> handgrip frame.
+    #[divan::bench]
+    fn forward(bencher: Bencher) {
+        let g = VaroneGeometry::PROTOTYPE;
+        bencher.bench_local(|| g.forward(black_box(Q)));
+    }
+
+    /// Closed-form inverse from the full pose, with its forward check.
+    #[divan::bench]
+    fn inverse(bencher: Bencher) {
+        let g = VaroneGeometry::PROTOTYPE;
+        let pose = g.forward(Q);
+        bencher.bench_local(|| g.inverse(black_box(&pose)));
+    }
+
+    /// Inverse from the orientation alone (what the IMU gives).
+    #[divan::bench]
+    fn inverse_orientation(bencher: Bencher) {
+        let g = VaroneGeometry::PROTOTYPE;
+        let r = g.forward(Q).rotation;
+        bencher.bench_local(|| g.inverse_orientation(black_box(&r), 0.0));
+    }
+
+    /// Rotation matrix -> quaternion -> rotation matrix.
+    #[divan::bench]
+    fn quaternion_round_trip(bencher: Bencher) {
+        let r = VaroneGeometry::PROTOTYPE.forward(Q).rotation;
+        bencher.bench_local(|| UnitQuaternion::from_rotation(black_box(&r)).to_rotation());
+    }
+
+    /// The 6x3 geometric Jacobian.
+    #[divan::bench]
+    fn jacobian(bencher: Bencher) {
+        let g = VaroneGeometry::PROTOTYPE;
+        bencher.bench_local(|| g.jacobian(black_box(Q)));
+    }
+
+    /// Joint torques M q'' + V + G.
+    #[divan::bench]
+    fn torques(bencher: Bencher) {
+        let d = WristDynamics::prototype(VaroneGeometry::PROTOTYPE);
+        bencher.bench_local(|| {
+            d.torques_nmm(black_box(Q), black_box([0.4, -0.2, 0.9]), [1.0, 0.5, -0.3])
+        });
+    }
+}
