@@ -65,7 +65,7 @@ fn jacobian_joint_rates(bencher: Bencher) {
 
 mod varone {
     use divan::{Bencher, black_box};
-    use nurse_kinematics::varone::{UnitQuaternion, VaroneGeometry, WristAngles, WristDynamics};
+    use nurse_kinematics::varone::{VaroneGeometry, WristAngles, WristDynamics, quaternion};
 
     const Q: WristAngles = WristAngles::new(0.35, -0.26, 0.64);
 
@@ -96,7 +96,7 @@ mod varone {
     #[divan::bench]
     fn quaternion_round_trip(bencher: Bencher) {
         let r = VaroneGeometry::PROTOTYPE.forward(Q).rotation;
-        bencher.bench_local(|| UnitQuaternion::from_rotation(black_box(&r)).to_rotation());
+        bencher.bench_local(|| quaternion::from_rotation(black_box(&r)).to_rotation_matrix());
     }
 
     /// The 6x3 geometric Jacobian.

@@ -5,6 +5,8 @@
 //! own proximal link. det J = (k H)^2 sin(theta2 - theta1), which is why the transmission index
 //! is |det J| / (k H)^2.
 
+use nalgebra::{Matrix2, Vector2};
+
 use crate::error::Singular;
 use crate::geometry::Geometry;
 use crate::joints::JointAngles;
@@ -14,11 +16,11 @@ use crate::point::Point;
 /// millimetre per second at F into more than 10^9 times the square pose's motor speed.
 pub const SINGULAR_TI: f64 = 1e-9;
 
-/// dF/dtheta at one pose, mm/rad: `m[row][column]`, rows (x, y), columns (theta1, theta2).
+/// dF/dtheta at one pose, mm/rad: rows (x, y), columns (theta1, theta2); `m[(row, column)]`.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct Jacobian {
     /// The matrix, mm/rad.
-    pub m: [[f64; 2]; 2],
+    pub m: Matrix2<f64>,
     /// (k H)^2, the largest |det| any pose can have; kept to normalise the determinant.
     det_scale: f64,
 }
@@ -27,7 +29,7 @@ impl Jacobian {
     /// Determinant, mm^2/rad^2.
     #[must_use]
     pub fn det(&self) -> f64 {
-        self.m[0][0] * self.m[1][1] - self.m[0][1] * self.m[1][0]
+        self.m.determinant()
     }
 
     /// Transmission index of this pose, |det| normalised to 1 at the square five-bar.
@@ -39,27 +41,19 @@ impl Jacobian {
     /// End-effector velocity (mm/s) for motor rates `[theta1, theta2]` (rad/s).
     #[must_use]
     pub fn apply(&self, rates_rad_s: [f64; 2]) -> Point {
-        let [w1, w2] = rates_rad_s;
-        Point::new(
-            self.m[0][0] * w1 + self.m[0][1] * w2,
-            self.m[1][0] * w1 + self.m[1][1] * w2,
-        )
+        (self.m * Vector2::from(rates_rad_s)).into()
     }
 
     /// dtheta/dF, rad/mm: the inverse matrix.
     ///
     /// # Errors
     /// [`Singular`] when the transmission index is below [`SINGULAR_TI`].
-    pub fn inverse(&self) -> Result<[[f64; 2]; 2], Singular> {
+    pub fn inverse(&self) -> Result<Matrix2<f64>, Singular> {
         let ti = self.transmission_index();
         if ti.is_nan() || ti < SINGULAR_TI {
             return Err(Singular { ti });
         }
-        let inv_det = 1.0 / self.det();
-        Ok([
-            [self.m[1][1] * inv_det, -self.m[0][1] * inv_det],
-            [-self.m[1][0] * inv_det, self.m[0][0] * inv_det],
-        ])
+        self.m.try_inverse().ok_or(Singular { ti })
     }
 
     /// Motor rates (rad/s) that move F at `velocity_mm_s`.
@@ -67,15 +61,13 @@ impl Jacobian {
     /// # Errors
     /// [`Singular`] at a singular pose.
     pub fn joint_rates(&self, velocity_mm_s: Point) -> Result<[f64; 2], Singular> {
-        let inv = self.inverse()?;
-        Ok(mul(inv, velocity_mm_s))
+        Ok((self.inverse()? * Vector2::from(velocity_mm_s)).into())
     }
 
     /// Motor torques (N mm) that balance a force `force_n` (N) applied at F: tau = J^T f.
     #[must_use]
     pub fn torques_for_force(&self, force_n: Point) -> [f64; 2] {
-        let t = [[self.m[0][0], self.m[1][0]], [self.m[0][1], self.m[1][1]]];
-        mul(t, force_n)
+        self.m.tr_mul(&Vector2::from(force_n)).into()
     }
 
     /// The force at F (N) that motor torques `torques_nmm` (N mm) produce: f = J^-T tau.
@@ -83,20 +75,8 @@ impl Jacobian {
     /// # Errors
     /// [`Singular`] at a singular pose.
     pub fn force_for_torques(&self, torques_nmm: [f64; 2]) -> Result<Point, Singular> {
-        let inv = self.inverse()?;
-        let [t1, t2] = torques_nmm;
-        Ok(Point::new(
-            inv[0][0] * t1 + inv[1][0] * t2,
-            inv[0][1] * t1 + inv[1][1] * t2,
-        ))
+        Ok(self.inverse()?.tr_mul(&Vector2::from(torques_nmm)).into())
     }
-}
-
-fn mul(m: [[f64; 2]; 2], v: Point) -> [f64; 2] {
-    [
-        m[0][0] * v.x_mm + m[0][1] * v.y_mm,
-        m[1][0] * v.x_mm + m[1][1] * v.y_mm,
-    ]
 }
 
 impl Geometry {
@@ -114,7 +94,7 @@ impl Geometry {
             crate::math::cos(q.theta2_rad),
         );
         Jacobian {
-            m: [[-kh * s1, -kh * s2], [kh * c1, kh * c2]],
+            m: Matrix2::new(-kh * s1, -kh * s2, kh * c1, kh * c2),
             det_scale: kh * kh,
         }
     }
@@ -125,7 +105,7 @@ mod tests {
     use super::*;
 
     /// Central difference of forward kinematics: an independent reference for J.
-    fn numeric_jacobian(g: &Geometry, q: JointAngles) -> [[f64; 2]; 2] {
+    fn numeric_jacobian(g: &Geometry, q: JointAngles) -> Matrix2<f64> {
         let h = 1e-6;
         let f = |d1: f64, d2: f64| {
             g.forward_f(JointAngles::new(q.theta1_rad + d1, q.theta2_rad + d2))
@@ -133,7 +113,7 @@ mod tests {
         };
         let c1 = (f(h, 0.0) - f(-h, 0.0)) * (0.5 / h);
         let c2 = (f(0.0, h) - f(0.0, -h)) * (0.5 / h);
-        [[c1.x_mm, c2.x_mm], [c1.y_mm, c2.y_mm]]
+        Matrix2::from_columns(&[c1.into(), c2.into()])
     }
 
     #[test]
@@ -142,14 +122,7 @@ mod tests {
         for (t1, t2) in [(120.0, 40.0), (100.0, 70.0), (150.0, 30.0), (95.0, 10.0)] {
             let q = JointAngles::from_degrees(t1, t2);
             let (j, n) = (g.jacobian(q).m, numeric_jacobian(&g, q));
-            for r in 0..2 {
-                for c in 0..2 {
-                    assert!(
-                        (j[r][c] - n[r][c]).abs() < 1e-5,
-                        "{t1},{t2}: {j:?} vs {n:?}"
-                    );
-                }
-            }
+            assert!((j - n).amax() < 1e-5, "{t1},{t2}: {j} vs {n}");
         }
     }
 

@@ -2,6 +2,8 @@
 
 use core::ops::{Add, Mul, Sub};
 
+use nalgebra::Vector2;
+
 /// A point (or a vector) in the device frame: origin at the motor axis O, X to the right, Y
 /// towards the patient. Millimetres.
 #[derive(Debug, Clone, Copy, PartialEq, Default)]
@@ -81,5 +83,19 @@ impl Mul<f64> for Point {
     type Output = Point;
     fn mul(self, k: f64) -> Point {
         Point::new(self.x_mm * k, self.y_mm * k)
+    }
+}
+
+/// The coordinates as a column vector `(x, y)`, mm, for products with nalgebra matrices.
+impl From<Point> for Vector2<f64> {
+    fn from(p: Point) -> Self {
+        Vector2::new(p.x_mm, p.y_mm)
+    }
+}
+
+/// A column vector `(x, y)` read as millimetres in the device frame.
+impl From<Vector2<f64>> for Point {
+    fn from(v: Vector2<f64>) -> Self {
+        Point::new(v.x, v.y)
     }
 }

@@ -4,7 +4,7 @@
 
 use core::f64::consts::{FRAC_PI_2, PI};
 
-use nurse_kinematics::varone::{UnitQuaternion, VaroneGeometry, VaroneParams, WristAngles};
+use nurse_kinematics::varone::{VaroneGeometry, VaroneParams, WristAngles, quaternion};
 use proptest::prelude::*;
 
 /// theta3 at least 1e-3 rad from the lock, |theta2| < pi/2 - 0.01 so that the hint 0 picks
@@ -32,13 +32,15 @@ proptest! {
     #[test]
     fn quaternions_carry_the_handgrip_orientation(g in geometry(), q in angles()) {
         let r = g.forward(q).rotation;
-        let back = UnitQuaternion::from_rotation(&r).to_rotation();
-        prop_assert!(back.max_abs_diff(&r) < 1e-13);
+        let q = quaternion::from_rotation(&r);
+        prop_assert!(q.w >= 0.0);
+        let back = q.to_rotation_matrix();
+        prop_assert!((back.matrix() - r.matrix()).amax() < 1e-13);
     }
 
     #[test]
     fn orientation_alone_gives_back_the_angles(g in geometry(), q in angles()) {
-        let r = UnitQuaternion::from_rotation(&g.forward(q).rotation).to_rotation();
+        let r = quaternion::from_rotation(&g.forward(q).rotation).to_rotation_matrix();
         let back = g.inverse_orientation(&r, 0.0).unwrap();
         // Error grows like 1 / sin(theta3) near the lock: 1e-13 / 1e-3.
         for (a, b) in back.to_array().iter().zip(q.to_array()) {
@@ -46,6 +48,6 @@ proptest! {
         }
         let twin = g.inverse_orientation(&r, PI).unwrap();
         prop_assert!((twin.theta3_rad + q.theta3_rad).abs() < 1e-9);
-        prop_assert!(g.forward(twin).rotation.max_abs_diff(&r) < 1e-12);
+        prop_assert!((g.forward(twin).rotation.matrix() - r.matrix()).amax() < 1e-12);
     }
 }

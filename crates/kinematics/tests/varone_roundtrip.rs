@@ -5,7 +5,7 @@
 use core::f64::consts::{FRAC_PI_2, PI};
 
 use nurse_kinematics::varone::{
-    Mat3, Transform, VaroneGeometry, VaroneParams, Vec3, WristAngles, WristIkError,
+    Mat3, Rotation, Transform, VaroneGeometry, VaroneParams, Vec3, WristAngles, WristIkError,
 };
 use proptest::prelude::*;
 
@@ -45,8 +45,8 @@ fn geometry() -> impl Strategy<Value = VaroneGeometry> {
 
 fn pose_error(a: &Transform, b: &Transform) -> (f64, f64) {
     (
-        (a.translation_mm - b.translation_mm).max_abs(),
-        a.rotation.max_abs_diff(&b.rotation),
+        (a.translation.vector - b.translation.vector).amax(),
+        (a.rotation.matrix() - b.rotation.matrix()).amax(),
     )
 }
 
@@ -58,18 +58,13 @@ fn angle_diff(a: f64, b: f64) -> f64 {
 
 /// `vee(R' R^T)`: the angular velocity whose skew matrix is the rotation's time derivative
 /// times its transpose.
-fn angular_velocity(r_plus: &Mat3, r_minus: &Mat3, r: &Mat3, h: f64) -> Vec3 {
-    let mut dr = Mat3::ZERO;
-    for i in 0..3 {
-        for j in 0..3 {
-            dr.rows[i][j] = (r_plus.rows[i][j] - r_minus.rows[i][j]) / (2.0 * h);
-        }
-    }
-    let w = dr.mul(&r.transpose()).rows;
+fn angular_velocity(r_plus: &Rotation, r_minus: &Rotation, r: &Rotation, h: f64) -> Vec3 {
+    let dr = (r_plus.matrix() - r_minus.matrix()) / (2.0 * h);
+    let w = dr * r.matrix().transpose();
     Vec3::new(
-        0.5 * (w[2][1] - w[1][2]),
-        0.5 * (w[0][2] - w[2][0]),
-        0.5 * (w[1][0] - w[0][1]),
+        0.5 * (w[(2, 1)] - w[(1, 2)]),
+        0.5 * (w[(0, 2)] - w[(2, 0)]),
+        0.5 * (w[(1, 0)] - w[(0, 1)]),
     )
 }
 
@@ -117,21 +112,21 @@ proptest! {
             qm[k] -= h;
             let tp = g.forward(WristAngles::from_array(qp));
             let tm = g.forward(WristAngles::from_array(qm));
-            let v = (tp.translation_mm - tm.translation_mm) * (1.0 / (2.0 * h));
+            let v = (tp.translation.vector - tm.translation.vector) / (2.0 * h);
             let w = angular_velocity(&tp.rotation, &tm.rotation, &g.forward(q).rotation, h);
             // 1e-6 relative to the chain's size (a column can be near zero).
-            prop_assert!((v - jac.linear[k]).max_abs() < 1e-6 * scale, "linear {k}");
-            prop_assert!((w - jac.angular[k]).max_abs() < 1e-6, "angular {k}");
+            prop_assert!((v - jac.linear.column(k)).amax() < 1e-6 * scale, "linear {k}");
+            prop_assert!((w - jac.angular.column(k)).amax() < 1e-6, "angular {k}");
         }
     }
 
     #[test]
     fn never_panics_on_any_input(entries in proptest::array::uniform12(any::<f64>())) {
         let e = entries;
-        let target = Transform {
-            rotation: Mat3 { rows: [[e[0], e[1], e[2]], [e[3], e[4], e[5]], [e[6], e[7], e[8]]] },
-            translation_mm: Vec3::new(e[9], e[10], e[11]),
-        };
+        let target = Transform::from_parts(
+            Vec3::new(e[9], e[10], e[11]).into(),
+            Rotation::from_matrix_unchecked(Mat3::from_row_slice(&e[..9])),
+        );
         let g = VaroneGeometry::PROTOTYPE;
         let _ = g.inverse(&target);
         let q = WristAngles::new(e[0], e[1], e[2]);
@@ -146,7 +141,7 @@ proptest! {
 fn an_inconsistent_pose_is_refused() {
     let g = VaroneGeometry::PROTOTYPE;
     let mut target = g.forward(WristAngles::from_degrees(10.0, 25.0, -20.0));
-    target.translation_mm = target.translation_mm + Vec3::new(0.0, 0.0, 0.01);
+    target.translation.vector += Vec3::new(0.0, 0.0, 0.01);
     assert!(matches!(
         g.inverse(&target),
         Err(WristIkError::PoseMismatch { .. })

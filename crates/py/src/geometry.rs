@@ -267,7 +267,7 @@ impl PyGeometry {
         let g = &self.inner;
         let data = run_batch(py, &input, true, |row| {
             let m = g.jacobian(angles(row)).m;
-            Ok([m[0][0], m[0][1], m[1][0], m[1][1]])
+            Ok([m[(0, 0)], m[(0, 1)], m[(1, 0)], m[(1, 1)]])
         })?;
         to_numpy(py, &input.shape_with(&[2, 2]), data)
     }

@@ -13,7 +13,8 @@ use nurse_controller::varone::{
     PrescribedMotion, WristJoint, WristResistance, assess, recover_angles,
 };
 use nurse_kinematics::varone::{
-    Mat3, PoseTolerance, Transform, UnitQuaternion, VaroneGeometry, VaroneParams, Vec3, WristAngles,
+    Mat3, PoseTolerance, Rotation, Transform, VaroneGeometry, VaroneParams, Vec3, WristAngles,
+    quaternion,
 };
 use nurse_sim::varone::{ImuNoise, WristRunConfig, simulate_wrist};
 use pyo3::exceptions::PyValueError;
@@ -132,11 +133,10 @@ fn commands_of(
     Ok((patient, commands))
 }
 
-fn rotation_entries(r: &Mat3) -> [f64; 9] {
-    let m = r.rows;
-    [
-        m[0][0], m[0][1], m[0][2], m[1][0], m[1][1], m[1][2], m[2][0], m[2][1], m[2][2],
-    ]
+/// The entries row by row.
+fn rotation_entries(r: &Rotation) -> [f64; 9] {
+    let m = r.matrix();
+    core::array::from_fn(|k| m[(k / 3, k % 3)])
 }
 
 /// The handgrip frame for wrist angles `[theta2, theta3, theta4]` in rad, shape (..., 3):
@@ -166,10 +166,10 @@ pub(crate) fn varone_fk<'py>(
             let b = input.block(i);
             let q = WristAngles::new(b[0], b[1], b[2]);
             let pose = g.forward(q);
-            pos.extend(pose.translation_mm.to_array());
+            pos.extend(pose.translation.vector.iter());
             rot.extend(rotation_entries(&pose.rotation));
-            quat.extend(UnitQuaternion::from_rotation(&pose.rotation).to_array());
-            wrist.extend(g.wrist_point_mm(q).to_array());
+            quat.extend(quaternion::wxyz(&quaternion::from_rotation(&pose.rotation)));
+            wrist.extend(g.wrist_point_mm(q).iter());
         }
         (pos, rot, quat, wrist)
     });
@@ -191,15 +191,14 @@ fn orientations(
     py: Python<'_>,
     orientation: &PyArrayLikeDyn<'_, f64, AllowTypeChange>,
     strict: bool,
-) -> PyResult<(Blocks, Vec<Option<Mat3>>)> {
+) -> PyResult<(Blocks, Vec<Option<Rotation>>)> {
     if Blocks::ends_with(orientation.shape(), &[3, 3]) {
         let input = Blocks::from_array_like(orientation, &[3, 3], "orientation")?;
         let rotations = (0..input.len())
             .map(|i| {
-                let b = input.block(i);
-                Some(Mat3 {
-                    rows: [[b[0], b[1], b[2]], [b[3], b[4], b[5]], [b[6], b[7], b[8]]],
-                })
+                Some(Rotation::from_matrix_unchecked(Mat3::from_row_slice(
+                    input.block(i),
+                )))
             })
             .collect();
         return Ok((input, rotations));
@@ -208,8 +207,8 @@ fn orientations(
     let mut rotations = Vec::with_capacity(input.len());
     for i in 0..input.len() {
         let b = input.block(i);
-        match UnitQuaternion::new(b[0], b[1], b[2], b[3]) {
-            Ok(q) => rotations.push(Some(q.to_rotation())),
+        match quaternion::from_wxyz(b[0], b[1], b[2], b[3]) {
+            Ok(q) => rotations.push(Some(q.to_rotation_matrix())),
             Err(_) if !strict => rotations.push(None),
             Err(why) => {
                 let index = Some(input.index_of(i)).filter(|x| !x.is_empty());
@@ -276,10 +275,8 @@ pub(crate) fn varone_ik<'py>(
             let result = match &positions {
                 Some(p) => {
                     let t = p.block(i);
-                    let target = Transform {
-                        rotation: *rotation,
-                        translation_mm: Vec3::new(t[0], t[1], t[2]),
-                    };
+                    let target =
+                        Transform::from_parts(Vec3::new(t[0], t[1], t[2]).into(), *rotation);
                     g.inverse_within(&target, tolerance)
                 }
                 None => g.inverse_orientation(rotation, theta2_hint_rad),
@@ -348,7 +345,7 @@ fn samples_of(
         .enumerate()
         .map(|(i, (&t_s, rate_rad_s))| {
             let b = q.block(i);
-            let orientation = UnitQuaternion::new(b[0], b[1], b[2], b[3])
+            let orientation = quaternion::from_wxyz(b[0], b[1], b[2], b[3])
                 .map_err(|why| errors::quaternion(py, &why, Some(vec![i])))?;
             Ok(ImuSample {
                 t_s,
@@ -382,7 +379,7 @@ pub(crate) fn varone_recover_angles<'py>(
     let q = quaternion_rows(&quaternions)?;
     // Times and rates do not enter the recovery: the sample index stands in for the time.
     let t: Vec<f64> = (0..q.len()).map(|i| i as f64).collect();
-    let samples = samples_of(py, &t, &q, std::iter::repeat(Vec3::ZERO))?;
+    let samples = samples_of(py, &t, &q, std::iter::repeat(Vec3::zeros()))?;
     let near = near_singular_deg.unwrap_or(AssessmentParams::DEFAULT.near_singular_deg);
     let (angles, held) = maybe_detach(py, samples.len(), || recover_angles(&g, &samples, near))
         .map_err(|e| errors::varone(py, &e))?;
@@ -542,8 +539,8 @@ pub(crate) fn varone_simulate<'py>(
     );
     for r in &run.records {
         t.push(r.imu.t_s);
-        quat.extend(r.imu.orientation.to_array());
-        gyro.extend(r.imu.rate_rad_s.to_array());
+        quat.extend(quaternion::wxyz(&r.imu.orientation));
+        gyro.extend(r.imu.rate_rad_s.iter());
         angles.extend(r.angles.to_array().map(f64::to_degrees));
         rates.extend(r.rates_rad_s);
         prescribed.push(r.prescribed_deg);

@@ -1,7 +1,7 @@
 //! `varone fk`: the handgrip frame for three wrist angles.
 
 use clap::Args;
-use nurse_kinematics::varone::{UnitQuaternion, VaroneGeometry, WristAngles};
+use nurse_kinematics::varone::{VaroneGeometry, WristAngles, quaternion};
 use serde::Serialize;
 
 use crate::cli::{GlobalOptions, finite_number};
@@ -40,7 +40,7 @@ pub fn run(args: &FkArgs, global: &GlobalOptions) -> anyhow::Result<()> {
     let g = VaroneGeometry::PROTOTYPE;
     let q = WristAngles::from_degrees(args.theta2_deg, args.theta3_deg, args.theta4_deg);
     let pose = g.forward(q);
-    let t = pose.translation_mm;
+    let t = pose.translation.vector;
     let result = FkResult {
         theta2_deg: args.theta2_deg,
         theta3_deg: args.theta3_deg,
@@ -48,7 +48,7 @@ pub fn run(args: &FkArgs, global: &GlobalOptions) -> anyhow::Result<()> {
         x_mm: t.x,
         y_mm: t.y,
         z_mm: t.z,
-        quaternion: UnitQuaternion::from_rotation(&pose.rotation).to_array(),
+        quaternion: quaternion::wxyz(&quaternion::from_rotation(&pose.rotation)),
     };
     emit(global.json, &result, |r| {
         let [w, x, y, z] = r.quaternion;

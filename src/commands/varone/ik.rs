@@ -1,7 +1,7 @@
 //! `varone ik`: wrist angles from the handgrip's orientation.
 
 use clap::Args;
-use nurse_kinematics::varone::{UnitQuaternion, VaroneGeometry};
+use nurse_kinematics::varone::{VaroneGeometry, quaternion};
 use serde::Serialize;
 
 use crate::cli::{GlobalOptions, finite_number};
@@ -39,10 +39,10 @@ struct IkResult {
 
 /// Runs `varone ik` on the prototype's estimated dimensions.
 pub fn run(args: &IkArgs, global: &GlobalOptions) -> anyhow::Result<()> {
-    let q = UnitQuaternion::new(args.qw, args.qx, args.qy, args.qz)
+    let q = quaternion::from_wxyz(args.qw, args.qx, args.qy, args.qz)
         .map_err(|e| Refusal::new(e.to_string()))?;
     let angles = VaroneGeometry::PROTOTYPE
-        .inverse_orientation(&q.to_rotation(), args.theta2_hint_deg.to_radians())
+        .inverse_orientation(&q.to_rotation_matrix(), args.theta2_hint_deg.to_radians())
         .map_err(|e| Refusal::limit(e.to_string(), e.reason_name()))?;
     let result = IkResult {
         theta2_deg: angles.theta2_rad.to_degrees(),

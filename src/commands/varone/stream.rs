@@ -12,7 +12,7 @@ use std::path::Path;
 
 use anyhow::Context as _;
 use nurse_controller::varone::ImuSample;
-use nurse_kinematics::varone::{UnitQuaternion, Vec3};
+use nurse_kinematics::varone::{Vec3, quaternion};
 
 use crate::failure::Refusal;
 use crate::runlog::messages::{Quaternion, VaroneImu};
@@ -31,7 +31,7 @@ pub fn write_csv(file: File, path: &Path, samples: &[ImuSample]) -> anyhow::Resu
     let mut out = BufWriter::new(file);
     writeln!(out, "{}", CSV_COLUMNS.join(","))?;
     for s in samples {
-        let [w, x, y, z] = s.orientation.to_array();
+        let [w, x, y, z] = quaternion::wxyz(&s.orientation);
         let r = s.rate_rad_s;
         // Shortest round-trip formatting: reading the file back gives the same numbers.
         writeln!(out, "{},{w},{x},{y},{z},{},{},{}", s.t_s, r.x, r.y, r.z)?;
@@ -106,7 +106,7 @@ pub fn parse_csv(name: &str, text: &str) -> Result<Vec<ImuSample>, Refusal> {
 
 /// A sample from `[t, qw, qx, qy, qz, wx, wy, wz]`, refusing a non-unit quaternion.
 fn sample(v: [f64; 8], place: impl Fn() -> String) -> Result<ImuSample, Refusal> {
-    let orientation = UnitQuaternion::new(v[1], v[2], v[3], v[4])
+    let orientation = quaternion::from_wxyz(v[1], v[2], v[3], v[4])
         .map_err(|e| Refusal::new(format!("{}: {e}", place())))?;
     Ok(ImuSample {
         t_s: v[0],
@@ -118,7 +118,7 @@ fn sample(v: [f64; 8], place: impl Fn() -> String) -> Result<ImuSample, Refusal>
 /// The log message of a sample.
 #[must_use]
 pub fn to_message(s: &ImuSample) -> VaroneImu {
-    let [w, x, y, z] = s.orientation.to_array();
+    let [w, x, y, z] = quaternion::wxyz(&s.orientation);
     VaroneImu {
         t_s: s.t_s,
         orientation: Quaternion { x, y, z, w },

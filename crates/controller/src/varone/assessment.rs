@@ -19,7 +19,7 @@
 
 use alloc::vec::Vec;
 
-use nurse_kinematics::varone::{VaroneGeometry, WristAngles};
+use nurse_kinematics::varone::{Mat3, VaroneGeometry, Vec3, WristAngles, all_finite};
 
 use super::butterworth::{Butterworth2, default_pad, filtfilt};
 use super::error::VaroneError;
@@ -117,7 +117,7 @@ pub fn recover_angles(
     let mut angles: Vec<WristAngles> = Vec::with_capacity(samples.len());
     let mut held = Vec::with_capacity(samples.len());
     for (index, s) in samples.iter().enumerate() {
-        if !(s.t_s.is_finite() && s.rate_rad_s.is_finite()) {
+        if !(s.t_s.is_finite() && all_finite(&s.rate_rad_s)) {
             return Err(VaroneError::NonFinite { index });
         }
         let r = tracker
@@ -264,40 +264,27 @@ fn tracking(
     }
 }
 
-/// Least squares `y ~ a cos(w t) + b sin(w t) + c`, by the 3x3 normal equations (Cramer's
-/// rule: the system is tiny and well-conditioned over more than a period).
+/// Least squares `y ~ a cos(w t) + b sin(w t) + c`, by the 3x3 normal equations (the system
+/// is tiny and well-conditioned over more than a period).
 fn fit_cosine(rate_rad_s: f64, t_s: &[f64], y: &[f64]) -> (f64, f64, f64) {
-    let mut m = [[0.0; 3]; 3];
-    let mut v = [0.0; 3];
+    let mut m = Mat3::zeros();
+    let mut v = Vec3::zeros();
     for (&t, &yi) in t_s.iter().zip(y) {
-        let basis = [libm::cos(rate_rad_s * t), libm::sin(rate_rad_s * t), 1.0];
-        for r in 0..3 {
-            for c in 0..3 {
-                m[r][c] += basis[r] * basis[c];
-            }
-            v[r] += basis[r] * yi;
-        }
+        let basis = Vec3::new(libm::cos(rate_rad_s * t), libm::sin(rate_rad_s * t), 1.0);
+        m += basis * basis.transpose();
+        v += basis * yi;
     }
-    let det = |m: &[[f64; 3]; 3]| nurse_kinematics::varone::Mat3 { rows: *m }.det();
-    let d = det(&m);
-    if libm::fabs(d) < 1e-12 {
-        return (0.0, 0.0, y.iter().sum::<f64>() / y.len() as f64);
+    match m.lu().solve(&v) {
+        Some(x) if libm::fabs(m.determinant()) >= 1e-12 => (x.x, x.y, x.z),
+        _ => (0.0, 0.0, y.iter().sum::<f64>() / y.len() as f64),
     }
-    let solve = |k: usize| {
-        let mut mk = m;
-        for r in 0..3 {
-            mk[r][k] = v[r];
-        }
-        det(&mk) / d
-    };
-    (solve(0), solve(1), solve(2))
 }
 
 #[cfg(test)]
 mod tests {
     use super::*;
     use crate::varone::WristJoint;
-    use nurse_kinematics::varone::{UnitQuaternion, Vec3};
+    use nurse_kinematics::varone::quaternion;
 
     /// A stream of exact orientations for angles `q(t)`, rates left at a plausible constant.
     fn stream(n: usize, rate_hz: f64, q: impl Fn(f64) -> WristAngles) -> Vec<ImuSample> {
@@ -307,7 +294,7 @@ mod tests {
                 let t = i as f64 / rate_hz;
                 ImuSample {
                     t_s: t,
-                    orientation: UnitQuaternion::from_rotation(&g.forward(q(t)).rotation),
+                    orientation: quaternion::from_rotation(&g.forward(q(t)).rotation),
                     rate_rad_s: Vec3::new(0.0, 0.0, 1.0 + 0.5 * libm::sin(2.0 * t)),
                 }
             })

@@ -14,7 +14,7 @@
 //! theta4 solved with it; such samples are reported as held.
 
 use nurse_kinematics::varone::{
-    Mat3, UnitQuaternion, VaroneGeometry, Vec3, WristAngles, WristIkError,
+    Rotation, UnitQuaternion, VaroneGeometry, Vec3, WristAngles, WristIkError,
 };
 
 /// One IMU record.
@@ -68,7 +68,7 @@ impl AngleTracker {
     /// Only what [`VaroneGeometry::inverse_orientation`] refuses other than the lock (a unit
     /// quaternion's matrix is always a rotation, so in practice nothing).
     pub fn update(&mut self, orientation: UnitQuaternion) -> Result<Recovered, WristIkError> {
-        let rotation = orientation.to_rotation();
+        let rotation = orientation.to_rotation_matrix();
         let free = match self
             .geometry
             .inverse_orientation(&rotation, self.last_theta2_rad)
@@ -94,11 +94,11 @@ impl AngleTracker {
     /// `Rz(theta2) Ry(-theta3) Rz(theta4)`, so `Rz(-theta2) R14` has `-s3` and `c3` in its third
     /// column (rows 0 and 2) and `(s4, c4)` in its second row; both well-conditioned at
     /// theta3 = 0.
-    fn with_theta2(&self, rotation: &Mat3, theta2_rad: f64) -> WristAngles {
-        let r14 = self.geometry.mount().rotation.transpose().mul(rotation);
-        let m = Mat3::rot_z(-theta2_rad).mul(&r14);
-        let theta3 = libm::atan2(-m.rows[0][2], m.rows[2][2]);
-        let theta4 = libm::atan2(m.rows[1][0], m.rows[1][1]);
+    fn with_theta2(&self, rotation: &Rotation, theta2_rad: f64) -> WristAngles {
+        let r14 = self.geometry.mount().rotation.inverse() * rotation;
+        let m = Rotation::from_axis_angle(&Vec3::z_axis(), -theta2_rad) * r14;
+        let theta3 = libm::atan2(-m[(0, 2)], m[(2, 2)]);
+        let theta4 = libm::atan2(m[(1, 0)], m[(1, 1)]);
         WristAngles::new(theta2_rad, theta3, theta4)
     }
 }
@@ -108,7 +108,7 @@ mod tests {
     use super::*;
 
     fn quat(g: &VaroneGeometry, q: WristAngles) -> UnitQuaternion {
-        UnitQuaternion::from_rotation(&g.forward(q).rotation)
+        nurse_kinematics::varone::quaternion::from_rotation(&g.forward(q).rotation)
     }
 
     #[test]
@@ -127,11 +127,14 @@ mod tests {
     fn through_the_lock_theta2_is_held_and_the_others_follow() {
         let g = VaroneGeometry::PROTOTYPE;
         let mut t = AngleTracker::new(g, NEAR_SINGULAR_DEG);
-        // Deviation sweeping through 0 with pronosupination at 10 deg, flexion at -20 deg.
-        for i in -20i32..=20 {
-            let q = WristAngles::from_degrees(10.0, f64::from(i), -20.0);
+        // Deviation sweeping through 0 in steps of 1 deg with pronosupination at 10 deg, flexion
+        // at -20 deg; half a degree off the whole degrees so that no sample sits on the zone's
+        // edge, where round-off of the recovered angle decides.
+        for i in -20i32..20 {
+            let theta3_deg = f64::from(i) + 0.5;
+            let q = WristAngles::from_degrees(10.0, theta3_deg, -20.0);
             let r = t.update(quat(&g, q)).unwrap();
-            assert_eq!(r.held, i.abs() < 5, "{i}");
+            assert_eq!(r.held, theta3_deg.abs() < 5.0, "{theta3_deg}");
             for (a, b) in r.angles.to_array().iter().zip(q.to_array()) {
                 assert!((a - b).abs() < 1e-9, "{i}: {:?} vs {q:?}", r.angles);
             }

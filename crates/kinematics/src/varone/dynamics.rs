@@ -9,7 +9,8 @@
 //!
 //! The moving bodies are links 2, 3 and 4 of table 2 (link 1 is the fixed mount); q is
 //! (theta2, theta3, theta4). Masses in kg and lengths in mm make M come out in kg mm^2 and
-//! M q'' in kg mm^2 / s^2 = 1e-3 N mm; the torque functions convert to N mm.
+//! M q'' in kg mm^2 / s^2 = 1e-3 N mm; the torque functions convert to N mm. Joint-space
+//! vectors (rates, accelerations, torques) are `[f64; 3]` in that order.
 
 use super::dh::{Mat3, Vec3};
 use super::geometry::{VaroneGeometry, WristAngles};
@@ -42,7 +43,7 @@ impl LinkInertia {
         Self {
             mass_kg,
             com_mm: Vec3::new(-0.5 * length_mm, 0.0, 0.0),
-            inertia_kg_mm2: Mat3::diagonal(Vec3::new(0.0, across, across)),
+            inertia_kg_mm2: Mat3::from_diagonal(&Vec3::new(0.0, across, across)),
         }
     }
 }
@@ -56,29 +57,6 @@ pub struct WristDynamics {
     pub links: [LinkInertia; 3],
     /// Gravity in VARONE's base frame (NURSE's axes, Z up), mm/s^2.
     pub gravity_mm_s2: Vec3,
-}
-
-/// A 3x3 array, row-major.
-type M3 = [[f64; 3]; 3];
-
-/// Skew matrix `[a]x`, so that `[a]x v = a x v`.
-fn skew(a: Vec3) -> Mat3 {
-    Mat3 {
-        rows: [[0.0, -a.z, a.y], [a.z, 0.0, -a.x], [-a.y, a.x, 0.0]],
-    }
-}
-
-/// `A^T K B` for matrices given by their columns.
-fn quad(a: &[Vec3; 3], k: &Mat3, b: &[Vec3; 3]) -> M3 {
-    core::array::from_fn(|r| core::array::from_fn(|c| a[r].dot(k.apply(b[c]))))
-}
-
-fn add_into(acc: &mut M3, m: &M3, scale: f64) {
-    for r in 0..3 {
-        for c in 0..3 {
-            acc[r][c] += scale * m[r][c];
-        }
-    }
 }
 
 impl WristDynamics {
@@ -100,8 +78,8 @@ impl WristDynamics {
                 LinkInertia::rod(0.15, p.a3_mm),
                 LinkInertia {
                     mass_kg: hand_kg,
-                    com_mm: Vec3::ZERO,
-                    inertia_kg_mm2: Mat3::diagonal(Vec3::new(across, across, 0.5 * across)),
+                    com_mm: Vec3::zeros(),
+                    inertia_kg_mm2: Mat3::from_diagonal(&Vec3::new(across, across, 0.5 * across)),
                 },
             ],
             gravity_mm_s2: Vec3::new(0.0, 0.0, -G_MM_S2),
@@ -109,24 +87,25 @@ impl WristDynamics {
     }
 
     /// For each moving body: mass, centre of mass (frame 0), inertia (frame 0), its Jacobian
-    /// columns and the chain's joint axes and origins.
+    /// blocks and the chain's joint axes and origins.
     fn bodies(&self, q: WristAngles) -> ([Body; 3], [Vec3; 3], [Vec3; 3]) {
         let frames = self.geometry.frames(q);
         // Joint j = 2, 3, 4 turns about z_{j-1} through o_{j-1}.
-        let axes: [Vec3; 3] = core::array::from_fn(|k| frames[k + 1].rotation.column(2));
-        let origins: [Vec3; 3] = core::array::from_fn(|k| frames[k + 1].translation_mm);
+        let axes: [Vec3; 3] =
+            core::array::from_fn(|k| frames[k + 1].rotation.matrix().column(2).into_owned());
+        let origins: [Vec3; 3] = core::array::from_fn(|k| frames[k + 1].translation.vector);
         let bodies = core::array::from_fn(|b| {
             let link = b + 2;
             let l = &self.links[b];
             let frame = frames[link];
-            let com = frame.apply(l.com_mm);
-            let r = frame.rotation;
+            let com = frame.transform_point(&l.com_mm.into()).coords;
+            let r = frame.rotation.matrix();
             let jac = point_jacobian(&frames, link, com);
             Body {
                 link,
                 mass_kg: l.mass_kg,
                 com,
-                inertia: r.mul(&l.inertia_kg_mm2).mul(&r.transpose()),
+                inertia: r * l.inertia_kg_mm2 * r.transpose(),
                 jv: jac.linear,
                 jw: jac.angular,
             }
@@ -134,38 +113,31 @@ impl WristDynamics {
         (bodies, axes, origins)
     }
 
-    /// The mass matrix of equation (15), kg mm^2.
+    /// The mass matrix of equation (15), kg mm^2: symmetric positive definite.
     #[must_use]
-    pub fn mass_matrix_kg_mm2(&self, q: WristAngles) -> [[f64; 3]; 3] {
+    pub fn mass_matrix_kg_mm2(&self, q: WristAngles) -> Mat3 {
         let (bodies, _, _) = self.bodies(q);
-        let mut m = [[0.0; 3]; 3];
-        for body in &bodies {
-            add_into(
-                &mut m,
-                &quad(&body.jv, &Mat3::IDENTITY, &body.jv),
-                body.mass_kg,
-            );
-            add_into(&mut m, &quad(&body.jw, &body.inertia, &body.jw), 1.0);
-        }
-        m
+        bodies.iter().fold(Mat3::zeros(), |m, b| {
+            m + b.jv.tr_mul(&b.jv) * b.mass_kg + b.jw.tr_mul(&(b.inertia * b.jw))
+        })
     }
 
     /// `dM/dq_k` for k = theta2, theta3, theta4, kg mm^2 / rad, in closed form: the derivative
     /// of an axis a_j with respect to an earlier joint k is `a_k x a_j`, of a point carried by
     /// joint k is `a_k x (p - o_k)`, and of a turned inertia tensor `[a_k]x I - I [a_k]x`.
     #[must_use]
-    pub fn mass_matrix_derivatives(&self, q: WristAngles) -> [[[f64; 3]; 3]; 3] {
+    pub fn mass_matrix_derivatives(&self, q: WristAngles) -> [Mat3; 3] {
         let (bodies, axes, origins) = self.bodies(q);
         core::array::from_fn(|k| {
             let joint_k = k + 2;
-            let mut dm = [[0.0; 3]; 3];
+            let mut dm = Mat3::zeros();
             for body in &bodies {
                 if joint_k > body.link {
                     continue;
                 }
-                let dp = axes[k].cross(body.com - origins[k]);
-                let mut djv = [Vec3::ZERO; 3];
-                let mut djw = [Vec3::ZERO; 3];
+                let dp = axes[k].cross(&(body.com - origins[k]));
+                let mut djv = Mat3::zeros();
+                let mut djw = Mat3::zeros();
                 for j in 0..3 {
                     let joint_j = j + 2;
                     if joint_j > body.link {
@@ -173,23 +145,26 @@ impl WristDynamics {
                     }
                     let (daxis, dorigin) = if joint_k < joint_j {
                         (
-                            axes[k].cross(axes[j]),
-                            axes[k].cross(origins[j] - origins[k]),
+                            axes[k].cross(&axes[j]),
+                            axes[k].cross(&(origins[j] - origins[k])),
                         )
                     } else {
-                        (Vec3::ZERO, Vec3::ZERO)
+                        (Vec3::zeros(), Vec3::zeros())
                     };
-                    djv[j] = daxis.cross(body.com - origins[j]) + axes[j].cross(dp - dorigin);
-                    djw[j] = daxis;
+                    djv.set_column(
+                        j,
+                        &(daxis.cross(&(body.com - origins[j])) + axes[j].cross(&(dp - dorigin))),
+                    );
+                    djw.set_column(j, &daxis);
                 }
-                let s = skew(axes[k]);
-                let di = sub(&s.mul(&body.inertia), &body.inertia.mul(&s));
-                let id = Mat3::IDENTITY;
-                add_into(&mut dm, &quad(&djv, &id, &body.jv), body.mass_kg);
-                add_into(&mut dm, &quad(&body.jv, &id, &djv), body.mass_kg);
-                add_into(&mut dm, &quad(&djw, &body.inertia, &body.jw), 1.0);
-                add_into(&mut dm, &quad(&body.jw, &body.inertia, &djw), 1.0);
-                add_into(&mut dm, &quad(&body.jw, &di, &body.jw), 1.0);
+                let s = axes[k].cross_matrix();
+                let di = s * body.inertia - body.inertia * s;
+                let dv = djv.tr_mul(&body.jv);
+                let dw = djw.tr_mul(&(body.inertia * body.jw));
+                dm += (dv + dv.transpose()) * body.mass_kg
+                    + dw
+                    + dw.transpose()
+                    + body.jw.tr_mul(&(di * body.jw));
             }
             dm
         })
@@ -199,16 +174,14 @@ impl WristDynamics {
     #[must_use]
     pub fn velocity_coupling_nmm(&self, q: WristAngles, rates_rad_s: [f64; 3]) -> [f64; 3] {
         let dm = self.mass_matrix_derivatives(q);
-        let qd = rates_rad_s;
-        core::array::from_fn(|i| {
-            let mut v = 0.0;
-            for j in 0..3 {
-                for k in 0..3 {
-                    v += (dm[k][i][j] - 0.5 * dm[i][j][k]) * qd[j] * qd[k];
-                }
-            }
-            v / KG_MM2_S2_PER_NMM
-        })
+        let qd = Vec3::from(rates_rad_s);
+        // V_i = sum_k q'_k (dM/dq_k q')_i - 1/2 q'^T (dM/dq_i) q'.
+        let v = dm
+            .iter()
+            .zip(qd.iter())
+            .fold(Vec3::zeros(), |acc, (dm_k, qd_k)| acc + dm_k * qd * *qd_k)
+            - Vec3::from_fn(|i, _| 0.5 * qd.dot(&(dm[i] * qd)));
+        (v / KG_MM2_S2_PER_NMM).into()
     }
 
     /// The gravity torques G of equation (22), N mm: what the joints must supply to hold the
@@ -216,13 +189,10 @@ impl WristDynamics {
     #[must_use]
     pub fn gravity_nmm(&self, q: WristAngles) -> [f64; 3] {
         let (bodies, _, _) = self.bodies(q);
-        core::array::from_fn(|i| {
-            -bodies
-                .iter()
-                .map(|b| b.mass_kg * self.gravity_mm_s2.dot(b.jv[i]))
-                .sum::<f64>()
-                / KG_MM2_S2_PER_NMM
-        })
+        let g = bodies.iter().fold(Vec3::zeros(), |acc, b| {
+            acc - b.jv.tr_mul(&self.gravity_mm_s2) * b.mass_kg
+        });
+        (g / KG_MM2_S2_PER_NMM).into()
     }
 
     /// Joint torques Q = M q'' + V + G (equation (22)) for a motion through `q` with rates
@@ -234,26 +204,17 @@ impl WristDynamics {
         rates_rad_s: [f64; 3],
         accelerations_rad_s2: [f64; 3],
     ) -> [f64; 3] {
-        let m = self.mass_matrix_kg_mm2(q);
-        let v = self.velocity_coupling_nmm(q, rates_rad_s);
-        let g = self.gravity_nmm(q);
-        core::array::from_fn(|i| {
-            let inertial: f64 = (0..3).map(|j| m[i][j] * accelerations_rad_s2[j]).sum();
-            inertial / KG_MM2_S2_PER_NMM + v[i] + g[i]
-        })
+        let inertial = self.mass_matrix_kg_mm2(q) * Vec3::from(accelerations_rad_s2);
+        let v = Vec3::from(self.velocity_coupling_nmm(q, rates_rad_s));
+        let g = Vec3::from(self.gravity_nmm(q));
+        (inertial / KG_MM2_S2_PER_NMM + v + g).into()
     }
 
     /// Kinetic energy `1/2 q'^T M q'` (equation (14)), J.
     #[must_use]
     pub fn kinetic_energy_j(&self, q: WristAngles, rates_rad_s: [f64; 3]) -> f64 {
-        let m = self.mass_matrix_kg_mm2(q);
-        let mut e = 0.0;
-        for i in 0..3 {
-            for j in 0..3 {
-                e += 0.5 * rates_rad_s[i] * m[i][j] * rates_rad_s[j];
-            }
-        }
-        e * 1e-6
+        let qd = Vec3::from(rates_rad_s);
+        0.5 * qd.dot(&(self.mass_matrix_kg_mm2(q) * qd)) * 1e-6
     }
 
     /// Potential energy `-sum m g^T p_c` (equations (17)-(19)), J, zero at VARONE's base.
@@ -262,15 +223,9 @@ impl WristDynamics {
         let (bodies, _, _) = self.bodies(q);
         -bodies
             .iter()
-            .map(|b| b.mass_kg * self.gravity_mm_s2.dot(b.com))
+            .map(|b| b.mass_kg * self.gravity_mm_s2.dot(&b.com))
             .sum::<f64>()
             * 1e-6
-    }
-}
-
-fn sub(a: &Mat3, b: &Mat3) -> Mat3 {
-    Mat3 {
-        rows: core::array::from_fn(|r| core::array::from_fn(|c| a.rows[r][c] - b.rows[r][c])),
     }
 }
 
@@ -281,8 +236,9 @@ struct Body {
     mass_kg: f64,
     com: Vec3,
     inertia: Mat3,
-    jv: [Vec3; 3],
-    jw: [Vec3; 3],
+    /// J_v and J_w of equation (13), columns (theta2, theta3, theta4).
+    jv: Mat3,
+    jw: Mat3,
 }
 
 #[cfg(test)]
@@ -296,16 +252,13 @@ mod tests {
     #[test]
     fn mass_matrix_is_symmetric_and_positive_definite() {
         let m = model().mass_matrix_kg_mm2(WristAngles::new(0.4, -0.3, 1.1));
-        for r in 0..3 {
-            for c in 0..3 {
-                assert!((m[r][c] - m[c][r]).abs() < 1e-9 * m[0][0]);
-            }
-        }
+        assert!((m - m.transpose()).amax() < 1e-9 * m[(0, 0)]);
         // Sylvester: all leading minors positive.
-        let d1 = m[0][0];
-        let d2 = m[0][0] * m[1][1] - m[0][1] * m[1][0];
-        let d3 = Mat3 { rows: m }.det();
+        let d1 = m[(0, 0)];
+        let d2 = m.fixed_view::<2, 2>(0, 0).determinant();
+        let d3 = m.determinant();
         assert!(d1 > 0.0 && d2 > 0.0 && d3 > 0.0, "{d1} {d2} {d3}");
+        assert!(m.cholesky().is_some());
     }
 
     #[test]
@@ -320,16 +273,11 @@ mod tests {
             qm[k] -= h;
             let mp = dynamics.mass_matrix_kg_mm2(WristAngles::from_array(qp));
             let mm = dynamics.mass_matrix_kg_mm2(WristAngles::from_array(qm));
-            for r in 0..3 {
-                for c in 0..3 {
-                    let fd = (mp[r][c] - mm[r][c]) / (2.0 * h);
-                    assert!(
-                        (fd - dm_k[r][c]).abs() < 1e-6 * mp[0][0],
-                        "dM[{r}][{c}]/dq{k}: {fd} vs {}",
-                        dm_k[r][c]
-                    );
-                }
-            }
+            let fd = (mp - mm) / (2.0 * h);
+            assert!(
+                (fd - dm_k).amax() < 1e-6 * mp[(0, 0)],
+                "dM/dq{k}: {fd} vs {dm_k}"
+            );
         }
     }
 
@@ -363,7 +311,7 @@ mod tests {
             dynamics.gravity_nmm(q)
         );
         let floating = WristDynamics {
-            gravity_mm_s2: Vec3::ZERO,
+            gravity_mm_s2: Vec3::zeros(),
             ..dynamics
         };
         assert_eq!(floating.gravity_nmm(q), [0.0; 3]);

@@ -14,9 +14,9 @@ impl VaroneGeometry {
     #[must_use]
     pub fn frames(&self, angles: WristAngles) -> [Transform; 5] {
         let rows = self.dh_table(angles);
-        let mut frames = [Transform::IDENTITY; 5];
+        let mut frames = [Transform::identity(); 5];
         for (i, row) in rows.iter().enumerate() {
-            frames[i + 1] = frames[i].then(&row.transform());
+            frames[i + 1] = frames[i] * row.transform();
         }
         frames
     }
@@ -40,13 +40,13 @@ impl VaroneGeometry {
     /// It does not depend on theta4.
     #[must_use]
     pub fn wrist_point_mm(&self, angles: WristAngles) -> Vec3 {
-        self.frames(angles)[3].translation_mm
+        self.frames(angles)[3].translation.vector
     }
 }
 
 #[cfg(test)]
 mod tests {
-    use super::super::dh::Mat3;
+    use super::super::dh::{Mat3, Rotation};
     use super::*;
     use crate::math::{cos, sin};
 
@@ -64,13 +64,11 @@ mod tests {
     fn zero_pose_matches_the_hand_computation() {
         let g = VaroneGeometry::PROTOTYPE;
         let t = g.forward(WristAngles::default());
-        assert!((t.translation_mm - Vec3::new(185.0, 0.0, 25.0)).max_abs() < 1e-12);
-        let expected = Mat3 {
-            rows: [[1.0, 0.0, 0.0], [0.0, 0.0, 1.0], [0.0, -1.0, 0.0]],
-        };
-        assert!(t.rotation.max_abs_diff(&expected) < 1e-15);
+        assert!((t.translation.vector - Vec3::new(185.0, 0.0, 25.0)).amax() < 1e-12);
+        let expected = Mat3::new(1.0, 0.0, 0.0, 0.0, 0.0, 1.0, 0.0, -1.0, 0.0);
+        assert!((t.rotation.matrix() - expected).amax() < 1e-15);
         let w = g.wrist_point_mm(WristAngles::default());
-        assert!((w - Vec3::new(125.0, 0.0, 25.0)).max_abs() < 1e-12);
+        assert!((w - Vec3::new(125.0, 0.0, 25.0)).amax() < 1e-12);
     }
 
     /// The closed form of 1T4 (A2 A3 A4) expanded by hand, which the inverse kinematics reads
@@ -86,7 +84,7 @@ mod tests {
         let g = VaroneGeometry::PROTOTYPE;
         let p = g.params();
         let q = WristAngles::new(0.7, -0.4, 1.9);
-        let t14 = g.mount().inverse().then(&g.forward(q));
+        let t14 = g.mount().inverse() * g.forward(q);
         let (s2, c2) = (sin(q.theta2_rad), cos(q.theta2_rad));
         let (s3, c3) = (sin(q.theta3_rad), cos(q.theta3_rad));
         let (s4, c4) = (sin(q.theta4_rad), cos(q.theta4_rad));
@@ -97,9 +95,9 @@ mod tests {
             p.a2_mm * s2 + p.a3_mm * s2 * c3 + p.a3_mm * c2 + p.a4_mm * u.y,
             (p.a3_mm + p.a4_mm * c4) * s3,
         );
-        assert!((t14.rotation.column(0) - u).max_abs() < 1e-14);
-        assert!((t14.rotation.column(2) - w).max_abs() < 1e-14);
-        assert!((t14.translation_mm - pos).max_abs() < 1e-12);
+        assert!((t14.rotation.matrix().column(0) - u).amax() < 1e-14);
+        assert!((t14.rotation.matrix().column(2) - w).amax() < 1e-14);
+        assert!((t14.translation.vector - pos).amax() < 1e-12);
     }
 
     #[test]
@@ -112,8 +110,8 @@ mod tests {
         let q = WristAngles::new(0.3, 0.2, -0.6);
         let a = VaroneGeometry::PROTOTYPE.forward(q);
         let b = turned.forward(q);
-        let rz = Mat3::rot_z(0.5);
-        assert!((rz.apply(a.translation_mm) - b.translation_mm).max_abs() < 1e-12);
-        assert!(rz.mul(&a.rotation).max_abs_diff(&b.rotation) < 1e-14);
+        let rz = Rotation::from_axis_angle(&Vec3::z_axis(), 0.5);
+        assert!((rz * a.translation.vector - b.translation.vector).amax() < 1e-12);
+        assert!(((rz * a.rotation).matrix() - b.rotation.matrix()).amax() < 1e-14);
     }
 }

@@ -30,7 +30,7 @@
 //! over-determine three angles, so the solution is checked by running the forward kinematics
 //! and a pose the joints cannot take is refused with [`WristIkError::PoseMismatch`].
 
-use super::dh::Transform;
+use super::dh::{Transform, Vec3, is_finite, rotation_defect};
 use super::error::WristIkError;
 use super::geometry::{VaroneGeometry, WristAngles};
 use crate::math::{atan2, cos, sin};
@@ -94,19 +94,19 @@ impl VaroneGeometry {
         target: &Transform,
         tolerance: PoseTolerance,
     ) -> Result<WristAngles, WristIkError> {
-        if !target.is_finite() {
+        if !is_finite(target) {
             return Err(WristIkError::NonFinite);
         }
-        let defect = target.rotation.rotation_defect();
+        let defect = rotation_defect(target.rotation.matrix());
         if defect.is_nan() || defect > ROTATION_TOLERANCE {
             return Err(WristIkError::NotARotation { defect });
         }
         let p = self.params();
         // Equation (3): work in frame 1.
-        let t14 = self.mount().inverse().then(target);
-        let u = t14.rotation.column(0);
-        let w = t14.rotation.column(2);
-        let wrist = t14.translation_mm - u * p.a4_mm;
+        let t14 = self.mount().inverse() * target;
+        let u: Vec3 = t14.rotation.matrix().column(0).into_owned();
+        let w: Vec3 = t14.rotation.matrix().column(2).into_owned();
+        let wrist = t14.translation.vector - u * p.a4_mm;
 
         // Equation (4).
         let ratio = wrist.z / p.a3_mm;
@@ -145,8 +145,8 @@ impl VaroneGeometry {
         // atan2 already returns (-pi, pi].
         let angles = WristAngles::new(theta2, theta3, theta4);
         let reached = self.forward(angles);
-        let position_error_mm = (reached.translation_mm - target.translation_mm).norm();
-        let rotation_error = reached.rotation.max_abs_diff(&target.rotation);
+        let position_error_mm = (reached.translation.vector - target.translation.vector).norm();
+        let rotation_error = (reached.rotation.matrix() - target.rotation.matrix()).amax();
         if !(position_error_mm <= tolerance.position_mm && rotation_error <= tolerance.rotation) {
             return Err(WristIkError::PoseMismatch {
                 position_error_mm,
@@ -159,7 +159,7 @@ impl VaroneGeometry {
 
 #[cfg(test)]
 mod tests {
-    use super::super::dh::{Mat3, Vec3};
+    use super::super::dh::{Mat3, Rotation};
     use super::*;
 
     #[test]
@@ -176,7 +176,8 @@ mod tests {
     fn the_papers_identity_for_w_holds_in_frame_one() {
         let g = VaroneGeometry::PROTOTYPE;
         let q = WristAngles::new(1.2, 0.5, -2.0);
-        let w = g.mount().inverse().then(&g.forward(q)).rotation.column(2);
+        let t14 = g.mount().inverse() * g.forward(q);
+        let w = t14.rotation.matrix().column(2);
         let (s2, s3, c3) = (sin(q.theta2_rad), sin(q.theta3_rad), cos(q.theta3_rad));
         let lhs = w.z * w.z + w.y * w.y;
         assert!((lhs - (s2 * s2 * s3 * s3 + c3 * c3)).abs() < 1e-14);
@@ -214,30 +215,30 @@ mod tests {
         let good = g.forward(WristAngles::new(0.3, 0.4, 0.5));
 
         let mut shifted = good;
-        shifted.translation_mm = shifted.translation_mm + Vec3::new(1.0, 0.0, 0.0);
+        shifted.translation.vector += Vec3::new(1.0, 0.0, 0.0);
         assert!(matches!(
             g.inverse(&shifted),
             Err(WristIkError::PoseMismatch { .. })
         ));
 
         let mut far = good;
-        far.translation_mm = far.translation_mm + Vec3::new(0.0, 500.0, 0.0);
+        far.translation.vector += Vec3::new(0.0, 500.0, 0.0);
         assert!(matches!(
             g.inverse(&far),
             Err(WristIkError::DeviationOutOfReach { .. })
         ));
 
         let mut skewed = good;
-        skewed.rotation = skewed
-            .rotation
-            .mul(&Mat3::diagonal(Vec3::new(1.0, 1.01, 1.0)));
+        skewed.rotation = Rotation::from_matrix_unchecked(
+            skewed.rotation.matrix() * Mat3::from_diagonal(&Vec3::new(1.0, 1.01, 1.0)),
+        );
         assert!(matches!(
             g.inverse(&skewed),
             Err(WristIkError::NotARotation { .. })
         ));
 
         let mut nan = good;
-        nan.translation_mm.z = f64::NAN;
+        nan.translation.vector.z = f64::NAN;
         assert_eq!(g.inverse(&nan), Err(WristIkError::NonFinite));
     }
 
@@ -246,7 +247,7 @@ mod tests {
         let g = VaroneGeometry::PROTOTYPE;
         let q = WristAngles::from_degrees(-12.0, 30.0, 25.0);
         let mut measured = g.forward(q);
-        measured.translation_mm = measured.translation_mm + Vec3::new(0.02, -0.01, 0.0);
+        measured.translation.vector += Vec3::new(0.02, -0.01, 0.0);
         assert!(matches!(
             g.inverse(&measured),
             Err(WristIkError::PoseMismatch { .. })

@@ -7,15 +7,16 @@
 //! theta2 pronosupination, theta3 ulnar/radial deviation, theta4 flexion/extension (together
 //! [`WristAngles`]). Millimetres and radians, as everywhere in the crate.
 //!
-//! - [`dh`]: the standard DH transform `Rot_z(theta) Trans_z(d) Trans_x(a) Rot_x(alpha)` and the
-//!   small vector, matrix and rigid-transform types it needs ([`Vec3`], [`Mat3`],
-//!   [`Transform`]).
+//! - [`dh`]: the standard DH transform `Rot_z(theta) Trans_z(d) Trans_x(a) Rot_x(alpha)`, and
+//!   the names the chain gives nalgebra's fixed-size f64 types: [`Vec3`], [`Mat3`],
+//!   [`Rotation`], [`Transform`] (a rigid transform kept as rotation matrix and translation).
 //! - [`VaroneGeometry::forward`]: angles -> the handgrip frame in VARONE's base frame (origin
 //!   at F, NURSE's axes). [`VaroneGeometry::inverse`]: that pose -> angles in closed form, or
 //!   the [`WristIkError`] saying why not, including the gimbal-lock singularity at theta3 = 0.
 //! - [`VaroneGeometry::inverse_orientation`]: the same from the handgrip's orientation alone
 //!   (what the IMU measures), with a hint choosing between the two twin postures;
-//!   [`UnitQuaternion`] carries the IMU's orientation to and from rotation matrices.
+//!   [`quaternion`] checks an IMU's [`UnitQuaternion`] and carries it to and from rotation
+//!   matrices.
 //! - [`VaroneGeometry::jacobian`]: the 6x3 geometric Jacobian ([`WristJacobian`]).
 //! - [`VaroneGeometry::forward_on_nurse`] and [`VaroneGeometry::jacobian_on_nurse`]: the
 //!   5-DoF device in NURSE's frame.
@@ -41,9 +42,9 @@ mod inverse;
 mod jacobian;
 mod nurse;
 mod orientation;
-mod quaternion;
+pub mod quaternion;
 
-pub use dh::{DhRow, Mat3, Transform, Vec3};
+pub use dh::{DhRow, Mat3, Rotation, Transform, Vec3, all_finite, is_finite, rotation_defect};
 pub use dynamics::{LinkInertia, WristDynamics};
 pub use error::{VaroneGeometryError, WristDimension, WristIkError};
 pub use geometry::{VaroneGeometry, VaroneParams, WristAngles};

@@ -6,9 +6,10 @@
 //! instead turn with that link's heading.) The handgrip pose in NURSE's frame is therefore
 //! `Trans(F_x, F_y, 0) 0T4`.
 
+use nalgebra::{Matrix3x5, Vector5};
+
 use super::dh::{Transform, Vec3};
 use super::geometry::{VaroneGeometry, WristAngles};
-use super::jacobian::WristJacobian;
 use crate::error::Unreachable;
 use crate::geometry::Geometry;
 use crate::joints::JointAngles;
@@ -19,9 +20,9 @@ use crate::joints::JointAngles;
 pub struct CombinedJacobian {
     /// Linear velocity per rate, mm/rad: columns theta1 (M1), theta2 (M2), then the wrist's
     /// theta2, theta3, theta4.
-    pub linear: [Vec3; 5],
+    pub linear: Matrix3x5<f64>,
     /// Angular velocity per rate: zero for the two motors (F only translates).
-    pub angular: [Vec3; 5],
+    pub angular: Matrix3x5<f64>,
 }
 
 impl CombinedJacobian {
@@ -29,7 +30,8 @@ impl CombinedJacobian {
     /// `[motor1, motor2, wrist2, wrist3, wrist4]`, rad/s.
     #[must_use]
     pub fn velocity(&self, rates_rad_s: [f64; 5]) -> (Vec3, Vec3) {
-        super::jacobian::twist(&self.linear, &self.angular, &rates_rad_s)
+        let rates = Vector5::from(rates_rad_s);
+        (self.linear * rates, self.angular * rates)
     }
 }
 
@@ -44,7 +46,7 @@ impl VaroneGeometry {
         motors: JointAngles,
     ) -> Result<Transform, Unreachable> {
         let f = nurse.forward_f(motors)?;
-        Ok(Transform::translation(Vec3::new(f.x_mm, f.y_mm, 0.0)))
+        Ok(Transform::translation(f.x_mm, f.y_mm, 0.0))
     }
 
     /// The handgrip pose in NURSE's frame for the two motor angles and the three wrist angles.
@@ -61,9 +63,7 @@ impl VaroneGeometry {
         if !wrist.is_finite() {
             return Err(Unreachable::NonFinite);
         }
-        Ok(self
-            .base_on_nurse(nurse, motors)?
-            .then(&self.forward(wrist)))
+        Ok(self.base_on_nurse(nurse, motors)? * self.forward(wrist))
     }
 
     /// The combined 6x5 Jacobian in NURSE's frame. Translating the base changes neither the
@@ -80,20 +80,21 @@ impl VaroneGeometry {
         wrist: WristAngles,
     ) -> Result<CombinedJacobian, Unreachable> {
         nurse.forward_f(motors)?;
-        let planar = nurse.jacobian(motors);
-        let m1 = planar.apply([1.0, 0.0]);
-        let m2 = planar.apply([0.0, 1.0]);
-        let WristJacobian { linear, angular } = self.jacobian(wrist);
-        Ok(CombinedJacobian {
-            linear: [
-                Vec3::new(m1.x_mm, m1.y_mm, 0.0),
-                Vec3::new(m2.x_mm, m2.y_mm, 0.0),
-                linear[0],
-                linear[1],
-                linear[2],
-            ],
-            angular: [Vec3::ZERO, Vec3::ZERO, angular[0], angular[1], angular[2]],
-        })
+        let wrist = self.jacobian(wrist);
+        let mut jac = CombinedJacobian {
+            linear: Matrix3x5::zeros(),
+            angular: Matrix3x5::zeros(),
+        };
+        jac.linear
+            .fixed_view_mut::<2, 2>(0, 0)
+            .copy_from(&nurse.jacobian(motors).m);
+        jac.linear
+            .fixed_columns_mut::<3>(2)
+            .copy_from(&wrist.linear);
+        jac.angular
+            .fixed_columns_mut::<3>(2)
+            .copy_from(&wrist.angular);
+        Ok(jac)
     }
 }
 
@@ -110,10 +111,8 @@ mod tests {
         let q = WristAngles::from_degrees(10.0, 20.0, -30.0);
         let on = wrist.forward_on_nurse(&nurse, motors, q).unwrap();
         let alone = wrist.forward(q);
-        assert!(
-            (on.translation_mm - alone.translation_mm - Vec3::new(0.0, 424.0, 0.0)).max_abs()
-                < 1e-9
-        );
+        let shift = on.translation.vector - alone.translation.vector;
+        assert!((shift - Vec3::new(0.0, 424.0, 0.0)).amax() < 1e-9);
         assert_eq!(on.rotation, alone.rotation);
     }
 
@@ -142,7 +141,11 @@ mod tests {
         let jac = wrist.jacobian_on_nurse(&nurse, motors, q).unwrap();
         let h = 1e-6;
         let pos = |m: JointAngles, w: WristAngles| {
-            wrist.forward_on_nurse(&nurse, m, w).unwrap().translation_mm
+            wrist
+                .forward_on_nurse(&nurse, m, w)
+                .unwrap()
+                .translation
+                .vector
         };
         let bump = |k: usize, s: f64| {
             let mut m = motors.to_array();
@@ -158,9 +161,9 @@ mod tests {
             let (mp, wp) = bump(k, h);
             let (mm, wm) = bump(k, -h);
             let fd = (pos(mp, wp) - pos(mm, wm)) * (1.0 / (2.0 * h));
-            let err = (fd - jac.linear[k]).max_abs();
+            let err = (fd - jac.linear.column(k)).amax();
             assert!(
-                err <= 1e-6 * jac.linear[k].max_abs().max(1.0),
+                err <= 1e-6 * jac.linear.column(k).amax().max(1.0),
                 "column {k}: {err}"
             );
         }

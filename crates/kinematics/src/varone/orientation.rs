@@ -15,7 +15,7 @@
 //! is some posture of the gimbal, so nothing is refused except non-rotations and the gimbal
 //! lock at sin(theta3) = 0, where only theta2 + theta4 is known.
 
-use super::dh::Mat3;
+use super::dh::{Rotation, Vec3, all_finite, rotation_defect};
 use super::error::WristIkError;
 use super::geometry::{VaroneGeometry, WristAngles};
 use super::inverse::{ROTATION_TOLERANCE, SINGULAR_THETA3_RAD};
@@ -43,19 +43,19 @@ impl VaroneGeometry {
     /// beyond a human wrist, locks the difference instead).
     pub fn inverse_orientation(
         &self,
-        rotation: &Mat3,
+        rotation: &Rotation,
         theta2_hint_rad: f64,
     ) -> Result<WristAngles, WristIkError> {
-        if !rotation.is_finite() || !theta2_hint_rad.is_finite() {
+        if !all_finite(rotation.matrix()) || !theta2_hint_rad.is_finite() {
             return Err(WristIkError::NonFinite);
         }
-        let defect = rotation.rotation_defect();
+        let defect = rotation_defect(rotation.matrix());
         if defect.is_nan() || defect > ROTATION_TOLERANCE {
             return Err(WristIkError::NotARotation { defect });
         }
-        let r14 = self.mount().rotation.transpose().mul(rotation);
-        let u = r14.column(0);
-        let w = r14.column(2);
+        let r14 = self.mount().rotation.inverse() * rotation;
+        let u: Vec3 = r14.matrix().column(0).into_owned();
+        let w: Vec3 = r14.matrix().column(2).into_owned();
         let s3_abs = sqrt(w.x * w.x + w.y * w.y);
         let c3 = w.z;
         if s3_abs < SINGULAR_THETA3_RAD {
@@ -99,7 +99,7 @@ mod tests {
         }
         let twin = g.inverse_orientation(&r, 3.0).unwrap();
         assert!((twin.theta3_rad + q.theta3_rad).abs() < 1e-12, "{twin:?}");
-        assert!(g.forward(twin).rotation.max_abs_diff(&r) < 1e-12);
+        assert!((g.forward(twin).rotation.matrix() - r.matrix()).amax() < 1e-12);
     }
 
     #[test]
@@ -130,7 +130,9 @@ mod tests {
             }) => assert!((theta2_plus_theta4_rad - 0.8).abs() < 1e-12),
             other => panic!("expected Singular, got {other:?}"),
         }
-        let bad = Mat3::diagonal(super::super::Vec3::new(1.0, 1.0, -1.0));
+        let bad = Rotation::from_matrix_unchecked(super::super::Mat3::from_diagonal(&Vec3::new(
+            1.0, 1.0, -1.0,
+        )));
         assert!(matches!(
             g.inverse_orientation(&bad, 0.0),
             Err(WristIkError::NotARotation { .. })

@@ -3,7 +3,7 @@
 //! optional seeded white noise.
 
 use nurse_controller::varone::ImuSample;
-use nurse_kinematics::varone::{UnitQuaternion, VaroneGeometry, Vec3, WristAngles};
+use nurse_kinematics::varone::{UnitQuaternion, VaroneGeometry, Vec3, WristAngles, quaternion};
 
 use super::noise::Gaussian;
 
@@ -41,8 +41,8 @@ impl SimulatedImu {
     pub fn read(&mut self, t_s: f64, q: WristAngles, qd_rad_s: [f64; 3]) -> ImuSample {
         let pose = self.geometry.forward(q);
         let (_, omega_base) = self.geometry.jacobian(q).velocity(qd_rad_s);
-        let omega_body = pose.rotation.transpose().apply(omega_base);
-        let mut orientation = UnitQuaternion::from_rotation(&pose.rotation);
+        let omega_body = pose.rotation.inverse_transform_vector(&omega_base);
+        let mut orientation = quaternion::from_rotation(&pose.rotation);
         let mut rate = omega_body;
         if self.noise.orientation_deg > 0.0 {
             let sigma = self.noise.orientation_deg.to_radians();
@@ -52,16 +52,15 @@ impl SimulatedImu {
                 sigma * self.gaussian.next(),
             );
             // A small rotation about the handgrip's own axes, applied after the true one.
-            orientation = orientation.then(UnitQuaternion::from_axis_angle(e, e.norm()));
+            orientation *= UnitQuaternion::from_scaled_axis(e);
         }
         if self.noise.rate_deg_s > 0.0 {
             let sigma = self.noise.rate_deg_s.to_radians();
-            rate = rate
-                + Vec3::new(
-                    sigma * self.gaussian.next(),
-                    sigma * self.gaussian.next(),
-                    sigma * self.gaussian.next(),
-                );
+            rate += Vec3::new(
+                sigma * self.gaussian.next(),
+                sigma * self.gaussian.next(),
+                sigma * self.gaussian.next(),
+            );
         }
         ImuSample {
             t_s,

@@ -12,7 +12,7 @@
 //! the new rates (semi-implicit Euler). Fixed step, no wall clock: deterministic.
 
 use nurse_controller::varone::{ElectromagnetCommand, PrescribedMotion, WristResistance};
-use nurse_kinematics::varone::{Mat3, WristAngles, WristDynamics};
+use nurse_kinematics::varone::{Mat3, Vec3, WristAngles, WristDynamics};
 
 use super::hand::WristHand;
 
@@ -116,14 +116,10 @@ impl SimulatedWrist {
         let resist = c.resistance.torques_nmm(c.commands, v);
         let brake_slope = c.resistance.damping_nmm_s_rad(c.commands, v);
         let hand_slope = c.hand.damping();
-        let f: [f64; 3] = core::array::from_fn(|i| hand[i] + resist[i] - coupling[i] - gravity[i]);
-        let mut a = Mat3 {
-            rows: core::array::from_fn(|r| core::array::from_fn(|k| m[r][k] / KG_MM2_S2_PER_NMM)),
-        };
-        for i in 0..3 {
-            a.rows[i][i] += dt * (brake_slope[i] + hand_slope[i]);
-        }
-        let dv = solve3(&a, [dt * f[0], dt * f[1], dt * f[2]]);
+        let f = Vec3::from_fn(|i, _| hand[i] + resist[i] - coupling[i] - gravity[i]);
+        let damping = Vec3::from_fn(|i, _| brake_slope[i] + hand_slope[i]);
+        let a = m / KG_MM2_S2_PER_NMM + Mat3::from_diagonal(&(damping * dt));
+        let dv = solve_spd(a, f * dt);
         for i in 0..3 {
             s.qd_rad_s[i] = v[i] + dv[i];
             s.q_rad[i] += dt * s.qd_rad_s[i];
@@ -134,17 +130,11 @@ impl SimulatedWrist {
     }
 }
 
-/// `A x = b` by Cramer's rule (A is a mass matrix plus a positive diagonal: symmetric positive
-/// definite, far from singular).
-fn solve3(a: &Mat3, b: [f64; 3]) -> [f64; 3] {
-    let det = a.det();
-    core::array::from_fn(|k| {
-        let mut ak = *a;
-        for (r, row) in ak.rows.iter_mut().enumerate() {
-            row[k] = b[r];
-        }
-        ak.det() / det
-    })
+/// `A x = b` by Cholesky: A is a mass matrix plus a non-negative diagonal, symmetric positive
+/// definite and far from singular. A state that has turned non-finite has no factorisation and
+/// gives NaN, as the arithmetic would anyway; nothing panics.
+fn solve_spd(a: Mat3, b: Vec3) -> Vec3 {
+    a.cholesky().map_or(Vec3::repeat(f64::NAN), |c| c.solve(&b))
 }
 
 #[cfg(test)]
@@ -152,14 +142,12 @@ mod tests {
     use super::*;
 
     #[test]
-    fn cramer_solves_a_known_system() {
-        let a = Mat3 {
-            rows: [[4.0, 1.0, 0.0], [1.0, 3.0, 1.0], [0.0, 1.0, 2.0]],
-        };
-        let x = solve3(&a, [6.0, 10.0, 8.0]);
+    fn solves_a_known_system() {
+        let a = Mat3::new(4.0, 1.0, 0.0, 1.0, 3.0, 1.0, 0.0, 1.0, 2.0);
+        let x = solve_spd(a, Vec3::new(6.0, 10.0, 8.0));
         // x = (1, 2, 3): 4 + 2 = 6, 1 + 6 + 3 = 10, 2 + 6 = 8.
-        for (a, b) in x.iter().zip([1.0, 2.0, 3.0]) {
-            assert!((a - b).abs() < 1e-12);
-        }
+        assert!((x - Vec3::new(1.0, 2.0, 3.0)).amax() < 1e-12);
+        let broken = solve_spd(a * f64::NAN, Vec3::new(6.0, 10.0, 8.0));
+        assert!(broken.iter().all(|v| v.is_nan()));
     }
 }
