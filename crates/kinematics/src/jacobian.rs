@@ -53,7 +53,10 @@ impl Jacobian {
         if ti.is_nan() || ti < SINGULAR_TI {
             return Err(Singular { ti });
         }
-        self.m.try_inverse().ok_or(Singular { ti })
+        // The adjugate times one reciprocal of the determinant: nalgebra's `try_inverse` divides
+        // each of the four entries instead, a tenth slower on the set-point path.
+        let m = &self.m;
+        Ok(Matrix2::new(m[(1, 1)], -m[(0, 1)], -m[(1, 0)], m[(0, 0)]) * (1.0 / self.det()))
     }
 
     /// Motor rates (rad/s) that move F at `velocity_mm_s`.
@@ -133,6 +136,9 @@ mod tests {
         let v = Point::new(35.0, -12.0);
         let back = j.apply(j.joint_rates(v).unwrap());
         assert!(back.distance(v) < 1e-9);
+        let inverse = j.inverse().unwrap();
+        assert!((inverse - j.m.try_inverse().unwrap()).amax() < 1e-15 * inverse.amax());
+        assert!((inverse * j.m - Matrix2::identity()).amax() < 1e-12);
         let force = Point::new(3.0, 7.0);
         let again = j.force_for_torques(j.torques_for_force(force)).unwrap();
         assert!(again.distance(force) < 1e-9);

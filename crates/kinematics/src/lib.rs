@@ -5,7 +5,9 @@
 //! NURSE is a rhombic five-bar driven by two coaxial motors at the origin O (angles theta1,
 //! theta2), whose tracing point E drives a 4x pantograph pivoted at A; the pantograph's tip F
 //! carries the patient's hand. Millimetres and radians throughout; the frame and the default
-//! dimensions are the prototype's (see [`GeometryParams::PROTOTYPE`]).
+//! dimensions are the prototype's (see [`GeometryParams::PROTOTYPE`]). [`Point`] is the
+//! millimetre point of the table plane; matrices, 3-vectors, rotations and quaternions are
+//! nalgebra's fixed-size f64 types, which need neither std nor an allocator.
 //!
 //! - [`Geometry`]: the link lengths and joint limits, validated on construction.
 //! - [`Geometry::inverse`]: F -> (theta1, theta2) in closed form, or the [`Unreachable`] limit

@@ -166,6 +166,14 @@ mod tests {
                 err <= 1e-6 * jac.linear.column(k).amax().max(1.0),
                 "column {k}: {err}"
             );
+            let mut unit = [0.0; 5];
+            unit[k] = 1.0;
+            let (v, w) = jac.velocity(unit);
+            assert_eq!(v, jac.linear.column(k).into_owned());
+            assert_eq!(w, jac.angular.column(k).into_owned());
         }
+        // The motors only translate F in the table plane.
+        assert_eq!(jac.angular.fixed_columns::<2>(0).amax(), 0.0);
+        assert_eq!(jac.linear.fixed_view::<1, 2>(2, 0).amax(), 0.0);
     }
 }
