@@ -165,7 +165,13 @@ impl WorkspaceStats {
     /// Walks `grid` once and summarises it.
     #[must_use]
     pub fn from_grid(grid: WorkspaceGrid<'_>) -> Self {
-        let step_mm = grid.step_mm();
+        Self::from_samples(grid.step_mm(), grid)
+    }
+
+    /// Summarises the samples of a grid of spacing `step_mm` as they go by, so that a caller
+    /// keeping each sample (a map's layers) walks the grid only once.
+    #[must_use]
+    pub fn from_samples(step_mm: f64, samples: impl IntoIterator<Item = GridSample>) -> Self {
         let mut stats = Self {
             step_mm,
             points: 0,
@@ -181,7 +187,7 @@ impl WorkspaceStats {
             },
         };
         let (mut ti_sum, mut good) = (0.0, 0usize);
-        for sample in grid {
+        for sample in samples {
             stats.grid_points += 1;
             let Ok(reach) = sample.reach else { continue };
             stats.points += 1;

@@ -63,12 +63,12 @@ def main() -> None:
 
     # VARONE: two periods of flexion, an IMU with about an MPU-9250's noise, assessed as
     # `nurse-ctl varone assess` does.
-    wrist = nurse.varone_simulate(
+    wrist = nurse.varone.simulate(
         "flexion", args.varone_level, duration_s=6.3, noise_deg=0.2, gyro_noise_deg_s=1.0, seed=2024
     )
-    a = nurse.varone_assess(wrist["t_s"], wrist["imu_quaternion"], wrist["imu_rate_rad_s"], motion="flexion")
+    a = nurse.varone.assess(wrist["t_s"], wrist["imu_quaternion"], wrist["imu_rate_rad_s"], motion="flexion")
     plot.varone_tracking(wrist, a, path=out / "varone_fig17_18_flexion.png")
-    flexion = nurse.VARONE_JOINTS.index("flexion")
+    flexion = nurse.varone.JOINTS.index("flexion")
     print(
         f"VARONE flexion at level {args.varone_level}: RMS {wrist['rms_error_deg']:.2f} deg "
         f"(IMU-assessed {a['rms_error_deg']:.2f}), lag {a['lag_s']:.3f} s, ROM {a['rom_deg'][flexion]:.1f} deg, "

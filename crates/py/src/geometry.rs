@@ -5,13 +5,13 @@
 //! first row that breaks a limit raises `UnreachableError` naming the limit and the row's
 //! index; with `strict=False` such rows come back as NaN.
 
-use numpy::{AllowTypeChange, PyArrayDyn, PyArrayLikeDyn};
+use numpy::{AllowTypeChange, PyArrayLikeDyn};
 use nurse_kinematics::{Geometry, GeometryParams, JointAngles, Point, Side, Unreachable, Window};
 use pyo3::exceptions::PyValueError;
 use pyo3::prelude::*;
 use pyo3::types::PyDict;
 
-use crate::arrays::{Rows, maybe_detach, to_numpy};
+use crate::arrays::{Blocks, F64Array, map_all, map_rows};
 use crate::errors;
 use crate::workspace::WorkspaceMap;
 
@@ -22,55 +22,29 @@ pub(crate) struct PyGeometry {
     pub(crate) inner: Geometry,
 }
 
-/// Maps `f` over `rows`, each answer `W` numbers wide. Strict: stops at the first refusal and
-/// returns its row; otherwise a refused row is `W` NaNs.
-fn batch<const W: usize>(
-    rows: &[[f64; 2]],
-    strict: bool,
-    f: impl Fn([f64; 2]) -> Result<[f64; W], Unreachable>,
-) -> Result<Vec<f64>, (usize, Unreachable)> {
-    let mut out = Vec::with_capacity(rows.len() * W);
-    for (i, &row) in rows.iter().enumerate() {
-        match f(row) {
-            Ok(v) => out.extend_from_slice(&v),
-            Err(why) if strict => return Err((i, why)),
-            Err(_) => out.extend_from_slice(&[f64::NAN; W]),
-        }
-    }
-    Ok(out)
-}
-
-/// Runs [`batch`] over `input`, without the GIL for large inputs; a refusal in strict mode
+/// Maps `f` over the rows of `input` into `outputs` ([`map_rows`]); a refusal in strict mode
 /// becomes `UnreachableError` with the row's index.
 fn run_batch<const W: usize>(
     py: Python<'_>,
-    input: &Rows,
+    input: &Blocks<'_>,
+    outputs: &[F64Array<'_>],
     strict: bool,
-    f: impl Fn([f64; 2]) -> Result<[f64; W], Unreachable> + Sync,
-) -> PyResult<Vec<f64>> {
-    let rows = &input.rows;
-    maybe_detach(py, rows.len(), || batch(rows, strict, &f)).map_err(|(i, why)| {
-        let index = Some(input.index_of(i)).filter(|index| !index.is_empty());
-        errors::unreachable(py, &why, index, rows[i])
-    })
+    f: impl Fn(&[f64; 2]) -> Result<[f64; W], Unreachable> + Sync,
+) -> PyResult<()> {
+    let rows = input.rows::<2>();
+    map_rows(py, rows, outputs, strict, f)?
+        .map_err(|(i, why)| errors::unreachable(py, &why, input.index_of(i), rows[i]))
 }
 
-/// Column `k` of rows `width` numbers wide.
-fn column(data: &[f64], width: usize, k: usize) -> Vec<f64> {
-    data.iter().skip(k).step_by(width).copied().collect()
+/// Reads an array-like of shape (..., 2) (`what` names it in the error).
+fn pairs<'a>(
+    array: &'a PyArrayLikeDyn<'_, f64, AllowTypeChange>,
+    what: &str,
+) -> PyResult<Blocks<'a>> {
+    Blocks::from_array_like(array, &[2], what)
 }
 
-/// Columns `k` and `k + 1` of rows `width` numbers wide, as pairs.
-fn pair_columns(data: &[f64], width: usize, k: usize) -> Vec<f64> {
-    data.chunks_exact(width)
-        .flat_map(|row| [row[k], row[k + 1]])
-        .collect()
-}
-
-/// A float64 numpy array of any shape.
-type F64Array<'py> = Bound<'py, PyArrayDyn<f64>>;
-
-fn angles(row: [f64; 2]) -> JointAngles {
+fn angles(row: &[f64; 2]) -> JointAngles {
     JointAngles::new(row[0], row[1])
 }
 
@@ -184,13 +158,14 @@ impl PyGeometry {
         py: Python<'py>,
         points_mm: PyArrayLikeDyn<'py, f64, AllowTypeChange>,
         strict: bool,
-    ) -> PyResult<Bound<'py, PyArrayDyn<f64>>> {
-        let input = Rows::from_array_like(&points_mm, "points_mm")?;
+    ) -> PyResult<F64Array<'py>> {
+        let input = pairs(&points_mm, "points_mm")?;
+        let out = input.output(py, &[2]);
         let g = &self.inner;
-        let data = run_batch(py, &input, strict, |[x, y]| {
+        run_batch(py, &input, std::slice::from_ref(&out), strict, |&[x, y]| {
             g.inverse(Point::new(x, y)).map(JointAngles::to_array)
         })?;
-        to_numpy(py, &input.shape_with(&[2]), data)
+        Ok(out)
     }
 
     /// `inverse` and the transmission index of each solution: (angles (..., 2), ti (...)).
@@ -201,14 +176,14 @@ impl PyGeometry {
         points_mm: PyArrayLikeDyn<'py, f64, AllowTypeChange>,
         strict: bool,
     ) -> PyResult<(F64Array<'py>, F64Array<'py>)> {
-        let input = Rows::from_array_like(&points_mm, "points_mm")?;
+        let input = pairs(&points_mm, "points_mm")?;
+        let outputs = [input.output(py, &[2]), input.output(py, &[])];
         let g = &self.inner;
-        let data = run_batch(py, &input, strict, |[x, y]| {
+        run_batch(py, &input, &outputs, strict, |&[x, y]| {
             g.inverse_with_ti(Point::new(x, y))
                 .map(|(q, ti)| [q.theta1_rad, q.theta2_rad, ti])
         })?;
-        let angles = to_numpy(py, &input.shape_with(&[2]), pair_columns(&data, 3, 0))?;
-        let ti = to_numpy(py, &input.lead, column(&data, 3, 2))?;
+        let [angles, ti] = outputs;
         Ok((angles, ti))
     }
 
@@ -221,9 +196,10 @@ impl PyGeometry {
         angles_rad: PyArrayLikeDyn<'py, f64, AllowTypeChange>,
         strict: bool,
     ) -> PyResult<Bound<'py, PyDict>> {
-        let input = Rows::from_array_like(&angles_rad, "angles_rad")?;
+        let input = pairs(&angles_rad, "angles_rad")?;
+        let outputs = POSE_POINTS.map(|_| input.output(py, &[2]));
         let g = &self.inner;
-        let data = run_batch(py, &input, strict, |row| {
+        run_batch(py, &input, &outputs, strict, |row| {
             let pose = g.forward(angles(row))?;
             let mut out = [0.0; 18];
             for (k, (_, p)) in pose.points().into_iter().enumerate() {
@@ -233,9 +209,8 @@ impl PyGeometry {
             Ok(out)
         })?;
         let d = PyDict::new(py);
-        let shape = input.shape_with(&[2]);
-        for (k, name) in POSE_POINTS.iter().enumerate() {
-            d.set_item(*name, to_numpy(py, &shape, pair_columns(&data, 18, 2 * k))?)?;
+        for (name, points) in POSE_POINTS.iter().zip(outputs) {
+            d.set_item(*name, points)?;
         }
         Ok(d)
     }
@@ -247,13 +222,14 @@ impl PyGeometry {
         py: Python<'py>,
         angles_rad: PyArrayLikeDyn<'py, f64, AllowTypeChange>,
         strict: bool,
-    ) -> PyResult<Bound<'py, PyArrayDyn<f64>>> {
-        let input = Rows::from_array_like(&angles_rad, "angles_rad")?;
+    ) -> PyResult<F64Array<'py>> {
+        let input = pairs(&angles_rad, "angles_rad")?;
+        let out = input.output(py, &[2]);
         let g = &self.inner;
-        let data = run_batch(py, &input, strict, |row| {
+        run_batch(py, &input, std::slice::from_ref(&out), strict, |row| {
             g.forward_f(angles(row)).map(|f| [f.x_mm, f.y_mm])
         })?;
-        to_numpy(py, &input.shape_with(&[2]), data)
+        Ok(out)
     }
 
     /// The Jacobian dF/dtheta in mm/rad, shape (..., 2, 2): rows (x, y), columns (theta1,
@@ -262,14 +238,15 @@ impl PyGeometry {
         &self,
         py: Python<'py>,
         angles_rad: PyArrayLikeDyn<'py, f64, AllowTypeChange>,
-    ) -> PyResult<Bound<'py, PyArrayDyn<f64>>> {
-        let input = Rows::from_array_like(&angles_rad, "angles_rad")?;
+    ) -> PyResult<F64Array<'py>> {
+        let input = pairs(&angles_rad, "angles_rad")?;
+        let out = input.output(py, &[2, 2]);
         let g = &self.inner;
-        let data = run_batch(py, &input, true, |row| {
+        map_all(py, input.rows::<2>(), std::slice::from_ref(&out), |row| {
             let m = g.jacobian(angles(row)).m;
-            Ok([m[0][0], m[0][1], m[1][0], m[1][1]])
+            [m[0][0], m[0][1], m[1][0], m[1][1]]
         })?;
-        to_numpy(py, &input.shape_with(&[2, 2]), data)
+        Ok(out)
     }
 
     /// Transmission index |sin(theta2 - theta1)| for motor angles in rad, shape (...): 1 at the
@@ -278,13 +255,14 @@ impl PyGeometry {
         &self,
         py: Python<'py>,
         angles_rad: PyArrayLikeDyn<'py, f64, AllowTypeChange>,
-    ) -> PyResult<Bound<'py, PyArrayDyn<f64>>> {
-        let input = Rows::from_array_like(&angles_rad, "angles_rad")?;
+    ) -> PyResult<F64Array<'py>> {
+        let input = pairs(&angles_rad, "angles_rad")?;
+        let out = input.output(py, &[]);
         let g = &self.inner;
-        let data = run_batch(py, &input, true, |row| {
-            Ok([g.transmission_index(angles(row))])
+        map_all(py, input.rows::<2>(), std::slice::from_ref(&out), |row| {
+            [g.transmission_index(angles(row))]
         })?;
-        to_numpy(py, &input.lead, data)
+        Ok(out)
     }
 
     /// Distance at F (mm) from each pose to the nearest singular pose of the five-bar, shape
@@ -293,13 +271,14 @@ impl PyGeometry {
         &self,
         py: Python<'py>,
         angles_rad: PyArrayLikeDyn<'py, f64, AllowTypeChange>,
-    ) -> PyResult<Bound<'py, PyArrayDyn<f64>>> {
-        let input = Rows::from_array_like(&angles_rad, "angles_rad")?;
+    ) -> PyResult<F64Array<'py>> {
+        let input = pairs(&angles_rad, "angles_rad")?;
+        let out = input.output(py, &[]);
         let g = &self.inner;
-        let data = run_batch(py, &input, true, |row| {
-            Ok([g.singularity_distance_mm(angles(row))])
+        map_all(py, input.rows::<2>(), std::slice::from_ref(&out), |row| {
+            [g.singularity_distance_mm(angles(row))]
         })?;
-        to_numpy(py, &input.lead, data)
+        Ok(out)
     }
 
     /// The workspace and transmission-index map on a grid of `step_mm` over `window`

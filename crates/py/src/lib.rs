@@ -4,15 +4,16 @@
 //!
 //! - [`geometry`]: `Geometry`, its inverse and forward kinematics (every joint point),
 //!   Jacobian, transmission index and singularity distance, vectorised over numpy arrays of
-//!   shape (..., 2) and run without the GIL for large arrays ([`arrays`]).
+//!   shape (..., 2): read and written in place, without the GIL for large arrays ([`arrays`]).
 //! - [`workspace`]: `WorkspaceMap`, the reachable set and TI on a grid, as numpy grids.
 //! - [`exercises`]: the exercise library, customised per patient, sampled to numpy.
 //! - [`sim`]: an exercise or the ISO 9283 repeatability test on the simulated device,
-//!   through the same functions as `nurse-ctl`.
+//!   through the same functions as `nurse-ctl`, results turned into Python objects by
+//!   `pythonize`.
 //! - [`log`]: a run's MCAP log as numpy arrays by channel.
-//! - [`varone`]: the VARONE wrist: forward and inverse kinematics vectorised over numpy
-//!   arrays, the brakes' torques, a simulated exercise and the paper's assessment of an IMU
-//!   stream.
+//! - [`varone`]: the submodule `varone` (`nurse.varone`), the VARONE wrist: forward and
+//!   inverse kinematics vectorised over numpy arrays, the brakes' torques, a simulated
+//!   exercise and the paper's assessment of an IMU stream.
 //! - [`errors`]: the one place Rust errors become Python exceptions, each carrying the limit
 //!   broken.
 //!
@@ -41,16 +42,7 @@ fn _nurse(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_function(wrap_pyfunction!(sim::run_exercise, m)?)?;
     m.add_function(wrap_pyfunction!(sim::run_repeatability, m)?)?;
     m.add_function(wrap_pyfunction!(log::read_log, m)?)?;
-    m.add_class::<varone::PyVaroneGeometry>()?;
-    m.add_function(wrap_pyfunction!(varone::varone_fk, m)?)?;
-    m.add_function(wrap_pyfunction!(varone::varone_ik, m)?)?;
-    m.add_function(wrap_pyfunction!(varone::varone_recover_angles, m)?)?;
-    m.add_function(wrap_pyfunction!(varone::varone_assess, m)?)?;
-    m.add_function(wrap_pyfunction!(varone::varone_simulate, m)?)?;
-    m.add_function(wrap_pyfunction!(varone::varone_resistance_nmm, m)?)?;
-    m.add_function(wrap_pyfunction!(varone::varone_prescribed, m)?)?;
-    m.add("VARONE_JOINTS", varone::joint_names())?;
-    m.add("VARONE_MAX_LEVEL", varone::max_level())?;
+    varone::register(m)?;
     m.add("LIMIT_NAMES", workspace::LIMIT_NAMES.to_vec())?;
     m.add("DETACH_MIN_ROWS", arrays::DETACH_MIN_ROWS)?;
     m.add("__version__", env!("CARGO_PKG_VERSION"))?;

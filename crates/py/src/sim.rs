@@ -49,21 +49,17 @@ fn opt(name: &str, value: impl std::fmt::Display) -> String {
     format!("--{name}={value}")
 }
 
-/// A serialisable value as a Python object, through `json.loads`.
-fn json_to_python<'py, T: serde::Serialize>(
-    py: Python<'py>,
-    value: &T,
-) -> PyResult<Bound<'py, PyAny>> {
-    let text = serde_json::to_string(value)
-        .map_err(|e| pyo3::exceptions::PyValueError::new_err(e.to_string()))?;
-    py.import("json")?.call_method1("loads", (text,))
+/// A result as Python objects: structs and maps become dicts, sequences lists, fixed-size
+/// arrays (`joints`, the two motors) tuples, `None` None.
+fn to_python<'py, T: serde::Serialize>(py: Python<'py>, value: &T) -> PyResult<Bound<'py, PyAny>> {
+    Ok(pythonize::pythonize(py, value)?)
 }
 
 /// Plays library exercise `name` on the simulated device like `nurse-ctl --data-dir DATA_DIR
 /// exercise run NAME [--repeat N] [--scale S] [--center X,Y] [--duration D] [--patient ID]`
-/// and returns its JSON result as a dict (with `log`, the MCAP file written). A run that stops
-/// on a fault still returns, with `stopped` and `reason` saying why; input it refuses raises
-/// `SimulationError`.
+/// and returns its result as a dict, the document of `--json` (with `log`, the MCAP file
+/// written). A run that stops on a fault still returns, with `stopped` and `reason` saying
+/// why; input it refuses raises `SimulationError`.
 #[pyfunction]
 #[pyo3(signature = (name, *, data_dir, repetitions=None, scale=None, centre_mm=None, period_s=None, patient=None, config=None))]
 #[allow(clippy::too_many_arguments)]
@@ -93,12 +89,12 @@ pub(crate) fn run_exercise<'py>(
         nurse::commands::exercise::run_exercise(run, &config, &cli.global)
     });
     let result = result.map_err(|e| errors::simulation(py, &e))?;
-    json_to_python(py, &result)
+    to_python(py, &result)
 }
 
 /// The ISO 9283 pose test at the five critical positions on the simulated device, like
 /// `nurse-ctl --data-dir DATA_DIR repeatability --cycles N --speed S --load-kg M
-/// --backlash-deg B`. Returns a dict: `result` (the JSON result, with `log`), `names` (A..E),
+/// --backlash-deg B`. Returns a dict: `result` (the `--json` document, with `log`), `names` (A..E),
 /// `targets_mm` (5, 2) and `attained_mm` (5, cycles, 2), NaN for visits a stopped run missed.
 #[pyfunction]
 #[pyo3(signature = (*, data_dir, cycles=30, speed_deg_s=30.0, load_kg=0.529, backlash_deg=0.0, config=None))]
@@ -141,7 +137,7 @@ pub(crate) fn run_repeatability<'py>(
         .collect();
     let names: Vec<&str> = CRITICAL_POSITIONS.iter().map(|(name, _)| *name).collect();
     let d = PyDict::new(py);
-    d.set_item("result", json_to_python(py, &run.result)?)?;
+    d.set_item("result", to_python(py, &run.result)?)?;
     d.set_item("names", names)?;
     d.set_item(
         "targets_mm",

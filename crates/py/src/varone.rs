@@ -7,7 +7,9 @@
 //! log channels and `nurse-ctl varone ... --json` do), torques in N mm. Quaternions are
 //! `[w, x, y, z]`, the handgrip frame in VARONE's base frame.
 
-use numpy::{AllowTypeChange, PyArrayDyn, PyArrayLikeDyn, PyUntypedArrayMethods as _};
+use numpy::{
+    AllowTypeChange, PyArrayDyn, PyArrayLikeDyn, PyArrayMethods as _, PyUntypedArrayMethods as _,
+};
 use nurse_controller::varone::{
     AssessmentParams, ElectromagnetCommand, ImuSample, LevelScale, PatientResistance,
     PrescribedMotion, WristJoint, WristResistance, assess, recover_angles,
@@ -20,17 +22,14 @@ use pyo3::exceptions::PyValueError;
 use pyo3::prelude::*;
 use pyo3::types::PyDict;
 
-use crate::arrays::{Blocks, maybe_detach, to_numpy};
+use crate::arrays::{Blocks, F64Array, buffer, map_all, maybe_detach, to_numpy};
 use crate::errors;
-
-/// A float64 numpy array of any shape.
-type F64Array<'py> = Bound<'py, PyArrayDyn<f64>>;
 
 /// The VARONE wrist's Denavit-Hartenberg dimensions (the paper's table 2), validated on
 /// construction. Lengths in mm, the mount angle theta1 in degrees; every argument left out
 /// takes the prototype's value (this project's estimate for an adult hand: the paper gives
 /// none). Raises `InvalidGeometryError` for a length that is not positive.
-#[pyclass(name = "VaroneGeometry", module = "nurse", frozen)]
+#[pyclass(name = "Geometry", module = "nurse.varone", frozen)]
 pub(crate) struct PyVaroneGeometry {
     inner: VaroneGeometry,
 }
@@ -91,7 +90,7 @@ impl PyVaroneGeometry {
     fn __repr__(&self) -> String {
         let p = self.inner.params();
         format!(
-            "VaroneGeometry(a1_mm={}, d1_mm={}, a2_mm={}, a3_mm={}, a4_mm={}, theta1_deg={})",
+            "varone.Geometry(a1_mm={}, d1_mm={}, a2_mm={}, a3_mm={}, a4_mm={}, theta1_deg={})",
             p.a1_mm,
             p.d1_mm,
             p.a2_mm,
@@ -145,7 +144,7 @@ fn rotation_entries(r: &Mat3) -> [f64; 9] {
 /// `quaternion` (..., 4), the same orientation as `[w, x, y, z]` with w >= 0 (what the IMU
 /// reports and `nurse-ctl varone fk` prints); and `wrist_point_mm` (..., 3), the origin of
 /// frame 3 on the flexion axis. `geometry` defaults to the prototype.
-#[pyfunction]
+#[pyfunction(name = "fk")]
 #[pyo3(signature = (angles_rad, *, geometry=None))]
 pub(crate) fn varone_fk<'py>(
     py: Python<'py>,
@@ -154,44 +153,38 @@ pub(crate) fn varone_fk<'py>(
 ) -> PyResult<Bound<'py, PyDict>> {
     let input = Blocks::from_array_like(&angles_rad, &[3], "angles_rad")?;
     let g = geometry_or_prototype(geometry);
-    let n = input.len();
-    let (pos, rot, quat, wrist) = maybe_detach(py, n, || {
-        let (mut pos, mut rot, mut quat, mut wrist) = (
-            Vec::with_capacity(3 * n),
-            Vec::with_capacity(9 * n),
-            Vec::with_capacity(4 * n),
-            Vec::with_capacity(3 * n),
-        );
-        for i in 0..n {
-            let b = input.block(i);
-            let q = WristAngles::new(b[0], b[1], b[2]);
-            let pose = g.forward(q);
-            pos.extend(pose.translation_mm.to_array());
-            rot.extend(rotation_entries(&pose.rotation));
-            quat.extend(UnitQuaternion::from_rotation(&pose.rotation).to_array());
-            wrist.extend(g.wrist_point_mm(q).to_array());
-        }
-        (pos, rot, quat, wrist)
-    });
+    let keys = [
+        ("position_mm", &[3][..]),
+        ("rotation", &[3, 3]),
+        ("quaternion", &[4]),
+        ("wrist_point_mm", &[3]),
+    ];
+    let outputs = keys.map(|(_, tail)| input.output(py, tail));
+    map_all(py, input.rows::<3>(), &outputs, |&[t2, t3, t4]| {
+        let q = WristAngles::new(t2, t3, t4);
+        let pose = g.forward(q);
+        let mut out = [0.0; 19];
+        out[..3].copy_from_slice(&pose.translation_mm.to_array());
+        out[3..12].copy_from_slice(&rotation_entries(&pose.rotation));
+        out[12..16].copy_from_slice(&UnitQuaternion::from_rotation(&pose.rotation).to_array());
+        out[16..].copy_from_slice(&g.wrist_point_mm(q).to_array());
+        out
+    })?;
     let d = PyDict::new(py);
-    d.set_item("position_mm", to_numpy(py, &input.shape_with(&[3]), pos)?)?;
-    d.set_item("rotation", to_numpy(py, &input.shape_with(&[3, 3]), rot)?)?;
-    d.set_item("quaternion", to_numpy(py, &input.shape_with(&[4]), quat)?)?;
-    d.set_item(
-        "wrist_point_mm",
-        to_numpy(py, &input.shape_with(&[3]), wrist)?,
-    )?;
+    for ((key, _), array) in keys.iter().zip(outputs) {
+        d.set_item(*key, array)?;
+    }
     Ok(d)
 }
 
 /// The orientations of `orientation`: quaternions `[w, x, y, z]` (..., 4), checked and
 /// normalised, or rotation matrices (..., 3, 3). A quaternion that is not a unit one raises
 /// when `strict`, else it is None.
-fn orientations(
+fn orientations<'a>(
     py: Python<'_>,
-    orientation: &PyArrayLikeDyn<'_, f64, AllowTypeChange>,
+    orientation: &'a PyArrayLikeDyn<'_, f64, AllowTypeChange>,
     strict: bool,
-) -> PyResult<(Blocks, Vec<Option<Mat3>>)> {
+) -> PyResult<(Blocks<'a>, Vec<Option<Mat3>>)> {
     if Blocks::ends_with(orientation.shape(), &[3, 3]) {
         let input = Blocks::from_array_like(orientation, &[3, 3], "orientation")?;
         let rotations = (0..input.len())
@@ -212,8 +205,7 @@ fn orientations(
             Ok(q) => rotations.push(Some(q.to_rotation())),
             Err(_) if !strict => rotations.push(None),
             Err(why) => {
-                let index = Some(input.index_of(i)).filter(|x| !x.is_empty());
-                return Err(errors::quaternion(py, &why, index));
+                return Err(errors::quaternion(py, &why, input.index_of(i)));
             }
         }
     }
@@ -232,7 +224,7 @@ fn orientations(
 /// Refusals raise `VaroneError` with `limit` (`singular` at the gimbal lock theta3 = 0,
 /// `not_a_rotation`, `deviation_out_of_reach`, `pose_mismatch`, `non_finite`, `not_unit`),
 /// `details` and `index`; with `strict=False` refused rows are NaN instead.
-#[pyfunction]
+#[pyfunction(name = "ik")]
 #[pyo3(signature = (orientation, *, position_mm=None, theta2_hint_rad=0.0, tolerance=None, geometry=None, strict=true))]
 #[allow(clippy::too_many_arguments)]
 pub(crate) fn varone_ik<'py>(
@@ -265,12 +257,14 @@ pub(crate) fn varone_ik<'py>(
             rotation,
         }
     });
+    let out = input.output(py, &[3]);
+    let mut guard = out.readwrite();
+    let solved = buffer(&mut guard)?.as_chunks_mut::<3>().0;
     let n = rotations.len();
-    let solved = maybe_detach(py, n, || {
-        let mut out = Vec::with_capacity(3 * n);
-        for (i, rotation) in rotations.iter().enumerate() {
+    maybe_detach(py, n, || {
+        for (i, (rotation, slot)) in rotations.iter().zip(solved).enumerate() {
             let Some(rotation) = rotation else {
-                out.extend([f64::NAN; 3]);
+                *slot = [f64::NAN; 3];
                 continue;
             };
             let result = match &positions {
@@ -284,18 +278,17 @@ pub(crate) fn varone_ik<'py>(
                 }
                 None => g.inverse_orientation(rotation, theta2_hint_rad),
             };
-            match result {
-                Ok(q) => out.extend(q.to_array()),
+            *slot = match result {
+                Ok(q) => q.to_array(),
                 Err(why) if strict => return Err((i, why)),
-                Err(_) => out.extend([f64::NAN; 3]),
-            }
+                Err(_) => [f64::NAN; 3],
+            };
         }
-        Ok(out)
-    });
-    let data = solved.map_err(|(i, why)| {
-        errors::wrist_ik(py, &why, Some(input.index_of(i)).filter(|x| !x.is_empty()))
-    })?;
-    to_numpy(py, &input.shape_with(&[3]), data)
+        Ok(())
+    })
+    .map_err(|(i, why)| errors::wrist_ik(py, &why, input.index_of(i)))?;
+    drop(guard);
+    Ok(out)
 }
 
 /// IMU samples from arrays `t_s` (N,), `quaternions` (N, 4) and `rates_rad_s` (N, 3).
@@ -325,7 +318,9 @@ fn imu_samples(
 }
 
 /// Quaternions of shape (N, 4).
-fn quaternion_rows(quaternions: &PyArrayLikeDyn<'_, f64, AllowTypeChange>) -> PyResult<Blocks> {
+fn quaternion_rows<'a>(
+    quaternions: &'a PyArrayLikeDyn<'_, f64, AllowTypeChange>,
+) -> PyResult<Blocks<'a>> {
     let q = Blocks::from_array_like(quaternions, &[4], "quaternions")?;
     if q.lead.len() != 1 {
         return Err(PyValueError::new_err(format!(
@@ -340,7 +335,7 @@ fn quaternion_rows(quaternions: &PyArrayLikeDyn<'_, f64, AllowTypeChange>) -> Py
 fn samples_of(
     py: Python<'_>,
     t_s: &[f64],
-    q: &Blocks,
+    q: &Blocks<'_>,
     rates: impl Iterator<Item = Vec3>,
 ) -> PyResult<Vec<ImuSample>> {
     t_s.iter()
@@ -367,10 +362,10 @@ fn angles_deg(angles: &[WristAngles]) -> Vec<f64> {
 }
 
 /// Wrist angles of a stream of handgrip orientations, sample after sample, as the
-/// assessment recovers them (step 1 of `varone_assess`): each sample's twin posture nearest
+/// assessment recovers them (step 1 of `assess`): each sample's twin posture nearest
 /// the previous one, theta2 held within `near_singular_deg` of the gimbal lock, unwrapped.
 /// `quaternions` (N, 4) `[w, x, y, z]`. Returns `(angles_rad (N, 3), held (N,) bool)`.
-#[pyfunction]
+#[pyfunction(name = "recover_angles")]
 #[pyo3(signature = (quaternions, *, near_singular_deg=None, geometry=None))]
 pub(crate) fn varone_recover_angles<'py>(
     py: Python<'py>,
@@ -403,7 +398,7 @@ pub(crate) fn varone_recover_angles<'py>(
 /// `rms_error_raw_deg`, `amplitude_deg`, `offset_deg`, `lag_s` of the exercised joint;
 /// `sparc`, `sparc_cutoff_hz`; and the series `t_s` (N,) from 0, `raw_deg`, `filtered_deg`
 /// (N, 3) and `prescribed_deg` (N,). Raises `VaroneError` for a stream it cannot assess.
-#[pyfunction]
+#[pyfunction(name = "assess")]
 #[pyo3(signature = (t_s, quaternions, rates_rad_s, *, motion="flexion", amplitude_deg=None, rate_rad_s=None, cutoff_hz=None, near_singular_deg=None, geometry=None))]
 #[allow(clippy::too_many_arguments)]
 pub(crate) fn varone_assess<'py>(
@@ -499,7 +494,7 @@ pub(crate) fn varone_assess<'py>(
 /// `t_s` (N,), `imu_quaternion` (N, 4) and `imu_rate_rad_s` (N, 3) as the IMU read them,
 /// the truth `angles_deg`, `rates_rad_s` (N, 3), `prescribed_deg` (N,), and the torques
 /// `resistance_nmm` (brakes), `hand_nmm` (N, 3).
-#[pyfunction]
+#[pyfunction(name = "simulate")]
 #[pyo3(signature = (motion="flexion", level=0, *, levels=None, duration_s=10.0, rate_hz=100.0, noise_deg=0.0, gyro_noise_deg_s=0.0, seed=1))]
 #[allow(clippy::too_many_arguments)]
 pub(crate) fn varone_simulate<'py>(
@@ -595,7 +590,7 @@ pub(crate) fn varone_simulate<'py>(
 /// joint rates `[theta2, theta3, theta4]` in rad/s (..., 3) at resistance `level` on every
 /// joint or per-joint `levels`: eddy drag on pronosupination, friction on deviation and
 /// flexion, always opposing the rate.
-#[pyfunction]
+#[pyfunction(name = "resistance_nmm")]
 #[pyo3(signature = (rates_rad_s, level=0, *, levels=None))]
 pub(crate) fn varone_resistance_nmm<'py>(
     py: Python<'py>,
@@ -605,21 +600,19 @@ pub(crate) fn varone_resistance_nmm<'py>(
 ) -> PyResult<F64Array<'py>> {
     let (_, commands) = commands_of(py, level, levels)?;
     let input = Blocks::from_array_like(&rates_rad_s, &[3], "rates_rad_s")?;
+    let out = input.output(py, &[3]);
     let law = WristResistance::PROTOTYPE;
-    let data: Vec<f64> = (0..input.len())
-        .flat_map(|i| {
-            let w = input.block(i);
-            law.torques_nmm(commands, [w[0], w[1], w[2]])
-        })
-        .collect();
-    to_numpy(py, &input.shape_with(&[3]), data)
+    map_all(py, input.rows::<3>(), std::slice::from_ref(&out), |&w| {
+        law.torques_nmm(commands, w)
+    })?;
+    Ok(out)
 }
 
 /// The paper's prescribed motion on joint `motion` (`PrescribedMotion::paper`): a dict of
 /// `joint`, `amplitude_deg`, `rate_rad_s`, `period_s` and `rest_deg` (3,), the posture the
 /// other two joints hold. With `t_s` (...), also `angle_deg` (...), the exercised joint's
 /// prescribed angle `amplitude_deg cos(rate_rad_s t)`.
-#[pyfunction]
+#[pyfunction(name = "prescribed")]
 #[pyo3(signature = (motion="flexion", t_s=None))]
 pub(crate) fn varone_prescribed<'py>(
     py: Python<'py>,
@@ -638,18 +631,30 @@ pub(crate) fn varone_prescribed<'py>(
     )?;
     if let Some(t) = t_s {
         let t = Blocks::from_array_like(&t, &[], "t_s")?;
-        let angle: Vec<f64> = t.data.iter().map(|&t| m.angle_deg(t)).collect();
-        d.set_item("angle_deg", to_numpy(py, &t.lead, angle)?)?;
+        let angle = t.output(py, &[]);
+        map_all(py, t.rows::<1>(), std::slice::from_ref(&angle), |&[t]| {
+            [m.angle_deg(t)]
+        })?;
+        d.set_item("angle_deg", angle)?;
     }
     Ok(d)
 }
 
-/// The joints' stable names, in the chain's order (theta2, theta3, theta4).
-pub(crate) fn joint_names() -> Vec<&'static str> {
-    WristJoint::ALL.iter().map(|j| j.name()).collect()
-}
-
-/// The default resistance scale's top level.
-pub(crate) fn max_level() -> u8 {
-    LevelScale::DEFAULT.max_level()
+/// `nurse.varone`: the wrist's classes, functions and constants in a submodule of the
+/// compiled module (`nurse._nurse.varone`, which `python/nurse/varone.py` re-exports).
+pub(crate) fn register(parent: &Bound<'_, PyModule>) -> PyResult<()> {
+    let m = PyModule::new(parent.py(), "nurse.varone")?;
+    m.add_class::<PyVaroneGeometry>()?;
+    m.add_function(wrap_pyfunction!(varone_fk, &m)?)?;
+    m.add_function(wrap_pyfunction!(varone_ik, &m)?)?;
+    m.add_function(wrap_pyfunction!(varone_recover_angles, &m)?)?;
+    m.add_function(wrap_pyfunction!(varone_assess, &m)?)?;
+    m.add_function(wrap_pyfunction!(varone_simulate, &m)?)?;
+    m.add_function(wrap_pyfunction!(varone_resistance_nmm, &m)?)?;
+    m.add_function(wrap_pyfunction!(varone_prescribed, &m)?)?;
+    // The joints' stable names, in the chain's order (theta2, theta3, theta4).
+    let joints: Vec<&str> = WristJoint::ALL.iter().map(|j| j.name()).collect();
+    m.add("JOINTS", joints)?;
+    m.add("MAX_LEVEL", LevelScale::DEFAULT.max_level())?;
+    parent.add("varone", m)
 }

@@ -2,11 +2,11 @@
 //! arrays indexed [row, column] = [y, x] (so `imshow(..., origin="lower")` draws it as seen
 //! from above), with the figures `nurse-ctl workspace` reports.
 
-use numpy::{PyArray1, PyArray2};
-use nurse_kinematics::{Geometry, Unreachable, Window, WorkspaceGrid, WorkspaceStats};
+use numpy::{PyArray1, PyArray2, PyArrayDyn, PyArrayMethods as _};
+use nurse_kinematics::{Geometry, Reachable, Unreachable, Window, WorkspaceGrid, WorkspaceStats};
 use pyo3::prelude::*;
 
-use crate::arrays::to_numpy;
+use crate::arrays::{buffer, zeros};
 use crate::errors;
 
 /// Names of the limits in `WorkspaceMap.limit`'s codes, in code order.
@@ -66,90 +66,89 @@ pub(crate) struct WorkspaceMap {
     bounds_mm: (f64, f64, f64, f64),
 }
 
-/// The per-point arrays of a map, built without the GIL.
-struct Layers {
-    columns: usize,
-    rows: usize,
-    reachable: Vec<bool>,
-    ti: Vec<f64>,
-    theta1: Vec<f64>,
-    theta2: Vec<f64>,
-    limit: Vec<i8>,
-    stats: WorkspaceStats,
+/// The per-point layers of a map, as slices of its numpy grids.
+struct Layers<'a> {
+    reachable: &'a mut [bool],
+    ti: &'a mut [f64],
+    theta1: &'a mut [f64],
+    theta2: &'a mut [f64],
+    limit: &'a mut [i8],
 }
 
-fn layers(
-    geometry: &Geometry,
-    window: Window,
-    step_mm: f64,
-) -> Result<Layers, nurse_kinematics::GridError> {
-    let grid = WorkspaceGrid::new(geometry, window, step_mm)?;
-    let columns = grid.columns();
-    let n = grid.len();
-    let stats = WorkspaceStats::from_grid(grid.clone());
-    let mut l = Layers {
-        columns,
-        rows: n / columns.max(1),
-        reachable: Vec::with_capacity(n),
-        ti: Vec::with_capacity(n),
-        theta1: Vec::with_capacity(n),
-        theta2: Vec::with_capacity(n),
-        limit: Vec::with_capacity(n),
-        stats,
-    };
-    for sample in grid {
-        match sample.reach {
+impl Layers<'_> {
+    /// Writes grid point `i`.
+    fn set(&mut self, i: usize, reach: &Result<Reachable, Unreachable>) {
+        match reach {
             Ok(r) => {
-                l.reachable.push(true);
-                l.ti.push(r.ti);
-                l.theta1.push(r.angles.theta1_rad);
-                l.theta2.push(r.angles.theta2_rad);
-                l.limit.push(-1);
+                self.reachable[i] = true;
+                self.ti[i] = r.ti;
+                self.theta1[i] = r.angles.theta1_rad;
+                self.theta2[i] = r.angles.theta2_rad;
+                self.limit[i] = -1;
             }
             Err(why) => {
-                l.reachable.push(false);
-                l.ti.push(f64::NAN);
-                l.theta1.push(f64::NAN);
-                l.theta2.push(f64::NAN);
-                l.limit.push(limit_code(&why));
+                self.reachable[i] = false;
+                self.ti[i] = f64::NAN;
+                self.theta1[i] = f64::NAN;
+                self.theta2[i] = f64::NAN;
+                self.limit[i] = limit_code(why);
             }
         }
     }
-    Ok(l)
 }
 
 impl WorkspaceMap {
-    /// Walks the grid of `window` at `step_mm` with the GIL released.
+    /// Walks the grid of `window` at `step_mm` once, with the GIL released, writing each
+    /// point into the map's numpy grids as it summarises them.
     pub(crate) fn compute(
         py: Python<'_>,
         geometry: &Geometry,
         window: Window,
         step_mm: f64,
     ) -> PyResult<Self> {
-        let l = py
-            .detach(|| layers(geometry, window, step_mm))
-            .map_err(|e| errors::grid(&e))?;
-        let shape = [l.rows, l.columns];
+        let grid = WorkspaceGrid::new(geometry, window, step_mm).map_err(|e| errors::grid(&e))?;
+        let columns = grid.columns();
+        let rows = grid.len() / columns.max(1);
+        let shape = [rows, columns];
+        let reachable = zeros::<bool>(py, &shape);
+        let [ti, theta1, theta2] = [(); 3].map(|()| zeros::<f64>(py, &shape));
+        let limit = zeros::<i8>(py, &shape);
+        let s = {
+            let (mut r, mut t, mut q1, mut q2, mut l) = (
+                reachable.readwrite(),
+                ti.readwrite(),
+                theta1.readwrite(),
+                theta2.readwrite(),
+                limit.readwrite(),
+            );
+            let mut layers = Layers {
+                reachable: buffer(&mut r)?,
+                ti: buffer(&mut t)?,
+                theta1: buffer(&mut q1)?,
+                theta2: buffer(&mut q2)?,
+                limit: buffer(&mut l)?,
+            };
+            py.detach(|| {
+                let samples = grid.enumerate().map(|(i, sample)| {
+                    layers.set(i, &sample.reach);
+                    sample
+                });
+                WorkspaceStats::from_samples(step_mm, samples)
+            })
+        };
         let axis =
             |lo: f64, n: usize| -> Vec<f64> { (0..n).map(|i| lo + i as f64 * step_mm).collect() };
-        let two_d_f = |v: Vec<f64>| -> PyResult<Py<PyArray2<f64>>> {
-            Ok(to_numpy(py, &shape, v)?
-                .cast_into::<PyArray2<f64>>()?
-                .unbind())
+        let grid_2d = |a: Bound<'_, PyArrayDyn<f64>>| -> PyResult<Py<PyArray2<f64>>> {
+            Ok(a.cast_into::<PyArray2<f64>>()?.unbind())
         };
-        let s = l.stats;
         Ok(Self {
-            x_mm: PyArray1::from_vec(py, axis(window.x_min_mm, l.columns)).unbind(),
-            y_mm: PyArray1::from_vec(py, axis(window.y_min_mm, l.rows)).unbind(),
-            reachable: to_numpy(py, &shape, l.reachable)?
-                .cast_into::<PyArray2<bool>>()?
-                .unbind(),
-            ti: two_d_f(l.ti)?,
-            theta1_rad: two_d_f(l.theta1)?,
-            theta2_rad: two_d_f(l.theta2)?,
-            limit: to_numpy(py, &shape, l.limit)?
-                .cast_into::<PyArray2<i8>>()?
-                .unbind(),
+            x_mm: PyArray1::from_vec(py, axis(window.x_min_mm, columns)).unbind(),
+            y_mm: PyArray1::from_vec(py, axis(window.y_min_mm, rows)).unbind(),
+            reachable: reachable.cast_into::<PyArray2<bool>>()?.unbind(),
+            ti: grid_2d(ti)?,
+            theta1_rad: grid_2d(theta1)?,
+            theta2_rad: grid_2d(theta2)?,
+            limit: limit.cast_into::<PyArray2<i8>>()?.unbind(),
             limit_names: LIMIT_NAMES.to_vec(),
             step_mm,
             points: s.points,

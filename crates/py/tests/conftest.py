@@ -59,11 +59,11 @@ VARONE_GOLDEN = dict(motion="flexion", level=6, duration_s=6.3, noise_deg=0.2, g
 @pytest.fixture(scope="session")
 def varone_run():
     """The golden VARONE run, simulated in process."""
-    return nurse.varone_simulate(**VARONE_GOLDEN)
+    return nurse.varone.simulate(**VARONE_GOLDEN)
 
 
 @pytest.fixture(scope="session")
 def varone_assessment(varone_run):
     """The assessment of the golden run's IMU stream."""
     r = varone_run
-    return nurse.varone_assess(r["t_s"], r["imu_quaternion"], r["imu_rate_rad_s"], motion=r["motion"])
+    return nurse.varone.assess(r["t_s"], r["imu_quaternion"], r["imu_rate_rad_s"], motion=r["motion"])

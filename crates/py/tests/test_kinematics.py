@@ -100,6 +100,30 @@ def test_shapes_round_trip_and_non_strict_nan(geometry):
     np.testing.assert_array_equal(geometry.inverse(pts), expected)
 
 
+def test_outputs_are_fresh_arrays_and_inputs_are_only_read(geometry):
+    points = np.array(list(ISO.values()))
+    points.flags.writeable = False
+    before = points.copy()
+    angles, ti = geometry.inverse_with_ti(points)
+    pose = geometry.forward(angles)
+    outputs = [angles, ti, geometry.inverse(points), geometry.jacobian(angles), *pose.values()]
+    for a in outputs:
+        assert a.dtype == np.float64 and a.flags.c_contiguous and a.flags.writeable and a.flags.owndata
+        assert not np.shares_memory(a, points)
+    for i, a in enumerate(outputs):
+        for b in outputs[i + 1:]:
+            assert not np.shares_memory(a, b)
+    np.testing.assert_array_equal(points, before)
+    np.testing.assert_allclose(pose["F"], points, atol=1e-9)
+    # A strict refusal leaves no half-written answer behind: it raises, naming the row.
+    with pytest.raises(nurse.UnreachableError) as e:
+        geometry.inverse_with_ti(np.concatenate([points, [[5000.0, 0.0]]]))
+    assert e.value.index == (5,)
+    # Empty batches keep their shape.
+    assert geometry.inverse(np.zeros((0, 2))).shape == (0, 2)
+    assert geometry.forward(np.zeros((3, 0, 2)))["F"].shape == (3, 0, 2)
+
+
 def test_jacobian_and_ti_agree(geometry):
     q = np.radians([[128.0, 61.0], [135.0, 45.0], [90.0, 90.0]])
     j = geometry.jacobian(q)

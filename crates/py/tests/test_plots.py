@@ -91,7 +91,7 @@ def test_varone_tracking_figures_17_and_18(tmp_path, varone_run, varone_assessme
     top, bottom = fig.axes[:3], fig.axes[3:]
     assert [ax.get_ylabel() for ax in top] == ["angle (deg)"] * 3
     assert [ax.get_ylabel() for ax in bottom] == ["torque (N mm)"] * 3
-    flexion = nurse.VARONE_JOINTS.index("flexion")
+    flexion = nurse.varone.JOINTS.index("flexion")
     for j, ax in enumerate(top):
         lines = {line.get_label(): line for line in ax.get_lines()}
         assert list(lines) == ["prescribed", "simulated", "IMU, filtered"]

@@ -12,6 +12,12 @@ def test_figure_eight_run_has_its_time_series(figure_eight_run):
     run = figure_eight_run
     r = run.result
     assert r["exercise"] == "figure-eight" and r["duration_s"] == 8.0
+    # The result comes over as Python objects (pythonize): the two motors' figures a tuple of
+    # dicts, counts ints, the session's number an int.
+    assert isinstance(r["joints"], tuple) and len(r["joints"]) == 2
+    assert all(isinstance(j, dict) and isinstance(j["peak_torque_nmm"], float) for j in r["joints"])
+    assert isinstance(r["samples"], int) and r["samples"] > 0
+    assert isinstance(r["session"], (int, type(None))) and r["patient"] is None
     assert r["stopped"] in ("completed", "fault", "estop")
     assert run.log.exists() and (run.data_dir / "nurse.sqlite3").exists()
     s = run.series

@@ -1,6 +1,6 @@
 """NURSE from Python: the arm-rehabilitation robot's kinematics, exercise library, simulated
-device and run logs, the VARONE wrist (``varone_*``), with the plots of the NURSE and VARONE
-papers (``nurse.plot``).
+device and run logs, the VARONE wrist (``nurse.varone``), with the plots of the NURSE and
+VARONE papers (``nurse.plot``).
 
 Thin bindings over the Rust workspace (``nurse-kinematics``, ``nurse-controller``, the
 simulator and ``nurse-ctl``'s own command functions): every number comes from the same code
@@ -13,26 +13,26 @@ angles (``nurse-ctl`` prints degrees), seconds.
 >>> g.forward_f(q).round(6).tolist()
 [[0.0, 424.0], [-496.0, 700.0]]
 
-VARONE, the 3-DoF passive wrist (angles ``[theta2, theta3, theta4]``: pronosupination,
-ulnar/radial deviation, flexion/extension). Its kinematics take and give radians; its
-simulated runs and assessments give angle series in degrees, as its log channels do, with
-``_deg`` in every such name:
+Vectorised calls read a C-contiguous float64 array in place (any other array-like is
+converted once) and write their answers straight into new numpy arrays.
+
+VARONE, the 3-DoF passive wrist, is the submodule ``nurse.varone`` (``varone.fk``,
+``varone.ik``, ``varone.simulate``, ``varone.assess``, ...):
 
 >>> import numpy as np
->>> pose = nurse.varone_fk(np.radians([20.0, -15.0, 36.8]))
->>> np.degrees(nurse.varone_ik(pose["quaternion"])).round(9).tolist()
+>>> from nurse import varone
+>>> np.degrees(varone.ik(varone.fk(np.radians([20.0, -15.0, 36.8]))["quaternion"])).round(9).tolist()
 [20.0, -15.0, 36.8]
->>> run = nurse.varone_simulate("flexion", level=6, duration_s=6.3)
->>> a = nurse.varone_assess(run["t_s"], run["imu_quaternion"], run["imu_rate_rad_s"], motion="flexion")
->>> bool(abs(a["rms_error_deg"] - run["rms_error_deg"]) < 0.1)
-True
+
+The flat names of earlier releases (``nurse.varone_fk``, ``nurse.VaroneGeometry``,
+``nurse.VARONE_JOINTS``, ...) still resolve, with a ``DeprecationWarning`` naming the new one.
 """
+
+import warnings as _warnings
 
 from nurse._nurse import (
     DETACH_MIN_ROWS,
     LIMIT_NAMES,
-    VARONE_JOINTS,
-    VARONE_MAX_LEVEL,
     Exercise,
     ExerciseError,
     Geometry,
@@ -42,26 +42,18 @@ from nurse._nurse import (
     SimulationError,
     UnreachableError,
     VaroneError,
-    VaroneGeometry,
     WorkspaceMap,
     __version__,
     exercises,
     read_log,
-    varone_assess,
-    varone_fk,
-    varone_ik,
-    varone_prescribed,
-    varone_recover_angles,
-    varone_resistance_nmm,
-    varone_simulate,
 )
 from nurse.simulation import (
     Run,
     log_series,
     simulate_exercise,
     simulate_repeatability,
-    varone_log_series,
 )
+from nurse import varone
 
 __all__ = [
     "DETACH_MIN_ROWS",
@@ -75,10 +67,7 @@ __all__ = [
     "Run",
     "SimulationError",
     "UnreachableError",
-    "VARONE_JOINTS",
-    "VARONE_MAX_LEVEL",
     "VaroneError",
-    "VaroneGeometry",
     "WorkspaceMap",
     "__version__",
     "exercises",
@@ -86,12 +75,28 @@ __all__ = [
     "read_log",
     "simulate_exercise",
     "simulate_repeatability",
-    "varone_assess",
-    "varone_fk",
-    "varone_ik",
-    "varone_log_series",
-    "varone_prescribed",
-    "varone_recover_angles",
-    "varone_resistance_nmm",
-    "varone_simulate",
+    "varone",
 ]
+
+#: The flat VARONE names of earlier releases and their places in ``nurse.varone``.
+_MOVED_TO_VARONE = {
+    "VARONE_JOINTS": "JOINTS",
+    "VARONE_MAX_LEVEL": "MAX_LEVEL",
+    "VaroneGeometry": "Geometry",
+    "varone_assess": "assess",
+    "varone_fk": "fk",
+    "varone_ik": "ik",
+    "varone_log_series": "log_series",
+    "varone_prescribed": "prescribed",
+    "varone_recover_angles": "recover_angles",
+    "varone_resistance_nmm": "resistance_nmm",
+    "varone_simulate": "simulate",
+}
+
+
+def __getattr__(name: str):
+    new = _MOVED_TO_VARONE.get(name)
+    if new is None:
+        raise AttributeError(f"module 'nurse' has no attribute '{name}'")
+    _warnings.warn(f"nurse.{name} is now nurse.varone.{new}", DeprecationWarning, stacklevel=2)
+    return getattr(varone, new)

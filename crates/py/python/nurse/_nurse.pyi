@@ -6,6 +6,9 @@ from typing import Any, Optional, Sequence, Tuple, Union
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
+# The compiled submodule ``varone``, typed where ``nurse.varone`` re-exports it.
+from nurse import varone as varone
+
 _F64 = NDArray[np.float64]
 _PathLike = Union[str, os.PathLike[str]]
 
@@ -14,11 +17,6 @@ __version__: str
 LIMIT_NAMES: list[str]
 #: From this many rows on, a vectorised call runs with the GIL released.
 DETACH_MIN_ROWS: int
-#: VARONE's joints in the chain's order (theta2, theta3, theta4): pronosupination, deviation,
-#: flexion. The index of every (..., 3) VARONE array.
-VARONE_JOINTS: list[str]
-#: The top of VARONE's resistance scale (0 coils off .. this, full current).
-VARONE_MAX_LEVEL: int
 
 class NurseError(Exception):
     """Base class of every error raised by the nurse bindings."""
@@ -98,7 +96,8 @@ class WorkspaceMap:
 
 class Geometry:
     """The NURSE linkage. Lengths in mm, joint limits in degrees; angles in and out of the
-    methods in radians. Vectorised methods take shape (..., 2) and keep the leading shape;
+    methods in radians. Vectorised methods take shape (..., 2) and keep the leading shape,
+    reading a C-contiguous float64 array in place and answering in new C-contiguous arrays;
     ``strict=False`` turns refused rows into NaN instead of raising ``UnreachableError``."""
 
     def __init__(
@@ -183,7 +182,9 @@ def run_exercise(
     patient: Optional[str] = None,
     config: Optional[_PathLike] = None,
 ) -> dict[str, Any]:
-    """``nurse-ctl exercise run``'s JSON result (use ``nurse.simulate_exercise``)."""
+    """``nurse-ctl exercise run``'s ``--json`` document as Python objects (use
+    ``nurse.simulate_exercise``): ``joints`` is a tuple (M1, M2) of dicts; a number JSON would
+    print as null (not finite) is a float NaN here."""
 
 def run_repeatability(
     *,
@@ -198,90 +199,3 @@ def run_repeatability(
 
 def read_log(path: _PathLike) -> dict[str, Any]:
     """{"channels": {topic: {field: array or list}}, "metadata": {name: {key: value}}}."""
-
-class VaroneGeometry:
-    """VARONE's Denavit-Hartenberg dimensions (the paper's table 2). Lengths in mm, the mount
-    angle in degrees; each argument left out takes the prototype's value (this project's
-    estimate: a1 40, d1 80, a2 30, a3 55, a4 60 mm, theta1 0 deg)."""
-
-    def __init__(
-        self,
-        *,
-        a1_mm: Optional[float] = None,
-        d1_mm: Optional[float] = None,
-        a2_mm: Optional[float] = None,
-        a3_mm: Optional[float] = None,
-        a4_mm: Optional[float] = None,
-        theta1_deg: Optional[float] = None,
-    ) -> None: ...
-    @staticmethod
-    def prototype() -> VaroneGeometry: ...
-    @property
-    def params(self) -> dict[str, float]: ...
-
-def varone_fk(angles_rad: ArrayLike, *, geometry: Optional[VaroneGeometry] = None) -> dict[str, _F64]:
-    """Handgrip frame for ``[theta2, theta3, theta4]`` rad (..., 3): ``position_mm`` (..., 3),
-    ``rotation`` (..., 3, 3), ``quaternion`` (..., 4) ``[w, x, y, z]``, ``wrist_point_mm`` (..., 3)."""
-
-def varone_ik(
-    orientation: ArrayLike,
-    *,
-    position_mm: Optional[ArrayLike] = None,
-    theta2_hint_rad: float = 0.0,
-    tolerance: Optional[Tuple[float, float]] = None,
-    geometry: Optional[VaroneGeometry] = None,
-    strict: bool = True,
-) -> _F64:
-    """``[theta2, theta3, theta4]`` rad (..., 3) for quaternions (..., 4) or rotations (..., 3, 3);
-    orientation only (the twin nearest ``theta2_hint_rad``) or, with ``position_mm``, the
-    closed-form inverse of the whole pose within ``tolerance`` (mm, rotation entry)."""
-
-def varone_recover_angles(
-    quaternions: ArrayLike,
-    *,
-    near_singular_deg: Optional[float] = None,
-    geometry: Optional[VaroneGeometry] = None,
-) -> Tuple[_F64, NDArray[np.bool_]]:
-    """(angles_rad (N, 3), held (N,)): a stream of orientations as the assessment reads it."""
-
-def varone_assess(
-    t_s: ArrayLike,
-    quaternions: ArrayLike,
-    rates_rad_s: ArrayLike,
-    *,
-    motion: str = "flexion",
-    amplitude_deg: Optional[float] = None,
-    rate_rad_s: Optional[float] = None,
-    cutoff_hz: Optional[float] = None,
-    near_singular_deg: Optional[float] = None,
-    geometry: Optional[VaroneGeometry] = None,
-) -> dict[str, Any]:
-    """The paper's assessment (``nurse-ctl varone assess``): motion, samples, duration_s,
-    rate_hz, cutoff_hz, held_samples, joints, min_deg / max_deg / rom_deg (3,), rms_error_deg,
-    max_error_deg, rms_error_raw_deg, amplitude_deg, offset_deg, lag_s, sparc,
-    sparc_cutoff_hz, and t_s (N,), raw_deg, filtered_deg (N, 3), prescribed_deg (N,)."""
-
-def varone_simulate(
-    motion: str = "flexion",
-    level: int = 0,
-    *,
-    levels: Optional[Sequence[int]] = None,
-    duration_s: float = 10.0,
-    rate_hz: float = 100.0,
-    noise_deg: float = 0.0,
-    gyro_noise_deg_s: float = 0.0,
-    seed: int = 1,
-) -> dict[str, Any]:
-    """A simulated exercise (``nurse-ctl varone simulate``): settings, summary (samples,
-    rms_error_deg, peak_resistance_nmm, peak_hand_nmm, hand_work_j, dissipated_j, energy_j)
-    and per-sample t_s, imu_quaternion (N, 4), imu_rate_rad_s, angles_deg, rates_rad_s (N, 3),
-    prescribed_deg (N,), resistance_nmm, hand_nmm (N, 3)."""
-
-def varone_resistance_nmm(
-    rates_rad_s: ArrayLike, level: int = 0, *, levels: Optional[Sequence[int]] = None
-) -> _F64:
-    """The prototype brakes' torques (..., 3) N mm for joint rates (..., 3) rad/s."""
-
-def varone_prescribed(motion: str = "flexion", t_s: Optional[ArrayLike] = None) -> dict[str, Any]:
-    """The paper's prescription on ``motion``: joint, amplitude_deg, rate_rad_s, period_s,
-    rest_deg (3,), and angle_deg (...) at ``t_s`` when given."""

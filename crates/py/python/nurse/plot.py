@@ -253,7 +253,7 @@ def progress(data_dir: PathLike, patient_id: str, *, path: Optional[PathLike] = 
     return _save(fig, path)
 
 
-#: Axis labels of the VARONE joints, in the chain's order (``nurse.VARONE_JOINTS``).
+#: Axis labels of the VARONE joints, in the chain's order (``nurse.varone.JOINTS``).
 VARONE_JOINT_LABELS = {
     "pronosupination": "pronosupination theta2",
     "deviation": "ulnar/radial deviation theta3",
@@ -268,18 +268,18 @@ def varone_tracking(
     joints: Optional[Sequence[str]] = None,
     path: Optional[PathLike] = None,
 ) -> Figure:
-    """A VARONE exercise from ``nurse.varone_simulate`` (or ``nurse.varone_log_series`` of a
+    """A VARONE exercise from ``nurse.varone.simulate`` (or ``nurse.varone.log_series`` of a
     ``nurse-ctl varone simulate`` log): for each joint (columns, by default
     all three), the prescribed against the simulated angle (top row, the paper's figure 17)
     and the brake's and the hand's torque on it (bottom row, figure 18).
 
     The exercised joint's prescription is ``run["prescribed_deg"]``; the other joints' is
     their rest posture ``run["rest_deg"]``. The true angle and torques need the
-    simulator's series (``angles_deg``, ``resistance_nmm``, ``hand_nmm``). With ``assessment`` (``nurse.varone_assess`` of
+    simulator's series (``angles_deg``, ``resistance_nmm``, ``hand_nmm``). With ``assessment`` (``nurse.varone.assess`` of
     the run's IMU stream) the angle the assessment recovered and filtered is drawn too, and
     the exercised joint's title gives its RMS error and lag.
     """
-    names = list(_nurse.VARONE_JOINTS)
+    names = list(_nurse.varone.JOINTS)
     joints = list(joints) if joints is not None else names
     t = np.asarray(run["t_s"])
     angles = np.asarray(run["angles_deg"])

@@ -3,9 +3,8 @@
 ``simulate_exercise`` and ``simulate_repeatability`` call the same library functions as
 ``nurse-ctl exercise run`` and ``nurse-ctl repeatability`` (two emulated PIC-SERVO SC boards
 driving the rapier2d model over the wire protocol), then read the MCAP log the run wrote.
-``log_series`` turns such a log into aligned numpy arrays; ``varone_log_series`` does the
-same for a ``nurse-ctl varone simulate`` log (its ``/varone/imu`` and ``/varone/joints``
-channels), in the keys of ``nurse.varone_simulate``.
+``log_series`` turns such a log into aligned numpy arrays (``nurse.varone.log_series`` does
+the same for a ``nurse-ctl varone simulate`` log).
 """
 
 from __future__ import annotations
@@ -218,45 +217,3 @@ def log_series(log: Union[PathLike, dict]) -> dict:
         "exercise_window_s": window,
         "configuration": dict(configuration),
     }
-
-
-
-
-def varone_log_series(log: Union[PathLike, dict]) -> dict:
-    """A ``nurse-ctl varone simulate`` log (or any log with a ``/varone/imu`` channel) as the
-    arrays ``nurse.varone_simulate`` returns, ready for ``nurse.varone_assess`` and
-    ``nurse.plot.varone_tracking``. ``log`` is a path or what ``read_log`` returned.
-
-    Keys: ``t_s`` (N,), ``imu_quaternion`` (N, 4) ``[w, x, y, z]``, ``imu_rate_rad_s`` (N, 3);
-    when the log has the simulator's ``/varone/joints`` channel (on the IMU's time stamps),
-    the truth ``angles_deg`` (N, 3), ``prescribed_deg`` (N,), ``resistance_nmm`` and
-    ``hand_nmm`` (N, 3); from the log's configuration ``motion``, ``levels``,
-    ``amplitude_deg``, ``rate_prescribed_rad_s`` and the prescription's ``rest_deg`` (3,);
-    and ``configuration`` (str -> str).
-    """
-    data = log if isinstance(log, dict) else _nurse.read_log(Path(log))
-    channels = data["channels"]
-    configuration = dict(data["metadata"].get("configuration", {}))
-    imu = channels["/varone/imu"]
-    out = {
-        "t_s": np.asarray(imu["t_s"], dtype=float),
-        "imu_quaternion": np.stack([np.asarray(imu[f"orientation.{c}"], dtype=float) for c in "wxyz"], axis=-1),
-        "imu_rate_rad_s": np.stack([np.asarray(imu[f"rate_{c}_rad_s"], dtype=float) for c in "xyz"], axis=-1),
-        "configuration": configuration,
-    }
-    motion = configuration.get("varone.motion")
-    if motion is not None:
-        prescription = _nurse.varone_prescribed(motion)
-        out["motion"] = motion
-        out["rest_deg"] = prescription["rest_deg"]
-        out["amplitude_deg"] = float(configuration.get("varone.amplitude_deg", prescription["amplitude_deg"]))
-        out["rate_prescribed_rad_s"] = float(configuration.get("varone.rate_rad_s", prescription["rate_rad_s"]))
-    if "varone.levels" in configuration:
-        out["levels"] = tuple(int(v) for v in configuration["varone.levels"].split(","))
-    joints = channels.get("/varone/joints")
-    if joints is not None:
-        out["angles_deg"] = np.stack([np.asarray(joints[f"theta{k}_deg"], dtype=float) for k in (2, 3, 4)], axis=-1)
-        out["prescribed_deg"] = np.asarray(joints["prescribed_deg"], dtype=float)
-        for key in ("resistance_nmm", "hand_nmm"):
-            out[key] = np.stack([np.asarray(joints[f"{key}.{i}"], dtype=float) for i in range(3)], axis=-1)
-    return out
