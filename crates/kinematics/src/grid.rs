@@ -104,6 +104,9 @@ impl<'g> WorkspaceGrid<'g> {
         self.step_mm
     }
 
+    // Inlined across crates: a caller folding its own samples (`from_samples`) then runs at
+    // the speed of `from_grid`.
+    #[inline]
     fn sample(&self) -> GridSample {
         let f = Point::new(
             self.window.x_min_mm + self.column as f64 * self.step_mm,
@@ -120,6 +123,7 @@ impl<'g> WorkspaceGrid<'g> {
 impl Iterator for WorkspaceGrid<'_> {
     type Item = GridSample;
 
+    #[inline]
     fn next(&mut self) -> Option<GridSample> {
         (self.next < self.end).then(|| {
             let sample = self.sample();

@@ -11,7 +11,7 @@ use pyo3::exceptions::PyValueError;
 use pyo3::prelude::*;
 use pyo3::types::PyDict;
 
-use crate::arrays::{Blocks, F64Array, map_all, map_rows};
+use crate::arrays::{Blocks, F64Array, map_rows};
 use crate::errors;
 use crate::workspace::WorkspaceMap;
 
@@ -34,6 +34,21 @@ fn run_batch<const W: usize>(
     let rows = input.rows::<2>();
     map_rows(py, rows, outputs, strict, f)?
         .map_err(|(i, why)| errors::unreachable(py, &why, input.index_of(i), rows[i]))
+}
+
+/// The one answer array, shape (..., `tail`), of [`run_batch`] over `array` (..., 2).
+fn one_answer<'py, const W: usize>(
+    py: Python<'py>,
+    array: &PyArrayLikeDyn<'py, f64, AllowTypeChange>,
+    what: &str,
+    tail: &[usize],
+    strict: bool,
+    f: impl Fn(&[f64; 2]) -> Result<[f64; W], Unreachable> + Sync,
+) -> PyResult<F64Array<'py>> {
+    let input = pairs(array, what)?;
+    let out = input.output(py, tail);
+    run_batch(py, &input, std::slice::from_ref(&out), strict, f)?;
+    Ok(out)
 }
 
 /// Reads an array-like of shape (..., 2) (`what` names it in the error).
@@ -159,13 +174,10 @@ impl PyGeometry {
         points_mm: PyArrayLikeDyn<'py, f64, AllowTypeChange>,
         strict: bool,
     ) -> PyResult<F64Array<'py>> {
-        let input = pairs(&points_mm, "points_mm")?;
-        let out = input.output(py, &[2]);
         let g = &self.inner;
-        run_batch(py, &input, std::slice::from_ref(&out), strict, |&[x, y]| {
+        one_answer(py, &points_mm, "points_mm", &[2], strict, |&[x, y]| {
             g.inverse(Point::new(x, y)).map(JointAngles::to_array)
-        })?;
-        Ok(out)
+        })
     }
 
     /// `inverse` and the transmission index of each solution: (angles (..., 2), ti (...)).
@@ -223,13 +235,10 @@ impl PyGeometry {
         angles_rad: PyArrayLikeDyn<'py, f64, AllowTypeChange>,
         strict: bool,
     ) -> PyResult<F64Array<'py>> {
-        let input = pairs(&angles_rad, "angles_rad")?;
-        let out = input.output(py, &[2]);
         let g = &self.inner;
-        run_batch(py, &input, std::slice::from_ref(&out), strict, |row| {
+        one_answer(py, &angles_rad, "angles_rad", &[2], strict, |row| {
             g.forward_f(angles(row)).map(|f| [f.x_mm, f.y_mm])
-        })?;
-        Ok(out)
+        })
     }
 
     /// The Jacobian dF/dtheta in mm/rad, shape (..., 2, 2): rows (x, y), columns (theta1,
@@ -239,14 +248,11 @@ impl PyGeometry {
         py: Python<'py>,
         angles_rad: PyArrayLikeDyn<'py, f64, AllowTypeChange>,
     ) -> PyResult<F64Array<'py>> {
-        let input = pairs(&angles_rad, "angles_rad")?;
-        let out = input.output(py, &[2, 2]);
         let g = &self.inner;
-        map_all(py, input.rows::<2>(), std::slice::from_ref(&out), |row| {
+        one_answer(py, &angles_rad, "angles_rad", &[2, 2], true, |row| {
             let m = g.jacobian(angles(row)).m;
-            [m[0][0], m[0][1], m[1][0], m[1][1]]
-        })?;
-        Ok(out)
+            Ok([m[0][0], m[0][1], m[1][0], m[1][1]])
+        })
     }
 
     /// Transmission index |sin(theta2 - theta1)| for motor angles in rad, shape (...): 1 at the
@@ -256,13 +262,10 @@ impl PyGeometry {
         py: Python<'py>,
         angles_rad: PyArrayLikeDyn<'py, f64, AllowTypeChange>,
     ) -> PyResult<F64Array<'py>> {
-        let input = pairs(&angles_rad, "angles_rad")?;
-        let out = input.output(py, &[]);
         let g = &self.inner;
-        map_all(py, input.rows::<2>(), std::slice::from_ref(&out), |row| {
-            [g.transmission_index(angles(row))]
-        })?;
-        Ok(out)
+        one_answer(py, &angles_rad, "angles_rad", &[], true, |row| {
+            Ok([g.transmission_index(angles(row))])
+        })
     }
 
     /// Distance at F (mm) from each pose to the nearest singular pose of the five-bar, shape
@@ -272,13 +275,10 @@ impl PyGeometry {
         py: Python<'py>,
         angles_rad: PyArrayLikeDyn<'py, f64, AllowTypeChange>,
     ) -> PyResult<F64Array<'py>> {
-        let input = pairs(&angles_rad, "angles_rad")?;
-        let out = input.output(py, &[]);
         let g = &self.inner;
-        map_all(py, input.rows::<2>(), std::slice::from_ref(&out), |row| {
-            [g.singularity_distance_mm(angles(row))]
-        })?;
-        Ok(out)
+        one_answer(py, &angles_rad, "angles_rad", &[], true, |row| {
+            Ok([g.singularity_distance_mm(angles(row))])
+        })
     }
 
     /// The workspace and transmission-index map on a grid of `step_mm` over `window`

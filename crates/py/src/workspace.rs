@@ -73,9 +73,21 @@ struct Layers<'a> {
     theta1: &'a mut [f64],
     theta2: &'a mut [f64],
     limit: &'a mut [i8],
+    /// The last refusal's limit name and code: refused points come in runs of one limit, so
+    /// a pointer comparison spares most name look-ups.
+    last_limit: (&'static str, i8),
 }
 
 impl Layers<'_> {
+    /// The code of `why` in `LIMIT_NAMES`.
+    fn limit_code(&mut self, why: &Unreachable) -> i8 {
+        let name = why.limit_name();
+        if !std::ptr::eq(name, self.last_limit.0) {
+            self.last_limit = (name, limit_code(why));
+        }
+        self.last_limit.1
+    }
+
     /// Writes grid point `i`.
     fn set(&mut self, i: usize, reach: &Result<Reachable, Unreachable>) {
         match reach {
@@ -91,7 +103,7 @@ impl Layers<'_> {
                 self.ti[i] = f64::NAN;
                 self.theta1[i] = f64::NAN;
                 self.theta2[i] = f64::NAN;
-                self.limit[i] = limit_code(why);
+                self.limit[i] = self.limit_code(why);
             }
         }
     }
@@ -127,6 +139,7 @@ impl WorkspaceMap {
                 theta1: buffer(&mut q1)?,
                 theta2: buffer(&mut q2)?,
                 limit: buffer(&mut l)?,
+                last_limit: ("", -2),
             };
             py.detach(|| {
                 let samples = grid.enumerate().map(|(i, sample)| {
