@@ -104,6 +104,9 @@ impl<'g> WorkspaceGrid<'g> {
         self.step_mm
     }
 
+    // Inlined across crates: a caller folding its own samples (`from_samples`) then runs at
+    // the speed of `from_grid`.
+    #[inline]
     fn sample(&self) -> GridSample {
         let f = Point::new(
             self.window.x_min_mm + self.column as f64 * self.step_mm,
@@ -120,6 +123,7 @@ impl<'g> WorkspaceGrid<'g> {
 impl Iterator for WorkspaceGrid<'_> {
     type Item = GridSample;
 
+    #[inline]
     fn next(&mut self) -> Option<GridSample> {
         (self.next < self.end).then(|| {
             let sample = self.sample();
@@ -165,7 +169,13 @@ impl WorkspaceStats {
     /// Walks `grid` once and summarises it.
     #[must_use]
     pub fn from_grid(grid: WorkspaceGrid<'_>) -> Self {
-        let step_mm = grid.step_mm();
+        Self::from_samples(grid.step_mm(), grid)
+    }
+
+    /// Summarises the samples of a grid of spacing `step_mm` as they go by, so that a caller
+    /// keeping each sample (a map's layers) walks the grid only once.
+    #[must_use]
+    pub fn from_samples(step_mm: f64, samples: impl IntoIterator<Item = GridSample>) -> Self {
         let mut stats = Self {
             step_mm,
             points: 0,
@@ -181,7 +191,7 @@ impl WorkspaceStats {
             },
         };
         let (mut ti_sum, mut good) = (0.0, 0usize);
-        for sample in grid {
+        for sample in samples {
             stats.grid_points += 1;
             let Ok(reach) = sample.reach else { continue };
             stats.points += 1;
