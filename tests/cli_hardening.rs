@@ -14,7 +14,7 @@ use std::time::{Duration, Instant};
 
 use common::{
     KillOnDrop, Scratch, messages, one_real_time_run_at_a_time, refused, serve_on, signal,
-    spawn_exercise,
+    spawn_exercise, stop_server,
 };
 use serde_json::Value;
 
@@ -167,7 +167,7 @@ fn after_a_full_disk_the_served_boards_are_off_and_found_again() {
     let _turn = one_real_time_run_at_a_time();
     let s = Scratch::new("disk-full-served");
     let link = s.0.join("nurse.pty");
-    let mut server = serve_on(&s, &link);
+    let server = serve_on(&s, &link);
     let out = in_small_tmpfs(
         &s,
         "380k",
@@ -196,8 +196,7 @@ fn after_a_full_disk_the_served_boards_are_off_and_found_again() {
             "servo off: {b}"
         );
     }
-    signal(server.0.id(), "INT");
-    assert!(server.0.wait().unwrap().success());
+    stop_server(server, "INT");
 }
 
 /// SIGTERM (a service manager stopping nurse-ctl) and SIGHUP (a closed terminal) during a run
@@ -208,7 +207,7 @@ fn sigterm_and_sighup_stop_a_run_smoothly_and_sigterm_ends_sim_serve_cleanly() {
     let _turn = one_real_time_run_at_a_time();
     let s = Scratch::new("signals");
     let link = s.0.join("nurse.pty");
-    let mut server = serve_on(&s, &link);
+    let server = serve_on(&s, &link);
     for name in ["TERM", "HUP"] {
         let run = KillOnDrop(spawn_exercise(&s, &link, "circle"));
         std::thread::sleep(Duration::from_secs(3));
@@ -226,8 +225,7 @@ fn sigterm_and_sighup_stop_a_run_smoothly_and_sigterm_ends_sim_serve_cleanly() {
         let played = v["duration_s"].as_f64().unwrap();
         assert!(played < v["planned_s"].as_f64().unwrap(), "SIG{name}: {v}");
     }
-    signal(server.0.id(), "TERM");
-    assert!(server.0.wait().unwrap().success());
+    stop_server(server, "TERM");
     assert!(
         std::fs::symlink_metadata(&link).is_err(),
         "SIGTERM leaves no link"
@@ -359,7 +357,7 @@ fn one_device_one_run_and_one_server_per_link() {
     let _turn = one_real_time_run_at_a_time();
     let s = Scratch::new("one-run");
     let link = s.0.join("nurse.pty");
-    let mut server = serve_on(&s, &link);
+    let server = serve_on(&s, &link);
     let second_server = s.run(&["sim", "serve", "--link", link.to_str().unwrap()]);
     refused(&second_server, "another `sim serve`");
     assert!(link.exists(), "the first server's link stays");
@@ -380,8 +378,7 @@ fn one_device_one_run_and_one_server_per_link() {
     // Free again.
     let v = other.json(&["--port", port, "status"]);
     assert_eq!(v["boards"].as_array().unwrap().len(), 2);
-    signal(server.0.id(), "TERM");
-    assert!(server.0.wait().unwrap().success());
+    stop_server(server, "TERM");
     assert!(std::fs::symlink_metadata(&link).is_err());
 }
 
@@ -393,7 +390,7 @@ fn a_refusal_after_the_device_came_up_leaves_no_log_and_the_boards_closed() {
     let _turn = one_real_time_run_at_a_time();
     let s = Scratch::new("late-refusal");
     let link = s.0.join("nurse.pty");
-    let mut server = serve_on(&s, &link);
+    let server = serve_on(&s, &link);
     let port = link.to_str().unwrap();
     refused(
         &s.run(&["--port", port, "goto", "300", "600", "--speed", "5000"]),
@@ -407,8 +404,7 @@ fn a_refusal_after_the_device_came_up_leaves_no_log_and_the_boards_closed() {
     // The boards were put back to their power-up speed: the next program finds them.
     let status = s.json(&["--port", port, "status"]);
     assert_eq!(status["boards"].as_array().unwrap().len(), 2, "{status}");
-    signal(server.0.id(), "TERM");
-    assert!(server.0.wait().unwrap().success());
+    stop_server(server, "TERM");
 }
 
 /// A run killed with SIGKILL (which nothing can catch) leaves the boards at 115200 baud, the
@@ -420,7 +416,7 @@ fn after_a_killed_run_the_next_command_finds_and_resets_the_boards() {
     let _turn = one_real_time_run_at_a_time();
     let s = Scratch::new("killed-then-found");
     let link = s.0.join("nurse.pty");
-    let mut server = serve_on(&s, &link);
+    let server = serve_on(&s, &link);
     let mut run = KillOnDrop(spawn_exercise(&s, &link, "circle"));
     std::thread::sleep(Duration::from_secs(3));
     run.0.kill().unwrap(); // SIGKILL: no handler, no stop, no close
@@ -435,6 +431,5 @@ fn after_a_killed_run_the_next_command_finds_and_resets_the_boards() {
             "servo off: {b}"
         );
     }
-    signal(server.0.id(), "TERM");
-    assert!(server.0.wait().unwrap().success());
+    stop_server(server, "TERM");
 }

@@ -9,7 +9,7 @@ use std::time::{Duration, Instant};
 
 use common::{
     KillOnDrop, Scratch, messages, one_real_time_run_at_a_time, refused, serve_on, signal,
-    spawn_exercise,
+    spawn_exercise, stop_server,
 };
 use serde_json::Value;
 
@@ -176,7 +176,7 @@ fn sim_serve_is_a_real_serial_port_for_another_nurse_ctl() {
 fn ctrl_c_during_an_exercise_stops_smoothly_with_a_valid_log() {
     let s = Scratch::new("ctrlc");
     // Paced to the wall clock through a pseudo-terminal, so that there is time to press it.
-    let (mut server, link, _turn) = serve(&s);
+    let (server, link, _turn) = serve(&s);
     let exercise = exercise_under_way(&s, &link);
     signal(exercise.id(), "INT");
     let out = exited_with_1(exercise);
@@ -206,8 +206,7 @@ fn ctrl_c_during_an_exercise_stops_smoothly_with_a_valid_log() {
             "{b}"
         );
     }
-    signal(server.id(), "INT");
-    assert!(server.wait().unwrap().success());
+    stop_server(server, "INT");
 }
 
 /// `sim serve` on a pseudo-terminal in the scratch folder, and the turn to use it.
@@ -300,7 +299,7 @@ fn backlash_makes_the_simulated_arm_less_repeatable() {
 #[test]
 fn the_estop_command_stops_a_run_in_another_process() {
     let s = Scratch::new("estop");
-    let (mut server, link, _turn) = serve(&s);
+    let (server, link, _turn) = serve(&s);
     let exercise = exercise_under_way(&s, &link);
     let pressed = s.json(&["estop"]);
     assert!(pressed["file"].as_str().unwrap().ends_with("ESTOP"));
@@ -312,14 +311,13 @@ fn the_estop_command_stops_a_run_in_another_process() {
     // A run started after the press is not stopped by it.
     let later = s.json(&["--port", link.to_str().unwrap(), "joint", "120", "60"]);
     assert_eq!(later["stopped"], "completed");
-    signal(server.id(), "INT");
-    assert!(server.wait().unwrap().success());
+    stop_server(server, "INT");
 }
 
 #[test]
 fn a_killed_run_leaves_the_database_intact_and_the_log_readable_to_its_last_chunk() {
     let s = Scratch::new("sigkill");
-    let (mut server, link, _turn) = serve(&s);
+    let (server, link, _turn) = serve(&s);
     let log = s.0.join("killed.mcap");
     let mut run = s
         .command(&[
@@ -354,6 +352,5 @@ fn a_killed_run_leaves_the_database_intact_and_the_log_readable_to_its_last_chun
         recovered >= 100,
         "only {recovered} measured samples recovered"
     );
-    signal(server.id(), "INT");
-    assert!(server.wait().unwrap().success());
+    stop_server(server, "INT");
 }

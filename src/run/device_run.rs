@@ -285,13 +285,7 @@ impl DeviceRun {
         self.mode
             .start_cartesian(now, target, speed_mm_s, &self.check)
             .map_err(|e| anyhow::anyhow!("move to ({}, {}) mm: {e}", target.x_mm, target.y_mm))?;
-        self.note_mode("cartesian", "move");
-        self.moved = true;
-        self.planned = None;
-        let stopped = self.player.play(&mut self.mode, None, record);
-        let stopped = self.judged(stopped);
-        self.note_mode("idle", stopped.word());
-        Ok(stopped)
+        Ok(self.play_started("cartesian", "move", record))
     }
 
     /// Plays a checked exercise from where F is (the caller has moved it to the start).
@@ -308,13 +302,7 @@ impl DeviceRun {
         self.mode
             .start_exercise(now, play)
             .map_err(|e| anyhow::anyhow!("exercise {name}: {e}"))?;
-        self.note_mode("exercise", name);
-        self.moved = true;
-        self.planned = None;
-        let stopped = self.player.play(&mut self.mode, None, record);
-        let stopped = self.judged(stopped);
-        self.note_mode("idle", stopped.word());
-        Ok(stopped)
+        Ok(self.play_started("exercise", name, record))
     }
 
     /// Moves the joints to `target` with the faster motor peaking at `peak_rate_rad_s`.
@@ -331,13 +319,7 @@ impl DeviceRun {
         self.mode
             .start_joint(now, target, peak_rate_rad_s)
             .map_err(|e| anyhow::anyhow!("joint move: {e}"))?;
-        self.note_mode("joint", "move");
-        self.moved = true;
-        self.planned = None;
-        let stopped = self.player.play(&mut self.mode, None, record);
-        let stopped = self.judged(stopped);
-        self.note_mode("idle", stopped.word());
-        Ok(stopped)
+        Ok(self.play_started("joint", "move", record))
     }
 
     /// Holds the pose for `duration_s` (to let the arm settle before a measurement).
@@ -380,6 +362,23 @@ impl DeviceRun {
         }
         self.note_mode("idle", stopped.word());
         Ok((stopped, recorder))
+    }
+
+    /// Plays the motion the mode machine was just started on, noting the change of mode
+    /// before and after, and judges its end.
+    fn play_started(
+        &mut self,
+        mode: &str,
+        reason: &str,
+        record: impl FnMut(&CycleRecord),
+    ) -> Stopped {
+        self.note_mode(mode, reason);
+        self.moved = true;
+        self.planned = None;
+        let stopped = self.player.play(&mut self.mode, None, record);
+        let stopped = self.judged(stopped);
+        self.note_mode("idle", stopped.word());
+        stopped
     }
 
     /// A motion's end as the simulated device's bus monitor sees it: a command that broke a

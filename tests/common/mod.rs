@@ -143,6 +143,16 @@ pub(crate) fn serve_on(s: &Scratch, link: &Path) -> KillOnDrop {
     server
 }
 
+/// Ends a `sim serve` with `signal_name` (`INT` or `TERM`), which it must take as a clean end.
+pub(crate) fn stop_server(mut server: KillOnDrop, signal_name: &str) {
+    signal(server.0.id(), signal_name);
+    let status = server.0.wait().unwrap();
+    assert!(
+        status.success(),
+        "sim serve on SIG{signal_name}: {status:?}"
+    );
+}
+
 /// `nurse-ctl --json --port LINK exercise run NAME`, started, its output piped.
 pub(crate) fn spawn_exercise(s: &Scratch, link: &Path, name: &str) -> Child {
     s.command(&[
