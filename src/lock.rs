@@ -93,12 +93,14 @@ impl RunLock {
 
     fn folder(dir: &Path) -> Result<File, Refusal> {
         let path: PathBuf = dir.join(RUN_LOCK_FILE);
+        // Never through a link: the pid written below would truncate what it points to.
         let mut file = OpenOptions::new()
             .read(true)
             .write(true)
             .create(true)
             .truncate(false)
             .mode(0o600)
+            .custom_flags(nix::fcntl::OFlag::O_NOFOLLOW.bits())
             .open(&path)
             .map_err(|e| {
                 Refusal::new(format!(
@@ -106,6 +108,12 @@ impl RunLock {
                     path.display()
                 ))
             })?;
+        if !file.metadata().is_ok_and(|m| m.is_file()) {
+            return Err(Refusal::new(format!(
+                "the run lock {} is not a plain file: remove it (a run creates its own)",
+                path.display()
+            )));
+        }
         match file.try_lock() {
             Ok(()) => {}
             Err(TryLockError::WouldBlock) => {

@@ -17,7 +17,7 @@
 //! write fails with an error instead and the run stops as for any other failed write.
 
 use std::io::Read as _;
-use std::os::unix::fs::MetadataExt as _;
+use std::os::unix::fs::{MetadataExt as _, OpenOptionsExt as _};
 use std::path::{Path, PathBuf};
 use std::sync::atomic::{AtomicBool, Ordering};
 use std::sync::{Arc, Mutex};
@@ -135,8 +135,17 @@ fn look(path: &Path) -> Seen {
     };
     let kind = kind_of(meta.file_type());
     let mut content = Vec::new();
+    // Never through a link, never blocking: a link to a FIFO swapped in after the look must
+    // not hang the watcher.
+    let flags = (nix::fcntl::OFlag::O_NOFOLLOW | nix::fcntl::OFlag::O_NONBLOCK).bits();
     if meta.file_type().is_file()
-        && let Ok(file) = std::fs::File::open(path)
+        && let Ok(file) = std::fs::OpenOptions::new()
+            .read(true)
+            .custom_flags(flags)
+            .open(path)
+        && file
+            .metadata()
+            .is_ok_and(|m| m.is_file() && m.ino() == meta.ino())
     {
         let _ = file.take(MAX_CONTENT_BYTES).read_to_end(&mut content);
     }
@@ -220,14 +229,26 @@ impl EstopFile {
             }
             Seen::Unreadable(e) => return Err(refuse(format!("cannot be looked at ({e})"))),
             Seen::Absent => {
+                // A file there at the start and gone now was changed: that is a press too.
+                let removed = self.at_start != Seen::Absent;
                 match std::fs::OpenOptions::new()
                     .write(true)
                     .create_new(true)
                     .open(&self.path)
                 {
-                    Ok(_) => {
-                        // Created by this run: from now on any change is a press.
-                        self.at_start = look(&self.path);
+                    Ok(created) => {
+                        // Created by this run: from now on any change is a press. If an
+                        // `estop` replaced it before it could be looked at, that is one.
+                        let ours = created.metadata().map(|m| m.ino()).ok();
+                        let seen = look(&self.path);
+                        let still_ours = matches!(
+                            &seen,
+                            Seen::Present { kind: "file", inode, len: 0, .. } if Some(*inode) == ours
+                        );
+                        if removed || !still_ours {
+                            stop.press();
+                        }
+                        self.at_start = seen;
                         return Ok(());
                     }
                     // Someone (an `estop`) made it between the look and the creation.

@@ -303,7 +303,16 @@ impl RunLog {
         if let Err(e) = finished {
             return Err(self.fail(e));
         }
-        drop(self.writer.take());
+        // The summary and the footer are still in the buffer: a drop would lose a failed write.
+        let mut buffered = self
+            .writer
+            .take()
+            .expect("a writer until finished or failed")
+            .into_inner();
+        if let Err(e) = std::io::Write::flush(&mut buffered) {
+            return Err(self.fail(e));
+        }
+        drop(buffered);
         if let Err(e) = self.file.sync_all() {
             return Err(self.fail(e));
         }

@@ -97,7 +97,7 @@ impl<T: Transport> Network<T> {
         link.resync(HardReset.into_code(), everyone.get())?;
 
         let mut boards = Self::address_chain(&mut link)?;
-        if boards.is_empty() {
+        if boards.len() != config.axes {
             Self::reset_at_other_speeds(&mut link, timing)?;
             boards = Self::address_chain(&mut link)?;
         }
@@ -124,8 +124,8 @@ impl<T: Transport> Network<T> {
     /// that a host left at another speed without closing the bus (a killed process, a computer
     /// that lost power mid-run) hear nothing at 19200 baud, and may still hold their last goal
     /// with the servo on. A reset switches their motors off and brings them back to address 0
-    /// at 19200 baud. Kerr's `NmcInit` resets at 19200 only; this runs only when nobody
-    /// answered there.
+    /// at 19200 baud. Kerr's `NmcInit` resets at 19200 only; this runs only when fewer or
+    /// more boards than expected answered there (some may be at another speed).
     fn reset_at_other_speeds(link: &mut Link<T>, timing: Timing) -> Result<(), DriverError> {
         let everyone = Address::UNIVERSAL;
         let reset = HardReset.into_code();
@@ -138,7 +138,12 @@ impl<T: Transport> Network<T> {
             link.send_unanswered(&Request::new(everyone, HardReset))?;
             link.transport_mut().delay(timing.reset_settle);
         }
+        // And once more at the power-up speed, for the boards that did answer there: the
+        // address chain starts again from all of them at address 0.
         link.set_bits_per_second(POWER_UP_BAUD, reset)?;
+        link.resync(reset, everyone.get())?;
+        link.send_unanswered(&Request::new(everyone, HardReset))?;
+        link.transport_mut().delay(timing.reset_settle);
         link.resync(reset, everyone.get())
     }
 
