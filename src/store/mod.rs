@@ -147,6 +147,28 @@ pub(crate) fn read_row<T>(
     Ok(read(row).map_err(damaged(table, key)))
 }
 
+/// Switches `conn`'s file to WAL mode. The switch needs the file to itself, and SQLite answers
+/// "database is locked" at once, without the busy handler, while another process holds it
+/// (several nurse-ctl opening a new data folder together): it is tried again, for as long as
+/// the busy timeout, until it takes or another process has made the switch.
+fn switch_to_wal(conn: &Connection) -> Result<(), StoreError> {
+    let started = std::time::Instant::now();
+    loop {
+        match conn.pragma_update(None, "journal_mode", "WAL") {
+            Ok(()) => return Ok(()),
+            Err(rusqlite::Error::SqliteFailure(e, _))
+                if matches!(
+                    e.code,
+                    rusqlite::ErrorCode::DatabaseBusy | rusqlite::ErrorCode::DatabaseLocked
+                ) && started.elapsed() < check::BUSY_TIMEOUT =>
+            {
+                std::thread::sleep(std::time::Duration::from_millis(5));
+            }
+            Err(e) => return Err(e.into()),
+        }
+    }
+}
+
 /// The open database.
 pub struct Store {
     conn: Connection,
@@ -197,7 +219,7 @@ impl Store {
         migrations::migrate(&mut conn)?;
         // WAL keeps the file consistent if the process dies. Switched on only now that the
         // file is known to be ours: it rewrites the header.
-        conn.pragma_update(None, "journal_mode", "WAL")?;
+        switch_to_wal(&conn)?;
         Ok(Self { conn })
     }
 
