@@ -68,11 +68,7 @@ impl RunLock {
         if std::fs::symlink_metadata(&reserve).is_ok_and(|m| !m.is_dir()) {
             let _ = std::fs::remove_file(&reserve);
         }
-        OpenOptions::new()
-            .write(true)
-            .create_new(true)
-            .mode(0o600)
-            .open(&reserve)
+        crate::output::create_private(&reserve)
             .and_then(|mut f| {
                 f.write_all(&vec![0u8; RESERVE_BYTES])?;
                 f.sync_all()
@@ -147,10 +143,10 @@ impl RunLock {
 /// The [`Refusal`]; a port that cannot be opened at all is left to the opening to report.
 pub fn refuse_port_in_use(port: &str) -> Result<(), Refusal> {
     // O_NOCTTY: opening a terminal must not make it this process's controlling terminal.
-    const O_NOCTTY: i32 = 0o400;
+    let no_ctty = nix::fcntl::OFlag::O_NOCTTY.bits();
     let Ok(file) = OpenOptions::new()
         .read(true)
-        .custom_flags(O_NOCTTY)
+        .custom_flags(no_ctty)
         .open(port)
     else {
         return Ok(());

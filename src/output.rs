@@ -8,6 +8,19 @@ use serde::Serialize;
 
 use crate::failure::Refusal;
 
+/// Creates `path`, which must not exist (not even as a link), readable and writable by its
+/// owner only: every file nurse-ctl writes of a run is health data or sits beside it.
+///
+/// # Errors
+/// The file exists, or cannot be created.
+pub fn create_private(path: &Path) -> std::io::Result<File> {
+    OpenOptions::new()
+        .write(true)
+        .create_new(true)
+        .mode(0o600)
+        .open(path)
+}
+
 /// Creates the output file `path` that the user named with `option` (`--log`, `--csv`), new,
 /// readable by its owner only: a result of a run is health data. A path that exists, whatever
 /// it is (the patient database, a device, an earlier result), is refused and left as it is.
@@ -37,17 +50,12 @@ pub fn create_new_file(path: &Path, option: &str) -> Result<File, Refusal> {
             ))
         })?;
     }
-    OpenOptions::new()
-        .write(true)
-        .create_new(true)
-        .mode(0o600)
-        .open(path)
-        .map_err(|e| {
-            Refusal::new(format!(
-                "{option} {}: cannot create it: {e}; choose another {option}",
-                path.display()
-            ))
-        })
+    create_private(path).map_err(|e| {
+        Refusal::new(format!(
+            "{option} {}: cannot create it: {e}; choose another {option}",
+            path.display()
+        ))
+    })
 }
 
 /// Prints `value` as JSON if `json`, else the text that `human` writes. A reader that has

@@ -65,10 +65,10 @@ pub fn signal_flag() -> &'static AtomicBool {
 }
 
 /// The signals that press the emergency stop.
-pub const STOP_SIGNALS: [(std::ffi::c_int, &str); 3] = [
-    (signal_hook::consts::SIGINT, "SIGINT"),
-    (signal_hook::consts::SIGTERM, "SIGTERM"),
-    (signal_hook::consts::SIGHUP, "SIGHUP"),
+pub const STOP_SIGNALS: [std::ffi::c_int; 3] = [
+    signal_hook::consts::SIGINT,
+    signal_hook::consts::SIGTERM,
+    signal_hook::consts::SIGHUP,
 ];
 
 /// Catches [`STOP_SIGNALS`] (they press every run's [`EmergencyStop`]) and SIGXFSZ (so that
@@ -78,7 +78,7 @@ pub const STOP_SIGNALS: [(std::ffi::c_int, &str); 3] = [
 /// # Errors
 /// A handler that cannot be installed: the process must not run without them.
 pub fn install() -> std::io::Result<()> {
-    for (signal, _) in STOP_SIGNALS {
+    for signal in STOP_SIGNALS {
         signal_hook::flag::register(signal, &SIGNALLED)?;
     }
     // The flag is never read: with a handler installed the write that crosses the limit

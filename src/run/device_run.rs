@@ -117,10 +117,7 @@ impl DeviceRun {
         let device = match device {
             Ok(d) => d,
             Err(e) => {
-                // Nothing was logged: a log of no run is no record.
-                let path = log.path().to_path_buf();
-                drop(log);
-                let _ = std::fs::remove_file(path);
+                log.discard();
                 return Err(e);
             }
         };

@@ -171,9 +171,7 @@ impl<T: Transport + Clock> Player<T> {
     /// holds nothing.
     pub fn discard_log(&mut self) {
         if let Some(log) = self.log.take() {
-            let path = log.path().to_path_buf();
-            drop(log);
-            let _ = std::fs::remove_file(path);
+            log.discard();
         }
     }
 

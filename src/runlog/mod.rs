@@ -11,9 +11,8 @@ pub mod messages;
 mod schemas;
 
 use std::collections::BTreeMap;
-use std::fs::{File, OpenOptions};
+use std::fs::File;
 use std::io::{BufWriter, Seek as _};
-use std::os::unix::fs::OpenOptionsExt as _;
 use std::path::{Path, PathBuf};
 use std::time::{Duration, SystemTime, UNIX_EPOCH};
 
@@ -78,15 +77,6 @@ fn file_safe(name: &str) -> String {
         .collect()
 }
 
-/// Creates `path`, which must not exist, readable by its owner only (a log is health data).
-fn create_new(path: &Path) -> std::io::Result<File> {
-    OpenOptions::new()
-        .write(true)
-        .create_new(true)
-        .mode(0o600)
-        .open(path)
-}
-
 impl LogPlace {
     /// Creates the log file.
     fn create(&self) -> Result<(File, PathBuf), Refusal> {
@@ -112,7 +102,7 @@ impl LogPlace {
                         format!("{stem}-{attempt}.mcap")
                     };
                     let path = folder.join(name);
-                    match create_new(&path) {
+                    match crate::output::create_private(&path) {
                         Ok(file) => return Ok((file, path)),
                         Err(e) if e.kind() == std::io::ErrorKind::AlreadyExists => {}
                         Err(e) => {
@@ -204,6 +194,14 @@ impl RunLog {
     #[must_use]
     pub fn path(&self) -> &Path {
         &self.path
+    }
+
+    /// Closes the log and removes its file: for a run that ended before it logged anything,
+    /// whose log is no record.
+    pub fn discard(self) {
+        let path = self.path.clone();
+        drop(self);
+        let _ = std::fs::remove_file(path);
     }
 
     /// Why the log stopped taking messages, if it did.
@@ -335,6 +333,15 @@ mod tests {
         }
     }
 
+    /// How many messages a reader gets from `path`, up to the first record that does not parse.
+    fn readable_messages(path: &Path) -> usize {
+        let bytes = std::fs::read(path).unwrap();
+        mcap::MessageStream::new(&bytes)
+            .unwrap()
+            .take_while(Result::is_ok)
+            .count()
+    }
+
     fn temp_log(name: &str) -> PathBuf {
         std::env::temp_dir().join(format!("nurse-runlog-{}-{name}.mcap", std::process::id()))
     }
@@ -402,12 +409,7 @@ mod tests {
         // As if the process were killed: no finish, no drop.
         std::mem::forget(log);
 
-        let bytes = std::fs::read(&path).unwrap();
-        let recovered = mcap::MessageStream::new(&bytes)
-            .unwrap()
-            .take_while(Result::is_ok)
-            .count();
-        assert_eq!(recovered, 25);
+        assert_eq!(readable_messages(&path), 25);
         std::fs::remove_file(path).unwrap();
     }
 
@@ -473,12 +475,7 @@ mod tests {
         );
         assert!(log.failure().is_some());
         assert!(log.finish().is_err());
-        let bytes = std::fs::read(&path).unwrap();
-        let recovered = mcap::MessageStream::new(&bytes)
-            .unwrap()
-            .take_while(Result::is_ok)
-            .count();
-        assert_eq!(recovered, 25);
+        assert_eq!(readable_messages(&path), 25);
         std::fs::remove_file(path).unwrap();
     }
 }
