@@ -175,6 +175,11 @@ impl<T: Transport + Clock> Device<T> {
         self.net_ref().transport()
     }
 
+    /// The transport, mutably (on the simulator: to set the patient's hand, say).
+    pub fn transport_mut(&mut self) -> &mut T {
+        self.net().transport_mut()
+    }
+
     /// Both axes' status now (No Op), without moving.
     ///
     /// # Errors

@@ -5,7 +5,7 @@ use std::time::Duration;
 
 use nurse_controller::safety::SafetyLimits;
 use nurse_kinematics::{Encoder, JointAngles};
-use nurse_picservo::codec::{Gains, SetGain};
+use nurse_picservo::codec::SetGain;
 
 /// Everything the loop needs besides the geometry.
 #[derive(Debug, Clone, PartialEq)]
@@ -32,15 +32,12 @@ pub struct RunSettings {
 }
 
 impl RunSettings {
-    /// The prototype at the device: 50 Hz cycles and the project's gains ([`Gains::NURSE`]).
+    /// The prototype at the device: 50 Hz cycles and the project's gains ([`SetGain::NURSE`]).
     #[must_use]
     pub fn prototype() -> Self {
         Self {
             cycle: Duration::from_millis(20),
-            gains: SetGain {
-                gains: Gains::NURSE,
-                step_multiplier: Some(1),
-            },
+            gains: SetGain::NURSE,
             limits: SafetyLimits::PROTOTYPE,
             home: JointAngles::from_degrees(135.0, 45.0),
             counts_per_rev: Encoder::PROTOTYPE.counts_per_rev(),

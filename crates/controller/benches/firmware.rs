@@ -14,17 +14,13 @@ fn main() {
     divan::main();
 }
 
+/// The datasheet's example gains with every stage of the filter in use.
 fn gains() -> Gains {
     Gains {
-        kp: 100,
-        kd: 1000,
-        ki: 50,
-        integration_limit: 200,
-        output_limit: 255,
         current_limit: 53,
-        position_error_limit_counts: 4000,
         derivative_lookback_ticks: 3,
         deadband: 4,
+        ..Gains::EXAMPLE
     }
 }
 

@@ -9,7 +9,7 @@ use std::time::Duration;
 
 use nurse_kinematics::JointAngles;
 use nurse_picservo::codec::{
-    AccelerationWord, Counts, Gains, LoadTrajectory, SetGain, TrajectoryFlags, VelocityWord,
+    AccelerationWord, Counts, LoadTrajectory, SetGain, TrajectoryFlags, VelocityWord,
 };
 use nurse_picservo::driver::{Network, NetworkConfig, Timing, Transport};
 use nurse_sim::{PlantConfig, SimulatedBus, simulated_bus};
@@ -27,11 +27,7 @@ fn ready() -> Network<SimulatedBus> {
     let mut network = Network::init(bus, &NetworkConfig::NURSE, Timing::default()).expect("bus");
     for axis in 0..2 {
         let mut a = network.axis(axis).expect("axis");
-        a.set_gains(SetGain {
-            gains: Gains::NURSE,
-            step_multiplier: Some(1),
-        })
-        .expect("gains");
+        a.set_gains(SetGain::NURSE).expect("gains");
         a.reset_position().expect("reset");
         a.enable().expect("enable");
     }

@@ -1,20 +1,17 @@
 //! Each scheduled fault does to the simulated device what it says, at the time it says, as the
 //! driver sees it.
 
-mod support;
-
 use std::f64::consts::PI;
 use std::time::Duration;
 
 use nurse_kinematics::JointAngles;
 use nurse_picservo::codec::{
-    AccelerationWord, Counts, LoadTrajectory, StatusFlags, TrajectoryFlags, VelocityWord,
+    AccelerationWord, Counts, LoadTrajectory, SetGain, StatusFlags, TrajectoryFlags, VelocityWord,
 };
 use nurse_picservo::driver::{Clock, DriverError, Network, NetworkConfig, Timing, Transport};
 use nurse_sim::{
     Axis, CommandLimits, DeviceFault, FaultPlan, PlantConfig, ScheduledFault, SimulatedDevice,
 };
-use support::GAINS;
 
 const LIMITS: CommandLimits = CommandLimits {
     joint_min_rad: 0.0,
@@ -37,7 +34,7 @@ fn device_with(fault: DeviceFault) -> Network<SimulatedDevice> {
     let mut network = Network::init(device, &NetworkConfig::NURSE, Timing::default()).unwrap();
     for axis in 0..2 {
         let mut a = network.axis(axis).unwrap();
-        a.set_gains(GAINS).unwrap();
+        a.set_gains(SetGain::NURSE).unwrap();
         a.clear_bits().unwrap();
         a.enable().unwrap();
     }

@@ -57,6 +57,21 @@ impl Gains {
         deadband: 0,
     };
 
+    /// The datasheet's example gains (Kp 100, Kd 1000, Ki 50, IL 200, OL 255, EL 4000), with
+    /// the current limit off: they hold the emulator's ideal plant stiffly, and the tests and
+    /// benchmarks of the firmware and the driver start from them.
+    pub const EXAMPLE: Self = Self {
+        kp: 100,
+        kd: 1000,
+        ki: 50,
+        integration_limit: 200,
+        output_limit: 255,
+        current_limit: 0,
+        position_error_limit_counts: 4000,
+        derivative_lookback_ticks: 1,
+        deadband: 0,
+    };
+
     /// The power-up values: every gain and limit 0, SR = 1 (datasheet "Powerup and Reset").
     pub const RESET: Self = Self {
         kp: 0,
@@ -236,17 +251,7 @@ mod tests {
     use super::*;
 
     fn gains() -> Gains {
-        Gains {
-            kp: 100,
-            kd: 1000,
-            ki: 50,
-            integration_limit: 200,
-            output_limit: 255,
-            current_limit: 0,
-            position_error_limit_counts: 4000,
-            derivative_lookback_ticks: 1,
-            deadband: 0,
-        }
+        Gains::EXAMPLE
     }
 
     #[test]

@@ -4,6 +4,9 @@
 
 use std::time::Duration;
 
+use rand_core::{Rng, SeedableRng};
+use rand_xoshiro::SplitMix64;
+
 use super::transport::{Clock, Transport, TransportError};
 
 /// Chances, per byte, of each kind of damage, and an optional moment the link goes silent.
@@ -38,7 +41,7 @@ impl Faults {
 #[derive(Debug, Clone)]
 pub struct LineNoise {
     faults: Faults,
-    state: u64,
+    rng: SplitMix64,
     /// Bytes damaged so far (dropped, corrupted or duplicated).
     damaged: u64,
 }
@@ -46,10 +49,12 @@ pub struct LineNoise {
 impl LineNoise {
     /// `faults`, the damage drawn from `seed`.
     #[must_use]
-    pub const fn new(faults: Faults, seed: u64) -> Self {
+    pub fn new(faults: Faults, seed: u64) -> Self {
         Self {
             faults,
-            state: seed ^ 0x9E37_79B9_7F4A_7C15,
+            // The seed is mixed with SplitMix64's own increment, as it always was, so the
+            // seeds in RELIABILITY.md replay the same damage.
+            rng: SplitMix64::seed_from_u64(seed ^ 0x9E37_79B9_7F4A_7C15),
             damaged: 0,
         }
     }
@@ -77,14 +82,9 @@ impl LineNoise {
         self.faults.silent_after.is_some_and(|t| now >= t)
     }
 
-    /// SplitMix64: small, fast, and the same sequence on every platform.
+    /// Uniform in [0, 1): the generator's top 53 bits as a fraction.
     fn next_unit(&mut self) -> f64 {
-        self.state = self.state.wrapping_add(0x9E37_79B9_7F4A_7C15);
-        let mut z = self.state;
-        z = (z ^ (z >> 30)).wrapping_mul(0xBF58_476D_1CE4_E5B9);
-        z = (z ^ (z >> 27)).wrapping_mul(0x94D0_49BB_1331_11EB);
-        z ^= z >> 31;
-        (z >> 11) as f64 / (1u64 << 53) as f64
+        (self.rng.next_u64() >> 11) as f64 / (1u64 << 53) as f64
     }
 
     /// `bytes` as they come out of the damaged link.
@@ -128,7 +128,7 @@ pub struct FaultInjector<T: Transport + Clock> {
 
 impl<T: Transport + Clock> FaultInjector<T> {
     /// `inner` behind `faults`, the damage drawn from `seed`.
-    pub const fn new(inner: T, faults: Faults, seed: u64) -> Self {
+    pub fn new(inner: T, faults: Faults, seed: u64) -> Self {
         Self {
             inner,
             noise: LineNoise::new(faults, seed),

@@ -5,17 +5,12 @@ use nurse_picservo::codec::{Gains, SetGain};
 use nurse_picservo::driver::{Network, NetworkConfig, Timing, Transport};
 
 /// Gains that hold the ideal plant (200,000 counts/s at full PWM, 20 ms lag) stiffly.
+/// (The datasheet's example gains without the integrator.)
 pub(crate) const GAINS: SetGain = SetGain {
     gains: Gains {
-        kp: 100,
-        kd: 1000,
         ki: 0,
         integration_limit: 0,
-        output_limit: 255,
-        current_limit: 0,
-        position_error_limit_counts: 4000,
-        derivative_lookback_ticks: 1,
-        deadband: 0,
+        ..Gains::EXAMPLE
     },
     step_multiplier: Some(1),
 };

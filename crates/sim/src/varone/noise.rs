@@ -1,33 +1,28 @@
-//! Seeded Gaussian noise for the simulated IMU: SplitMix64 for the bits, Box-Muller for the
-//! shape. Small, dependency-free and the same on every platform, so a seeded run is
+//! Seeded Gaussian noise for the simulated IMU: the workspace's seeded generator (SplitMix64)
+//! for the bits, Box-Muller for the shape; the same on every platform, so a seeded run is
 //! repeatable bit for bit.
+
+use rand_core::{Rng, SeedableRng};
+use rand_xoshiro::SplitMix64;
 
 /// A seeded source of standard normal numbers.
 #[derive(Debug, Clone, PartialEq)]
 pub(crate) struct Gaussian {
-    state: u64,
+    rng: SplitMix64,
     spare: Option<f64>,
 }
 
 impl Gaussian {
     pub(crate) fn new(seed: u64) -> Self {
         Self {
-            state: seed,
+            rng: SplitMix64::seed_from_u64(seed),
             spare: None,
         }
     }
 
-    fn next_u64(&mut self) -> u64 {
-        self.state = self.state.wrapping_add(0x9E37_79B9_7F4A_7C15);
-        let mut z = self.state;
-        z = (z ^ (z >> 30)).wrapping_mul(0xBF58_476D_1CE4_E5B9);
-        z = (z ^ (z >> 27)).wrapping_mul(0x94D0_49BB_1331_11EB);
-        z ^ (z >> 31)
-    }
-
     /// Uniform in (0, 1]: the top 53 bits, shifted off zero so the logarithm is finite.
     fn uniform(&mut self) -> f64 {
-        ((self.next_u64() >> 11) as f64 + 1.0) / (1u64 << 53) as f64
+        ((self.rng.next_u64() >> 11) as f64 + 1.0) / (1u64 << 53) as f64
     }
 
     /// One standard normal number.

@@ -5,17 +5,12 @@ use crate::firmware::path::{PathPoint, PathRate};
 use crate::firmware::status::{AuxStatus, StatusFlags};
 use crate::firmware::units::ONE_Q16;
 
+/// The datasheet's example gains without the integrator.
 fn gains() -> Gains {
     Gains {
-        kp: 100,
-        kd: 1000,
         ki: 0,
         integration_limit: 0,
-        output_limit: 255,
-        current_limit: 0,
-        position_error_limit_counts: 4000,
-        derivative_lookback_ticks: 1,
-        deadband: 0,
+        ..Gains::EXAMPLE
     }
 }
 

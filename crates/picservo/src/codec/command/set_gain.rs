@@ -28,6 +28,15 @@ pub struct SetGain {
     pub step_multiplier: Option<u8>,
 }
 
+impl SetGain {
+    /// NURSE's boards: the project's gains ([`Gains::NURSE`]) in the SC's 15-byte form, step
+    /// multiplier 1.
+    pub const NURSE: Self = Self {
+        gains: Gains::NURSE,
+        step_multiplier: Some(1),
+    };
+}
+
 impl CommandData for SetGain {
     const CODE: CommandCode = CommandCode::SetGain;
 

@@ -1,11 +1,13 @@
-//! Golden figures of the whole simulated chain along the default figure eight.
+//! Golden figures of the whole chain along the default figure eight, physics included.
 //!
 //! A seeded run (the patient's spring-damper hand drawn from [`SEED`]) goes through everything
-//! the rest of the project relies on: the host driver's bytes, the emulated RS-485 bus and its
+//! the rest of the project relies on: the product's run loop (`nurse::run::Player`, the
+//! supervisor, the mode machine, the streaming of set-points), the host driver's bytes, the emulated RS-485 bus and its
 //! timing, both emulated PIC-SERVO SC boards (firmware PID, trajectory generator, group start),
 //! the drive trains (motor, gearhead, encoder), the rapier2d linkage, the table contact and the
 //! hand. Its summary (F tracking error, final counts, output-torque extremes, largest pivot gap)
-//! is compared with the committed snapshot `tests/golden/figure_eight.json`.
+//! is compared with the committed snapshot `tests/golden/figure_eight_chain.json`.
+//! `tests/golden_run.rs` pins the command's figures; this one pins the physics under them.
 //!
 //! What the snapshot protects: any change anywhere in that chain that changes how the device
 //! moves shows up here, even one that every targeted test still accepts (a retuned solver, a
@@ -16,19 +18,19 @@
 //! snapshot; regenerate it with
 //!
 //! ```text
-//! NURSE_UPDATE_GOLDEN=1 cargo test -p nurse-sim --test golden
+//! NURSE_UPDATE_GOLDEN=1 cargo test --test chain_golden
 //! ```
 //!
 //! and say in the commit why the figures moved.
 
-mod support;
+mod chain;
 
 use std::path::PathBuf;
 
 use nurse_sim::{Patient, PlantConfig, simulated_bus};
 use serde_json::{Value, json};
 
-use support::FigureEightRun;
+use chain::FigureEightRun;
 
 /// Seed of the patient's hand.
 const SEED: u64 = 2024;
@@ -43,12 +45,12 @@ const ABSOLUTE_FLOOR: f64 = 1e-3;
 const UPDATE_VAR: &str = "NURSE_UPDATE_GOLDEN";
 
 fn snapshot_path() -> PathBuf {
-    PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("tests/golden/figure_eight.json")
+    PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("tests/golden/figure_eight_chain.json")
 }
 
 fn config() -> PlantConfig {
     PlantConfig {
-        patient: Patient::SpringDamper(support::seeded_hand(SEED)),
+        patient: Patient::SpringDamper(chain::seeded_hand(SEED)),
         ..PlantConfig::default()
     }
 }
@@ -114,7 +116,7 @@ impl Summary {
         json!({
             "scenario": {
                 "exercise": "figure-eight (defaults: 8 s, one repetition)",
-                "patient": "spring-damper hand from support::seeded_hand",
+                "patient": "spring-damper hand from chain::seeded_hand",
                 "seed": SEED,
                 "plant": "PlantConfig::default() (rolling resistance, 37 N arm load)",
             },
@@ -167,7 +169,7 @@ fn compare(key: &str, expected: &Value, actual: &Value, mismatches: &mut Vec<Str
 /// The seeded run's summary matches the committed snapshot.
 #[test]
 fn figure_eight_matches_the_golden_snapshot() {
-    let summary = Summary::of(&support::play_figure_eight(config()));
+    let summary = Summary::of(&chain::play_figure_eight(config()));
     let actual = summary.to_json();
     let path = snapshot_path();
     if std::env::var_os(UPDATE_VAR).is_some() {
@@ -211,7 +213,7 @@ fn figure_eight_matches_the_golden_snapshot() {
 /// the loops stayed closed and both boards came back to the start.
 #[test]
 fn golden_run_is_a_sane_run() {
-    let s = Summary::of(&support::play_figure_eight(config()));
+    let s = Summary::of(&chain::play_figure_eight(config()));
     eprintln!("{s:#?}");
     assert!(s.max_patient_force_n > 1.0, "the hand did not push: {s:?}");
     assert!(s.rms_f_error_mm < 3.0 && s.max_f_error_mm < 6.0, "{s:?}");
@@ -227,13 +229,13 @@ fn golden_run_is_a_sane_run() {
 /// through `nurse_sim::simulated_bus` itself ends in the same physics state.
 #[test]
 fn runs_are_deterministic_and_the_tap_is_transparent() {
-    let first = support::play_figure_eight(config());
-    let second = support::play_figure_eight(config());
+    let first = chain::play_figure_eight(config());
+    let second = chain::play_figure_eight(config());
     assert_eq!(first.fingerprint, second.fingerprint);
     assert_eq!(first.steps, second.steps);
     assert_eq!(first.final_counts, second.final_counts);
 
-    let exercise = support::default_figure_eight();
+    let exercise = chain::default_figure_eight();
     let start = exercise.setpoint(0.0).expect("start").angles;
     let quiet = PlantConfig {
         patient: Patient::Absent,
@@ -241,7 +243,7 @@ fn runs_are_deterministic_and_the_tap_is_transparent() {
     };
     let bus = simulated_bus(quiet, start).expect("simulated device");
     let hand = config().patient;
-    let plain = support::stream(bus, &exercise, start, |bus| {
+    let plain = chain::play(bus, &exercise, start, |bus| {
         bus.plant_mut().set_patient(hand);
     });
     let plain_fingerprint = plain.device.transport().plant().state_fingerprint();

@@ -26,7 +26,7 @@
 //! What the test protects: the default exercise asks of both motors the travel and speed the
 //! paper designed them for, and the simulated device plays it with torques of the same order.
 
-mod support;
+mod chain;
 
 use nurse_sim::PlantConfig;
 
@@ -81,7 +81,7 @@ struct Measured {
 }
 
 fn measure() -> Measured {
-    let run = support::play_figure_eight(PlantConfig::default());
+    let run = chain::play_figure_eight(PlantConfig::default());
     let steps: Vec<_> = run.during_exercise().copied().collect();
     let duration_s = run.exercise.duration_s();
     let start = run.start.to_array();

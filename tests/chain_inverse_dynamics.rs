@@ -36,12 +36,12 @@
 //! no longer counts. Unsmoothed, single steps differ by more than 10 N m; smoothed, the model and
 //! the physics agree to about 1 % RMS.
 
-mod support;
+mod chain;
 
 use nurse_kinematics::{Geometry, JointAngles, Point, Pose};
 use nurse_sim::{BarSection, DriveParams, Patient, PlantConfig};
 
-use support::StepSample;
+use chain::StepSample;
 
 /// Physics steps of the moving mean both sides are smoothed with (twice): one 20 ms cycle.
 const WINDOW_STEPS: usize = 20;
@@ -229,8 +229,8 @@ struct Comparison {
 
 fn compare_along_the_figure_eight() -> Comparison {
     let model = Model::prototype();
-    let run = support::play_figure_eight(PlantConfig {
-        patient: Patient::SpringDamper(support::seeded_hand(SEED)),
+    let run = chain::play_figure_eight(PlantConfig {
+        patient: Patient::SpringDamper(chain::seeded_hand(SEED)),
         ..PlantConfig::default()
     });
     let steps: Vec<StepSample> = run.during_exercise().copied().collect();
