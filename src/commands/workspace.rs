@@ -1,6 +1,6 @@
 //! `workspace`: which points of the table F can reach, and how well force gets there.
 
-use std::io::{BufWriter, Write as _};
+use std::io::BufWriter;
 use std::path::Path;
 
 use anyhow::Context as _;
@@ -85,28 +85,41 @@ pub fn run(args: &WorkspaceArgs, config: &Config, global: &GlobalOptions) -> any
 fn write_csv(path: &Path, grid: WorkspaceGrid<'_>) -> anyhow::Result<()> {
     // A path that cannot be created is the user's to fix: refused, like any other input.
     let file = crate::output::create_new_file(path, "--csv")?;
-    let mut out = BufWriter::new(file);
-    writeln!(out, "x_mm,y_mm,reachable,limit,theta1_deg,theta2_deg,ti")?;
+    let cannot = || format!("cannot write {}", path.display());
+    let mut out = csv::Writer::from_writer(BufWriter::new(file));
+    out.write_record([
+        "x_mm",
+        "y_mm",
+        "reachable",
+        "limit",
+        "theta1_deg",
+        "theta2_deg",
+        "ti",
+    ])
+    .with_context(cannot)?;
     for s in grid {
-        match s.reach {
-            Ok(r) => writeln!(
-                out,
-                "{},{},true,,{:.6},{:.6},{:.6}",
-                s.f.x_mm,
-                s.f.y_mm,
-                r.angles.theta1_deg(),
-                r.angles.theta2_deg(),
-                r.ti
-            )?,
-            Err(why) => writeln!(
-                out,
-                "{},{},false,{},,,",
-                s.f.x_mm,
-                s.f.y_mm,
-                why.limit_name()
-            )?,
-        }
+        let (x, y) = (s.f.x_mm.to_string(), s.f.y_mm.to_string());
+        let row = match s.reach {
+            Ok(r) => [
+                x,
+                y,
+                "true".into(),
+                String::new(),
+                format!("{:.6}", r.angles.theta1_deg()),
+                format!("{:.6}", r.angles.theta2_deg()),
+                format!("{:.6}", r.ti),
+            ],
+            Err(why) => [
+                x,
+                y,
+                "false".into(),
+                why.limit_name().into(),
+                String::new(),
+                String::new(),
+                String::new(),
+            ],
+        };
+        out.write_record(&row).with_context(cannot)?;
     }
-    out.flush()
-        .with_context(|| format!("cannot write {}", path.display()))
+    out.flush().with_context(cannot)
 }

@@ -7,7 +7,7 @@
 //! VARONE's base frame), the gyro rate in the handgrip frame in rad/s.
 
 use std::fs::File;
-use std::io::{BufWriter, Write as _};
+use std::io::BufWriter;
 use std::path::Path;
 
 use anyhow::Context as _;
@@ -28,16 +28,17 @@ pub const CSV_COLUMNS: [&str; 8] = [
 /// # Errors
 /// The file cannot be written.
 pub fn write_csv(file: File, path: &Path, samples: &[ImuSample]) -> anyhow::Result<()> {
-    let mut out = BufWriter::new(file);
-    writeln!(out, "{}", CSV_COLUMNS.join(","))?;
+    let cannot = || format!("cannot write {}", path.display());
+    let mut out = csv::Writer::from_writer(BufWriter::new(file));
+    out.write_record(CSV_COLUMNS).with_context(cannot)?;
     for s in samples {
         let [w, x, y, z] = quaternion::wxyz(&s.orientation);
         let r = s.rate_rad_s;
         // Shortest round-trip formatting: reading the file back gives the same numbers.
-        writeln!(out, "{},{w},{x},{y},{z},{},{},{}", s.t_s, r.x, r.y, r.z)?;
+        out.write_record([s.t_s, w, x, y, z, r.x, r.y, r.z].map(|v| v.to_string()))
+            .with_context(cannot)?;
     }
-    out.flush()
-        .with_context(|| format!("cannot write {}", path.display()))
+    out.flush().with_context(cannot)
 }
 
 /// Parses a CSV IMU stream; `name` is how refusals call the file.
@@ -47,34 +48,46 @@ pub fn write_csv(file: File, path: &Path, samples: &[ImuSample]) -> anyhow::Resu
 /// wrong number of columns, a value that is not a finite number, a quaternion that is not a
 /// unit one, or a time not later than the one before.
 pub fn parse_csv(name: &str, text: &str) -> Result<Vec<ImuSample>, Refusal> {
-    let mut lines = text.lines().enumerate();
-    let header = lines
-        .next()
-        .map(|(_, l)| l.trim())
-        .ok_or_else(|| Refusal::new(format!("{name}: empty file, expected a CSV header")))?;
-    let expected = CSV_COLUMNS.join(",");
-    let got: Vec<&str> = header.split(',').map(str::trim).collect();
-    if got != CSV_COLUMNS {
+    let mut reader = csv::ReaderBuilder::new()
+        .trim(csv::Trim::All)
+        // A row of the wrong width is refused below, naming its line.
+        .flexible(true)
+        .from_reader(text.as_bytes());
+    let unreadable =
+        |line: u64, e: &csv::Error| Refusal::new(format!("{name} line {line}: not CSV: {e}"));
+    let header = reader.headers().map_err(|e| unreadable(1, &e))?.clone();
+    if header.is_empty() {
         return Err(Refusal::new(format!(
-            "{name} line 1: header is '{header}', expected '{expected}'"
+            "{name}: empty file, expected a CSV header"
+        )));
+    }
+    if header.iter().ne(CSV_COLUMNS) {
+        return Err(Refusal::new(format!(
+            "{name} line 1: header is '{}', expected '{}'",
+            header.iter().collect::<Vec<_>>().join(","),
+            CSV_COLUMNS.join(",")
         )));
     }
     let mut samples: Vec<ImuSample> = Vec::new();
-    for (index, line) in lines {
-        let line_no = index + 1;
-        if line.trim().is_empty() {
-            continue;
+    let mut record = csv::StringRecord::new();
+    loop {
+        let line_no = reader.position().line();
+        match reader.read_record(&mut record) {
+            Ok(false) => break,
+            Ok(true) => {}
+            Err(e) => return Err(unreadable(line_no, &e)),
         }
-        let fields: Vec<&str> = line.split(',').map(str::trim).collect();
-        if fields.len() != CSV_COLUMNS.len() {
+        // The line the record started on (blank lines before it are skipped).
+        let line_no = record.position().map_or(line_no, csv::Position::line);
+        if record.len() != CSV_COLUMNS.len() {
             return Err(Refusal::new(format!(
                 "{name} line {line_no}: {} columns, expected {}",
-                fields.len(),
+                record.len(),
                 CSV_COLUMNS.len()
             )));
         }
         let mut v = [0.0; 8];
-        for (c, (field, slot)) in fields.iter().zip(&mut v).enumerate() {
+        for (c, (field, slot)) in record.iter().zip(&mut v).enumerate() {
             let column = CSV_COLUMNS[c];
             let value: f64 = field.parse().map_err(|_| {
                 Refusal::new(format!(
