@@ -55,6 +55,24 @@ pub struct GlobalOptions {
     pub sim_fault: Vec<String>,
 }
 
+impl GlobalOptions {
+    /// The options of a run on the simulated device at 115200 baud, with a new log under
+    /// `data_dir` and `config` (or the prototype's settings): what a caller of the library (the
+    /// Python bindings, the interface) gives where the command line would give flags.
+    #[must_use]
+    pub fn simulated(data_dir: PathBuf, config: Option<PathBuf>) -> Self {
+        Self {
+            port: None,
+            baud: 115_200,
+            log: None,
+            json: true,
+            config,
+            data_dir: Some(data_dir),
+            sim_fault: Vec::new(),
+        }
+    }
+}
+
 /// The subcommands.
 #[derive(Debug, Subcommand)]
 pub enum Command {

@@ -106,6 +106,9 @@ pub const MIN_PERIOD_S: f64 = 0.1;
 /// The smallest size factor: below it F would move a few millimetres, which is no exercise.
 pub const MIN_SCALE: f64 = 0.05;
 
+/// The most repetitions one run or prescription may ask for.
+pub const MAX_REPETITIONS: u32 = 1000;
+
 /// Refuses an exercise of `repetitions` of `period_s` that lasts longer than
 /// [`MAX_EXERCISE_S`].
 ///
@@ -132,6 +135,19 @@ pub fn refuse_odd_dose(
     period_s: Option<f64>,
     repetitions: u32,
 ) -> Result<(), Refusal> {
+    if !(1..=MAX_REPETITIONS).contains(&repetitions) {
+        return Err(Refusal::new(format!(
+            "exercise {name}: --repeat {repetitions} is outside 1..={MAX_REPETITIONS}"
+        )));
+    }
+    // The command line parses only finite numbers; a library caller may pass any.
+    for (option, value) in [("--scale", Some(scale)), ("--duration", period_s)] {
+        if let Some(v) = value.filter(|v| !v.is_finite()) {
+            return Err(Refusal::new(format!(
+                "exercise {name}: {option} {v} is not a finite number"
+            )));
+        }
+    }
     if scale < MIN_SCALE {
         return Err(Refusal::new(format!(
             "exercise {name}: --scale {scale} is below the smallest, {MIN_SCALE}"

@@ -25,7 +25,7 @@ pub struct RunArgs {
     /// Exercise name (see `exercise list`).
     pub name: String,
     /// Repetitions [default: the patient's prescription, else 1].
-    #[arg(long, value_parser = clap::value_parser!(u32).range(1..=1000))]
+    #[arg(long, value_parser = clap::value_parser!(u32).range(1..=i64::from(crate::preflight::MAX_REPETITIONS)))]
     pub repeat: Option<u32>,
     /// Size factor [default: the prescription's, else 1].
     #[arg(long, value_parser = positive_number)]

@@ -82,7 +82,7 @@ pub struct PrescribeArgs {
     #[arg(long, value_parser = positive_number)]
     pub duration: Option<f64>,
     /// Repetitions per session.
-    #[arg(long, default_value_t = 1, value_parser = clap::value_parser!(u32).range(1..=1000))]
+    #[arg(long, default_value_t = 1, value_parser = clap::value_parser!(u32).range(1..=i64::from(crate::preflight::MAX_REPETITIONS)))]
     pub repeat: u32,
 }
 

@@ -39,6 +39,9 @@ const SETTLE_S: f64 = 0.3;
 /// infinite force).
 const MAX_LOAD_KG: f64 = 20.0;
 
+/// The visits of each position one test may make: a spread needs two.
+pub const CYCLES: std::ops::RangeInclusive<u32> = 2..=1000;
+
 /// The largest gearhead backlash the simulated device models, degrees.
 const MAX_BACKLASH_DEG: f64 = 10.0;
 
@@ -50,7 +53,7 @@ const G: f64 = 9.81;
 #[command(allow_negative_numbers = true)]
 pub struct RepeatabilityArgs {
     /// Visits of each position (ISO 9283 asks for 30).
-    #[arg(long, default_value_t = 30, value_parser = clap::value_parser!(u32).range(2..=1000))]
+    #[arg(long, default_value_t = 30, value_parser = clap::value_parser!(u32).range(i64::from(*CYCLES.start())..=i64::from(*CYCLES.end())))]
     pub cycles: u32,
     /// Peak motor rate of the moves between positions, deg/s. The prototype's test used
     /// 396 deg/s; here the safety limit is 120, and A and B lie 1.4 mm inside the pantograph's
@@ -166,6 +169,18 @@ pub fn measure(
     *margin = margin.min(ISO_MARGIN_DEG.to_radians());
     let config = &config;
     let limits = &config.run.limits;
+    if !CYCLES.contains(&args.cycles) {
+        return Err(Refusal::new(format!(
+            "--cycles {} is outside {}..={}",
+            args.cycles,
+            CYCLES.start(),
+            CYCLES.end()
+        ))
+        .into());
+    }
+    if !args.speed.is_finite() {
+        return Err(Refusal::new(format!("--speed {} is not a number", args.speed)).into());
+    }
     if args.speed.to_radians() > limits.max_rate_rad_s {
         return Err(Refusal::limit(
             format!(
@@ -189,6 +204,11 @@ pub fn measure(
         ("--load-kg", args.load_kg, MAX_LOAD_KG),
         ("--backlash-deg", args.backlash_deg, MAX_BACKLASH_DEG),
     ] {
+        if !(value >= 0.0 && value.is_finite()) {
+            return Err(
+                Refusal::new(format!("{option} {value} must be a number of at least 0")).into(),
+            );
+        }
         if value > max {
             return Err(Refusal::new(format!(
                 "{option} {value} is above the {max} the simulated device models"

@@ -114,8 +114,7 @@ fn with_arm((mut patient, arm): (Patient, String)) -> Result<Patient, StoreError
     Ok(patient)
 }
 
-/// The most repetitions a prescription may ask for (as `patient prescribe --repeat`).
-const MAX_REPETITIONS: u32 = 1000;
+use crate::preflight::MAX_REPETITIONS;
 
 /// A stored prescription whose numbers the command line would have refused (a hand-edited
 /// row: a scale of 0 or 1e999, a centre at infinity, a million repetitions) is damaged: played,

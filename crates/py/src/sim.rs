@@ -1,53 +1,20 @@
-//! Runs on the simulated device, through the same library functions `nurse-ctl` calls: the
+//! Runs on the simulated device, through the same typed library functions `nurse-ctl` calls
+//! (no command line is built or parsed here; the library checks every value itself): the
 //! boards are emulated PIC-SERVO SC chips driving the rapier2d model, reached over the wire
 //! protocol, and each run writes its MCAP log and session row under `data_dir`. The GIL is
 //! released while the device runs.
 
-use std::ffi::OsString;
-use std::path::{Path, PathBuf};
+use std::path::PathBuf;
 
-use clap::Parser as _;
-use nurse::cli::{Cli, Command};
-use nurse::commands::exercise::ExerciseCommand;
-use nurse::commands::repeatability::CRITICAL_POSITIONS;
+use nurse::cli::GlobalOptions;
+use nurse::commands::repeatability::{CRITICAL_POSITIONS, RepeatabilityArgs};
 use nurse::config::Config;
+use nurse::run::exercise::ExerciseRequest;
 use pyo3::prelude::*;
 use pyo3::types::PyDict;
 
 use crate::arrays::to_numpy;
 use crate::errors;
-
-/// Parses `nurse-ctl --json --data-dir DATA_DIR [--config FILE] ARGS...` exactly as the
-/// binary does (the same defaults and the same checks of each value), on the simulated device.
-fn command_line(
-    py: Python<'_>,
-    data_dir: &Path,
-    config: Option<&Path>,
-    args: &[String],
-) -> PyResult<Cli> {
-    let mut line: Vec<OsString> = vec!["nurse-ctl".into(), "--json".into()];
-    line.push(format!("--data-dir={}", data_dir.display()).into());
-    if let Some(c) = config {
-        line.push(format!("--config={}", c.display()).into());
-    }
-    line.extend(args.iter().map(OsString::from));
-    Cli::try_parse_from(line).map_err(|e| {
-        let text = e.render().to_string();
-        let first = text
-            .lines()
-            .find(|l| !l.trim().is_empty())
-            .unwrap_or("invalid arguments");
-        let refusal = anyhow::Error::new(nurse::failure::Refusal::new(
-            first.trim_start_matches("error: ").trim().to_owned(),
-        ));
-        errors::simulation(py, &refusal)
-    })
-}
-
-/// `--name=value`, with numbers written so that they read back exactly.
-fn opt(name: &str, value: impl std::fmt::Display) -> String {
-    format!("--{name}={value}")
-}
 
 /// A result as Python objects: structs and maps become dicts, sequences lists, fixed-size
 /// arrays (`joints`, the two motors) tuples, `None` None.
@@ -74,19 +41,18 @@ pub(crate) fn run_exercise<'py>(
     patient: Option<String>,
     config: Option<PathBuf>,
 ) -> PyResult<Bound<'py, PyAny>> {
-    let mut args = vec!["exercise".to_owned(), "run".to_owned(), name];
-    args.extend(repetitions.map(|n| opt("repeat", n)));
-    args.extend(scale.map(|s| opt("scale", s)));
-    args.extend(centre_mm.map(|(x, y)| opt("center", format!("{x},{y}"))));
-    args.extend(period_s.map(|d| opt("duration", d)));
-    args.extend(patient.map(|p| opt("patient", p)));
-    let cli = command_line(py, &data_dir, config.as_deref(), &args)?;
-    let Command::Exercise(ExerciseCommand::Run(run)) = &cli.command else {
-        unreachable!("parsed an exercise run");
+    let request = ExerciseRequest {
+        name,
+        repeat: repetitions,
+        scale,
+        center_mm: centre_mm.map(|(x, y)| [x, y]),
+        duration_s: period_s,
+        patient,
     };
+    let global = GlobalOptions::simulated(data_dir, config);
     let result = py.detach(|| {
-        let config = Config::load(cli.global.config.as_deref())?;
-        nurse::run::exercise::run_exercise(&run.request(), &config, &cli.global)
+        let config = Config::load(global.config.as_deref())?;
+        nurse::run::exercise::run_exercise(&request, &config, &global)
     });
     let result = result.map_err(|e| errors::simulation(py, &e))?;
     to_python(py, &result)
@@ -107,20 +73,16 @@ pub(crate) fn run_repeatability<'py>(
     backlash_deg: f64,
     config: Option<PathBuf>,
 ) -> PyResult<Bound<'py, PyDict>> {
-    let args = [
-        "repeatability".to_owned(),
-        opt("cycles", cycles),
-        opt("speed", speed_deg_s),
-        opt("load-kg", load_kg),
-        opt("backlash-deg", backlash_deg),
-    ];
-    let cli = command_line(py, &data_dir, config.as_deref(), &args)?;
-    let Command::Repeatability(args) = &cli.command else {
-        unreachable!("parsed a repeatability test");
+    let args = RepeatabilityArgs {
+        cycles,
+        speed: speed_deg_s,
+        load_kg,
+        backlash_deg,
     };
+    let global = GlobalOptions::simulated(data_dir, config);
     let run = py.detach(|| {
-        let config = Config::load(cli.global.config.as_deref())?;
-        nurse::commands::repeatability::measure(args, &config, &cli.global)
+        let config = Config::load(global.config.as_deref())?;
+        nurse::commands::repeatability::measure(&args, &config, &global)
     });
     let run = run.map_err(|e| errors::simulation(py, &e))?;
     let n = cycles as usize;

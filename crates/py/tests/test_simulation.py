@@ -88,6 +88,26 @@ def test_refused_input_raises_simulation_error(tmp_path):
     with pytest.raises(nurse.SimulationError) as e:
         nurse.simulate_exercise("no-such-exercise", data_dir=tmp_path)
     assert e.value.refused and e.value.limit is None
+    # The library checks every value itself: what the command line's parser would refuse is
+    # refused here too, naming the value, and nothing runs.
+    for bad, named in [
+        (dict(scale=float("nan")), "--scale NaN is not a finite number"),
+        (dict(period_s=float("inf")), "--duration inf is not a finite number"),
+        (dict(repetitions=0), "--repeat 0"),
+    ]:
+        with pytest.raises(nurse.SimulationError, match=named) as e:
+            nurse.simulate_exercise("circle", data_dir=tmp_path, **bad)
+        assert e.value.refused
+    for bad, named in [
+        (dict(cycles=1), "--cycles 1"),
+        (dict(speed_deg_s=float("nan")), "--speed NaN"),
+        (dict(load_kg=-1.0), "--load-kg -1"),
+    ]:
+        with pytest.raises(nurse.SimulationError, match=named) as e:
+            nurse.simulate_repeatability(data_dir=tmp_path, **bad)
+        assert e.value.refused
+    logs = tmp_path / "logs"
+    assert not logs.exists() or not any(logs.iterdir()), "a refused run left a log"
 
 
 def test_repeatability_points(repeatability_run):
