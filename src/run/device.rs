@@ -10,7 +10,7 @@ use nurse_picservo::codec::{
     TrajectoryFlags, UnitError, VelocityWord,
 };
 use nurse_picservo::driver::{
-    Clock, DriverError, Network, NetworkConfig, Timing, Transport, wire_time,
+    Clock, DriverError, Network, NetworkConfig, Sampled, Timing, Transport,
 };
 
 use super::settings::RunSettings;
@@ -185,26 +185,9 @@ impl<T: Transport + Clock> Device<T> {
     /// # Errors
     /// A failed exchange.
     pub fn read(&mut self) -> Result<Readout, DriverError> {
-        let (a, at_a) = self.exchange_timed(0, |axis| axis.status())?;
-        let (b, at_b) = self.exchange_timed(1, |axis| axis.status())?;
-        Ok(self.readout([a, b], [at_a, at_b]))
-    }
-
-    /// One exchange with `axis`, and when the board took the status it replied with.
-    fn exchange_timed(
-        &mut self,
-        axis: usize,
-        exchange: impl FnOnce(
-            &mut nurse_picservo::driver::BoardHandle<'_, T>,
-        ) -> Result<StatusReply, DriverError>,
-    ) -> Result<(StatusReply, Duration), DriverError> {
-        let reply = exchange(&mut self.net().axis(axis)?)?;
-        let network = self.net_ref();
-        let on_the_wire = wire_time(
-            network.status_items().reply_len(),
-            network.bits_per_second(),
-        );
-        Ok((reply, self.now().saturating_sub(on_the_wire)))
+        let a = self.net().status_sampled(0)?;
+        let b = self.net().status_sampled(1)?;
+        Ok(self.readout([a, b]))
     }
 
     /// Sends both motors towards `goal_counts`, the set-point one cycle from now, loading each
@@ -303,17 +286,16 @@ impl<T: Transport + Clock> Device<T> {
                 })
         });
         let [first, second] = trajectories;
-        let (first, second) = (first?, second?);
+        let trajectories = [first?, second?];
         self.energised = true;
-        let (a, at_a) = self.exchange_timed(0, |axis| axis.load_trajectory(first))?;
-        let (b, at_b) = self.exchange_timed(1, |axis| axis.load_trajectory(second))?;
-        self.net().start_group()?;
+        let replies = self.net().move_together_sampled(&trajectories)?;
+        let [a, b] = [replies[0], replies[1]];
         self.last_goal_counts = Some(GoalHistory {
             before: history.last,
             last: goal_counts,
             issued_at,
         });
-        Ok(self.readout([a, b], [at_a, at_b]))
+        Ok(self.readout([a, b]))
     }
 
     /// Decelerates both axes on the boards themselves (so it works even if the host stops
@@ -382,7 +364,9 @@ impl<T: Transport + Clock> Device<T> {
             .close()
     }
 
-    fn readout(&self, replies: [StatusReply; 2], sampled_at: [Duration; 2]) -> Readout {
+    fn readout(&self, sampled: [Sampled; 2]) -> Readout {
+        let replies = sampled.map(|s| s.reply);
+        let sampled_at = sampled.map(|s| s.at);
         let counts = replies.map(|r| r.position.map_or(0, Counts::get));
         let command_counts = [0, 1].map(|axis| {
             let error = replies[axis]

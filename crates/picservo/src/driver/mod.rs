@@ -25,7 +25,7 @@ pub use axis::BoardHandle;
 pub use error::DriverError;
 pub use fault::{FaultInjector, Faults, LineNoise};
 pub use link::{Link, LinkStats, is_idempotent};
-pub use network::{BoardInfo, MAX_BOARDS, Network, NetworkConfig, POWER_UP_BAUD};
+pub use network::{BoardInfo, MAX_BOARDS, Network, NetworkConfig, POWER_UP_BAUD, Sampled};
 pub use scripted::ScriptedTransport;
 pub use serial::SerialTransport;
 pub use timing::{

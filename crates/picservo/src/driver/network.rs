@@ -12,8 +12,8 @@ use crate::codec::{
 use super::axis::BoardHandle;
 use super::error::DriverError;
 use super::link::{Link, LinkStats};
-use super::timing::Timing;
-use super::transport::Transport;
+use super::timing::{Timing, wire_time};
+use super::transport::{Clock, Transport};
 
 /// Speed of every board after power-up or reset.
 pub const POWER_UP_BAUD: u32 = 19_200;
@@ -321,6 +321,15 @@ impl<T: Transport> Network<T> {
         &mut self,
         trajectories: &[LoadTrajectory],
     ) -> Result<Vec<StatusReply>, DriverError> {
+        self.move_together_then(trajectories, |_, reply| reply)
+    }
+
+    /// [`Network::move_together`], turning each load's reply into `R` as it arrives.
+    fn move_together_then<R>(
+        &mut self,
+        trajectories: &[LoadTrajectory],
+        mut each: impl FnMut(&Self, StatusReply) -> R,
+    ) -> Result<Vec<R>, DriverError> {
         if trajectories.len() != self.boards.len() {
             return Err(DriverError::NoSuchAxis {
                 axis: trajectories.len(),
@@ -333,7 +342,8 @@ impl<T: Transport> Network<T> {
             buffered
                 .flags
                 .remove(crate::codec::TrajectoryFlags::START_NOW);
-            replies.push(self.axis(axis)?.load_trajectory(buffered)?);
+            let reply = self.axis(axis)?.load_trajectory(buffered)?;
+            replies.push(each(self, reply));
         }
         self.start_group()?;
         Ok(replies)
@@ -441,6 +451,50 @@ impl<T: Transport> Network<T> {
 /// The code of a command value, for error messages before it is wrapped in a request.
 trait IntoCode {
     fn into_code(self) -> crate::codec::CommandCode;
+}
+
+/// A board's reply, and when the board took the status it reports.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Sampled {
+    /// The reply.
+    pub reply: StatusReply,
+    /// When the board sampled it, on the transport's clock: the reply's arrival less its own
+    /// time on the wire.
+    pub at: Duration,
+}
+
+impl<T: Transport + Clock> Network<T> {
+    /// When a reply that has just arrived was sampled by its board.
+    fn sampled_now(&self) -> Duration {
+        let on_the_wire = wire_time(self.items.reply_len(), self.bits_per_second());
+        self.link.transport().now().saturating_sub(on_the_wire)
+    }
+
+    /// The status of `axis` (No Op), with when the board sampled it.
+    ///
+    /// # Errors
+    /// A failed exchange, or no such axis.
+    pub fn status_sampled(&mut self, axis: usize) -> Result<Sampled, DriverError> {
+        let reply = self.axis(axis)?.status()?;
+        Ok(Sampled {
+            reply,
+            at: self.sampled_now(),
+        })
+    }
+
+    /// [`Network::move_together`], with when each board sampled the status it replied with.
+    ///
+    /// # Errors
+    /// As [`Network::move_together`].
+    pub fn move_together_sampled(
+        &mut self,
+        trajectories: &[LoadTrajectory],
+    ) -> Result<Vec<Sampled>, DriverError> {
+        self.move_together_then(trajectories, |network, reply| Sampled {
+            reply,
+            at: network.sampled_now(),
+        })
+    }
 }
 
 impl<C: Into<crate::codec::Command>> IntoCode for C {
