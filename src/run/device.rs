@@ -6,8 +6,7 @@ use std::time::Duration;
 use nurse_controller::safety::Measured;
 use nurse_kinematics::{Encoder, EncoderError, JointAngles};
 use nurse_picservo::codec::{
-    AccelerationWord, CommandCode, Counts, LoadTrajectory, StatusReply, StopFlags, StopMotor,
-    TrajectoryFlags, UnitError, VelocityWord,
+    CommandCode, Counts, LoadTrajectory, StatusReply, StopFlags, StopMotor,
 };
 use nurse_picservo::driver::{
     Clock, DriverError, Network, NetworkConfig, Sampled, Timing, Transport,
@@ -261,29 +260,18 @@ impl<T: Transport + Clock> Device<T> {
             let aim =
                 (command + velocity.signum() * lead).clamp(f64::from(lowest), f64::from(highest));
             // The settings keep both within the boards' words; refused should they not.
-            let words = VelocityWord::from_counts_per_s(velocity.abs()).and_then(|v| {
-                AccelerationWord::from_counts_per_s2(accel_counts_s2).map(|a| (v, a))
-            });
-            let refused = |reason: UnitError| DriverError::Encode {
-                command: CommandCode::LoadTrajectory,
-                address: self
-                    .net_ref()
-                    .boards()
-                    .get(axis)
-                    .map_or(0, |b| b.address.get()),
-                reason: reason.into(),
-            };
-            words
-                .map_err(refused)
-                .map(|(velocity, acceleration)| LoadTrajectory {
-                    flags: TrajectoryFlags::SERVO_ON,
-                    position: Some(Counts::new(
-                        aim.round().clamp(f64::from(i32::MIN), f64::from(i32::MAX)) as i32,
-                    )),
-                    velocity: Some(velocity.into()),
-                    acceleration: Some(acceleration.into()),
-                    pwm: None,
-                })
+            let goal = aim.round().clamp(f64::from(i32::MIN), f64::from(i32::MAX)) as i32;
+            LoadTrajectory::trapezoidal(goal, velocity.abs(), accel_counts_s2).map_err(|reason| {
+                DriverError::Encode {
+                    command: CommandCode::LoadTrajectory,
+                    address: self
+                        .net_ref()
+                        .boards()
+                        .get(axis)
+                        .map_or(0, |b| b.address.get()),
+                    reason: reason.into(),
+                }
+            })
         });
         let [first, second] = trajectories;
         let trajectories = [first?, second?];

@@ -8,8 +8,8 @@ use std::collections::VecDeque;
 use std::time::Duration;
 
 use nurse_picservo::codec::{
-    AccelerationWord, AdcReading, AuxStatus, Counts, LoadTrajectory, ShortCounts, StatusFlags,
-    StatusReply, TickVelocity, TrajectoryFlags, VelocityWord,
+    AdcReading, AuxStatus, Counts, LoadTrajectory, ShortCounts, StatusFlags, StatusReply,
+    TickVelocity,
 };
 use nurse_picservo::driver::{Network, NetworkConfig, Timing, Transport, TransportError};
 
@@ -102,17 +102,7 @@ fn coordinated_update(bencher: divan::Bencher) {
         Timing::default(),
     )
     .expect("init");
-    let load = |c: i32| LoadTrajectory {
-        flags: TrajectoryFlags::SERVO_ON,
-        position: Some(Counts::new(c)),
-        velocity: Some(VelocityWord::from_counts_per_s(20_000.0).unwrap().into()),
-        acceleration: Some(
-            AccelerationWord::from_counts_per_s2(284_000.0)
-                .unwrap()
-                .into(),
-        ),
-        pwm: None,
-    };
+    let load = |c: i32| LoadTrajectory::trapezoidal(c, 20_000.0, 284_000.0).unwrap();
     let mut i = 0;
     bencher.bench_local(|| {
         i += 1;

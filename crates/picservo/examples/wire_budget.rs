@@ -5,27 +5,14 @@
 //!
 //! Run with `cargo run --release -p nurse-picservo --example wire_budget`.
 
-use nurse_picservo::codec::{
-    AccelerationWord, Address, Counts, LoadTrajectory, Request, StartMotion, TrajectoryFlags,
-    VelocityWord,
-};
+use nurse_picservo::codec::{Address, LoadTrajectory, Request, StartMotion};
 use nurse_picservo::driver::{
     Network, NetworkConfig, REPLY_LATENCY, Timing, coordinated_update_time, wire_time,
 };
 use nurse_picservo::emulator::{Bus, IdealPlant};
 
 fn trajectory(counts: i32) -> LoadTrajectory {
-    LoadTrajectory {
-        flags: TrajectoryFlags::SERVO_ON,
-        position: Some(Counts::new(counts)),
-        velocity: Some(VelocityWord::from_counts_per_s(20_000.0).unwrap().into()),
-        acceleration: Some(
-            AccelerationWord::from_counts_per_s2(284_000.0)
-                .unwrap()
-                .into(),
-        ),
-        pwm: None,
-    }
+    LoadTrajectory::trapezoidal(counts, 20_000.0, 284_000.0).unwrap()
 }
 
 fn main() {

@@ -7,24 +7,12 @@ mod driver_support;
 use std::time::Duration;
 
 use driver_support::ready;
-use nurse_picservo::codec::{
-    AccelerationWord, Counts, LoadTrajectory, StatusFlags, TrajectoryFlags, VelocityWord,
-};
+use nurse_picservo::codec::{LoadTrajectory, StatusFlags};
 use nurse_picservo::driver::{Clock, DriverError, FaultInjector, Faults, Transport};
 use nurse_picservo::emulator::{Bus, IdealPlant};
 
 fn to(counts: i32) -> LoadTrajectory {
-    LoadTrajectory {
-        flags: TrajectoryFlags::SERVO_ON,
-        position: Some(Counts::new(counts)),
-        velocity: Some(VelocityWord::from_counts_per_s(50_000.0).unwrap().into()),
-        acceleration: Some(
-            AccelerationWord::from_counts_per_s2(500_000.0)
-                .unwrap()
-                .into(),
-        ),
-        pwm: None,
-    }
+    LoadTrajectory::trapezoidal(counts, 50_000.0, 500_000.0).unwrap()
 }
 
 fn damaged_bus(faults: Faults, seed: u64) -> FaultInjector<Bus<IdealPlant>> {

@@ -8,9 +8,7 @@
 use std::time::Duration;
 
 use nurse_kinematics::JointAngles;
-use nurse_picservo::codec::{
-    AccelerationWord, Counts, LoadTrajectory, SetGain, TrajectoryFlags, VelocityWord,
-};
+use nurse_picservo::codec::{LoadTrajectory, SetGain};
 use nurse_picservo::driver::{Network, NetworkConfig, Timing, Transport};
 use nurse_sim::{PlantConfig, SimulatedBus, simulated_bus};
 
@@ -43,16 +41,8 @@ fn one_simulated_second(bencher: divan::Bencher<'_, '_>) {
             let t0 = network.transport().now();
             for k in 1..=50i32 {
                 // A slow sweep of both motors, 100 counts per cycle.
-                let goal = |sign: i32| LoadTrajectory {
-                    flags: TrajectoryFlags::SERVO_ON,
-                    position: Some(Counts::new(sign * 100 * k)),
-                    velocity: Some(VelocityWord::from_counts_per_s(5_000.0).unwrap().into()),
-                    acceleration: Some(
-                        AccelerationWord::from_counts_per_s2(284_000.0)
-                            .unwrap()
-                            .into(),
-                    ),
-                    pwm: None,
+                let goal = |sign: i32| {
+                    LoadTrajectory::trapezoidal(sign * 100 * k, 5_000.0, 284_000.0).unwrap()
                 };
                 network.move_together(&[goal(1), goal(-1)]).expect("update");
                 let next = t0 + cycle * k.unsigned_abs();

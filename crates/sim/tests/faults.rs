@@ -5,9 +5,7 @@ use std::f64::consts::PI;
 use std::time::Duration;
 
 use nurse_kinematics::JointAngles;
-use nurse_picservo::codec::{
-    AccelerationWord, Counts, LoadTrajectory, SetGain, StatusFlags, TrajectoryFlags, VelocityWord,
-};
+use nurse_picservo::codec::{LoadTrajectory, SetGain, StatusFlags, TrajectoryFlags};
 use nurse_picservo::driver::{Clock, DriverError, Network, NetworkConfig, Timing, Transport};
 use nurse_sim::{
     Axis, CommandLimits, DeviceFault, FaultPlan, PlantConfig, ScheduledFault, SimulatedDevice,
@@ -72,14 +70,7 @@ fn a_mute_board_obeys_without_answering() {
     assert!(network.axis(1).unwrap().status().is_ok());
     let goal = LoadTrajectory {
         flags: TrajectoryFlags::SERVO_ON | TrajectoryFlags::START_NOW,
-        position: Some(Counts::new(2000)),
-        velocity: Some(VelocityWord::from_counts_per_s(20_000.0).unwrap().into()),
-        acceleration: Some(
-            AccelerationWord::from_counts_per_s2(100_000.0)
-                .unwrap()
-                .into(),
-        ),
-        pwm: None,
+        ..LoadTrajectory::trapezoidal(2000, 20_000.0, 100_000.0).unwrap()
     };
     assert!(network.axis(0).unwrap().load_trajectory(goal).is_err());
     network.transport_mut().delay(Duration::from_millis(500));
@@ -146,14 +137,7 @@ fn a_blocked_arm_holds_f_until_the_board_gives_up_on_its_profile() {
     let f0 = network.transport().bus().plant().f_mm();
     let goal = LoadTrajectory {
         flags: TrajectoryFlags::SERVO_ON | TrajectoryFlags::START_NOW,
-        position: Some(Counts::new(20_000)),
-        velocity: Some(VelocityWord::from_counts_per_s(20_000.0).unwrap().into()),
-        acceleration: Some(
-            AccelerationWord::from_counts_per_s2(100_000.0)
-                .unwrap()
-                .into(),
-        ),
-        pwm: None,
+        ..LoadTrajectory::trapezoidal(20_000, 20_000.0, 100_000.0).unwrap()
     };
     network.axis(0).unwrap().load_trajectory(goal).unwrap();
     network.transport_mut().delay(Duration::from_millis(500));

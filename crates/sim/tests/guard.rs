@@ -5,9 +5,7 @@ use std::f64::consts::PI;
 use std::time::Duration;
 
 use nurse_kinematics::JointAngles;
-use nurse_picservo::codec::{
-    AccelerationWord, Counts, LoadTrajectory, TrajectoryFlags, VelocityWord,
-};
+use nurse_picservo::codec::{LoadTrajectory, TrajectoryFlags};
 use nurse_picservo::driver::{Network, NetworkConfig, Timing, Transport};
 use nurse_sim::{CommandLimits, FaultPlan, PlantConfig, SimulatedDevice, ViolationKind};
 
@@ -31,18 +29,12 @@ fn device() -> Network<SimulatedDevice> {
 fn trajectory(goal_counts: i32, rate_rad_s: f64, accel_rad_s2: f64) -> LoadTrajectory {
     LoadTrajectory {
         flags: TrajectoryFlags::SERVO_ON | TrajectoryFlags::START_NOW,
-        position: Some(Counts::new(goal_counts)),
-        velocity: Some(
-            VelocityWord::from_counts_per_s(rate_rad_s * COUNTS_PER_RAD)
-                .unwrap()
-                .into(),
-        ),
-        acceleration: Some(
-            AccelerationWord::from_counts_per_s2(accel_rad_s2 * COUNTS_PER_RAD)
-                .unwrap()
-                .into(),
-        ),
-        pwm: None,
+        ..LoadTrajectory::trapezoidal(
+            goal_counts,
+            rate_rad_s * COUNTS_PER_RAD,
+            accel_rad_s2 * COUNTS_PER_RAD,
+        )
+        .unwrap()
     }
 }
 

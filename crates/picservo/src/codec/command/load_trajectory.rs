@@ -4,7 +4,10 @@ use bitflags::bitflags;
 
 use super::{CommandCode, CommandData};
 use crate::codec::bytes::{Reader, Writer};
-use crate::codec::{Acceleration, Counts, Error, Pwm, TrajectoryFlags, Velocity};
+use crate::codec::{
+    Acceleration, AccelerationWord, Counts, Error, Pwm, TrajectoryFlags, UnitError, Velocity,
+    VelocityWord,
+};
 use nurse_controller::firmware::TrajectoryCommand;
 
 bitflags! {
@@ -64,6 +67,28 @@ pub struct LoadTrajectory {
 }
 
 impl LoadTrajectory {
+    /// A trapezoidal move to `position` (absolute), cruising at up to `velocity_counts_per_s`
+    /// and accelerating at `acceleration_counts_per_s2`, servo on, buffered until Start Motion
+    /// (add [`TrajectoryFlags::START_NOW`] to `flags` to start it on arrival).
+    ///
+    /// # Errors
+    /// A speed or acceleration that does not fit its word.
+    pub fn trapezoidal(
+        position: i32,
+        velocity_counts_per_s: f64,
+        acceleration_counts_per_s2: f64,
+    ) -> Result<Self, UnitError> {
+        Ok(Self {
+            flags: TrajectoryFlags::SERVO_ON,
+            position: Some(Counts::new(position)),
+            velocity: Some(VelocityWord::from_counts_per_s(velocity_counts_per_s)?.into()),
+            acceleration: Some(
+                AccelerationWord::from_counts_per_s2(acceleration_counts_per_s2)?.into(),
+            ),
+            pwm: None,
+        })
+    }
+
     /// The fields present.
     fn fields(&self) -> Fields {
         let mut fields = Fields::empty();
