@@ -110,6 +110,10 @@ pub enum Command {
     /// kinematics (moves nothing on NURSE).
     #[command(subcommand)]
     Varone(crate::commands::varone::VaroneCommand),
+    /// The clinic's PostgreSQL database: create or upgrade its schema, register and revoke
+    /// devices (run by the clinic's administrator; moves nothing).
+    #[command(subcommand)]
+    Clinic(crate::commands::clinic::ClinicCommand),
 }
 
 /// `kin ik` and `kin fk`.

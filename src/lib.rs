@@ -3,6 +3,7 @@
 //! end-to-end tests under `tests/` and later front ends reuse the same code.
 //!
 //! - [`cli`]: the command line of `docs/cli.md`, whose doc comments are `--help`.
+//! - [`clinic`]: the clinic's PostgreSQL database: schema, migrations, device roles.
 //! - [`commands`]: one module per subcommand, each with a `run()`.
 //! - [`config`]: the TOML device configuration, validated with the key and the reason.
 //! - [`data`]: where the database and the logs live.
@@ -19,6 +20,7 @@
 //! - [`store`]: patients, prescriptions, recordings and sessions in SQLite.
 
 pub mod cli;
+pub mod clinic;
 pub mod commands;
 pub mod config;
 pub mod data;
@@ -64,5 +66,6 @@ pub fn run(cli: &Cli) -> anyhow::Result<()> {
         Command::Patient(cmd) => commands::patient::run(cmd, global),
         Command::Session(cmd) => commands::session::run(cmd, global),
         Command::Varone(cmd) => commands::varone::run(cmd, global),
+        Command::Clinic(cmd) => commands::clinic::run(cmd, global),
     }
 }

@@ -1,5 +1,6 @@
 //! One module per subcommand, each with a `run()`.
 
+pub mod clinic;
 pub mod estop;
 pub mod exercise;
 pub mod goto;

@@ -1,0 +1,172 @@
+//! The clinic database: one PostgreSQL store that many devices feed and the clinic's
+//! therapists read (`docs/clinic.md` is the reference: schema, roles, who owns what, deployment).
+//!
+//! - [`schema`]: the migrations kept in `src/clinic/migrations/` (refinery), applied by
+//!   [`schema::init`] under an advisory lock; a schema newer than this build is refused untouched.
+//! - [`devices`]: registering a device (a login role of its own, member of `nurse_device`) and
+//!   revoking it.
+//!
+//! Row-level security lives in the database (migration V2), not here: whatever client a device's
+//! credential is used with, it reads and writes only that device's rows.
+//!
+//! The client is the synchronous `postgres` crate (it runs its small runtime internally). A
+//! connection is described by a libpq-style URL or key-value string; [`connect`] refuses a
+//! malformed one and a failed login with one line that never repeats the password.
+
+pub mod devices;
+pub mod schema;
+
+use std::str::FromStr as _;
+use std::time::Duration;
+
+use postgres::config::SslMode;
+use postgres::{Client, Config, NoTls};
+
+/// How long a connection attempt may take when the URL does not say (`connect_timeout`).
+pub const CONNECT_TIMEOUT: Duration = Duration::from_secs(10);
+
+/// The schema every clinic object lives in.
+pub const SCHEMA: &str = "clinic";
+
+/// What can go wrong with the clinic database.
+#[derive(Debug, thiserror::Error)]
+pub enum ClinicError {
+    /// The URL does not parse; the message never repeats it (it may hold a password).
+    #[error(
+        "{what}: not a PostgreSQL connection URL ({reason}); expected \
+         postgresql://USER:PASSWORD@HOST:PORT/DATABASE"
+    )]
+    BadUrl {
+        /// The option or setting the URL came from.
+        what: String,
+        /// The parser's reason.
+        reason: String,
+    },
+    /// The server could not be reached, or refused the login.
+    #[error("cannot connect to the clinic database: {0}")]
+    Connect(String),
+    /// Input or a state of the database that the command refuses, with nothing written.
+    #[error("{0}")]
+    Refused(String),
+    /// The database failed while the command ran (what was done so far is rolled back).
+    #[error("clinic database: {context}: {message}")]
+    Database {
+        /// What the command was doing.
+        context: &'static str,
+        /// The server's or the client's reason.
+        message: String,
+    },
+}
+
+impl ClinicError {
+    /// Whether this is input refused with nothing written (exit status 2), not a fault.
+    #[must_use]
+    pub fn is_refusal(&self) -> bool {
+        !matches!(self, Self::Database { .. })
+    }
+
+    /// A database error while doing `context`; a lack of privilege is a refusal that says which
+    /// role to use.
+    pub(crate) fn database(context: &'static str, err: &postgres::Error) -> Self {
+        let message = describe(err);
+        if err.code() == Some(&postgres::error::SqlState::INSUFFICIENT_PRIVILEGE) {
+            return Self::Refused(format!(
+                "{context}: {message}; run it as the clinic's administrator (see docs/clinic.md)"
+            ));
+        }
+        Self::Database { context, message }
+    }
+}
+
+/// The one-line reason of a client error: the server's message for a database error, the
+/// client's kind and cause otherwise.
+#[must_use]
+pub fn describe(err: &postgres::Error) -> String {
+    if let Some(db) = err.as_db_error() {
+        return db.message().to_owned();
+    }
+    match std::error::Error::source(err) {
+        Some(cause) => format!("{err}: {cause}"),
+        None => err.to_string(),
+    }
+}
+
+/// Parses a connection URL (or libpq key-value string) given as `what` (e.g. `--db`).
+///
+/// # Errors
+/// [`ClinicError::BadUrl`], naming `what` but not the URL.
+pub fn parse_url(what: &str, url: &str) -> Result<Config, ClinicError> {
+    let mut config = Config::from_str(url).map_err(|e| ClinicError::BadUrl {
+        what: what.to_owned(),
+        reason: std::error::Error::source(&e).map_or_else(|| e.to_string(), ToString::to_string),
+    })?;
+    if config.get_hosts().is_empty() {
+        return Err(ClinicError::BadUrl {
+            what: what.to_owned(),
+            reason: "no host".to_owned(),
+        });
+    }
+    if config.get_connect_timeout().is_none() {
+        config.connect_timeout(CONNECT_TIMEOUT);
+    }
+    Ok(config)
+}
+
+/// Connects to the database at `url` (given as `what`).
+///
+/// # Errors
+/// [`ClinicError::BadUrl`] or [`ClinicError::Connect`] with the server's reason (a wrong
+/// password, an unknown database, no server there); [`ClinicError::Refused`] for
+/// `sslmode=require`, which this client cannot honour yet.
+pub fn connect(what: &str, url: &str) -> Result<Client, ClinicError> {
+    let config = parse_url(what, url)?;
+    if config.get_ssl_mode() == SslMode::Require {
+        return Err(ClinicError::Refused(format!(
+            "{what}: sslmode=require, but this nurse-ctl is built without TLS: reach the server \
+             over a protected link and leave sslmode out (docs/clinic.md, Deployment)"
+        )));
+    }
+    config
+        .connect(NoTls)
+        .map_err(|e| ClinicError::Connect(describe(&e)))
+}
+
+/// `name` quoted as an SQL identifier.
+#[must_use]
+pub(crate) fn quote_ident(name: &str) -> String {
+    format!("\"{}\"", name.replace('"', "\"\""))
+}
+
+/// `value` quoted as an SQL string literal (for the statements that take no parameters, such
+/// as `CREATE ROLE`).
+#[must_use]
+pub(crate) fn quote_literal(value: &str) -> String {
+    format!("'{}'", value.replace('\'', "''"))
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn a_malformed_url_is_refused_without_repeating_it() {
+        let err = parse_url("--db", "postgresql://nurse:s3cret@host:notaport/clinic").unwrap_err();
+        let text = err.to_string();
+        assert!(err.is_refusal());
+        assert!(
+            text.starts_with("--db: not a PostgreSQL connection URL"),
+            "{text}"
+        );
+        assert!(!text.contains("s3cret"), "{text}");
+        assert!(parse_url("--db", "postgresql:///clinic").is_err());
+        let ok = parse_url("--db", "postgresql://nurse@db.example/clinic").unwrap();
+        assert_eq!(ok.get_connect_timeout(), Some(&CONNECT_TIMEOUT));
+    }
+
+    #[test]
+    fn identifiers_and_literals_are_quoted() {
+        assert_eq!(quote_ident("nurse_device_a-1"), "\"nurse_device_a-1\"");
+        assert_eq!(quote_ident("a\"b"), "\"a\"\"b\"");
+        assert_eq!(quote_literal("it's"), "'it''s'");
+    }
+}

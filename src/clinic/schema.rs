@@ -1,0 +1,195 @@
+//! The clinic schema's migrations: SQL files in `src/clinic/migrations/`, `V<n>__<what>.sql`,
+//! embedded at build time and applied by refinery, whose history table is
+//! [`HISTORY_TABLE`]. Append new files; never edit one that has shipped (refinery refuses a
+//! database whose applied migrations differ from the files).
+
+use postgres::Client;
+use serde::Serialize;
+
+use super::{ClinicError, SCHEMA};
+
+mod embedded {
+    refinery::embed_migrations!("src/clinic/migrations");
+}
+
+/// The migrations' history table (refinery's), inside the clinic schema.
+pub const HISTORY_TABLE: &str = "clinic.schema_history";
+
+/// The advisory lock `init` holds while it looks at and migrates the schema, so that two
+/// administrators (or two CI jobs) running it at once cannot both migrate: "NRSECLIN".
+const MIGRATION_LOCK: i64 = 0x4E52_5345_434C_494E;
+
+/// What [`init`] found and did.
+#[derive(Debug, Clone, PartialEq, Eq, Serialize)]
+pub struct InitReport {
+    /// The schema version before, 0 for a database without it.
+    pub from_version: i32,
+    /// The schema version now: this build's [`version`].
+    pub version: i32,
+    /// The migrations applied now, by name (none when it was up to date).
+    pub applied: Vec<String>,
+}
+
+/// The schema version this build makes: its last migration's.
+#[must_use]
+pub fn version() -> i32 {
+    embedded::migrations::runner()
+        .get_migrations()
+        .iter()
+        .map(refinery::Migration::version)
+        .max()
+        .unwrap_or(0)
+}
+
+/// The version of the clinic schema in the database, 0 if it has none.
+///
+/// # Errors
+/// [`ClinicError::Refused`] for a schema `clinic` that `clinic init` did not make; a database
+/// error otherwise.
+pub fn installed_version(client: &mut Client) -> Result<i32, ClinicError> {
+    let fail = |e: postgres::Error| ClinicError::database("reading the schema version", &e);
+    let row = client
+        .query_one(
+            "SELECT to_regclass($1) IS NOT NULL,
+                    EXISTS (SELECT 1 FROM pg_namespace WHERE nspname = $2)",
+            &[&HISTORY_TABLE, &SCHEMA],
+        )
+        .map_err(fail)?;
+    let (has_history, has_schema): (bool, bool) = (row.get(0), row.get(1));
+    if has_history {
+        let row = client
+            .query_one(&format!("SELECT max(version) FROM {HISTORY_TABLE}"), &[])
+            .map_err(fail)?;
+        return Ok(row.get::<_, Option<i32>>(0).unwrap_or(0));
+    }
+    let objects: i64 = client
+        .query_one(
+            "SELECT count(*) FROM pg_class c JOIN pg_namespace n ON n.oid = c.relnamespace
+             WHERE n.nspname = $1",
+            &[&SCHEMA],
+        )
+        .map_err(fail)?
+        .get(0);
+    if has_schema && objects > 0 {
+        return Err(ClinicError::Refused(format!(
+            "the database has a schema '{SCHEMA}' that nurse-ctl clinic init did not make (no \
+             {HISTORY_TABLE}); use another database"
+        )));
+    }
+    Ok(0)
+}
+
+/// Refuses a database whose clinic schema is not exactly this build's (`clinic init` brings
+/// an older one up to date).
+///
+/// # Errors
+/// [`ClinicError::Refused`] naming both versions.
+pub fn require_current(client: &mut Client) -> Result<(), ClinicError> {
+    let found = installed_version(client)?;
+    let ours = version();
+    match found.cmp(&ours) {
+        std::cmp::Ordering::Equal => Ok(()),
+        std::cmp::Ordering::Less => Err(ClinicError::Refused(format!(
+            "the clinic schema is at version {found}, this nurse-ctl needs {ours}: run \
+             nurse-ctl clinic init first"
+        ))),
+        std::cmp::Ordering::Greater => Err(too_new(found, ours)),
+    }
+}
+
+fn too_new(found: i32, ours: i32) -> ClinicError {
+    ClinicError::Refused(format!(
+        "the clinic schema is at version {found}, newer than this nurse-ctl's {ours}: use a \
+         nurse-ctl of that version or later (nothing was changed)"
+    ))
+}
+
+/// Creates the clinic schema or upgrades it to this build's version; running it again does
+/// nothing. The connected role must be able to create schemas in the database (own it) and to
+/// create roles (`CREATEROLE`); it becomes the owner of every clinic object. Every migration is
+/// applied in one transaction: on a failure nothing of it stays.
+///
+/// # Errors
+/// [`ClinicError::Refused`] for a schema newer than this build's, one whose applied migrations
+/// differ from this build's files, or a foreign schema `clinic`; a database error otherwise.
+pub fn init(client: &mut Client) -> Result<InitReport, ClinicError> {
+    client
+        .execute("SELECT pg_advisory_lock($1)", &[&MIGRATION_LOCK])
+        .map_err(|e| ClinicError::database("taking the migration lock", &e))?;
+    let result = migrate(client);
+    // The lock also ends with the session; an unlock that fails leaves it to that.
+    let _ = client.execute("SELECT pg_advisory_unlock($1)", &[&MIGRATION_LOCK]);
+    result
+}
+
+fn migrate(client: &mut Client) -> Result<InitReport, ClinicError> {
+    let from_version = installed_version(client)?;
+    let ours = version();
+    if from_version > ours {
+        return Err(too_new(from_version, ours));
+    }
+    if from_version == 0 {
+        client
+            .batch_execute(&format!("CREATE SCHEMA IF NOT EXISTS {SCHEMA}"))
+            .map_err(|e| ClinicError::database("creating the schema", &e))?;
+    }
+    let mut runner = embedded::migrations::runner().set_grouped(true);
+    runner.set_migration_table_name(HISTORY_TABLE);
+    let report = runner.run(client).map_err(|e| migration_error(&e))?;
+    Ok(InitReport {
+        from_version,
+        version: ours,
+        applied: report
+            .applied_migrations()
+            .iter()
+            .map(ToString::to_string)
+            .collect(),
+    })
+}
+
+fn migration_error(err: &refinery::Error) -> ClinicError {
+    use refinery::error::Kind;
+    match err.kind() {
+        Kind::DivergentVersion(applied, ours) => ClinicError::Refused(format!(
+            "the clinic schema's migration {applied} differs from this nurse-ctl's {ours}: the \
+             database was migrated by another build; nothing was changed"
+        )),
+        Kind::MissingVersion(migration) => ClinicError::Refused(format!(
+            "the clinic schema has migration {migration}, which this nurse-ctl does not know; \
+             nothing was changed"
+        )),
+        Kind::Connection(context, cause) => {
+            let message = cause
+                .downcast_ref::<postgres::Error>()
+                .map_or_else(|| cause.to_string(), super::describe);
+            ClinicError::Database {
+                context: "applying the migrations",
+                message: format!("{context}: {message}"),
+            }
+        }
+        other => ClinicError::Database {
+            context: "applying the migrations",
+            message: other.to_string(),
+        },
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// The migrations are numbered 1, 2, ... without a gap, so that `version` is their count.
+    #[test]
+    fn migrations_are_numbered_without_gaps() {
+        let runner = embedded::migrations::runner();
+        let mut versions: Vec<i32> = runner
+            .get_migrations()
+            .iter()
+            .map(|m| m.version())
+            .collect();
+        versions.sort_unstable();
+        let expected: Vec<i32> = (1..=versions.len() as i32).collect();
+        assert_eq!(versions, expected);
+        assert_eq!(version(), versions.len() as i32);
+    }
+}

@@ -1,0 +1,408 @@
+//! `nurse-ctl clinic`: the clinic's PostgreSQL database on a throwaway cluster (see
+//! `tests/cluster`): init and upgrade, devices registered and revoked, and row-level security
+//! as the database enforces it, whatever client a credential is used with.
+
+mod cluster;
+mod common;
+
+use std::process::Output;
+
+use cluster::Cluster;
+use common::{Scratch, refused};
+use postgres::Client;
+use serde_json::Value;
+use uuid::Uuid;
+
+/// A test's own database on the shared cluster, and a data folder for nurse-ctl.
+struct Clinic {
+    cluster: std::sync::Arc<Cluster>,
+    db: String,
+    scratch: Scratch,
+}
+
+impl Clinic {
+    fn new(name: &str) -> Self {
+        let cluster = cluster::shared();
+        let db = cluster.new_database(&format!("clinic_{name}"));
+        Self {
+            cluster,
+            db,
+            scratch: Scratch::new(&format!("clinic-{name}")),
+        }
+    }
+
+    /// `nurse-ctl clinic ARGS --db <the administrator's URL>`.
+    fn run(&self, args: &[&str]) -> Output {
+        self.run_as_url(args, &self.cluster.admin_url(&self.db))
+    }
+
+    fn run_as_url(&self, args: &[&str], url: &str) -> Output {
+        let mut all = vec!["clinic"];
+        all.extend_from_slice(args);
+        // The URL through the environment, as docs/clinic.md recommends.
+        self.scratch
+            .command(&all)
+            .env("NURSE_CLINIC_DB", url)
+            .output()
+            .expect("nurse-ctl runs")
+    }
+
+    /// `nurse-ctl --json clinic ARGS`, which must succeed.
+    fn json(&self, args: &[&str]) -> Value {
+        let mut all = vec!["--json"];
+        all.extend_from_slice(args);
+        let out = self.run(&all);
+        assert!(
+            out.status.success(),
+            "{args:?}: {}",
+            String::from_utf8_lossy(&out.stderr)
+        );
+        serde_json::from_slice(&out.stdout).expect("one JSON document")
+    }
+
+    fn init(&self) -> Value {
+        self.json(&["init"])
+    }
+
+    /// Registers device `name` and logs in with its credential.
+    fn device(&self, name: &str) -> (Value, Client) {
+        let credential = self.json(&["add-device", name]);
+        let client = self.login(&credential);
+        (credential, client)
+    }
+
+    fn login(&self, credential: &Value) -> Client {
+        self.cluster.connect(
+            credential["role"].as_str().unwrap(),
+            credential["password"].as_str().unwrap(),
+            &self.db,
+        )
+    }
+
+    fn admin(&self) -> Client {
+        self.cluster.admin(&self.db)
+    }
+
+    /// A therapist's login: a role of the clinic's, granted `nurse_therapist`.
+    fn therapist(&self, name: &str) -> Client {
+        self.admin()
+            .batch_execute(&format!(
+                "CREATE ROLE {name} LOGIN PASSWORD 'therapist-test' IN ROLE nurse_therapist"
+            ))
+            .unwrap();
+        self.cluster.connect(name, "therapist-test", &self.db)
+    }
+}
+
+/// The schema's objects and applied migrations: what "untouched" compares.
+fn fingerprint(client: &mut Client) -> Vec<String> {
+    client
+        .query(
+            "SELECT c.relname::text || ':' || c.relkind::text FROM pg_class c
+             JOIN pg_namespace n ON n.oid = c.relnamespace WHERE n.nspname = 'clinic'
+             UNION ALL SELECT 'migration ' || version || ' ' || name FROM clinic.schema_history
+             UNION ALL SELECT 'role ' || rolname FROM pg_roles WHERE rolname LIKE 'nurse_%'
+             ORDER BY 1",
+            &[],
+        )
+        .unwrap()
+        .iter()
+        .map(|r| r.get(0))
+        .collect()
+}
+
+fn add_patient(device: &mut Client, pseudonym: &str) -> Uuid {
+    let id = Uuid::new_v4();
+    device
+        .execute(
+            "INSERT INTO clinic.patients (id, pseudonym, arm, upper_arm_mm, forearm_mm)
+             VALUES ($1, $2, 'right', 300, 367.5)",
+            &[&id, &pseudonym],
+        )
+        .unwrap();
+    id
+}
+
+fn add_session(device: &mut Client, patient: Uuid, seq: i64) -> Result<Uuid, postgres::Error> {
+    let id = Uuid::new_v4();
+    device.execute(
+        "INSERT INTO clinic.sessions (id, device_seq, patient_id, exercise, started_at, stopped,
+                                      rms_error_mm, max_error_mm)
+         VALUES ($1, $2, $3, 'circle', now(), 'completed', 1.25, 3.5)",
+        &[&id, &seq, &patient],
+    )?;
+    Ok(id)
+}
+
+fn count(client: &mut Client, table: &str) -> i64 {
+    client
+        .query_one(&format!("SELECT count(*) FROM clinic.{table}"), &[])
+        .unwrap()
+        .get(0)
+}
+
+/// The server's message of a failed statement.
+fn db_message(err: &postgres::Error) -> String {
+    err.as_db_error()
+        .map_or_else(|| err.to_string(), |db| db.message().to_owned())
+}
+
+#[test]
+fn init_creates_the_schema_once_and_again_changes_nothing() {
+    let clinic = Clinic::new("init");
+    let first = clinic.init();
+    assert_eq!(first["from_version"], 0);
+    let version = first["version"].as_i64().unwrap();
+    assert!(version >= 2, "{first}");
+    assert_eq!(first["applied"].as_array().unwrap().len() as i64, version);
+    let before = fingerprint(&mut clinic.admin());
+
+    let again = clinic.init();
+    assert_eq!(again["from_version"], version);
+    assert_eq!(again["applied"], serde_json::json!([]));
+    assert_eq!(fingerprint(&mut clinic.admin()), before);
+    for table in [
+        "devices",
+        "patients",
+        "prescriptions",
+        "sessions",
+        "session_repetitions",
+    ] {
+        assert!(
+            before.contains(&format!("{table}:r")),
+            "{table} in {before:?}"
+        );
+    }
+    // The human form says so too.
+    let out = clinic.run(&["init"]);
+    assert!(out.status.success());
+    assert!(String::from_utf8_lossy(&out.stdout).contains("up to date"));
+}
+
+#[test]
+fn a_schema_newer_than_this_build_is_refused_untouched() {
+    let clinic = Clinic::new("too_new");
+    let version = clinic.init()["version"].as_i64().unwrap();
+    let mut admin = clinic.admin();
+    let newer = version as i32 + 1;
+    admin
+        .execute(
+            "INSERT INTO clinic.schema_history (version, name, applied_on, checksum)
+             VALUES ($1, 'from_the_future', '2030-01-01T00:00:00Z', '1')",
+            &[&newer],
+        )
+        .unwrap();
+    let before = fingerprint(&mut admin);
+    refused(
+        &clinic.run(&["init"]),
+        &format!("version {newer}, newer than this nurse-ctl"),
+    );
+    refused(
+        &clinic.run(&["add-device", "future"]),
+        "newer than this nurse-ctl",
+    );
+    assert_eq!(fingerprint(&mut admin), before);
+    assert_eq!(count(&mut admin, "devices"), 0);
+}
+
+#[test]
+fn a_device_is_registered_and_revoked_and_its_rows_stay() {
+    let clinic = Clinic::new("devices");
+    clinic.init();
+    let (credential, mut device) = clinic.device("home-1");
+    assert_eq!(credential["device"], "home-1");
+    assert_eq!(credential["role"], "nurse_device_home-1");
+    let device_id: Uuid = credential["device_id"].as_str().unwrap().parse().unwrap();
+    assert_eq!(credential["password"].as_str().unwrap().len(), 48);
+    let me: Option<Uuid> = device
+        .query_one("SELECT clinic.current_device()", &[])
+        .unwrap()
+        .get(0);
+    assert_eq!(me, Some(device_id));
+    let patient = add_patient(&mut device, "P-001");
+    add_session(&mut device, patient, 1).unwrap();
+
+    // The human form shows the password once, with the warning.
+    let out = clinic.run(&["add-device", "home-2"]);
+    assert!(out.status.success());
+    assert!(String::from_utf8_lossy(&out.stdout).contains("shown this once"));
+    refused(&clinic.run(&["add-device", "home-1"]), "already registered");
+    refused(&clinic.run(&["add-device", "Home 1"]), "lower-case letters");
+
+    let revoked = clinic.json(&["revoke-device", "home-1"]);
+    assert_eq!(revoked["role"], "nurse_device_home-1");
+    assert_eq!(revoked["connections_ended"], 1);
+    // The open connection was ended, and the credential no longer logs in.
+    assert!(device.query_one("SELECT 1", &[]).is_err());
+    let err = clinic
+        .cluster
+        .try_connect(
+            "nurse_device_home-1",
+            credential["password"].as_str().unwrap(),
+            &clinic.db,
+        )
+        .err()
+        .expect("a revoked credential cannot log in");
+    assert!(
+        db_message(&err).contains("password authentication failed"),
+        "{err}"
+    );
+    // Its rows stay, and revoking again keeps the first time.
+    let mut admin = clinic.admin();
+    assert_eq!(count(&mut admin, "patients"), 1);
+    assert_eq!(count(&mut admin, "sessions"), 1);
+    let again = clinic.json(&["revoke-device", "home-1"]);
+    assert_eq!(again["revoked_at"], revoked["revoked_at"]);
+    assert_eq!(again["connections_ended"], 0);
+    refused(
+        &clinic.run(&["add-device", "home-1"]),
+        "registered and revoked",
+    );
+    refused(
+        &clinic.run(&["revoke-device", "nobody"]),
+        "no device 'nobody'",
+    );
+}
+
+#[test]
+fn a_device_sees_and_writes_only_its_own_rows() {
+    let clinic = Clinic::new("rls");
+    clinic.init();
+    let (a_cred, mut a) = clinic.device("rls-a");
+    let (b_cred, mut b) = clinic.device("rls-b");
+    let b_id: Uuid = b_cred["device_id"].as_str().unwrap().parse().unwrap();
+    let a_patient = add_patient(&mut a, "P-A");
+    let b_patient = add_patient(&mut b, "P-B");
+    add_session(&mut a, a_patient, 1).unwrap();
+    let b_session = add_session(&mut b, b_patient, 1).unwrap();
+
+    // Reading: only its own rows, and only its own device.
+    for (client, own) in [(&mut a, "P-A"), (&mut b, "P-B")] {
+        let seen: Vec<String> = client
+            .query("SELECT pseudonym FROM clinic.patients", &[])
+            .unwrap()
+            .iter()
+            .map(|r| r.get(0))
+            .collect();
+        assert_eq!(seen, [own]);
+        assert_eq!(count(client, "sessions"), 1);
+        assert_eq!(count(client, "devices"), 1);
+    }
+    let by_id = a
+        .query("SELECT 1 FROM clinic.sessions WHERE id = $1", &[&b_session])
+        .unwrap();
+    assert!(by_id.is_empty(), "A reads B's session by its id");
+
+    // Writing B's rows: an error, and B's rows unchanged.
+    let err = a
+        .execute(
+            "INSERT INTO clinic.patients (id, device_id, pseudonym, arm, upper_arm_mm, forearm_mm)
+             VALUES ($1, $2, 'P-X', 'left', 300, 360)",
+            &[&Uuid::new_v4(), &b_id],
+        )
+        .unwrap_err();
+    assert!(db_message(&err).contains("row-level security"), "{err}");
+    let err = add_session(&mut a, b_patient, 2).unwrap_err();
+    assert!(db_message(&err).contains("foreign key"), "{err}");
+    let err = a
+        .execute(
+            "INSERT INTO clinic.sessions (id, device_seq, patient_id, exercise, started_at, stopped)
+             VALUES ($1, 9, $2, 'circle', now(), 'completed')
+             ON CONFLICT (id) DO UPDATE SET rms_error_mm = 0",
+            &[&b_session, &a_patient],
+        )
+        .unwrap_err();
+    assert!(db_message(&err).contains("row-level security"), "{err}");
+    let updated = a
+        .execute(
+            "UPDATE clinic.sessions SET rms_error_mm = 0 WHERE id = $1",
+            &[&b_session],
+        )
+        .unwrap();
+    assert_eq!(updated, 0);
+    let rms: f64 = b
+        .query_one(
+            "SELECT rms_error_mm FROM clinic.sessions WHERE id = $1",
+            &[&b_session],
+        )
+        .unwrap()
+        .get(0);
+    assert_eq!(rms, 1.25);
+    // A device reads prescriptions but does not write them, nor register devices.
+    let err = a
+        .execute(
+            "INSERT INTO clinic.prescriptions (patient_id, exercise) VALUES ($1, 'circle')",
+            &[&a_patient],
+        )
+        .unwrap_err();
+    assert!(db_message(&err).contains("permission denied"), "{err}");
+    refused(
+        &clinic.run_as_url(
+            &["add-device", "rogue"],
+            &clinic.cluster.url(
+                a_cred["role"].as_str().unwrap(),
+                a_cred["password"].as_str().unwrap(),
+                &clinic.db,
+            ),
+        ),
+        "administrator",
+    );
+
+    // The therapist sees both devices' rows and prescribes, but writes no session.
+    let mut therapist = clinic.therapist("rls_therapist");
+    assert_eq!(count(&mut therapist, "patients"), 2);
+    assert_eq!(count(&mut therapist, "sessions"), 2);
+    assert_eq!(count(&mut therapist, "devices"), 2);
+    therapist
+        .execute(
+            "INSERT INTO clinic.prescriptions (patient_id, exercise, scale, repetitions)
+             VALUES ($1, 'figure-eight', 0.8, 3)",
+            &[&a_patient],
+        )
+        .unwrap();
+    let prescribed_by: String = a
+        .query_one("SELECT prescribed_by::text FROM clinic.prescriptions", &[])
+        .unwrap()
+        .get(0);
+    assert_eq!(prescribed_by, "rls_therapist");
+    assert_eq!(count(&mut b, "prescriptions"), 0);
+    let err = add_session(&mut therapist, a_patient, 5).unwrap_err();
+    assert!(db_message(&err).contains("permission denied"), "{err}");
+    let err = therapist
+        .execute("UPDATE clinic.patients SET arm = 'left'", &[])
+        .unwrap_err();
+    assert!(db_message(&err).contains("permission denied"), "{err}");
+}
+
+#[test]
+fn a_malformed_url_and_a_wrong_password_are_refused_in_one_line() {
+    let clinic = Clinic::new("bad_input");
+    let out = clinic.run_as_url(
+        &["init"],
+        "postgresql://nurse_admin:s3cret@host:notaport/clinic",
+    );
+    refused(&out, "not a PostgreSQL connection URL");
+    assert!(!String::from_utf8_lossy(&out.stderr).contains("s3cret"));
+    let wrong = clinic
+        .cluster
+        .url(cluster::ADMIN, "not-the-password", &clinic.db);
+    let out = clinic.run_as_url(&["init"], &wrong);
+    refused(&out, "password authentication failed");
+    assert!(!String::from_utf8_lossy(&out.stderr).contains("not-the-password"));
+    let tls = format!("{}&sslmode=require", clinic.cluster.admin_url(&clinic.db));
+    refused(&clinic.run_as_url(&["init"], &tls), "built without TLS");
+    // Nothing was written: the database has no clinic schema.
+    let has_schema: bool = clinic
+        .admin()
+        .query_one("SELECT to_regnamespace('clinic') IS NOT NULL", &[])
+        .unwrap()
+        .get(0);
+    assert!(!has_schema);
+    // With --json the refusal is also a JSON document on stdout.
+    let mut args = vec!["--json", "clinic", "add-device", "x"];
+    args.extend(["--db", "postgresql://a:b@h:0x/d"]);
+    let out = clinic.scratch.run(&args);
+    refused(&out, "--db: not a PostgreSQL connection URL");
+    let doc: Value = serde_json::from_slice(&out.stdout).unwrap();
+    assert!(doc["error"].as_str().unwrap().contains("--db"));
+}
