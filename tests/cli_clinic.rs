@@ -179,6 +179,60 @@ fn init_creates_the_schema_once_and_again_changes_nothing() {
     assert!(String::from_utf8_lossy(&out.stdout).contains("up to date"));
 }
 
+/// A database of an earlier nurse-ctl (only migration 1) is brought up to date, keeping its
+/// rows.
+#[test]
+fn init_upgrades_an_older_schema() {
+    let clinic = Clinic::new("upgrade");
+    let mut admin = clinic.admin();
+    let old = nurse::clinic::schema::init_up_to(&mut admin, 1).unwrap();
+    assert_eq!((old.from_version, old.version), (0, 1));
+    admin
+        .execute(
+            "INSERT INTO clinic.devices (name, role_name) VALUES ('old', 'nurse_device_old')",
+            &[],
+        )
+        .unwrap();
+    // A device cannot be registered on it before the upgrade.
+    refused(
+        &clinic.run(&["add-device", "early"]),
+        "run nurse-ctl clinic init first",
+    );
+    let report = clinic.init();
+    assert_eq!(report["from_version"], 1);
+    let applied = report["applied"].as_array().unwrap();
+    assert_eq!(
+        applied.len() as i64,
+        report["version"].as_i64().unwrap() - 1
+    );
+    assert!(applied[0].as_str().unwrap().starts_with("V2__"), "{report}");
+    assert_eq!(count(&mut admin, "devices"), 1);
+    clinic.device("upgraded");
+}
+
+/// Two administrators running init at once: each migration is applied once, both succeed.
+#[test]
+fn two_inits_at_once_apply_each_migration_once() {
+    let clinic = Clinic::new("concurrent");
+    let reports: Vec<Value> = std::thread::scope(|scope| {
+        let runs: Vec<_> = (0..2).map(|_| scope.spawn(|| clinic.init())).collect();
+        runs.into_iter().map(|r| r.join().unwrap()).collect()
+    });
+    let applied: usize = reports
+        .iter()
+        .map(|r| r["applied"].as_array().unwrap().len())
+        .sum();
+    assert_eq!(
+        applied as i64,
+        reports[0]["version"].as_i64().unwrap(),
+        "{reports:?}"
+    );
+    assert_eq!(
+        count(&mut clinic.admin(), "schema_history"),
+        reports[0]["version"].as_i64().unwrap()
+    );
+}
+
 #[test]
 fn a_schema_newer_than_this_build_is_refused_untouched() {
     let clinic = Clinic::new("too_new");

@@ -24,7 +24,7 @@ const MIGRATION_LOCK: i64 = 0x4E52_5345_434C_494E;
 pub struct InitReport {
     /// The schema version before, 0 for a database without it.
     pub from_version: i32,
-    /// The schema version now: this build's [`version`].
+    /// The schema version now: this build's [`version`] (or the target of [`init_up_to`]).
     pub version: i32,
     /// The migrations applied now, by name (none when it was up to date).
     pub applied: Vec<String>,
@@ -113,16 +113,25 @@ fn too_new(found: i32, ours: i32) -> ClinicError {
 /// [`ClinicError::Refused`] for a schema newer than this build's, one whose applied migrations
 /// differ from this build's files, or a foreign schema `clinic`; a database error otherwise.
 pub fn init(client: &mut Client) -> Result<InitReport, ClinicError> {
+    init_up_to(client, version())
+}
+
+/// [`init`] up to migration `target` only (at most this build's [`version`]): a staged upgrade,
+/// and how the tests make a database of an older nurse-ctl.
+///
+/// # Errors
+/// As [`init`].
+pub fn init_up_to(client: &mut Client, target: i32) -> Result<InitReport, ClinicError> {
     client
         .execute("SELECT pg_advisory_lock($1)", &[&MIGRATION_LOCK])
         .map_err(|e| ClinicError::database("taking the migration lock", &e))?;
-    let result = migrate(client);
+    let result = migrate(client, target.min(version()));
     // The lock also ends with the session; an unlock that fails leaves it to that.
     let _ = client.execute("SELECT pg_advisory_unlock($1)", &[&MIGRATION_LOCK]);
     result
 }
 
-fn migrate(client: &mut Client) -> Result<InitReport, ClinicError> {
+fn migrate(client: &mut Client, target: i32) -> Result<InitReport, ClinicError> {
     let from_version = installed_version(client)?;
     let ours = version();
     if from_version > ours {
@@ -133,12 +142,14 @@ fn migrate(client: &mut Client) -> Result<InitReport, ClinicError> {
             .batch_execute(&format!("CREATE SCHEMA IF NOT EXISTS {SCHEMA}"))
             .map_err(|e| ClinicError::database("creating the schema", &e))?;
     }
-    let mut runner = embedded::migrations::runner().set_grouped(true);
+    let mut runner = embedded::migrations::runner()
+        .set_grouped(true)
+        .set_target(refinery::Target::Version(target));
     runner.set_migration_table_name(HISTORY_TABLE);
     let report = runner.run(client).map_err(|e| migration_error(&e))?;
     Ok(InitReport {
         from_version,
-        version: ours,
+        version: from_version.max(target),
         applied: report
             .applied_migrations()
             .iter()
