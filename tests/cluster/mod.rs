@@ -6,6 +6,8 @@
 //!   tests are never skipped.
 //! - PostgreSQL refuses to run as root: when the tests are root, the cluster's folder is given to
 //!   the unprivileged `postgres` user and every server program runs as it.
+//! - Its folder is `target/tmp/pg-<test binary>`, or, where the `postgres` user cannot pass a
+//!   folder above it (a checkout under a private home), one of the system's temporary folder.
 //! - It listens on a unix socket in its own folder only (`listen_addresses = ''`, no TCP), and
 //!   every login needs a password (SCRAM), so that the tests of a wrong password mean something.
 //! - One cluster is shared by the tests running at a time: each test holds an `Arc` of it, and
@@ -74,16 +76,16 @@ impl Cluster {
             .and_then(|p| p.file_stem().map(|s| s.to_string_lossy().into_owned()))
             .and_then(|s| s.split('-').next().map(str::to_owned))
             .unwrap_or_else(|| "tests".to_owned());
-        let root = Path::new(env!("CARGO_TARGET_TMPDIR")).join(format!("pg-{name}"));
+        let run_as = unprivileged_user();
+        let root = cluster_root(&name, run_as);
         let socket_dir = root.join("socket");
-        let socket = socket_dir.join(format!(".s.PGSQL.{PORT}"));
+        let socket = socket_path(&root);
         assert!(
             socket.as_os_str().len() <= MAX_SOCKET_PATH,
             "the PostgreSQL socket {} is longer than the {MAX_SOCKET_PATH} bytes a unix socket \
              path may have: build in a shorter folder (CARGO_TARGET_DIR)",
             socket.display()
         );
-        let run_as = unprivileged_user();
         let cluster = Self {
             root,
             socket_dir,
@@ -131,7 +133,14 @@ impl Cluster {
         }
         std::fs::set_permissions(&self.root, std::fs::Permissions::from_mode(0o700)).unwrap();
         if let Some((uid, _)) = self.run_as {
-            check_reachable(&self.root, uid);
+            if let Some(closed) = unreachable_ancestor(&self.root, uid) {
+                panic!(
+                    "{} does not let other users through: the PostgreSQL server runs as the \
+                     user 'postgres' and must reach {}; chmod o+x it",
+                    closed.display(),
+                    self.root.display()
+                );
+            }
         }
         let out = self
             .command("initdb")
@@ -325,21 +334,46 @@ fn unprivileged_user() -> Option<(u32, u32)> {
     Some((user.uid.as_raw(), user.gid.as_raw()))
 }
 
-/// Fails unless every folder above `dir` lets others through (the server, as another user, must
-/// reach its files and socket).
-fn check_reachable(dir: &Path, uid: u32) {
-    for ancestor in dir.ancestors().skip(1) {
-        let meta = std::fs::metadata(ancestor).unwrap();
-        let passable = meta.mode() & 0o001 != 0 || meta.uid() == uid;
-        assert!(
-            passable,
-            "{} does not let other users through (mode {:o}): the PostgreSQL server runs as \
-             the user 'postgres' and must reach its files under target/; chmod o+x it, or build \
-             elsewhere (CARGO_TARGET_DIR)",
-            ancestor.display(),
-            meta.mode() & 0o7777
-        );
+/// The socket of a cluster in `root`.
+fn socket_path(root: &Path) -> PathBuf {
+    root.join("socket").join(format!(".s.PGSQL.{PORT}"))
+}
+
+/// `target/tmp/pg-<test binary>`, unless the server's user cannot reach it or its socket's
+/// path would be too long: then a folder of the system's temporary folder named after this
+/// target folder (so that two checkouts do not share it), and the tests say so.
+fn cluster_root(name: &str, run_as: Option<(u32, u32)>) -> PathBuf {
+    use std::hash::{Hash as _, Hasher as _};
+    let target = Path::new(env!("CARGO_TARGET_TMPDIR"));
+    let preferred = target.join(format!("pg-{name}"));
+    let closed = run_as.and_then(|(uid, _)| unreachable_ancestor(&preferred, uid));
+    let too_long = socket_path(&preferred).as_os_str().len() > MAX_SOCKET_PATH;
+    if closed.is_none() && !too_long {
+        return preferred;
     }
+    let mut hasher = std::collections::hash_map::DefaultHasher::new();
+    target.hash(&mut hasher);
+    let fallback = std::env::temp_dir().join(format!("nurse-pg-{name}-{:016x}", hasher.finish()));
+    let reason = match closed {
+        Some(dir) => format!("the user 'postgres' cannot pass {}", dir.display()),
+        None => "the socket's path under target/ would be too long".to_owned(),
+    };
+    eprintln!(
+        "the PostgreSQL test cluster is in {} instead of {}: {reason}",
+        fallback.display(),
+        preferred.display()
+    );
+    fallback
+}
+
+/// The first folder above `dir` that does not let the user `uid` through, if any (the server,
+/// as another user, must reach its files and socket).
+fn unreachable_ancestor(dir: &Path, uid: u32) -> Option<PathBuf> {
+    dir.ancestors().skip(1).find_map(|ancestor| {
+        let meta = std::fs::metadata(ancestor).ok()?;
+        let passable = meta.mode() & 0o001 != 0 || meta.uid() == uid;
+        (!passable).then(|| ancestor.to_path_buf())
+    })
 }
 
 fn must_succeed(what: &str, out: &Output) {
