@@ -132,15 +132,16 @@ impl Cluster {
             }
         }
         std::fs::set_permissions(&self.root, std::fs::Permissions::from_mode(0o700)).unwrap();
-        if let Some((uid, _)) = self.run_as {
-            if let Some(closed) = unreachable_ancestor(&self.root, uid) {
-                panic!(
-                    "{} does not let other users through: the PostgreSQL server runs as the \
-                     user 'postgres' and must reach {}; chmod o+x it",
-                    closed.display(),
-                    self.root.display()
-                );
-            }
+        if let Some(closed) = self
+            .run_as
+            .and_then(|(uid, _)| unreachable_ancestor(&self.root, uid))
+        {
+            panic!(
+                "{} does not let other users through: the PostgreSQL server runs as the user \
+                 'postgres' and must reach {}; chmod o+x it",
+                closed.display(),
+                self.root.display()
+            );
         }
         let out = self
             .command("initdb")
