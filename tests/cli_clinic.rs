@@ -443,8 +443,9 @@ fn a_malformed_url_and_a_wrong_password_are_refused_in_one_line() {
     let out = clinic.run_as_url(&["init"], &wrong);
     refused(&out, "password authentication failed");
     assert!(!String::from_utf8_lossy(&out.stderr).contains("not-the-password"));
+    // A unix socket has no TLS: requiring it there is refused, not ignored.
     let tls = format!("{}&sslmode=require", clinic.cluster.admin_url(&clinic.db));
-    refused(&clinic.run_as_url(&["init"], &tls), "built without TLS");
+    refused(&clinic.run_as_url(&["init"], &tls), "server does not support TLS");
     // Nothing was written: the database has no clinic schema.
     let has_schema: bool = clinic
         .admin()
@@ -459,4 +460,40 @@ fn a_malformed_url_and_a_wrong_password_are_refused_in_one_line() {
     refused(&out, "--db: not a PostgreSQL connection URL");
     let doc: Value = serde_json::from_slice(&out.stdout).unwrap();
     assert!(doc["error"].as_str().unwrap().contains("--db"));
+}
+
+/// TLS to the clinic: the server takes TCP connections with TLS only; with `sslmode=require`
+/// the client encrypts and verifies the server's certificate against its trust store.
+#[test]
+fn tls_is_used_and_the_certificate_verified() {
+    let clinic = Clinic::new("tls");
+    let url = |sslmode| {
+        clinic
+            .cluster
+            .tcp_url(cluster::ADMIN, cluster::ADMIN_PASSWORD, &clinic.db, sslmode)
+    };
+    // The test certificate is in no trust store of the system's: refused, no fallback.
+    refused(
+        &clinic.run_as_url(&["init"], &url("require")),
+        "certificate verify failed",
+    );
+    // Trusted (OpenSSL's SSL_CERT_FILE): init over TLS; the server takes no other TCP login.
+    let out = clinic
+        .scratch
+        .command(&["--json", "clinic", "init"])
+        .env("NURSE_CLINIC_DB", url("require"))
+        .env("SSL_CERT_FILE", clinic.cluster.ca_file())
+        .output()
+        .unwrap();
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let report: Value = serde_json::from_slice(&out.stdout).unwrap();
+    assert_eq!(report["from_version"], 0);
+    refused(
+        &clinic.run_as_url(&["init"], &url("disable")),
+        "no encryption",
+    );
 }

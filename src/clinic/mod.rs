@@ -9,9 +9,10 @@
 //! Row-level security lives in the database (migration V2), not here: whatever client a device's
 //! credential is used with, it reads and writes only that device's rows.
 //!
-//! The client is the synchronous `postgres` crate (it runs its small runtime internally). A
-//! connection is described by a libpq-style URL or key-value string; [`connect`] refuses a
-//! malformed one and a failed login with one line that never repeats the password.
+//! The client is the synchronous `postgres` crate (it runs its small runtime internally), with
+//! TLS through the system's OpenSSL (`postgres-native-tls`). A connection is described by a
+//! libpq-style URL or key-value string; [`connect`] refuses a malformed one and a failed login
+//! with one line that never repeats the password.
 
 pub mod devices;
 pub mod schema;
@@ -19,8 +20,8 @@ pub mod schema;
 use std::str::FromStr as _;
 use std::time::Duration;
 
-use postgres::config::SslMode;
-use postgres::{Client, Config, NoTls};
+use postgres::{Client, Config};
+use postgres_native_tls::MakeTlsConnector;
 
 /// How long a connection attempt may take when the URL does not say (`connect_timeout`).
 pub const CONNECT_TIMEOUT: Duration = Duration::from_secs(10);
@@ -114,20 +115,21 @@ pub fn parse_url(what: &str, url: &str) -> Result<Config, ClinicError> {
 
 /// Connects to the database at `url` (given as `what`).
 ///
+/// Over TCP the connection is encrypted when the server offers TLS (`sslmode=prefer`, the
+/// default) and must be with `sslmode=require`; the server's certificate is always verified
+/// against the system's trust store (stricter than libpq's `require`), and a certificate that
+/// fails is a refused connection, never a fallback to plain text. A unix socket has no TLS.
+///
 /// # Errors
-/// [`ClinicError::BadUrl`] or [`ClinicError::Connect`] with the server's reason (a wrong
-/// password, an unknown database, no server there); [`ClinicError::Refused`] for
-/// `sslmode=require`, which this client cannot honour yet.
+/// [`ClinicError::BadUrl`] or [`ClinicError::Connect`] with the server's or the TLS layer's
+/// reason (a wrong password, an unknown database, no server there, an untrusted
+/// certificate).
 pub fn connect(what: &str, url: &str) -> Result<Client, ClinicError> {
     let config = parse_url(what, url)?;
-    if config.get_ssl_mode() == SslMode::Require {
-        return Err(ClinicError::Refused(format!(
-            "{what}: sslmode=require, but this nurse-ctl is built without TLS: reach the server \
-             over a protected link and leave sslmode out (docs/clinic.md, Deployment)"
-        )));
-    }
+    let tls = native_tls::TlsConnector::new()
+        .map_err(|e| ClinicError::Connect(format!("cannot set up TLS: {e}")))?;
     config
-        .connect(NoTls)
+        .connect(MakeTlsConnector::new(tls))
         .map_err(|e| ClinicError::Connect(describe(&e)))
 }
 

@@ -8,8 +8,10 @@
 //!   the unprivileged `postgres` user and every server program runs as it.
 //! - Its folder is `target/tmp/pg-<test binary>`, or, where the `postgres` user cannot pass a
 //!   folder above it (a checkout under a private home), one of the system's temporary folder.
-//! - It listens on a unix socket in its own folder only (`listen_addresses = ''`, no TCP), and
-//!   every login needs a password (SCRAM), so that the tests of a wrong password mean something.
+//! - It listens on a unix socket in its own folder and, for the TLS tests, on the loopback
+//!   address only, where it takes TLS connections only (`hostnossl ... reject`) with a
+//!   self-signed certificate for `localhost` made by `openssl` ([`Cluster::ca_file`]). Every
+//!   login needs a password (SCRAM), so that the tests of a wrong password mean something.
 //! - One cluster is shared by the tests running at a time: each test holds an `Arc` of it, and
 //!   the last to let go (at its end, also when it fails) stops the server. A later test starts
 //!   it again on the same files. A server left behind by a test binary that was killed is
@@ -35,14 +37,16 @@ const SUPERUSER_PASSWORD: &str = "superuser-test";
 pub(crate) const ADMIN: &str = "nurse_admin";
 /// The administrator's password.
 pub(crate) const ADMIN_PASSWORD: &str = "admin-test";
-/// The port only names the socket file (`.s.PGSQL.<port>`); nothing listens on TCP.
-const PORT: u16 = 5432;
+/// The loopback port (it also names the socket file, `.s.PGSQL.<port>`): one found free when
+/// the binary first starts its cluster, kept across restarts.
+static PORT: OnceLock<u16> = OnceLock::new();
 /// A unix socket's path must fit in `sun_path` (108 bytes with its terminating NUL).
 const MAX_SOCKET_PATH: usize = 107;
 
 /// The running cluster.
 pub(crate) struct Cluster {
     root: PathBuf,
+    port: u16,
     socket_dir: PathBuf,
     bin: PathBuf,
     run_as: Option<(u32, u32)>,
@@ -79,7 +83,8 @@ impl Cluster {
         let run_as = unprivileged_user();
         let root = cluster_root(&name, run_as);
         let socket_dir = root.join("socket");
-        let socket = socket_path(&root);
+        let port = *PORT.get_or_init(free_port);
+        let socket = socket_path(&root, port);
         assert!(
             socket.as_os_str().len() <= MAX_SOCKET_PATH,
             "the PostgreSQL socket {} is longer than the {MAX_SOCKET_PATH} bytes a unix socket \
@@ -88,6 +93,7 @@ impl Cluster {
         );
         let cluster = Self {
             root,
+            port,
             socket_dir,
             bin,
             run_as,
@@ -161,16 +167,76 @@ impl Cluster {
             .output()
             .expect("initdb runs");
         must_succeed("initdb", &out);
+        self.make_certificate();
         let settings = format!(
-            "\n# The clinic tests: a unix socket of their own, no TCP, speed over durability.\n\
-             listen_addresses = ''\nunix_socket_directories = '{}'\nport = {PORT}\n\
+            "\n# The clinic tests: a unix socket of their own, TLS on loopback, speed over \
+             durability.\n\
+             listen_addresses = '127.0.0.1'\nunix_socket_directories = '{}'\nport = {}\n\
+             ssl = on\nssl_cert_file = 'server.crt'\nssl_key_file = 'server.key'\n\
              max_connections = 60\nfsync = off\nsynchronous_commit = off\nfull_page_writes = off\n",
-            self.socket_dir.display()
+            self.socket_dir.display(),
+            self.port
         );
+        // TCP without TLS is turned away before initdb's password lines are looked at.
+        let hba = self.data().join("pg_hba.conf");
+        let lines = std::fs::read_to_string(&hba).unwrap();
+        std::fs::write(&hba, format!("hostnossl all all all reject\n{lines}")).unwrap();
         let conf = self.data().join("postgresql.conf");
         let mut text = std::fs::read_to_string(&conf).unwrap();
         text.push_str(&settings);
         std::fs::write(&conf, text).unwrap();
+    }
+
+    /// A self-signed certificate for `localhost`, the server's (in its data folder, the key
+    /// readable by the server's user only) and a copy the clients may trust ([`Self::ca_file`]).
+    fn make_certificate(&self) {
+        let (crt, key) = (
+            self.data().join("server.crt"),
+            self.data().join("server.key"),
+        );
+        let out = Command::new("openssl")
+            .args([
+                "req", "-x509", "-newkey", "rsa:2048", "-nodes", "-days", "2",
+            ])
+            .args([
+                "-subj",
+                "/CN=localhost",
+                "-addext",
+                "subjectAltName=DNS:localhost",
+            ])
+            .arg("-keyout")
+            .arg(&key)
+            .arg("-out")
+            .arg(&crt)
+            .output()
+            .expect("openssl runs (Debian's openssl package)");
+        must_succeed("openssl req", &out);
+        std::fs::set_permissions(&key, std::fs::Permissions::from_mode(0o600)).unwrap();
+        for path in [&crt, &key] {
+            if let Some((uid, gid)) = self.run_as {
+                std::os::unix::fs::chown(path, Some(uid), Some(gid)).unwrap();
+            }
+        }
+        std::fs::copy(&crt, self.ca_file()).unwrap();
+    }
+
+    /// The server's certificate, for a client's trust store (`SSL_CERT_FILE`).
+    pub(crate) fn ca_file(&self) -> PathBuf {
+        self.root.join("ca.crt")
+    }
+
+    /// A connection URL over loopback TCP to `localhost`, with `sslmode`.
+    pub(crate) fn tcp_url(
+        &self,
+        user: &str,
+        password: &str,
+        database: &str,
+        sslmode: &str,
+    ) -> String {
+        format!(
+            "postgresql://{user}:{password}@localhost:{}/{database}?sslmode={sslmode}",
+            self.port
+        )
     }
 
     /// The administrator role (once per cluster).
@@ -215,8 +281,9 @@ impl Cluster {
     /// A connection URL over the cluster's socket.
     pub(crate) fn url(&self, user: &str, password: &str, database: &str) -> String {
         format!(
-            "postgresql://{user}:{password}@/{database}?host={}&port={PORT}",
-            self.socket_dir.display()
+            "postgresql://{user}:{password}@/{database}?host={}&port={}",
+            self.socket_dir.display(),
+            self.port
         )
     }
 
@@ -335,9 +402,17 @@ fn unprivileged_user() -> Option<(u32, u32)> {
     Some((user.uid.as_raw(), user.gid.as_raw()))
 }
 
-/// The socket of a cluster in `root`.
-fn socket_path(root: &Path) -> PathBuf {
-    root.join("socket").join(format!(".s.PGSQL.{PORT}"))
+/// The socket of a cluster in `root` on `port`.
+fn socket_path(root: &Path, port: u16) -> PathBuf {
+    root.join("socket").join(format!(".s.PGSQL.{port}"))
+}
+
+/// A loopback port that nothing listens on now.
+fn free_port() -> u16 {
+    std::net::TcpListener::bind(("127.0.0.1", 0))
+        .and_then(|listener| listener.local_addr())
+        .expect("a free loopback port")
+        .port()
 }
 
 /// `target/tmp/pg-<test binary>`, unless the server's user cannot reach it or its socket's
@@ -348,7 +423,8 @@ fn cluster_root(name: &str, run_as: Option<(u32, u32)>) -> PathBuf {
     let target = Path::new(env!("CARGO_TARGET_TMPDIR"));
     let preferred = target.join(format!("pg-{name}"));
     let closed = run_as.and_then(|(uid, _)| unreachable_ancestor(&preferred, uid));
-    let too_long = socket_path(&preferred).as_os_str().len() > MAX_SOCKET_PATH;
+    // The longest socket name: a five-digit port.
+    let too_long = socket_path(&preferred, u16::MAX).as_os_str().len() > MAX_SOCKET_PATH;
     if closed.is_none() && !too_long {
         return preferred;
     }
