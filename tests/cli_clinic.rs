@@ -445,7 +445,10 @@ fn a_malformed_url_and_a_wrong_password_are_refused_in_one_line() {
     assert!(!String::from_utf8_lossy(&out.stderr).contains("not-the-password"));
     // A unix socket has no TLS: requiring it there is refused, not ignored.
     let tls = format!("{}&sslmode=require", clinic.cluster.admin_url(&clinic.db));
-    refused(&clinic.run_as_url(&["init"], &tls), "server does not support TLS");
+    refused(
+        &clinic.run_as_url(&["init"], &tls),
+        "server does not support TLS",
+    );
     // Nothing was written: the database has no clinic schema.
     let has_schema: bool = clinic
         .admin()
