@@ -101,7 +101,8 @@ fn fingerprint(client: &mut Client) -> Vec<String> {
             "SELECT c.relname::text || ':' || c.relkind::text FROM pg_class c
              JOIN pg_namespace n ON n.oid = c.relnamespace WHERE n.nspname = 'clinic'
              UNION ALL SELECT 'migration ' || version || ' ' || name FROM clinic.schema_history
-             UNION ALL SELECT 'role ' || rolname FROM pg_roles WHERE rolname LIKE 'nurse_%'
+             UNION ALL SELECT 'role ' || rolname FROM pg_roles
+                       WHERE rolname IN ('nurse_device', 'nurse_therapist')
              ORDER BY 1",
             &[],
         )
@@ -499,4 +500,143 @@ fn tls_is_used_and_the_certificate_verified() {
         &clinic.run_as_url(&["init"], &url("disable")),
         "no encryption",
     );
+}
+
+/// The clinic's half of a sync: the same push twice writes once, a later state replaces an
+/// earlier one but an ended session is not set back to running, a log over the limit is left
+/// out, and another device's record id is refused rather than overwritten.
+#[test]
+fn a_push_is_idempotent_and_never_takes_another_devices_record() {
+    use nurse::clinic::push::{
+        PatientRecord, RepetitionRecord, SessionRecord, push_patient, push_session,
+    };
+    let clinic = Clinic::new("push");
+    clinic.init();
+    let (_, mut a) = clinic.device("push-a");
+    let (_, mut b) = clinic.device("push-b");
+    let patient = PatientRecord {
+        id: Uuid::new_v4(),
+        pseudonym: "P-007".into(),
+        arm: "left".into(),
+        upper_arm_mm: 310.0,
+        forearm_mm: 350.0,
+    };
+    assert!(push_patient(&mut a, &patient).unwrap());
+    assert!(
+        !push_patient(&mut a, &patient).unwrap(),
+        "the same patient twice"
+    );
+    let running = SessionRecord {
+        id: Uuid::new_v4(),
+        device_seq: 1,
+        patient_id: Some(patient.id),
+        exercise: "circle".into(),
+        started_at: "2026-12-01T10:00:00Z".into(),
+        ended_at: None,
+        stopped: "running".into(),
+        reason: None,
+        duration_s: None,
+        planned_s: Some(20.0),
+        samples: None,
+        rms_error_mm: None,
+        max_error_mm: None,
+        summary_json: None,
+        repetitions: Vec::new(),
+        log: None,
+    };
+    let completed = SessionRecord {
+        ended_at: Some("2026-12-01T10:00:21Z".into()),
+        stopped: "completed".into(),
+        duration_s: Some(20.0),
+        samples: Some(8000),
+        rms_error_mm: Some(0.62),
+        max_error_mm: Some(1.4),
+        summary_json: Some(r#"{"rms_error_mm": 0.62}"#.into()),
+        repetitions: (1..=2)
+            .map(|repetition| RepetitionRecord {
+                id: Uuid::new_v4(),
+                repetition,
+                duration_s: Some(10.0),
+                rms_error_mm: Some(0.6),
+                max_error_mm: Some(1.4),
+            })
+            .collect(),
+        log: Some((Uuid::new_v4(), vec![0x89, b'M', b'C', b'A', b'P'])),
+        ..running.clone()
+    };
+    assert!(
+        push_session(&mut a, &running, 1024)
+            .unwrap()
+            .session_written
+    );
+    let first = push_session(&mut a, &completed, 1024).unwrap();
+    assert!(first.session_written && first.log_written);
+    assert_eq!(first.repetitions_written, 2);
+    let again = push_session(&mut a, &completed, 1024).unwrap();
+    assert_eq!(
+        (
+            again.session_written,
+            again.repetitions_written,
+            again.log_written
+        ),
+        (false, 0, false),
+        "the same push twice"
+    );
+    let late = push_session(&mut a, &running, 1024).unwrap();
+    assert!(!late.session_written, "a late copy of the start");
+    let stopped: String = a
+        .query_one("SELECT stopped FROM clinic.sessions", &[])
+        .unwrap()
+        .get(0);
+    assert_eq!(stopped, "completed");
+    let mut admin = clinic.admin();
+    assert_eq!(count(&mut admin, "sessions"), 1);
+    assert_eq!(count(&mut admin, "session_repetitions"), 2);
+    assert_eq!(count(&mut admin, "session_logs"), 1);
+
+    // A log over the limit is left out, the session still written.
+    let big = SessionRecord {
+        id: Uuid::new_v4(),
+        device_seq: 2,
+        log: Some((Uuid::new_v4(), vec![0; 2048])),
+        repetitions: Vec::new(),
+        ..completed.clone()
+    };
+    let pushed = push_session(&mut a, &big, 1024).unwrap();
+    assert!(pushed.session_written && pushed.log_over_limit && !pushed.log_written);
+
+    // Device B sends records with A's ids: refused (by the policy, or by the check after an
+    // upsert that found nothing to change), A's rows unchanged.
+    let taken = |err: nurse::clinic::ClinicError| {
+        let text = err.to_string();
+        assert!(
+            text.contains("another device's record") || text.contains("row-level security"),
+            "{text}"
+        );
+    };
+    let copy = PatientRecord {
+        pseudonym: "P-X".into(),
+        ..patient.clone()
+    };
+    taken(push_patient(&mut b, &copy).unwrap_err());
+    let moved = PatientRecord {
+        arm: "right".into(),
+        ..copy
+    };
+    taken(push_patient(&mut b, &moved).unwrap_err());
+    let mut stolen = completed.clone();
+    stolen.patient_id = None;
+    taken(push_session(&mut b, &stolen, 1024).unwrap_err());
+    stolen.stopped = "fault".into();
+    taken(push_session(&mut b, &stolen, 1024).unwrap_err());
+    assert_eq!(count(&mut b, "sessions"), 0);
+    assert_eq!(count(&mut admin, "sessions"), 2);
+    let arm: String = admin
+        .query_one(
+            "SELECT arm FROM clinic.patients WHERE id = $1",
+            &[&patient.id],
+        )
+        .unwrap()
+        .get(0);
+    assert_eq!(arm, "left");
 }

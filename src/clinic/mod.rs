@@ -5,6 +5,8 @@
 //!   [`schema::init`] under an advisory lock; a schema newer than this build is refused untouched.
 //! - [`devices`]: registering a device (a login role of its own, member of `nurse_device`) and
 //!   revoking it.
+//! - [`push`]: the clinic's half of a device's sync: patients and sessions (figures, repetitions,
+//!   log) written as the device, idempotent by their UUIDs.
 //!
 //! Row-level security lives in the database (migration V2), not here: whatever client a device's
 //! credential is used with, it reads and writes only that device's rows.
@@ -15,6 +17,7 @@
 //! with one line that never repeats the password.
 
 pub mod devices;
+pub mod push;
 pub mod schema;
 
 use std::str::FromStr as _;
