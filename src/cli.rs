@@ -85,6 +85,12 @@ pub enum Command {
     /// Patient profiles and their prescribed exercises.
     #[command(subcommand)]
     Patient(crate::commands::patient::PatientCommand),
+    /// A consistent copy of the patient database in a new file, taken while a run may be
+    /// writing; the run logs are named, to be copied with it.
+    Backup(crate::commands::backup::BackupArgs),
+    /// Replaces the patient database with a backup, whole or not at all; the replaced one is
+    /// kept beside it.
+    Restore(crate::commands::restore::RestoreArgs),
     /// The history of runs on the device, and a patient's progress over them.
     #[command(subcommand)]
     Session(crate::commands::session::SessionCommand),

@@ -4,7 +4,10 @@ use std::path::{Path, PathBuf};
 
 use crate::cli::GlobalOptions;
 use crate::failure::Refusal;
-use crate::store::{Store, StoreError};
+use crate::store::folder::{self, FolderError};
+use serde::Serialize;
+
+use crate::store::{BackupCopy, Erased, Exported, Restored, Store, StoreError, backup};
 
 /// File name of the database inside the data folder.
 pub const DATABASE_FILE: &str = "nurse.sqlite3";
@@ -48,67 +51,97 @@ pub fn empty_data_dir_env(global: &GlobalOptions) -> Option<Refusal> {
 /// Opens (creating the folder and the file if needed) the database in the data folder.
 ///
 /// Every command opens the store before it moves anything, so a folder or a file that is
-/// wrong (not a folder, not writable, not a database, another program's, written by a newer
-/// nurse-ctl) is refused input, exit status 2, with what to do about it; the file itself is
-/// left as found.
+/// wrong (not a folder, another account's, not writable, not a database, another program's,
+/// damaged, written by a newer nurse-ctl) is refused input, exit status 2, with what to do
+/// about it; the file itself is left as found. A folder or database open to other accounts is
+/// made the owner's alone, said in one line on stderr.
 ///
 /// # Errors
 /// A [`Refusal`]: the folder cannot be created or the database cannot be opened.
 pub fn open_store(global: &GlobalOptions) -> anyhow::Result<Store> {
     let dir = data_dir(global);
-    make_folder(&dir)?;
+    let mut tightened = prepare_folder(&dir)?;
     let path = dir.join(DATABASE_FILE);
-    Store::open(&path).map_err(|e| {
-        let message = match &e {
-            StoreError::FolderNotWritable { .. } => {
-                format!("{e}; fix its permissions or choose another folder with --data-dir")
-            }
-            StoreError::FileNotUsable { .. } => format!(
-                "cannot open the database {}: {e}; fix its permissions or choose another folder \
-                 with --data-dir",
-                path.display()
-            ),
-            StoreError::TooNew { .. } => {
-                format!("cannot open the database {}: {e}", path.display())
-            }
-            StoreError::Foreign(_) => format!(
-                "cannot open the database {}: {e}; it is left as it is: choose another folder \
-                 with --data-dir, or move the file aside",
-                path.display()
-            ),
-            _ => format!(
-                "cannot open the database {}: {e}; it is left as it is: move it aside or choose \
-                 another folder with --data-dir",
-                path.display()
-            ),
-        };
-        Refusal::new(message).into()
-    })
+    let store = Store::open(&path).map_err(|e| refuse_store(&dir, &path, &e))?;
+    tightened.extend(folder::tighten_database(&path).map_err(|e| Refusal::new(e.to_string()))?);
+    if let Some(line) = folder::notice(&tightened) {
+        eprintln!("notice: {line}");
+    }
+    Ok(store)
 }
 
-/// Creates the data folder if it is missing, refusing one that cannot be made with the reason
-/// and what to do.
-fn make_folder(dir: &Path) -> Result<(), Refusal> {
-    if let Ok(meta) = std::fs::metadata(dir) {
-        if !meta.is_dir() {
-            return Err(Refusal::new(format!(
-                "{} is not a folder; choose another data folder with --data-dir",
-                dir.display()
-            )));
+/// The refusal of a database that cannot be opened: why, and what to do. For a damaged one,
+/// the newest backup it could be restored from.
+fn refuse_store(dir: &Path, path: &Path, e: &StoreError) -> anyhow::Error {
+    let message = match e {
+        StoreError::FolderNotWritable { .. } => {
+            format!("{e}; fix its permissions or choose another folder with --data-dir")
         }
-        return Ok(());
-    }
-    std::fs::create_dir_all(dir).map_err(|e| {
-        let advice = match e.kind() {
-            std::io::ErrorKind::PermissionDenied | std::io::ErrorKind::ReadOnlyFilesystem => {
+        StoreError::FileNotUsable { .. } => format!(
+            "cannot open the database {}: {e}; fix its permissions or choose another folder \
+             with --data-dir",
+            path.display()
+        ),
+        StoreError::TooNew { .. } => {
+            format!("cannot open the database {}: {e}", path.display())
+        }
+        StoreError::Foreign(_) => format!(
+            "cannot open the database {}: {e}; it is left as it is: choose another folder \
+             with --data-dir, or move the file aside",
+            path.display()
+        ),
+        StoreError::Damaged(_) | StoreError::BadSchema(_) | StoreError::Corrupt { .. } => {
+            let restore = match backup::newest_usable_backup(dir) {
+                Some(b) => format!(
+                    "restore the newest backup, taken {}: nurse-ctl restore '{}'",
+                    b.taken_at,
+                    b.file.display()
+                ),
+                None => "no backup of it is known: move it aside or choose another folder with \
+                         --data-dir"
+                    .to_owned(),
+            };
+            format!(
+                "cannot open the database {}: {e}; it is left as it is: {restore}",
+                path.display()
+            )
+        }
+        _ => format!(
+            "cannot open the database {}: {e}; it is left as it is: move it aside or choose \
+             another folder with --data-dir",
+            path.display()
+        ),
+    };
+    Refusal::new(message).into()
+}
+
+/// Creates the data folder if it is missing (0700), refuses one that cannot be made or is
+/// another account's, and makes one open to other accounts the owner's alone; returns what
+/// it tightened.
+///
+/// # Errors
+/// A [`Refusal`] with the reason and what to do.
+pub fn prepare_folder(dir: &Path) -> Result<Vec<folder::Tightened>, Refusal> {
+    folder::prepare(dir).map_err(|e| {
+        let advice = match &e {
+            FolderError::NotAFolder(_) => "choose another data folder with --data-dir",
+            FolderError::OwnedByAnother { .. } => {
+                "use a folder of your own with --data-dir, or ask its owner to hand it over"
+            }
+            FolderError::Create { source, .. }
+                if matches!(
+                    source.kind(),
+                    std::io::ErrorKind::PermissionDenied | std::io::ErrorKind::ReadOnlyFilesystem
+                ) =>
+            {
                 "fix the permissions of the folder above it or choose another with --data-dir"
             }
-            _ => "choose another with --data-dir",
+            FolderError::Create { .. } => "choose another with --data-dir",
+            FolderError::Tighten { .. } => {
+                "fix its permissions (chmod go= on it) or choose another folder with --data-dir"
+            }
         };
-        Refusal::new(format!(
-            "cannot create the data folder {}: {e}; {advice}",
-            dir.display()
-        ))
+        Refusal::new(format!("{e}; {advice}"))
     })
 }
 
@@ -122,4 +155,114 @@ pub fn refuse_user_errors(e: StoreError) -> anyhow::Error {
         }
         other => other.into(),
     }
+}
+
+/// What `backup` did: the copy of the database, and the run logs beside it, which the copy
+/// names (each session row holds its log's path) but does not hold.
+#[derive(Debug, Clone, Serialize)]
+pub struct BackupReport {
+    /// The copy.
+    #[serde(flatten)]
+    pub copy: BackupCopy,
+    /// The folder of the run logs, to be backed up with it.
+    pub logs_folder: PathBuf,
+    /// Log files in it.
+    pub logs: usize,
+    /// Their size, bytes.
+    pub logs_bytes: u64,
+}
+
+/// Writes a consistent copy of the store to the new file `dest`, while a run may be writing
+/// to it.
+///
+/// # Errors
+/// A [`Refusal`] for a `dest` that exists or cannot be written; the store's refusals.
+pub fn backup_store(global: &GlobalOptions, dest: &Path) -> anyhow::Result<BackupReport> {
+    let store = open_store(global)?;
+    if dest.is_dir() {
+        return Err(Refusal::new(format!(
+            "{} is a folder: name a new file in it for the backup",
+            dest.display()
+        ))
+        .into());
+    }
+    let copy = store.backup_to(dest).map_err(|e| match e {
+        StoreError::Exists { .. } => Refusal::new(format!(
+            "{} exists already: nurse-ctl never writes over a file; name a new one",
+            dest.display()
+        )),
+        other => Refusal::new(format!(
+            "cannot write the backup {}: {other}; choose another place for it",
+            dest.display()
+        )),
+    })?;
+    let logs_folder = data_dir(global).join(folder::LOGS_FOLDER);
+    let (mut logs, mut logs_bytes) = (0, 0);
+    for entry in std::fs::read_dir(&logs_folder).into_iter().flatten().flatten() {
+        if let Some(meta) = entry.metadata().ok().filter(std::fs::Metadata::is_file) {
+            logs += 1;
+            logs_bytes += meta.len();
+        }
+    }
+    Ok(BackupReport {
+        copy,
+        logs_folder,
+        logs,
+        logs_bytes,
+    })
+}
+
+/// Replaces the store with the backup `from`, holding the run lock so that no run writes
+/// meanwhile, and opens the result (which brings an older schema up to date).
+///
+/// # Errors
+/// A [`Refusal`] for a file that is not a backup of this store's schema (or a newer one), a
+/// store in use, a run under way; the old store is then left as it was.
+pub fn restore_store(global: &GlobalOptions, from: &Path) -> anyhow::Result<Restored> {
+    let dir = data_dir(global);
+    prepare_folder(&dir)?;
+    let _lock = crate::lock::RunLock::acquire(&dir)?;
+    let path = dir.join(DATABASE_FILE);
+    let restored = backup::restore(&path, from).map_err(|e| match e {
+        StoreError::NotABackup { .. } | StoreError::InUse(_) => Refusal::new(e.to_string()),
+        StoreError::TooNew { .. } => Refusal::new(format!("{}: {e}", from.display())),
+        other => Refusal::new(format!(
+            "cannot restore {}: {other}; the store is left as it was",
+            from.display()
+        )),
+    })?;
+    Store::open(&path).map_err(|e| refuse_store(&dir, &path, &e))?;
+    Ok(restored)
+}
+
+/// Erases patient `id` (see [`Store::erase_patient`]), holding the run lock so that no run of
+/// theirs is under way.
+///
+/// # Errors
+/// A [`Refusal`] for an unknown patient or a run under way; the store's refusals.
+pub fn erase_patient(global: &GlobalOptions, id: &str) -> anyhow::Result<Erased> {
+    let store = open_store(global)?;
+    let _lock = crate::lock::RunLock::acquire(&data_dir(global))?;
+    Ok(store.erase_patient(id).map_err(refuse_user_errors)?)
+}
+
+/// Exports patient `id` into the new folder `out` (see [`Store::export_patient`]).
+///
+/// # Errors
+/// A [`Refusal`] for an unknown patient or an `out` that exists; the store's refusals.
+pub fn export_patient(global: &GlobalOptions, id: &str, out: &Path) -> anyhow::Result<Exported> {
+    let store = open_store(global)?;
+    store.export_patient(id, out).map_err(|e| match e {
+        StoreError::Exists { .. } => Refusal::new(format!(
+            "--out {} exists already: name a new folder for the export",
+            out.display()
+        ))
+        .into(),
+        StoreError::Io(io) => Refusal::new(format!(
+            "cannot write the export into {}: {io}; choose another --out",
+            out.display()
+        ))
+        .into(),
+        other => refuse_user_errors(other),
+    })
 }

@@ -63,6 +63,8 @@ pub fn run(cli: &Cli) -> anyhow::Result<()> {
         Command::Sim(cmd) => commands::sim::run(cmd, &config, global),
         Command::Patient(cmd) => commands::patient::run(cmd, global),
         Command::Session(cmd) => commands::session::run(cmd, global),
+        Command::Backup(args) => commands::backup::run(args, global),
+        Command::Restore(args) => commands::restore::run(args, global),
         Command::Varone(cmd) => commands::varone::run(cmd, global),
     }
 }

@@ -30,7 +30,7 @@ struct Pressed {
 
 /// Writes the press into `dir/ESTOP`, replacing whatever is there (a folder is moved aside).
 fn press_file(dir: &Path) -> std::io::Result<Option<String>> {
-    std::fs::create_dir_all(dir)?;
+    crate::store::folder::create_private_folder(dir)?;
     let path = dir.join(ESTOP_FILE);
     let stamp = std::time::SystemTime::now()
         .duration_since(std::time::UNIX_EPOCH)

@@ -1,5 +1,6 @@
 //! One module per subcommand, each with a `run()`.
 
+pub mod backup;
 pub mod estop;
 pub mod exercise;
 pub mod goto;
@@ -8,6 +9,7 @@ pub mod kin;
 pub mod learn;
 pub mod patient;
 pub mod repeatability;
+pub mod restore;
 pub mod session;
 pub mod sim;
 pub mod status;

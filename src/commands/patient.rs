@@ -30,6 +30,26 @@ pub enum PatientCommand {
     },
     /// Prescribes an exercise to a patient, customised for them.
     Prescribe(PrescribeArgs),
+    /// Writes everything stored about a patient into a new folder, in open formats:
+    /// patient.json (profile, prescriptions, recordings, sessions with their results),
+    /// sessions.csv, prescriptions.csv and the MCAP logs of their sessions.
+    Export {
+        /// The patient's id.
+        id: String,
+        /// The new folder [default: ./patient-ID].
+        #[arg(long, value_name = "DIR")]
+        out: Option<std::path::PathBuf>,
+    },
+    /// Erases a patient: profile, prescriptions, recordings, sessions and their run logs; the
+    /// database is vacuumed so that no byte of them is left in its file. Other patients'
+    /// history is kept. Backups taken before still hold them, and are named.
+    Delete {
+        /// The patient's id.
+        id: String,
+        /// The same id again, to confirm: nothing can bring the patient back but a backup.
+        #[arg(long, value_name = "ID")]
+        confirm: String,
+    },
 }
 
 /// The arm being trained.
@@ -225,5 +245,75 @@ pub fn run(cmd: &PatientCommand, global: &GlobalOptions) -> anyhow::Result<()> {
                 format!("prescribed {} to {}", rx.exercise, rx.patient_id)
             })
         }
+        PatientCommand::Export { id, out } => {
+            crate::preflight::check_key("patient id", id, 32)?;
+            let out = out
+                .clone()
+                .unwrap_or_else(|| std::path::PathBuf::from(format!("patient-{id}")));
+            let exported = crate::data::export_patient(global, id, &out)?;
+            emit(global.json, &exported, |e| {
+                let mut text = format!(
+                    "exported patient {id}: {} sessions, {} logs, into {}",
+                    e.sessions,
+                    e.logs,
+                    e.folder.display()
+                );
+                if !e.logs_missing.is_empty() {
+                    text.push_str(&format!(
+                        "
+{} logs named by sessions are no longer there",
+                        e.logs_missing.len()
+                    ));
+                }
+                text
+            })
+        }
+        PatientCommand::Delete { id, confirm } => {
+            if confirm != id {
+                return Err(Refusal::new(format!(
+                    "--confirm '{confirm}' is not the patient's id '{id}': repeat the id to erase \
+                     the patient (nothing is removed otherwise)"
+                ))
+                .into());
+            }
+            let erased = crate::data::erase_patient(global, id)?;
+            emit(global.json, &erased, erased_text)
+        }
     }
+}
+
+fn erased_text(e: &crate::store::Erased) -> String {
+    let mut text = format!(
+        "erased patient {}: {} sessions, {} prescriptions, {} recordings, {} logs",
+        e.patient,
+        e.sessions,
+        e.prescriptions,
+        e.recordings,
+        e.logs_removed.len()
+    );
+    for log in &e.logs_elsewhere {
+        text.push_str(&format!(
+            "
+a log of theirs outside the data folder is left for you to remove: {}",
+            log.display()
+        ));
+    }
+    if !e.wal_emptied {
+        text.push_str(
+            "
+another nurse-ctl is reading the database: its write-ahead log is emptied when \
+             that one ends",
+        );
+    }
+    if !e.backups_holding_them.is_empty() {
+        text.push_str(&format!(
+            "
+{} earlier backups still hold them, the newest {}",
+            e.backups_holding_them.len(),
+            e.backups_holding_them
+                .last()
+                .map_or(String::new(), |b| b.file.display().to_string())
+        ));
+    }
+    text
 }

@@ -174,7 +174,9 @@ fn list(names: &[&str]) -> String {
 
 /// Looks at the file at `path` on a read-only connection, before any connection that could
 /// write opens it: a file nurse-ctl must not use is refused here, unchanged. No file or an
-/// empty one is fine (it is created and migrated next).
+/// empty one is [`Found::Fresh`] (it is created and migrated next). A file that is nurse-ctl's
+/// is also checked whole (`PRAGMA quick_check`): a damaged one is refused rather than written
+/// to, which could spread the damage.
 ///
 /// A database in WAL mode without its `-wal` file is read with SQLite's `immutable` flag: a
 /// plain read-only connection would leave a `-wal` and a `-shm` beside it. With no `-wal` the
@@ -182,10 +184,11 @@ fn list(names: &[&str]) -> String {
 /// on it), a refusal is confirmed by a second, ordinary read-only look.
 ///
 /// # Errors
-/// As [`inspect`], and [`StoreError::NotAFile`] for a folder or a device in its place.
-pub(super) fn look(path: &Path) -> Result<(), StoreError> {
+/// As [`inspect`], [`StoreError::Damaged`] for a file SQLite cannot read or that fails the
+/// check, and [`StoreError::NotAFile`] for a folder or a device in its place.
+pub(super) fn look(path: &Path) -> Result<Found, StoreError> {
     let meta = match std::fs::metadata(path) {
-        Err(e) if e.kind() == std::io::ErrorKind::NotFound => return Ok(()),
+        Err(e) if e.kind() == std::io::ErrorKind::NotFound => return Ok(Found::Fresh),
         Err(e) => return Err(StoreError::Io(e)),
         Ok(meta) => meta,
     };
@@ -193,12 +196,12 @@ pub(super) fn look(path: &Path) -> Result<(), StoreError> {
         return Err(StoreError::NotAFile);
     }
     if meta.len() == 0 {
-        return Ok(());
+        return Ok(Found::Fresh);
     }
     let stamp = |m: &std::fs::Metadata| (m.len(), m.modified().ok());
     let before = stamp(&meta);
     let immutable = in_wal_mode(path) && !sidecar(path, "-wal").exists();
-    let verdict = inspect(&read_only(path, immutable)?).map(drop);
+    let verdict = examine(path, immutable);
     if verdict.is_ok() || !immutable {
         return verdict;
     }
@@ -207,12 +210,62 @@ pub(super) fn look(path: &Path) -> Result<(), StoreError> {
     if unchanged {
         verdict
     } else {
-        inspect(&read_only(path, false)?).map(drop)
+        examine(path, false)
+    }
+}
+
+/// [`inspect`] and [`intact`] on a read-only connection, SQLite's own "malformed" and "not a
+/// database" as [`StoreError::Damaged`].
+fn examine(path: &Path, immutable: bool) -> Result<Found, StoreError> {
+    let verdict = read_only(path, immutable).and_then(|conn| {
+        let found = inspect(&conn)?;
+        if found != Found::Fresh {
+            intact(&conn)?;
+        }
+        Ok(found)
+    });
+    verdict.map_err(unreadable_is_damage)
+}
+
+/// SQLite's "database disk image is malformed" and "file is not a database" as
+/// [`StoreError::Damaged`]: the file is there, but not as a database can be.
+pub(super) fn unreadable_is_damage(e: StoreError) -> StoreError {
+    use rusqlite::ErrorCode::{DatabaseCorrupt, NotADatabase};
+    match e {
+        StoreError::Sql(e) if matches!(e.sqlite_error_code(), Some(DatabaseCorrupt | NotADatabase)) => {
+            StoreError::Damaged(format!("SQLite cannot read it ({e})"))
+        }
+        other => other,
+    }
+}
+
+/// `PRAGMA quick_check`: every page, every record's format, every index's order; what it
+/// leaves out (that index entries match their rows) needs a full `integrity_check`, which
+/// reads the file several times over.
+///
+/// # Errors
+/// [`StoreError::Damaged`] with the first problem found and how many more there are.
+pub(super) fn intact(conn: &Connection) -> Result<(), StoreError> {
+    let mut stmt = conn.prepare("PRAGMA main.quick_check")?;
+    let problems: Vec<String> = stmt
+        .query_map([], |r| r.get(0))?
+        .collect::<Result<_, _>>()?;
+    match problems.as_slice() {
+        [ok] if ok == "ok" => Ok(()),
+        [] => Err(StoreError::Damaged("quick_check gave no verdict".to_owned())),
+        [first, rest @ ..] => Err(StoreError::Damaged(format!(
+            "quick_check found {first}{}",
+            if rest.is_empty() {
+                String::new()
+            } else {
+                format!(" and {} more problems", rest.len())
+            }
+        ))),
     }
 }
 
 /// A read-only connection to `path`, immutable if asked (see [`look`]).
-fn read_only(path: &Path, immutable: bool) -> Result<Connection, StoreError> {
+pub(super) fn read_only(path: &Path, immutable: bool) -> Result<Connection, StoreError> {
     let flags = OpenFlags::SQLITE_OPEN_READ_ONLY | OpenFlags::SQLITE_OPEN_NO_MUTEX;
     let conn = if immutable {
         Connection::open_with_flags(

@@ -7,7 +7,11 @@
 //! process killed mid-write loses at most the transaction in flight, never the database. A session row is written when a run starts (`running`) and
 //! updated when it ends, so a killed run leaves a row that says it never finished.
 
+pub mod backup;
 mod check;
+mod erase;
+pub mod export;
+pub mod folder;
 mod migrations;
 mod patients;
 mod recordings;
@@ -21,6 +25,9 @@ use thiserror::Error;
 
 pub use patients::{Arm, Patient, Prescription};
 pub use recordings::{Recording, RecordingSample};
+pub use backup::{BackupCopy, KnownBackup, Restored};
+pub use erase::Erased;
+pub use export::Exported;
 pub use sessions::{Session, SessionEnd, SessionStart};
 
 /// What can go wrong with the store.
@@ -56,6 +63,20 @@ pub enum StoreError {
     /// The file carries the nurse-ctl mark but a schema no nurse-ctl writes.
     #[error("it is damaged: {0}")]
     BadSchema(String),
+    /// SQLite cannot read the file as a database, or its check of the file found damage.
+    #[error("it is damaged: {0}")]
+    Damaged(String),
+    /// A file offered as a backup is not one.
+    #[error("{} is not a backup of a nurse-ctl store: {reason}", file.display())]
+    NotABackup {
+        /// The file.
+        file: PathBuf,
+        /// Why not.
+        reason: String,
+    },
+    /// Another process holds the database, so it cannot be replaced now.
+    #[error("the database is in use by another nurse-ctl ({0}); try again when it has ended")]
+    InUse(String),
     /// A folder, or something else that is not a regular file, where the database belongs.
     #[error("it is not a regular file")]
     NotAFile,
@@ -187,6 +208,13 @@ impl Store {
     /// damaged schema, or it or its folder may not be written.
     pub fn open(path: &Path) -> Result<Self, StoreError> {
         check::look(path).map_err(|e| writable::explain(path, e))?;
+        // A new database is made by nurse-ctl, owner-only, whatever the umask: SQLite would
+        // make it (and its `-wal` and `-shm`, which take its mode) as the umask has it.
+        if let Err(e) = crate::output::create_private(path) {
+            if e.kind() != std::io::ErrorKind::AlreadyExists {
+                return Err(writable::explain(path, e.into()));
+            }
+        }
         let flags = OpenFlags::SQLITE_OPEN_READ_WRITE
             | OpenFlags::SQLITE_OPEN_CREATE
             | OpenFlags::SQLITE_OPEN_NO_MUTEX;
@@ -221,6 +249,14 @@ impl Store {
         // file is known to be ours: it rewrites the header.
         switch_to_wal(&conn)?;
         Ok(Self { conn })
+    }
+
+    /// The file of the database (`None` in memory).
+    fn file(&self) -> Option<PathBuf> {
+        self.conn
+            .path()
+            .filter(|p| !p.is_empty())
+            .map(PathBuf::from)
     }
 
     /// Runs `PRAGMA integrity_check` and returns its verdict (`ok` when intact).

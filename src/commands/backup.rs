@@ -1,0 +1,40 @@
+//! `backup FILE`: a consistent copy of the patient database, taken while a run may be writing.
+
+use std::path::PathBuf;
+
+use clap::Args;
+
+use crate::cli::GlobalOptions;
+use crate::data::{BackupReport, backup_store};
+use crate::output::emit;
+
+/// Options of `backup`.
+#[derive(Debug, Args)]
+pub struct BackupArgs {
+    /// The new file to write the copy to (never written over); keep it off this computer.
+    pub file: PathBuf,
+}
+
+/// Runs `backup`.
+///
+/// # Errors
+/// A refusal for a file that exists or cannot be written, or a store that cannot be opened.
+pub fn run(args: &BackupArgs, global: &GlobalOptions) -> anyhow::Result<()> {
+    let report = backup_store(global, &args.file)?;
+    emit(global.json, &report, human)
+}
+
+fn human(r: &BackupReport) -> String {
+    format!(
+        "backed up {} patients and {} sessions (schema version {}, {} bytes) to {}\n\
+         the {} run logs ({} bytes) stay in {}: copy that folder with it",
+        r.copy.patients,
+        r.copy.sessions,
+        r.copy.schema_version,
+        r.copy.bytes,
+        r.copy.file.display(),
+        r.logs,
+        r.logs_bytes,
+        r.logs_folder.display()
+    )
+}
