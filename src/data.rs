@@ -63,7 +63,7 @@ pub fn open_store(global: &GlobalOptions) -> anyhow::Result<Store> {
     let mut tightened = prepare_folder(&dir)?;
     let path = dir.join(DATABASE_FILE);
     let store = Store::open(&path).map_err(|e| refuse_store(&dir, &path, &e))?;
-    tightened.extend(folder::tighten_database(&path).map_err(|e| Refusal::new(e.to_string()))?);
+    tightened.extend_from_slice(store.tightened());
     if let Some(line) = folder::notice(&tightened) {
         eprintln!("notice: {line}");
     }
@@ -198,7 +198,11 @@ pub fn backup_store(global: &GlobalOptions, dest: &Path) -> anyhow::Result<Backu
     })?;
     let logs_folder = data_dir(global).join(folder::LOGS_FOLDER);
     let (mut logs, mut logs_bytes) = (0, 0);
-    for entry in std::fs::read_dir(&logs_folder).into_iter().flatten().flatten() {
+    for entry in std::fs::read_dir(&logs_folder)
+        .into_iter()
+        .flatten()
+        .flatten()
+    {
         if let Some(meta) = entry.metadata().ok().filter(std::fs::Metadata::is_file) {
             logs += 1;
             logs_bytes += meta.len();

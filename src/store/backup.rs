@@ -142,13 +142,17 @@ impl Store {
                     copy.query_row(&format!("SELECT count(*) FROM {table}"), [], |r| r.get(0))?;
                 Ok(usize::try_from(n).unwrap_or(0))
             };
-            let taken_at: String = copy.query_row(
-                "SELECT strftime('%Y-%m-%dT%H:%M:%SZ', 'now')",
-                [],
-                |r| r.get(0),
-            )?;
+            let taken_at: String =
+                copy.query_row("SELECT strftime('%Y-%m-%dT%H:%M:%SZ', 'now')", [], |r| {
+                    r.get(0)
+                })?;
             let schema_version = copy.query_row("PRAGMA user_version", [], |r| r.get(0))?;
-            Ok::<_, StoreError>((taken_at, schema_version, count("patients")?, count("sessions")?))
+            Ok::<_, StoreError>((
+                taken_at,
+                schema_version,
+                count("patients")?,
+                count("sessions")?,
+            ))
         })();
         let (taken_at, schema_version, patients, sessions) = match summary {
             Ok(s) => s,
@@ -246,9 +250,9 @@ pub fn check_backup(file: &Path) -> Result<i64, StoreError> {
         Ok(_) => {}
     }
     match check::look(file) {
-        Ok(Found::Ours { version: 0 } | Found::Fresh) => {
-            Err(not("it is an empty database, without nurse-ctl's tables".to_owned()))
-        }
+        Ok(Found::Ours { version: 0 } | Found::Fresh) => Err(not(
+            "it is an empty database, without nurse-ctl's tables".to_owned(),
+        )),
         Ok(Found::Ours { version }) => Ok(version as i64),
         Ok(Found::Unmarked) => Ok(1),
         Err(e @ StoreError::TooNew { .. }) => Err(e),
@@ -357,9 +361,13 @@ fn fold_in_wal(db: &Path) -> Result<(), StoreError> {
     if busy != 0 {
         return Err(StoreError::InUse("a reader holds its log".to_owned()));
     }
-    match conn.query_row("PRAGMA journal_mode = DELETE", [], |r| r.get::<_, String>(0)) {
+    match conn.query_row("PRAGMA journal_mode = DELETE", [], |r| {
+        r.get::<_, String>(0)
+    }) {
         Ok(mode) if mode == "delete" => Ok(()),
-        Ok(mode) => Err(StoreError::InUse(format!("it stays in journal mode {mode}"))),
+        Ok(mode) => Err(StoreError::InUse(format!(
+            "it stays in journal mode {mode}"
+        ))),
         Err(e)
             if matches!(
                 e.sqlite_error_code(),
@@ -378,7 +386,8 @@ mod tests {
     use crate::store::migrations::CURRENT_VERSION;
 
     fn scratch(name: &str) -> PathBuf {
-        let dir = std::env::temp_dir().join(format!("nurse-backup-unit-{name}-{}", std::process::id()));
+        let dir =
+            std::env::temp_dir().join(format!("nurse-backup-unit-{name}-{}", std::process::id()));
         let _ = std::fs::remove_dir_all(&dir);
         std::fs::create_dir_all(&dir).unwrap();
         dir

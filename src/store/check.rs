@@ -232,7 +232,9 @@ fn examine(path: &Path, immutable: bool) -> Result<Found, StoreError> {
 pub(super) fn unreadable_is_damage(e: StoreError) -> StoreError {
     use rusqlite::ErrorCode::{DatabaseCorrupt, NotADatabase};
     match e {
-        StoreError::Sql(e) if matches!(e.sqlite_error_code(), Some(DatabaseCorrupt | NotADatabase)) => {
+        StoreError::Sql(e)
+            if matches!(e.sqlite_error_code(), Some(DatabaseCorrupt | NotADatabase)) =>
+        {
             StoreError::Damaged(format!("SQLite cannot read it ({e})"))
         }
         other => other,
@@ -252,7 +254,9 @@ pub(super) fn intact(conn: &Connection) -> Result<(), StoreError> {
         .collect::<Result<_, _>>()?;
     match problems.as_slice() {
         [ok] if ok == "ok" => Ok(()),
-        [] => Err(StoreError::Damaged("quick_check gave no verdict".to_owned())),
+        [] => Err(StoreError::Damaged(
+            "quick_check gave no verdict".to_owned(),
+        )),
         [first, rest @ ..] => Err(StoreError::Damaged(format!(
             "quick_check found {first}{}",
             if rest.is_empty() {

@@ -221,7 +221,10 @@ impl Store {
         match written {
             Ok((files, sessions, logs_missing)) => Ok(Exported {
                 folder: out.to_owned(),
-                logs: files.iter().filter(|f| f.extension().is_some_and(|e| e == "mcap")).count(),
+                logs: files
+                    .iter()
+                    .filter(|f| f.extension().is_some_and(|e| e == "mcap"))
+                    .count(),
                 files,
                 sessions,
                 logs_missing,

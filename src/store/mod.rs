@@ -23,11 +23,11 @@ use std::path::{Path, PathBuf};
 use rusqlite::{Connection, OpenFlags};
 use thiserror::Error;
 
-pub use patients::{Arm, Patient, Prescription};
-pub use recordings::{Recording, RecordingSample};
 pub use backup::{BackupCopy, KnownBackup, Restored};
 pub use erase::Erased;
 pub use export::Exported;
+pub use patients::{Arm, Patient, Prescription};
+pub use recordings::{Recording, RecordingSample};
 pub use sessions::{Session, SessionEnd, SessionStart};
 
 /// What can go wrong with the store.
@@ -193,6 +193,8 @@ fn switch_to_wal(conn: &Connection) -> Result<(), StoreError> {
 /// The open database.
 pub struct Store {
     conn: Connection,
+    /// Files of the database that were open to other accounts and were made private.
+    tightened: Vec<folder::Tightened>,
 }
 
 impl Store {
@@ -208,6 +210,16 @@ impl Store {
     /// damaged schema, or it or its folder may not be written.
     pub fn open(path: &Path) -> Result<Self, StoreError> {
         check::look(path).map_err(|e| writable::explain(path, e))?;
+        // Known to be nurse-ctl's: made private before SQLite makes a `-wal` and a `-shm`
+        // with the same mode.
+        let tightened = folder::tighten_database(path).map_err(|e| match e {
+            folder::FolderError::Tighten { source, .. } => StoreError::FileNotUsable {
+                reason: format!("cannot make it private: {source}"),
+            },
+            other => StoreError::FileNotUsable {
+                reason: other.to_string(),
+            },
+        })?;
         // A new database is made by nurse-ctl, owner-only, whatever the umask: SQLite would
         // make it (and its `-wal` and `-shm`, which take its mode) as the umask has it.
         if let Err(e) = crate::output::create_private(path) {
@@ -228,7 +240,9 @@ impl Store {
                 }),
             );
         }
-        Self::init(conn).map_err(|e| writable::explain(path, e))
+        let mut store = Self::init(conn).map_err(|e| writable::explain(path, e))?;
+        store.tightened = tightened;
+        Ok(store)
     }
 
     /// A database in memory, for tests.
@@ -248,7 +262,17 @@ impl Store {
         // WAL keeps the file consistent if the process dies. Switched on only now that the
         // file is known to be ours: it rewrites the header.
         switch_to_wal(&conn)?;
-        Ok(Self { conn })
+        Ok(Self {
+            conn,
+            tightened: Vec::new(),
+        })
+    }
+
+    /// The files of the database that were open to other accounts when it was opened, and
+    /// were made private (for the caller to say so).
+    #[must_use]
+    pub fn tightened(&self) -> &[folder::Tightened] {
+        &self.tightened
     }
 
     /// The file of the database (`None` in memory).

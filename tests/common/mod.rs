@@ -13,11 +13,14 @@ use serde_json::Value;
 pub(crate) struct Scratch(pub(crate) PathBuf);
 
 impl Scratch {
-    /// A fresh folder named after the test.
+    /// A fresh folder named after the test, private as nurse-ctl makes its data folder (a
+    /// wider one is tightened with a notice on stderr).
     pub(crate) fn new(name: &str) -> Self {
+        use std::os::unix::fs::PermissionsExt as _;
         let dir = std::env::temp_dir().join(format!("nurse-test-{name}-{}", std::process::id()));
         let _ = std::fs::remove_dir_all(&dir);
         std::fs::create_dir_all(&dir).unwrap();
+        std::fs::set_permissions(&dir, std::fs::Permissions::from_mode(0o700)).unwrap();
         Self(dir)
     }
 
