@@ -255,8 +255,8 @@ fn store_with_backup(s: &Scratch) -> PathBuf {
 
 /// A truncated database is refused by every command (exit 2, one line), left byte for byte as
 /// found, and the refusal names the newest backup that restores, which then brings the
-/// patient back. Before, a truncated file was opened and written to until SQLite failed on a
-/// page it could not read.
+/// patient back; the damaged file is kept beside it. Before, the refusal said only "database
+/// disk image is malformed ... move it aside", and there was no backup to name.
 #[test]
 fn a_truncated_database_is_refused_naming_the_backup() {
     let _turn = turn();
