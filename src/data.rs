@@ -247,7 +247,7 @@ pub fn restore_store(global: &GlobalOptions, from: &Path) -> anyhow::Result<Rest
 pub fn erase_patient(global: &GlobalOptions, id: &str) -> anyhow::Result<Erased> {
     let store = open_store(global)?;
     let _lock = crate::lock::RunLock::acquire(&data_dir(global))?;
-    Ok(store.erase_patient(id).map_err(refuse_user_errors)?)
+    store.erase_patient(id).map_err(refuse_user_errors)
 }
 
 /// Exports patient `id` into the new folder `out` (see [`Store::export_patient`]).

@@ -274,13 +274,13 @@ pub fn check_backup(file: &Path) -> Result<i64, StoreError> {
 /// in every case the old store is left as it was.
 pub fn restore(db: &Path, from: &Path) -> Result<Restored, StoreError> {
     let schema_version = check_backup(from)?;
-    if let (Ok(a), Ok(b)) = (std::fs::canonicalize(db), std::fs::canonicalize(from)) {
-        if a == b {
-            return Err(StoreError::NotABackup {
-                file: from.to_owned(),
-                reason: "it is the store itself".to_owned(),
-            });
-        }
+    if let (Ok(a), Ok(b)) = (std::fs::canonicalize(db), std::fs::canonicalize(from))
+        && a == b
+    {
+        return Err(StoreError::NotABackup {
+            file: from.to_owned(),
+            reason: "it is the store itself".to_owned(),
+        });
     }
     remove_stale_copies(db);
     let temp = aside(db, "restoring");

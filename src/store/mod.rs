@@ -222,10 +222,10 @@ impl Store {
         })?;
         // A new database is made by nurse-ctl, owner-only, whatever the umask: SQLite would
         // make it (and its `-wal` and `-shm`, which take its mode) as the umask has it.
-        if let Err(e) = crate::output::create_private(path) {
-            if e.kind() != std::io::ErrorKind::AlreadyExists {
-                return Err(writable::explain(path, e.into()));
-            }
+        if let Err(e) = crate::output::create_private(path)
+            && e.kind() != std::io::ErrorKind::AlreadyExists
+        {
+            return Err(writable::explain(path, e.into()));
         }
         let flags = OpenFlags::SQLITE_OPEN_READ_WRITE
             | OpenFlags::SQLITE_OPEN_CREATE
