@@ -64,7 +64,7 @@ fn stderr_line(out: &Output) -> String {
 }
 
 /// Runs `script` with `sh` in a private mount namespace where `$DATA` is a fresh tmpfs of
-/// `size` (e.g. `600k`), `$BIN` the built nurse-ctl and `$OUT` a folder of the scratch, which
+/// `size` (e.g. `600k`, private as a data folder is), `$BIN` the built nurse-ctl and `$OUT` a folder of the scratch, which
 /// outlives the namespace.
 fn in_small_tmpfs(s: &Scratch, size: &str, script: &str) -> PathBuf {
     let data = s.0.join("tmpfs");
@@ -74,7 +74,7 @@ fn in_small_tmpfs(s: &Scratch, size: &str, script: &str) -> PathBuf {
     let status = Command::new("unshare")
         .args(["--user", "--map-root-user", "--mount", "sh", "-c"])
         .arg(format!(
-            "set -u; mount -t tmpfs -o size={size} tmpfs \"$DATA\" || exit 99; {script}"
+            "set -u; mount -t tmpfs -o size={size},mode=0700 tmpfs \"$DATA\" || exit 99; {script}"
         ))
         .env("DATA", &data)
         .env("OUT", &out)

@@ -89,7 +89,8 @@ impl LogPlace {
                         folder.display()
                     ))
                 };
-                std::fs::create_dir_all(folder)
+                // Private (0700) whatever the umask, as the whole data folder is.
+                crate::store::folder::create_private_folder(folder)
                     .map_err(|e| refuse("cannot create it".into(), e))?;
                 let stamp = SystemTime::now()
                     .duration_since(UNIX_EPOCH)

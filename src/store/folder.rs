@@ -132,11 +132,7 @@ pub fn prepare(dir: &Path) -> Result<Vec<Tightened>, FolderError> {
     let mut tightened = Vec::new();
     tighten(dir, FOLDER_MODE, &mut tightened)?;
     let logs = dir.join(LOGS_FOLDER);
-    if std::fs::symlink_metadata(&logs).is_err() {
-        // Made here, so that a run does not make it as the umask has it. A folder that cannot
-        // be written is reported when the store is opened.
-        let _ = create_private_folder(&logs);
-    } else if std::fs::symlink_metadata(&logs).is_ok_and(|m| m.is_dir()) {
+    if std::fs::symlink_metadata(&logs).is_ok_and(|m| m.is_dir()) {
         tighten(&logs, FOLDER_MODE, &mut tightened)?;
         if let Ok(entries) = std::fs::read_dir(&logs) {
             for entry in entries.flatten() {
