@@ -219,10 +219,18 @@ fn a_backup_taken_during_a_run_holds_every_finished_session() {
         std::thread::sleep(Duration::from_millis(500));
     }
     let out = run.wait_with_output().unwrap();
+    // Completed, or stopped on a fault after a safe stop: a real-time run on a loaded machine
+    // can trip over-current (RELIABILITY.md, late cycles); its session ends either way, which
+    // is what the backups are about.
     assert!(
-        out.status.success(),
+        matches!(out.status.code(), Some(0 | 1)),
         "the run failed: {}",
         String::from_utf8_lossy(&out.stderr)
+    );
+    assert_eq!(
+        finished_sessions(&database(&s.0)).len(),
+        3,
+        "the run's session did not end"
     );
     drop(server);
     assert!(
