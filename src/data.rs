@@ -158,7 +158,7 @@ pub fn refuse_user_errors(e: StoreError) -> anyhow::Error {
 }
 
 /// What `backup` did: the copy of the database, and the run logs beside it, which the copy
-/// names (each session row holds its log's path) but does not hold.
+/// names (each session row holds its log's path) and, when asked, copied into a folder.
 #[derive(Debug, Clone, Serialize)]
 pub struct BackupReport {
     /// The copy.
@@ -170,19 +170,43 @@ pub struct BackupReport {
     pub logs: usize,
     /// Their size, bytes.
     pub logs_bytes: u64,
+    /// The folder the logs were copied into (`FILE.logs`), if asked.
+    pub logs_copied_to: Option<PathBuf>,
+}
+
+/// The folder `backup FILE --with-logs` copies the run logs into: `FILE.logs`.
+#[must_use]
+pub fn backup_logs_folder(dest: &Path) -> PathBuf {
+    let mut name = dest.as_os_str().to_owned();
+    name.push(".logs");
+    PathBuf::from(name)
 }
 
 /// Writes a consistent copy of the store to the new file `dest`, while a run may be writing
-/// to it.
+/// to it; with `with_logs`, also copies the run logs into the new folder
+/// [`backup_logs_folder`] (a log still being written is copied as far as it is written).
 ///
 /// # Errors
-/// A [`Refusal`] for a `dest` that exists or cannot be written; the store's refusals.
-pub fn backup_store(global: &GlobalOptions, dest: &Path) -> anyhow::Result<BackupReport> {
+/// A [`Refusal`] for a `dest` (or logs folder) that exists or cannot be written; the store's
+/// refusals.
+pub fn backup_store(
+    global: &GlobalOptions,
+    dest: &Path,
+    with_logs: bool,
+) -> anyhow::Result<BackupReport> {
     let store = open_store(global)?;
     if dest.is_dir() {
         return Err(Refusal::new(format!(
             "{} is a folder: name a new file in it for the backup",
             dest.display()
+        ))
+        .into());
+    }
+    let logs_dest = backup_logs_folder(dest);
+    if with_logs && std::fs::symlink_metadata(&logs_dest).is_ok() {
+        return Err(Refusal::new(format!(
+            "{} exists already: nurse-ctl never writes over a file; name a new backup",
+            logs_dest.display()
         ))
         .into());
     }
@@ -208,12 +232,40 @@ pub fn backup_store(global: &GlobalOptions, dest: &Path) -> anyhow::Result<Backu
             logs_bytes += meta.len();
         }
     }
+    let logs_copied_to = if with_logs {
+        copy_logs(&logs_folder, &logs_dest).map_err(|e| {
+            Refusal::new(format!(
+                "the database was backed up to {}, but the logs could not be copied into {}: \
+                 {e}; free some space and back up again with a new name",
+                dest.display(),
+                logs_dest.display()
+            ))
+        })?;
+        Some(logs_dest)
+    } else {
+        None
+    };
     Ok(BackupReport {
         copy,
         logs_folder,
         logs,
         logs_bytes,
+        logs_copied_to,
     })
+}
+
+/// Copies every file of `from` into the new folder `to` (0700, files 0600), synced.
+fn copy_logs(from: &Path, to: &Path) -> std::io::Result<()> {
+    folder::create_private_folder(to)?;
+    for entry in std::fs::read_dir(from).into_iter().flatten().flatten() {
+        if !entry.file_type().is_ok_and(|t| t.is_file()) {
+            continue;
+        }
+        let mut out = crate::output::create_private(&to.join(entry.file_name()))?;
+        std::io::copy(&mut std::fs::File::open(entry.path())?, &mut out)?;
+        out.sync_all()?;
+    }
+    std::fs::File::open(to)?.sync_all()
 }
 
 /// Replaces the store with the backup `from`, holding the run lock so that no run writes

@@ -83,7 +83,7 @@ fn everything_is_private_whatever_the_umask() {
         .unwrap();
     run_permissive(&dir, &["exercise", "run", "circle", "--patient", "P1"]);
     let backup = s.0.join("b.sqlite3");
-    run_permissive(&dir, &["backup", backup.to_str().unwrap()]);
+    run_permissive(&dir, &["backup", backup.to_str().unwrap(), "--with-logs"]);
     let export = s.0.join("export");
     run_permissive(
         &dir,
@@ -106,6 +106,11 @@ fn everything_is_private_whatever_the_umask() {
         .collect();
     assert_eq!(logs.len(), 1);
     assert_eq!(mode(&logs[0].path()), 0o600);
+    // `--with-logs`: the logs copied, byte for byte, into a private FILE.logs.
+    let copied = s.0.join("b.sqlite3.logs").join(logs[0].file_name());
+    assert_eq!(mode(&s.0.join("b.sqlite3.logs")), 0o700);
+    assert_eq!(mode(&copied), 0o600);
+    assert!(std::fs::read(&copied).unwrap() == std::fs::read(logs[0].path()).unwrap());
     assert_eq!(mode(&export), 0o700);
     assert_eq!(mode(&export.join("logs")), 0o700);
     for file in ["patient.json", "sessions.csv", "prescriptions.csv"] {

@@ -13,6 +13,10 @@ use crate::output::emit;
 pub struct BackupArgs {
     /// The new file to write the copy to (never written over); keep it off this computer.
     pub file: PathBuf,
+    /// Also copy the run logs, into the new folder FILE.logs (by default they are named, to be
+    /// copied with the file).
+    #[arg(long)]
+    pub with_logs: bool,
 }
 
 /// Runs `backup`.
@@ -20,21 +24,32 @@ pub struct BackupArgs {
 /// # Errors
 /// A refusal for a file that exists or cannot be written, or a store that cannot be opened.
 pub fn run(args: &BackupArgs, global: &GlobalOptions) -> anyhow::Result<()> {
-    let report = backup_store(global, &args.file)?;
+    let report = backup_store(global, &args.file, args.with_logs)?;
     emit(global.json, &report, human)
 }
 
 fn human(r: &BackupReport) -> String {
-    format!(
-        "backed up {} patients and {} sessions (schema version {}, {} bytes) to {}\n\
-         the {} run logs ({} bytes) stay in {}: copy that folder with it",
+    let head = format!(
+        "backed up {} patients and {} sessions (schema version {}, {} bytes) to {}",
         r.copy.patients,
         r.copy.sessions,
         r.copy.schema_version,
         r.copy.bytes,
         r.copy.file.display(),
-        r.logs,
-        r.logs_bytes,
-        r.logs_folder.display()
-    )
+    );
+    match &r.logs_copied_to {
+        Some(folder) => format!(
+            "{head}\nand the {} run logs ({} bytes) to {}",
+            r.logs,
+            r.logs_bytes,
+            folder.display()
+        ),
+        None => format!(
+            "{head}\nthe {} run logs ({} bytes) stay in {}: copy that folder with it, or back up \
+             with --with-logs",
+            r.logs,
+            r.logs_bytes,
+            r.logs_folder.display()
+        ),
+    }
 }

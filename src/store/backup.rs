@@ -263,10 +263,11 @@ pub fn check_backup(file: &Path) -> Result<i64, StoreError> {
 /// Replaces the database at `db` with the backup `from`. The caller holds the run lock of the
 /// data folder, so that no run writes meanwhile.
 ///
-/// The backup is checked and copied aside first; then the old store, if it can be opened, has
-/// its `-wal` folded in and is switched to a rollback journal (which needs every other
-/// connection gone: one in use is refused), so that no `-wal` of the old store is left to be
-/// read into the new one; a damaged store's `-wal` and `-shm` are moved aside with it. The old
+/// The backup is checked and copied aside first; then the old store, if it passes the checks
+/// of an open, has its `-wal` folded in and is switched to a rollback journal (which needs
+/// every other connection gone: one in use is refused), so that no `-wal` of the old store is
+/// left to be read into the new one; a damaged store is not written to, and its `-wal` and
+/// `-shm` are kept beside it under its new name. The old
 /// file is kept under a second name (a hard link), and the copy renamed over it.
 ///
 /// # Errors
@@ -322,26 +323,27 @@ fn remove_stale_copies(db: &Path) {
 
 /// Steps of [`restore`] once the copy is aside in `temp`; returns where the old store is kept.
 fn put_in_place(db: &Path, temp: &Path) -> Result<Option<PathBuf>, StoreError> {
-    if std::fs::symlink_metadata(db).is_err() {
-        std::fs::rename(temp, db)?;
-        sync_folder_of(db)?;
-        return Ok(None);
-    }
     let stamp = std::time::SystemTime::now()
         .duration_since(std::time::UNIX_EPOCH)
         .map_or(0, |d| d.as_secs());
     let kept = sidecar(db, &format!(".before-restore-{stamp}"));
-    if let Err(e) = fold_in_wal(db) {
-        if matches!(e, StoreError::InUse(_)) {
-            return Err(e);
-        }
-        // A store SQLite cannot use: its journal files go with it, not to the new one.
+    let exists = std::fs::symlink_metadata(db).is_ok();
+    if exists && check::look(db).is_ok() {
+        fold_in_wal(db)?;
+    } else {
+        // No store, or one SQLite must not write to (damaged, another program's): journal
+        // files beside it go with it, kept, and are not read into the restored one.
         for suffix in ["-wal", "-shm", "-journal"] {
             let file = sidecar(db, suffix);
-            if file.exists() {
+            if std::fs::symlink_metadata(&file).is_ok() {
                 std::fs::rename(&file, sidecar(&kept, suffix))?;
             }
         }
+    }
+    if !exists {
+        std::fs::rename(temp, db)?;
+        sync_folder_of(db)?;
+        return Ok(None);
     }
     std::fs::hard_link(db, &kept)?;
     std::fs::rename(temp, db)?;
@@ -353,7 +355,8 @@ fn put_in_place(db: &Path, temp: &Path) -> Result<Option<PathBuf>, StoreError> {
 /// which removes the `-wal` and `-shm`. The switch needs the file to itself.
 fn fold_in_wal(db: &Path) -> Result<(), StoreError> {
     let conn = Connection::open_with_flags(db, OpenFlags::SQLITE_OPEN_READ_WRITE)?;
-    check::intact(&conn)?;
+    // Another connection is waited for only briefly: the restore is refused, not queued.
+    conn.busy_timeout(Duration::from_secs(1))?;
     let (busy, _, _): (i64, i64, i64) =
         conn.query_row("PRAGMA wal_checkpoint(TRUNCATE)", [], |r| {
             Ok((r.get(0)?, r.get(1)?, r.get(2)?))
