@@ -519,8 +519,8 @@ fn holds(bytes: &[u8], needle: &str) -> bool {
 
 /// `patient delete` removes every row and log of the patient, keeps the others' history, and
 /// leaves no byte of their id, name or notes in the database file or its `-wal` (kept by a
-/// second connection, as during a `session list`). The run log of a session holds nothing of
-/// the patient but pseudonymous motion data: no name or notes.
+/// second connection, as during a `session list`). The run log of a session is pseudonymous:
+/// the patient's id and the session number in its metadata, no name or notes anywhere.
 #[test]
 fn a_deleted_patient_leaves_no_trace_in_the_files() {
     let _turn = turn();
@@ -532,8 +532,10 @@ fn a_deleted_patient_leaves_no_trace_in_the_files() {
     let erased_run = s.json(&["exercise", "run", "circle", "--patient", id]);
     let kept_run = s.json(&["exercise", "run", "shoulder", "--patient", "KEEP1"]);
     let erased_log = PathBuf::from(erased_run["log"].as_str().unwrap());
-    // The log: no name or notes in its metadata or messages.
+    // The log: the session and the patient's id in its `session` metadata, and no name or
+    // notes in any metadata or message.
     let log_bytes = std::fs::read(&erased_log).unwrap();
+    let mut session = None;
     for record in mcap::read::LinearReader::new(&log_bytes).unwrap() {
         if let mcap::records::Record::Metadata(m) = record.unwrap() {
             for value in m.metadata.values() {
@@ -542,8 +544,15 @@ fn a_deleted_patient_leaves_no_trace_in_the_files() {
                     "{value}"
                 );
             }
+            if m.name == "session" {
+                session = Some(m.metadata);
+            }
         }
     }
+    let session = session.expect("a session metadata record");
+    assert_eq!(session["patient"], id);
+    assert_eq!(session["session"], erased_run["session"].to_string());
+    assert_eq!(session.len(), 2, "{session:?}");
     for message in mcap::MessageStream::new(&log_bytes).unwrap() {
         let data = message.unwrap().data;
         assert!(!holds(&data, "Zebulon") && !holds(&data, "latex"));

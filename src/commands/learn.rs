@@ -135,6 +135,15 @@ fn record(args: &RecordArgs, config: &Config, global: &GlobalOptions) -> anyhow:
         ..PlantConfig::default()
     };
     let mut motion = DeviceRun::open_with(global, config, &format!("learn-{}", args.name), plant)?;
+    // Whose recording it is, by the pseudonymous id only; a failed write fails the log, which
+    // the recording's next write reports.
+    let _ = motion.log_metadata(
+        "patient",
+        std::collections::BTreeMap::from([(
+            "patient".to_owned(),
+            args.patient.clone().unwrap_or_default(),
+        )]),
+    );
     let (mut stopped, recorder) = motion.learn(args.duration)?;
     let log = motion.close(&mut stopped);
     let samples = to_samples(&recorder);

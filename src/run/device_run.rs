@@ -161,6 +161,22 @@ impl DeviceRun {
         self.player.log().map(|log| log.path().to_path_buf())
     }
 
+    /// Writes a metadata record `name` into the run's log, if it has one. A log that cannot
+    /// be written is failed, which the run's next write reports as a fault.
+    ///
+    /// # Errors
+    /// The log cannot be written.
+    pub fn log_metadata(
+        &mut self,
+        name: &str,
+        metadata: std::collections::BTreeMap<String, String>,
+    ) -> anyhow::Result<()> {
+        match self.player.log() {
+            Some(log) => log.write_metadata(name, metadata),
+            None => Ok(()),
+        }
+    }
+
     /// The motor angles now.
     ///
     /// # Errors

@@ -203,6 +203,19 @@ pub fn run_exercise(
     play_checked(play, &name, args.patient.as_deref(), config, global)
 }
 
+/// The `session` metadata record of a run's log: the session's row id and the patient's
+/// pseudonymous id (empty for a run without a patient), nothing else from the store.
+#[must_use]
+pub fn session_metadata(
+    session: i64,
+    patient: Option<&str>,
+) -> std::collections::BTreeMap<String, String> {
+    std::collections::BTreeMap::from([
+        ("session".to_owned(), session.to_string()),
+        ("patient".to_owned(), patient.unwrap_or_default().to_owned()),
+    ])
+}
+
 /// Moves F to the start of `play`, plays it, stores the session (for `patient`, if any) and
 /// returns the figures: `exercise run` and `learn replay` share this.
 ///
@@ -232,6 +245,10 @@ pub fn play_checked(
         exercise: name.clone(),
         log_path: motion.log_path().map(|p| p.display().to_string()),
     })?;
+    // The log says which session it is and whose, by the pseudonymous id only (no name or
+    // notes: a log can be shared for analysis). A failed write fails the log, and the run's
+    // next write ends it as a fault with the session row.
+    let _ = motion.log_metadata("session", session_metadata(session, patient));
     // From here on every way out ends the session row; the device stops on its own if the
     // command leaves early (dropping the motion stops the motors).
     let mut stopped = motion

@@ -269,6 +269,26 @@ impl RunLog {
         Ok(())
     }
 
+    /// Writes a metadata record `name` (such as the session and the pseudonymous patient id,
+    /// known only once the run's session row exists) and flushes it to disk.
+    ///
+    /// # Errors
+    /// The file cannot be written (or could not be before); the log is then failed.
+    pub fn write_metadata(
+        &mut self,
+        name: &str,
+        metadata: BTreeMap<String, String>,
+    ) -> anyhow::Result<()> {
+        let written = self.writer()?.write_metadata(&Metadata {
+            name: name.to_owned(),
+            metadata,
+        });
+        if let Err(e) = written {
+            return Err(self.fail(e));
+        }
+        self.flush()
+    }
+
     /// Closes the current chunk and flushes it to disk, so that everything written so far
     /// survives a crash.
     ///
