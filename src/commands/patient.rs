@@ -315,5 +315,17 @@ another nurse-ctl is reading the database: its write-ahead log is emptied when \
                 .map_or(String::new(), |b| b.file.display().to_string())
         ));
     }
+    if !e.replaced_stores.is_empty() {
+        text.push_str(&format!(
+            "\n{} stores replaced by a restore are kept in the data folder and may still hold \
+             them: {}",
+            e.replaced_stores.len(),
+            e.replaced_stores
+                .iter()
+                .map(|p| p.display().to_string())
+                .collect::<Vec<_>>()
+                .join(", ")
+        ));
+    }
     text
 }

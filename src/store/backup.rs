@@ -26,6 +26,10 @@ use super::{Store, StoreError};
 /// The data folder's list of backups taken: one line per backup, its time (UTC) and its file.
 pub const JOURNAL_FILE: &str = "backups.tsv";
 
+/// What the name of a store replaced by a `restore` has after the database's: then the time
+/// (seconds since 1970).
+pub const REPLACED_SUFFIX: &str = ".before-restore-";
+
 /// A backup that was written.
 #[derive(Debug, Clone, Serialize)]
 pub struct BackupCopy {
@@ -326,7 +330,7 @@ fn put_in_place(db: &Path, temp: &Path) -> Result<Option<PathBuf>, StoreError> {
     let stamp = std::time::SystemTime::now()
         .duration_since(std::time::UNIX_EPOCH)
         .map_or(0, |d| d.as_secs());
-    let kept = sidecar(db, &format!(".before-restore-{stamp}"));
+    let kept = sidecar(db, &format!("{REPLACED_SUFFIX}{stamp}"));
     let exists = std::fs::symlink_metadata(db).is_ok();
     if exists && check::look(db).is_ok() {
         fold_in_wal(db)?;
@@ -431,6 +435,10 @@ mod tests {
         let store = Store::open(&db).unwrap();
         assert_eq!(store.patients().unwrap().len(), 1);
         assert_eq!(Store::open(&kept).unwrap().patients().unwrap().len(), 2);
+        // Erasing P1 now names what still holds them: the backup and the replaced store.
+        let erased = store.erase_patient("P1").unwrap();
+        assert_eq!(erased.backups_holding_them.len(), 1);
+        assert_eq!(erased.replaced_stores, [kept]);
         std::fs::remove_dir_all(&dir).unwrap();
     }
 

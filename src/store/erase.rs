@@ -35,6 +35,8 @@ pub struct Erased {
     pub wal_emptied: bool,
     /// Backups taken before, which still hold the patient.
     pub backups_holding_them: Vec<KnownBackup>,
+    /// Stores replaced by a `restore`, kept in the data folder, which may still hold them.
+    pub replaced_stores: Vec<PathBuf>,
 }
 
 impl Store {
@@ -102,6 +104,7 @@ impl Store {
             .into_iter()
             .filter(|b| b.file.exists())
             .collect();
+        let replaced_stores = self.replaced_stores();
         Ok(Erased {
             patient: id.to_owned(),
             sessions,
@@ -111,7 +114,35 @@ impl Store {
             logs_elsewhere,
             wal_emptied,
             backups_holding_them,
+            replaced_stores,
         })
+    }
+
+    /// The stores a `restore` replaced and kept beside this one (not their journal files).
+    fn replaced_stores(&self) -> Vec<PathBuf> {
+        let Some(file) = self.file() else {
+            return Vec::new();
+        };
+        let (Some(folder), Some(name)) = (file.parent(), file.file_name()) else {
+            return Vec::new();
+        };
+        let prefix = format!(
+            "{}{}",
+            name.to_string_lossy(),
+            super::backup::REPLACED_SUFFIX
+        );
+        let mut found: Vec<PathBuf> = std::fs::read_dir(folder)
+            .into_iter()
+            .flatten()
+            .flatten()
+            .filter(|e| {
+                let n = e.file_name().to_string_lossy().into_owned();
+                n.starts_with(&prefix) && n[prefix.len()..].bytes().all(|b| b.is_ascii_digit())
+            })
+            .map(|e| e.path())
+            .collect();
+        found.sort();
+        found
     }
 
     /// Copies every frame of the `-wal` into the database and truncates the `-wal` to zero
