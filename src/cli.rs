@@ -86,7 +86,7 @@ pub enum Command {
     #[command(subcommand)]
     Patient(crate::commands::patient::PatientCommand),
     /// A consistent copy of the patient database in a new file, taken while a run may be
-    /// writing; the run logs are named, to be copied with it.
+    /// writing; the run logs are named, or copied too with --with-logs.
     Backup(crate::commands::backup::BackupArgs),
     /// Replaces the patient database with a backup, whole or not at all; the replaced one is
     /// kept beside it.

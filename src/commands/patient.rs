@@ -41,8 +41,9 @@ pub enum PatientCommand {
         out: Option<std::path::PathBuf>,
     },
     /// Erases a patient: profile, prescriptions, recordings, sessions and their run logs; the
-    /// database is vacuumed so that no byte of them is left in its file. Other patients'
-    /// history is kept. Backups taken before still hold them, and are named.
+    /// database is vacuumed and its write-ahead log emptied, so that no byte of them is left in
+    /// either file. Other patients' history is kept. Backups taken before (and stores a
+    /// restore replaced) still hold them, and are named. Refused while a run is under way.
     Delete {
         /// The patient's id.
         id: String,
