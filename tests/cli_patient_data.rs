@@ -193,7 +193,7 @@ fn finished_sessions(db: &Path) -> Vec<i64> {
 /// Backups taken again and again while an exercise runs in real time on the served device
 /// (its session row written at the start, its end at the finish): each copy is a whole
 /// database, holds every session that had finished when it was taken, and restores into a
-/// new data folder that nurse-ctl opens.
+/// new data folder that nurse-ctl opens. Meanwhile `restore` and `patient delete` are refused.
 #[test]
 fn a_backup_taken_during_a_run_holds_every_finished_session() {
     let _turn = turn();
@@ -216,6 +216,15 @@ fn a_backup_taken_during_a_run_holds_every_finished_session() {
         let sessions = v["sessions"].as_u64().unwrap();
         if sessions == 3 && finished_sessions(&file).len() == 2 {
             during_run += 1; // the running session's row is in, unfinished
+            if during_run == 1 {
+                // The run, seconds from its end, holds the run lock: neither a restore nor an
+                // erasure may pull the store from under it.
+                refused(&s.run(&["restore", file.to_str().unwrap()]), "is under way");
+                refused(
+                    &s.run(&["patient", "delete", "P1", "--confirm", "P1"]),
+                    "is under way",
+                );
+            }
         }
         taken.push((file, finished_before));
         if during_run >= 3 || Instant::now() > deadline {
