@@ -16,7 +16,8 @@
 //! - [`runlog`]: the MCAP log of each run.
 //! - [`sim_faults`]: `--sim-fault`, faults and noise for the simulated device.
 //! - [`stop`]: the emergency stop: signals and the data folder's emergency-stop file.
-//! - [`store`]: patients, prescriptions, recordings and sessions in SQLite.
+//! - [`store`]: patients, prescriptions, recordings and sessions in SQLite; private at rest,
+//!   checked at open, backed up and restored, exported and erased.
 
 pub mod cli;
 pub mod commands;

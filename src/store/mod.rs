@@ -1,11 +1,22 @@
 //! Patients, their prescribed exercises, recorded paths and the session history, in one
 //! embedded SQLite file (rusqlite with the bundled library, so no system package is needed).
 //!
-//! A file is looked at on a read-only connection before anything may write to it (see
-//! `check`): one that is not nurse-ctl's, or has a schema this build does not know, is refused
-//! and left as found. Then it is migrated under a write lock, and switched to WAL mode: a
-//! process killed mid-write loses at most the transaction in flight, never the database. A session row is written when a run starts (`running`) and
-//! updated when it ends, so a killed run leaves a row that says it never finished.
+//! - `check`: a file is looked at on a read-only connection before anything may write to it:
+//!   one that is not nurse-ctl's, has a schema this build does not know, or fails SQLite's
+//!   `quick_check` is refused and left as found. Then it is migrated under a write lock
+//!   (`migrations`), and switched to WAL mode: a process killed mid-write loses at most the
+//!   transaction in flight, never the database. A session row is written when a run starts
+//!   (`running`) and updated when it ends, so a killed run leaves a row that says it never
+//!   finished.
+//! - [`folder`]: the data folder and every file in it are the owner's alone (0700 / 0600)
+//!   whatever the umask; wider ones are tightened, another account's folder refused.
+//! - [`backup`]: consistent copies taken while a run writes, the journal of them, and
+//!   restoring one whole or not at all.
+//! - [`export`] and `erase`: a patient's data in open formats, and erased without a byte left
+//!   in the database file or its `-wal`.
+//!
+//! The data folder's commands call these through `crate::data`, which turns their errors into
+//! refusals with what to do.
 
 pub mod backup;
 mod check;
