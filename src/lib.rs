@@ -16,7 +16,8 @@
 //! - [`runlog`]: the MCAP log of each run.
 //! - [`sim_faults`]: `--sim-fault`, faults and noise for the simulated device.
 //! - [`stop`]: the emergency stop: signals and the data folder's emergency-stop file.
-//! - [`store`]: patients, prescriptions, recordings and sessions in SQLite.
+//! - [`store`]: patients, prescriptions, recordings and sessions in SQLite; private at rest,
+//!   checked at open, backed up and restored, exported and erased.
 
 pub mod cli;
 pub mod commands;
@@ -63,6 +64,8 @@ pub fn run(cli: &Cli) -> anyhow::Result<()> {
         Command::Sim(cmd) => commands::sim::run(cmd, &config, global),
         Command::Patient(cmd) => commands::patient::run(cmd, global),
         Command::Session(cmd) => commands::session::run(cmd, global),
+        Command::Backup(args) => commands::backup::run(args, global),
+        Command::Restore(args) => commands::restore::run(args, global),
         Command::Varone(cmd) => commands::varone::run(cmd, global),
     }
 }

@@ -1,13 +1,28 @@
 //! Patients, their prescribed exercises, recorded paths and the session history, in one
 //! embedded SQLite file (rusqlite with the bundled library, so no system package is needed).
 //!
-//! A file is looked at on a read-only connection before anything may write to it (see
-//! `check`): one that is not nurse-ctl's, or has a schema this build does not know, is refused
-//! and left as found. Then it is migrated under a write lock, and switched to WAL mode: a
-//! process killed mid-write loses at most the transaction in flight, never the database. A session row is written when a run starts (`running`) and
-//! updated when it ends, so a killed run leaves a row that says it never finished.
+//! - `check`: a file is looked at on a read-only connection before anything may write to it:
+//!   one that is not nurse-ctl's, has a schema this build does not know, or fails SQLite's
+//!   `quick_check` is refused and left as found. Then it is migrated under a write lock
+//!   (`migrations`), and switched to WAL mode: a process killed mid-write loses at most the
+//!   transaction in flight, never the database. A session row is written when a run starts
+//!   (`running`) and updated when it ends, so a killed run leaves a row that says it never
+//!   finished.
+//! - [`folder`]: the data folder and every file in it are the owner's alone (0700 / 0600)
+//!   whatever the umask; wider ones are tightened, another account's folder refused.
+//! - [`backup`]: consistent copies taken while a run writes, the journal of them, and
+//!   restoring one whole or not at all.
+//! - [`export`] and `erase`: a patient's data in open formats, and erased without a byte left
+//!   in the database file or its `-wal`.
+//!
+//! The data folder's commands call these through `crate::data`, which turns their errors into
+//! refusals with what to do.
 
+pub mod backup;
 mod check;
+mod erase;
+pub mod export;
+pub mod folder;
 mod migrations;
 mod patients;
 mod recordings;
@@ -19,6 +34,9 @@ use std::path::{Path, PathBuf};
 use rusqlite::{Connection, OpenFlags};
 use thiserror::Error;
 
+pub use backup::{BackupCopy, KnownBackup, Restored};
+pub use erase::Erased;
+pub use export::Exported;
 pub use patients::{Arm, Patient, Prescription};
 pub use recordings::{Recording, RecordingSample};
 pub use sessions::{Session, SessionEnd, SessionStart};
@@ -56,6 +74,20 @@ pub enum StoreError {
     /// The file carries the nurse-ctl mark but a schema no nurse-ctl writes.
     #[error("it is damaged: {0}")]
     BadSchema(String),
+    /// SQLite cannot read the file as a database, or its check of the file found damage.
+    #[error("it is damaged: {0}")]
+    Damaged(String),
+    /// A file offered as a backup is not one.
+    #[error("{} is not a backup of a nurse-ctl store: {reason}", file.display())]
+    NotABackup {
+        /// The file.
+        file: PathBuf,
+        /// Why not.
+        reason: String,
+    },
+    /// Another process holds the database, so it cannot be replaced now.
+    #[error("the database is in use by another nurse-ctl ({0}); try again when it has ended")]
+    InUse(String),
     /// A folder, or something else that is not a regular file, where the database belongs.
     #[error("it is not a regular file")]
     NotAFile,
@@ -172,6 +204,8 @@ fn switch_to_wal(conn: &Connection) -> Result<(), StoreError> {
 /// The open database.
 pub struct Store {
     conn: Connection,
+    /// Files of the database that were open to other accounts and were made private.
+    tightened: Vec<folder::Tightened>,
 }
 
 impl Store {
@@ -187,6 +221,23 @@ impl Store {
     /// damaged schema, or it or its folder may not be written.
     pub fn open(path: &Path) -> Result<Self, StoreError> {
         check::look(path).map_err(|e| writable::explain(path, e))?;
+        // Known to be nurse-ctl's: made private before SQLite makes a `-wal` and a `-shm`
+        // with the same mode.
+        let tightened = folder::tighten_database(path).map_err(|e| match e {
+            folder::FolderError::Tighten { source, .. } => StoreError::FileNotUsable {
+                reason: format!("cannot make it private: {source}"),
+            },
+            other => StoreError::FileNotUsable {
+                reason: other.to_string(),
+            },
+        })?;
+        // A new database is made by nurse-ctl, owner-only, whatever the umask: SQLite would
+        // make it (and its `-wal` and `-shm`, which take its mode) as the umask has it.
+        if let Err(e) = crate::output::create_private(path)
+            && e.kind() != std::io::ErrorKind::AlreadyExists
+        {
+            return Err(writable::explain(path, e.into()));
+        }
         let flags = OpenFlags::SQLITE_OPEN_READ_WRITE
             | OpenFlags::SQLITE_OPEN_CREATE
             | OpenFlags::SQLITE_OPEN_NO_MUTEX;
@@ -200,7 +251,9 @@ impl Store {
                 }),
             );
         }
-        Self::init(conn).map_err(|e| writable::explain(path, e))
+        let mut store = Self::init(conn).map_err(|e| writable::explain(path, e))?;
+        store.tightened = tightened;
+        Ok(store)
     }
 
     /// A database in memory, for tests.
@@ -220,7 +273,25 @@ impl Store {
         // WAL keeps the file consistent if the process dies. Switched on only now that the
         // file is known to be ours: it rewrites the header.
         switch_to_wal(&conn)?;
-        Ok(Self { conn })
+        Ok(Self {
+            conn,
+            tightened: Vec::new(),
+        })
+    }
+
+    /// The files of the database that were open to other accounts when it was opened, and
+    /// were made private (for the caller to say so).
+    #[must_use]
+    pub fn tightened(&self) -> &[folder::Tightened] {
+        &self.tightened
+    }
+
+    /// The file of the database (`None` in memory).
+    fn file(&self) -> Option<PathBuf> {
+        self.conn
+            .path()
+            .filter(|p| !p.is_empty())
+            .map(PathBuf::from)
     }
 
     /// Runs `PRAGMA integrity_check` and returns its verdict (`ok` when intact).
