@@ -231,11 +231,7 @@ impl EstopFile {
             Seen::Absent => {
                 // A file there at the start and gone now was changed: that is a press too.
                 let removed = self.at_start != Seen::Absent;
-                match std::fs::OpenOptions::new()
-                    .write(true)
-                    .create_new(true)
-                    .open(&self.path)
-                {
+                match crate::output::create_private(&self.path) {
                     Ok(created) => {
                         // Created by this run: from now on any change is a press. If an
                         // `estop` replaced it before it could be looked at, that is one.

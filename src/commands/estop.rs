@@ -9,9 +9,7 @@
 //! looked at. If the file cannot be written, the run holding the data folder's run lock is sent
 //! SIGTERM, which it takes as an emergency stop, and the command says so and exits 1.
 
-use std::fs::OpenOptions;
 use std::io::Write as _;
-use std::os::unix::fs::OpenOptionsExt as _;
 use std::path::Path;
 
 use serde::Serialize;
@@ -36,11 +34,7 @@ fn press_file(dir: &Path) -> std::io::Result<Option<String>> {
         .duration_since(std::time::UNIX_EPOCH)
         .map_or(0, |d| d.as_nanos());
     let fresh = dir.join(format!(".{ESTOP_FILE}.{}.{stamp}", std::process::id()));
-    let mut file = OpenOptions::new()
-        .write(true)
-        .create_new(true)
-        .mode(0o644)
-        .open(&fresh)?;
+    let mut file = crate::output::create_private(&fresh)?;
     let written = writeln!(file, "{stamp}").and_then(|()| file.sync_all());
     if let Err(e) = written {
         let _ = std::fs::remove_file(&fresh);
