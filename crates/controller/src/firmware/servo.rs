@@ -163,12 +163,23 @@ impl Servo {
     /// control filter servos to the current command position"); abrupt, smooth and Stop Here
     /// switch the servo on if it was off, starting from the tracked actual position and
     /// velocity; every stop except amplifier-only ends path mode and empties the path buffer.
+    ///
+    /// Choice (the datasheet is silent on a smooth stop mid-path): "the current programmed
+    /// acceleration" is that of the last trajectory that was *started* (one loaded and never
+    /// started does not count), and the ramp starts from the path's command velocity. With no
+    /// acceleration programmed (zero: nothing started since power-up) a smooth stop would never
+    /// slow down, so it stops as the abrupt stop does, holding the command position: the host
+    /// must program its stop acceleration before it starts a path.
     pub fn stop(&mut self, command: StopCommand) {
         self.amplifier_enabled = command.amplifier_enable;
         match command.mode {
             StopMode::AmplifierOnly => {}
             StopMode::MotorOff => self.disable_servo(Drive::OFF),
             StopMode::Abrupt => {
+                self.enable_servo(Mode::Hold);
+                self.profile.halt();
+            }
+            StopMode::Smooth if self.mode == Mode::Path && self.acceleration.raw() == 0 => {
                 self.enable_servo(Mode::Hold);
                 self.profile.halt();
             }
@@ -380,7 +391,11 @@ impl Servo {
             Mode::Path => match self.path.next_velocity_q16() {
                 Some(velocity_q16) => self.profile.step_at_velocity(velocity_q16),
                 None => {
-                    // The last segment ended exactly on the last point: stay there.
+                    // The buffer ran dry. Choice (the datasheet: "the motor will stop at the
+                    // last specified path point", no more): the command velocity drops to zero
+                    // in this tick, with no deceleration ramp, and the servo holds the last
+                    // point (every segment ends exactly on its point). A host that goes silent
+                    // mid-path therefore stops the arm abruptly at the end of what it buffered.
                     self.mode = Mode::Hold;
                     self.profile.step_at_velocity(0)
                 }

@@ -625,3 +625,88 @@ fn reset_position_rebases_without_a_jump() {
     assert_eq!(servo.command_position_counts(), 0);
     assert!(servo.status_flags().contains(StatusFlags::MOVE_DONE));
 }
+
+/// The conservative reading of a dry buffer: the command stops on the last point in one tick,
+/// with no ramp, and `PATH_MODE` clears.
+#[test]
+fn a_dry_path_buffer_stops_at_once_on_the_last_point() {
+    let mut servo = enabled_servo();
+    let word = PathPoint::new(64, PathRate::Hz60).to_word(false).unwrap();
+    servo.add_path_points(&[word; 2]).unwrap();
+    servo.start_path();
+    let mut motor = FollowingMotor { position_counts: 0 };
+    for _ in 0..64 {
+        motor.tick(&mut servo);
+    }
+    assert_eq!(servo.command_position_counts(), 128);
+    assert_eq!(servo.command_velocity_q16(), 2 << 16, "still at segment speed");
+    motor.tick(&mut servo);
+    assert_eq!(servo.command_velocity_q16(), 0);
+    assert_eq!(servo.command_position_counts(), 128);
+    assert!(!servo.aux_status().contains(AuxStatus::PATH_MODE));
+    assert!(servo.status_flags().contains(StatusFlags::MOVE_DONE));
+    // Points added after the path ended wait for a new Start Path.
+    servo.add_path_points(&[word]).unwrap();
+    for _ in 0..40 {
+        motor.tick(&mut servo);
+    }
+    assert_eq!(servo.command_position_counts(), 128);
+}
+
+/// A smooth stop mid-path ramps down from the path's velocity at the acceleration of the last
+/// started trajectory, and ends path mode with the buffer emptied.
+#[test]
+fn smooth_stop_mid_path_ramps_at_the_last_started_acceleration() {
+    let mut servo = enabled_servo();
+    let a = 1 << 14; // 1/4 count/tick²
+    // A move to where the motor is programs the acceleration without moving.
+    servo.load_trajectory(TrajectoryCommand::move_to(0, velocity(1), accel(a)));
+    servo.start_motion();
+    let word = PathPoint::new(128, PathRate::Hz60).to_word(false).unwrap();
+    servo.add_path_points(&[word; 10]).unwrap();
+    servo.start_path();
+    let mut motor = FollowingMotor { position_counts: 0 };
+    for _ in 0..40 {
+        motor.tick(&mut servo);
+    }
+    assert_eq!(servo.command_velocity_q16(), 4 << 16);
+    servo.stop(StopCommand {
+        amplifier_enable: true,
+        mode: StopMode::Smooth,
+    });
+    assert!(!servo.aux_status().contains(AuxStatus::PATH_MODE));
+    assert_eq!(servo.path_points_buffered(), 0);
+    let mut ticks = 0;
+    while !servo.status_flags().contains(StatusFlags::MOVE_DONE) {
+        let before = servo.command_velocity_q16();
+        motor.tick(&mut servo);
+        assert_eq!(before - servo.command_velocity_q16(), i64::from(a));
+        ticks += 1;
+    }
+    assert_eq!(ticks, 16, "4 counts/tick at 1/4 count/tick²");
+}
+
+/// With no acceleration ever programmed, a smooth stop mid-path holds the command position at
+/// once instead of coasting along the path's velocity for ever.
+#[test]
+fn smooth_stop_mid_path_without_an_acceleration_holds() {
+    let mut servo = enabled_servo();
+    let word = PathPoint::new(128, PathRate::Hz60).to_word(false).unwrap();
+    servo.add_path_points(&[word; 10]).unwrap();
+    servo.start_path();
+    let mut motor = FollowingMotor { position_counts: 0 };
+    for _ in 0..40 {
+        motor.tick(&mut servo);
+    }
+    servo.stop(StopCommand {
+        amplifier_enable: true,
+        mode: StopMode::Smooth,
+    });
+    let held = servo.command_position_counts();
+    for _ in 0..10 {
+        motor.tick(&mut servo);
+    }
+    assert_eq!(servo.command_position_counts(), held);
+    assert_eq!(servo.command_velocity_q16(), 0);
+    assert!(servo.status_flags().contains(StatusFlags::MOVE_DONE));
+}
