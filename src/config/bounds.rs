@@ -6,8 +6,13 @@ use std::time::Duration;
 
 use nurse_kinematics::{Geometry, GeometryParams, JointAngles, Side};
 
-use super::file::{DeviceSection, GainsSection, GeometrySection, LimitsSection, SideName};
-use crate::run::RunSettings;
+use nurse_picservo::codec::PathRate;
+use nurse_picservo::driver::SERVO_TICK;
+
+use super::file::{
+    DeviceSection, GainsSection, GeometrySection, LimitsSection, MotionName, SideName,
+};
+use crate::run::{Motion, RunSettings};
 
 /// The slowest status watchdog accepted, ms.
 const MAX_STATUS_TIMEOUT_MS: f64 = 1000.0;
@@ -279,6 +284,47 @@ pub(super) fn apply_device(
             run.approach_speed_mm_s
         ));
     }
+    apply_path(s, run)
+}
+
+/// The longest path horizon, ms: a host that falls silent leaves the arm this much path to
+/// play before it stops (then at rest within about 0.1 s more, BENCHMARKS.md).
+const MAX_PATH_HORIZON_MS: f64 = 250.0;
+
+/// `motion`, `path_rate_hz` and `path_horizon_ms`. The horizon must cover a cycle and two
+/// path segments (a point is due before its segment begins, and the loop loads once a
+/// cycle), so that the buffer cannot run dry on a cycle that is on time.
+fn apply_path(s: &DeviceSection, run: &mut RunSettings) -> Result<(), String> {
+    if let Some(motion) = s.motion {
+        run.motion = match motion {
+            MotionName::Stream => Motion::Stream,
+            MotionName::Path => Motion::Path,
+        };
+    }
+    run.path_rate = match s.path_rate_hz {
+        None => run.path_rate,
+        Some(60) => PathRate::Hz60,
+        Some(120) => PathRate::Hz120,
+        Some(other) => {
+            return Err(format!(
+                "[device] path_rate_hz = {other} must be 60 or 120 (120 with the boards' fast-path option)"
+            ));
+        }
+    };
+    let horizon_ms = positive(
+        "device",
+        "path_horizon_ms",
+        s.path_horizon_ms,
+        run.path_horizon.as_secs_f64() * 1e3,
+    )?;
+    let segment_ms = (SERVO_TICK * run.path_rate.segment_ticks()).as_secs_f64() * 1e3;
+    let min_ms = run.cycle.as_secs_f64() * 1e3 + 2.0 * segment_ms;
+    if !(min_ms..=MAX_PATH_HORIZON_MS).contains(&horizon_ms) {
+        return Err(format!(
+            "[device] path_horizon_ms = {horizon_ms} must be between {min_ms:.1} (one cycle and two path segments: less and the buffer runs dry) and {MAX_PATH_HORIZON_MS} (what a silent host leaves the arm to play)"
+        ));
+    }
+    run.path_horizon = Duration::from_secs_f64(horizon_ms / 1e3);
     Ok(())
 }
 

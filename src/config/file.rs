@@ -8,7 +8,10 @@ use std::collections::BTreeMap;
 use nurse_kinematics::Side;
 use serde::{Deserialize, Serialize};
 
+use nurse_picservo::codec::PathRate;
+
 use super::Config;
+use crate::run::Motion;
 
 /// The file.
 #[derive(Debug, Default, Deserialize, Serialize)]
@@ -76,6 +79,16 @@ pub(super) struct DeviceSection {
     pub(super) amps_per_adc_count: Option<f64>,
     pub(super) torque_nmm_per_a: Option<f64>,
     pub(super) approach_speed_mm_s: Option<f64>,
+    pub(super) motion: Option<MotionName>,
+    pub(super) path_rate_hz: Option<u32>,
+    pub(super) path_horizon_ms: Option<f64>,
+}
+
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Deserialize, Serialize)]
+#[serde(rename_all = "lowercase")]
+pub(super) enum MotionName {
+    Stream,
+    Path,
 }
 
 #[derive(Debug, Clone, Copy, Deserialize, Serialize)]
@@ -136,6 +149,16 @@ impl ConfigFile {
                 amps_per_adc_count: Some(r.amps_per_adc_count),
                 torque_nmm_per_a: Some(r.torque_nmm_per_a),
                 approach_speed_mm_s: Some(r.approach_speed_mm_s),
+                motion: Some(match r.motion {
+                    Motion::Stream => MotionName::Stream,
+                    Motion::Path => MotionName::Path,
+                }),
+                path_rate_hz: Some(match r.path_rate {
+                    PathRate::Hz30 => 30,
+                    PathRate::Hz60 => 60,
+                    PathRate::Hz120 => 120,
+                }),
+                path_horizon_ms: Some(r.path_horizon.as_secs_f64() * 1e3),
             },
         }
     }

@@ -50,6 +50,10 @@
 //! amps_per_adc_count = 0.02564
 //! torque_nmm_per_a = 1104.7
 //! approach_speed_mm_s = 60.0  # at least 1
+//! motion = "path"        # "path": exercises, lines and replays from the boards' path
+//!                        # buffers; "stream": a trapezoidal goal per cycle
+//! path_rate_hz = 60      # path points at 60 Hz, or 120 (the boards' fast-path option)
+//! path_horizon_ms = 100.0  # path kept loaded ahead; from cycle_ms + two points to 250
 //! ```
 
 use std::collections::BTreeMap;

@@ -6,14 +6,18 @@ use std::time::Duration;
 use nurse_controller::safety::Measured;
 use nurse_kinematics::{Encoder, EncoderError, JointAngles};
 use nurse_picservo::codec::{
-    AccelerationWord, CommandCode, Counts, LoadTrajectory, StatusReply, StopFlags, StopMotor,
-    TrajectoryFlags, UnitError, VelocityWord,
+    AccelerationWord, CommandCode, Counts, IoFlags, LoadTrajectory, StatusItems, StatusReply,
+    StopFlags, StopMotor, TrajectoryFlags, UnitError, VelocityWord,
 };
 use nurse_picservo::driver::{
     Clock, DriverError, Network, NetworkConfig, Timing, Transport, wire_time,
 };
 
-use super::settings::RunSettings;
+use super::settings::{Motion, RunSettings};
+
+mod path;
+
+pub use path::PathLoad;
 
 /// The share of its lag behind the set-point that an axis makes up in one cycle. All of it (1)
 /// overshoots and rings where the set-point decelerates; on the simulated device 0.7 tracked
@@ -66,6 +70,9 @@ pub struct Device<T: Transport + Clock> {
     last_goal_counts: Option<GoalHistory>,
     /// The lowest and highest goal each board may be sent, counts: the joint limits.
     goal_range_counts: [(i32, i32); 2],
+    /// The path being loaded or played (path mode), from [`Device::begin_path`] to the next
+    /// stop.
+    path: Option<PathLoad>,
 }
 
 /// The last two goals sent, for telling where each board's command position should be at the
@@ -89,10 +96,14 @@ impl<T: Transport + Clock> Device<T> {
     /// If a step fails after the bus came up, the boards are left as [`Device::close`] leaves
     /// them (motors off, power-up speed), not half set up.
     pub fn connect(transport: T, baud: u32, settings: RunSettings) -> Result<Self, DriverError> {
-        let config = NetworkConfig {
+        let mut config = NetworkConfig {
             bits_per_second: baud,
             ..NetworkConfig::NURSE
         };
+        if settings.motion == Motion::Path {
+            // The host keeps the path buffers topped up from this item of every reply.
+            config.status_items |= StatusItems::PATH_POINTS_LEFT;
+        }
         let network = Network::init(transport, &config, Timing::default())?;
         let mut device = Self {
             network: Some(network),
@@ -101,10 +112,15 @@ impl<T: Transport + Clock> Device<T> {
             settings,
             last_goal_counts: None,
             goal_range_counts: [(i32::MIN, i32::MAX); 2],
+            path: None,
         };
+        let fast_path = device.fast_path();
         for axis in 0..2 {
             let gains = device.settings.gains;
             let mut a = device.net().axis(axis)?;
+            if fast_path {
+                a.io_control(IoFlags::FAST_PATH)?;
+            }
             a.set_gains(gains)?;
             a.reset_position()?;
             a.clear_bits()?;
@@ -318,6 +334,7 @@ impl<T: Transport + Clock> Device<T> {
     /// The bus failed; every step is still attempted.
     pub fn stop_smoothly(&mut self) -> Result<(), DriverError> {
         self.last_goal_counts = None;
+        self.path = None;
         let timeout = self.settings.stop_timeout;
         let result = self.net().stop_smoothly(timeout);
         self.energised = result.is_err();
@@ -330,6 +347,7 @@ impl<T: Transport + Clock> Device<T> {
     /// The bus failed.
     pub fn enable(&mut self) -> Result<(), DriverError> {
         self.last_goal_counts = None;
+        self.path = None;
         self.energised = true;
         for axis in 0..2 {
             self.net().axis(axis)?.enable()?;
@@ -344,6 +362,7 @@ impl<T: Transport + Clock> Device<T> {
     /// The bus failed.
     pub fn release(&mut self) -> Result<(), DriverError> {
         self.last_goal_counts = None;
+        self.path = None;
         for axis in 0..2 {
             self.net()
                 .axis(axis)?
@@ -359,6 +378,7 @@ impl<T: Transport + Clock> Device<T> {
     /// The bus failed.
     pub fn motors_off(&mut self) -> Result<(), DriverError> {
         self.last_goal_counts = None;
+        self.path = None;
         let result = self.net().all_motors_off();
         self.energised = result.is_err();
         result

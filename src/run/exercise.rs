@@ -247,8 +247,13 @@ pub fn play_checked(
                 progress.inc(1);
                 played = Some(played.map_or((rec.t_s, rec.t_s), |(first, _)| (first, rec.t_s)));
                 stats.push(
+                    rec.t_s,
                     rec.setpoint.f,
                     rec.measured_f,
+                    [
+                        rec.setpoint.angles.theta1_rad,
+                        rec.setpoint.angles.theta2_rad,
+                    ],
                     [
                         rec.readout.measured.angles.theta1_rad,
                         rec.readout.measured.angles.theta2_rad,

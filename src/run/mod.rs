@@ -8,12 +8,15 @@
 //! - [`device`]: the two boards as one device in radians and seconds.
 //! - [`device_run`]: one run on the device: lock, emergency stop, log, motions, close.
 //! - [`exercise`]: an exercise played as a session of a patient's history.
+//! - [`path_feed`]: path mode's points: which are due, what each stands for, the path
+//!   played at any instant.
 //! - [`player`]: the cycle loop and the safe stop.
 //! - [`stats`]: the figures of a run.
 
 pub mod device;
 pub mod device_run;
 pub mod exercise;
+pub mod path_feed;
 pub mod player;
 pub mod settings;
 pub mod stats;
@@ -21,5 +24,5 @@ pub mod stats;
 pub use device::{Device, Readout};
 pub use device_run::DeviceRun;
 pub use player::{CycleRecord, Player, Stopped};
-pub use settings::RunSettings;
+pub use settings::{Motion, RunSettings};
 pub use stats::{JointFigures, RunStats};

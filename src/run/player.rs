@@ -8,11 +8,14 @@ use std::time::Duration;
 use nurse_controller::exercise::JointSetpoint;
 use nurse_controller::mode::{Command, ModeMachine, ModeName};
 use nurse_controller::safety::{Cycle, Supervisor};
-use nurse_kinematics::{Geometry, Point};
-use nurse_picservo::codec::StatusFlags;
+use nurse_controller::firmware::path::PATH_BUFFER_CAPACITY;
+use nurse_kinematics::{Geometry, JointAngles, Point};
+use nurse_picservo::codec::{AuxStatus, StatusFlags};
 use nurse_picservo::driver::{Clock, Transport};
 
 use super::device::{Device, Readout};
+use super::path_feed::PathFeed;
+use super::settings::Motion;
 use crate::runlog::messages::{BoardStatus, EndEffector, FrameTransforms, Joints, SafetyEvent};
 use crate::runlog::{RunLog, Topic};
 use crate::stop::EmergencyStop;
@@ -90,23 +93,15 @@ impl Sent {
     /// The set-point a `share` of the cycle after `issued_s`, by linear interpolation (over
     /// 20 ms the path's curvature is far below the tracking error).
     fn at(&self, share: f64) -> JointSetpoint {
-        let u = share.clamp(0.0, 1.5);
-        let lerp = |a: f64, b: f64| a + (b - a) * u;
-        JointSetpoint {
-            f: Point::new(
-                lerp(self.from.f.x_mm, self.to.f.x_mm),
-                lerp(self.from.f.y_mm, self.to.f.y_mm),
-            ),
-            angles: nurse_kinematics::JointAngles::new(
-                lerp(self.from.angles.theta1_rad, self.to.angles.theta1_rad),
-                lerp(self.from.angles.theta2_rad, self.to.angles.theta2_rad),
-            ),
-            rates_rad_s: [
-                lerp(self.from.rates_rad_s[0], self.to.rates_rad_s[0]),
-                lerp(self.from.rates_rad_s[1], self.to.rates_rad_s[1]),
-            ],
-        }
+        self.from.lerp(&self.to, share.clamp(0.0, 1.5))
     }
+}
+
+/// Why a cycle of path mode could not load its points.
+enum FeedError {
+    Unreachable(nurse_kinematics::Unreachable),
+    Encoder(nurse_kinematics::EncoderError),
+    Device(nurse_picservo::driver::DriverError),
 }
 
 /// The loop's state: the device, the supervisor and the log of one run, across the motions
@@ -208,7 +203,16 @@ impl<T: Transport + Clock> Player<T> {
         };
         let mut previous_counts = readout.counts;
         let mut previous_sample_s = self.sample_time_s(&readout);
+        // Path mode for a continuous motion (an exercise, a line, a joint move); a hold and
+        // learning mode go cycle by cycle.
+        let path = self.device.settings().motion == Motion::Path
+            && deadline_s.is_none()
+            && matches!(
+                mode.mode(),
+                ModeName::Joint | ModeName::Cartesian | ModeName::Exercise
+            );
         let mut sent: Option<Sent> = None;
+        let mut feed: Option<PathFeed> = None;
         let smoothing = cycle_s / (CURRENT_FILTER_S + cycle_s);
         let mut current_a = readout.measured.current_a.map(f64::abs);
         // Whether the motors were last released (`Some(true)`) or switched off (`Some(false)`).
@@ -248,9 +252,28 @@ impl<T: Transport + Clock> Player<T> {
                     t_s,
                 );
             }
-            if let Some(sent) = sent {
-                // The set-point at the instant the boards sampled what they reported.
-                let sp = sent.at((sample_s - sent.issued_s) / cycle_s);
+            if let Some(f) = feed.as_ref()
+                && f.is_started()
+                && !f.is_ended()
+                && let Some(axis) = self.dry_board(&readout)
+            {
+                // The host fell behind (a run of failed exchanges, a stalled process): that
+                // board stopped at its last point. Stop both the same way as any fault.
+                return self.stop(
+                    Stopped::Fault(format!(
+                        "path buffer ran dry on the board of motor {} (t = {sample_s:.3} s): the host fell more than the path horizon behind",
+                        axis + 1
+                    )),
+                    "path_dry",
+                    t_s,
+                );
+            }
+            // The set-point at the instant the boards sampled what they reported.
+            let commanded = match feed.as_mut() {
+                Some(f) => Some(self.path_commanded(f, &readout)),
+                None => sent.map(|sent| sent.at((sample_s - sent.issued_s) / cycle_s)),
+            };
+            if let Some(sp) = commanded {
                 let cycle_state = Cycle {
                     t_s: sample_s,
                     commanded: sp,
@@ -298,10 +321,43 @@ impl<T: Transport + Clock> Player<T> {
             }
             let done = match deadline_s {
                 Some(deadline) => t_s >= deadline,
-                None => mode.mode() == ModeName::Idle && sent.is_some(),
+                None => match feed.as_ref() {
+                    Some(f) => {
+                        f.is_ended()
+                            && sample_s >= f.last_time_s()
+                            && self.dry_board(&readout).is_some()
+                    }
+                    None => mode.mode() == ModeName::Idle && sent.is_some(),
+                },
             };
             if done {
                 return Stopped::Completed;
+            }
+            if path {
+                previous_counts = readout.counts;
+                previous_sample_s = sample_s;
+                readout = match self.feed_path(mode, &mut feed, &readout, t_s) {
+                    Ok(r) => r,
+                    Err(FeedError::Unreachable(why)) => {
+                        return self.stop(
+                            Stopped::Fault(format!("set-point out of reach: {why}")),
+                            why.limit_name(),
+                            t_s,
+                        );
+                    }
+                    Err(FeedError::Encoder(e)) => {
+                        return self.stop(
+                            Stopped::Fault(format!("set-point: {e}")),
+                            "encoder",
+                            t_s,
+                        );
+                    }
+                    Err(FeedError::Device(e)) => return self.fault(format!("{e}")),
+                };
+                self.cycles += 1;
+                let next = self.epoch + cycle * u32::try_from(self.cycles).unwrap_or(u32::MAX);
+                self.device.wait_until(next);
+                continue;
             }
             let command = match mode.tick(t_s + cycle_s, readout.measured.angles) {
                 Ok(c) => c,
@@ -356,6 +412,116 @@ impl<T: Transport + Clock> Player<T> {
             self.cycles += 1;
             let next = self.epoch + cycle * u32::try_from(self.cycles).unwrap_or(u32::MAX);
             self.device.wait_until(next);
+        }
+    }
+
+    /// The set-point the path puts each board on at the instant that board sampled
+    /// `readout` (the two replies are a couple of milliseconds apart, which at the figure
+    /// eight's pace is a tenth of a millimetre at F), with F from those angles.
+    fn path_commanded(&self, feed: &mut PathFeed, readout: &Readout) -> JointSetpoint {
+        let [a, b] = readout
+            .sampled_at
+            .map(|t| t.saturating_sub(self.epoch).as_secs_f64());
+        let (first, second) = if a <= b {
+            let first = feed.commanded_at(a);
+            (first, feed.commanded_at(b))
+        } else {
+            let second = feed.commanded_at(b);
+            (feed.commanded_at(a), second)
+        };
+        let angles = JointAngles::new(first.angles.theta1_rad, second.angles.theta2_rad);
+        JointSetpoint {
+            f: self
+                .geometry
+                .forward_f(angles)
+                .unwrap_or(first.lerp(&second, 0.5).f),
+            angles,
+            rates_rad_s: [first.rates_rad_s[0], second.rates_rad_s[1]],
+        }
+    }
+
+    /// The first board that is not playing a path (its buffer ran dry, or the path ended), in
+    /// a readout taken after the path started.
+    fn dry_board(&self, readout: &Readout) -> Option<usize> {
+        let started = self.device.path_started_at()?;
+        if readout.sampled_at.iter().any(|&t| t <= started) {
+            return None;
+        }
+        readout
+            .replies
+            .iter()
+            .position(|r| !r.aux.is_some_and(|a| a.contains(AuxStatus::PATH_MODE)))
+    }
+
+    /// One cycle of path mode: asks `mode` for every point now due within the horizon, loads
+    /// them on both boards (the first time: begins the path, loads it, starts both boards
+    /// with one group command) and returns the boards' status.
+    fn feed_path(
+        &mut self,
+        mode: &mut ModeMachine,
+        feed: &mut Option<PathFeed>,
+        readout: &Readout,
+        t_s: f64,
+    ) -> Result<Readout, FeedError> {
+        let segment_s = self.device.path_segment().as_secs_f64();
+        let horizon_s = self.device.settings().path_horizon.as_secs_f64();
+        let first = feed.is_none();
+        let f = feed.get_or_insert_with(|| {
+            let command = JointAngles::new(
+                self.device.encoders()[0].rad_from_counts(readout.command_counts[0]),
+                self.device.encoders()[1].rad_from_counts(readout.command_counts[1]),
+            );
+            let origin = JointSetpoint {
+                f: self
+                    .geometry
+                    .forward_f(command)
+                    .unwrap_or(Point::new(f64::NAN, f64::NAN)),
+                angles: command,
+                rates_rad_s: [0.0; 2],
+            };
+            // The loads and the start take a few milliseconds; the start is measured.
+            PathFeed::new(origin, t_s, segment_s, horizon_s)
+        });
+        // Never more than the buffers hold, whatever the horizon.
+        let left = readout
+            .replies
+            .iter()
+            .map(|r| usize::from(r.path_points_left.unwrap_or(0)))
+            .max()
+            .unwrap_or(0);
+        let room = PATH_BUFFER_CAPACITY.saturating_sub(left);
+        let mut targets = Vec::new();
+        while targets.len() < room
+            && let Some(at_s) = f.due(t_s)
+        {
+            match mode.tick(at_s, readout.measured.angles) {
+                Ok(Command::Track(sp)) => {
+                    targets.push(sp.counts(self.device.encoders()).map_err(FeedError::Encoder)?);
+                    f.push(sp);
+                }
+                // Not a motion any more (a trip handled elsewhere): no more points.
+                Ok(Command::Free | Command::Off) => f.end(),
+                Err(why) => return Err(FeedError::Unreachable(why)),
+            }
+            if mode.mode() == ModeName::Idle {
+                f.end();
+            }
+        }
+        if first {
+            self.device
+                .begin_path(readout)
+                .map_err(FeedError::Device)?;
+            let loaded = self
+                .device
+                .add_path_points(&targets)
+                .map_err(FeedError::Device)?;
+            let started = self.device.start_path().map_err(FeedError::Device)?;
+            f.started(started.saturating_sub(self.epoch).as_secs_f64());
+            Ok(loaded)
+        } else {
+            self.device
+                .add_path_points(&targets)
+                .map_err(FeedError::Device)
         }
     }
 

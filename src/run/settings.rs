@@ -5,12 +5,38 @@ use std::time::Duration;
 
 use nurse_controller::safety::SafetyLimits;
 use nurse_kinematics::{Encoder, JointAngles};
-use nurse_picservo::codec::{Gains, SetGain};
+use nurse_picservo::codec::{Gains, PathRate, SetGain};
+
+/// How continuous motions (exercises, the approach to their start, `goto`'s line, learning
+/// replays) reach the boards.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Motion {
+    /// One coordinated trapezoidal goal per board every cycle (`Device::command`), started by
+    /// a group Start Motion. Kept for comparison and for hosts that cannot keep a path buffer
+    /// fed on time.
+    Stream,
+    /// Path control mode: joint-space points loaded ahead into each board's path buffer and
+    /// started together; each board interpolates them at the servo rate (`Player` keeps the
+    /// buffers topped up from the points-left count of the replies).
+    Path,
+}
+
+impl Motion {
+    /// The word of the configuration file.
+    #[must_use]
+    pub const fn word(self) -> &'static str {
+        match self {
+            Motion::Stream => "stream",
+            Motion::Path => "path",
+        }
+    }
+}
 
 /// Everything the loop needs besides the geometry.
 #[derive(Debug, Clone, PartialEq)]
 pub struct RunSettings {
-    /// Control cycle: one coordinated set-point to both boards per cycle.
+    /// Control cycle: one coordinated set-point to both boards per cycle (stream mode), or one
+    /// status poll and buffer top-up (path mode).
     pub cycle: Duration,
     /// Board gains (the same for both axes).
     pub gains: SetGain,
@@ -29,6 +55,14 @@ pub struct RunSettings {
     pub approach_speed_mm_s: f64,
     /// Longest wait for both axes to come to rest in a smooth stop before the motors are cut.
     pub stop_timeout: Duration,
+    /// How continuous motions are played.
+    pub motion: Motion,
+    /// Spacing of the path points in path mode (60 Hz, or 120 Hz with the fast-path option).
+    pub path_rate: PathRate,
+    /// How far ahead of now the path buffers are kept filled in path mode: what a host that
+    /// falls silent leaves the arm to play before it stops, and the room a late cycle, a
+    /// retried exchange or a slow adapter has before the buffer runs dry.
+    pub path_horizon: Duration,
 }
 
 impl RunSettings {
@@ -51,6 +85,10 @@ impl RunSettings {
             torque_nmm_per_a: 1657.0 / 1.5,
             approach_speed_mm_s: 60.0,
             stop_timeout: Duration::from_millis(1500),
+            motion: Motion::Path,
+            path_rate: PathRate::Hz60,
+            // BENCHMARKS.md ("Path mode: the horizon") measured the trade.
+            path_horizon: Duration::from_millis(100),
         }
     }
 

@@ -17,6 +17,10 @@ pub struct JointFigures {
     pub max_abs_acc_deg_s2: f64,
     /// Largest |output torque| estimated from the motor current, N mm.
     pub peak_torque_nmm: f64,
+    /// RMS of the measured minus the commanded acceleration, degrees per second squared: how
+    /// much the arm is shaken beyond what the motion asks (both from the same central
+    /// differences of rates between samples).
+    pub rms_acc_error_deg_s2: f64,
 }
 
 /// Accumulates a run cycle by cycle, in constant memory: an hour-long session is 180,000
@@ -40,6 +44,12 @@ struct JointAccumulator {
     recent_rates_rad_s: [Option<f64>; 2],
     max_abs_accel_rad_s2: f64,
     peak_torque_nmm: f64,
+    /// The last commanded angle and its time, for the commanded rate between samples.
+    last_command: Option<(f64, f64)>,
+    /// The last two commanded rates, oldest first.
+    recent_command_rates_rad_s: [Option<f64>; 2],
+    sum_sq_accel_error: f64,
+    accel_errors: usize,
 }
 
 impl Default for JointAccumulator {
@@ -51,6 +61,10 @@ impl Default for JointAccumulator {
             recent_rates_rad_s: [None; 2],
             max_abs_accel_rad_s2: 0.0,
             peak_torque_nmm: 0.0,
+            last_command: None,
+            recent_command_rates_rad_s: [None; 2],
+            sum_sq_accel_error: 0.0,
+            accel_errors: 0,
         }
     }
 }
@@ -65,11 +79,16 @@ impl RunStats {
         }
     }
 
-    /// Adds one cycle.
+    /// Adds one cycle at run time `t_s`: `commanded` and `measured` F, the commanded and the
+    /// measured angles, the measured rates (from the change of position since the last sample)
+    /// and the torques.
+    #[allow(clippy::too_many_arguments)]
     pub fn push(
         &mut self,
+        t_s: f64,
         commanded: Point,
         measured: Point,
+        commanded_rad: [f64; 2],
         angles_rad: [f64; 2],
         rates_rad_s: [f64; 2],
         torque_nmm: [f64; 2],
@@ -82,12 +101,27 @@ impl RunStats {
             joint.min_rad = joint.min_rad.min(angles_rad[j]);
             joint.max_rad = joint.max_rad.max(angles_rad[j]);
             joint.max_abs_rate_rad_s = joint.max_abs_rate_rad_s.max(rates_rad_s[j].abs());
+            // The commanded rate between samples, as the measured one is taken.
+            let command_rate = joint
+                .last_command
+                .filter(|(t, _)| t_s > *t)
+                .map(|(t, angle)| (commanded_rad[j] - angle) / (t_s - t));
+            joint.last_command = Some((t_s, commanded_rad[j]));
             // Central differences of the rate: the acceleration at each interior cycle.
             if let [Some(before), Some(_)] = joint.recent_rates_rad_s {
                 let accel = (rates_rad_s[j] - before) / (2.0 * self.cycle_s);
                 joint.max_abs_accel_rad_s2 = joint.max_abs_accel_rad_s2.max(accel.abs());
+                if let ([Some(command_before), Some(_)], Some(command_now)) =
+                    (joint.recent_command_rates_rad_s, command_rate)
+                {
+                    let command_accel = (command_now - command_before) / (2.0 * self.cycle_s);
+                    joint.sum_sq_accel_error += (accel - command_accel).powi(2);
+                    joint.accel_errors += 1;
+                }
             }
             joint.recent_rates_rad_s = [joint.recent_rates_rad_s[1], Some(rates_rad_s[j])];
+            joint.recent_command_rates_rad_s =
+                [joint.recent_command_rates_rad_s[1], command_rate];
             joint.peak_torque_nmm = joint.peak_torque_nmm.max(torque_nmm[j].abs());
         }
     }
@@ -120,6 +154,13 @@ impl RunStats {
             max_abs_vel_deg_s: joint.max_abs_rate_rad_s.to_degrees(),
             max_abs_acc_deg_s2: joint.max_abs_accel_rad_s2.to_degrees(),
             peak_torque_nmm: joint.peak_torque_nmm,
+            rms_acc_error_deg_s2: if joint.accel_errors == 0 {
+                0.0
+            } else {
+                (joint.sum_sq_accel_error / joint.accel_errors as f64)
+                    .sqrt()
+                    .to_degrees()
+            },
         }
     }
 }
@@ -135,8 +176,11 @@ mod tests {
         for (i, &r) in rates.iter().enumerate() {
             let x = i as f64;
             stats.push(
+                x * 0.5,
                 Point::new(x, 0.0),
                 Point::new(x, if i == 2 { 2.0 } else { 0.0 }),
+                // Commanded at a constant rate of 1 rad/s: no commanded acceleration.
+                [x * 0.5, -x * 0.5],
                 [x * 0.1, -x * 0.1],
                 [r, -r],
                 [10.0 * x, -5.0],
@@ -157,6 +201,9 @@ mod tests {
         // (3 - 0) / (2 x 0.5) = 3 rad/s^2 at the second cycle.
         assert!((j0.max_abs_acc_deg_s2 - 3f64.to_degrees()).abs() < 1e-12);
         assert_eq!(j0.peak_torque_nmm, 30.0);
+        // Measured 3 rad/s^2 at the only interior cycle with a commanded rate either side
+        // (the third), against none commanded.
+        assert!((j0.rms_acc_error_deg_s2 - 3f64.to_degrees()).abs() < 1e-12);
         assert!((stats.joint(1).min_deg + 0.3f64.to_degrees()).abs() < 1e-12);
     }
 }

@@ -190,6 +190,26 @@ impl JointSetpoint {
             encoders[1].counts_from_rad(self.angles.theta2_rad)?,
         ])
     }
+
+    /// The set-point a share `u` of the way from `self` to `to`, every field interpolated
+    /// linearly: F, the angles and the rates (the boards' path segments are straight lines
+    /// in joint space; between set-points 20 ms apart the path's curvature is far below the
+    /// tracking error).
+    #[must_use]
+    pub fn lerp(&self, to: &JointSetpoint, u: f64) -> JointSetpoint {
+        let mix = |a: f64, b: f64| a + (b - a) * u;
+        JointSetpoint {
+            f: Point::new(mix(self.f.x_mm, to.f.x_mm), mix(self.f.y_mm, to.f.y_mm)),
+            angles: JointAngles::new(
+                mix(self.angles.theta1_rad, to.angles.theta1_rad),
+                mix(self.angles.theta2_rad, to.angles.theta2_rad),
+            ),
+            rates_rad_s: [
+                mix(self.rates_rad_s[0], to.rates_rad_s[0]),
+                mix(self.rates_rad_s[1], to.rates_rad_s[1]),
+            ],
+        }
+    }
 }
 
 /// Which of a joint's pace limits a sample breaks, with what it needs and what is allowed.

@@ -59,7 +59,7 @@ impl PathRate {
 }
 
 /// Why path points were refused.
-#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
 pub enum PathError {
     /// The batch does not fit; nothing from it was added.
     BufferFull {

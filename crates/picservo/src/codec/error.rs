@@ -2,7 +2,7 @@
 
 use core::fmt;
 
-use super::UnitError;
+use super::{PathError, UnitError};
 use super::command::CommandCode;
 
 /// Why bytes could not be decoded, or a value could not be encoded.
@@ -62,6 +62,15 @@ pub enum Error {
     /// A physical value asked of the chip does not fit its register word (encoding only: the
     /// wire itself carries any word).
     Unit(UnitError),
+    /// A path point that does not fit a path word at its rate, or a rate the chip's fast-path
+    /// option does not offer (encoding only).
+    Path(PathError),
+}
+
+impl From<PathError> for Error {
+    fn from(reason: PathError) -> Self {
+        Self::Path(reason)
+    }
 }
 
 impl From<UnitError> for Error {
@@ -97,6 +106,7 @@ impl fmt::Display for Error {
             }
             Self::UnknownBaudCode { code } => write!(f, "Set Baud: unknown rate code {code}"),
             Self::Unit(reason) => write!(f, "{reason}"),
+            Self::Path(reason) => write!(f, "{reason}"),
         }
     }
 }

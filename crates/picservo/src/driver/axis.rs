@@ -1,8 +1,8 @@
 //! One motor's board: gains, enabling, trajectories, stops and status.
 
 use crate::codec::{
-    Address, ClearBits, LoadTrajectory, NoOp, ReadStatus, Request, ResetPosition, SetGain,
-    StatusItems, StatusReply, StopFlags, StopMotor,
+    AddPathPoints, Address, ClearBits, IoControl, IoFlags, LoadTrajectory, NoOp, PathPoints,
+    ReadStatus, Request, ResetPosition, SetGain, StatusItems, StatusReply, StopFlags, StopMotor,
 };
 
 use super::error::DriverError;
@@ -82,6 +82,25 @@ impl<'n, T: Transport> BoardHandle<'n, T> {
         trajectory: LoadTrajectory,
     ) -> Result<StatusReply, DriverError> {
         self.send(trajectory)
+    }
+
+    /// Add Path Points: one to seven points appended to the board's path buffer (start the
+    /// path with [`Network::start_path_group`]). Not repeated after a lost reply, since the
+    /// board may have taken them: the caller finds out from the points left.
+    ///
+    /// # Errors
+    /// A failed exchange.
+    pub fn add_path_points(&mut self, points: PathPoints) -> Result<StatusReply, DriverError> {
+        self.send(AddPathPoints { points })
+    }
+
+    /// I/O Control: every option at once (those not in `flags` are switched off), for
+    /// instance [`IoFlags::FAST_PATH`] for 60 or 120 Hz path points.
+    ///
+    /// # Errors
+    /// A failed exchange.
+    pub fn io_control(&mut self, flags: IoFlags) -> Result<StatusReply, DriverError> {
+        self.send(IoControl { flags })
     }
 
     /// Start Motion to this board alone.

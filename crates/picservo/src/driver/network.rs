@@ -350,6 +350,18 @@ impl<T: Transport> Network<T> {
         )
     }
 
+    /// Group Start Path (Add Path Points with no points): every board starts its buffered path
+    /// in the same servo tick; the leader answers. Not repeated after a lost reply.
+    ///
+    /// # Errors
+    /// A failed exchange.
+    pub fn start_path_group(&mut self) -> Result<StatusReply, DriverError> {
+        self.link.exchange(
+            &Request::new(Address::from(self.group), crate::codec::StartPath),
+            self.items,
+        )
+    }
+
     /// Turns every motor off (servo off, PWM 0, amplifier kept enabled so the board still
     /// answers). Tries every axis even if one fails, and reports the first failure.
     ///

@@ -1,0 +1,243 @@
+//! Path mode on the two boards (datasheet 4.4.5): a path begun from where both boards' command
+//! positions are, points appended to each board's buffer, one group Start Path, and the
+//! bookkeeping that makes a lost reply harmless.
+//!
+//! Add Path Points and Start Path cannot simply be sent again when their reply is lost: the
+//! board may have taken them, and a second batch would run the path twice. The driver therefore
+//! does not repeat them ([`DriverError::NotRetried`]); this module asks the board instead (a No
+//! Op, which may be repeated) and decides from the points left whether the batch arrived: the
+//! host knows how many points it added, and when each segment began (one every
+//! [`Device::path_segment`] from the start), so the two possible counts differ by the batch.
+
+use std::time::Duration;
+
+use nurse_picservo::codec::{
+    AccelerationWord, AuxStatus, CommandCode, Counts, LoadTrajectory, PathPoint, PathPoints,
+    PathError, PathRate, PathWord, StatusReply, TrajectoryFlags, VelocityWord,
+};
+use nurse_picservo::driver::{Clock, DriverError, SERVO_TICK, Transport, wire_time};
+
+use super::{Device, Readout};
+
+/// How close to a segment boundary a status sample must not be for the points-left count to
+/// tell whether a batch arrived: the sample instant is known to a servo tick on the simulator,
+/// to the adapter's latency on a real port.
+const BOUNDARY_MARGIN: Duration = Duration::from_millis(2);
+
+/// The path being loaded or played.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub struct PathLoad {
+    /// Where each board's last buffered point lies, counts (the path's origin at first).
+    last_counts: [i32; 2],
+    /// Points added to each board since the path began.
+    added: [u32; 2],
+    /// When the group Start Path ran on the boards (link clock), once it did.
+    started_at: Option<Duration>,
+}
+
+impl<T: Transport + Clock> Device<T> {
+    /// Whether the boards run the fast-path option (120 Hz points).
+    pub(super) fn fast_path(&self) -> bool {
+        self.settings.path_rate == PathRate::Hz120
+    }
+
+    /// How long one path segment takes on the boards: 32 servo ticks at 60 Hz, 16 at 120 Hz.
+    #[must_use]
+    pub fn path_segment(&self) -> Duration {
+        SERVO_TICK * self.settings.path_rate.segment_ticks()
+    }
+
+    /// When the group Start Path of the current path ran on the boards, link clock.
+    #[must_use]
+    pub fn path_started_at(&self) -> Option<Duration> {
+        self.path.and_then(|p| p.started_at)
+    }
+
+    /// Begins a path from `from`'s command positions (encoder plus position error, the exact
+    /// integer command position of a board at rest) and programs on each board the
+    /// acceleration a smooth stop mid-path decelerates at (the supervisor's limit), with a
+    /// trapezoidal move to where it already is: the firmware model's conservative reading is
+    /// that only a started trajectory programs it (`protocol.md`).
+    ///
+    /// # Errors
+    /// A failed exchange.
+    pub fn begin_path(&mut self, from: &Readout) -> Result<(), DriverError> {
+        let accel_counts_s2 = self.encoders[0].counts_per_s(self.settings.limits.max_accel_rad_s2);
+        let acceleration = AccelerationWord::from_counts_per_s2(accel_counts_s2)
+            .map_err(|e| self.encode_error(0, CommandCode::LoadTrajectory, e.into()))?;
+        self.energised = true;
+        for axis in 0..2 {
+            let hold = LoadTrajectory {
+                flags: TrajectoryFlags::SERVO_ON | TrajectoryFlags::START_NOW,
+                position: Some(Counts::new(from.command_counts[axis])),
+                velocity: Some(VelocityWord::ZERO.into()),
+                acceleration: Some(acceleration.into()),
+                pwm: None,
+            };
+            self.net().axis(axis)?.load_trajectory(hold)?;
+        }
+        self.last_goal_counts = None;
+        self.path = Some(PathLoad {
+            last_counts: from.command_counts,
+            added: [0; 2],
+            started_at: None,
+        });
+        Ok(())
+    }
+
+    /// Appends `targets` (absolute positions of both boards, counts, one per path point in
+    /// path order) to the buffers, at most seven points a packet, and returns the status each
+    /// board reported with its last batch. With no targets it only reads the status.
+    ///
+    /// # Errors
+    /// No path begun; a difference that does not fit a path word (a joint faster than the
+    /// word allows); a failed exchange.
+    pub fn add_path_points(&mut self, targets: &[[i32; 2]]) -> Result<Readout, DriverError> {
+        let Some(mut load) = self.path else {
+            return Err(self.encode_error(
+                0,
+                CommandCode::AddPathPoints,
+                nurse_picservo::codec::Error::BadLength {
+                    code: CommandCode::AddPathPoints,
+                    data_len: 0,
+                },
+            ));
+        };
+        if targets.is_empty() {
+            return self.read();
+        }
+        let rate = self.settings.path_rate;
+        let fast_path = self.fast_path();
+        let mut replies = [None, None];
+        for axis in 0..2 {
+            for batch in targets.chunks(PathPoints::MAX) {
+                let mut words = [PathWord::default(); PathPoints::MAX];
+                let mut last = load.last_counts[axis];
+                for (word, target) in words.iter_mut().zip(batch) {
+                    let delta_counts = target[axis].wrapping_sub(last);
+                    let point = i16::try_from(delta_counts)
+                        .map_err(|_| PathError::DeltaOutOfRange { delta_counts, rate })
+                        .and_then(|delta| PathWord::new(PathPoint::new(delta, rate), fast_path));
+                    *word = point.map_err(|e| {
+                        self.encode_error(axis, CommandCode::AddPathPoints, e.into())
+                    })?;
+                    last = target[axis];
+                }
+                let points = PathPoints::new(&words[..batch.len()]).expect("1 to 7 points");
+                let count = u32::try_from(batch.len()).unwrap_or(u32::MAX);
+                let reply = self.add_batch(axis, points, load.added[axis], count, load.started_at)?;
+                load.added[axis] += count;
+                load.last_counts[axis] = last;
+                replies[axis] = Some(reply);
+            }
+        }
+        self.path = Some(load);
+        let [Some(a), Some(b)] = replies else {
+            unreachable!("at least one batch per axis");
+        };
+        Ok(self.readout([a.0, b.0], [a.1, b.1]))
+    }
+
+    /// One batch to one board; a lost reply is resolved from the points left.
+    fn add_batch(
+        &mut self,
+        axis: usize,
+        points: PathPoints,
+        added_before: u32,
+        count: u32,
+        started_at: Option<Duration>,
+    ) -> Result<(StatusReply, Duration), DriverError> {
+        let lost = match self.exchange_timed(axis, |a| a.add_path_points(points)) {
+            Err(e @ DriverError::NotRetried { .. }) => e,
+            other => return other,
+        };
+        // Did the board take it? Ask, away from a segment boundary.
+        let segment = self.path_segment();
+        for _ in 0..4 {
+            let (reply, at) = self.exchange_timed(axis, |a| a.status())?;
+            let begun = match started_at {
+                None => 0,
+                Some(start) => {
+                    let since = at.saturating_sub(start);
+                    let phase = since.as_nanos() % segment.as_nanos();
+                    let margin = BOUNDARY_MARGIN.as_nanos();
+                    if phase < margin || segment.as_nanos() - phase < margin {
+                        self.wait_until(self.now() + 2 * BOUNDARY_MARGIN);
+                        continue;
+                    }
+                    u32::try_from(since.as_nanos() / segment.as_nanos() + 1).unwrap_or(u32::MAX)
+                }
+            };
+            let left = u32::from(reply.path_points_left.unwrap_or(0));
+            let if_taken = (added_before + count).saturating_sub(begun);
+            let if_not = added_before.saturating_sub(begun);
+            return if left == if_taken {
+                Ok((reply, at))
+            } else if left == if_not {
+                // Lost on the way: send it once more, as a fresh exchange.
+                self.exchange_timed(axis, |a| a.add_path_points(points))
+            } else {
+                Err(lost)
+            };
+        }
+        Err(lost)
+    }
+
+    /// Starts the buffered path on both boards in the same servo tick (group Start Path) and
+    /// returns when it ran, on the link's clock.
+    ///
+    /// # Errors
+    /// No path begun, or a failed exchange.
+    pub fn start_path(&mut self) -> Result<Duration, DriverError> {
+        let sent_at = self.now();
+        let started_at = match self.net().start_path_group() {
+            Ok(_) => {
+                let network = self.net_ref();
+                let reply = wire_time(
+                    network.status_items().reply_len(),
+                    network.bits_per_second(),
+                );
+                self.now().saturating_sub(reply)
+            }
+            Err(lost @ DriverError::NotRetried { .. }) => {
+                // Did it start? Both boards say so in PATH_MODE.
+                let readout = self.read()?;
+                let running = readout
+                    .replies
+                    .map(|r| r.aux.is_some_and(|a| a.contains(AuxStatus::PATH_MODE)));
+                match running {
+                    // Somewhere between the send and now; the send is the earlier bound.
+                    [true, true] => sent_at,
+                    [false, false] => {
+                        let at = self.now();
+                        self.net().start_path_group()?;
+                        at
+                    }
+                    _ => return Err(lost),
+                }
+            }
+            Err(e) => return Err(e),
+        };
+        if let Some(load) = self.path.as_mut() {
+            load.started_at = Some(started_at);
+        }
+        Ok(started_at)
+    }
+
+    fn encode_error(
+        &self,
+        axis: usize,
+        command: CommandCode,
+        reason: nurse_picservo::codec::Error,
+    ) -> DriverError {
+        DriverError::Encode {
+            command,
+            address: self
+                .net_ref()
+                .boards()
+                .get(axis)
+                .map_or(0, |b| b.address.get()),
+            reason,
+        }
+    }
+}
