@@ -1,7 +1,7 @@
 //! Golden figures of the product's own run: `nurse-ctl --json exercise run figure-eight` on the
 //! simulated device, with a patient pulling at F (`--sim-fault hand=2`, its seeded wander), from
 //! the command line through the run loop of `src/run/`, the driver's bytes, the emulated boards
-//! and the physics, compared with the committed snapshot `tests/golden/figure_eight_run.json`.
+//! and the physics, compared with the committed snapshots in `tests/golden/`.
 //!
 //! What the snapshot protects: any change that changes how the product moves the arm, even one
 //! every targeted test still accepts (the run loop's lead and lag, a set-point's timing, the
@@ -14,7 +14,9 @@
 //! NURSE_UPDATE_GOLDEN=1 cargo test --test golden_run
 //! ```
 //!
-//! and the commit says why the figures moved.
+//! and the commit says why the figures moved. Two snapshots: the streamed mode
+//! (`figure_eight_run.json`, `[device] motion = "stream"`) and path mode, the default
+//! (`figure_eight_path_run.json`).
 
 mod common;
 
@@ -39,10 +41,6 @@ const FIGURES: [&str; 7] = [
     "max_error_mm",
     "joints",
 ];
-
-fn snapshot_path() -> PathBuf {
-    PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("tests/golden/figure_eight_run.json")
-}
 
 fn compare(key: &str, expected: &Value, actual: &Value, mismatches: &mut Vec<String>) {
     match (expected, actual) {
@@ -71,10 +69,21 @@ fn compare(key: &str, expected: &Value, actual: &Value, mismatches: &mut Vec<Str
     }
 }
 
-#[test]
-fn the_figure_eight_run_matches_its_snapshot() {
-    let s = Scratch::new("golden-run");
-    let result = s.json(&["--sim-fault", "hand=2", "exercise", "run", "figure-eight"]);
+/// Runs the scenario with `motion` (`[device] motion`) and compares it with `snapshot`.
+fn matches_snapshot(name: &str, motion: &str, snapshot: &str) {
+    let s = Scratch::new(name);
+    let config = s.0.join("device.toml");
+    std::fs::write(&config, format!("[device]\nmotion = \"{motion}\"\n")).unwrap();
+    let config = config.to_str().unwrap();
+    let result = s.json(&[
+        "--config",
+        config,
+        "--sim-fault",
+        "hand=2",
+        "exercise",
+        "run",
+        "figure-eight",
+    ]);
     let figures: serde_json::Map<String, Value> = FIGURES
         .iter()
         .map(|&k| (k.to_owned(), result[k].clone()))
@@ -82,14 +91,15 @@ fn the_figure_eight_run_matches_its_snapshot() {
     let mut now = serde_json::Map::new();
     now.insert(
         "scenario".into(),
-        Value::String(
-            "nurse-ctl --json --sim-fault hand=2 exercise run figure-eight (simulated device)"
-                .into(),
-        ),
+        Value::String(format!(
+            "nurse-ctl --json --sim-fault hand=2 exercise run figure-eight (simulated device, [device] motion = \"{motion}\")"
+        )),
     );
     now.extend(figures);
     let now = Value::Object(now);
-    let path = snapshot_path();
+    let path = PathBuf::from(env!("CARGO_MANIFEST_DIR"))
+        .join("tests/golden")
+        .join(snapshot);
     if std::env::var_os("NURSE_UPDATE_GOLDEN").is_some() {
         std::fs::create_dir_all(path.parent().unwrap()).unwrap();
         std::fs::write(&path, serde_json::to_string_pretty(&now).unwrap() + "\n").unwrap();
@@ -106,4 +116,17 @@ fn the_figure_eight_run_matches_its_snapshot() {
         "the run moved differently from the snapshot:\n{}",
         mismatches.join("\n")
     );
+}
+
+/// The streamed mode, one trapezoidal goal per board per cycle: kept as it was before path
+/// mode became the default.
+#[test]
+fn the_streamed_figure_eight_run_matches_its_snapshot() {
+    matches_snapshot("golden-stream", "stream", "figure_eight_run.json");
+}
+
+/// Path mode, the default: the exercise from the boards' path buffers.
+#[test]
+fn the_path_mode_figure_eight_run_matches_its_snapshot() {
+    matches_snapshot("golden-path", "path", "figure_eight_path_run.json");
 }
