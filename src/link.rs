@@ -124,7 +124,8 @@ pub fn open_link(
     plant: PlantConfig,
 ) -> anyhow::Result<DeviceLink> {
     let faults = crate::sim_faults::parse_plan(&global.sim_fault)?;
-    if global.port.is_some() && !faults.is_empty() {
+    let monitor_scale = crate::sim_faults::monitor_scale(&global.sim_fault);
+    if global.port.is_some() && (!faults.is_empty() || monitor_scale < 1.0) {
         return Err(Refusal::new(
             "--sim-fault acts on the simulated device only: leave out --port (and the configuration's [device] port)",
         )
@@ -134,8 +135,8 @@ pub fn open_link(
     let limits = CommandLimits {
         joint_min_rad: params.joint_min_rad,
         joint_max_rad: params.joint_max_rad,
-        max_rate_rad_s: config.run.limits.max_rate_rad_s,
-        max_accel_rad_s2: config.run.limits.max_accel_rad_s2,
+        max_rate_rad_s: config.run.limits.max_rate_rad_s * monitor_scale,
+        max_accel_rad_s2: config.run.limits.max_accel_rad_s2 * monitor_scale,
     };
     if let Some(port) = &global.port {
         crate::lock::refuse_port_in_use(port)?;

@@ -9,7 +9,10 @@
 //! - `NAME=VALUE`, noise on the wire, per byte and both ways: `drop=P`, `corrupt=P` (one bit
 //!   flipped), `duplicate=P`, `delay=MS` (every read waits longer), `seed=N`;
 //! - `hand=N`, a patient's hand that pulls F with up to N newtons towards a target wandering
-//!   over a 160 x 80 mm patch about the exercise centre (the servos hold the path against it).
+//!   over a 160 x 80 mm patch about the exercise centre (the servos hold the path against it);
+//! - `monitor=F`, the bus monitor's speed and acceleration limits scaled by F (0 < F <= 1):
+//!   a monitor stricter than the host, to rehearse a host that sends what the limits forbid
+//!   (the run ends as a fault naming the command).
 
 use std::time::Duration;
 
@@ -92,6 +95,19 @@ fn apply(value: &str, plan: &mut FaultPlan) -> Result<(), String> {
     Ok(())
 }
 
+/// The factor `monitor=F` puts on the bus monitor's speed and acceleration limits (the last
+/// one given; 1 without), for values [`parse_plan`] accepted.
+#[must_use]
+pub fn monitor_scale(values: &[String]) -> f64 {
+    values
+        .iter()
+        .filter_map(|v| v.strip_prefix("monitor="))
+        .filter_map(|f| f.parse::<f64>().ok())
+        .filter(|f| f.is_finite() && *f > 0.0 && *f <= 1.0)
+        .next_back()
+        .unwrap_or(1.0)
+}
+
 fn apply_noise(name: &str, number: &str, plan: &mut FaultPlan) -> Result<(), String> {
     if name == "seed" {
         plan.seed = number
@@ -112,6 +128,14 @@ fn apply_noise(name: &str, number: &str, plan: &mut FaultPlan) -> Result<(), Str
         }
     };
     match name {
+        // Read by `monitor_scale`; checked here like every value.
+        "monitor" => {
+            if !(value.is_finite() && value > 0.0 && value <= 1.0) {
+                return Err(format!(
+                    "monitor scales the bus monitor's rate limits, above 0 and at most 1, not {value}"
+                ));
+            }
+        }
         "hand" => {
             if !(value.is_finite() && (0.0..=MAX_HAND_FORCE_N).contains(&value)) {
                 return Err(format!(
@@ -131,7 +155,7 @@ fn apply_noise(name: &str, number: &str, plan: &mut FaultPlan) -> Result<(), Str
         }
         _ => {
             return Err(format!(
-                "unknown setting '{name}': use drop, corrupt, duplicate, delay, seed or hand"
+                "unknown setting '{name}': use drop, corrupt, duplicate, delay, seed, hand or monitor"
             ));
         }
     }

@@ -17,9 +17,10 @@ use serde_json::Value;
 /// this strikes 0.7 s into the exercise.
 const AT: &str = "6";
 
-/// Just after the figure eight's last set-point, while the run winds up and switches the
-/// motors off (deterministic: the device runs on virtual time).
-const AS_IT_ENDS: &str = "13.27";
+/// Just after the figure eight's last path point has played and the boards' buffers have run
+/// out, while the run winds up and switches the motors off (deterministic: the device runs on
+/// virtual time).
+const AS_IT_ENDS: &str = "13.345";
 
 /// What one faulty run left behind.
 struct Outcome {
@@ -108,9 +109,10 @@ fn a_pulled_cable_leaves_the_boards_braking_to_rest_on_their_own() {
     // Nothing reaches the boards, so neither the smooth stop nor the motor-off does.
     stopped_on(&o, "communication", "bus_unreachable");
     assert!(o.stderr.contains("no reply"), "{}", o.stderr);
-    // Each board runs out its last goal (1.5 cycles and the braking distance) and stops.
+    // Each board plays out the path it holds (the 100 ms horizon) and stops at its last
+    // point: at rest within the quarter second path mode is built for.
     let rest = o.seconds_after("linkage at rest").expect("at rest");
-    assert!(rest < 0.1, "at rest after {rest} s");
+    assert!(rest < 0.25, "at rest after {rest} s");
     assert!(o.seconds_after("motors without drive").is_none());
 }
 
@@ -207,7 +209,8 @@ fn light_noise_on_the_wire_is_retried_and_the_exercise_completes() {
 fn heavy_noise_ends_in_a_fault_with_the_motors_off() {
     let o = run_with(
         "heavy-noise",
-        &["drop=0.003", "corrupt=0.003", "duplicate=0.003", "seed=2"],
+        // A seed whose noise lets the boards come up (with seed 2 the start-up itself fails).
+        &["drop=0.003", "corrupt=0.003", "duplicate=0.003", "seed=1"],
     );
     assert_eq!(o.status, Some(1), "{}", o.stderr);
     assert_eq!(o.sessions[0]["stopped"], "fault");

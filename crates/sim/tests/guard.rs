@@ -1,12 +1,14 @@
 //! The device-side bus monitor: commands within the limits pass, a goal past a joint limit or
-//! a speed or acceleration above the limit is caught, judged from the plant's own state.
+//! a speed or acceleration above the limit is caught, judged from the plant's own state; path
+//! points are judged as the path they make, and a buffer asked to hold too many is caught.
 
 use std::f64::consts::PI;
 use std::time::Duration;
 
 use nurse_kinematics::JointAngles;
 use nurse_picservo::codec::{
-    AccelerationWord, Counts, LoadTrajectory, TrajectoryFlags, VelocityWord,
+    AccelerationWord, Counts, LoadTrajectory, PathPoint, PathPoints, PathRate, PathWord,
+    TrajectoryFlags, VelocityWord,
 };
 use nurse_picservo::driver::{Network, NetworkConfig, Timing, Transport};
 use nurse_sim::{CommandLimits, FaultPlan, PlantConfig, SimulatedDevice, ViolationKind};
@@ -109,6 +111,95 @@ fn too_fast_or_too_brisk_a_trajectory_is_caught() {
         matches!(kinds.as_slice(), [ViolationKind::Speed { rate_rad_s }, ViolationKind::Acceleration { accel_rad_s2 }]
             if (rate_rad_s / LIMITS.max_rate_rad_s - 1.1).abs() < 1e-3
             && (accel_rad_s2 / LIMITS.max_accel_rad_s2 - 1.1).abs() < 1e-3),
+        "{kinds:?}"
+    );
+}
+
+/// Path points on one board, seven at most per packet, as differences at 60 Hz.
+fn add_path(network: &mut Network<SimulatedDevice>, axis: usize, deltas: &[i16]) {
+    for batch in deltas.chunks(PathPoints::MAX) {
+        let words: Vec<PathWord> = batch
+            .iter()
+            .map(|&d| PathWord::new(PathPoint::new(d, PathRate::Hz60), false).unwrap())
+            .collect();
+        network
+            .axis(axis)
+            .unwrap()
+            .add_path_points(PathPoints::new(&words).unwrap())
+            .unwrap();
+    }
+}
+
+fn kinds(network: &Network<SimulatedDevice>) -> Vec<ViolationKind> {
+    network
+        .transport()
+        .guard()
+        .violations()
+        .iter()
+        .map(|v| v.kind)
+        .collect()
+}
+
+#[test]
+fn a_gentle_path_passes() {
+    let mut network = device();
+    add_path(&mut network, 0, &[10, 20, 30, 40, 50, 60, 70, 70, 60, 50]);
+    network.start_path_group().unwrap();
+    network.transport_mut().delay(Duration::from_millis(200));
+    let guard = network.transport().guard();
+    assert!(guard.checked() >= 2);
+    assert_eq!(guard.violation_count(), 0, "{:?}", guard.violations());
+}
+
+#[test]
+fn a_path_point_past_a_joint_limit_is_caught_without_a_rate_violation() {
+    let mut network = device();
+    // Motor 1 (axis 0) at 135 degrees, 45 degrees (35,500 counts) below its 180-degree limit:
+    // ramp up within the acceleration limit (70 counts more a segment, under its 76), cruise
+    // under the speed limit (1500 counts a segment, under its 1551), until past the limit.
+    let mut deltas = Vec::new();
+    let (mut delta, mut travelled) = (0i16, 0i32);
+    while travelled < 36_000 {
+        delta = (delta + 70).min(1500);
+        travelled += i32::from(delta);
+        deltas.push(delta);
+    }
+    add_path(&mut network, 0, &deltas);
+    network.transport_mut().delay(Duration::from_millis(5));
+    let kinds = kinds(&network);
+    assert!(!kinds.is_empty());
+    assert!(
+        kinds.iter().all(|k| matches!(k, ViolationKind::Position { goal_rad }
+            if goal_rad.to_degrees() > 180.0 && goal_rad.to_degrees() < 181.0)),
+        "{kinds:?}"
+    );
+}
+
+#[test]
+fn a_path_segment_too_fast_or_too_sudden_is_caught() {
+    let mut network = device();
+    // 2000 counts in one 60 Hz segment is 155 deg/s, over the 120 limit, and reaching it from
+    // rest in one segment is far over the acceleration limit.
+    add_path(&mut network, 1, &[2000]);
+    network.transport_mut().delay(Duration::from_millis(5));
+    let kinds = kinds(&network);
+    assert!(
+        matches!(kinds.as_slice(), [ViolationKind::Speed { rate_rad_s }, ViolationKind::Acceleration { .. }]
+            if (rate_rad_s.to_degrees() - 154.5).abs() < 1.0),
+        "{kinds:?}"
+    );
+}
+
+#[test]
+fn a_path_buffer_overfilled_is_caught() {
+    let mut network = device();
+    // 19 packets of 7 standing points: the 19th would make 133 of 128.
+    add_path(&mut network, 0, &[0; 7 * 19]);
+    network.transport_mut().delay(Duration::from_millis(5));
+    let kinds = kinds(&network);
+    assert_eq!(
+        kinds.as_slice(),
+        [ViolationKind::PathOverfill { points: 133 }],
         "{kinds:?}"
     );
 }

@@ -24,6 +24,9 @@ use super::{Device, Readout};
 /// to the adapter's latency on a real port.
 const BOUNDARY_MARGIN: Duration = Duration::from_millis(2);
 
+/// How many times one batch of points is sent before the exchange counts as failed.
+const BATCH_ATTEMPTS: u32 = 3;
+
 /// The path being loaded or played.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub struct PathLoad {
@@ -138,7 +141,8 @@ impl<T: Transport + Clock> Device<T> {
         Ok(self.readout([a.0, b.0], [a.1, b.1]))
     }
 
-    /// One batch to one board; a lost reply is resolved from the points left.
+    /// One batch to one board; a lost reply is resolved from the points left, and a batch
+    /// that did not arrive is sent again, up to [`BATCH_ATTEMPTS`] times in all.
     fn add_batch(
         &mut self,
         axis: usize,
@@ -147,40 +151,65 @@ impl<T: Transport + Clock> Device<T> {
         count: u32,
         started_at: Option<Duration>,
     ) -> Result<(StatusReply, Duration), DriverError> {
-        let lost = match self.exchange_timed(axis, |a| a.add_path_points(points)) {
-            Err(e @ DriverError::NotRetried { .. }) => e,
-            other => return other,
-        };
-        // Did the board take it? Ask, away from a segment boundary.
-        let segment = self.path_segment();
+        let mut sent = self.exchange_timed(axis, |a| a.add_path_points(points));
+        for _ in 1..BATCH_ATTEMPTS {
+            let lost = match sent {
+                Err(e @ DriverError::NotRetried { .. }) => e,
+                other => return other,
+            };
+            match self.batch_arrived(axis, added_before, count, started_at)? {
+                Some((true, reply)) => return Ok(reply),
+                // Lost on the way: send it again, as a fresh exchange.
+                Some((false, _)) => {
+                    sent = self.exchange_timed(axis, |a| a.add_path_points(points));
+                }
+                None => return Err(lost),
+            }
+        }
+        sent
+    }
+
+    /// Whether the batch of `count` points after `added_before` reached `axis`, from the
+    /// points left in a status taken away from a segment boundary, with that status; `None`
+    /// if the count fits neither answer (the host's bookkeeping is off: stop).
+    fn batch_arrived(
+        &mut self,
+        axis: usize,
+        added_before: u32,
+        count: u32,
+        started_at: Option<Duration>,
+    ) -> Result<Option<(bool, (StatusReply, Duration))>, DriverError> {
+        let segment = self.path_segment().as_nanos();
+        let margin = BOUNDARY_MARGIN.as_nanos();
         for _ in 0..4 {
             let (reply, at) = self.exchange_timed(axis, |a| a.status())?;
             let begun = match started_at {
                 None => 0,
                 Some(start) => {
-                    let since = at.saturating_sub(start);
-                    let phase = since.as_nanos() % segment.as_nanos();
-                    let margin = BOUNDARY_MARGIN.as_nanos();
-                    if phase < margin || segment.as_nanos() - phase < margin {
+                    let since = at.saturating_sub(start).as_nanos();
+                    let phase = since % segment;
+                    if phase < margin || segment - phase < margin {
                         self.wait_until(self.now() + 2 * BOUNDARY_MARGIN);
                         continue;
                     }
-                    u32::try_from(since.as_nanos() / segment.as_nanos() + 1).unwrap_or(u32::MAX)
+                    u32::try_from(since / segment + 1).unwrap_or(u32::MAX)
                 }
             };
             let left = u32::from(reply.path_points_left.unwrap_or(0));
             let if_taken = (added_before + count).saturating_sub(begun);
             let if_not = added_before.saturating_sub(begun);
-            return if left == if_taken {
-                Ok((reply, at))
+            return Ok(if if_taken == if_not {
+                // The path has played past the batch either way: no point sending it again.
+                None
+            } else if left == if_taken {
+                Some((true, (reply, at)))
             } else if left == if_not {
-                // Lost on the way: send it once more, as a fresh exchange.
-                self.exchange_timed(axis, |a| a.add_path_points(points))
+                Some((false, (reply, at)))
             } else {
-                Err(lost)
-            };
+                None
+            });
         }
-        Err(lost)
+        Ok(None)
     }
 
     /// Starts the buffered path on both boards in the same servo tick (group Start Path) and
