@@ -136,7 +136,7 @@ pub fn open_link(
         joint_min_rad: params.joint_min_rad,
         joint_max_rad: params.joint_max_rad,
         max_rate_rad_s: config.run.limits.max_rate_rad_s * monitor_scale,
-        max_accel_rad_s2: config.run.limits.max_accel_rad_s2 * monitor_scale,
+        max_accel_rad_s2: config.run.limits.max_accel_rad_s2,
     };
     if let Some(port) = &global.port {
         crate::lock::refuse_port_in_use(port)?;

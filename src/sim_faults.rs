@@ -10,9 +10,9 @@
 //!   flipped), `duplicate=P`, `delay=MS` (every read waits longer), `seed=N`;
 //! - `hand=N`, a patient's hand that pulls F with up to N newtons towards a target wandering
 //!   over a 160 x 80 mm patch about the exercise centre (the servos hold the path against it);
-//! - `monitor=F`, the bus monitor's speed and acceleration limits scaled by F (0 < F <= 1):
-//!   a monitor stricter than the host, to rehearse a host that sends what the limits forbid
-//!   (the run ends as a fault naming the command).
+//! - `monitor=F`, the bus monitor's speed limit scaled by F (0 < F <= 1): a monitor stricter
+//!   than the host, to rehearse a host that sends what the limits forbid (the run ends as a
+//!   fault naming the command).
 
 use std::time::Duration;
 
@@ -95,7 +95,7 @@ fn apply(value: &str, plan: &mut FaultPlan) -> Result<(), String> {
     Ok(())
 }
 
-/// The factor `monitor=F` puts on the bus monitor's speed and acceleration limits (the last
+/// The factor `monitor=F` puts on the bus monitor's speed limit (the last
 /// one given; 1 without), for values [`parse_plan`] accepted.
 #[must_use]
 pub fn monitor_scale(values: &[String]) -> f64 {
@@ -132,7 +132,7 @@ fn apply_noise(name: &str, number: &str, plan: &mut FaultPlan) -> Result<(), Str
         "monitor" => {
             if !(value.is_finite() && value > 0.0 && value <= 1.0) {
                 return Err(format!(
-                    "monitor scales the bus monitor's rate limits, above 0 and at most 1, not {value}"
+                    "monitor scales the bus monitor's speed limit, above 0 and at most 1, not {value}"
                 ));
             }
         }

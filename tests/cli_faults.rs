@@ -261,3 +261,28 @@ fn a_fault_for_the_real_device_is_refused() {
         "unknown fault 'melt'",
     );
 }
+
+/// The bus monitor judges path points: a monitor stricter than the host (its speed limit a
+/// tenth of the configuration's, 12 deg/s, under the figure eight's 18) sees path points above
+/// its limit, and the run that the host thought completed ends as a fault naming them.
+#[test]
+fn path_points_the_bus_monitor_refuses_end_the_run_as_a_fault() {
+    let o = run_with("monitor", &["monitor=0.1"]);
+    assert_eq!(o.status, Some(1), "{}", o.stderr);
+    assert_eq!(o.result["stopped"], "fault");
+    let reason = o.result["reason"].as_str().unwrap();
+    assert!(
+        reason.contains("bus monitor") && reason.contains("deg/s") && reason.contains("above the limit"),
+        "{reason}"
+    );
+    assert_eq!(o.sessions[0]["stopped"], "fault");
+    assert!(o.events.iter().any(|e| e["kind"] == "bus_monitor"), "{:?}", o.events);
+}
+
+/// A bad monitor factor is refused before anything moves.
+#[test]
+fn a_monitor_factor_out_of_range_is_refused() {
+    let s = Scratch::new("monitor-bad");
+    let out = s.run(&["--sim-fault", "monitor=2", "exercise", "run", "figure-eight"]);
+    common::refused(&out, "monitor=2");
+}

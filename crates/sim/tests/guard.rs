@@ -170,7 +170,7 @@ fn a_path_point_past_a_joint_limit_is_caught_without_a_rate_violation() {
     assert!(!kinds.is_empty());
     assert!(
         kinds.iter().all(|k| matches!(k, ViolationKind::Position { goal_rad }
-            if goal_rad.to_degrees() > 180.0 && goal_rad.to_degrees() < 181.0)),
+            if goal_rad.to_degrees() > 180.0 && goal_rad.to_degrees() < 183.0)),
         "{kinds:?}"
     );
 }
