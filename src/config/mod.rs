@@ -53,7 +53,7 @@
 //! motion = "path"        # "path": exercises, lines and replays from the boards' path
 //!                        # buffers; "stream": a trapezoidal goal per cycle
 //! path_rate_hz = 60      # path points at 60 Hz, or 120 (the boards' fast-path option)
-//! path_horizon_ms = 100.0  # path kept loaded ahead; from cycle_ms + two points to 250
+//! path_horizon_ms = 200.0  # path kept loaded ahead; from cycle_ms + two points to 250
 //! ```
 
 use std::collections::BTreeMap;
@@ -98,6 +98,16 @@ impl Default for Config {
 }
 
 impl Config {
+    /// This configuration in the streamed mode (`[device] motion = "stream"`), for a command
+    /// that plays no path-mode motion (joint moves and holds only): its boards are then brought
+    /// up exactly as for the streamed mode.
+    #[must_use]
+    pub fn streamed(&self) -> Self {
+        let mut config = self.clone();
+        config.run.motion = crate::run::Motion::Stream;
+        config
+    }
+
     /// The prototype's configuration, or the one in `path`.
     ///
     /// # Errors

@@ -10,7 +10,7 @@ use nurse_picservo::codec::{
     StopFlags, StopMotor, TrajectoryFlags, UnitError, VelocityWord,
 };
 use nurse_picservo::driver::{
-    Clock, DriverError, Network, NetworkConfig, Timing, Transport, wire_time,
+    Clock, DriverError, LinkStats, Network, NetworkConfig, Timing, Transport, wire_time,
 };
 
 use super::settings::{Motion, RunSettings};
@@ -183,6 +183,18 @@ impl<T: Transport + Clock> Device<T> {
         if t > now {
             self.net().transport_mut().delay(t - now);
         }
+    }
+
+    /// The link's counters: exchanges, retries, bytes each way.
+    #[must_use]
+    pub fn link_stats(&self) -> LinkStats {
+        self.net_ref().link_stats()
+    }
+
+    /// The bus speed, bits per second.
+    #[must_use]
+    pub fn bits_per_second(&self) -> u32 {
+        self.net_ref().bits_per_second()
     }
 
     /// The transport (on the simulator: the bus and its plant).

@@ -6,6 +6,7 @@ use nurse_controller::exercise::{
     ArmModel, ArmSide, CheckError, CheckedExercise, Exercise, ExerciseKind, ExerciseParams,
 };
 use nurse_kinematics::Point;
+use nurse_picservo::driver::{BITS_PER_BYTE, LinkStats};
 use serde::Serialize;
 
 use super::{DeviceRun, JointFigures, RunStats, Stopped};
@@ -62,6 +63,43 @@ pub struct ExerciseResult {
     pub patient: Option<String>,
     /// The session's number in the history, if stored.
     pub session: Option<i64>,
+    /// The bus while the exercise played (without the approach).
+    pub bus: BusFigures,
+}
+
+/// What the exercise cost the bus: the traffic both ways while it played.
+#[derive(Debug, Clone, Copy, Default, Serialize)]
+pub struct BusFigures {
+    /// Bytes per second on the wire, host to boards and back together.
+    pub bytes_per_s: f64,
+    /// The share of the time the line carries a byte, one way or the other: the host waits
+    /// for each reply before it sends again, so the two pairs take turns and the bus is full at
+    /// baud / 10 bytes per second in all.
+    pub wire_share: f64,
+    /// Exchanges (a command and its reply) per second.
+    pub exchanges_per_s: f64,
+    /// Commands sent again after a failed attempt.
+    pub retries: u64,
+}
+
+impl BusFigures {
+    /// The traffic between two readings of the link's counters `elapsed_s` apart, on a bus at
+    /// `bits_per_second`.
+    #[must_use]
+    pub fn between(before: LinkStats, after: LinkStats, elapsed_s: f64, bits_per_second: u32) -> Self {
+        if elapsed_s <= 0.0 {
+            return Self::default();
+        }
+        let bytes = (after.bytes_out + after.bytes_in).saturating_sub(before.bytes_out + before.bytes_in);
+        let bytes_per_s = bytes as f64 / elapsed_s;
+        let capacity = f64::from(bits_per_second) / f64::from(BITS_PER_BYTE);
+        Self {
+            bytes_per_s,
+            wire_share: bytes_per_s / capacity,
+            exchanges_per_s: after.exchanges.saturating_sub(before.exchanges) as f64 / elapsed_s,
+            retries: after.retries.saturating_sub(before.retries),
+        }
+    }
 }
 
 impl ExerciseResult {
@@ -239,7 +277,10 @@ pub fn play_checked(
         .unwrap_or_else(|e| Stopped::Fault(format!("{e:#}")));
     let mut stats = RunStats::new(config.run.cycle.as_secs_f64());
     let mut played = None::<(f64, f64)>;
+    let mut bus = BusFigures::default();
     if stopped == Stopped::Completed {
+        let before = motion.device().link_stats();
+        let from = motion.device().now();
         let cycles = (duration_s / config.run.cycle.as_secs_f64()).ceil() as u64;
         let progress = crate::output::progress(cycles, &name);
         stopped = motion
@@ -264,6 +305,13 @@ pub fn play_checked(
             })
             .unwrap_or_else(|e| Stopped::Fault(format!("{e:#}")));
         progress.finish_and_clear();
+        let device = motion.device();
+        bus = BusFigures::between(
+            before,
+            device.link_stats(),
+            device.now().saturating_sub(from).as_secs_f64(),
+            device.bits_per_second(),
+        );
     }
     let log = motion.close(&mut stopped);
     let (rms_error_mm, max_error_mm) = stats.tracking_error_mm();
@@ -290,6 +338,7 @@ pub fn play_checked(
         log: log.display().to_string(),
         patient: patient.map(str::to_owned),
         session: Some(session),
+        bus,
     };
     store.end_session(
         session,

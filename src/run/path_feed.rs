@@ -12,6 +12,8 @@
 use std::collections::VecDeque;
 
 use nurse_controller::exercise::JointSetpoint;
+use nurse_controller::path::{MinimumJerk, TimeLaw};
+use nurse_kinematics::JointAngles;
 
 /// How long the motor's position lags its command position on a path at the project's gains,
 /// s: what each point is planned ahead by. Short, because the boards' PID (with its integral
@@ -20,6 +22,13 @@ use nurse_controller::exercise::JointSetpoint;
 /// at F was least at this lead (0.085 mm, against 0.090 at none, 0.125 at 1 ms, 0.24 at 2 ms).
 pub const SERVO_LAG_S: f64 = 0.0005;
 
+/// How long the path takes to merge from where the boards hold into the motion, s. A board's
+/// command position at rest can differ from where the motion begins by its position error
+/// (a patient's hand pushing, friction after a hold): taken up in one segment, a few counts
+/// are a jump of speed far past the acceleration limit (the bus monitor saw 830 deg/s^2 with a
+/// patient's hand at 120 Hz); spread over this with a minimum-jerk blend they are nothing.
+pub const MERGE_S: f64 = 0.2;
+
 /// The path of one motion, as loaded so far.
 #[derive(Debug, Clone)]
 pub struct PathFeed {
@@ -27,6 +36,11 @@ pub struct PathFeed {
     horizon_s: f64,
     /// Run time at which the boards started (predicted until [`PathFeed::started`]).
     epoch_s: f64,
+    /// The motion's time at the start: the predicted start, kept when the real one is
+    /// measured, so that the motion is sampled on one even grid (the loads before the start
+    /// take a few milliseconds; moving the grid by them would skip that much of the motion
+    /// between the points loaded before and after, a jump of speed).
+    motion_epoch_s: f64,
     started: bool,
     /// Index of the next point to add; point 0 is the origin.
     next: u32,
@@ -35,6 +49,8 @@ pub struct PathFeed {
     sent: VecDeque<(f64, JointSetpoint)>,
     /// The motion has ended: no more points.
     ended: bool,
+    /// Where the boards held less where the motion begins, rad: blended out over [`MERGE_S`].
+    offset_rad: [f64; 2],
 }
 
 impl PathFeed {
@@ -52,22 +68,64 @@ impl PathFeed {
             segment_s,
             horizon_s,
             epoch_s: expected_start_s,
+            motion_epoch_s: expected_start_s,
             started: false,
             next: 1,
             sent: VecDeque::from([(expected_start_s + SERVO_LAG_S, origin)]),
             ended: false,
+            offset_rad: [0.0; 2],
         }
     }
 
-    /// The run time the motion should be asked for its next point (the point's own time plus
-    /// the servo lag), if that point is due to be loaded at run time `now_s`.
+    /// The time at which the motion should be asked where it begins (point 0).
     #[must_use]
-    pub fn due(&self, now_s: f64) -> Option<f64> {
-        let at = self.epoch_s + f64::from(self.next) * self.segment_s;
-        (!self.ended && at <= now_s + self.horizon_s).then_some(at + SERVO_LAG_S)
+    pub const fn motion_start_s(&self) -> f64 {
+        self.motion_epoch_s + SERVO_LAG_S
     }
 
-    /// Records the next point: `setpoint`, due at the time [`PathFeed::due`] gave.
+    /// The motion begins at `start`: the path merges into it from the origin over [`MERGE_S`].
+    pub fn merge_from(&mut self, start: &JointSetpoint) {
+        let origin = self.sent[0].1.angles;
+        self.offset_rad = [
+            origin.theta1_rad - start.angles.theta1_rad,
+            origin.theta2_rad - start.angles.theta2_rad,
+        ];
+    }
+
+    /// `setpoint`, the motion's next point, with what is left of the merge added.
+    #[must_use]
+    pub fn merged(&self, setpoint: JointSetpoint) -> JointSetpoint {
+        let t_s = f64::from(self.next) * self.segment_s;
+        let law = MinimumJerk::new(MERGE_S).expect("a positive duration");
+        let left = if t_s >= MERGE_S {
+            0.0
+        } else {
+            1.0 - law.phase(t_s).s
+        };
+        if left == 0.0 {
+            return setpoint;
+        }
+        JointSetpoint {
+            angles: JointAngles::new(
+                setpoint.angles.theta1_rad + self.offset_rad[0] * left,
+                setpoint.angles.theta2_rad + self.offset_rad[1] * left,
+            ),
+            ..setpoint
+        }
+    }
+
+    /// The time at which the motion should be asked for its next point (on the motion's own
+    /// grid, the servo lag ahead), if that point is due to be loaded at run time `now_s`.
+    #[must_use]
+    pub fn due(&self, now_s: f64) -> Option<f64> {
+        let offset_s = f64::from(self.next) * self.segment_s;
+        let on_the_boards_s = self.epoch_s + offset_s;
+        (!self.ended && on_the_boards_s <= now_s + self.horizon_s)
+            .then_some(self.motion_epoch_s + offset_s + SERVO_LAG_S)
+    }
+
+    /// Records the next point: `setpoint`, the motion at the time [`PathFeed::due`] gave; the
+    /// motors should be on it that long after the boards' start.
     pub fn push(&mut self, setpoint: JointSetpoint) {
         let at = self.epoch_s + f64::from(self.next) * self.segment_s + SERVO_LAG_S;
         self.sent.push_back((at, setpoint));
@@ -148,6 +206,9 @@ mod tests {
         assert_eq!(asked.len(), 2);
         assert!((asked[0] - (1.02 + SERVO_LAG_S)).abs() < 1e-12);
         feed.started(1.001);
+        // The next point on the motion's own grid (1.06), not moved by the later start: moving
+        // it skipped a millisecond of the motion between the points (a jump of speed).
+        assert!((feed.due(1.03).unwrap() - (1.06 + SERVO_LAG_S)).abs() < 1e-12);
         // Half-way between points 1 and 2 (1.031 + lag and 1.041 + lag).
         let sp = feed.commanded_at(1.001 + 0.03 + SERVO_LAG_S);
         assert!((sp.angles.theta1_rad - 1.5).abs() < 1e-9, "{sp:?}");

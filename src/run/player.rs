@@ -203,14 +203,15 @@ impl<T: Transport + Clock> Player<T> {
         };
         let mut previous_counts = readout.counts;
         let mut previous_sample_s = self.sample_time_s(&readout);
-        // Path mode for a continuous motion (an exercise, a line, a joint move); a hold and
-        // learning mode go cycle by cycle.
+        // Path mode for a continuous motion: an exercise (a learning replay is one) or a line
+        // of F (`goto`, the approach to an exercise). A joint move, a hold and learning mode
+        // go cycle by cycle: a joint move ends at rest on a pose the servo then holds, where
+        // the streamed trapezoid settles better (with a loaded arm and gearhead backlash, the
+        // ISO 9283 run's point-to-point moves ended in a held position error whose integral
+        // tripped the current limit in path mode; BENCHMARKS.md).
         let path = self.device.settings().motion == Motion::Path
             && deadline_s.is_none()
-            && matches!(
-                mode.mode(),
-                ModeName::Joint | ModeName::Cartesian | ModeName::Exercise
-            );
+            && matches!(mode.mode(), ModeName::Cartesian | ModeName::Exercise);
         let mut sent: Option<Sent> = None;
         let mut feed: Option<PathFeed> = None;
         let smoothing = cycle_s / (CURRENT_FILTER_S + cycle_s);
@@ -482,6 +483,13 @@ impl<T: Transport + Clock> Player<T> {
             // The loads and the start take a few milliseconds; the start is measured.
             PathFeed::new(origin, t_s, segment_s, horizon_s)
         });
+        if first {
+            match mode.tick(f.motion_start_s(), readout.measured.angles) {
+                Ok(Command::Track(start)) => f.merge_from(&start),
+                Ok(Command::Free | Command::Off) => {}
+                Err(why) => return Err(FeedError::Unreachable(why)),
+            }
+        }
         // Never more than the buffers hold, whatever the horizon.
         let left = readout
             .replies
@@ -496,6 +504,7 @@ impl<T: Transport + Clock> Player<T> {
         {
             match mode.tick(at_s, readout.measured.angles) {
                 Ok(Command::Track(sp)) => {
+                    let sp = f.merged(sp);
                     targets.push(sp.counts(self.device.encoders()).map_err(FeedError::Encoder)?);
                     f.push(sp);
                 }

@@ -88,7 +88,7 @@ impl RunSettings {
             motion: Motion::Path,
             path_rate: PathRate::Hz60,
             // BENCHMARKS.md ("Path mode: the horizon") measured the trade.
-            path_horizon: Duration::from_millis(100),
+            path_horizon: Duration::from_millis(200),
         }
     }
 
