@@ -103,8 +103,7 @@ pub fn monitor_scale(values: &[String]) -> f64 {
         .iter()
         .filter_map(|v| v.strip_prefix("monitor="))
         .filter_map(|f| f.parse::<f64>().ok())
-        .filter(|f| f.is_finite() && *f > 0.0 && *f <= 1.0)
-        .next_back()
+        .rfind(|f| f.is_finite() && *f > 0.0 && *f <= 1.0)
         .unwrap_or(1.0)
 }
 

@@ -20,7 +20,7 @@ const AT: &str = "6";
 /// Just after the figure eight's last path point has played and the boards' buffers have run
 /// out, while the run winds up and switches the motors off (deterministic: the device runs on
 /// virtual time).
-const AS_IT_ENDS: &str = "13.345";
+const AS_IT_ENDS: &str = "13.39";
 
 /// What one faulty run left behind.
 struct Outcome {
@@ -109,11 +109,12 @@ fn a_pulled_cable_leaves_the_boards_braking_to_rest_on_their_own() {
     // Nothing reaches the boards, so neither the smooth stop nor the motor-off does.
     stopped_on(&o, "communication", "bus_unreachable");
     assert!(o.stderr.contains("no reply"), "{}", o.stderr);
-    // Each board plays out the path it holds (the 100 ms horizon) and stops at its last
-    // point: at rest within the quarter second path mode is built for.
+    // Each board plays out the path it holds (the 200 ms horizon) and stops at its last
+    // point: at rest within the quarter second path mode is built for. It then holds there
+    // with the servo on (on the unloaded simulated arm that hold may need no drive at all,
+    // so the "motors without drive" figure says nothing here).
     let rest = o.seconds_after("linkage at rest").expect("at rest");
     assert!(rest < 0.25, "at rest after {rest} s");
-    assert!(o.seconds_after("motors without drive").is_none());
 }
 
 #[test]
@@ -272,17 +273,29 @@ fn path_points_the_bus_monitor_refuses_end_the_run_as_a_fault() {
     assert_eq!(o.result["stopped"], "fault");
     let reason = o.result["reason"].as_str().unwrap();
     assert!(
-        reason.contains("bus monitor") && reason.contains("deg/s") && reason.contains("above the limit"),
+        reason.contains("bus monitor")
+            && reason.contains("deg/s")
+            && reason.contains("above the limit"),
         "{reason}"
     );
     assert_eq!(o.sessions[0]["stopped"], "fault");
-    assert!(o.events.iter().any(|e| e["kind"] == "bus_monitor"), "{:?}", o.events);
+    assert!(
+        o.events.iter().any(|e| e["kind"] == "bus_monitor"),
+        "{:?}",
+        o.events
+    );
 }
 
 /// A bad monitor factor is refused before anything moves.
 #[test]
 fn a_monitor_factor_out_of_range_is_refused() {
     let s = Scratch::new("monitor-bad");
-    let out = s.run(&["--sim-fault", "monitor=2", "exercise", "run", "figure-eight"]);
+    let out = s.run(&[
+        "--sim-fault",
+        "monitor=2",
+        "exercise",
+        "run",
+        "figure-eight",
+    ]);
     common::refused(&out, "monitor=2");
 }

@@ -86,11 +86,17 @@ impl BusFigures {
     /// The traffic between two readings of the link's counters `elapsed_s` apart, on a bus at
     /// `bits_per_second`.
     #[must_use]
-    pub fn between(before: LinkStats, after: LinkStats, elapsed_s: f64, bits_per_second: u32) -> Self {
+    pub fn between(
+        before: LinkStats,
+        after: LinkStats,
+        elapsed_s: f64,
+        bits_per_second: u32,
+    ) -> Self {
         if elapsed_s <= 0.0 {
             return Self::default();
         }
-        let bytes = (after.bytes_out + after.bytes_in).saturating_sub(before.bytes_out + before.bytes_in);
+        let bytes =
+            (after.bytes_out + after.bytes_in).saturating_sub(before.bytes_out + before.bytes_in);
         let bytes_per_s = bytes as f64 / elapsed_s;
         let capacity = f64::from(bits_per_second) / f64::from(BITS_PER_BYTE);
         Self {

@@ -6,9 +6,9 @@
 use std::time::Duration;
 
 use nurse_controller::exercise::JointSetpoint;
+use nurse_controller::firmware::path::PATH_BUFFER_CAPACITY;
 use nurse_controller::mode::{Command, ModeMachine, ModeName};
 use nurse_controller::safety::{Cycle, Supervisor};
-use nurse_controller::firmware::path::PATH_BUFFER_CAPACITY;
 use nurse_kinematics::{Geometry, JointAngles, Point};
 use nurse_picservo::codec::{AuxStatus, StatusFlags};
 use nurse_picservo::driver::{Clock, Transport};
@@ -505,7 +505,10 @@ impl<T: Transport + Clock> Player<T> {
             match mode.tick(at_s, readout.measured.angles) {
                 Ok(Command::Track(sp)) => {
                     let sp = f.merged(sp);
-                    targets.push(sp.counts(self.device.encoders()).map_err(FeedError::Encoder)?);
+                    targets.push(
+                        sp.counts(self.device.encoders())
+                            .map_err(FeedError::Encoder)?,
+                    );
                     f.push(sp);
                 }
                 // Not a motion any more (a trip handled elsewhere): no more points.
@@ -517,9 +520,7 @@ impl<T: Transport + Clock> Player<T> {
             }
         }
         if first {
-            self.device
-                .begin_path(readout)
-                .map_err(FeedError::Device)?;
+            self.device.begin_path(readout).map_err(FeedError::Device)?;
             let loaded = self
                 .device
                 .add_path_points(&targets)

@@ -120,8 +120,7 @@ impl RunStats {
                 }
             }
             joint.recent_rates_rad_s = [joint.recent_rates_rad_s[1], Some(rates_rad_s[j])];
-            joint.recent_command_rates_rad_s =
-                [joint.recent_command_rates_rad_s[1], command_rate];
+            joint.recent_command_rates_rad_s = [joint.recent_command_rates_rad_s[1], command_rate];
             joint.peak_torque_nmm = joint.peak_torque_nmm.max(torque_nmm[j].abs());
         }
     }
@@ -201,9 +200,9 @@ mod tests {
         // (3 - 0) / (2 x 0.5) = 3 rad/s^2 at the second cycle.
         assert!((j0.max_abs_acc_deg_s2 - 3f64.to_degrees()).abs() < 1e-12);
         assert_eq!(j0.peak_torque_nmm, 30.0);
-        // Measured 3 rad/s^2 at the only interior cycle with a commanded rate either side
-        // (the third), against none commanded.
-        assert!((j0.rms_acc_error_deg_s2 - 3f64.to_degrees()).abs() < 1e-12);
+        // The only cycle with commanded rates either side is the fourth: measured
+        // (3 - 1) / (2 x 0.5) = 2 rad/s^2 there, against none commanded.
+        assert!((j0.rms_acc_error_deg_s2 - 2f64.to_degrees()).abs() < 1e-12);
         assert!((stats.joint(1).min_deg + 0.3f64.to_degrees()).abs() < 1e-12);
     }
 }

@@ -277,7 +277,12 @@ impl CommandGuard {
 
     /// Judges a batch of path points: each point's position, each segment's speed, the change
     /// of speed from the segment before, and the buffer's room.
-    fn check_path_points(&mut self, record: &CommandRecord, bus: &SimulatedBus, points: PathPoints) {
+    fn check_path_points(
+        &mut self,
+        record: &CommandRecord,
+        bus: &SimulatedBus,
+        points: PathPoints,
+    ) {
         let board = record.board;
         let Some(state) = bus.boards().get(board) else {
             return;
@@ -303,10 +308,9 @@ impl CommandGuard {
             });
         } else {
             // A new path starts from the board's command position (encoder plus error).
-            let (mut position, mut velocity) = watch.last.unwrap_or((
-                here + f64::from(state.servo().position_error_counts()),
-                0.0,
-            ));
+            let (mut position, mut velocity) = watch
+                .last
+                .unwrap_or((here + f64::from(state.servo().position_error_counts()), 0.0));
             let slack = POSITION_SLACK_COUNTS / counts_per_rad;
             for word in points.iter() {
                 let point = word.point(fast);
@@ -401,8 +405,7 @@ impl PathWatch {
     /// Whether the path had run out by `t` (its last segment over): points added after that
     /// begin a new path from wherever the board holds.
     fn ended_by(&self, t: Duration) -> bool {
-        self.started.is_some_and(|start| {
-            t > start + self.segment() * self.added + SERVO_TICK
-        })
+        self.started
+            .is_some_and(|start| t > start + self.segment() * self.added + SERVO_TICK)
     }
 }

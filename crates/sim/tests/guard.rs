@@ -169,7 +169,9 @@ fn a_path_point_past_a_joint_limit_is_caught_without_a_rate_violation() {
     let kinds = kinds(&network);
     assert!(!kinds.is_empty());
     assert!(
-        kinds.iter().all(|k| matches!(k, ViolationKind::Position { goal_rad }
+        kinds
+            .iter()
+            .all(|k| matches!(k, ViolationKind::Position { goal_rad }
             if goal_rad.to_degrees() > 180.0 && goal_rad.to_degrees() < 183.0)),
         "{kinds:?}"
     );

@@ -13,8 +13,8 @@
 use std::time::Duration;
 
 use nurse_picservo::codec::{
-    AccelerationWord, AuxStatus, CommandCode, Counts, LoadTrajectory, PathPoint, PathPoints,
-    PathError, PathRate, PathWord, StatusReply, TrajectoryFlags, VelocityWord,
+    AccelerationWord, AuxStatus, CommandCode, Counts, LoadTrajectory, PathError, PathPoint,
+    PathPoints, PathRate, PathWord, StatusReply, TrajectoryFlags, VelocityWord,
 };
 use nurse_picservo::driver::{Clock, DriverError, SERVO_TICK, Transport, wire_time};
 
@@ -22,6 +22,9 @@ use super::{Device, Readout};
 
 /// How many times one batch of points is sent before the exchange counts as failed.
 const BATCH_ATTEMPTS: u32 = 3;
+
+/// A status reply and when the board sent it.
+type Timed = (StatusReply, Duration);
 
 /// The path being loaded or played.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
@@ -153,7 +156,7 @@ impl<T: Transport + Clock> Device<T> {
         added_before: u32,
         count: u32,
         load: &PathLoad,
-    ) -> Result<(StatusReply, Duration), DriverError> {
+    ) -> Result<Timed, DriverError> {
         let mut sent = self.exchange_timed(axis, |a| a.add_path_points(points));
         for _ in 1..BATCH_ATTEMPTS {
             let lost = match sent {
@@ -185,7 +188,7 @@ impl<T: Transport + Clock> Device<T> {
         added_before: u32,
         count: u32,
         load: &PathLoad,
-    ) -> Result<Option<(bool, (StatusReply, Duration))>, DriverError> {
+    ) -> Result<Option<(bool, Timed)>, DriverError> {
         let segment_s = self.path_segment().as_secs_f64();
         let (reply, at) = self.exchange_timed(axis, |a| a.status())?;
         let begun = match (load.started_at, load.seen[axis]) {

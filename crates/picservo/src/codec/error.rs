@@ -2,8 +2,8 @@
 
 use core::fmt;
 
-use super::{PathError, UnitError};
 use super::command::CommandCode;
+use super::{PathError, UnitError};
 
 /// Why bytes could not be decoded, or a value could not be encoded.
 ///

@@ -639,7 +639,11 @@ fn a_dry_path_buffer_stops_at_once_on_the_last_point() {
         motor.tick(&mut servo);
     }
     assert_eq!(servo.command_position_counts(), 128);
-    assert_eq!(servo.command_velocity_q16(), 2 << 16, "still at segment speed");
+    assert_eq!(
+        servo.command_velocity_q16(),
+        2 << 16,
+        "still at segment speed"
+    );
     motor.tick(&mut servo);
     assert_eq!(servo.command_velocity_q16(), 0);
     assert_eq!(servo.command_position_counts(), 128);
