@@ -6,9 +6,8 @@
 //! board may have taken them, and a second batch would run the path twice. The driver therefore
 //! does not repeat them ([`DriverError::NotRetried`]); this module asks the board instead (a No
 //! Op, which may be repeated) and decides from the points left whether the batch arrived: the
-//! host knows how many points it added, and about how many segments have begun since the
-//! board's last reply (one every [`Device::path_segment`]), so the two possible counts differ
-//! by the batch; the nearer one is taken.
+//! host knows how many points it added, and when each segment began (one every
+//! [`Device::path_segment`] from the start), so the two possible counts differ by the batch.
 
 use std::time::Duration;
 
@@ -19,6 +18,11 @@ use nurse_picservo::codec::{
 use nurse_picservo::driver::{Clock, DriverError, SERVO_TICK, Transport, wire_time};
 
 use super::{Device, Readout};
+
+/// How close to a segment boundary a status sample must not be for the points-left count to
+/// tell whether a batch arrived: the sample instant is known to a servo tick on the simulator,
+/// to the adapter's latency on a real port.
+const BOUNDARY_MARGIN: Duration = Duration::from_millis(2);
 
 /// How many times one batch of points is sent before the exchange counts as failed.
 const BATCH_ATTEMPTS: u32 = 3;
@@ -35,8 +39,6 @@ pub struct PathLoad {
     added: [u32; 2],
     /// When the group Start Path ran on the boards (link clock), once it did.
     started_at: Option<Duration>,
-    /// Each board's segments begun by its latest reply, and when it sent that reply.
-    seen: [Option<(u32, Duration)>; 2],
 }
 
 impl<T: Transport + Clock> Device<T> {
@@ -85,7 +87,6 @@ impl<T: Transport + Clock> Device<T> {
             last_counts: from.command_counts,
             added: [0; 2],
             started_at: None,
-            seen: [None; 2],
         });
         Ok(())
     }
@@ -133,10 +134,6 @@ impl<T: Transport + Clock> Device<T> {
                 let reply = self.add_batch(axis, points, load.added[axis], count, &load)?;
                 load.added[axis] += count;
                 load.last_counts[axis] = last;
-                if load.started_at.is_some() {
-                    let left = u32::from(reply.0.path_points_left.unwrap_or(0));
-                    load.seen[axis] = Some((load.added[axis].saturating_sub(left), reply.1));
-                }
                 replies[axis] = Some(reply);
             }
         }
@@ -176,12 +173,14 @@ impl<T: Transport + Clock> Device<T> {
     }
 
     /// Whether the batch of `count` points after `added_before` reached `axis`, from the
-    /// points left in a fresh status, with that status; `None` if the count tells nothing
-    /// (the path has played past the batch either way, or the count lies half-way).
+    /// points left in a status taken away from a segment boundary, with that status; `None`
+    /// if the count tells nothing (the path has played past the batch either way) or fits
+    /// neither answer (the host's reckoning is off: stop rather than guess, since sending a
+    /// batch the board already has would run its points twice).
     ///
-    /// The segments begun by then are reckoned from the board's latest reply (its own count,
-    /// a cycle or two old) and the time since, so a host clock that drifts against the
-    /// boards' crystal (or a simulator behind the wall clock) matters only over that interval.
+    /// The segments begun are reckoned from the start on the link's clock, one every
+    /// [`Device::path_segment`]: exact on the simulated device, and on the robot as good as
+    /// the host's clock against the boards' crystal over a motion.
     fn batch_arrived(
         &mut self,
         axis: usize,
@@ -189,30 +188,36 @@ impl<T: Transport + Clock> Device<T> {
         count: u32,
         load: &PathLoad,
     ) -> Result<Option<(bool, Timed)>, DriverError> {
-        let segment_s = self.path_segment().as_secs_f64();
-        let (reply, at) = self.exchange_timed(axis, |a| a.status())?;
-        let begun = match (load.started_at, load.seen[axis]) {
-            (None, _) => 0.0,
-            (Some(_), Some((begun, seen_at))) => {
-                f64::from(begun) + at.saturating_sub(seen_at).as_secs_f64() / segment_s
-            }
-            (Some(start), None) => at.saturating_sub(start).as_secs_f64() / segment_s + 1.0,
-        };
-        let left = f64::from(reply.path_points_left.unwrap_or(0));
-        let if_taken = f64::from(added_before + count) - begun;
-        let if_not = f64::from(added_before) - begun;
-        if if_taken < 0.5 {
-            // The path has played past the batch either way: too late to matter.
-            return Ok(None);
+        let segment = self.path_segment().as_nanos();
+        let margin = BOUNDARY_MARGIN.as_nanos();
+        for _ in 0..4 {
+            let (reply, at) = self.exchange_timed(axis, |a| a.status())?;
+            let begun = match load.started_at {
+                None => 0,
+                Some(start) => {
+                    let since = at.saturating_sub(start).as_nanos();
+                    let phase = since % segment;
+                    if phase < margin || segment - phase < margin {
+                        self.wait_until(self.now() + 2 * BOUNDARY_MARGIN);
+                        continue;
+                    }
+                    u32::try_from(since / segment + 1).unwrap_or(u32::MAX)
+                }
+            };
+            let left = u32::from(reply.path_points_left.unwrap_or(0));
+            let if_taken = (added_before + count).saturating_sub(begun);
+            let if_not = added_before.saturating_sub(begun);
+            return Ok(if if_taken == if_not {
+                None
+            } else if left == if_taken {
+                Some((true, (reply, at)))
+            } else if left == if_not {
+                Some((false, (reply, at)))
+            } else {
+                None
+            });
         }
-        let (to_taken, to_not) = ((left - if_taken).abs(), (left - if_not.max(0.0)).abs());
-        Ok(if to_taken < to_not {
-            Some((true, (reply, at)))
-        } else if to_not < to_taken {
-            Some((false, (reply, at)))
-        } else {
-            None
-        })
+        Ok(None)
     }
 
     /// Starts the buffered path on both boards in the same servo tick (group Start Path) and
