@@ -14,6 +14,20 @@ fn empty_file_is_the_prototype() {
 }
 
 #[test]
+fn path_mode_keys_are_read() {
+    let config =
+        Config::parse("[device]\nmotion = \"stream\"\npath_rate_hz = 120\npath_horizon_ms = 100\n")
+            .unwrap();
+    assert_eq!(config.run.motion, crate::run::Motion::Stream);
+    assert_eq!(config.run.path_rate, nurse_picservo::codec::PathRate::Hz120);
+    assert_eq!(
+        config.run.path_horizon,
+        std::time::Duration::from_millis(100)
+    );
+    assert_eq!(Config::default().run.motion, crate::run::Motion::Path);
+}
+
+#[test]
 fn keys_override_the_prototype() {
     let c = Config::parse(
         "[geometry]\njoint_max_deg = 170.0\npantograph_side = \"left\"\n[gains]\nkp = 300\n[device]\ncycle_ms = 10\n",
@@ -52,6 +66,20 @@ fn refusals_name_the_key_and_the_reason() {
         ),
         ("[wheels]\nx = 1\n", "wheels"),
         ("[device]\nport = \" \"\n", "port is empty"),
+        ("[device]\nmotion = \"trapezoid\"\n", "unknown variant"),
+        (
+            "[device]\npath_rate_hz = 30\n",
+            "path_rate_hz = 30 must be 60 or 120",
+        ),
+        (
+            "[device]\npath_horizon_ms = 40\n",
+            "path_horizon_ms = 40 must be between 52.8",
+        ),
+        (
+            "[device]\ncycle_ms = 100\npath_horizon_ms = 120\n",
+            "must be between 132.8",
+        ),
+        ("[device]\npath_horizon_ms = 300\n", "and 250"),
     ];
     for (text, needle) in cases {
         let err = Config::parse(text).unwrap_err();

@@ -19,7 +19,8 @@ mod path;
 
 pub use path::PathLoad;
 
-/// The share of its lag behind the set-point that an axis makes up in one cycle. All of it (1)
+/// The share of its lag behind the set-point that an axis makes up in one cycle (stream mode,
+/// [`Device::command`]; path mode plans its points instead, `path_feed`). All of it (1)
 /// overshoots and rings where the set-point decelerates; on the simulated device 0.7 tracked
 /// the figure eight best (0.62 mm RMS at F, against 0.74 at 0.55, and over-current ringing
 /// from 0.85 on at three times the size).

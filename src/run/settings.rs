@@ -8,7 +8,7 @@ use nurse_kinematics::{Encoder, JointAngles};
 use nurse_picservo::codec::{Gains, PathRate, SetGain};
 
 /// How continuous motions (exercises, the approach to their start, `goto`'s line, learning
-/// replays) reach the boards.
+/// replays) reach the boards. Joint moves and holds are streamed in either setting.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub enum Motion {
     /// One coordinated trapezoidal goal per board every cycle (`Device::command`), started by
