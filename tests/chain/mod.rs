@@ -5,13 +5,13 @@
 //!
 //! - [`Tap`]: the plant as the simulated device wires it, plus a record of every physics step.
 //! - [`play_figure_eight`]: the default figure eight from its start pose through
-//!   [`nurse::run::Player::play`], and what it recorded.
+//!   [`nurse::run::Player::play`] in the streamed mode, and what it recorded.
 //! - [`seeded_hand`]: a spring-damper hand drawn from a seed.
 #![allow(dead_code, unreachable_pub)]
 
 use std::time::Duration;
 
-use nurse::run::{Device, Player, RunSettings, Stopped};
+use nurse::run::{Device, Motion, Player, RunSettings, Stopped};
 use nurse::stop::EmergencyStop;
 use nurse_controller::exercise::{
     CheckedExercise, Exercise, ExerciseKind, ExerciseParams, WorkspaceCheck,
@@ -221,8 +221,13 @@ pub fn play<T: Transport + Clock>(
     on_connect: impl FnOnce(&mut T),
 ) -> Played<T> {
     let geometry = Geometry::prototype();
+    // Streamed, so that the exercise's clock is the link's from its first set-point on: in
+    // path mode the boards start the path a few milliseconds after its points are planned,
+    // and the physics would have to be judged against that start. The path mode's own run is
+    // pinned through the command line (`tests/golden_run.rs`).
     let settings = RunSettings {
         home: start,
+        motion: Motion::Stream,
         ..RunSettings::prototype()
     };
     let params = geometry.params();
