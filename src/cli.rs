@@ -88,6 +88,9 @@ pub enum Command {
     /// The history of runs on the device, and a patient's progress over them.
     #[command(subcommand)]
     Session(crate::commands::session::SessionCommand),
+    /// The therapist's and the patient's interface in the browser: serves it on
+    /// http://127.0.0.1:8080 until Ctrl-C (`docs/ui.md`).
+    Ui(crate::commands::ui::UiArgs),
     /// VARONE, the passive wrist: simulate an exercise, assess a recorded IMU stream, its
     /// kinematics (moves nothing on NURSE).
     #[command(subcommand)]

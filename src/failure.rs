@@ -124,7 +124,7 @@ fn whole_argument(
 /// Joins a possibly multi-line message into one line. Other control characters (a name typed
 /// with an escape sequence or a NUL in it) are shown escaped, so that the line stays one line
 /// on the terminal and in a log, and names the value as it was given.
-fn one_line(message: &str) -> String {
+pub fn one_line(message: &str) -> String {
     message
         .split_whitespace()
         .collect::<Vec<_>>()

@@ -17,6 +17,7 @@
 //! - [`sim_faults`]: `--sim-fault`, faults and noise for the simulated device.
 //! - [`stop`]: the emergency stop: signals and the data folder's emergency-stop file.
 //! - [`store`]: patients, prescriptions, recordings and sessions in SQLite.
+//! - [`ui`]: `nurse-ctl ui`, the interface in the browser and its JSON API.
 
 pub mod cli;
 pub mod commands;
@@ -33,6 +34,7 @@ pub mod runlog;
 pub mod sim_faults;
 pub mod stop;
 pub mod store;
+pub mod ui;
 
 use crate::cli::{Cli, Command};
 
@@ -63,6 +65,7 @@ pub fn run(cli: &Cli) -> anyhow::Result<()> {
         Command::Sim(cmd) => commands::sim::run(cmd, &config, global),
         Command::Patient(cmd) => commands::patient::run(cmd, global),
         Command::Session(cmd) => commands::session::run(cmd, global),
+        Command::Ui(args) => commands::ui::run(args, &config, global),
         Command::Varone(cmd) => commands::varone::run(cmd, global),
     }
 }

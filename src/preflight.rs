@@ -121,6 +121,9 @@ pub fn refuse_too_long(name: &str, period_s: f64, repetitions: u32) -> Result<()
     )))
 }
 
+/// The most repetitions one run or prescription may ask for.
+pub const MAX_REPETITIONS: u32 = 1000;
+
 /// Refuses a size factor or a repetition time too small to make an exercise, and an exercise
 /// too long for one run: `exercise run` and `patient prescribe` check the same.
 ///
@@ -132,6 +135,11 @@ pub fn refuse_odd_dose(
     period_s: Option<f64>,
     repetitions: u32,
 ) -> Result<(), Refusal> {
+    if !(1..=MAX_REPETITIONS).contains(&repetitions) {
+        return Err(Refusal::new(format!(
+            "exercise {name}: --repeat {repetitions} is outside 1..={MAX_REPETITIONS}"
+        )));
+    }
     if scale < MIN_SCALE {
         return Err(Refusal::new(format!(
             "exercise {name}: --scale {scale} is below the smallest, {MIN_SCALE}"

@@ -28,8 +28,12 @@ struct Pressed {
     moved_aside: Option<String>,
 }
 
-/// Writes the press into `dir/ESTOP`, replacing whatever is there (a folder is moved aside).
-fn press_file(dir: &Path) -> std::io::Result<Option<String>> {
+/// Writes the press into `dir/ESTOP`, replacing whatever is there (a folder is moved aside);
+/// returns where a folder in the way went. `estop` and the interface's stop button press this.
+///
+/// # Errors
+/// The file cannot be written.
+pub fn press_file(dir: &Path) -> std::io::Result<Option<String>> {
     std::fs::create_dir_all(dir)?;
     let path = dir.join(ESTOP_FILE);
     let stamp = std::time::SystemTime::now()

@@ -11,5 +11,6 @@ pub mod repeatability;
 pub mod session;
 pub mod sim;
 pub mod status;
+pub mod ui;
 pub mod varone;
 pub mod workspace;

@@ -101,35 +101,7 @@ struct PatientDetails {
 pub fn run(cmd: &PatientCommand, global: &GlobalOptions) -> anyhow::Result<()> {
     match cmd {
         PatientCommand::Add(args) => {
-            crate::preflight::check_key("patient id", &args.id, 32)?;
-            for (name, value) in [
-                ("--upper-arm-mm", args.upper_arm_mm),
-                ("--forearm-mm", args.forearm_mm),
-            ] {
-                if !PLAUSIBLE_SEGMENT_MM.contains(&value) {
-                    return Err(Refusal::new(format!(
-                        "{name} {value} is outside the plausible {}..{} mm of an adult arm segment",
-                        PLAUSIBLE_SEGMENT_MM.start(),
-                        PLAUSIBLE_SEGMENT_MM.end()
-                    ))
-                    .into());
-                }
-            }
-            let store = open_store(global)?;
-            let patient = store
-                .add_patient(&Patient {
-                    id: args.id.clone(),
-                    name: args.name.clone(),
-                    arm: match args.arm {
-                        ArmArg::Left => Arm::Left,
-                        ArmArg::Right => Arm::Right,
-                    },
-                    upper_arm_mm: args.upper_arm_mm,
-                    forearm_mm: args.forearm_mm,
-                    notes: args.notes.clone(),
-                    created_at: String::new(),
-                })
-                .map_err(refuse_user_errors)?;
+            let patient = add(args, global)?;
             emit(global.json, &patient, |p| {
                 format!("added patient {} ({} arm)", p.id, p.arm.as_str())
             })
@@ -190,40 +162,100 @@ pub fn run(cmd: &PatientCommand, global: &GlobalOptions) -> anyhow::Result<()> {
             })
         }
         PatientCommand::Prescribe(args) => {
-            // A prescription of an exercise the library does not have could never be played.
-            if nurse_controller::exercise::ExerciseKind::from_name(&args.exercise).is_none() {
-                let names: Vec<_> = nurse_controller::exercise::ExerciseKind::ALL
-                    .iter()
-                    .map(|k| k.name())
-                    .collect();
-                return Err(Refusal::new(format!(
-                    "unknown exercise '{}': the library has {}",
-                    args.exercise,
-                    names.join(", ")
-                ))
-                .into());
-            }
-            crate::preflight::refuse_odd_dose(
-                &args.exercise,
-                args.scale,
-                args.duration,
-                args.repeat,
-            )?;
-            let store = open_store(global)?;
-            let rx = store
-                .prescribe(&Prescription {
-                    id: 0,
-                    patient_id: args.id.clone(),
-                    exercise: args.exercise.clone(),
-                    scale: args.scale,
-                    center_mm: args.center,
-                    duration_s: args.duration,
-                    repetitions: args.repeat,
-                })
-                .map_err(refuse_user_errors)?;
+            let rx = prescribe(args, global)?;
             emit(global.json, &rx, |rx| {
                 format!("prescribed {} to {}", rx.exercise, rx.patient_id)
             })
         }
     }
+}
+
+/// Refuses a segment length outside [`PLAUSIBLE_SEGMENT_MM`], naming the option.
+fn refuse_implausible_segments(upper_arm_mm: f64, forearm_mm: f64) -> Result<(), Refusal> {
+    for (name, value) in [("--upper-arm-mm", upper_arm_mm), ("--forearm-mm", forearm_mm)] {
+        if !PLAUSIBLE_SEGMENT_MM.contains(&value) {
+            return Err(Refusal::new(format!(
+                "{name} {value} is outside the plausible {}..{} mm of an adult arm segment",
+                PLAUSIBLE_SEGMENT_MM.start(),
+                PLAUSIBLE_SEGMENT_MM.end()
+            )));
+        }
+    }
+    Ok(())
+}
+
+/// The patient profile `args` describes, checked (the id as a key, plausible segment lengths).
+///
+/// # Errors
+/// A [`Refusal`] naming the value at fault.
+pub fn profile(args: &AddArgs) -> Result<Patient, Refusal> {
+    crate::preflight::check_key("patient id", &args.id, 32)?;
+    refuse_implausible_segments(args.upper_arm_mm, args.forearm_mm)?;
+    Ok(Patient {
+        id: args.id.clone(),
+        name: args.name.clone(),
+        arm: match args.arm {
+            ArmArg::Left => Arm::Left,
+            ArmArg::Right => Arm::Right,
+        },
+        upper_arm_mm: args.upper_arm_mm,
+        forearm_mm: args.forearm_mm,
+        notes: args.notes.clone(),
+        created_at: String::new(),
+    })
+}
+
+/// `patient add`: stores a new patient (the command line and the interface).
+///
+/// # Errors
+/// A [`Refusal`] for a bad value or an id that is taken; a database failure.
+pub fn add(args: &AddArgs, global: &GlobalOptions) -> anyhow::Result<Patient> {
+    let patient = profile(args)?;
+    let store = open_store(global)?;
+    Ok(store.add_patient(&patient).map_err(refuse_user_errors)?)
+}
+
+/// Changes a stored patient's profile (name, arm, segment lengths, notes) to `args`, with the
+/// checks of [`add`]; the id stays.
+///
+/// # Errors
+/// A [`Refusal`] for a bad value or an unknown patient; a database failure.
+pub fn edit(args: &AddArgs, global: &GlobalOptions) -> anyhow::Result<Patient> {
+    let patient = profile(args)?;
+    let store = open_store(global)?;
+    Ok(store.update_patient(&patient).map_err(refuse_user_errors)?)
+}
+
+/// `patient prescribe`: a new prescription, which from now on gives the exercise's defaults
+/// for the patient (the command line and the interface).
+///
+/// # Errors
+/// A [`Refusal`] for an unknown exercise or patient, or an odd dose; a database failure.
+pub fn prescribe(args: &PrescribeArgs, global: &GlobalOptions) -> anyhow::Result<Prescription> {
+    // A prescription of an exercise the library does not have could never be played.
+    if nurse_controller::exercise::ExerciseKind::from_name(&args.exercise).is_none() {
+        let names: Vec<_> = nurse_controller::exercise::ExerciseKind::ALL
+            .iter()
+            .map(|k| k.name())
+            .collect();
+        return Err(Refusal::new(format!(
+            "unknown exercise '{}': the library has {}",
+            args.exercise,
+            names.join(", ")
+        ))
+        .into());
+    }
+    crate::preflight::refuse_odd_dose(&args.exercise, args.scale, args.duration, args.repeat)?;
+    let store = open_store(global)?;
+    Ok(store
+        .prescribe(&Prescription {
+            id: 0,
+            patient_id: args.id.clone(),
+            exercise: args.exercise.clone(),
+            scale: args.scale,
+            center_mm: args.center,
+            duration_s: args.duration,
+            repetitions: args.repeat,
+        })
+        .map_err(refuse_user_errors)?)
 }

@@ -10,28 +10,32 @@ use crate::cli::GlobalOptions;
 use crate::config::Config;
 use crate::output::emit;
 
-#[derive(Serialize)]
-struct Board {
+/// One board on the bus.
+#[derive(Debug, Serialize)]
+pub struct Board {
     /// Bus address (1 drives M1).
-    address: u8,
+    pub address: u8,
     /// Module type (0 for a PIC-SERVO).
-    device_type: u8,
+    pub device_type: u8,
     /// Firmware version (10 for the SC).
-    version: u8,
+    pub version: u8,
     /// The status byte.
-    status: u8,
+    pub status: u8,
     /// The set bits of the status byte, by name.
-    flags: Vec<&'static str>,
+    pub flags: Vec<&'static str>,
     /// Encoder position, counts.
-    position_counts: i32,
+    pub position_counts: i32,
 }
 
-#[derive(Serialize)]
-struct StatusResult {
+/// What `status` reports.
+#[derive(Debug, Serialize)]
+pub struct StatusResult {
     /// `simulated` or the serial port.
-    device: String,
-    baud: u32,
-    boards: Vec<Board>,
+    pub device: String,
+    /// Bus speed, baud.
+    pub baud: u32,
+    /// The boards found.
+    pub boards: Vec<Board>,
 }
 
 const FLAG_NAMES: [(StatusFlags, &str); 8] = [
@@ -47,27 +51,7 @@ const FLAG_NAMES: [(StatusFlags, &str); 8] = [
 
 /// Runs `status`.
 pub fn run(config: &Config, global: &GlobalOptions) -> anyhow::Result<()> {
-    let plant = PlantConfig {
-        geometry: config.geometry,
-        ..PlantConfig::default()
-    };
-    let link = crate::link::open_link(global, config, plant)?;
-    let net_config = NetworkConfig {
-        bits_per_second: global.baud,
-        ..NetworkConfig::NURSE
-    };
-    let mut network = Network::init(link, &net_config, Timing::default())
-        .map_err(|e| anyhow::anyhow!("the device did not come up: {e}"))?;
-    // Whatever the reading gives, the bus is closed (boards back at their power-up speed).
-    let read = read_boards(&mut network);
-    let baud = network.bits_per_second();
-    let _ = network.close();
-    let boards = read?;
-    let result = StatusResult {
-        device: global.port.clone().unwrap_or_else(|| "simulated".into()),
-        baud,
-        boards,
-    };
+    let result = read(config, global)?;
     emit(global.json, &result, |r| {
         let mut text = format!(
             "{} at {} baud: {} board(s)",
@@ -90,7 +74,35 @@ pub fn run(config: &Config, global: &GlobalOptions) -> anyhow::Result<()> {
     })
 }
 
-/// Every board's identity, status bits and position.
+/// Brings the bus up, reads every board's status and closes the bus again (moves nothing):
+/// `status` and the interface's device panel.
+///
+/// # Errors
+/// The device does not come up or does not answer.
+pub fn read(config: &Config, global: &GlobalOptions) -> anyhow::Result<StatusResult> {
+    let plant = PlantConfig {
+        geometry: config.geometry,
+        ..PlantConfig::default()
+    };
+    let link = crate::link::open_link(global, config, plant)?;
+    let net_config = NetworkConfig {
+        bits_per_second: global.baud,
+        ..NetworkConfig::NURSE
+    };
+    let mut network = Network::init(link, &net_config, Timing::default())
+        .map_err(|e| anyhow::anyhow!("the device did not come up: {e}"))?;
+    // Whatever the reading gives, the bus is closed (boards back at their power-up speed).
+    let read = read_boards(&mut network);
+    let baud = network.bits_per_second();
+    let _ = network.close();
+    let boards = read?;
+    Ok(StatusResult {
+        device: global.port.clone().unwrap_or_else(|| "simulated".into()),
+        baud,
+        boards,
+    })
+}
+
 fn read_boards<T: nurse_picservo::driver::Transport>(
     network: &mut Network<T>,
 ) -> anyhow::Result<Vec<Board>> {

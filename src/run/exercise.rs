@@ -8,7 +8,8 @@ use nurse_controller::exercise::{
 use nurse_kinematics::Point;
 use serde::Serialize;
 
-use super::{DeviceRun, JointFigures, RunStats, Stopped};
+use super::live::{LiveRun, LiveSample, Phase, RunStarted, repetition_at, wall_ms};
+use super::{CycleRecord, DeviceRun, JointFigures, RunStats, Stopped};
 use crate::cli::GlobalOptions;
 use crate::config::Config;
 use crate::data::{open_store, refuse_user_errors};
@@ -215,7 +216,25 @@ pub fn play_checked(
     config: &Config,
     global: &GlobalOptions,
 ) -> anyhow::Result<ExerciseResult> {
+    play_checked_live(play, name, patient, config, global, None)
+}
+
+/// [`play_checked`], with every cycle of the approach and the exercise handed to a live view
+/// (the interface's patient view) as well.
+///
+/// # Errors
+/// As [`play_checked`].
+pub fn play_checked_live(
+    play: CheckedExercise,
+    name: &str,
+    patient: Option<&str>,
+    config: &Config,
+    global: &GlobalOptions,
+    live: Option<LiveRun<'_>>,
+) -> anyhow::Result<ExerciseResult> {
     let name = name.to_owned();
+    let repetitions = live.map_or(1, |l| l.repetitions);
+    let path_mm = live.map(|_| super::live::path_points(&play));
     let duration_s = play.duration_s();
     let start = play
         .setpoint(0.0)
@@ -232,10 +251,39 @@ pub fn play_checked(
         exercise: name.clone(),
         log_path: motion.log_path().map(|p| p.display().to_string()),
     })?;
+    if let (Some(live), Some(path_mm)) = (live, path_mm) {
+        live.sink.started(&RunStarted {
+            session,
+            exercise: name.clone(),
+            patient: patient.map(str::to_owned),
+            planned_s: duration_s,
+            repetitions,
+            path_mm,
+            log: motion.log_path().map(|p| p.display().to_string()),
+        });
+    }
+    let show = |rec: &CycleRecord, phase: Phase, exercise_t_s: f64| {
+        if let Some(live) = live {
+            live.sink.sample(&LiveSample {
+                t_s: rec.t_s,
+                exercise_t_s,
+                phase,
+                target_mm: [rec.setpoint.f.x_mm, rec.setpoint.f.y_mm],
+                measured_mm: [rec.measured_f.x_mm, rec.measured_f.y_mm],
+                repetition: match phase {
+                    Phase::Approach => 0,
+                    Phase::Exercise => repetition_at(exercise_t_s, duration_s, repetitions),
+                },
+                wall_ms: wall_ms(),
+            });
+        }
+    };
     // From here on every way out ends the session row; the device stops on its own if the
     // command leaves early (dropping the motion stops the motors).
     let mut stopped = motion
-        .move_to(start, config.run.approach_speed_mm_s, |_| {})
+        .move_to(start, config.run.approach_speed_mm_s, |rec| {
+            show(rec, Phase::Approach, 0.0);
+        })
         .unwrap_or_else(|e| Stopped::Fault(format!("{e:#}")));
     let mut stats = RunStats::new(config.run.cycle.as_secs_f64());
     let mut played = None::<(f64, f64)>;
@@ -246,6 +294,7 @@ pub fn play_checked(
             .play(play, |rec| {
                 progress.inc(1);
                 played = Some(played.map_or((rec.t_s, rec.t_s), |(first, _)| (first, rec.t_s)));
+                show(rec, Phase::Exercise, played.map_or(0.0, |(first, t)| t - first));
                 stats.push(
                     rec.setpoint.f,
                     rec.measured_f,

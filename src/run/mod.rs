@@ -8,12 +8,14 @@
 //! - [`device`]: the two boards as one device in radians and seconds.
 //! - [`device_run`]: one run on the device: lock, emergency stop, log, motions, close.
 //! - [`exercise`]: an exercise played as a session of a patient's history.
+//! - [`live`]: the run as it happens, for a live view (the interface's patient view).
 //! - [`player`]: the cycle loop and the safe stop.
 //! - [`stats`]: the figures of a run.
 
 pub mod device;
 pub mod device_run;
 pub mod exercise;
+pub mod live;
 pub mod player;
 pub mod settings;
 pub mod stats;

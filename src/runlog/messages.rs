@@ -25,7 +25,7 @@ impl Stamp {
 }
 
 /// Both motors' angles: commanded (`/joints/command`) or measured (`/joints/measured`).
-#[derive(Debug, Clone, Copy, Serialize, JsonSchema)]
+#[derive(Debug, Clone, Copy, Serialize, Deserialize, JsonSchema)]
 pub struct Joints {
     /// Run time, s.
     pub t_s: f64,
@@ -40,7 +40,7 @@ pub struct Joints {
 }
 
 /// The end-effector F, commanded and measured (`/end_effector`).
-#[derive(Debug, Clone, Copy, Serialize, JsonSchema)]
+#[derive(Debug, Clone, Copy, Serialize, Deserialize, JsonSchema)]
 pub struct EndEffector {
     /// Run time, s.
     pub t_s: f64,

@@ -114,8 +114,7 @@ fn with_arm((mut patient, arm): (Patient, String)) -> Result<Patient, StoreError
     Ok(patient)
 }
 
-/// The most repetitions a prescription may ask for (as `patient prescribe --repeat`).
-const MAX_REPETITIONS: u32 = 1000;
+use crate::preflight::MAX_REPETITIONS;
 
 /// A stored prescription whose numbers the command line would have refused (a hand-edited
 /// row: a scale of 0 or 1e999, a centre at infinity, a million repetitions) is damaged: played,
@@ -174,6 +173,33 @@ impl Store {
                 ],
             )
             .map_err(taken("patient", &p.id))?;
+        self.patient(&p.id)
+    }
+
+    /// Changes a stored patient's name, arm, segment lengths and notes to those of `p`.
+    ///
+    /// # Errors
+    /// [`StoreError::NotFound`] if there is no patient `p.id`.
+    pub fn update_patient(&self, p: &Patient) -> Result<Patient, StoreError> {
+        let changed = self.conn.execute(
+            "UPDATE patients SET name = ?2, arm = ?3, upper_arm_mm = ?4, forearm_mm = ?5,
+                                 notes = ?6
+             WHERE id = ?1",
+            params![
+                p.id,
+                p.name,
+                p.arm.as_str(),
+                p.upper_arm_mm,
+                p.forearm_mm,
+                p.notes
+            ],
+        )?;
+        if changed == 0 {
+            return Err(StoreError::NotFound {
+                what: "patient",
+                key: p.id.clone(),
+            });
+        }
         self.patient(&p.id)
     }
 
@@ -292,6 +318,25 @@ mod tests {
             notes: String::new(),
             created_at: String::new(),
         }
+    }
+
+    #[test]
+    fn an_update_changes_the_profile_and_an_unknown_id_is_not_found() {
+        let store = Store::in_memory().unwrap();
+        let stored = store.add_patient(&patient("P-001")).unwrap();
+        let changed = store
+            .update_patient(&Patient {
+                arm: Arm::Right,
+                forearm_mm: 340.0,
+                ..stored.clone()
+            })
+            .unwrap();
+        assert_eq!((changed.arm, changed.forearm_mm), (Arm::Right, 340.0));
+        assert_eq!(changed.created_at, stored.created_at);
+        assert!(matches!(
+            store.update_patient(&patient("P-404")),
+            Err(StoreError::NotFound { .. })
+        ));
     }
 
     #[test]

@@ -141,6 +141,24 @@ impl Store {
             })
     }
 
+    /// The full JSON result stored when session `id` ended (`None` while it runs).
+    ///
+    /// # Errors
+    /// [`StoreError::NotFound`] if there is no session `id`.
+    pub fn session_summary(&self, id: i64) -> Result<Option<String>, StoreError> {
+        self.conn
+            .query_row(
+                "SELECT summary_json FROM sessions WHERE id = ?1",
+                [id],
+                |r| r.get(0),
+            )
+            .optional()?
+            .ok_or_else(|| StoreError::NotFound {
+                what: "session",
+                key: id.to_string(),
+            })
+    }
+
     /// Sessions in the order they started, all of them or one patient's.
     ///
     /// # Errors

@@ -1,0 +1,182 @@
+// What both pages share: the API with its token, the live channel, the emergency stop on
+// screen and on the keyboard, and the colours (Okabe-Ito: told apart with every common
+// colour-vision deficiency).
+"use strict";
+
+const Nurse = (() => {
+  const query = new URLSearchParams(location.search);
+  const token = query.get("token") || sessionStorage.getItem("nurse-token") || "";
+  if (token) sessionStorage.setItem("nurse-token", token);
+
+  const colours = {
+    target: "#F0E442", // yellow
+    hand: "#56B4E9", // sky blue
+    path: "#999999",
+    good: "#009E73", // bluish green
+    warn: "#E69F00", // orange
+    stop: "#D55E00", // vermillion
+    blue: "#0072B2",
+  };
+
+  /** A request to the API; resolves to the parsed JSON, rejects with the one-line reason. */
+  async function api(method, path, body) {
+    const headers = {};
+    if (token) headers["Authorization"] = "Bearer " + token;
+    if (body !== undefined) headers["Content-Type"] = "application/json";
+    const response = await fetch("/api" + path, {
+      method,
+      headers,
+      body: body === undefined ? undefined : JSON.stringify(body),
+    });
+    const text = await response.text();
+    let doc = null;
+    try {
+      doc = text ? JSON.parse(text) : null;
+    } catch (_) {
+      doc = { error: text };
+    }
+    if (!response.ok) {
+      const error = new Error((doc && doc.error) || response.statusText);
+      error.status = response.status;
+      error.limit = doc && doc.limit;
+      throw error;
+    }
+    return doc;
+  }
+
+  /** A link to another page of the interface, with the token. */
+  function link(page) {
+    return token ? page + "?token=" + encodeURIComponent(token) : page;
+  }
+
+  /**
+   * The live channel: calls onEvent(event) for each JSON event and onConnection(bool) when it
+   * opens or closes; reconnects by itself.
+   */
+  function live(onEvent, onConnection) {
+    let socket = null;
+    function open() {
+      const scheme = location.protocol === "https:" ? "wss:" : "ws:";
+      const suffix = token ? "?token=" + encodeURIComponent(token) : "";
+      socket = new WebSocket(scheme + "//" + location.host + "/api/live" + suffix);
+      socket.onopen = () => onConnection(true);
+      socket.onmessage = (m) => {
+        const received_ms = Date.now();
+        let event;
+        try {
+          event = JSON.parse(m.data);
+        } catch (_) {
+          return;
+        }
+        event.received_ms = received_ms;
+        onEvent(event);
+      };
+      socket.onclose = () => {
+        onConnection(false);
+        setTimeout(open, 500);
+      };
+    }
+    open();
+    return { close: () => socket && socket.close() };
+  }
+
+  let running = false;
+
+  /** Presses the emergency stop; says so in `status` (an element) if given. */
+  async function emergencyStop(status) {
+    try {
+      await api("POST", "/stop");
+      if (status) status.textContent = "Emergency stop pressed: the arm stops smoothly, motors off.";
+    } catch (e) {
+      if (status) status.textContent = "EMERGENCY STOP FAILED: " + e.message + " Use the hardware stop.";
+    }
+  }
+
+  /**
+   * Wires `button` and the keyboard to the emergency stop: Escape always; Space too, except
+   * while typing in a field when no run is under way.
+   */
+  function wireStop(button, status) {
+    button.addEventListener("click", () => emergencyStop(status));
+    document.addEventListener("keydown", (e) => {
+      const typing = ["INPUT", "TEXTAREA", "SELECT"].includes(document.activeElement && document.activeElement.tagName);
+      if (e.key === "Escape" || (e.key === " " && (running || !typing))) {
+        e.preventDefault();
+        emergencyStop(status);
+      }
+    });
+  }
+
+  /** Tells the keyboard handler whether a run is under way. */
+  function setRunning(value) {
+    running = value;
+  }
+
+  /**
+   * A mapping from table millimetres to canvas pixels that fits `box` (x_min, x_max, y_min,
+   * y_max in mm) into a canvas of `width` x `height` px with `margin` px, keeping the scale
+   * equal in both directions. `patientSide`: as the patient sees the table (the patient's right
+   * is -x, away from the patient is up); otherwise as the drawings of the docs (x right, y up).
+   */
+  function view(box, width, height, margin, patientSide) {
+    const mmWide = box.x_max - box.x_min;
+    const mmHigh = box.y_max - box.y_min;
+    const scale = Math.min((width - 2 * margin) / mmWide, (height - 2 * margin) / mmHigh);
+    const cx = (box.x_min + box.x_max) / 2;
+    const cy = (box.y_min + box.y_max) / 2;
+    const sx = patientSide ? -scale : scale;
+    const sy = patientSide ? scale : -scale;
+    return {
+      scale_px_per_mm: scale,
+      // px = width/2 + sx (x - cx), py = height/2 + sy (y - cy)
+      sx,
+      sy,
+      cx,
+      cy,
+      width,
+      height,
+      toPx: (p) => [width / 2 + sx * (p[0] - cx), height / 2 + sy * (p[1] - cy)],
+    };
+  }
+
+  /** The bounding box of points [[x, y], ...], grown by `pad` mm. */
+  function bounds(points, pad) {
+    const box = { x_min: Infinity, x_max: -Infinity, y_min: Infinity, y_max: -Infinity };
+    for (const [x, y] of points) {
+      box.x_min = Math.min(box.x_min, x);
+      box.x_max = Math.max(box.x_max, x);
+      box.y_min = Math.min(box.y_min, y);
+      box.y_max = Math.max(box.y_max, y);
+    }
+    box.x_min -= pad;
+    box.x_max += pad;
+    box.y_min -= pad;
+    box.y_max += pad;
+    return box;
+  }
+
+  /** Sizes a canvas's drawing buffer to its size on screen; returns the 2D context. */
+  function fit(canvas) {
+    const rect = canvas.getBoundingClientRect();
+    const w = Math.max(1, Math.round(rect.width));
+    const h = Math.max(1, Math.round(rect.height));
+    if (canvas.width !== w || canvas.height !== h) {
+      canvas.width = w;
+      canvas.height = h;
+    }
+    return canvas.getContext("2d");
+  }
+
+  /** Strokes the polyline through `points` (mm) in `v`. */
+  function polyline(ctx, v, points) {
+    ctx.beginPath();
+    points.forEach((p, i) => {
+      const [x, y] = v.toPx(p);
+      if (i === 0) ctx.moveTo(x, y);
+      else ctx.lineTo(x, y);
+    });
+    ctx.stroke();
+  }
+
+  return { api, link, live, wireStop, setRunning, emergencyStop, view, bounds, fit, polyline, colours };
+})();

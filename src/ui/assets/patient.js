@@ -1,0 +1,153 @@
+// The patient's view: the path, the target moving along it, the hand with a short trail, the
+// repetition and the score (share of the exercise's samples within the tolerance of the target).
+"use strict";
+
+(() => {
+  const canvas = document.getElementById("view");
+  const message = document.getElementById("message");
+  const repetition = document.getElementById("repetition");
+  const score = document.getElementById("score");
+  const params = new URLSearchParams(location.search);
+  // Within this distance of the target counts as on target, mm.
+  const toleranceMm = Number(params.get("tolerance_mm")) || 10;
+  const TRAIL = 40; // samples: 0.8 s at 50 Hz
+
+  const state = {
+    run: null,
+    latest: null,
+    trail: [],
+    inside: 0,
+    counted: 0,
+    drawnSeq: -1,
+    seq: 0,
+  };
+  // What was drawn, for the browser test and for measuring the delay: one entry per frame
+  // with a new sample.
+  const record = { frames: [], samples: 0, view: null, latencies_ms: [] };
+  window.nurseRecord = record;
+
+  Nurse.wireStop(document.getElementById("stop"), message);
+  document.getElementById("fullscreen").addEventListener("click", () => {
+    if (document.fullscreenElement) document.exitFullscreen();
+    else document.documentElement.requestFullscreen().catch(() => {});
+  });
+
+  function resetRun(run) {
+    state.run = run;
+    state.trail = [];
+    state.inside = 0;
+    state.counted = 0;
+    state.latest = null;
+    repetition.textContent = run ? "0 / " + run.repetitions : "–";
+    score.textContent = "–";
+  }
+
+  function onEvent(e) {
+    if (e.type === "state") {
+      if (e.state === "running" && e.run) {
+        resetRun(e.run);
+        message.textContent = "Follow the yellow target";
+        Nurse.setRunning(true);
+      }
+    } else if (e.type === "started") {
+      resetRun(e);
+      message.textContent = "Get ready: the arm moves to the start";
+      Nurse.setRunning(true);
+    } else if (e.type === "sample") {
+      record.samples += 1;
+      record.latencies_ms.push(e.received_ms - e.wall_ms);
+      if (record.latencies_ms.length > 5000) record.latencies_ms.shift();
+      state.latest = e;
+      state.seq += 1;
+      state.trail.push(e.measured_mm);
+      if (state.trail.length > TRAIL) state.trail.shift();
+      if (e.phase === "exercise") {
+        const dx = e.measured_mm[0] - e.target_mm[0];
+        const dy = e.measured_mm[1] - e.target_mm[1];
+        state.counted += 1;
+        if (Math.hypot(dx, dy) <= toleranceMm) state.inside += 1;
+        if (message.dataset.phase !== "exercise") {
+          message.textContent = "Follow the yellow target";
+        }
+      }
+      message.dataset.phase = e.phase;
+      if (state.run) {
+        repetition.textContent = e.repetition + " / " + state.run.repetitions;
+      }
+      if (state.counted > 0) {
+        score.textContent = Math.round((100 * state.inside) / state.counted) + " %";
+      }
+    } else if (e.type === "stop_pressed") {
+      message.textContent = "Stopping";
+    } else if (e.type === "ended") {
+      Nurse.setRunning(false);
+      const r = e.result || {};
+      message.dataset.phase = "";
+      if (r.stopped === "completed") message.textContent = "Well done! Exercise complete.";
+      else if (r.stopped === "estop") message.textContent = "Stopped. The arm is at rest.";
+      else message.textContent = "Stopped: " + (r.reason || r.error || "see the therapist");
+    }
+  }
+
+  Nurse.live(onEvent, (up) => {
+    document.body.classList.toggle("offline", !up);
+    if (!up) message.textContent = "Connection lost: reconnecting";
+  });
+
+  function draw() {
+    const ctx = Nurse.fit(canvas);
+    const w = canvas.width;
+    const h = canvas.height;
+    ctx.fillStyle = "#000";
+    ctx.fillRect(0, 0, w, h);
+    const run = state.run;
+    if (run && run.path_mm.length > 1) {
+      const v = Nurse.view(Nurse.bounds(run.path_mm, 40), w, h, 30, true);
+      record.view = { sx: v.sx, sy: v.sy, cx: v.cx, cy: v.cy, width: w, height: h };
+      ctx.lineWidth = 6;
+      ctx.lineJoin = "round";
+      ctx.strokeStyle = "#555";
+      Nurse.polyline(ctx, v, run.path_mm);
+      const s = state.latest;
+      if (s) {
+        // The trail: fading dots of the hand's last positions.
+        state.trail.forEach((p, i) => {
+          const [x, y] = v.toPx(p);
+          ctx.globalAlpha = (i + 1) / state.trail.length * 0.6;
+          ctx.fillStyle = Nurse.colours.hand;
+          ctx.beginPath();
+          ctx.arc(x, y, 8, 0, 2 * Math.PI);
+          ctx.fill();
+        });
+        ctx.globalAlpha = 1;
+        // The target: a thick ring the hand should sit in (shape as well as colour).
+        const [tx, ty] = v.toPx(s.target_mm);
+        const ring = Math.max(18, toleranceMm * v.scale_px_per_mm);
+        ctx.lineWidth = 8;
+        ctx.strokeStyle = Nurse.colours.target;
+        ctx.beginPath();
+        ctx.arc(tx, ty, ring, 0, 2 * Math.PI);
+        ctx.stroke();
+        // The hand: a filled disc with a white rim.
+        const [hx, hy] = v.toPx(s.measured_mm);
+        ctx.fillStyle = Nurse.colours.hand;
+        ctx.strokeStyle = "#fff";
+        ctx.lineWidth = 4;
+        ctx.beginPath();
+        ctx.arc(hx, hy, 14, 0, 2 * Math.PI);
+        ctx.fill();
+        ctx.stroke();
+        if (state.drawnSeq !== state.seq) {
+          state.drawnSeq = state.seq;
+          record.frames.push({ t_s: s.t_s, phase: s.phase, hand_px: [hx, hy], drawn_ms: Date.now() });
+          if (record.frames.length > 20000) record.frames.shift();
+        }
+      }
+    }
+    requestAnimationFrame(draw);
+  }
+  requestAnimationFrame(draw);
+  document.addEventListener("keydown", (e) => {
+    if (e.key === "f" || e.key === "F") document.getElementById("fullscreen").click();
+  });
+})();

@@ -1,0 +1,353 @@
+//! Runs started from the interface: one at a time, on a thread of their own (the run loop is
+//! blocking code and never runs on the server's workers), watched live over the WebSocket, and
+//! stopped by the emergency stop (the button, Space or Escape) or by the dead man.
+//!
+//! Every stop from the interface presses the data folder's emergency-stop file, exactly as
+//! `nurse-ctl estop` does: the run's watcher sees it within 10 ms and the run loop ends in the
+//! smooth stop of `Player::stop`, motors off. The dead man presses it when no page has had the
+//! live channel open for [`DEAD_MAN`] while a run is under way.
+
+use std::sync::atomic::{AtomicBool, AtomicUsize, Ordering};
+use std::sync::{Arc, Mutex, PoisonError};
+use std::time::{Duration, Instant};
+
+use serde::Serialize;
+use serde_json::{Value, json};
+use tokio::sync::{broadcast, oneshot};
+
+use crate::cli::GlobalOptions;
+use crate::config::Config;
+use crate::data::data_dir;
+use crate::run::exercise::{ExerciseRequest, play_checked_live, prepare};
+use crate::run::live::{LiveRun, LiveSample, LiveSink, RunStarted};
+use crate::stop::{ESTOP_FILE, EstopFile};
+
+/// A run started from the interface stops when no page has been connected this long.
+pub const DEAD_MAN: Duration = Duration::from_secs(2);
+
+/// How often the dead man looks.
+const DEAD_MAN_POLL: Duration = Duration::from_millis(50);
+
+/// Frames a slow reader of the live channel may fall behind before it loses the oldest
+/// (a few seconds at 50 cycles per second).
+const LIVE_BUFFER: usize = 256;
+
+/// What the run slot holds.
+#[derive(Debug, Clone)]
+enum Slot {
+    /// No run; the device is free.
+    Idle,
+    /// The device panel is reading the boards.
+    Reading,
+    /// A run is being checked and brought up.
+    Starting,
+    /// A run is moving.
+    Running(Box<RunStarted>),
+}
+
+/// Why a run could not start, for the handler to answer.
+pub enum StartError {
+    /// Another run, or a status read, holds the device (409).
+    Busy(String),
+    /// The library's error: a refusal (400) or a failure (500).
+    Failed(anyhow::Error),
+}
+
+/// The interface's runs, and the live channel every page listens to.
+pub struct Runs {
+    slot: Mutex<Slot>,
+    /// The last run's result (its `ExerciseResult`, or the error that ended it).
+    last: Mutex<Option<Value>>,
+    /// The last sample of the run under way (the device panel's positions).
+    last_sample: Mutex<Option<LiveSample>>,
+    /// Pages with the live channel open.
+    clients: AtomicUsize,
+    /// When a page was last seen connected (or a run last started).
+    last_client: Mutex<Instant>,
+    /// Whether the dead man pressed the stop for the run under way.
+    dead_man_pressed: AtomicBool,
+    events: broadcast::Sender<Arc<str>>,
+    config: Config,
+    global: GlobalOptions,
+}
+
+fn lock<T>(m: &Mutex<T>) -> std::sync::MutexGuard<'_, T> {
+    m.lock().unwrap_or_else(PoisonError::into_inner)
+}
+
+impl Runs {
+    /// No run yet.
+    #[must_use]
+    pub fn new(config: Config, global: GlobalOptions) -> Arc<Self> {
+        let (events, _) = broadcast::channel(LIVE_BUFFER);
+        Arc::new(Self {
+            slot: Mutex::new(Slot::Idle),
+            last: Mutex::new(None),
+            last_sample: Mutex::new(None),
+            clients: AtomicUsize::new(0),
+            last_client: Mutex::new(Instant::now()),
+            dead_man_pressed: AtomicBool::new(false),
+            events,
+            config,
+            global,
+        })
+    }
+
+    /// Sends an event to every page.
+    fn send(&self, event: &Value) {
+        // No page listening is no error.
+        let _ = self.events.send(Arc::from(event.to_string()));
+    }
+
+    /// The state a page is sent when it connects, and `GET /api/run` answers.
+    #[must_use]
+    pub fn state(&self) -> Value {
+        let slot = lock(&self.slot).clone();
+        let (state, run) = match slot {
+            Slot::Idle | Slot::Reading => ("idle", None),
+            Slot::Starting => ("starting", None),
+            Slot::Running(run) => ("running", Some(run)),
+        };
+        json!({
+            "type": "state",
+            "state": state,
+            "run": run,
+            "last": *lock(&self.last),
+            "sample": *lock(&self.last_sample),
+            "clients": self.clients.load(Ordering::SeqCst),
+        })
+    }
+
+    /// Whether a run is being started or is moving.
+    #[must_use]
+    pub fn under_way(&self) -> bool {
+        matches!(*lock(&self.slot), Slot::Starting | Slot::Running(_))
+    }
+
+    /// The last sample of the run under way, if any.
+    #[must_use]
+    pub fn last_sample(&self) -> Option<LiveSample> {
+        *lock(&self.last_sample)
+    }
+
+    /// Takes the device for a status read; `None` while a run holds it. The device is given
+    /// back when the guard drops.
+    #[must_use]
+    pub fn reading(self: &Arc<Self>) -> Option<ReadingGuard> {
+        let mut slot = lock(&self.slot);
+        matches!(*slot, Slot::Idle).then(|| {
+            *slot = Slot::Reading;
+            ReadingGuard(Arc::clone(self))
+        })
+    }
+
+    /// The live channel: a receiver of every event from now on.
+    #[must_use]
+    pub fn subscribe(&self) -> broadcast::Receiver<Arc<str>> {
+        self.events.subscribe()
+    }
+
+    /// A page opened the live channel.
+    pub fn connected(&self) {
+        self.clients.fetch_add(1, Ordering::SeqCst);
+        *lock(&self.last_client) = Instant::now();
+    }
+
+    /// A page closed it.
+    pub fn disconnected(&self) {
+        *lock(&self.last_client) = Instant::now();
+        self.clients.fetch_sub(1, Ordering::SeqCst);
+    }
+
+    /// Presses the emergency stop, as `nurse-ctl estop` does.
+    ///
+    /// # Errors
+    /// The emergency-stop file cannot be written.
+    pub fn press_stop(&self, why: &str) -> std::io::Result<()> {
+        crate::commands::estop::press_file(&data_dir(&self.global))?;
+        self.send(&json!({ "type": "stop_pressed", "by": why }));
+        Ok(())
+    }
+
+    /// Checks and starts `request` on a thread of its own; answers once it moves (the session
+    /// has started) or could not start.
+    ///
+    /// # Errors
+    /// [`StartError`].
+    pub async fn start(self: &Arc<Self>, request: ExerciseRequest) -> Result<RunStarted, StartError> {
+        {
+            let mut slot = lock(&self.slot);
+            match &*slot {
+                Slot::Idle => *slot = Slot::Starting,
+                Slot::Reading => {
+                    return Err(StartError::Busy(
+                        "the device panel is reading the boards: try again in a moment".into(),
+                    ));
+                }
+                Slot::Starting | Slot::Running(_) => {
+                    return Err(StartError::Busy(
+                        "a run is under way: one device, one run; wait for it to end or press the emergency stop".into(),
+                    ));
+                }
+            }
+        }
+        *lock(&self.last_client) = Instant::now();
+        self.dead_man_pressed.store(false, Ordering::SeqCst);
+        *lock(&self.last_sample) = None;
+        let (answer, answered) = oneshot::channel();
+        let runs = Arc::clone(self);
+        let spawned = std::thread::Builder::new()
+            .name("ui-run".into())
+            .spawn(move || runs.run(&request, answer));
+        if let Err(e) = spawned {
+            *lock(&self.slot) = Slot::Idle;
+            return Err(StartError::Failed(anyhow::anyhow!(
+                "cannot start the run's thread: {e}"
+            )));
+        }
+        match answered.await {
+            Ok(answer) => answer,
+            Err(_) => Err(StartError::Failed(anyhow::anyhow!(
+                "the run ended before it could say whether it started"
+            ))),
+        }
+    }
+
+    /// The run's thread: the checks, the run, and its end for every page.
+    fn run(
+        self: &Arc<Self>,
+        request: &ExerciseRequest,
+        answer: oneshot::Sender<Result<RunStarted, StartError>>,
+    ) {
+        // The emergency stop counts from this request on, as from a command's start.
+        EstopFile::note_command_start(data_dir(&self.global).join(ESTOP_FILE));
+        let sink = Broadcast {
+            runs: Arc::clone(self),
+            answer: Mutex::new(Some(answer)),
+        };
+        let outcome = prepare(request, &self.config, &self.global).and_then(|(play, params)| {
+            let name = play.exercise().name().to_owned();
+            play_checked_live(
+                play,
+                &name,
+                request.patient.as_deref(),
+                &self.config,
+                &self.global,
+                Some(LiveRun {
+                    sink: &sink,
+                    repetitions: params.repetitions,
+                }),
+            )
+        });
+        let ended = match outcome {
+            Ok(result) => {
+                let mut result = serde_json::to_value(&result).unwrap_or(Value::Null);
+                if self.dead_man_pressed.load(Ordering::SeqCst)
+                    && let Some(doc) = result.as_object_mut()
+                {
+                    doc.insert(
+                        "stopped_by".into(),
+                        json!("dead man: no interface connected for 2 s"),
+                    );
+                }
+                result
+            }
+            Err(e) => {
+                let line = crate::failure::one_line(&format!("{e:#}"));
+                let refused = e.downcast_ref::<crate::failure::Refusal>().is_some();
+                match lock(&sink.answer).take() {
+                    // It never moved: the request's answer says why.
+                    Some(answer) => {
+                        *lock(&self.slot) = Slot::Idle;
+                        let _ = answer.send(Err(StartError::Failed(e)));
+                        return;
+                    }
+                    None => json!({ "error": line, "refused": refused }),
+                }
+            }
+        };
+        *lock(&self.last) = Some(ended.clone());
+        *lock(&self.slot) = Slot::Idle;
+        self.send(&json!({ "type": "ended", "result": ended }));
+    }
+
+    /// The dead man: presses the stop when a run is under way and no page has been connected
+    /// for [`DEAD_MAN`]. Runs until the server ends.
+    pub async fn watch_dead_man(self: Arc<Self>) {
+        let mut tick = tokio::time::interval(DEAD_MAN_POLL);
+        loop {
+            tick.tick().await;
+            if self.clients.load(Ordering::SeqCst) > 0 {
+                *lock(&self.last_client) = Instant::now();
+                continue;
+            }
+            let alone_for = lock(&self.last_client).elapsed();
+            if alone_for >= DEAD_MAN
+                && self.under_way()
+                && !self.dead_man_pressed.swap(true, Ordering::SeqCst)
+            {
+                eprintln!(
+                    "nurse-ctl ui: no interface connected for {:.1} s: emergency stop",
+                    alone_for.as_secs_f64()
+                );
+                if let Err(e) = self.press_stop("dead_man") {
+                    eprintln!("nurse-ctl ui: the dead man cannot press the emergency stop: {e}");
+                    self.dead_man_pressed.store(false, Ordering::SeqCst);
+                }
+            }
+        }
+    }
+}
+
+/// Gives the device back after a status read.
+pub struct ReadingGuard(Arc<Runs>);
+
+impl Drop for ReadingGuard {
+    fn drop(&mut self) {
+        let mut slot = lock(&self.0.slot);
+        if matches!(*slot, Slot::Reading) {
+            *slot = Slot::Idle;
+        }
+    }
+}
+
+/// The live view of one run: every page gets its start and its samples.
+struct Broadcast {
+    runs: Arc<Runs>,
+    answer: Mutex<Option<oneshot::Sender<Result<RunStarted, StartError>>>>,
+}
+
+#[derive(Serialize)]
+struct Tagged<'a, T: Serialize> {
+    #[serde(rename = "type")]
+    kind: &'static str,
+    #[serde(flatten)]
+    body: &'a T,
+}
+
+impl LiveSink for Broadcast {
+    fn started(&self, run: &RunStarted) {
+        *lock(&self.runs.slot) = Slot::Running(Box::new(run.clone()));
+        if let Some(answer) = lock(&self.answer).take() {
+            let _ = answer.send(Ok(run.clone()));
+        }
+        self.runs.send(&serde_json::to_value(Tagged {
+            kind: "started",
+            body: run,
+        })
+        .unwrap_or(Value::Null));
+    }
+
+    fn sample(&self, sample: &LiveSample) {
+        // Never wait for the device panel: skip the copy if it is being read.
+        if let Ok(mut last) = self.runs.last_sample.try_lock() {
+            *last = Some(*sample);
+        }
+        if let Ok(text) = serde_json::to_string(&Tagged {
+            kind: "sample",
+            body: sample,
+        }) {
+            let _ = self.runs.events.send(Arc::from(text));
+        }
+    }
+}
