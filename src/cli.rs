@@ -53,6 +53,10 @@ pub struct GlobalOptions {
     /// up to N newtons.
     #[arg(long, global = true, value_name = "FAULT")]
     pub sim_fault: Vec<String>,
+    /// Whether the simulated device keeps to the wall clock (the interface's runs, which a
+    /// person watches); commands run it as fast as it computes.
+    #[arg(skip)]
+    pub sim_wall_clock: bool,
 }
 
 /// The subcommands.

@@ -2,7 +2,7 @@
 //! device, which is two emulated PIC-SERVO SC boards driving the physics. Both are the same
 //! [`Transport`] and [`Clock`] to everything above.
 
-use std::time::Duration;
+use std::time::{Duration, Instant};
 
 use anyhow::Context as _;
 use nurse_kinematics::JointAngles;
@@ -17,8 +17,39 @@ use crate::failure::Refusal;
 pub enum DeviceLink {
     /// A real bus, in wall time.
     Serial(SerialTransport),
-    /// The simulated device, in virtual time, behind its bus monitor.
-    Simulated(Box<SimulatedDevice>),
+    /// The simulated device, in virtual time, behind its bus monitor; paced to the wall clock
+    /// if it has a [`WallPace`].
+    Simulated(Box<SimulatedDevice>, Option<WallPace>),
+}
+
+/// Holds the simulated device's virtual time back to the wall clock, for runs a person
+/// watches (the interface's): after every delay the link sleeps until the wall clock has caught
+/// up. The physics computes far faster than real time, so it never falls behind on its own.
+#[derive(Debug, Clone, Copy)]
+pub struct WallPace {
+    wall_start: Instant,
+    virtual_start: Duration,
+}
+
+impl WallPace {
+    /// Pacing from now, when the device's clock reads `virtual_now`.
+    #[must_use]
+    pub fn from(virtual_now: Duration) -> Self {
+        Self {
+            wall_start: Instant::now(),
+            virtual_start: virtual_now,
+        }
+    }
+
+    /// Sleeps until the wall clock has run as long as the virtual one has.
+    fn keep_up(&self, virtual_now: Duration) {
+        let ahead = virtual_now
+            .saturating_sub(self.virtual_start)
+            .saturating_sub(self.wall_start.elapsed());
+        if !ahead.is_zero() {
+            std::thread::sleep(ahead);
+        }
+    }
 }
 
 impl DeviceLink {
@@ -40,10 +71,13 @@ impl DeviceLink {
                 SerialTransport::open(path, POWER_UP_BAUD)
                     .with_context(|| format!("cannot open the serial port {path}"))?,
             )),
-            None => Ok(Self::Simulated(Box::new(
-                SimulatedDevice::new(plant, home, limits, faults)
-                    .context("cannot build the simulated device")?,
-            ))),
+            None => Ok(Self::Simulated(
+                Box::new(
+                    SimulatedDevice::new(plant, home, limits, faults)
+                        .context("cannot build the simulated device")?,
+                ),
+                None,
+            )),
         }
     }
 
@@ -51,7 +85,7 @@ impl DeviceLink {
     #[must_use]
     pub fn simulated(&self) -> Option<&SimulatedDevice> {
         match self {
-            Self::Simulated(bus) => Some(bus),
+            Self::Simulated(bus, _) => Some(bus),
             Self::Serial(_) => None,
         }
     }
@@ -59,7 +93,7 @@ impl DeviceLink {
     /// The simulated device, mutably.
     pub fn simulated_mut(&mut self) -> Option<&mut SimulatedDevice> {
         match self {
-            Self::Simulated(bus) => Some(bus),
+            Self::Simulated(bus, _) => Some(bus),
             Self::Serial(_) => None,
         }
     }
@@ -69,35 +103,40 @@ impl Transport for DeviceLink {
     fn write_all(&mut self, bytes: &[u8]) -> Result<(), TransportError> {
         match self {
             Self::Serial(t) => t.write_all(bytes),
-            Self::Simulated(t) => t.write_all(bytes),
+            Self::Simulated(t, _) => t.write_all(bytes),
         }
     }
 
     fn read(&mut self, buf: &mut [u8], timeout: Duration) -> Result<usize, TransportError> {
         match self {
             Self::Serial(t) => t.read(buf, timeout),
-            Self::Simulated(t) => t.read(buf, timeout),
+            Self::Simulated(t, _) => t.read(buf, timeout),
         }
     }
 
     fn set_baud(&mut self, bits_per_second: u32) -> Result<(), TransportError> {
         match self {
             Self::Serial(t) => t.set_baud(bits_per_second),
-            Self::Simulated(t) => t.set_baud(bits_per_second),
+            Self::Simulated(t, _) => t.set_baud(bits_per_second),
         }
     }
 
     fn clear_input(&mut self) -> Result<(), TransportError> {
         match self {
             Self::Serial(t) => t.clear_input(),
-            Self::Simulated(t) => t.clear_input(),
+            Self::Simulated(t, _) => t.clear_input(),
         }
     }
 
     fn delay(&mut self, duration: Duration) {
         match self {
             Self::Serial(t) => t.delay(duration),
-            Self::Simulated(t) => t.delay(duration),
+            Self::Simulated(t, pace) => {
+                t.delay(duration);
+                if let Some(pace) = pace {
+                    pace.keep_up(t.now());
+                }
+            }
         }
     }
 }
@@ -106,7 +145,7 @@ impl Clock for DeviceLink {
     fn now(&self) -> Duration {
         match self {
             Self::Serial(t) => t.now(),
-            Self::Simulated(t) => t.now(),
+            Self::Simulated(t, _) => t.now(),
         }
     }
 }
@@ -141,13 +180,20 @@ pub fn open_link(
         crate::lock::refuse_port_in_use(port)?;
     }
     let home = config.run.home;
-    DeviceLink::open(global.port.as_deref(), plant, home, limits, &faults).map_err(
-        |e| match &global.port {
-            Some(_) => Refusal::new(format!(
-                "{e:#}; check --port or [device] port in the configuration"
-            ))
-            .into(),
-            None => e,
-        },
-    )
+    let mut link =
+        DeviceLink::open(global.port.as_deref(), plant, home, limits, &faults).map_err(|e| {
+            match &global.port {
+                Some(_) => Refusal::new(format!(
+                    "{e:#}; check --port or [device] port in the configuration"
+                ))
+                .into(),
+                None => e,
+            }
+        })?;
+    if global.sim_wall_clock
+        && let DeviceLink::Simulated(device, pace) = &mut link
+    {
+        *pace = Some(WallPace::from(device.now()));
+    }
+    Ok(link)
 }

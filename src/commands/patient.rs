@@ -172,7 +172,10 @@ pub fn run(cmd: &PatientCommand, global: &GlobalOptions) -> anyhow::Result<()> {
 
 /// Refuses a segment length outside [`PLAUSIBLE_SEGMENT_MM`], naming the option.
 fn refuse_implausible_segments(upper_arm_mm: f64, forearm_mm: f64) -> Result<(), Refusal> {
-    for (name, value) in [("--upper-arm-mm", upper_arm_mm), ("--forearm-mm", forearm_mm)] {
+    for (name, value) in [
+        ("--upper-arm-mm", upper_arm_mm),
+        ("--forearm-mm", forearm_mm),
+    ] {
         if !PLAUSIBLE_SEGMENT_MM.contains(&value) {
             return Err(Refusal::new(format!(
                 "{name} {value} is outside the plausible {}..{} mm of an adult arm segment",

@@ -294,7 +294,11 @@ pub fn play_checked_live(
             .play(play, |rec| {
                 progress.inc(1);
                 played = Some(played.map_or((rec.t_s, rec.t_s), |(first, _)| (first, rec.t_s)));
-                show(rec, Phase::Exercise, played.map_or(0.0, |(first, t)| t - first));
+                show(
+                    rec,
+                    Phase::Exercise,
+                    played.map_or(0.0, |(first, t)| t - first),
+                );
                 stats.push(
                     rec.setpoint.f,
                     rec.measured_f,

@@ -77,16 +77,24 @@ pub struct LiveRun<'a> {
     pub repetitions: u32,
 }
 
-/// `PATH_POINTS` points of F along `play`, evenly spaced in time, start and end included.
+/// `PATH_POINTS` points of F along `play`, evenly spaced in time, start and end included,
+/// to the micrometre.
 #[must_use]
 pub fn path_points(play: &CheckedExercise) -> Vec<[f64; 2]> {
     let duration_s = play.duration_s();
     (0..PATH_POINTS)
         .filter_map(|i| {
             let t_s = duration_s * i as f64 / (PATH_POINTS - 1) as f64;
-            play.setpoint(t_s).ok().map(|sp| [sp.f.x_mm, sp.f.y_mm])
+            play.setpoint(t_s)
+                .ok()
+                .map(|sp| [round_to_um(sp.f.x_mm), round_to_um(sp.f.y_mm)])
         })
         .collect()
+}
+
+/// `mm` to the nearest micrometre (a drawn path needs no more; the JSON is a third as long).
+fn round_to_um(mm: f64) -> f64 {
+    (mm * 1e3).round() / 1e3
 }
 
 /// The repetition under way `exercise_t_s` into an exercise of `repetitions` lasting

@@ -17,8 +17,8 @@ use axum::http::{HeaderMap, StatusCode, header};
 use axum::middleware::Next;
 use axum::response::Response;
 
-use super::error::ApiError;
 use super::AppState;
+use super::error::ApiError;
 
 /// Bytes of randomness in a token (printed as twice as many hex digits).
 const TOKEN_BYTES: usize = 16;
@@ -39,7 +39,11 @@ impl Access {
     /// The system's random source cannot be read.
     pub fn for_address(addr: SocketAddr) -> std::io::Result<Self> {
         let loopback = addr.ip().is_loopback();
-        let token = if loopback { None } else { Some(random_token()?) };
+        let token = if loopback {
+            None
+        } else {
+            Some(random_token()?)
+        };
         Ok(Self { token, loopback })
     }
 
@@ -53,10 +57,8 @@ impl Access {
             .get(header::AUTHORIZATION)
             .and_then(|v| v.to_str().ok())
             .and_then(|v| v.strip_prefix("Bearer "));
-        let from_query = query.and_then(|q| {
-            q.split('&')
-                .find_map(|pair| pair.strip_prefix("token="))
-        });
+        let from_query =
+            query.and_then(|q| q.split('&').find_map(|pair| pair.strip_prefix("token=")));
         [from_header, from_query]
             .into_iter()
             .flatten()
@@ -119,7 +121,8 @@ fn check(access: &Access, request: &Request) -> Result<(), ApiError> {
             format!("a page from {origin} may not use this interface"),
         ));
     }
-    let is_stop = request.uri().path() == "/api/stop";
+    // The guard sits on the router nested under `/api`, which sees the path without it.
+    let is_stop = request.uri().path() == "/stop";
     if !is_stop && !access.admits(headers, request.uri().query()) {
         return Err(ApiError::status(
             StatusCode::UNAUTHORIZED,
@@ -135,10 +138,21 @@ mod tests {
 
     #[test]
     fn loopback_hosts_are_told_apart_from_others() {
-        for host in ["localhost:8080", "127.0.0.1:80", "[::1]:9", "127.3.2.1", "LOCALHOST"] {
+        for host in [
+            "localhost:8080",
+            "127.0.0.1:80",
+            "[::1]:9",
+            "127.3.2.1",
+            "LOCALHOST",
+        ] {
             assert!(loopback_host(host), "{host}");
         }
-        for host in ["evil.example:8080", "192.168.1.4:8080", "", "localhost.evil:1"] {
+        for host in [
+            "evil.example:8080",
+            "192.168.1.4:8080",
+            "",
+            "localhost.evil:1",
+        ] {
             assert!(!loopback_host(host), "{host}");
         }
     }
@@ -154,7 +168,10 @@ mod tests {
         assert!(!closed.admits(&HeaderMap::new(), Some("token=wrong")));
         assert!(closed.admits(&HeaderMap::new(), Some(&format!("a=1&token={token}"))));
         let mut headers = HeaderMap::new();
-        headers.insert(header::AUTHORIZATION, format!("Bearer {token}").parse().unwrap());
+        headers.insert(
+            header::AUTHORIZATION,
+            format!("Bearer {token}").parse().unwrap(),
+        );
         assert!(closed.admits(&headers, None));
     }
 }

@@ -38,7 +38,9 @@ async fn blocking<T: Send + 'static>(
 /// The body as `T`, or a 400 naming what is wrong with it.
 fn body<T: DeserializeOwned>(bytes: &Bytes) -> ApiResult<T> {
     serde_json::from_slice(bytes).map_err(|e| {
-        ApiError::bad_request(format!("the request body is not the JSON this endpoint takes: {e}"))
+        ApiError::bad_request(format!(
+            "the request body is not the JSON this endpoint takes: {e}"
+        ))
     })
 }
 
@@ -192,7 +194,9 @@ impl ProfileBody {
 pub async fn patients(State(state): State<AppState>) -> ApiResult<Json<Value>> {
     let global = state.global.clone();
     blocking(move || {
-        let list = open_store(&global)?.patients().map_err(refuse_user_errors)?;
+        let list = open_store(&global)?
+            .patients()
+            .map_err(refuse_user_errors)?;
         Ok(Json(serde_json::to_value(list)?))
     })
     .await
@@ -233,7 +237,10 @@ pub async fn edit_patient(
 }
 
 /// `GET /api/patients/{id}`: the profile, prescriptions and number of sessions.
-pub async fn patient(State(state): State<AppState>, Path(id): Path<String>) -> ApiResult<Json<Value>> {
+pub async fn patient(
+    State(state): State<AppState>,
+    Path(id): Path<String>,
+) -> ApiResult<Json<Value>> {
     let global = state.global.clone();
     blocking(move || {
         let store = open_store(&global)?;
@@ -298,7 +305,10 @@ pub async fn prescribe(
 }
 
 /// `GET /api/patients/{id}/progress`: the figures of every completed session.
-pub async fn progress(State(state): State<AppState>, Path(id): Path<String>) -> ApiResult<Json<Value>> {
+pub async fn progress(
+    State(state): State<AppState>,
+    Path(id): Path<String>,
+) -> ApiResult<Json<Value>> {
     let global = state.global.clone();
     let rate_hz = 1.0 / state.config.run.cycle.as_secs_f64();
     blocking(move || {
@@ -373,7 +383,10 @@ fn log_of(global: &crate::cli::GlobalOptions, id: i64) -> anyhow::Result<std::pa
 }
 
 /// `GET /api/sessions/{id}/tracking`: commanded and measured F over time, from the log.
-pub async fn tracking(State(state): State<AppState>, Path(id): Path<i64>) -> ApiResult<Json<Value>> {
+pub async fn tracking(
+    State(state): State<AppState>,
+    Path(id): Path<i64>,
+) -> ApiResult<Json<Value>> {
     let global = state.global.clone();
     blocking(move || {
         let path = log_of(&global, id)?;
@@ -428,7 +441,9 @@ pub async fn stop(State(state): State<AppState>) -> ApiResult<Json<Value>> {
     let under_way = runs.under_way();
     blocking(move || {
         runs.press_stop("button").map_err(|e| {
-            anyhow::anyhow!("the emergency stop cannot be pressed: {e}; use the hardware emergency stop")
+            anyhow::anyhow!(
+                "the emergency stop cannot be pressed: {e}; use the hardware emergency stop"
+            )
         })
     })
     .await?;

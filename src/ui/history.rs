@@ -5,7 +5,7 @@
 
 use std::path::Path;
 
-use nurse_controller::analysis::{SpeedStats, SparcParams, range_of_motion, sparc, speed_profile};
+use nurse_controller::analysis::{SparcParams, SpeedStats, range_of_motion, sparc, speed_profile};
 use nurse_kinematics::{JointAngles, Point};
 use serde::Serialize;
 

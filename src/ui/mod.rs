@@ -26,8 +26,8 @@ use std::sync::{Arc, OnceLock};
 use std::time::Duration;
 
 use axum::Router;
-use axum::extract::ws::{Message, WebSocket, WebSocketUpgrade};
 use axum::extract::State;
+use axum::extract::ws::{Message, WebSocket, WebSocketUpgrade};
 use axum::response::Response;
 use axum::routing::{get, post};
 use serde_json::Value;
@@ -136,6 +136,11 @@ pub fn serve(listen: SocketAddr, config: &Config, global: &GlobalOptions) -> any
         .worker_threads(2)
         .enable_all()
         .build()?;
+    // A person watches these runs: the simulated device keeps to the wall clock.
+    let global = &GlobalOptions {
+        sim_wall_clock: true,
+        ..global.clone()
+    };
     runtime.block_on(async {
         let listener = tokio::net::TcpListener::bind(listen).await.map_err(|e| {
             crate::failure::Refusal::new(format!(

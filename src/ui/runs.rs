@@ -174,7 +174,10 @@ impl Runs {
     ///
     /// # Errors
     /// [`StartError`].
-    pub async fn start(self: &Arc<Self>, request: ExerciseRequest) -> Result<RunStarted, StartError> {
+    pub async fn start(
+        self: &Arc<Self>,
+        request: ExerciseRequest,
+    ) -> Result<RunStarted, StartError> {
         {
             let mut slot = lock(&self.slot);
             match &*slot {
@@ -219,6 +222,8 @@ impl Runs {
         request: &ExerciseRequest,
         answer: oneshot::Sender<Result<RunStarted, StartError>>,
     ) {
+        // Whatever happens on this thread (a panic included), the slot is free afterwards.
+        let _free = FreeOnDrop(Arc::clone(self));
         // The emergency stop counts from this request on, as from a command's start.
         EstopFile::note_command_start(data_dir(&self.global).join(ESTOP_FILE));
         let sink = Broadcast {
@@ -259,7 +264,7 @@ impl Runs {
                     // It never moved: the request's answer says why.
                     Some(answer) => {
                         *lock(&self.slot) = Slot::Idle;
-                        let _ = answer.send(Err(StartError::Failed(e)));
+                        drop(answer.send(Err(StartError::Failed(e))));
                         return;
                     }
                     None => json!({ "error": line, "refused": refused }),
@@ -299,6 +304,15 @@ impl Runs {
     }
 }
 
+/// Frees the run slot when the run's thread ends, however it ends.
+struct FreeOnDrop(Arc<Runs>);
+
+impl Drop for FreeOnDrop {
+    fn drop(&mut self) {
+        *lock(&self.0.slot) = Slot::Idle;
+    }
+}
+
 /// Gives the device back after a status read.
 pub struct ReadingGuard(Arc<Runs>);
 
@@ -331,11 +345,13 @@ impl LiveSink for Broadcast {
         if let Some(answer) = lock(&self.answer).take() {
             let _ = answer.send(Ok(run.clone()));
         }
-        self.runs.send(&serde_json::to_value(Tagged {
-            kind: "started",
-            body: run,
-        })
-        .unwrap_or(Value::Null));
+        self.runs.send(
+            &serde_json::to_value(Tagged {
+                kind: "started",
+                body: run,
+            })
+            .unwrap_or(Value::Null),
+        );
     }
 
     fn sample(&self, sample: &LiveSample) {

@@ -1,0 +1,575 @@
+//! `nurse-ctl ui`'s JSON API without a browser: every endpoint, its refusals (400, one line,
+//! nothing moved or written), the token rule off loopback, two pages at once, one run at a
+//! time, the emergency stop and the dead man. The runs are on the simulated device paced to
+//! the wall clock, as a person watching the interface sees them.
+
+mod ui_common;
+
+use std::time::{Duration, Instant};
+
+use serde_json::{Value, json};
+use ui_common::{UiServer, log_messages};
+
+const LOOPBACK: &str = "127.0.0.1:0";
+
+/// A short figure eight: one repetition of 4 s at scale 0.6 (after the approach to its start).
+fn short_eight(patient: &str) -> Value {
+    json!({ "exercise": "figure-eight", "patient": patient, "scale": 0.6, "duration_s": 4.0 })
+}
+
+/// The line `nurse-ctl exercise run ARGS` refuses with, in the same data folder.
+fn cli_refusal(server: &UiServer, args: &[&str]) -> String {
+    let out = std::process::Command::new(env!("CARGO_BIN_EXE_nurse-ctl"))
+        .args(["exercise", "run"])
+        .args(args)
+        .env("NURSE_DATA_DIR", &server.data)
+        .output()
+        .unwrap();
+    assert_eq!(out.status.code(), Some(2), "refused");
+    String::from_utf8(out.stderr)
+        .unwrap()
+        .trim_end()
+        .strip_prefix("error: ")
+        .unwrap()
+        .to_owned()
+}
+
+fn refused(status: u16, doc: &Value, needle: &str) {
+    assert_eq!(status, 400, "{doc}");
+    let line = doc["error"].as_str().expect("an error line");
+    assert!(!line.contains('\n'), "one line: {line}");
+    assert!(line.contains(needle), "{needle:?} in {line}");
+}
+
+fn log_files(server: &UiServer) -> usize {
+    std::fs::read_dir(server.data.join("logs")).map_or(0, |d| d.count())
+}
+
+#[tokio::test(flavor = "multi_thread", worker_threads = 2)]
+async fn every_endpoint_answers_and_bad_input_is_a_400_that_moves_nothing() {
+    let s = UiServer::start("endpoints", LOOPBACK);
+
+    // The pages are served from the binary.
+    let (status, page) = s.get_bytes("/").await;
+    assert_eq!(status, 200);
+    assert!(String::from_utf8_lossy(&page).contains("EMERGENCY STOP"));
+    let (status, page) = s.get_bytes("/patient.html").await;
+    assert_eq!(status, 200);
+    assert!(String::from_utf8_lossy(&page).contains("patient.js"));
+    assert_eq!(s.get_bytes("/nothing-here.js").await.0, 404);
+    let (status, doc) = s.call("GET", "/api/nothing-here", None).await;
+    assert_eq!((status, doc["error"].is_string()), (404, true));
+
+    // The library.
+    let (status, library) = s.call("GET", "/api/exercises", None).await;
+    assert_eq!(status, 200);
+    let names: Vec<&str> = library
+        .as_array()
+        .unwrap()
+        .iter()
+        .map(|e| e["name"].as_str().unwrap())
+        .collect();
+    assert!(
+        names.contains(&"figure-eight") && names.contains(&"circle"),
+        "{names:?}"
+    );
+
+    // Patients: add, refusals, edit, list, show.
+    let (status, p) = s
+        .call(
+            "POST",
+            "/api/patients",
+            Some(&json!({ "id": "P-001", "arm": "left" })),
+        )
+        .await;
+    assert_eq!(status, 201, "{p}");
+    assert_eq!(p["arm"], "left");
+    let (status, doc) = s
+        .call("POST", "/api/patients", Some(&json!({ "id": "P-001" })))
+        .await;
+    refused(status, &doc, "P-001");
+    let (status, doc) = s
+        .call("POST", "/api/patients", Some(&json!({ "id": "P 1" })))
+        .await;
+    refused(status, &doc, "letters, digits");
+    let (status, doc) = s
+        .call(
+            "POST",
+            "/api/patients",
+            Some(&json!({ "id": "P-002", "upper_arm_mm": 10.0 })),
+        )
+        .await;
+    refused(status, &doc, "plausible");
+    let (status, doc) = s
+        .call(
+            "POST",
+            "/api/patients",
+            Some(&json!({ "id": "P-003", "arm": "both" })),
+        )
+        .await;
+    refused(status, &doc, "neither left nor right");
+    let (status, doc) = s
+        .call(
+            "POST",
+            "/api/patients",
+            Some(&json!({ "id": "P-004", "height": 1 })),
+        )
+        .await;
+    refused(status, &doc, "unknown field");
+    let (status, doc) = s
+        .call_with(
+            "POST",
+            "/api/patients",
+            None,
+            &[("content-type", "application/json")],
+        )
+        .await;
+    refused(status, &doc, "not the JSON");
+    let (status, p) = s
+        .call(
+            "PUT",
+            "/api/patients/P-001",
+            Some(&json!({ "arm": "right", "upper_arm_mm": 310.0, "forearm_mm": 340.0 })),
+        )
+        .await;
+    assert_eq!(status, 200, "{p}");
+    assert_eq!(
+        (p["arm"].as_str(), p["forearm_mm"].as_f64()),
+        (Some("right"), Some(340.0))
+    );
+    let (status, doc) = s
+        .call(
+            "PUT",
+            "/api/patients/P-404",
+            Some(&json!({ "arm": "right" })),
+        )
+        .await;
+    refused(status, &doc, "P-404");
+    let (status, list) = s.call("GET", "/api/patients", None).await;
+    assert_eq!((status, list.as_array().unwrap().len()), (200, 1));
+
+    // Prescriptions: stored when playable, refused with the command line's own line when not.
+    let (status, rx) = s
+        .call(
+            "POST",
+            "/api/patients/P-001/prescriptions",
+            Some(&json!({ "exercise": "figure-eight", "scale": 0.8, "repeat": 2 })),
+        )
+        .await;
+    assert_eq!(status, 201, "{rx}");
+    assert_eq!(
+        (rx["scale"].as_f64(), rx["repetitions"].as_u64()),
+        (Some(0.8), Some(2))
+    );
+    let (status, doc) = s
+        .call(
+            "POST",
+            "/api/patients/P-001/prescriptions",
+            Some(&json!({ "exercise": "figure-eight", "scale": 5.0 })),
+        )
+        .await;
+    let cli = cli_refusal(&s, &["figure-eight", "--patient", "P-001", "--scale", "5"]);
+    refused(status, &doc, "leaves the workspace");
+    assert_eq!(doc["error"], cli, "the same refusal as the command line");
+    assert_eq!(doc["limit"], "pantograph_reach");
+    let (status, doc) = s
+        .call(
+            "POST",
+            "/api/patients/P-001/prescriptions",
+            Some(&json!({ "exercise": "figure-eight", "repeat": 0 })),
+        )
+        .await;
+    refused(status, &doc, "--repeat 0");
+    let (status, doc) = s
+        .call(
+            "POST",
+            "/api/patients/P-404/prescriptions",
+            Some(&json!({ "exercise": "circle" })),
+        )
+        .await;
+    refused(status, &doc, "P-404");
+    let (status, details) = s.call("GET", "/api/patients/P-001", None).await;
+    assert_eq!(status, 200);
+    assert_eq!(
+        details["prescriptions"].as_array().unwrap().len(),
+        1,
+        "refused prescriptions are not stored"
+    );
+    assert_eq!(details["sessions"], 0);
+
+    // The preview: the prescription's path, and the refusals of the command line.
+    let (status, preview) = s
+        .call(
+            "POST",
+            "/api/preview",
+            Some(&json!({ "exercise": "figure-eight", "patient": "P-001" })),
+        )
+        .await;
+    assert_eq!(status, 200, "{preview}");
+    assert_eq!(preview["repetitions"], 2, "the prescription's");
+    assert_eq!(preview["path_mm"].as_array().unwrap().len(), 240);
+    let (status, doc) = s
+        .call(
+            "POST",
+            "/api/preview",
+            Some(&json!({ "exercise": "figure-eight", "duration_s": 0.5 })),
+        )
+        .await;
+    assert_eq!(
+        doc["error"],
+        cli_refusal(&s, &["figure-eight", "--duration", "0.5"])
+    );
+    refused(status, &doc, "limit");
+    let (status, doc) = s
+        .call(
+            "POST",
+            "/api/preview",
+            Some(&json!({ "exercise": "juggling" })),
+        )
+        .await;
+    refused(status, &doc, "unknown exercise 'juggling'");
+
+    // The workspace map.
+    let (status, map) = s.call("GET", "/api/workspace", None).await;
+    assert_eq!(status, 200);
+    let points = map["points"].as_array().unwrap();
+    assert!(points.len() > 1000, "{} points", points.len());
+    assert!(
+        points
+            .iter()
+            .all(|p| (0.0..=1.0).contains(&p[2].as_f64().unwrap()))
+    );
+
+    // The device: both boards with the motor supply on, nothing moved.
+    let (status, device) = s.call("GET", "/api/device", None).await;
+    assert_eq!(status, 200, "{device}");
+    let boards = device["status"]["boards"].as_array().unwrap();
+    assert_eq!(boards.len(), 2);
+    assert!(
+        boards
+            .iter()
+            .all(|b| b["flags"].as_array().unwrap().contains(&json!("power_on")))
+    );
+    assert_eq!(device["last_fault"], Value::Null);
+
+    // A refused run: 400 with the line, no session row, no log, nothing moved.
+    let (status, doc) = s
+        .call(
+            "POST",
+            "/api/runs",
+            Some(&json!({ "exercise": "figure-eight", "patient": "P-001", "scale": 5.0 })),
+        )
+        .await;
+    assert_eq!(doc["error"], cli, "the same refusal as the command line");
+    refused(status, &doc, "leaves the workspace");
+    let (status, doc) = s
+        .call(
+            "POST",
+            "/api/runs",
+            Some(&json!({ "exercise": "circle", "patient": "P-404" })),
+        )
+        .await;
+    refused(status, &doc, "P-404");
+    let (_, sessions) = s.call("GET", "/api/sessions", None).await;
+    assert_eq!(sessions, json!([]), "no session for a refused run");
+    assert_eq!(log_files(&s), 0, "no log for a refused run");
+    let (status, state) = s.call("GET", "/api/run", None).await;
+    assert_eq!((status, state["state"].as_str()), (200, Some("idle")));
+
+    // Sessions that do not exist.
+    let (status, doc) = s.call("GET", "/api/sessions/99", None).await;
+    refused(status, &doc, "99");
+    let (status, doc) = s.call("GET", "/api/sessions/99/log", None).await;
+    refused(status, &doc, "99");
+    let (status, doc) = s.call("GET", "/api/sessions?patient=P-404", None).await;
+    refused(status, &doc, "P-404");
+    let (status, doc) = s.call("GET", "/api/patients/P-404/progress", None).await;
+    refused(status, &doc, "P-404");
+}
+
+#[tokio::test(flavor = "multi_thread", worker_threads = 2)]
+async fn off_loopback_every_request_needs_the_printed_token_and_the_stop_none() {
+    let s = UiServer::start("token", "0.0.0.0:0");
+    let token = s.token.clone().expect("a token is printed off loopback");
+    assert_eq!(token.len(), 32);
+    // Without the token, or with a wrong one: 401, nothing read, nothing moved.
+    for (method, path, body) in [
+        ("GET", "/api/patients", None),
+        ("POST", "/api/patients", Some(json!({ "id": "P-001" }))),
+        ("POST", "/api/runs", Some(json!({ "exercise": "circle" }))),
+        ("GET", "/api/device", None),
+    ] {
+        let (status, doc) = s.call_with(method, path, body.as_ref(), &[]).await;
+        assert_eq!(status, 401, "{method} {path}: {doc}");
+        assert!(doc["error"].as_str().unwrap().contains("token"));
+        let wrong = s
+            .call_with(
+                method,
+                path,
+                body.as_ref(),
+                &[("authorization", "Bearer 0123")],
+            )
+            .await;
+        assert_eq!(wrong.0, 401, "{method} {path}");
+    }
+    let (status, doc) = s
+        .call_with(
+            "GET",
+            &format!("/api/patients?token=wrong{token}"),
+            None,
+            &[],
+        )
+        .await;
+    assert_eq!(status, 401, "{doc}");
+    assert_eq!(log_files(&s), 0, "nothing moved");
+    // With it (header or query): as on loopback.
+    let (status, _) = s
+        .call("POST", "/api/patients", Some(&json!({ "id": "P-001" })))
+        .await;
+    assert_eq!(status, 201);
+    let (status, list) = s
+        .call_with("GET", &format!("/api/patients?token={token}"), None, &[])
+        .await;
+    assert_eq!((status, list.as_array().map(Vec::len)), (200, Some(1)));
+    // The emergency stop needs none: anyone who reaches the server may stop the arm.
+    let (status, doc) = s.call_with("POST", "/api/stop", None, &[]).await;
+    assert_eq!(
+        (status, doc["pressed"].as_bool()),
+        (200, Some(true)),
+        "{doc}"
+    );
+    // The pages themselves carry no patient data and need no token.
+    assert_eq!(s.get_bytes("/").await.0, 200);
+}
+
+#[tokio::test(flavor = "multi_thread", worker_threads = 2)]
+async fn on_loopback_other_sites_and_other_host_names_are_refused() {
+    let s = UiServer::start("origin", LOOPBACK);
+    assert!(s.token.is_none());
+    let host = s.base.trim_start_matches("http://").to_owned();
+    let (status, doc) = s
+        .call_with("GET", "/api/patients", None, &[("host", "evil.example")])
+        .await;
+    assert_eq!(status, 403, "DNS rebinding: {doc}");
+    let (status, _) = s
+        .call_with(
+            "POST",
+            "/api/runs",
+            Some(&json!({ "exercise": "circle" })),
+            &[("origin", "http://evil.example")],
+        )
+        .await;
+    assert_eq!(status, 403, "a page from another site");
+    let own = format!("http://{host}");
+    let (status, _) = s
+        .call_with("GET", "/api/patients", None, &[("origin", own.as_str())])
+        .await;
+    assert_eq!(status, 200, "the interface's own pages");
+    assert_eq!(log_files(&s), 0, "nothing moved");
+}
+
+/// Every `sample` event of `events`.
+fn samples(events: &[Value]) -> Vec<&Value> {
+    events.iter().filter(|e| e["type"] == "sample").collect()
+}
+
+#[tokio::test(flavor = "multi_thread", worker_threads = 2)]
+async fn a_run_is_watched_by_two_pages_refuses_a_second_and_is_stored() {
+    let s = UiServer::start("run", LOOPBACK);
+    s.call("POST", "/api/patients", Some(&json!({ "id": "P-001" })))
+        .await;
+    let mut first = s.live().await;
+    let mut second = s.live().await;
+    for page in [&mut first, &mut second] {
+        let hello = page.next(Duration::from_secs(5)).await.unwrap();
+        assert_eq!(
+            (hello["type"].as_str(), hello["state"].as_str()),
+            (Some("state"), Some("idle"))
+        );
+    }
+    let (status, started) = s
+        .call("POST", "/api/runs", Some(&short_eight("P-001")))
+        .await;
+    assert_eq!(status, 202, "{started}");
+    let session = started["session"].as_i64().unwrap();
+    assert_eq!(started["path_mm"].as_array().unwrap().len(), 240);
+    // One device, one run.
+    let (status, doc) = s
+        .call("POST", "/api/runs", Some(&json!({ "exercise": "circle" })))
+        .await;
+    assert_eq!(status, 409, "{doc}");
+    assert!(
+        doc["error"]
+            .as_str()
+            .unwrap()
+            .contains("one device, one run")
+    );
+    let (_, state) = s.call("GET", "/api/run", None).await;
+    assert_eq!(state["state"], "running");
+    assert_eq!(state["clients"], 2);
+
+    let (events, ended) = first.until("ended", Duration::from_secs(40)).await;
+    let ended = ended.expect("the run ends")["result"].clone();
+    let (other, other_end) = second.until("ended", Duration::from_secs(5)).await;
+    assert!(other_end.is_some(), "the second page sees the end too");
+    assert_eq!(ended["stopped"], "completed", "{ended}");
+    assert_eq!(ended["session"], session);
+
+    // Both pages got every cycle, at the loop's rate.
+    let (mine, theirs) = (samples(&events), samples(&other));
+    assert_eq!(mine.len(), theirs.len());
+    let exercise: Vec<&&Value> = mine.iter().filter(|s| s["phase"] == "exercise").collect();
+    assert_eq!(exercise.len(), ended["samples"].as_u64().unwrap() as usize);
+    let span_s =
+        exercise.last().unwrap()["t_s"].as_f64().unwrap() - exercise[0]["t_s"].as_f64().unwrap();
+    let rate_hz = (exercise.len() - 1) as f64 / span_s;
+    assert!(rate_hz >= 30.0, "{rate_hz} frames/s");
+    assert!(mine.iter().any(|s| s["phase"] == "approach"));
+    assert_eq!(exercise.last().unwrap()["repetition"], 1);
+
+    // Each sample is the log's F at the same instant.
+    let log = std::path::PathBuf::from(ended["log"].as_str().unwrap());
+    let logged = log_messages(&log, "/end_effector");
+    let by_time: std::collections::HashMap<u64, &Value> = logged
+        .iter()
+        .map(|m| (m["t_s"].as_f64().unwrap().to_bits(), m))
+        .collect();
+    for sample in &mine {
+        let m = by_time[&sample["t_s"].as_f64().unwrap().to_bits()];
+        assert_eq!(sample["measured_mm"][0], m["measured_x_mm"]);
+        assert_eq!(sample["measured_mm"][1], m["measured_y_mm"]);
+        assert_eq!(sample["target_mm"][0], m["commanded_x_mm"]);
+    }
+
+    // The history: the row, its result, its tracking, its log, the progress figures.
+    let (_, row) = s
+        .call("GET", &format!("/api/sessions/{session}"), None)
+        .await;
+    assert_eq!(row["stopped"], "completed");
+    assert_eq!(row["summary"]["rms_error_mm"], ended["rms_error_mm"]);
+    let (status, tracking) = s
+        .call("GET", &format!("/api/sessions/{session}/tracking"), None)
+        .await;
+    assert_eq!(status, 200);
+    assert_eq!(tracking["samples"].as_u64().unwrap() as usize, logged.len());
+    let (status, bytes) = s.get_bytes(&format!("/api/sessions/{session}/log")).await;
+    assert_eq!(status, 200);
+    assert_eq!(bytes, std::fs::read(&log).unwrap());
+    let (_, progress) = s.call("GET", "/api/patients/P-001/progress", None).await;
+    let figures = &progress["sessions"][0];
+    assert_eq!(figures["session"], session);
+    assert!(figures["sparc"].as_f64().unwrap() < 0.0, "{figures}");
+    assert!(
+        figures["mean_speed_mm_s"].as_f64().unwrap() > 10.0,
+        "{figures}"
+    );
+    let rom = figures["range_of_motion_deg"].as_array().unwrap();
+    assert!(rom.iter().all(|r| r.as_f64().unwrap() > 1.0), "{figures}");
+    let (_, sessions) = s.call("GET", "/api/sessions?patient=P-001", None).await;
+    assert_eq!(sessions.as_array().unwrap().len(), 1);
+}
+
+#[tokio::test(flavor = "multi_thread", worker_threads = 2)]
+async fn the_stop_button_ends_a_run_smoothly_and_the_row_says_so() {
+    let s = UiServer::start("stop", LOOPBACK);
+    let mut page = s.live().await;
+    let (status, started) = s
+        .call("POST", "/api/runs", Some(&short_eight("P-001")))
+        .await;
+    // The patient does not exist: refused, nothing moved.
+    assert_eq!(status, 400, "{started}");
+    s.call("POST", "/api/patients", Some(&json!({ "id": "P-001" })))
+        .await;
+    let (status, started) = s
+        .call("POST", "/api/runs", Some(&short_eight("P-001")))
+        .await;
+    assert_eq!(status, 202, "{started}");
+    // Stop it a second into the exercise.
+    loop {
+        let e = page.next(Duration::from_secs(20)).await.expect("samples");
+        if e["type"] == "sample" && e["exercise_t_s"].as_f64().unwrap() > 1.0 {
+            break;
+        }
+    }
+    let pressed = Instant::now();
+    let (status, doc) = s.call("POST", "/api/stop", None).await;
+    assert_eq!((status, doc["run_under_way"].as_bool()), (200, Some(true)));
+    let (_, ended) = page.until("ended", Duration::from_secs(10)).await;
+    let stopped_after = pressed.elapsed();
+    let ended = ended.expect("the run ends")["result"].clone();
+    assert!(
+        stopped_after < Duration::from_millis(500),
+        "{stopped_after:?}"
+    );
+    assert_eq!(
+        (ended["stopped"].as_str(), ended["reason"].as_str()),
+        (Some("estop"), Some("emergency stop"))
+    );
+    let log = std::path::PathBuf::from(ended["log"].as_str().unwrap());
+    let events = log_messages(&log, "/safety");
+    assert_eq!(events.len(), 1, "{events:?}");
+    assert_eq!(events[0]["action"], "smooth_stop_then_motor_off");
+    let (_, row) = s
+        .call(
+            "GET",
+            &format!("/api/sessions/{}", started["session"]),
+            None,
+        )
+        .await;
+    assert_eq!(
+        (row["stopped"].as_str(), row["reason"].as_str()),
+        (Some("estop"), Some("emergency stop"))
+    );
+    // The next run is not stopped by the old press.
+    let (status, _) = s
+        .call("POST", "/api/runs", Some(&short_eight("P-001")))
+        .await;
+    assert_eq!(status, 202);
+    let (events, _) = page.until("sample", Duration::from_secs(5)).await;
+    assert!(events.iter().all(|e| e["type"] != "ended"), "{events:?}");
+    s.call("POST", "/api/stop", None).await;
+    let (_, ended) = page.until("ended", Duration::from_secs(10)).await;
+    assert_eq!(ended.unwrap()["result"]["stopped"], "estop");
+}
+
+#[tokio::test(flavor = "multi_thread", worker_threads = 2)]
+async fn a_run_stops_when_no_page_has_been_connected_for_two_seconds() {
+    let s = UiServer::start("dead-man", LOOPBACK);
+    s.call("POST", "/api/patients", Some(&json!({ "id": "P-001" })))
+        .await;
+    let mut page = s.live().await;
+    let (status, started) = s
+        .call(
+            "POST",
+            "/api/runs",
+            Some(&json!({ "exercise": "figure-eight", "patient": "P-001", "repeat": 3 })),
+        )
+        .await;
+    assert_eq!(status, 202, "{started}");
+    let _ = page.until("sample", Duration::from_secs(10)).await;
+    page.close().await;
+    let closed = Instant::now();
+    let session = started["session"].as_i64().unwrap();
+    let row = loop {
+        let (_, row) = s
+            .call("GET", &format!("/api/sessions/{session}"), None)
+            .await;
+        if row["stopped"] != "running" {
+            break row;
+        }
+        assert!(
+            closed.elapsed() < Duration::from_secs(10),
+            "still running: {row}"
+        );
+        tokio::time::sleep(Duration::from_millis(50)).await;
+    };
+    let after = closed.elapsed();
+    assert!(after >= Duration::from_secs(2), "not before 2 s: {after:?}");
+    assert!(after < Duration::from_millis(2500), "{after:?}");
+    assert_eq!(row["stopped"], "estop");
+    let (_, state) = s.call("GET", "/api/run", None).await;
+    assert_eq!(
+        state["last"]["stopped_by"],
+        "dead man: no interface connected for 2 s"
+    );
+}

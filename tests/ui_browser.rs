@@ -1,0 +1,428 @@
+//! `nurse-ctl ui` in a real browser: headless Chromium through WebDriver (Debian's `chromium`
+//! and `chromium-driver`, which `scripts/test` installs where missing; hence `#[ignore]` here
+//! and `--ignored` there).
+//!
+//! A therapist adds a patient, sees a refused customisation's reason (nothing moves),
+//! prescribes a figure eight and starts it on the simulated device while a second browser shows
+//! the patient view: it must receive at least 200 frames, draw the hand where the log puts F at
+//! the same instant (within 2 mm), and the summary must show the RMS the log gives. Then the
+//! emergency-stop button ends a run within 0.5 s in a smooth stop with the motors off, and the
+//! session row says so; and closing the pages mid-run stops a run within 2.5 s (the dead man).
+//! A screenshot of every view is written under `target/tmp/ui-screenshots/`.
+
+mod ui_common;
+
+use std::net::TcpListener;
+use std::path::{Path, PathBuf};
+use std::process::{Child, Command, Stdio};
+use std::time::{Duration, Instant, SystemTime, UNIX_EPOCH};
+
+use fantoccini::{Client, ClientBuilder, Locator};
+use serde_json::{Value, json};
+use ui_common::{UiServer, log_messages};
+
+const CHROMIUM: &str = "/usr/bin/chromium";
+const CHROMEDRIVER: &str = "/usr/bin/chromedriver";
+
+/// Chromedriver on a free loopback port, killed on drop.
+struct Driver {
+    child: Child,
+    url: String,
+}
+
+impl Driver {
+    fn start() -> Self {
+        assert!(
+            Path::new(CHROMEDRIVER).exists() && Path::new(CHROMIUM).exists(),
+            "{CHROMIUM} and {CHROMEDRIVER} are needed: scripts/test installs Debian's chromium and chromium-driver"
+        );
+        let port = TcpListener::bind("127.0.0.1:0")
+            .unwrap()
+            .local_addr()
+            .unwrap()
+            .port();
+        let child = Command::new(CHROMEDRIVER)
+            .arg(format!("--port={port}"))
+            .stdout(Stdio::null())
+            .stderr(Stdio::null())
+            .spawn()
+            .expect("chromedriver starts");
+        let deadline = Instant::now() + Duration::from_secs(20);
+        while std::net::TcpStream::connect(("127.0.0.1", port)).is_err() {
+            assert!(Instant::now() < deadline, "chromedriver does not listen");
+            std::thread::sleep(Duration::from_millis(50));
+        }
+        Self {
+            child,
+            url: format!("http://127.0.0.1:{port}"),
+        }
+    }
+
+    /// A new headless browser with a profile of its own (the machine has no network: nothing
+    /// in the background may try to reach one).
+    async fn browser(&self, profile: &Path) -> Client {
+        let _ = std::fs::remove_dir_all(profile);
+        let args = [
+            "--headless",
+            "--no-sandbox",
+            "--disable-gpu",
+            "--disable-quic",
+            "--no-first-run",
+            "--disable-background-networking",
+            "--disable-component-update",
+            "--disable-sync",
+            "--window-size=1400,950",
+            &format!("--user-data-dir={}", profile.display()),
+        ];
+        let caps = json!({
+            "goog:chromeOptions": { "binary": CHROMIUM, "args": args },
+        });
+        let serde_json::Value::Object(caps) = caps else {
+            unreachable!()
+        };
+        ClientBuilder::new(hyper_util::client::legacy::connect::HttpConnector::new())
+            .capabilities(caps)
+            .connect(&self.url)
+            .await
+            .expect("a browser session")
+    }
+}
+
+impl Drop for Driver {
+    fn drop(&mut self) {
+        let _ = self.child.kill();
+        let _ = self.child.wait();
+    }
+}
+
+fn shots() -> PathBuf {
+    let dir = PathBuf::from(env!("CARGO_TARGET_TMPDIR")).join("ui-screenshots");
+    std::fs::create_dir_all(&dir).unwrap();
+    dir
+}
+
+async fn screenshot(c: &Client, name: &str) {
+    let png = c.screenshot().await.unwrap();
+    std::fs::write(shots().join(format!("{name}.png")), png).unwrap();
+}
+
+async fn click(c: &Client, css: &str) {
+    c.find(Locator::Css(css))
+        .await
+        .unwrap()
+        .click()
+        .await
+        .unwrap();
+}
+
+async fn type_into(c: &Client, css: &str, text: &str) {
+    let field = c.find(Locator::Css(css)).await.unwrap();
+    field.clear().await.unwrap();
+    field.send_keys(text).await.unwrap();
+}
+
+async fn text(c: &Client, css: &str) -> String {
+    match c.find(Locator::Css(css)).await {
+        Ok(e) => e.text().await.unwrap_or_default(),
+        Err(_) => String::new(),
+    }
+}
+
+/// Waits until the text of `css` satisfies `ok`, and returns it.
+async fn wait_text(c: &Client, css: &str, timeout: Duration, ok: impl Fn(&str) -> bool) -> String {
+    let deadline = Instant::now() + timeout;
+    loop {
+        let t = text(c, css).await;
+        if ok(&t) {
+            return t;
+        }
+        assert!(Instant::now() < deadline, "{css}: '{t}' after {timeout:?}");
+        tokio::time::sleep(Duration::from_millis(20)).await;
+    }
+}
+
+fn now_ms() -> f64 {
+    SystemTime::now()
+        .duration_since(UNIX_EPOCH)
+        .unwrap()
+        .as_secs_f64()
+        * 1e3
+}
+
+/// The RMS of the log's tracking error over the exercise (from its `/mode` change to
+/// `exercise` until the next change), as `exercise run` reports it.
+fn exercise_rms_from_log(log: &Path) -> f64 {
+    let modes = log_messages(log, "/mode");
+    let start = modes.iter().position(|m| m["mode"] == "exercise").unwrap();
+    let (t0, t1) = (
+        modes[start]["t_s"].as_f64().unwrap(),
+        modes[start + 1]["t_s"].as_f64().unwrap(),
+    );
+    let errors: Vec<f64> = log_messages(log, "/end_effector")
+        .iter()
+        .filter(|m| (t0..=t1).contains(&m["t_s"].as_f64().unwrap()))
+        .map(|m| m["error_mm"].as_f64().unwrap())
+        .collect();
+    (errors.iter().map(|e| e * e).sum::<f64>() / errors.len() as f64).sqrt()
+}
+
+#[tokio::test(flavor = "multi_thread", worker_threads = 2)]
+#[ignore = "needs Debian's chromium and chromium-driver: scripts/test installs them and runs it"]
+async fn a_therapist_runs_a_figure_eight_while_the_patient_watches() {
+    let server = UiServer::start("browser", "127.0.0.1:0");
+    let driver = Driver::start();
+    let profiles = PathBuf::from(env!("CARGO_TARGET_TMPDIR")).join("ui-browser-profiles");
+    let therapist = driver.browser(&profiles.join("therapist")).await;
+    let patient = driver.browser(&profiles.join("patient")).await;
+    let base = &server.base;
+
+    // The device view, idle: both boards, the motor supply on.
+    therapist.goto(&format!("{base}/")).await.unwrap();
+    click(&therapist, "button[data-view=device]").await;
+    wait_text(&therapist, "#boards tbody", Duration::from_secs(10), |t| {
+        t.contains("M2")
+    })
+    .await;
+    assert!(text(&therapist, "#boards tbody").await.contains("on"));
+    screenshot(&therapist, "device").await;
+
+    // Add a patient.
+    click(&therapist, "button[data-view=patients]").await;
+    type_into(&therapist, "#add-patient input[name=id]", "P-001").await;
+    type_into(&therapist, "#add-patient input[name=name]", "Test Patient").await;
+    click(&therapist, "#add-patient button[type=submit]").await;
+    wait_text(&therapist, "#patient-title", Duration::from_secs(5), |t| {
+        t == "Patient P-001"
+    })
+    .await;
+    screenshot(&therapist, "patients").await;
+
+    // A refused customisation: the command line's reason on screen, nothing moved or stored.
+    click(&therapist, "button[data-view=exercises]").await;
+    type_into(&therapist, "#customise input[name=scale]", "5").await;
+    click(&therapist, "#prescribe-button").await;
+    let refusal = wait_text(&therapist, "#refusal", Duration::from_secs(5), |t| {
+        t.contains("leaves the workspace")
+    })
+    .await;
+    let (_, api) = server
+        .call(
+            "POST",
+            "/api/preview",
+            Some(&json!({ "exercise": "figure-eight", "patient": "P-001", "scale": 5.0 })),
+        )
+        .await;
+    assert_eq!(
+        refusal,
+        format!("Refused: {}", api["error"].as_str().unwrap())
+    );
+    screenshot(&therapist, "exercise-refused").await;
+    let (_, details) = server.call("GET", "/api/patients/P-001", None).await;
+    assert_eq!(details["prescriptions"], json!([]), "nothing prescribed");
+    assert!(!server.data.join("logs").exists(), "nothing moved");
+
+    // Prescribe a figure eight that fits: one repetition of 6 s at scale 0.7.
+    type_into(&therapist, "#customise input[name=scale]", "0.7").await;
+    type_into(&therapist, "#customise input[name=duration_s]", "6").await;
+    click(&therapist, "#prescribe-button").await;
+    wait_text(&therapist, "#notice", Duration::from_secs(5), |t| {
+        t.contains("Prescribed")
+    })
+    .await;
+    tokio::time::sleep(Duration::from_millis(300)).await;
+    screenshot(&therapist, "exercises").await;
+
+    // The patient view on the second screen, then start the run.
+    patient.goto(&format!("{base}/patient.html")).await.unwrap();
+    wait_text(&patient, "#message", Duration::from_secs(5), |t| {
+        t.contains("Waiting")
+    })
+    .await;
+    click(&therapist, "button[data-view=run]").await;
+    click(&therapist, "#start-button").await;
+    wait_text(&therapist, "#run-state", Duration::from_secs(20), |t| {
+        t == "exercise"
+    })
+    .await;
+    tokio::time::sleep(Duration::from_secs(2)).await;
+    screenshot(&therapist, "run").await;
+    screenshot(&patient, "patient").await;
+    let stopped = wait_text(
+        &therapist,
+        "#summary-stopped",
+        Duration::from_secs(40),
+        |t| !t.is_empty(),
+    )
+    .await;
+    assert_eq!(stopped, "completed");
+    screenshot(&therapist, "run-summary").await;
+    screenshot(&patient, "patient-done").await;
+
+    // What the patient view received and drew, against the log.
+    let (_, state) = server.call("GET", "/api/run", None).await;
+    let log = PathBuf::from(state["last"]["log"].as_str().unwrap());
+    let record = patient
+        .execute("return window.nurseRecord;", vec![])
+        .await
+        .unwrap();
+    let received = record["samples"].as_u64().unwrap();
+    assert!(received >= 200, "{received} frames received");
+    let logged = log_messages(&log, "/end_effector");
+    let at = |t_s: f64| {
+        logged
+            .iter()
+            .find(|m| m["t_s"].as_f64().unwrap().to_bits() == t_s.to_bits())
+            .unwrap_or_else(|| panic!("no log message at t = {t_s}"))
+    };
+    let view = &record["view"];
+    let (sx, sy) = (view["sx"].as_f64().unwrap(), view["sy"].as_f64().unwrap());
+    let (cx, cy) = (view["cx"].as_f64().unwrap(), view["cy"].as_f64().unwrap());
+    let (w, h) = (
+        view["width"].as_f64().unwrap(),
+        view["height"].as_f64().unwrap(),
+    );
+    assert_eq!(sx.abs(), sy.abs(), "one scale in both directions");
+    let frames = record["frames"].as_array().unwrap();
+    assert!(frames.len() >= 200, "{} frames drawn", frames.len());
+    let mut worst_mm: f64 = 0.0;
+    for frame in frames {
+        let m = at(frame["t_s"].as_f64().unwrap());
+        let expected = [
+            w / 2.0 + sx * (m["measured_x_mm"].as_f64().unwrap() - cx),
+            h / 2.0 + sy * (m["measured_y_mm"].as_f64().unwrap() - cy),
+        ];
+        let drawn = [
+            frame["hand_px"][0].as_f64().unwrap(),
+            frame["hand_px"][1].as_f64().unwrap(),
+        ];
+        let off_mm = (drawn[0] - expected[0]).hypot(drawn[1] - expected[1]) / sx.abs();
+        worst_mm = worst_mm.max(off_mm);
+    }
+    assert!(
+        worst_mm <= 2.0,
+        "the hand drawn {worst_mm:.3} mm from the log's F"
+    );
+    // The last frame is on the canvas: the hand's colour where the log's last F maps.
+    let last = at(frames.last().unwrap()["t_s"].as_f64().unwrap());
+    let px = [
+        w / 2.0 + sx * (last["measured_x_mm"].as_f64().unwrap() - cx),
+        h / 2.0 + sy * (last["measured_y_mm"].as_f64().unwrap() - cy),
+    ];
+    let pixel = patient
+        .execute(
+            "const c = document.getElementById('view').getContext('2d');\
+             return Array.from(c.getImageData(arguments[0], arguments[1], 1, 1).data);",
+            vec![json!(px[0].round()), json!(px[1].round())],
+        )
+        .await
+        .unwrap();
+    assert_eq!(
+        pixel,
+        json!([0x56, 0xB4, 0xE9, 255]),
+        "the hand's sky blue at F"
+    );
+    // Frames per second during the exercise, and the delay from the loop to the page.
+    let exercise: Vec<&Value> = frames.iter().filter(|f| f["phase"] == "exercise").collect();
+    let span_ms = exercise.last().unwrap()["drawn_ms"].as_f64().unwrap()
+        - exercise[0]["drawn_ms"].as_f64().unwrap();
+    let fps = (exercise.len() - 1) as f64 / (span_ms / 1e3);
+    let mut delays: Vec<f64> = record["latencies_ms"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .map(|v| v.as_f64().unwrap())
+        .collect();
+    delays.sort_by(f64::total_cmp);
+    let p95 = delays[delays.len() * 95 / 100];
+    eprintln!(
+        "patient view: {received} frames received, {} drawn, {fps:.1} frames/s drawn, delay median {:.1} ms, p95 {p95:.1} ms, max {:.1} ms, hand within {worst_mm:.4} mm",
+        frames.len(),
+        delays[delays.len() / 2],
+        delays.last().unwrap()
+    );
+    assert!(fps >= 30.0, "{fps:.1} frames/s");
+    assert!(p95 <= 100.0, "95 % of the samples within {p95:.1} ms");
+
+    // The summary shows the RMS the log gives.
+    let rms = exercise_rms_from_log(&log);
+    assert_eq!(
+        text(&therapist, "#summary-rms").await,
+        format!("{rms:.3} mm")
+    );
+
+    // The emergency stop mid-run: ended within 0.5 s, smoothly, motors off, and the row says so.
+    click(&therapist, "#start-button").await;
+    wait_text(&therapist, "#run-state", Duration::from_secs(20), |t| {
+        t == "exercise"
+    })
+    .await;
+    tokio::time::sleep(Duration::from_secs(1)).await;
+    therapist
+        .execute("window.nurseEnded = null;", vec![])
+        .await
+        .unwrap();
+    let pressed_ms = now_ms();
+    click(&therapist, "#estop").await;
+    wait_text(
+        &therapist,
+        "#summary-stopped",
+        Duration::from_secs(5),
+        |t| t == "estop",
+    )
+    .await;
+    let ended_ms = therapist
+        .execute("return window.nurseEnded;", vec![])
+        .await
+        .unwrap()
+        .as_f64()
+        .unwrap();
+    let stop_ms = ended_ms - pressed_ms;
+    eprintln!("emergency stop: the run ended {stop_ms:.0} ms after the click");
+    assert!(stop_ms < 500.0, "{stop_ms:.0} ms");
+    let (_, state) = server.call("GET", "/api/run", None).await;
+    let stopped_log = PathBuf::from(state["last"]["log"].as_str().unwrap());
+    let safety = log_messages(&stopped_log, "/safety");
+    assert_eq!(safety.len(), 1, "{safety:?}");
+    assert_eq!(safety[0]["action"], "smooth_stop_then_motor_off");
+    click(&therapist, "button[data-view=history]").await;
+    let row = wait_text(
+        &therapist,
+        "#sessions tbody tr:first-child",
+        Duration::from_secs(5),
+        |t| t.contains("estop"),
+    )
+    .await;
+    assert!(row.contains("emergency stop"), "{row}");
+    tokio::time::sleep(Duration::from_millis(500)).await;
+    screenshot(&therapist, "history").await;
+
+    // Closing the pages mid-run: the dead man stops the run within 2.5 s.
+    click(&therapist, "button[data-view=run]").await;
+    click(&therapist, "#start-button").await;
+    wait_text(&therapist, "#run-state", Duration::from_secs(20), |t| {
+        !t.is_empty() && t != "no run under way"
+    })
+    .await;
+    let (_, state) = server.call("GET", "/api/run", None).await;
+    let session = state["run"]["session"].as_i64().expect("a run under way");
+    let closed = Instant::now();
+    therapist.goto("about:blank").await.unwrap();
+    patient.goto("about:blank").await.unwrap();
+    let row = loop {
+        let (_, row) = server
+            .call("GET", &format!("/api/sessions/{session}"), None)
+            .await;
+        if row["stopped"] != "running" {
+            break row;
+        }
+        assert!(closed.elapsed() < Duration::from_secs(10), "still running");
+        tokio::time::sleep(Duration::from_millis(20)).await;
+    };
+    let after = closed.elapsed();
+    eprintln!("dead man: the run ended {after:?} after the pages closed");
+    assert!(after < Duration::from_millis(2500), "{after:?}");
+    assert_eq!(row["stopped"], "estop");
+
+    therapist.close().await.unwrap();
+    patient.close().await.unwrap();
+}

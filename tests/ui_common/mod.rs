@@ -1,0 +1,231 @@
+//! What the interface's tests share: `nurse-ctl ui` started in a scratch data folder on a
+//! free port, an HTTP client for its API and a client for its live channel.
+
+#![allow(dead_code)] // each test file uses its own part of this
+
+use std::io::{BufRead as _, BufReader};
+use std::path::PathBuf;
+use std::process::{Child, Command, Stdio};
+use std::time::{Duration, Instant};
+
+use axum::body::Bytes;
+use axum::http::Request;
+use futures_util::{SinkExt as _, StreamExt as _};
+use http_body_util::{BodyExt as _, Full};
+use hyper_util::client::legacy::Client;
+use hyper_util::client::legacy::connect::HttpConnector;
+use hyper_util::rt::TokioExecutor;
+use serde_json::Value;
+use tokio_tungstenite::tungstenite::Message;
+
+/// A running `nurse-ctl ui`, stopped (SIGTERM, as Ctrl-C) and its folder removed on drop.
+pub(crate) struct UiServer {
+    child: Child,
+    /// `http://127.0.0.1:PORT`.
+    pub(crate) base: String,
+    /// The printed token, off loopback.
+    pub(crate) token: Option<String>,
+    /// The data folder.
+    pub(crate) data: PathBuf,
+    client: Client<HttpConnector, Full<Bytes>>,
+}
+
+impl UiServer {
+    /// `nurse-ctl ui --listen LISTEN` in a fresh data folder named after `name`.
+    pub(crate) fn start(name: &str, listen: &str) -> Self {
+        let data = std::env::temp_dir().join(format!("nurse-ui-{name}-{}", std::process::id()));
+        let _ = std::fs::remove_dir_all(&data);
+        std::fs::create_dir_all(&data).unwrap();
+        let mut child = Command::new(env!("CARGO_BIN_EXE_nurse-ctl"))
+            .args(["ui", "--listen", listen])
+            .env("NURSE_DATA_DIR", &data)
+            .stdout(Stdio::piped())
+            .stderr(Stdio::null())
+            .spawn()
+            .expect("nurse-ctl ui starts");
+        let mut lines = BufReader::new(child.stdout.take().unwrap()).lines();
+        let mut base = None;
+        let mut token = None;
+        let off_loopback = !listen.starts_with("127.");
+        while base.is_none() || (off_loopback && token.is_none()) {
+            let line = lines.next().expect("the addresses are printed").unwrap();
+            if let Some(url) = line.strip_prefix("therapist: ") {
+                let port = url
+                    .trim_start_matches("http://")
+                    .split(['/', '?'])
+                    .next()
+                    .unwrap()
+                    .rsplit(':')
+                    .next()
+                    .unwrap()
+                    .to_owned();
+                base = Some(format!("http://127.0.0.1:{port}"));
+            }
+            if let Some(t) = line.strip_prefix("token:") {
+                token = Some(t.trim().to_owned());
+            }
+        }
+        // Nothing more is printed; keep the pipe open and drained.
+        std::thread::spawn(move || lines.for_each(drop));
+        Self {
+            child,
+            base: base.unwrap(),
+            token,
+            data,
+            client: Client::builder(TokioExecutor::new()).build_http(),
+        }
+    }
+
+    /// The process id (to send it signals).
+    pub(crate) fn pid(&self) -> u32 {
+        self.child.id()
+    }
+
+    /// `METHOD path` with `body` (JSON) and extra `headers`; the status and the parsed body.
+    pub(crate) async fn call_with(
+        &self,
+        method: &str,
+        path: &str,
+        body: Option<&Value>,
+        headers: &[(&str, &str)],
+    ) -> (u16, Value) {
+        let mut request = Request::builder()
+            .method(method)
+            .uri(format!("{}{path}", self.base));
+        for (name, value) in headers {
+            request = request.header(*name, *value);
+        }
+        let bytes = body.map_or_else(Bytes::new, |b| Bytes::from(b.to_string()));
+        let response = self
+            .client
+            .request(request.body(Full::new(bytes)).unwrap())
+            .await
+            .expect("the server answers");
+        let status = response.status().as_u16();
+        let bytes = response.into_body().collect().await.unwrap().to_bytes();
+        let doc = serde_json::from_slice(&bytes).unwrap_or(Value::Null);
+        (status, doc)
+    }
+
+    /// As [`call_with`](Self::call_with), with the token if the server printed one.
+    pub(crate) async fn call(
+        &self,
+        method: &str,
+        path: &str,
+        body: Option<&Value>,
+    ) -> (u16, Value) {
+        let bearer = self.token.as_ref().map(|t| format!("Bearer {t}"));
+        let headers: Vec<(&str, &str)> = bearer
+            .as_deref()
+            .map(|b| vec![("authorization", b)])
+            .unwrap_or_default();
+        self.call_with(method, path, body, &headers).await
+    }
+
+    /// The raw bytes of `GET path` and the status.
+    pub(crate) async fn get_bytes(&self, path: &str) -> (u16, Vec<u8>) {
+        let response = self
+            .client
+            .request(
+                Request::builder()
+                    .uri(format!("{}{path}", self.base))
+                    .body(Full::new(Bytes::new()))
+                    .unwrap(),
+            )
+            .await
+            .unwrap();
+        let status = response.status().as_u16();
+        let bytes = response.into_body().collect().await.unwrap().to_bytes();
+        (status, bytes.to_vec())
+    }
+
+    /// Opens the live channel.
+    pub(crate) async fn live(&self) -> Live {
+        let query = self
+            .token
+            .as_ref()
+            .map_or(String::new(), |t| format!("?token={t}"));
+        let url = format!("{}/api/live{query}", self.base.replacen("http", "ws", 1));
+        let (socket, _) = tokio_tungstenite::connect_async(url)
+            .await
+            .expect("the live channel opens");
+        Live { socket }
+    }
+}
+
+impl Drop for UiServer {
+    fn drop(&mut self) {
+        let _ = Command::new("kill")
+            .args(["-TERM", &self.child.id().to_string()])
+            .status();
+        let deadline = Instant::now() + Duration::from_secs(10);
+        while Instant::now() < deadline {
+            if matches!(self.child.try_wait(), Ok(Some(_))) {
+                break;
+            }
+            std::thread::sleep(Duration::from_millis(50));
+        }
+        let _ = self.child.kill();
+        let _ = self.child.wait();
+        let _ = std::fs::remove_dir_all(&self.data);
+    }
+}
+
+/// One page's live channel.
+pub(crate) struct Live {
+    socket: tokio_tungstenite::WebSocketStream<
+        tokio_tungstenite::MaybeTlsStream<tokio::net::TcpStream>,
+    >,
+}
+
+impl Live {
+    /// The next event, within `timeout`.
+    pub(crate) async fn next(&mut self, timeout: Duration) -> Option<Value> {
+        loop {
+            let message = tokio::time::timeout(timeout, self.socket.next())
+                .await
+                .ok()??
+                .ok()?;
+            if let Message::Text(text) = message {
+                return serde_json::from_str(&text).ok();
+            }
+        }
+    }
+
+    /// Events until one of type `kind` (which is returned with those before it), within
+    /// `timeout` in all.
+    pub(crate) async fn until(
+        &mut self,
+        kind: &str,
+        timeout: Duration,
+    ) -> (Vec<Value>, Option<Value>) {
+        let deadline = Instant::now() + timeout;
+        let mut before = Vec::new();
+        while let Some(left) = deadline.checked_duration_since(Instant::now()) {
+            match self.next(left).await {
+                Some(e) if e["type"] == kind => return (before, Some(e)),
+                Some(e) => before.push(e),
+                None => break,
+            }
+        }
+        (before, None)
+    }
+
+    /// Closes the channel, as a page that is closed.
+    pub(crate) async fn close(mut self) {
+        let _ = self.socket.send(Message::Close(None)).await;
+        let _ = self.socket.close(None).await;
+    }
+}
+
+/// The messages of `topic` in the MCAP log at `log`, as JSON.
+pub(crate) fn log_messages(log: &std::path::Path, topic: &str) -> Vec<Value> {
+    let bytes = std::fs::read(log).unwrap();
+    mcap::MessageStream::new(&bytes)
+        .unwrap()
+        .take_while(Result::is_ok)
+        .filter_map(Result::ok)
+        .filter(|m| m.channel.topic == topic)
+        .map(|m| serde_json::from_slice(&m.data).unwrap())
+        .collect()
+}
