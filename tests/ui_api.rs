@@ -533,6 +533,47 @@ async fn the_stop_button_ends_a_run_smoothly_and_the_row_says_so() {
 }
 
 #[tokio::test(flavor = "multi_thread", worker_threads = 2)]
+async fn a_run_stops_when_a_page_stays_connected_but_silent_for_two_seconds() {
+    // A frozen page (a hung tab, one kept in the back-forward cache) keeps its socket open
+    // but answers nothing: it does not keep a run going.
+    let s = UiServer::start("frozen", LOOPBACK);
+    let mut page = s.live().await;
+    let (status, started) = s
+        .call(
+            "POST",
+            "/api/runs",
+            Some(&json!({ "exercise": "figure-eight", "repeat": 3 })),
+        )
+        .await;
+    assert_eq!(status, 202, "{started}");
+    let _ = page.until("sample", Duration::from_secs(10)).await;
+    let silent = Instant::now();
+    let session = started["session"].as_i64().unwrap();
+    let row = loop {
+        let (_, row) = s
+            .call("GET", &format!("/api/sessions/{session}"), None)
+            .await;
+        if row["stopped"] != "running" {
+            break row;
+        }
+        assert!(
+            silent.elapsed() < Duration::from_secs(10),
+            "still running: {row}"
+        );
+        tokio::time::sleep(Duration::from_millis(50)).await;
+    };
+    assert!(
+        silent.elapsed() >= Duration::from_millis(1500),
+        "{:?}",
+        silent.elapsed()
+    );
+    assert_eq!(row["stopped"], "estop");
+    let (_, state) = s.call("GET", "/api/run", None).await;
+    assert_eq!(state["clients"], 1, "the page is still connected");
+    page.close().await;
+}
+
+#[tokio::test(flavor = "multi_thread", worker_threads = 2)]
 async fn a_run_stops_when_no_page_has_been_connected_for_two_seconds() {
     let s = UiServer::start("dead-man", LOOPBACK);
     s.call("POST", "/api/patients", Some(&json!({ "id": "P-001" })))
@@ -570,6 +611,6 @@ async fn a_run_stops_when_no_page_has_been_connected_for_two_seconds() {
     let (_, state) = s.call("GET", "/api/run", None).await;
     assert_eq!(
         state["last"]["stopped_by"],
-        "dead man: no interface connected for 2 s"
+        "dead man: no interface heard from for 2 s"
     );
 }

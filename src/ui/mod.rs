@@ -11,8 +11,8 @@
 //! The pages: `/` the therapist's (patients, prescriptions, the exercise library with its
 //! preview over the workspace, the device, runs and the emergency stop, history) and
 //! `/patient.html` the patient's (full screen: the target, the hand and its trail, the
-//! repetition and the score). Both hold the WebSocket `/api/live` open, which is what the dead
-//! man counts. `docs/ui.md` describes the pages and the API.
+//! repetition and the score). Both hold the WebSocket `/api/live` open and answer its samples,
+//! which is what the dead man listens for. `docs/ui.md` describes the pages and the API.
 
 pub mod access;
 pub mod api;
@@ -93,6 +93,8 @@ pub fn router(state: AppState) -> Router {
 
 /// `GET /api/live`: the WebSocket every page keeps open: the state when it connects, then
 /// `started`, `sample` (one per control cycle), `stop_pressed` and `ended` events as JSON text.
+/// Pages answer with `{"type": "alive"}` (any text message counts) a few times a second while
+/// samples come: the dead man's proof that someone is watching.
 async fn live(State(state): State<AppState>, upgrade: WebSocketUpgrade) -> Response {
     upgrade.on_upgrade(move |socket| follow(state, socket))
 }
@@ -118,6 +120,8 @@ async fn follow(state: AppState, mut socket: WebSocket) {
                 },
                 incoming = socket.recv() => match incoming {
                     Some(Ok(Message::Close(_)) | Err(_)) | None => break,
+                    // The page's answers to the samples: what keeps the dead man off.
+                    Some(Ok(Message::Text(_))) => runs.heard(),
                     Some(Ok(_)) => {}
                 },
             }

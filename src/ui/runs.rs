@@ -4,8 +4,11 @@
 //!
 //! Every stop from the interface presses the data folder's emergency-stop file, exactly as
 //! `nurse-ctl estop` does: the run's watcher sees it within 10 ms and the run loop ends in the
-//! smooth stop of `Player::stop`, motors off. The dead man presses it when no page has had the
-//! live channel open for [`DEAD_MAN`] while a run is under way.
+//! smooth stop of `Player::stop`, motors off. The dead man presses it when no page has been
+//! heard from for [`DEAD_MAN`] while a run is under way: a page answers the samples it receives
+//! on the live channel (`{"type": "alive"}`, a few times a second), so a closed page, a lost
+//! connection and a frozen one (a hung tab, a page kept in the browser's back-forward cache
+//! with its socket open) all count as gone.
 
 use std::sync::atomic::{AtomicBool, AtomicUsize, Ordering};
 use std::sync::{Arc, Mutex, PoisonError};
@@ -22,7 +25,7 @@ use crate::run::exercise::{ExerciseRequest, play_checked_live, prepare};
 use crate::run::live::{LiveRun, LiveSample, LiveSink, RunStarted};
 use crate::stop::{ESTOP_FILE, EstopFile};
 
-/// A run started from the interface stops when no page has been connected this long.
+/// A run started from the interface stops when no page has been heard from this long.
 pub const DEAD_MAN: Duration = Duration::from_secs(2);
 
 /// How often the dead man looks.
@@ -62,8 +65,8 @@ pub struct Runs {
     last_sample: Mutex<Option<LiveSample>>,
     /// Pages with the live channel open.
     clients: AtomicUsize,
-    /// When a page was last seen connected (or a run last started).
-    last_client: Mutex<Instant>,
+    /// When a page was last heard from (or a run last started).
+    last_heard: Mutex<Instant>,
     /// Whether the dead man pressed the stop for the run under way.
     dead_man_pressed: AtomicBool,
     events: broadcast::Sender<Arc<str>>,
@@ -85,7 +88,7 @@ impl Runs {
             last: Mutex::new(None),
             last_sample: Mutex::new(None),
             clients: AtomicUsize::new(0),
-            last_client: Mutex::new(Instant::now()),
+            last_heard: Mutex::new(Instant::now()),
             dead_man_pressed: AtomicBool::new(false),
             events,
             config,
@@ -150,12 +153,16 @@ impl Runs {
     /// A page opened the live channel.
     pub fn connected(&self) {
         self.clients.fetch_add(1, Ordering::SeqCst);
-        *lock(&self.last_client) = Instant::now();
+        self.heard();
+    }
+
+    /// A page said something on the live channel: it is alive.
+    pub fn heard(&self) {
+        *lock(&self.last_heard) = Instant::now();
     }
 
     /// A page closed it.
     pub fn disconnected(&self) {
-        *lock(&self.last_client) = Instant::now();
         self.clients.fetch_sub(1, Ordering::SeqCst);
     }
 
@@ -194,7 +201,7 @@ impl Runs {
                 }
             }
         }
-        *lock(&self.last_client) = Instant::now();
+        self.heard();
         self.dead_man_pressed.store(false, Ordering::SeqCst);
         *lock(&self.last_sample) = None;
         let (answer, answered) = oneshot::channel();
@@ -252,7 +259,7 @@ impl Runs {
                 {
                     doc.insert(
                         "stopped_by".into(),
-                        json!("dead man: no interface connected for 2 s"),
+                        json!("dead man: no interface heard from for 2 s"),
                     );
                 }
                 result
@@ -276,24 +283,20 @@ impl Runs {
         self.send(&json!({ "type": "ended", "result": ended }));
     }
 
-    /// The dead man: presses the stop when a run is under way and no page has been connected
+    /// The dead man: presses the stop when a run is under way and no page has been heard from
     /// for [`DEAD_MAN`]. Runs until the server ends.
     pub async fn watch_dead_man(self: Arc<Self>) {
         let mut tick = tokio::time::interval(DEAD_MAN_POLL);
         loop {
             tick.tick().await;
-            if self.clients.load(Ordering::SeqCst) > 0 {
-                *lock(&self.last_client) = Instant::now();
-                continue;
-            }
-            let alone_for = lock(&self.last_client).elapsed();
-            if alone_for >= DEAD_MAN
+            let silent_for = lock(&self.last_heard).elapsed();
+            if silent_for >= DEAD_MAN
                 && self.under_way()
                 && !self.dead_man_pressed.swap(true, Ordering::SeqCst)
             {
                 eprintln!(
-                    "nurse-ctl ui: no interface connected for {:.1} s: emergency stop",
-                    alone_for.as_secs_f64()
+                    "nurse-ctl ui: no interface heard from for {:.1} s: emergency stop",
+                    silent_for.as_secs_f64()
                 );
                 if let Err(e) = self.press_stop("dead_man") {
                     eprintln!("nurse-ctl ui: the dead man cannot press the emergency stop: {e}");

@@ -40,7 +40,11 @@ impl UiServer {
             .args(["ui", "--listen", listen])
             .env("NURSE_DATA_DIR", &data)
             .stdout(Stdio::piped())
-            .stderr(Stdio::null())
+            .stderr(if std::env::var_os("NURSE_UI_TEST_STDERR").is_some() {
+                Stdio::inherit()
+            } else {
+                Stdio::null()
+            })
             .spawn()
             .expect("nurse-ctl ui starts");
         let mut lines = BufReader::new(child.stdout.take().unwrap()).lines();
@@ -149,7 +153,10 @@ impl UiServer {
         let (socket, _) = tokio_tungstenite::connect_async(url)
             .await
             .expect("the live channel opens");
-        Live { socket }
+        Live {
+            socket,
+            answered: None,
+        }
     }
 }
 
@@ -171,11 +178,13 @@ impl Drop for UiServer {
     }
 }
 
-/// One page's live channel.
+/// One page's live channel. Like a page, it answers the events it reads (a few times a second),
+/// which keeps the dead man off while a run is under way.
 pub(crate) struct Live {
     socket: tokio_tungstenite::WebSocketStream<
         tokio_tungstenite::MaybeTlsStream<tokio::net::TcpStream>,
     >,
+    answered: Option<Instant>,
 }
 
 impl Live {
@@ -187,6 +196,16 @@ impl Live {
                 .ok()??
                 .ok()?;
             if let Message::Text(text) = message {
+                if self
+                    .answered
+                    .is_none_or(|at| at.elapsed() >= Duration::from_millis(250))
+                {
+                    self.answered = Some(Instant::now());
+                    let _ = self
+                        .socket
+                        .send(Message::Text(r#"{"type":"alive"}"#.into()))
+                        .await;
+                }
                 return serde_json::from_str(&text).ok();
             }
         }

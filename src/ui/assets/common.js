@@ -60,8 +60,14 @@ const Nurse = (() => {
       const suffix = token ? "?token=" + encodeURIComponent(token) : "";
       socket = new WebSocket(scheme + "//" + location.host + "/api/live" + suffix);
       socket.onopen = () => onConnection(true);
+      let answered_ms = 0;
       socket.onmessage = (m) => {
         const received_ms = Date.now();
+        // Answer a few times a second: a run stops when no page has answered for 2 s.
+        if (received_ms - answered_ms >= ALIVE_EVERY_MS && socket.readyState === WebSocket.OPEN) {
+          answered_ms = received_ms;
+          socket.send('{"type":"alive"}');
+        }
         let event;
         try {
           event = JSON.parse(m.data);
@@ -81,11 +87,16 @@ const Nurse = (() => {
   }
 
   let running = false;
+  // How often a page tells the server it is alive while samples come, ms.
+  const ALIVE_EVERY_MS = 250;
 
   /** Presses the emergency stop; says so in `status` (an element) if given. */
   async function emergencyStop(status) {
+    // When it was pressed (the browser test measures the stop from here).
+    window.nurseStopPressed = Date.now();
     try {
       await api("POST", "/stop");
+      window.nurseStopAnswered = Date.now();
       if (status) status.textContent = "Emergency stop pressed: the arm stops smoothly, motors off.";
     } catch (e) {
       if (status) status.textContent = "EMERGENCY STOP FAILED: " + e.message + " Use the hardware stop.";

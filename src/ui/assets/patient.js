@@ -23,7 +23,7 @@
   };
   // What was drawn, for the browser test and for measuring the delay: one entry per frame
   // with a new sample.
-  const record = { frames: [], samples: 0, view: null, latencies_ms: [] };
+  const record = { frames: [], samples: 0, view: null, latencies_ms: [], exercise_received_ms: [] };
   window.nurseRecord = record;
 
   Nurse.wireStop(document.getElementById("stop"), message);
@@ -62,6 +62,8 @@
       state.trail.push(e.measured_mm);
       if (state.trail.length > TRAIL) state.trail.shift();
       if (e.phase === "exercise") {
+        record.exercise_received_ms.push(e.received_ms);
+        if (record.exercise_received_ms.length > 20000) record.exercise_received_ms.shift();
         const dx = e.measured_mm[0] - e.target_mm[0];
         const dy = e.measured_mm[1] - e.target_mm[1];
         state.counted += 1;
@@ -94,7 +96,15 @@
     if (!up) message.textContent = "Connection lost: reconnecting";
   });
 
+  // What the canvas shows, to redraw only when it changes.
+  let shown = "";
+
   function draw() {
+    requestAnimationFrame(draw);
+    const rect = canvas.getBoundingClientRect();
+    const key = [state.seq, state.run && state.run.session, Math.round(rect.width), Math.round(rect.height)].join();
+    if (key === shown) return;
+    shown = key;
     const ctx = Nurse.fit(canvas);
     const w = canvas.width;
     const h = canvas.height;
@@ -144,7 +154,6 @@
         }
       }
     }
-    requestAnimationFrame(draw);
   }
   requestAnimationFrame(draw);
   document.addEventListener("keydown", (e) => {
