@@ -491,9 +491,12 @@
     }
     let lo = Math.min(...all);
     let hi = Math.max(...all);
-    if (hi - lo < 1e-9) {
-      lo -= 1;
-      hi += 1;
+    if (hi - lo < Math.max(1e-9, 0.02 * Math.abs(hi))) {
+      // One value (or all alike): a band around it, so that the point sits in the middle.
+      const mid = (hi + lo) / 2;
+      const pad = Math.max(0.1 * Math.abs(mid), 0.5);
+      lo = mid - pad;
+      hi = mid + pad;
     }
     const left = 44;
     const n = Math.max(...series.map((s) => s.values.length));
