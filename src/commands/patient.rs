@@ -215,7 +215,7 @@ pub fn profile(args: &AddArgs) -> Result<Patient, Refusal> {
 pub fn add(args: &AddArgs, global: &GlobalOptions) -> anyhow::Result<Patient> {
     let patient = profile(args)?;
     let store = open_store(global)?;
-    Ok(store.add_patient(&patient).map_err(refuse_user_errors)?)
+    store.add_patient(&patient).map_err(refuse_user_errors)
 }
 
 /// Changes a stored patient's profile (name, arm, segment lengths, notes) to `args`, with the
@@ -226,7 +226,7 @@ pub fn add(args: &AddArgs, global: &GlobalOptions) -> anyhow::Result<Patient> {
 pub fn edit(args: &AddArgs, global: &GlobalOptions) -> anyhow::Result<Patient> {
     let patient = profile(args)?;
     let store = open_store(global)?;
-    Ok(store.update_patient(&patient).map_err(refuse_user_errors)?)
+    store.update_patient(&patient).map_err(refuse_user_errors)
 }
 
 /// `patient prescribe`: a new prescription, which from now on gives the exercise's defaults
@@ -250,7 +250,7 @@ pub fn prescribe(args: &PrescribeArgs, global: &GlobalOptions) -> anyhow::Result
     }
     crate::preflight::refuse_odd_dose(&args.exercise, args.scale, args.duration, args.repeat)?;
     let store = open_store(global)?;
-    Ok(store
+    store
         .prescribe(&Prescription {
             id: 0,
             patient_id: args.id.clone(),
@@ -260,5 +260,5 @@ pub fn prescribe(args: &PrescribeArgs, global: &GlobalOptions) -> anyhow::Result
             duration_s: args.duration,
             repetitions: args.repeat,
         })
-        .map_err(refuse_user_errors)?)
+        .map_err(refuse_user_errors)
 }

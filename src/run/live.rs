@@ -102,7 +102,7 @@ fn round_to_um(mm: f64) -> f64 {
 #[must_use]
 pub fn repetition_at(exercise_t_s: f64, duration_s: f64, repetitions: u32) -> u32 {
     let n = repetitions.max(1);
-    if !(duration_s > 0.0) {
+    if duration_s.is_nan() || duration_s <= 0.0 {
         return 1;
     }
     let done = (exercise_t_s.max(0.0) / duration_s * f64::from(n)).floor();
