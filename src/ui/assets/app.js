@@ -207,6 +207,12 @@
     const r = $("refusal");
     r.hidden = !text;
     r.textContent = text ? "Refused: " + text : "";
+    if (text) {
+      // A refused customisation has no path to show: never leave the last one standing.
+      $("preview-facts").textContent = "";
+      drawPreview(null);
+      r.scrollIntoView({ block: "nearest" });
+    }
   }
 
   async function preview() {
@@ -230,7 +236,6 @@
       return true;
     } catch (err) {
       refusal(err.message);
-      drawPreview(null);
       return false;
     }
   }
@@ -276,6 +281,10 @@
   }
 
   $("preview-button").addEventListener("click", () => preview());
+  // The preview follows every change of the customisation.
+  for (const name of ["scale", "cx", "cy", "duration_s", "repeat"]) {
+    $("customise").elements[name].addEventListener("change", () => preview());
+  }
   $("customise").addEventListener("submit", async (e) => {
     e.preventDefault();
     if (!state.patient) {
