@@ -62,14 +62,23 @@ pub fn router(state: AppState) -> Router {
         .route("/exercises", get(api::exercises))
         .route("/preview", post(api::preview))
         .route("/workspace", get(api::workspace))
-        .route("/patients", get(api::patients).post(api::add_patient))
-        .route("/patients/{id}", get(api::patient).put(api::edit_patient))
-        .route("/patients/{id}/prescriptions", post(api::prescribe))
-        .route("/patients/{id}/progress", get(api::progress))
-        .route("/sessions", get(api::sessions))
-        .route("/sessions/{id}", get(api::session))
-        .route("/sessions/{id}/tracking", get(api::tracking))
-        .route("/sessions/{id}/log", get(api::log))
+        .route(
+            "/patients",
+            get(api::patients::patients).post(api::patients::add_patient),
+        )
+        .route(
+            "/patients/{id}",
+            get(api::patients::patient).put(api::patients::edit_patient),
+        )
+        .route(
+            "/patients/{id}/prescriptions",
+            post(api::patients::prescribe),
+        )
+        .route("/patients/{id}/progress", get(api::patients::progress))
+        .route("/sessions", get(api::sessions::sessions))
+        .route("/sessions/{id}", get(api::sessions::session))
+        .route("/sessions/{id}/tracking", get(api::sessions::tracking))
+        .route("/sessions/{id}/log", get(api::sessions::log))
         .route("/runs", post(api::start_run))
         .route("/run", get(api::run_state))
         .route("/stop", post(api::stop))

@@ -1,0 +1,215 @@
+//! The JSON API under the pages (`docs/ui.md` lists every endpoint). Each handler calls the
+//! library functions the command line calls: the same checks, the same store, the same
+//! refusals (a 400 with the one line and the limit, nothing moved or written).
+//!
+//! Here the exercise library, the preview, runs and the device; [`patients`] for profiles,
+//! prescriptions and progress, [`sessions`] for the history and its logs.
+
+pub mod patients;
+pub mod sessions;
+
+use axum::Json;
+use axum::body::Bytes;
+use axum::extract::State;
+use axum::http::StatusCode;
+use axum::response::{IntoResponse, Response};
+use nurse_controller::exercise::{ExerciseKind, ExerciseParams};
+use nurse_kinematics::WorkspaceGrid;
+use serde::de::DeserializeOwned;
+use serde::{Deserialize, Serialize};
+use serde_json::{Value, json};
+
+use super::AppState;
+use super::error::{ApiError, ApiResult};
+use super::runs::StartError;
+use crate::data::{open_store, refuse_user_errors};
+use crate::run::exercise::{ExerciseRequest, prepare};
+use crate::run::live::path_points;
+
+/// Grid step of the workspace map the exercise preview is drawn over, mm.
+pub const WORKSPACE_STEP_MM: f64 = 10.0;
+
+/// Runs `f` (store or device work) off the server's workers.
+pub(super) async fn blocking<T: Send + 'static>(
+    f: impl FnOnce() -> anyhow::Result<T> + Send + 'static,
+) -> ApiResult<T> {
+    tokio::task::spawn_blocking(f)
+        .await
+        .map_err(|e| ApiError::status(StatusCode::INTERNAL_SERVER_ERROR, e.to_string()))?
+        .map_err(ApiError::from)
+}
+
+/// The body as `T`, or a 400 naming what is wrong with it.
+pub(super) fn body<T: DeserializeOwned>(bytes: &Bytes) -> ApiResult<T> {
+    serde_json::from_slice(bytes).map_err(|e| {
+        ApiError::bad_request(format!(
+            "the request body is not the JSON this endpoint takes: {e}"
+        ))
+    })
+}
+
+/// An exercise and its customisation, as a preview, a prescription or a run takes it; what is
+/// left out comes from the patient's prescription, else from the exercise's defaults.
+#[derive(Debug, Deserialize, Serialize)]
+#[serde(deny_unknown_fields)]
+pub struct Customisation {
+    /// Exercise name in the library.
+    pub exercise: String,
+    /// The patient: arm side and lengths, prescription, history.
+    #[serde(default)]
+    pub patient: Option<String>,
+    /// Size factor.
+    #[serde(default)]
+    pub scale: Option<f64>,
+    /// Centre, mm.
+    #[serde(default)]
+    pub center_mm: Option<[f64; 2]>,
+    /// Duration of one repetition, s.
+    #[serde(default)]
+    pub duration_s: Option<f64>,
+    /// Repetitions.
+    #[serde(default)]
+    pub repeat: Option<u32>,
+}
+
+impl Customisation {
+    fn request(&self) -> ExerciseRequest {
+        ExerciseRequest {
+            name: self.exercise.clone(),
+            repeat: self.repeat,
+            scale: self.scale,
+            center_mm: self.center_mm,
+            duration_s: self.duration_s,
+            patient: self.patient.clone(),
+        }
+    }
+}
+
+/// `GET /api/exercises`: the library, with each exercise's defaults.
+pub async fn exercises() -> Json<Value> {
+    let list: Vec<Value> = ExerciseKind::ALL
+        .iter()
+        .map(|&k| {
+            let d = ExerciseParams::defaults(k);
+            json!({
+                "name": k.name(),
+                "description": k.description(),
+                "defaults": {
+                    "scale": d.scale,
+                    "center_mm": [d.centre.x_mm, d.centre.y_mm],
+                    "duration_s": d.period_s,
+                    "repeat": d.repetitions,
+                },
+            })
+        })
+        .collect();
+    Json(Value::Array(list))
+}
+
+/// `POST /api/preview`: the customised path, checked as `exercise run` checks it.
+pub async fn preview(State(state): State<AppState>, bytes: Bytes) -> ApiResult<Json<Value>> {
+    let custom: Customisation = body(&bytes)?;
+    let (config, global) = (state.config.clone(), state.global.clone());
+    blocking(move || {
+        let (play, params) = prepare(&custom.request(), &config, &global)?;
+        Ok(Json(json!({
+            "exercise": play.exercise().name(),
+            "duration_s": play.duration_s(),
+            "repetitions": params.repetitions,
+            "scale": params.scale,
+            "center_mm": [params.centre.x_mm, params.centre.y_mm],
+            "period_s": params.period_s,
+            "path_mm": path_points(&play),
+        })))
+    })
+    .await
+}
+
+/// `GET /api/workspace`: the reachable grid points and their transmission index.
+pub async fn workspace(State(state): State<AppState>) -> ApiResult<Json<Value>> {
+    if let Some(map) = state.workspace.get() {
+        return Ok(Json(map.clone()));
+    }
+    let geometry = state.config.geometry;
+    let map = blocking(move || {
+        let window = geometry.reach_window();
+        let grid = WorkspaceGrid::new(&geometry, window, WORKSPACE_STEP_MM)
+            .map_err(|e| anyhow::anyhow!("workspace grid: {e}"))?;
+        let points: Vec<[f64; 3]> = grid
+            .filter_map(|s| s.reach.ok().map(|r| [s.f.x_mm, s.f.y_mm, r.ti]))
+            .collect();
+        Ok(json!({
+            "step_mm": WORKSPACE_STEP_MM,
+            "window_mm": {
+                "x_min": window.x_min_mm, "x_max": window.x_max_mm,
+                "y_min": window.y_min_mm, "y_max": window.y_max_mm,
+            },
+            "points": points,
+        }))
+    })
+    .await?;
+    let _ = state.workspace.set(map.clone());
+    Ok(Json(map))
+}
+
+/// `POST /api/runs`: starts an exercise on the device; answers once it moves (202, the
+/// session) or with why it did not (400 refused, 409 a run under way).
+pub async fn start_run(State(state): State<AppState>, bytes: Bytes) -> ApiResult<Response> {
+    let custom: Customisation = body(&bytes)?;
+    match state.runs.start(custom.request()).await {
+        Ok(started) => Ok((StatusCode::ACCEPTED, Json(started)).into_response()),
+        Err(StartError::Busy(why)) => Err(ApiError::status(StatusCode::CONFLICT, why)),
+        Err(StartError::Failed(e)) => Err(e.into()),
+    }
+}
+
+/// `GET /api/run`: the run under way and the last one's result.
+pub async fn run_state(State(state): State<AppState>) -> Json<Value> {
+    Json(state.runs.state())
+}
+
+/// `POST /api/stop`: the emergency stop, as `nurse-ctl estop`.
+pub async fn stop(State(state): State<AppState>) -> ApiResult<Json<Value>> {
+    let runs = state.runs.clone();
+    let under_way = runs.under_way();
+    blocking(move || {
+        runs.press_stop("button").map_err(|e| {
+            anyhow::anyhow!(
+                "the emergency stop cannot be pressed: {e}; use the hardware emergency stop"
+            )
+        })
+    })
+    .await?;
+    Ok(Json(json!({ "pressed": true, "run_under_way": under_way })))
+}
+
+/// `GET /api/device`: the boards (read now when no run holds the device, else the run's last
+/// sample), and the last fault in the history.
+pub async fn device(State(state): State<AppState>) -> ApiResult<Json<Value>> {
+    let (config, global) = (state.config.clone(), state.global.clone());
+    let guard = state.runs.reading();
+    let live = state.runs.last_sample();
+    blocking(move || {
+        let status = match &guard {
+            Some(_) => Some(crate::commands::status::read(&config, &global)?),
+            None => None,
+        };
+        drop(guard);
+        let last_fault = open_store(&global)?
+            .sessions(None)
+            .map_err(refuse_user_errors)?
+            .into_iter()
+            .rev()
+            .find(|s| s.stopped == "fault");
+        Ok(Json(json!({
+            "device": global.port.clone().unwrap_or_else(|| "simulated".into()),
+            "run_under_way": status.is_none(),
+            "status": status,
+            "sample": live,
+            "last_fault": last_fault.map(|s| json!({
+                "session": s.id, "stopped": s.stopped, "reason": s.reason, "at": s.ended_at,
+            })),
+        })))
+    })
+    .await
+}

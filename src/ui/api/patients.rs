@@ -1,0 +1,196 @@
+//! Patients: profiles (`patient add`, edited), prescriptions (`patient prescribe`, after the
+//! checks `exercise run` makes) and the progress figures of their sessions.
+
+use axum::Json;
+use axum::body::Bytes;
+use axum::extract::{Path, State};
+use axum::http::StatusCode;
+use axum::response::{IntoResponse, Response};
+use serde::Deserialize;
+use serde_json::{Value, json};
+
+use super::{blocking, body};
+use crate::commands::patient::{AddArgs, ArmArg, PrescribeArgs};
+use crate::data::{open_store, refuse_user_errors};
+use crate::run::exercise::{ExerciseRequest, prepare};
+use crate::ui::AppState;
+use crate::ui::error::{ApiError, ApiResult};
+use crate::ui::history;
+
+/// A patient profile as the API takes it: `POST /api/patients` (with `id`) and
+/// `PUT /api/patients/{id}`; what is left out takes `patient add`'s default.
+#[derive(Debug, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct ProfileBody {
+    #[serde(default)]
+    id: Option<String>,
+    #[serde(default)]
+    name: String,
+    #[serde(default)]
+    arm: Option<String>,
+    #[serde(default)]
+    upper_arm_mm: Option<f64>,
+    #[serde(default)]
+    forearm_mm: Option<f64>,
+    #[serde(default)]
+    notes: String,
+}
+
+impl ProfileBody {
+    fn args(self, id: String) -> ApiResult<AddArgs> {
+        let defaults = nurse_controller::exercise::ArmModel::MEAN_ADULT;
+        let arm = match self.arm.as_deref() {
+            None | Some("right") => ArmArg::Right,
+            Some("left") => ArmArg::Left,
+            Some(other) => {
+                return Err(ApiError::bad_request(format!(
+                    "arm '{other}' is neither left nor right"
+                )));
+            }
+        };
+        Ok(AddArgs {
+            id,
+            name: self.name,
+            arm,
+            upper_arm_mm: self.upper_arm_mm.unwrap_or(defaults.upper_arm_mm),
+            forearm_mm: self.forearm_mm.unwrap_or(defaults.forearm_mm),
+            notes: self.notes,
+        })
+    }
+}
+
+/// `GET /api/patients`.
+pub async fn patients(State(state): State<AppState>) -> ApiResult<Json<Value>> {
+    let global = state.global.clone();
+    blocking(move || {
+        let list = open_store(&global)?
+            .patients()
+            .map_err(refuse_user_errors)?;
+        Ok(Json(serde_json::to_value(list)?))
+    })
+    .await
+}
+
+/// `POST /api/patients`: `patient add`.
+pub async fn add_patient(State(state): State<AppState>, bytes: Bytes) -> ApiResult<Response> {
+    let mut profile: ProfileBody = body(&bytes)?;
+    let id = profile
+        .id
+        .take()
+        .ok_or_else(|| ApiError::bad_request("a new patient needs an id"))?;
+    let args = profile.args(id)?;
+    let global = state.global.clone();
+    let patient = blocking(move || crate::commands::patient::add(&args, &global)).await?;
+    Ok((StatusCode::CREATED, Json(patient)).into_response())
+}
+
+/// `PUT /api/patients/{id}`: a changed profile (arm, segment lengths, name, notes).
+pub async fn edit_patient(
+    State(state): State<AppState>,
+    Path(id): Path<String>,
+    bytes: Bytes,
+) -> ApiResult<Json<Value>> {
+    let profile: ProfileBody = body(&bytes)?;
+    if profile.id.as_ref().is_some_and(|given| *given != id) {
+        return Err(ApiError::bad_request(format!(
+            "the id of patient '{id}' cannot be changed"
+        )));
+    }
+    let args = profile.args(id)?;
+    let global = state.global.clone();
+    blocking(move || {
+        let patient = crate::commands::patient::edit(&args, &global)?;
+        Ok(Json(serde_json::to_value(patient)?))
+    })
+    .await
+}
+
+/// `GET /api/patients/{id}`: the profile, prescriptions and number of sessions.
+pub async fn patient(
+    State(state): State<AppState>,
+    Path(id): Path<String>,
+) -> ApiResult<Json<Value>> {
+    let global = state.global.clone();
+    blocking(move || {
+        let store = open_store(&global)?;
+        let patient = store.patient(&id).map_err(refuse_user_errors)?;
+        let prescriptions = store.prescriptions(&id).map_err(refuse_user_errors)?;
+        let sessions = store.sessions(Some(&id)).map_err(refuse_user_errors)?.len();
+        let mut doc = serde_json::to_value(patient)?;
+        doc["prescriptions"] = serde_json::to_value(prescriptions)?;
+        doc["sessions"] = json!(sessions);
+        Ok(Json(doc))
+    })
+    .await
+}
+
+/// The body of `POST /api/patients/{id}/prescriptions`.
+#[derive(Debug, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct PrescriptionBody {
+    exercise: String,
+    #[serde(default)]
+    scale: Option<f64>,
+    #[serde(default)]
+    center_mm: Option<[f64; 2]>,
+    #[serde(default)]
+    duration_s: Option<f64>,
+    #[serde(default)]
+    repeat: Option<u32>,
+}
+
+/// `POST /api/patients/{id}/prescriptions`: `patient prescribe`, after the exercise's
+/// workspace and pace checks for this patient (a prescription that could not be played is
+/// refused now, with the reason `exercise run` would give).
+pub async fn prescribe(
+    State(state): State<AppState>,
+    Path(id): Path<String>,
+    bytes: Bytes,
+) -> ApiResult<Response> {
+    let rx: PrescriptionBody = body(&bytes)?;
+    let (config, global) = (state.config.clone(), state.global.clone());
+    let rx = blocking(move || {
+        let args = PrescribeArgs {
+            id: id.clone(),
+            exercise: rx.exercise.clone(),
+            scale: rx.scale.unwrap_or(1.0),
+            center: rx.center_mm,
+            duration: rx.duration_s,
+            repeat: rx.repeat.unwrap_or(1),
+        };
+        let request = ExerciseRequest {
+            name: args.exercise.clone(),
+            repeat: Some(args.repeat),
+            scale: Some(args.scale),
+            center_mm: args.center,
+            duration_s: args.duration,
+            patient: Some(id),
+        };
+        prepare(&request, &config, &global)?;
+        crate::commands::patient::prescribe(&args, &global)
+    })
+    .await?;
+    Ok((StatusCode::CREATED, Json(rx)).into_response())
+}
+
+/// `GET /api/patients/{id}/progress`: the figures of every completed session.
+pub async fn progress(
+    State(state): State<AppState>,
+    Path(id): Path<String>,
+) -> ApiResult<Json<Value>> {
+    let global = state.global.clone();
+    let rate_hz = 1.0 / state.config.run.cycle.as_secs_f64();
+    blocking(move || {
+        let store = open_store(&global)?;
+        store.patient(&id).map_err(refuse_user_errors)?;
+        let figures: Vec<history::SessionFigures> = store
+            .sessions(Some(&id))
+            .map_err(refuse_user_errors)?
+            .iter()
+            .filter(|s| s.stopped == "completed")
+            .map(|s| history::figures(s, rate_hz))
+            .collect();
+        Ok(Json(json!({ "patient": id, "sessions": figures })))
+    })
+    .await
+}

@@ -1,0 +1,107 @@
+//! The session history: rows, stored results, tracking from the logs, and the logs themselves.
+
+use axum::Json;
+use axum::extract::{Path, Query, State};
+use axum::http::header;
+use axum::response::{IntoResponse, Response};
+use serde::Deserialize;
+use serde_json::Value;
+
+use super::blocking;
+use crate::data::{open_store, refuse_user_errors};
+use crate::ui::AppState;
+use crate::ui::error::ApiResult;
+use crate::ui::history;
+
+/// The query of `GET /api/sessions`.
+#[derive(Debug, Deserialize)]
+pub struct SessionQuery {
+    patient: Option<String>,
+    #[allow(dead_code)] // the access guard reads it
+    token: Option<String>,
+}
+
+/// `GET /api/sessions[?patient=ID]`: `session list`.
+pub async fn sessions(
+    State(state): State<AppState>,
+    Query(query): Query<SessionQuery>,
+) -> ApiResult<Json<Value>> {
+    let global = state.global.clone();
+    blocking(move || {
+        let store = open_store(&global)?;
+        if let Some(id) = &query.patient {
+            store.patient(id).map_err(refuse_user_errors)?;
+        }
+        let list = store
+            .sessions(query.patient.as_deref())
+            .map_err(refuse_user_errors)?;
+        Ok(Json(serde_json::to_value(list)?))
+    })
+    .await
+}
+
+/// `GET /api/sessions/{id}`: the session row and its stored result.
+pub async fn session(State(state): State<AppState>, Path(id): Path<i64>) -> ApiResult<Json<Value>> {
+    let global = state.global.clone();
+    blocking(move || {
+        let store = open_store(&global)?;
+        let session = store.session(id).map_err(refuse_user_errors)?;
+        let summary = store
+            .session_summary(id)
+            .map_err(refuse_user_errors)?
+            .and_then(|s| serde_json::from_str::<Value>(&s).ok());
+        let mut doc = serde_json::to_value(session)?;
+        doc["summary"] = summary.unwrap_or(Value::Null);
+        Ok(Json(doc))
+    })
+    .await
+}
+
+/// The log file of session `id`, refused if it has none.
+fn log_of(global: &crate::cli::GlobalOptions, id: i64) -> anyhow::Result<std::path::PathBuf> {
+    let session = open_store(global)?
+        .session(id)
+        .map_err(refuse_user_errors)?;
+    session
+        .log_path
+        .filter(|p| !p.is_empty())
+        .map(std::path::PathBuf::from)
+        .ok_or_else(|| crate::failure::Refusal::new(format!("session {id} has no log")).into())
+}
+
+/// `GET /api/sessions/{id}/tracking`: commanded and measured F over time, from the log.
+pub async fn tracking(
+    State(state): State<AppState>,
+    Path(id): Path<i64>,
+) -> ApiResult<Json<Value>> {
+    let global = state.global.clone();
+    blocking(move || {
+        let path = log_of(&global, id)?;
+        Ok(Json(serde_json::to_value(history::tracking(&path)?)?))
+    })
+    .await
+}
+
+/// `GET /api/sessions/{id}/log`: the session's MCAP log, as a download.
+pub async fn log(State(state): State<AppState>, Path(id): Path<i64>) -> ApiResult<Response> {
+    let global = state.global.clone();
+    let (name, bytes) = blocking(move || {
+        let path = log_of(&global, id)?;
+        let bytes = std::fs::read(&path).map_err(|e| {
+            crate::failure::Refusal::new(format!("the log {} of session {id}: {e}", path.display()))
+        })?;
+        Ok((format!("session-{id}.mcap"), bytes))
+    })
+    .await?;
+    Ok((
+        [
+            (header::CONTENT_TYPE, "application/octet-stream".to_owned()),
+            (
+                header::CONTENT_DISPOSITION,
+                format!("attachment; filename=\"{name}\""),
+            ),
+        ],
+        bytes,
+    )
+        .into_response())
+}
