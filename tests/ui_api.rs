@@ -34,6 +34,18 @@ fn cli_refusal(server: &UiServer, args: &[&str]) -> String {
         .to_owned()
 }
 
+#[test]
+fn one_log_file_for_every_run_is_refused() {
+    let out = std::process::Command::new(env!("CARGO_BIN_EXE_nurse-ctl"))
+        .args(["--log", "one.mcap", "ui", "--listen", LOOPBACK])
+        .output()
+        .unwrap();
+    assert_eq!(out.status.code(), Some(2));
+    let stderr = String::from_utf8(out.stderr).unwrap();
+    assert!(stderr.contains("leave out --log"), "{stderr}");
+    assert!(out.stdout.is_empty(), "nothing served");
+}
+
 fn refused(status: u16, doc: &Value, needle: &str) {
     assert_eq!(status, 400, "{doc}");
     let line = doc["error"].as_str().expect("an error line");

@@ -25,5 +25,13 @@ pub struct UiArgs {
 /// # Errors
 /// The address cannot be listened on, or the server fails.
 pub fn run(args: &UiArgs, config: &Config, global: &GlobalOptions) -> anyhow::Result<()> {
+    // One file cannot hold the logs of every run the interface starts.
+    if let Some(log) = &global.log {
+        return Err(crate::failure::Refusal::new(format!(
+            "--log {}: the interface writes a new log for each run under the data folder's logs/; leave out --log",
+            log.display()
+        ))
+        .into());
+    }
     crate::ui::serve(args.listen, config, global)
 }
