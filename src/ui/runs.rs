@@ -188,7 +188,12 @@ impl Runs {
         {
             let mut slot = lock(&self.slot);
             match &*slot {
-                Slot::Idle => *slot = Slot::Starting,
+                Slot::Idle => {
+                    // The emergency stop counts from this request on, as from a command's
+                    // start: a press while the run is checked and brought up stops it.
+                    EstopFile::note_command_start(data_dir(&self.global).join(ESTOP_FILE));
+                    *slot = Slot::Starting;
+                }
                 Slot::Reading => {
                     return Err(StartError::Busy(
                         "the device panel is reading the boards: try again in a moment".into(),
@@ -231,8 +236,6 @@ impl Runs {
     ) {
         // Whatever happens on this thread (a panic included), the slot is free afterwards.
         let _free = FreeOnDrop(Arc::clone(self));
-        // The emergency stop counts from this request on, as from a command's start.
-        EstopFile::note_command_start(data_dir(&self.global).join(ESTOP_FILE));
         let sink = Broadcast {
             runs: Arc::clone(self),
             answer: Mutex::new(Some(answer)),
