@@ -54,6 +54,10 @@ pub struct GlobalOptions {
     /// configuration's.
     #[arg(long, global = true, value_name = "FAULT")]
     pub sim_fault: Vec<String>,
+    /// Whether the simulated device keeps to the wall clock (the interface's runs, which a
+    /// person watches); commands run it as fast as it computes.
+    #[arg(skip)]
+    pub sim_wall_clock: bool,
 }
 
 impl GlobalOptions {
@@ -70,6 +74,7 @@ impl GlobalOptions {
             config,
             data_dir: Some(data_dir),
             sim_fault: Vec::new(),
+            sim_wall_clock: false,
         }
     }
 }
@@ -113,6 +118,9 @@ pub enum Command {
     /// The history of runs on the device, and a patient's progress over them.
     #[command(subcommand)]
     Session(crate::commands::session::SessionCommand),
+    /// The therapist's and the patient's interface in the browser: serves it on
+    /// http://127.0.0.1:8080 until Ctrl-C (`docs/ui.md`).
+    Ui(crate::commands::ui::UiArgs),
     /// VARONE, the passive wrist: simulate an exercise, assess a recorded IMU stream, its
     /// kinematics (moves nothing on NURSE).
     #[command(subcommand)]

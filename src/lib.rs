@@ -18,6 +18,7 @@
 //! - [`stop`]: the emergency stop: signals and the data folder's emergency-stop file.
 //! - [`store`]: patients, prescriptions, recordings and sessions in SQLite; private at rest,
 //!   checked at open, backed up and restored, exported and erased.
+//! - [`ui`]: `nurse-ctl ui`, the interface in the browser and its JSON API.
 
 pub mod cli;
 pub mod commands;
@@ -34,6 +35,7 @@ pub mod runlog;
 pub mod sim_faults;
 pub mod stop;
 pub mod store;
+pub mod ui;
 
 use crate::cli::{Cli, Command};
 
@@ -66,6 +68,7 @@ pub fn run(cli: &Cli) -> anyhow::Result<()> {
         Command::Session(cmd) => commands::session::run(cmd, global),
         Command::Backup(args) => commands::backup::run(args, global),
         Command::Restore(args) => commands::restore::run(args, global),
+        Command::Ui(args) => commands::ui::run(args, &config, global),
         Command::Varone(cmd) => commands::varone::run(cmd, global),
     }
 }

@@ -13,5 +13,6 @@ pub mod restore;
 pub mod session;
 pub mod sim;
 pub mod status;
+pub mod ui;
 pub mod varone;
 pub mod workspace;

@@ -10,12 +10,14 @@
 //! - [`exercise`]: an exercise played as a session of a patient's history.
 //! - [`path_feed`]: path mode's points: which are due, what each stands for, the path
 //!   played at any instant.
+//! - [`live`]: the run as it happens, for a live view (the interface's patient view).
 //! - [`player`]: the cycle loop and the safe stop.
 //! - [`stats`]: the figures of a run.
 
 pub mod device;
 pub mod device_run;
 pub mod exercise;
+pub mod live;
 pub mod path_feed;
 pub mod player;
 pub mod settings;
