@@ -64,7 +64,7 @@ pub fn run(cli: &Cli) -> anyhow::Result<()> {
         Command::Repeatability(args) => commands::repeatability::run(args, &config, global),
         Command::Status => commands::status::run(&config, global),
         Command::Sim(cmd) => commands::sim::run(cmd, &config, global),
-        Command::Patient(cmd) => commands::patient::run(cmd, global),
+        Command::Patient(cmd) => commands::patient::run(cmd, &config, global),
         Command::Session(cmd) => commands::session::run(cmd, global),
         Command::Backup(args) => commands::backup::run(args, global),
         Command::Restore(args) => commands::restore::run(args, global),

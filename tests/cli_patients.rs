@@ -79,6 +79,27 @@ fn bad_patient_input_is_refused_with_the_reason() {
         ]),
         "X_MM,Y_MM",
     );
+    // A prescription the device could not play is refused as `exercise run` would refuse
+    // it, and nothing is stored.
+    refused(
+        &data.run(&["patient", "prescribe", "P1", "circle", "--center", "0,850"]),
+        "leaves the workspace",
+    );
+    refused(
+        &data.run(&[
+            "patient",
+            "prescribe",
+            "P1",
+            "figure-eight",
+            "--duration",
+            "0.5",
+        ]),
+        "exercise figure-eight",
+    );
+    assert_eq!(
+        data.json(&["patient", "show", "P1"])["prescriptions"],
+        serde_json::json!([])
+    );
     refused(&data.run(&["session", "progress", "P9"]), "does not exist");
 }
 

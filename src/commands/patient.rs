@@ -5,6 +5,7 @@ use nurse_controller::exercise::ArmModel;
 use serde::Serialize;
 
 use crate::cli::{GlobalOptions, parse_point, positive_number};
+use crate::config::Config;
 use crate::data::open_store;
 use crate::data::refuse_user_errors;
 use crate::failure::Refusal;
@@ -119,7 +120,7 @@ struct PatientDetails {
 }
 
 /// Runs a `patient` subcommand.
-pub fn run(cmd: &PatientCommand, global: &GlobalOptions) -> anyhow::Result<()> {
+pub fn run(cmd: &PatientCommand, config: &Config, global: &GlobalOptions) -> anyhow::Result<()> {
     match cmd {
         PatientCommand::Add(args) => {
             let patient = add(args, global)?;
@@ -183,7 +184,7 @@ pub fn run(cmd: &PatientCommand, global: &GlobalOptions) -> anyhow::Result<()> {
             })
         }
         PatientCommand::Prescribe(args) => {
-            let rx = prescribe(args, global)?;
+            let rx = prescribe(args, config, global)?;
             emit(global.json, &rx, |rx| {
                 format!("prescribed {} to {}", rx.exercise, rx.patient_id)
             })
@@ -333,13 +334,20 @@ pub fn edit(args: &AddArgs, global: &GlobalOptions) -> anyhow::Result<Patient> {
 }
 
 /// `patient prescribe`: a new prescription, which from now on gives the exercise's defaults
-/// for the patient (the command line and the interface).
+/// for the patient (the command line and the interface). It is checked as `exercise run`
+/// checks it, on this patient's arm (the workspace and the pace), so a prescription that is
+/// stored can be played.
 ///
 /// # Errors
-/// A [`Refusal`] for an unknown exercise or patient, or an odd dose; a database failure.
-pub fn prescribe(args: &PrescribeArgs, global: &GlobalOptions) -> anyhow::Result<Prescription> {
+/// A [`Refusal`] for an unknown exercise or patient, an odd dose or an exercise the device
+/// cannot play; a database failure.
+pub fn prescribe(
+    args: &PrescribeArgs,
+    config: &Config,
+    global: &GlobalOptions,
+) -> anyhow::Result<Prescription> {
     // A prescription of an exercise the library does not have could never be played.
-    if nurse_controller::exercise::ExerciseKind::from_name(&args.exercise).is_none() {
+    let Some(kind) = nurse_controller::exercise::ExerciseKind::from_name(&args.exercise) else {
         let names: Vec<_> = nurse_controller::exercise::ExerciseKind::ALL
             .iter()
             .map(|k| k.name())
@@ -350,8 +358,23 @@ pub fn prescribe(args: &PrescribeArgs, global: &GlobalOptions) -> anyhow::Result
             names.join(", ")
         ))
         .into());
-    }
+    };
     crate::preflight::refuse_odd_dose(&args.exercise, args.scale, args.duration, args.repeat)?;
+    // Every value given, so that the check sees this prescription and not the patient's last.
+    let defaults = nurse_controller::exercise::ExerciseParams::defaults(kind);
+    let centre = defaults.centre;
+    crate::run::exercise::prepare(
+        &crate::run::exercise::ExerciseRequest {
+            name: args.exercise.clone(),
+            repeat: Some(args.repeat),
+            scale: Some(args.scale),
+            center_mm: Some(args.center.unwrap_or([centre.x_mm, centre.y_mm])),
+            duration_s: Some(args.duration.unwrap_or(defaults.period_s)),
+            patient: Some(args.id.clone()),
+        },
+        config,
+        global,
+    )?;
     let store = open_store(global)?;
     store
         .prescribe(&Prescription {

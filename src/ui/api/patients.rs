@@ -12,7 +12,6 @@ use serde_json::{Value, json};
 use super::{blocking, body};
 use crate::commands::patient::{AddArgs, ArmArg, PrescribeArgs};
 use crate::data::{open_store, refuse_user_errors};
-use crate::run::exercise::{ExerciseRequest, prepare};
 use crate::ui::AppState;
 use crate::ui::error::{ApiError, ApiResult};
 use crate::ui::history;
@@ -158,16 +157,7 @@ pub async fn prescribe(
             duration: rx.duration_s,
             repeat: rx.repeat.unwrap_or(1),
         };
-        let request = ExerciseRequest {
-            name: args.exercise.clone(),
-            repeat: Some(args.repeat),
-            scale: Some(args.scale),
-            center_mm: args.center,
-            duration_s: args.duration,
-            patient: Some(id),
-        };
-        prepare(&request, &config, &global)?;
-        crate::commands::patient::prescribe(&args, &global)
+        crate::commands::patient::prescribe(&args, &config, &global)
     })
     .await?;
     Ok((StatusCode::CREATED, Json(rx)).into_response())
