@@ -50,9 +50,14 @@ pub struct GlobalOptions {
     /// NAME@SECONDS on the device's clock for cable, supply[:m1|m2], block, mute:m1|m2, reset:m1|m2,
     /// jump:m1|m2:COUNTS (e.g. cable@3, jump@2.5:m1:3000); NAME=VALUE for noise per byte,
     /// drop=P, corrupt=P, duplicate=P, delay=MS, seed=N; hand=N for a patient pulling F with
-    /// up to N newtons.
+    /// up to N newtons; monitor=F for a bus monitor whose speed limit is F (0 to 1) times the
+    /// configuration's.
     #[arg(long, global = true, value_name = "FAULT")]
     pub sim_fault: Vec<String>,
+    /// Whether the simulated device keeps to the wall clock (the interface's runs, which a
+    /// person watches); commands run it as fast as it computes.
+    #[arg(skip)]
+    pub sim_wall_clock: bool,
 }
 
 impl GlobalOptions {
@@ -69,6 +74,7 @@ impl GlobalOptions {
             config,
             data_dir: Some(data_dir),
             sim_fault: Vec::new(),
+            sim_wall_clock: false,
         }
     }
 }
@@ -103,9 +109,18 @@ pub enum Command {
     /// Patient profiles and their prescribed exercises.
     #[command(subcommand)]
     Patient(crate::commands::patient::PatientCommand),
+    /// A consistent copy of the patient database in a new file, taken while a run may be
+    /// writing; the run logs are named, or copied too with --with-logs.
+    Backup(crate::commands::backup::BackupArgs),
+    /// Replaces the patient database with a backup, whole or not at all; the replaced one is
+    /// kept beside it.
+    Restore(crate::commands::restore::RestoreArgs),
     /// The history of runs on the device, and a patient's progress over them.
     #[command(subcommand)]
     Session(crate::commands::session::SessionCommand),
+    /// The therapist's and the patient's interface in the browser: serves it on
+    /// http://127.0.0.1:8080 until Ctrl-C (`docs/ui.md`).
+    Ui(crate::commands::ui::UiArgs),
     /// VARONE, the passive wrist: simulate an exercise, assess a recorded IMU stream, its
     /// kinematics (moves nothing on NURSE).
     #[command(subcommand)]

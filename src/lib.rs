@@ -17,7 +17,9 @@
 //! - [`runlog`]: the MCAP log of each run.
 //! - [`sim_faults`]: `--sim-fault`, faults and noise for the simulated device.
 //! - [`stop`]: the emergency stop: signals and the data folder's emergency-stop file.
-//! - [`store`]: patients, prescriptions, recordings and sessions in SQLite.
+//! - [`store`]: patients, prescriptions, recordings and sessions in SQLite; private at rest,
+//!   checked at open, backed up and restored, exported and erased.
+//! - [`ui`]: `nurse-ctl ui`, the interface in the browser and its JSON API.
 
 pub mod cli;
 pub mod clinic;
@@ -35,6 +37,7 @@ pub mod runlog;
 pub mod sim_faults;
 pub mod stop;
 pub mod store;
+pub mod ui;
 
 use crate::cli::{Cli, Command};
 
@@ -63,8 +66,11 @@ pub fn run(cli: &Cli) -> anyhow::Result<()> {
         Command::Repeatability(args) => commands::repeatability::run(args, &config, global),
         Command::Status => commands::status::run(&config, global),
         Command::Sim(cmd) => commands::sim::run(cmd, &config, global),
-        Command::Patient(cmd) => commands::patient::run(cmd, global),
+        Command::Patient(cmd) => commands::patient::run(cmd, &config, global),
         Command::Session(cmd) => commands::session::run(cmd, global),
+        Command::Backup(args) => commands::backup::run(args, global),
+        Command::Restore(args) => commands::restore::run(args, global),
+        Command::Ui(args) => commands::ui::run(args, &config, global),
         Command::Varone(cmd) => commands::varone::run(cmd, global),
         Command::Clinic(cmd) => commands::clinic::run(cmd, global),
     }

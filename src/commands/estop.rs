@@ -9,9 +9,7 @@
 //! looked at. If the file cannot be written, the run holding the data folder's run lock is sent
 //! SIGTERM, which it takes as an emergency stop, and the command says so and exits 1.
 
-use std::fs::OpenOptions;
 use std::io::Write as _;
-use std::os::unix::fs::OpenOptionsExt as _;
 use std::path::Path;
 
 use serde::Serialize;
@@ -28,19 +26,19 @@ struct Pressed {
     moved_aside: Option<String>,
 }
 
-/// Writes the press into `dir/ESTOP`, replacing whatever is there (a folder is moved aside).
-fn press_file(dir: &Path) -> std::io::Result<Option<String>> {
-    std::fs::create_dir_all(dir)?;
+/// Writes the press into `dir/ESTOP`, replacing whatever is there (a folder is moved aside);
+/// returns where a folder in the way went. `estop` and the interface's stop button press this.
+///
+/// # Errors
+/// The file cannot be written.
+pub fn press_file(dir: &Path) -> std::io::Result<Option<String>> {
+    crate::store::folder::create_private_folder(dir)?;
     let path = dir.join(ESTOP_FILE);
     let stamp = std::time::SystemTime::now()
         .duration_since(std::time::UNIX_EPOCH)
         .map_or(0, |d| d.as_nanos());
     let fresh = dir.join(format!(".{ESTOP_FILE}.{}.{stamp}", std::process::id()));
-    let mut file = OpenOptions::new()
-        .write(true)
-        .create_new(true)
-        .mode(0o644)
-        .open(&fresh)?;
+    let mut file = crate::output::create_private(&fresh)?;
     let written = writeln!(file, "{stamp}").and_then(|()| file.sync_all());
     if let Err(e) = written {
         let _ = std::fs::remove_file(&fresh);

@@ -1,5 +1,6 @@
 //! One module per subcommand, each with a `run()`.
 
+pub mod backup;
 pub mod clinic;
 pub mod estop;
 pub mod exercise;
@@ -9,8 +10,10 @@ pub mod kin;
 pub mod learn;
 pub mod patient;
 pub mod repeatability;
+pub mod restore;
 pub mod session;
 pub mod sim;
 pub mod status;
+pub mod ui;
 pub mod varone;
 pub mod workspace;

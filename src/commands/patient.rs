@@ -5,6 +5,7 @@ use nurse_controller::exercise::ArmModel;
 use serde::Serialize;
 
 use crate::cli::{GlobalOptions, parse_point, positive_number};
+use crate::config::Config;
 use crate::data::open_store;
 use crate::data::refuse_user_errors;
 use crate::failure::Refusal;
@@ -30,6 +31,27 @@ pub enum PatientCommand {
     },
     /// Prescribes an exercise to a patient, customised for them.
     Prescribe(PrescribeArgs),
+    /// Writes everything stored about a patient into a new folder, in open formats:
+    /// patient.json (profile, prescriptions, recordings, sessions with their results),
+    /// sessions.csv, prescriptions.csv and the MCAP logs of their sessions.
+    Export {
+        /// The patient's id.
+        id: String,
+        /// The new folder [default: ./patient-ID].
+        #[arg(long, value_name = "DIR")]
+        out: Option<std::path::PathBuf>,
+    },
+    /// Erases a patient: profile, prescriptions, recordings, sessions and their run logs; the
+    /// database is vacuumed and its write-ahead log emptied, so that no byte of them is left in
+    /// either file. Other patients' history is kept. Backups taken before (and stores a
+    /// restore replaced) still hold them, and are named. Refused while a run is under way.
+    Delete {
+        /// The patient's id.
+        id: String,
+        /// The same id again, to confirm: nothing can bring the patient back but a backup.
+        #[arg(long, value_name = "ID")]
+        confirm: String,
+    },
 }
 
 /// The arm being trained.
@@ -98,38 +120,10 @@ struct PatientDetails {
 }
 
 /// Runs a `patient` subcommand.
-pub fn run(cmd: &PatientCommand, global: &GlobalOptions) -> anyhow::Result<()> {
+pub fn run(cmd: &PatientCommand, config: &Config, global: &GlobalOptions) -> anyhow::Result<()> {
     match cmd {
         PatientCommand::Add(args) => {
-            crate::preflight::check_key("patient id", &args.id, 32)?;
-            for (name, value) in [
-                ("--upper-arm-mm", args.upper_arm_mm),
-                ("--forearm-mm", args.forearm_mm),
-            ] {
-                if !PLAUSIBLE_SEGMENT_MM.contains(&value) {
-                    return Err(Refusal::new(format!(
-                        "{name} {value} is outside the plausible {}..{} mm of an adult arm segment",
-                        PLAUSIBLE_SEGMENT_MM.start(),
-                        PLAUSIBLE_SEGMENT_MM.end()
-                    ))
-                    .into());
-                }
-            }
-            let store = open_store(global)?;
-            let patient = store
-                .add_patient(&Patient {
-                    id: args.id.clone(),
-                    name: args.name.clone(),
-                    arm: match args.arm {
-                        ArmArg::Left => Arm::Left,
-                        ArmArg::Right => Arm::Right,
-                    },
-                    upper_arm_mm: args.upper_arm_mm,
-                    forearm_mm: args.forearm_mm,
-                    notes: args.notes.clone(),
-                    created_at: String::new(),
-                })
-                .map_err(refuse_user_errors)?;
+            let patient = add(args, global)?;
             emit(global.json, &patient, |p| {
                 format!("added patient {} ({} arm)", p.id, p.arm.as_str())
             })
@@ -190,40 +184,207 @@ pub fn run(cmd: &PatientCommand, global: &GlobalOptions) -> anyhow::Result<()> {
             })
         }
         PatientCommand::Prescribe(args) => {
-            // A prescription of an exercise the library does not have could never be played.
-            if nurse_controller::exercise::ExerciseKind::from_name(&args.exercise).is_none() {
-                let names: Vec<_> = nurse_controller::exercise::ExerciseKind::ALL
-                    .iter()
-                    .map(|k| k.name())
-                    .collect();
-                return Err(Refusal::new(format!(
-                    "unknown exercise '{}': the library has {}",
-                    args.exercise,
-                    names.join(", ")
-                ))
-                .into());
-            }
-            crate::preflight::refuse_odd_dose(
-                &args.exercise,
-                args.scale,
-                args.duration,
-                args.repeat,
-            )?;
-            let store = open_store(global)?;
-            let rx = store
-                .prescribe(&Prescription {
-                    id: 0,
-                    patient_id: args.id.clone(),
-                    exercise: args.exercise.clone(),
-                    scale: args.scale,
-                    center_mm: args.center,
-                    duration_s: args.duration,
-                    repetitions: args.repeat,
-                })
-                .map_err(refuse_user_errors)?;
+            let rx = prescribe(args, config, global)?;
             emit(global.json, &rx, |rx| {
                 format!("prescribed {} to {}", rx.exercise, rx.patient_id)
             })
         }
+        PatientCommand::Export { id, out } => {
+            crate::preflight::check_key("patient id", id, 32)?;
+            let out = out
+                .clone()
+                .unwrap_or_else(|| std::path::PathBuf::from(format!("patient-{id}")));
+            let exported = crate::data::export_patient(global, id, &out)?;
+            emit(global.json, &exported, |e| {
+                let mut text = format!(
+                    "exported patient {id}: {} sessions, {} logs, into {}",
+                    e.sessions,
+                    e.logs,
+                    e.folder.display()
+                );
+                if !e.logs_missing.is_empty() {
+                    text.push_str(&format!(
+                        "
+{} logs named by sessions are no longer there",
+                        e.logs_missing.len()
+                    ));
+                }
+                text
+            })
+        }
+        PatientCommand::Delete { id, confirm } => {
+            if confirm != id {
+                return Err(Refusal::new(format!(
+                    "--confirm '{confirm}' is not the patient's id '{id}': repeat the id to erase \
+                     the patient (nothing is removed otherwise)"
+                ))
+                .into());
+            }
+            let erased = crate::data::erase_patient(global, id)?;
+            emit(global.json, &erased, erased_text)
+        }
     }
+}
+
+fn erased_text(e: &crate::store::Erased) -> String {
+    let mut text = format!(
+        "erased patient {}: {} sessions, {} prescriptions, {} recordings, {} logs",
+        e.patient,
+        e.sessions,
+        e.prescriptions,
+        e.recordings,
+        e.logs_removed.len()
+    );
+    for log in &e.logs_elsewhere {
+        text.push_str(&format!(
+            "
+a log of theirs outside the data folder is left for you to remove: {}",
+            log.display()
+        ));
+    }
+    if !e.wal_emptied {
+        text.push_str(
+            "
+another nurse-ctl is reading the database: its write-ahead log is emptied when \
+             that one ends",
+        );
+    }
+    if !e.backups_holding_them.is_empty() {
+        text.push_str(&format!(
+            "
+{} earlier backups still hold them, the newest {}",
+            e.backups_holding_them.len(),
+            e.backups_holding_them
+                .last()
+                .map_or(String::new(), |b| b.file.display().to_string())
+        ));
+    }
+    if !e.replaced_stores.is_empty() {
+        text.push_str(&format!(
+            "\n{} stores replaced by a restore are kept in the data folder and may still hold \
+             them: {}",
+            e.replaced_stores.len(),
+            e.replaced_stores
+                .iter()
+                .map(|p| p.display().to_string())
+                .collect::<Vec<_>>()
+                .join(", ")
+        ));
+    }
+    text
+}
+
+/// Refuses a segment length outside [`PLAUSIBLE_SEGMENT_MM`], naming the option.
+fn refuse_implausible_segments(upper_arm_mm: f64, forearm_mm: f64) -> Result<(), Refusal> {
+    for (name, value) in [
+        ("--upper-arm-mm", upper_arm_mm),
+        ("--forearm-mm", forearm_mm),
+    ] {
+        if !PLAUSIBLE_SEGMENT_MM.contains(&value) {
+            return Err(Refusal::new(format!(
+                "{name} {value} is outside the plausible {}..{} mm of an adult arm segment",
+                PLAUSIBLE_SEGMENT_MM.start(),
+                PLAUSIBLE_SEGMENT_MM.end()
+            )));
+        }
+    }
+    Ok(())
+}
+
+/// The patient profile `args` describes, checked (the id as a key, plausible segment lengths).
+///
+/// # Errors
+/// A [`Refusal`] naming the value at fault.
+pub fn profile(args: &AddArgs) -> Result<Patient, Refusal> {
+    crate::preflight::check_key("patient id", &args.id, 32)?;
+    refuse_implausible_segments(args.upper_arm_mm, args.forearm_mm)?;
+    Ok(Patient {
+        id: args.id.clone(),
+        name: args.name.clone(),
+        arm: match args.arm {
+            ArmArg::Left => Arm::Left,
+            ArmArg::Right => Arm::Right,
+        },
+        upper_arm_mm: args.upper_arm_mm,
+        forearm_mm: args.forearm_mm,
+        notes: args.notes.clone(),
+        created_at: String::new(),
+    })
+}
+
+/// `patient add`: stores a new patient (the command line and the interface).
+///
+/// # Errors
+/// A [`Refusal`] for a bad value or an id that is taken; a database failure.
+pub fn add(args: &AddArgs, global: &GlobalOptions) -> anyhow::Result<Patient> {
+    let patient = profile(args)?;
+    let store = open_store(global)?;
+    store.add_patient(&patient).map_err(refuse_user_errors)
+}
+
+/// Changes a stored patient's profile (name, arm, segment lengths, notes) to `args`, with the
+/// checks of [`add`]; the id stays.
+///
+/// # Errors
+/// A [`Refusal`] for a bad value or an unknown patient; a database failure.
+pub fn edit(args: &AddArgs, global: &GlobalOptions) -> anyhow::Result<Patient> {
+    let patient = profile(args)?;
+    let store = open_store(global)?;
+    store.update_patient(&patient).map_err(refuse_user_errors)
+}
+
+/// `patient prescribe`: a new prescription, which from now on gives the exercise's defaults
+/// for the patient (the command line and the interface). It is checked as `exercise run`
+/// checks it, on this patient's arm (the workspace and the pace), so a prescription that is
+/// stored can be played.
+///
+/// # Errors
+/// A [`Refusal`] for an unknown exercise or patient, an odd dose or an exercise the device
+/// cannot play; a database failure.
+pub fn prescribe(
+    args: &PrescribeArgs,
+    config: &Config,
+    global: &GlobalOptions,
+) -> anyhow::Result<Prescription> {
+    // A prescription of an exercise the library does not have could never be played.
+    let Some(kind) = nurse_controller::exercise::ExerciseKind::from_name(&args.exercise) else {
+        let names: Vec<_> = nurse_controller::exercise::ExerciseKind::ALL
+            .iter()
+            .map(|k| k.name())
+            .collect();
+        return Err(Refusal::new(format!(
+            "unknown exercise '{}': the library has {}",
+            args.exercise,
+            names.join(", ")
+        ))
+        .into());
+    };
+    crate::preflight::refuse_odd_dose(&args.exercise, args.scale, args.duration, args.repeat)?;
+    // Every value given, so that the check sees this prescription and not the patient's last.
+    let defaults = nurse_controller::exercise::ExerciseParams::defaults(kind);
+    let centre = defaults.centre;
+    crate::run::exercise::prepare(
+        &crate::run::exercise::ExerciseRequest {
+            name: args.exercise.clone(),
+            repeat: Some(args.repeat),
+            scale: Some(args.scale),
+            center_mm: Some(args.center.unwrap_or([centre.x_mm, centre.y_mm])),
+            duration_s: Some(args.duration.unwrap_or(defaults.period_s)),
+            patient: Some(args.id.clone()),
+        },
+        config,
+        global,
+    )?;
+    let store = open_store(global)?;
+    store
+        .prescribe(&Prescription {
+            id: 0,
+            patient_id: args.id.clone(),
+            exercise: args.exercise.clone(),
+            scale: args.scale,
+            center_mm: args.center,
+            duration_s: args.duration,
+            repetitions: args.repeat,
+        })
+        .map_err(refuse_user_errors)
 }

@@ -6,15 +6,20 @@ use std::time::Duration;
 use nurse_controller::safety::Measured;
 use nurse_kinematics::{Encoder, EncoderError, JointAngles};
 use nurse_picservo::codec::{
-    CommandCode, Counts, LoadTrajectory, StatusReply, StopFlags, StopMotor,
+    CommandCode, Counts, IoFlags, LoadTrajectory, StatusItems, StatusReply, StopFlags, StopMotor,
 };
 use nurse_picservo::driver::{
-    Clock, DriverError, Network, NetworkConfig, Sampled, Timing, Transport,
+    Clock, DriverError, LinkStats, Network, NetworkConfig, Sampled, Timing, Transport,
 };
 
-use super::settings::RunSettings;
+use super::settings::{Motion, RunSettings};
 
-/// The share of its lag behind the set-point that an axis makes up in one cycle. All of it (1)
+mod path;
+
+pub use path::PathLoad;
+
+/// The share of its lag behind the set-point that an axis makes up in one cycle (stream mode,
+/// [`Device::command`]; path mode plans its points instead, `path_feed`). All of it (1)
 /// overshoots and rings where the set-point decelerates; on the simulated device 0.7 tracked
 /// the figure eight best (0.62 mm RMS at F, against 0.74 at 0.55, and over-current ringing
 /// from 0.85 on at three times the size).
@@ -65,6 +70,9 @@ pub struct Device<T: Transport + Clock> {
     last_goal_counts: Option<GoalHistory>,
     /// The lowest and highest goal each board may be sent, counts: the joint limits.
     goal_range_counts: [(i32, i32); 2],
+    /// The path being loaded or played (path mode), from [`Device::begin_path`] to the next
+    /// stop.
+    path: Option<PathLoad>,
 }
 
 /// The last two goals sent, for telling where each board's command position should be at the
@@ -88,10 +96,14 @@ impl<T: Transport + Clock> Device<T> {
     /// If a step fails after the bus came up, the boards are left as [`Device::close`] leaves
     /// them (motors off, power-up speed), not half set up.
     pub fn connect(transport: T, baud: u32, settings: RunSettings) -> Result<Self, DriverError> {
-        let config = NetworkConfig {
+        let mut config = NetworkConfig {
             bits_per_second: baud,
             ..NetworkConfig::NURSE
         };
+        if settings.motion == Motion::Path {
+            // The host keeps the path buffers topped up from this item of every reply.
+            config.status_items |= StatusItems::PATH_POINTS_LEFT;
+        }
         let network = Network::init(transport, &config, Timing::default())?;
         let mut device = Self {
             network: Some(network),
@@ -100,10 +112,15 @@ impl<T: Transport + Clock> Device<T> {
             settings,
             last_goal_counts: None,
             goal_range_counts: [(i32::MIN, i32::MAX); 2],
+            path: None,
         };
+        let fast_path = device.fast_path();
         for axis in 0..2 {
             let gains = device.settings.gains;
             let mut a = device.net().axis(axis)?;
+            if fast_path {
+                a.io_control(IoFlags::FAST_PATH)?;
+            }
             a.set_gains(gains)?;
             a.reset_position()?;
             a.clear_bits()?;
@@ -166,6 +183,18 @@ impl<T: Transport + Clock> Device<T> {
         if t > now {
             self.net().transport_mut().delay(t - now);
         }
+    }
+
+    /// The link's counters: exchanges, retries, bytes each way.
+    #[must_use]
+    pub fn link_stats(&self) -> LinkStats {
+        self.net_ref().link_stats()
+    }
+
+    /// The bus speed, bits per second.
+    #[must_use]
+    pub fn bits_per_second(&self) -> u32 {
+        self.net_ref().bits_per_second()
     }
 
     /// The transport (on the simulator: the bus and its plant).
@@ -293,6 +322,7 @@ impl<T: Transport + Clock> Device<T> {
     /// The bus failed; every step is still attempted.
     pub fn stop_smoothly(&mut self) -> Result<(), DriverError> {
         self.last_goal_counts = None;
+        self.path = None;
         let timeout = self.settings.stop_timeout;
         let result = self.net().stop_smoothly(timeout);
         self.energised = result.is_err();
@@ -305,6 +335,7 @@ impl<T: Transport + Clock> Device<T> {
     /// The bus failed.
     pub fn enable(&mut self) -> Result<(), DriverError> {
         self.last_goal_counts = None;
+        self.path = None;
         self.energised = true;
         for axis in 0..2 {
             self.net().axis(axis)?.enable()?;
@@ -319,6 +350,7 @@ impl<T: Transport + Clock> Device<T> {
     /// The bus failed.
     pub fn release(&mut self) -> Result<(), DriverError> {
         self.last_goal_counts = None;
+        self.path = None;
         for axis in 0..2 {
             self.net()
                 .axis(axis)?
@@ -334,6 +366,7 @@ impl<T: Transport + Clock> Device<T> {
     /// The bus failed.
     pub fn motors_off(&mut self) -> Result<(), DriverError> {
         self.last_goal_counts = None;
+        self.path = None;
         let result = self.net().all_motors_off();
         self.energised = result.is_err();
         result

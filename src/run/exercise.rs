@@ -6,9 +6,11 @@ use nurse_controller::exercise::{
     ArmModel, ArmSide, CheckError, CheckedExercise, Exercise, ExerciseKind, ExerciseParams,
 };
 use nurse_kinematics::Point;
+use nurse_picservo::driver::{BITS_PER_BYTE, LinkStats};
 use serde::Serialize;
 
-use super::{DeviceRun, JointFigures, RunStats, Stopped};
+use super::live::{LiveRun, LiveSample, Phase, RunStarted, repetition_at, wall_ms};
+use super::{CycleRecord, DeviceRun, JointFigures, RunStats, Stopped};
 use crate::cli::GlobalOptions;
 use crate::config::Config;
 use crate::data::{open_store, refuse_user_errors};
@@ -62,6 +64,49 @@ pub struct ExerciseResult {
     pub patient: Option<String>,
     /// The session's number in the history, if stored.
     pub session: Option<i64>,
+    /// The bus while the exercise played (without the approach).
+    pub bus: BusFigures,
+}
+
+/// What the exercise cost the bus: the traffic both ways while it played.
+#[derive(Debug, Clone, Copy, Default, Serialize)]
+pub struct BusFigures {
+    /// Bytes per second on the wire, host to boards and back together.
+    pub bytes_per_s: f64,
+    /// The share of the time the line carries a byte, one way or the other: the host waits
+    /// for each reply before it sends again, so the two pairs take turns and the bus is full at
+    /// baud / 10 bytes per second in all.
+    pub wire_share: f64,
+    /// Exchanges (a command and its reply) per second.
+    pub exchanges_per_s: f64,
+    /// Commands sent again after a failed attempt.
+    pub retries: u64,
+}
+
+impl BusFigures {
+    /// The traffic between two readings of the link's counters `elapsed_s` apart, on a bus at
+    /// `bits_per_second`.
+    #[must_use]
+    pub fn between(
+        before: LinkStats,
+        after: LinkStats,
+        elapsed_s: f64,
+        bits_per_second: u32,
+    ) -> Self {
+        if elapsed_s <= 0.0 {
+            return Self::default();
+        }
+        let bytes =
+            (after.bytes_out + after.bytes_in).saturating_sub(before.bytes_out + before.bytes_in);
+        let bytes_per_s = bytes as f64 / elapsed_s;
+        let capacity = f64::from(bits_per_second) / f64::from(BITS_PER_BYTE);
+        Self {
+            bytes_per_s,
+            wire_share: bytes_per_s / capacity,
+            exchanges_per_s: after.exchanges.saturating_sub(before.exchanges) as f64 / elapsed_s,
+            retries: after.retries.saturating_sub(before.retries),
+        }
+    }
 }
 
 impl ExerciseResult {
@@ -203,6 +248,19 @@ pub fn run_exercise(
     play_checked(play, &name, args.patient.as_deref(), config, global)
 }
 
+/// The `session` metadata record of a run's log: the session's row id and the patient's
+/// pseudonymous id (empty for a run without a patient), nothing else from the store.
+#[must_use]
+pub fn session_metadata(
+    session: i64,
+    patient: Option<&str>,
+) -> std::collections::BTreeMap<String, String> {
+    std::collections::BTreeMap::from([
+        ("session".to_owned(), session.to_string()),
+        ("patient".to_owned(), patient.unwrap_or_default().to_owned()),
+    ])
+}
+
 /// Moves F to the start of `play`, plays it, stores the session (for `patient`, if any) and
 /// returns the figures: `exercise run` and `learn replay` share this.
 ///
@@ -215,7 +273,25 @@ pub fn play_checked(
     config: &Config,
     global: &GlobalOptions,
 ) -> anyhow::Result<ExerciseResult> {
+    play_checked_live(play, name, patient, config, global, None)
+}
+
+/// [`play_checked`], with every cycle of the approach and the exercise handed to a live view
+/// (the interface's patient view) as well.
+///
+/// # Errors
+/// As [`play_checked`].
+pub fn play_checked_live(
+    play: CheckedExercise,
+    name: &str,
+    patient: Option<&str>,
+    config: &Config,
+    global: &GlobalOptions,
+    live: Option<LiveRun<'_>>,
+) -> anyhow::Result<ExerciseResult> {
     let name = name.to_owned();
+    let repetitions = live.map_or(1, |l| l.repetitions);
+    let path_mm = live.map(|_| super::live::path_points(&play));
     let duration_s = play.duration_s();
     let start = play
         .setpoint(0.0)
@@ -232,23 +308,69 @@ pub fn play_checked(
         exercise: name.clone(),
         log_path: motion.log_path().map(|p| p.display().to_string()),
     })?;
+    // The log says which session it is and whose, by the pseudonymous id only (no name or
+    // notes: a log can be shared for analysis). A failed write fails the log, and the run's
+    // next write ends it as a fault with the session row.
+    let _ = motion.log_metadata("session", session_metadata(session, patient));
+    if let (Some(live), Some(path_mm)) = (live, path_mm) {
+        live.sink.started(&RunStarted {
+            session,
+            exercise: name.clone(),
+            patient: patient.map(str::to_owned),
+            planned_s: duration_s,
+            repetitions,
+            path_mm,
+            log: motion.log_path().map(|p| p.display().to_string()),
+        });
+    }
+    let show = |rec: &CycleRecord, phase: Phase, exercise_t_s: f64| {
+        if let Some(live) = live {
+            live.sink.sample(&LiveSample {
+                t_s: rec.t_s,
+                exercise_t_s,
+                phase,
+                target_mm: [rec.setpoint.f.x_mm, rec.setpoint.f.y_mm],
+                measured_mm: [rec.measured_f.x_mm, rec.measured_f.y_mm],
+                repetition: match phase {
+                    Phase::Approach => 0,
+                    Phase::Exercise => repetition_at(exercise_t_s, duration_s, repetitions),
+                },
+                wall_ms: wall_ms(),
+            });
+        }
+    };
     // From here on every way out ends the session row; the device stops on its own if the
     // command leaves early (dropping the motion stops the motors).
     let mut stopped = motion
-        .move_to(start, config.run.approach_speed_mm_s, |_| {})
+        .move_to(start, config.run.approach_speed_mm_s, |rec| {
+            show(rec, Phase::Approach, 0.0);
+        })
         .unwrap_or_else(|e| Stopped::Fault(format!("{e:#}")));
     let mut stats = RunStats::new(config.run.cycle.as_secs_f64());
     let mut played = None::<(f64, f64)>;
+    let mut bus = BusFigures::default();
     if stopped == Stopped::Completed {
+        let before = motion.device().link_stats();
+        let from = motion.device().now();
         let cycles = (duration_s / config.run.cycle.as_secs_f64()).ceil() as u64;
         let progress = crate::output::progress(cycles, &name);
         stopped = motion
             .play(play, |rec| {
                 progress.inc(1);
                 played = Some(played.map_or((rec.t_s, rec.t_s), |(first, _)| (first, rec.t_s)));
+                show(
+                    rec,
+                    Phase::Exercise,
+                    played.map_or(0.0, |(first, t)| t - first),
+                );
                 stats.push(
+                    rec.t_s,
                     rec.setpoint.f,
                     rec.measured_f,
+                    [
+                        rec.setpoint.angles.theta1_rad,
+                        rec.setpoint.angles.theta2_rad,
+                    ],
                     [
                         rec.readout.measured.angles.theta1_rad,
                         rec.readout.measured.angles.theta2_rad,
@@ -259,6 +381,13 @@ pub fn play_checked(
             })
             .unwrap_or_else(|e| Stopped::Fault(format!("{e:#}")));
         progress.finish_and_clear();
+        let device = motion.device();
+        bus = BusFigures::between(
+            before,
+            device.link_stats(),
+            device.now().saturating_sub(from).as_secs_f64(),
+            device.bits_per_second(),
+        );
     }
     let log = motion.close(&mut stopped);
     let (rms_error_mm, max_error_mm) = stats.tracking_error_mm();
@@ -285,6 +414,7 @@ pub fn play_checked(
         log: log.display().to_string(),
         patient: patient.map(str::to_owned),
         session: Some(session),
+        bus,
     };
     store.end_session(
         session,

@@ -89,7 +89,8 @@ impl LogPlace {
                         folder.display()
                     ))
                 };
-                std::fs::create_dir_all(folder)
+                // Private (0700) whatever the umask, as the whole data folder is.
+                crate::store::folder::create_private_folder(folder)
                     .map_err(|e| refuse("cannot create it".into(), e))?;
                 let stamp = SystemTime::now()
                     .duration_since(UNIX_EPOCH)
@@ -266,6 +267,26 @@ impl RunLog {
             self.flush()?;
         }
         Ok(())
+    }
+
+    /// Writes a metadata record `name` (such as the session and the pseudonymous patient id,
+    /// known only once the run's session row exists) and flushes it to disk.
+    ///
+    /// # Errors
+    /// The file cannot be written (or could not be before); the log is then failed.
+    pub fn write_metadata(
+        &mut self,
+        name: &str,
+        metadata: BTreeMap<String, String>,
+    ) -> anyhow::Result<()> {
+        let written = self.writer()?.write_metadata(&Metadata {
+            name: name.to_owned(),
+            metadata,
+        });
+        if let Err(e) = written {
+            return Err(self.fail(e));
+        }
+        self.flush()
     }
 
     /// Closes the current chunk and flushes it to disk, so that everything written so far

@@ -176,6 +176,33 @@ impl Store {
         self.patient(&p.id)
     }
 
+    /// Changes a stored patient's name, arm, segment lengths and notes to those of `p`.
+    ///
+    /// # Errors
+    /// [`StoreError::NotFound`] if there is no patient `p.id`.
+    pub fn update_patient(&self, p: &Patient) -> Result<Patient, StoreError> {
+        let changed = self.conn.execute(
+            "UPDATE patients SET name = ?2, arm = ?3, upper_arm_mm = ?4, forearm_mm = ?5,
+                                 notes = ?6
+             WHERE id = ?1",
+            params![
+                p.id,
+                p.name,
+                p.arm.as_str(),
+                p.upper_arm_mm,
+                p.forearm_mm,
+                p.notes
+            ],
+        )?;
+        if changed == 0 {
+            return Err(StoreError::NotFound {
+                what: "patient",
+                key: p.id.clone(),
+            });
+        }
+        self.patient(&p.id)
+    }
+
     /// The patient with `id`.
     ///
     /// # Errors
@@ -291,6 +318,25 @@ mod tests {
             notes: String::new(),
             created_at: String::new(),
         }
+    }
+
+    #[test]
+    fn an_update_changes_the_profile_and_an_unknown_id_is_not_found() {
+        let store = Store::in_memory().unwrap();
+        let stored = store.add_patient(&patient("P-001")).unwrap();
+        let changed = store
+            .update_patient(&Patient {
+                arm: Arm::Right,
+                forearm_mm: 340.0,
+                ..stored.clone()
+            })
+            .unwrap();
+        assert_eq!((changed.arm, changed.forearm_mm), (Arm::Right, 340.0));
+        assert_eq!(changed.created_at, stored.created_at);
+        assert!(matches!(
+            store.update_patient(&patient("P-404")),
+            Err(StoreError::NotFound { .. })
+        ));
     }
 
     #[test]

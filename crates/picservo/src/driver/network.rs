@@ -360,6 +360,18 @@ impl<T: Transport> Network<T> {
         )
     }
 
+    /// Group Start Path (Add Path Points with no points): every board starts its buffered path
+    /// in the same servo tick; the leader answers. Not repeated after a lost reply.
+    ///
+    /// # Errors
+    /// A failed exchange.
+    pub fn start_path_group(&mut self) -> Result<StatusReply, DriverError> {
+        self.link.exchange(
+            &Request::new(Address::from(self.group), crate::codec::StartPath),
+            self.items,
+        )
+    }
+
     /// Turns every motor off (servo off, PWM 0, amplifier kept enabled so the board still
     /// answers). Tries every axis even if one fails, and reports the first failure.
     ///
@@ -470,16 +482,29 @@ impl<T: Transport + Clock> Network<T> {
         self.link.transport().now().saturating_sub(on_the_wire)
     }
 
+    /// One exchange with `axis` (`exchange` sends a command through its handle), with when
+    /// the board sampled the status it replied with.
+    ///
+    /// # Errors
+    /// A failed exchange, or no such axis.
+    pub fn sampled(
+        &mut self,
+        axis: usize,
+        exchange: impl FnOnce(&mut BoardHandle<'_, T>) -> Result<StatusReply, DriverError>,
+    ) -> Result<Sampled, DriverError> {
+        let reply = exchange(&mut self.axis(axis)?)?;
+        Ok(Sampled {
+            reply,
+            at: self.sampled_now(),
+        })
+    }
+
     /// The status of `axis` (No Op), with when the board sampled it.
     ///
     /// # Errors
     /// A failed exchange, or no such axis.
     pub fn status_sampled(&mut self, axis: usize) -> Result<Sampled, DriverError> {
-        let reply = self.axis(axis)?.status()?;
-        Ok(Sampled {
-            reply,
-            at: self.sampled_now(),
-        })
+        self.sampled(axis, |board| board.status())
     }
 
     /// [`Network::move_together`], with when each board sampled the status it replied with.
