@@ -113,13 +113,24 @@ pub fn parse_url(what: &str, url: &str) -> Result<Config, ClinicError> {
     if config.get_connect_timeout().is_none() {
         config.connect_timeout(CONNECT_TIMEOUT);
     }
+    // Over the network TLS is required unless the URL says otherwise: with PostgreSQL's own
+    // default (`prefer`) an attacker on the path could answer that the server has no TLS and
+    // read or relay the session in plain text.
+    let says_sslmode = url.to_ascii_lowercase().contains("sslmode");
+    let over_tcp = config
+        .get_hosts()
+        .iter()
+        .any(|h| matches!(h, postgres::config::Host::Tcp(_)));
+    if over_tcp && !says_sslmode {
+        config.ssl_mode(postgres::config::SslMode::Require);
+    }
     Ok(config)
 }
 
 /// Connects to the database at `url` (given as `what`).
 ///
-/// Over TCP the connection is encrypted when the server offers TLS (`sslmode=prefer`, the
-/// default) and must be with `sslmode=require`; the server's certificate is always verified
+/// Over TCP the connection must be encrypted (`sslmode=require` unless the URL names another
+/// mode); the server's certificate is always verified
 /// against the system's trust store (stricter than libpq's `require`), and a certificate that
 /// fails is a refused connection, never a fallback to plain text. A unix socket has no TLS.
 ///

@@ -159,6 +159,13 @@ impl<T: Transport + Clock> Device<T> {
         Ok(self)
     }
 
+    /// The lowest and highest goal each board may be sent, counts: the joint limits (the
+    /// whole register until [`Device::with_joint_range`]).
+    #[must_use]
+    pub const fn goal_range_counts(&self) -> [(i32, i32); 2] {
+        self.goal_range_counts
+    }
+
     /// The encoders (count zero at home).
     #[must_use]
     pub const fn encoders(&self) -> &[Encoder; 2] {

@@ -54,15 +54,7 @@ impl DeviceRun {
     /// # Errors
     /// A [`Refusal`] as above; a device that does not come up.
     pub fn open(global: &GlobalOptions, config: &Config, run_name: &str) -> anyhow::Result<Self> {
-        Self::open_with(
-            global,
-            config,
-            run_name,
-            PlantConfig {
-                geometry: config.geometry,
-                ..PlantConfig::default()
-            },
-        )
+        Self::open_stopped_by(global, config, run_name, EmergencyStop::new())
     }
 
     /// [`DeviceRun::open`] with a given simulated plant (for the patient model in learning mode).
@@ -75,12 +67,40 @@ impl DeviceRun {
         run_name: &str,
         plant: PlantConfig,
     ) -> anyhow::Result<Self> {
+        Self::open_inner(global, config, run_name, plant, EmergencyStop::new())
+    }
+
+    /// [`DeviceRun::open`], also stopped when `stop` is pressed: the interface's button and
+    /// dead man press it in memory, so the run stops even where the emergency-stop file cannot
+    /// be written (a full disk).
+    ///
+    /// # Errors
+    /// As [`DeviceRun::open`].
+    pub fn open_stopped_by(
+        global: &GlobalOptions,
+        config: &Config,
+        run_name: &str,
+        stop: EmergencyStop,
+    ) -> anyhow::Result<Self> {
+        let plant = PlantConfig {
+            geometry: config.geometry,
+            ..PlantConfig::default()
+        };
+        Self::open_inner(global, config, run_name, plant, stop)
+    }
+
+    fn open_inner(
+        global: &GlobalOptions,
+        config: &Config,
+        run_name: &str,
+        plant: PlantConfig,
+        stop: EmergencyStop,
+    ) -> anyhow::Result<Self> {
         let settings = config.run.clone();
         let geometry = config.geometry;
         crate::preflight::refuse_short_cycle(&settings, global.baud)?;
         let folder = data_dir(global);
         let lock = RunLock::acquire(&folder)?;
-        let stop = EmergencyStop::new();
         let mut estop_file = EstopFile::since_command_start(folder.join(ESTOP_FILE));
         estop_file.prepare(&stop)?;
         let link = crate::link::open_link(global, config, plant)?;

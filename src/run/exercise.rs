@@ -300,7 +300,10 @@ pub fn play_checked_live(
     // The store first: a data folder or database that is wrong is refused before the device
     // is brought up or a log is started.
     let store = open_store(global)?;
-    let mut motion = DeviceRun::open(global, config, &name)?;
+    let mut motion = match &live {
+        Some(live) => DeviceRun::open_stopped_by(global, config, &name, live.stop.clone())?,
+        None => DeviceRun::open(global, config, &name)?,
+    };
     // The approach is planned before the session starts: a refusal leaves no session behind.
     motion.plan_line(start, config.run.approach_speed_mm_s)?;
     let session = store.begin_session(&SessionStart {

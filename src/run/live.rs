@@ -75,6 +75,9 @@ pub struct LiveRun<'a> {
     pub sink: &'a dyn LiveSink,
     /// Repetitions in the exercise (1 if not known).
     pub repetitions: u32,
+    /// The viewer's own emergency stop: pressing it stops the run (besides the data folder's
+    /// emergency-stop file, Ctrl-C and `nurse-ctl estop`).
+    pub stop: crate::stop::EmergencyStop,
 }
 
 /// `PATH_POINTS` points of F along `play`, evenly spaced in time, start and end included,

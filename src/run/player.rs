@@ -101,6 +101,12 @@ impl Sent {
 enum FeedError {
     Unreachable(nurse_kinematics::Unreachable),
     Encoder(nurse_kinematics::EncoderError),
+    /// A path point (after the blend-in from where the boards held) beyond a joint limit.
+    OutOfRange {
+        axis: usize,
+        counts: i32,
+        range: (i32, i32),
+    },
     Device(nurse_picservo::driver::DriverError),
 }
 
@@ -353,6 +359,20 @@ impl<T: Transport + Clock> Player<T> {
                             t_s,
                         );
                     }
+                    Err(FeedError::OutOfRange {
+                        axis,
+                        counts,
+                        range: (lowest, highest),
+                    }) => {
+                        return self.stop(
+                            Stopped::Fault(format!(
+                                "path point beyond the joint limit: motor {} at {counts} counts, the range is {lowest}..{highest} (t = {t_s:.3} s)",
+                                axis + 1
+                            )),
+                            "joint_range",
+                            t_s,
+                        );
+                    }
                     Err(FeedError::Device(e)) => return self.fault(format!("{e}")),
                 };
                 self.cycles += 1;
@@ -505,10 +525,23 @@ impl<T: Transport + Clock> Player<T> {
             match mode.tick(at_s, readout.measured.angles) {
                 Ok(Command::Track(sp)) => {
                     let sp = f.merged(sp);
-                    targets.push(
-                        sp.counts(self.device.encoders())
-                            .map_err(FeedError::Encoder)?,
-                    );
+                    let counts = sp
+                        .counts(self.device.encoders())
+                        .map_err(FeedError::Encoder)?;
+                    // The boards never get a point beyond a joint limit, whatever the blend-in
+                    // added: the streamed mode clamps its goals to the same range.
+                    let ranges = self.device.goal_range_counts();
+                    if let Some(axis) = (0..2).find(|&a| {
+                        let (lowest, highest) = ranges[a];
+                        !(lowest..=highest).contains(&counts[a])
+                    }) {
+                        return Err(FeedError::OutOfRange {
+                            axis,
+                            counts: counts[axis],
+                            range: ranges[axis],
+                        });
+                    }
+                    targets.push(counts);
                     f.push(sp);
                 }
                 // Not a motion any more (a trip handled elsewhere): no more points.

@@ -23,7 +23,7 @@ use crate::config::Config;
 use crate::data::data_dir;
 use crate::run::exercise::{ExerciseRequest, play_checked_live, prepare};
 use crate::run::live::{LiveRun, LiveSample, LiveSink, RunStarted};
-use crate::stop::{ESTOP_FILE, EstopFile};
+use crate::stop::{ESTOP_FILE, EmergencyStop, EstopFile};
 
 /// A run started from the interface stops when no page has been heard from this long.
 pub const DEAD_MAN: Duration = Duration::from_secs(2);
@@ -69,6 +69,9 @@ pub struct Runs {
     last_heard: Mutex<Instant>,
     /// Whether the dead man pressed the stop for the run under way.
     dead_man_pressed: AtomicBool,
+    /// The emergency stop of the run under way, pressed in memory by every stop from the
+    /// interface before the data folder's file is.
+    stop: Mutex<Option<EmergencyStop>>,
     events: broadcast::Sender<Arc<str>>,
     config: Config,
     global: GlobalOptions,
@@ -90,6 +93,7 @@ impl Runs {
             clients: AtomicUsize::new(0),
             last_heard: Mutex::new(Instant::now()),
             dead_man_pressed: AtomicBool::new(false),
+            stop: Mutex::new(None),
             events,
             config,
             global,
@@ -171,9 +175,25 @@ impl Runs {
     /// # Errors
     /// The emergency-stop file cannot be written.
     pub fn press_stop(&self, why: &str) -> std::io::Result<()> {
-        crate::commands::estop::press_file(&data_dir(&self.global))?;
+        // This server's run first, in memory: it stops even if the file cannot be written.
+        let run_stopped = lock(&self.stop).as_ref().map(EmergencyStop::press).is_some();
+        let filed = crate::commands::estop::press_file(&data_dir(&self.global));
         self.send(&json!({ "type": "stop_pressed", "by": why }));
-        Ok(())
+        match filed {
+            Err(e) if run_stopped => {
+                eprintln!(
+                    "nurse-ctl ui: the run is stopping; the emergency-stop file could not be written for other runs on this data folder: {e}"
+                );
+                Ok(())
+            }
+            other => other,
+        }
+    }
+
+    /// Ends a run's hold on the slot and on its emergency stop.
+    fn free(&self) {
+        *lock(&self.stop) = None;
+        *lock(&self.slot) = Slot::Idle;
     }
 
     /// Checks and starts `request` on a thread of its own; answers once it moves (the session
@@ -192,6 +212,7 @@ impl Runs {
                     // The emergency stop counts from this request on, as from a command's
                     // start: a press while the run is checked and brought up stops it.
                     EstopFile::note_command_start(data_dir(&self.global).join(ESTOP_FILE));
+                    *lock(&self.stop) = Some(EmergencyStop::new());
                     *slot = Slot::Starting;
                 }
                 Slot::Reading => {
@@ -215,7 +236,7 @@ impl Runs {
             .name("ui-run".into())
             .spawn(move || runs.run(&request, answer));
         if let Err(e) = spawned {
-            *lock(&self.slot) = Slot::Idle;
+            self.free();
             return Err(StartError::Failed(anyhow::anyhow!(
                 "cannot start the run's thread: {e}"
             )));
@@ -234,8 +255,9 @@ impl Runs {
         request: &ExerciseRequest,
         answer: oneshot::Sender<Result<RunStarted, StartError>>,
     ) {
-        // Whatever happens on this thread (a panic included), the slot is free afterwards.
+        // A panic on this thread frees the slot too.
         let _free = FreeOnDrop(Arc::clone(self));
+        let stop = lock(&self.stop).clone().unwrap_or_default();
         let sink = Broadcast {
             runs: Arc::clone(self),
             answer: Mutex::new(Some(answer)),
@@ -251,6 +273,7 @@ impl Runs {
                 Some(LiveRun {
                     sink: &sink,
                     repetitions: params.repetitions,
+                    stop: stop.clone(),
                 }),
             )
         });
@@ -273,7 +296,7 @@ impl Runs {
                 match lock(&sink.answer).take() {
                     // It never moved: the request's answer says why.
                     Some(answer) => {
-                        *lock(&self.slot) = Slot::Idle;
+                        self.free();
                         drop(answer.send(Err(StartError::Failed(e))));
                         return;
                     }
@@ -282,7 +305,7 @@ impl Runs {
             }
         };
         *lock(&self.last) = Some(ended.clone());
-        *lock(&self.slot) = Slot::Idle;
+        self.free();
         self.send(&json!({ "type": "ended", "result": ended }));
     }
 
@@ -293,8 +316,10 @@ impl Runs {
         loop {
             tick.tick().await;
             let silent_for = lock(&self.last_heard).elapsed();
+            // Only once the run has started: nothing moves before, and a slow bring-up (the
+            // device, the approach's plan) is not a page gone.
             if silent_for >= DEAD_MAN
-                && self.under_way()
+                && matches!(*lock(&self.slot), Slot::Running(_))
                 && !self.dead_man_pressed.swap(true, Ordering::SeqCst)
             {
                 eprintln!(
@@ -310,12 +335,15 @@ impl Runs {
     }
 }
 
-/// Frees the run slot when the run's thread ends, however it ends.
+/// Frees the run slot when the run's thread panics (its normal ends free it themselves, before
+/// they say so: freeing it again here could free the next run's).
 struct FreeOnDrop(Arc<Runs>);
 
 impl Drop for FreeOnDrop {
     fn drop(&mut self) {
-        *lock(&self.0.slot) = Slot::Idle;
+        if std::thread::panicking() {
+            self.0.free();
+        }
     }
 }
 
@@ -347,6 +375,8 @@ struct Tagged<'a, T: Serialize> {
 
 impl LiveSink for Broadcast {
     fn started(&self, run: &RunStarted) {
+        // The dead man counts from here, where the arm is about to move.
+        self.runs.heard();
         *lock(&self.runs.slot) = Slot::Running(Box::new(run.clone()));
         if let Some(answer) = lock(&self.answer).take() {
             let _ = answer.send(Ok(run.clone()));
