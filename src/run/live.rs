@@ -77,7 +77,7 @@ pub struct LiveRun<'a> {
     pub repetitions: u32,
     /// The viewer's own emergency stop: pressing it stops the run (besides the data folder's
     /// emergency-stop file, Ctrl-C and `nurse-ctl estop`).
-    pub stop: crate::stop::EmergencyStop,
+    pub stop: &'a crate::stop::EmergencyStop,
 }
 
 /// `PATH_POINTS` points of F along `play`, evenly spaced in time, start and end included,

@@ -176,7 +176,10 @@ impl Runs {
     /// The emergency-stop file cannot be written.
     pub fn press_stop(&self, why: &str) -> std::io::Result<()> {
         // This server's run first, in memory: it stops even if the file cannot be written.
-        let run_stopped = lock(&self.stop).as_ref().map(EmergencyStop::press).is_some();
+        let run_stopped = lock(&self.stop)
+            .as_ref()
+            .map(EmergencyStop::press)
+            .is_some();
         let filed = crate::commands::estop::press_file(&data_dir(&self.global));
         self.send(&json!({ "type": "stop_pressed", "by": why }));
         match filed {
@@ -186,7 +189,7 @@ impl Runs {
                 );
                 Ok(())
             }
-            other => other,
+            other => other.map(|_| ()),
         }
     }
 
@@ -273,7 +276,7 @@ impl Runs {
                 Some(LiveRun {
                     sink: &sink,
                     repetitions: params.repetitions,
-                    stop: stop.clone(),
+                    stop: &stop,
                 }),
             )
         });
