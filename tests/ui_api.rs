@@ -149,6 +149,23 @@ async fn every_endpoint_answers_and_bad_input_is_a_400_that_moves_nothing() {
         (p["arm"].as_str(), p["forearm_mm"].as_f64()),
         (Some("right"), Some(340.0))
     );
+    // What an edit leaves out keeps its stored value.
+    let (status, p) = s
+        .call(
+            "PUT",
+            "/api/patients/P-001",
+            Some(&json!({ "forearm_mm": 330.0 })),
+        )
+        .await;
+    assert_eq!(status, 200, "{p}");
+    assert_eq!(
+        (
+            p["arm"].as_str(),
+            p["upper_arm_mm"].as_f64(),
+            p["forearm_mm"].as_f64()
+        ),
+        (Some("right"), Some(310.0), Some(330.0))
+    );
     let (status, doc) = s
         .call(
             "PUT",

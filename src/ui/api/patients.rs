@@ -12,19 +12,22 @@ use serde_json::{Value, json};
 use super::{blocking, body};
 use crate::commands::patient::{AddArgs, ArmArg, PrescribeArgs};
 use crate::data::{open_store, refuse_user_errors};
+use crate::failure::Refusal;
+use crate::store::{Arm, Patient};
 use crate::ui::AppState;
 use crate::ui::error::{ApiError, ApiResult};
 use crate::ui::history;
 
-/// A patient profile as the API takes it: `POST /api/patients` (with `id`) and
-/// `PUT /api/patients/{id}`; what is left out takes `patient add`'s default.
+/// A patient profile as the API takes it: `POST /api/patients` (with `id`), where what is
+/// left out takes `patient add`'s default, and `PUT /api/patients/{id}`, where what is left
+/// out keeps its stored value.
 #[derive(Debug, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct ProfileBody {
     #[serde(default)]
     id: Option<String>,
     #[serde(default)]
-    name: String,
+    name: Option<String>,
     #[serde(default)]
     arm: Option<String>,
     #[serde(default)]
@@ -32,28 +35,46 @@ pub struct ProfileBody {
     #[serde(default)]
     forearm_mm: Option<f64>,
     #[serde(default)]
-    notes: String,
+    notes: Option<String>,
 }
 
 impl ProfileBody {
-    fn args(self, id: String) -> ApiResult<AddArgs> {
+    /// The profile for `id`, what is left out taken from `stored` (an edit) or from
+    /// `patient add`'s defaults (a new patient).
+    fn args(self, id: String, stored: Option<&Patient>) -> Result<AddArgs, Refusal> {
         let defaults = nurse_controller::exercise::ArmModel::MEAN_ADULT;
         let arm = match self.arm.as_deref() {
-            None | Some("right") => ArmArg::Right,
+            None => match stored.map(|p| p.arm) {
+                Some(Arm::Left) => ArmArg::Left,
+                Some(Arm::Right) | None => ArmArg::Right,
+            },
+            Some("right") => ArmArg::Right,
             Some("left") => ArmArg::Left,
             Some(other) => {
-                return Err(ApiError::bad_request(format!(
+                return Err(Refusal::new(format!(
                     "arm '{other}' is neither left nor right"
                 )));
             }
         };
         Ok(AddArgs {
             id,
-            name: self.name,
+            name: self
+                .name
+                .or_else(|| stored.map(|p| p.name.clone()))
+                .unwrap_or_default(),
             arm,
-            upper_arm_mm: self.upper_arm_mm.unwrap_or(defaults.upper_arm_mm),
-            forearm_mm: self.forearm_mm.unwrap_or(defaults.forearm_mm),
-            notes: self.notes,
+            upper_arm_mm: self
+                .upper_arm_mm
+                .or(stored.map(|p| p.upper_arm_mm))
+                .unwrap_or(defaults.upper_arm_mm),
+            forearm_mm: self
+                .forearm_mm
+                .or(stored.map(|p| p.forearm_mm))
+                .unwrap_or(defaults.forearm_mm),
+            notes: self
+                .notes
+                .or_else(|| stored.map(|p| p.notes.clone()))
+                .unwrap_or_default(),
         })
     }
 }
@@ -77,7 +98,9 @@ pub async fn add_patient(State(state): State<AppState>, bytes: Bytes) -> ApiResu
         .id
         .take()
         .ok_or_else(|| ApiError::bad_request("a new patient needs an id"))?;
-    let args = profile.args(id)?;
+    let args = profile
+        .args(id, None)
+        .map_err(|r| ApiError::bad_request(r.message))?;
     let global = state.global.clone();
     let patient = blocking(move || crate::commands::patient::add(&args, &global)).await?;
     Ok((StatusCode::CREATED, Json(patient)).into_response())
@@ -95,9 +118,12 @@ pub async fn edit_patient(
             "the id of patient '{id}' cannot be changed"
         )));
     }
-    let args = profile.args(id)?;
     let global = state.global.clone();
     blocking(move || {
+        let stored = open_store(&global)?
+            .patient(&id)
+            .map_err(refuse_user_errors)?;
+        let args = profile.args(id, Some(&stored))?;
         let patient = crate::commands::patient::edit(&args, &global)?;
         Ok(Json(serde_json::to_value(patient)?))
     })
