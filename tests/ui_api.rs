@@ -3,12 +3,14 @@
 //! time, the emergency stop and the dead man. The runs are on the simulated device paced to
 //! the wall clock, as a person watching the interface sees them.
 
+mod common;
 mod ui_common;
 
 use std::time::{Duration, Instant};
 
+use common::messages as log_messages;
 use serde_json::{Value, json};
-use ui_common::{UiServer, log_messages};
+use ui_common::UiServer;
 
 const LOOPBACK: &str = "127.0.0.1:0";
 

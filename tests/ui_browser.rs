@@ -10,6 +10,7 @@
 //! session row says so; and closing the pages mid-run stops a run within 2.5 s (the dead man).
 //! A screenshot of every view is written under `target/tmp/ui-screenshots/`.
 
+mod common;
 mod ui_common;
 
 use std::net::TcpListener;
@@ -17,9 +18,10 @@ use std::path::{Path, PathBuf};
 use std::process::{Child, Command, Stdio};
 use std::time::{Duration, Instant, SystemTime, UNIX_EPOCH};
 
+use common::messages as log_messages;
 use fantoccini::{Client, ClientBuilder, Locator};
 use serde_json::json;
-use ui_common::{UiServer, log_messages};
+use ui_common::UiServer;
 
 const CHROMIUM: &str = "/usr/bin/chromium";
 const CHROMEDRIVER: &str = "/usr/bin/chromedriver";

@@ -236,15 +236,3 @@ impl Live {
         let _ = self.socket.close(None).await;
     }
 }
-
-/// The messages of `topic` in the MCAP log at `log`, as JSON.
-pub(crate) fn log_messages(log: &std::path::Path, topic: &str) -> Vec<Value> {
-    let bytes = std::fs::read(log).unwrap();
-    mcap::MessageStream::new(&bytes)
-        .unwrap()
-        .take_while(Result::is_ok)
-        .filter_map(Result::ok)
-        .filter(|m| m.channel.topic == topic)
-        .map(|m| serde_json::from_slice(&m.data).unwrap())
-        .collect()
-}
