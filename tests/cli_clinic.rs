@@ -51,13 +51,7 @@ impl Clinic {
     fn json(&self, args: &[&str]) -> Value {
         let mut all = vec!["--json"];
         all.extend_from_slice(args);
-        let out = self.run(&all);
-        assert!(
-            out.status.success(),
-            "{args:?}: {}",
-            String::from_utf8_lossy(&out.stderr)
-        );
-        serde_json::from_slice(&out.stdout).expect("one JSON document")
+        common::json_of(args, &self.run(&all))
     }
 
     fn init(&self) -> Value {
@@ -482,19 +476,15 @@ fn tls_is_used_and_the_certificate_verified() {
         "certificate verify failed",
     );
     // Trusted (OpenSSL's SSL_CERT_FILE): init over TLS; the server takes no other TCP login.
+    let args = ["--json", "clinic", "init"];
     let out = clinic
         .scratch
-        .command(&["--json", "clinic", "init"])
+        .command(&args)
         .env("NURSE_CLINIC_DB", url("require"))
         .env("SSL_CERT_FILE", clinic.cluster.ca_file())
         .output()
         .unwrap();
-    assert!(
-        out.status.success(),
-        "{}",
-        String::from_utf8_lossy(&out.stderr)
-    );
-    let report: Value = serde_json::from_slice(&out.stdout).unwrap();
+    let report = common::json_of(&args, &out);
     assert_eq!(report["from_version"], 0);
     refused(
         &clinic.run_as_url(&["init"], &url("disable")),

@@ -580,19 +580,7 @@ async fn a_run_stops_when_a_page_stays_connected_but_silent_for_two_seconds() {
     let _ = page.until("sample", Duration::from_secs(10)).await;
     let silent = Instant::now();
     let session = started["session"].as_i64().unwrap();
-    let row = loop {
-        let (_, row) = s
-            .call("GET", &format!("/api/sessions/{session}"), None)
-            .await;
-        if row["stopped"] != "running" {
-            break row;
-        }
-        assert!(
-            silent.elapsed() < Duration::from_secs(10),
-            "still running: {row}"
-        );
-        tokio::time::sleep(Duration::from_millis(50)).await;
-    };
+    let row = s.session_ended(session, Duration::from_secs(10)).await;
     assert!(
         silent.elapsed() >= Duration::from_millis(1500),
         "{:?}",
@@ -622,19 +610,7 @@ async fn a_run_stops_when_no_page_has_been_connected_for_two_seconds() {
     page.close().await;
     let closed = Instant::now();
     let session = started["session"].as_i64().unwrap();
-    let row = loop {
-        let (_, row) = s
-            .call("GET", &format!("/api/sessions/{session}"), None)
-            .await;
-        if row["stopped"] != "running" {
-            break row;
-        }
-        assert!(
-            closed.elapsed() < Duration::from_secs(10),
-            "still running: {row}"
-        );
-        tokio::time::sleep(Duration::from_millis(50)).await;
-    };
+    let row = s.session_ended(session, Duration::from_secs(10)).await;
     let after = closed.elapsed();
     assert!(after >= Duration::from_secs(2), "not before 2 s: {after:?}");
     assert!(after < Duration::from_millis(2500), "{after:?}");

@@ -438,16 +438,7 @@ async fn a_therapist_runs_a_figure_eight_while_the_patient_watches() {
     let closing = Instant::now();
     patient.goto("about:blank").await.unwrap();
     let closed = Instant::now();
-    let row = loop {
-        let (_, row) = server
-            .call("GET", &format!("/api/sessions/{session}"), None)
-            .await;
-        if row["stopped"] != "running" {
-            break row;
-        }
-        assert!(closed.elapsed() < Duration::from_secs(10), "still running");
-        tokio::time::sleep(Duration::from_millis(20)).await;
-    };
+    let row = server.session_ended(session, Duration::from_secs(10)).await;
     let after = closed.elapsed();
     eprintln!(
         "dead man: the run ended {after:?} after the last page closed ({:?} after the browser was told to close it)",

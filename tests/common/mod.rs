@@ -40,14 +40,18 @@ impl Scratch {
     pub(crate) fn json(&self, args: &[&str]) -> Value {
         let mut all = vec!["--json"];
         all.extend_from_slice(args);
-        let out = self.run(&all);
-        assert!(
-            out.status.success(),
-            "{args:?}: {}",
-            String::from_utf8_lossy(&out.stderr)
-        );
-        serde_json::from_slice(&out.stdout).expect("one JSON document")
+        json_of(args, &self.run(&all))
     }
+}
+
+/// The JSON document of a run of `args` that must have succeeded.
+pub(crate) fn json_of(args: &[&str], out: &std::process::Output) -> Value {
+    assert!(
+        out.status.success(),
+        "{args:?}: {}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    serde_json::from_slice(&out.stdout).expect("one JSON document")
 }
 
 impl Drop for Scratch {

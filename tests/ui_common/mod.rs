@@ -126,6 +126,22 @@ impl UiServer {
         self.call_with(method, path, body, &headers).await
     }
 
+    /// The row of `session` once it no longer says `running`, polled every 20 ms; panics if
+    /// that takes more than `within`.
+    pub(crate) async fn session_ended(&self, session: i64, within: Duration) -> Value {
+        let since = Instant::now();
+        loop {
+            let (_, row) = self
+                .call("GET", &format!("/api/sessions/{session}"), None)
+                .await;
+            if row["stopped"] != "running" {
+                return row;
+            }
+            assert!(since.elapsed() < within, "still running: {row}");
+            tokio::time::sleep(Duration::from_millis(20)).await;
+        }
+    }
+
     /// The raw bytes of `GET path` and the status.
     pub(crate) async fn get_bytes(&self, path: &str) -> (u16, Vec<u8>) {
         let response = self
