@@ -25,6 +25,14 @@ pub struct BackupArgs {
 /// A refusal for a file that exists or cannot be written, or a store that cannot be opened.
 pub fn run(args: &BackupArgs, global: &GlobalOptions) -> anyhow::Result<()> {
     let report = backup_store(global, &args.file, args.with_logs)?;
+    if !report.copy.owner_only {
+        eprintln!(
+            "warning: {} holds patient data, and its file system keeps no permissions (FAT or \
+             exFAT?): anyone who can read the medium can read it; keep the medium locked away, \
+             or back up to a file system with permissions (or an encrypted one)",
+            report.copy.file.display()
+        );
+    }
     emit(global.json, &report, human)
 }
 

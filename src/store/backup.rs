@@ -45,6 +45,9 @@ pub struct BackupCopy {
     pub sessions: usize,
     /// Its size, bytes.
     pub bytes: u64,
+    /// Whether the file is the owner's alone (0600). False where its file system keeps no
+    /// permissions (a FAT or exFAT stick): anyone who can read the medium can read the copy.
+    pub owner_only: bool,
 }
 
 /// A backup the journal names.
@@ -165,20 +168,11 @@ impl Store {
                 return Err(e);
             }
         };
-        // A hard link gives the copy its name only if the name is still free.
-        let linked = std::fs::hard_link(&temp, dest);
-        let _ = std::fs::remove_file(&temp);
-        match linked {
-            Err(e) if e.kind() == std::io::ErrorKind::AlreadyExists => {
-                return Err(StoreError::Exists {
-                    what: "file",
-                    key: dest.display().to_string(),
-                });
-            }
-            other => other?,
-        }
+        give_new_name(&temp, dest)?;
         sync_folder_of(dest)?;
-        let bytes = std::fs::metadata(dest)?.len();
+        let metadata = std::fs::metadata(dest)?;
+        let bytes = metadata.len();
+        let owner_only = is_owner_only(&metadata);
         if let Some(folder) = self.file().as_deref().and_then(Path::parent) {
             let file = std::path::absolute(dest)?;
             note_backup(folder, &taken_at, &file)?;
@@ -190,8 +184,53 @@ impl Store {
             patients,
             sessions,
             bytes,
+            owner_only,
         })
     }
+}
+
+/// Gives the finished copy `temp` the name `dest`, only if no file has that name, and removes
+/// `temp`'s own name. A hard link does it where the file system has them; FAT, exFAT and some
+/// network file systems have none, and there a rename that refuses to replace does it.
+fn give_new_name(temp: &Path, dest: &Path) -> Result<(), StoreError> {
+    let linked = std::fs::hard_link(temp, dest);
+    if linked.is_ok() {
+        let _ = std::fs::remove_file(temp);
+        return Ok(());
+    }
+    if linked.is_err_and(|e| e.kind() == std::io::ErrorKind::AlreadyExists) {
+        let _ = std::fs::remove_file(temp);
+        return Err(StoreError::Exists {
+            what: "file",
+            key: dest.display().to_string(),
+        });
+    }
+    rename_if_free(temp, dest)
+}
+
+/// Renames `temp` to `dest` unless `dest` exists (`RENAME_NOREPLACE`); `temp` is removed on
+/// failure.
+fn rename_if_free(temp: &Path, dest: &Path) -> Result<(), StoreError> {
+    use nix::fcntl::{RenameFlags, renameat2};
+    let renamed = renameat2(None, temp, None, dest, RenameFlags::RENAME_NOREPLACE);
+    if renamed.is_err() {
+        let _ = std::fs::remove_file(temp);
+    }
+    match renamed {
+        Ok(()) => Ok(()),
+        Err(nix::errno::Errno::EEXIST) => Err(StoreError::Exists {
+            what: "file",
+            key: dest.display().to_string(),
+        }),
+        Err(errno) => Err(std::io::Error::from(errno).into()),
+    }
+}
+
+/// Whether only the owner may read and write a file: false on a file system that keeps no
+/// permissions (FAT and exFAT show every file open to all).
+fn is_owner_only(metadata: &std::fs::Metadata) -> bool {
+    use std::os::unix::fs::PermissionsExt as _;
+    metadata.permissions().mode() & 0o077 == 0
 }
 
 /// Appends a backup to the journal in `folder` (made 0600 if new).
@@ -439,6 +478,38 @@ mod tests {
         let erased = store.erase_patient("P1").unwrap();
         assert_eq!(erased.backups_holding_them.len(), 1);
         assert_eq!(erased.replaced_stores, [kept]);
+        std::fs::remove_dir_all(&dir).unwrap();
+    }
+
+    #[test]
+    fn without_hard_links_a_copy_is_named_by_a_rename_that_never_replaces() {
+        // FAT and exFAT have no hard links: this is the path a backup to such a stick takes.
+        let dir = scratch("rename");
+        let (temp, dest) = (dir.join("copy.partial"), dir.join("copy.sqlite3"));
+        std::fs::write(&temp, b"new").unwrap();
+        rename_if_free(&temp, &dest).unwrap();
+        assert_eq!(std::fs::read(&dest).unwrap(), b"new");
+        assert!(!temp.exists());
+
+        std::fs::write(&temp, b"second").unwrap();
+        let err = rename_if_free(&temp, &dest).unwrap_err();
+        assert!(matches!(err, StoreError::Exists { .. }), "{err}");
+        assert_eq!(std::fs::read(&dest).unwrap(), b"new", "the first copy is kept");
+        assert!(!temp.exists(), "the refused copy is removed");
+        std::fs::remove_dir_all(&dir).unwrap();
+    }
+
+    #[test]
+    fn a_copy_open_to_others_is_reported_as_not_owner_only() {
+        use std::os::unix::fs::PermissionsExt as _;
+        let dir = scratch("mode");
+        let file = dir.join("f");
+        std::fs::write(&file, b"x").unwrap();
+        std::fs::set_permissions(&file, std::fs::Permissions::from_mode(0o600)).unwrap();
+        assert!(is_owner_only(&std::fs::metadata(&file).unwrap()));
+        // How a FAT stick mounted with the default masks shows every file.
+        std::fs::set_permissions(&file, std::fs::Permissions::from_mode(0o755)).unwrap();
+        assert!(!is_owner_only(&std::fs::metadata(&file).unwrap()));
         std::fs::remove_dir_all(&dir).unwrap();
     }
 
