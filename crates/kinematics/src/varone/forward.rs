@@ -59,16 +59,29 @@ mod tests {
     ///   origin (a2 + a3 + a4, a3, 0) in frame 1 (the -a3 along z2 = -y1 lands on +y1).
     /// - In frame 0: x = a1 + a2 + a3 + a4, y = 0 (z1 component), z = d1 - a3 (y1 = -Z).
     ///
-    /// With the prototype's 40, 80, 30, 55, 60 mm: (185, 0, 25) mm, rotation = rot of A1.
+    /// With the prototype's a1, d1, a2, a3, a4 = 40, 80, 5, 5, 60 mm: (110, 0, 75) mm,
+    /// rotation = rot of A1; the wrist point (without a4) at (50, 0, 75) mm.
     #[test]
     fn zero_pose_matches_the_hand_computation() {
         let g = VaroneGeometry::PROTOTYPE;
         let t = g.forward(WristAngles::default());
-        assert!((t.translation.vector - Vec3::new(185.0, 0.0, 25.0)).amax() < 1e-12);
+        assert!((t.translation.vector - Vec3::new(110.0, 0.0, 75.0)).amax() < 1e-12);
         let expected = Mat3::new(1.0, 0.0, 0.0, 0.0, 0.0, 1.0, 0.0, -1.0, 0.0);
         assert!((t.rotation.matrix() - expected).amax() < 1e-15);
         let w = g.wrist_point_mm(WristAngles::default());
-        assert!((w - Vec3::new(125.0, 0.0, 25.0)).amax() < 1e-12);
+        assert!((w - Vec3::new(50.0, 0.0, 75.0)).amax() < 1e-12);
+    }
+
+    /// The neutral posture (DH theta3 = 90 deg), by hand: in frame 1 the handgrip is at
+    /// (a2, a3, a3 + a4), so in frame 0 at (a1 + a2, a3 + a4, d1 - a3) = (45, 65, 75) mm,
+    /// 7.1 mm from the pronosupination axis (x = a1, z = d1), the hand along the forearm.
+    #[test]
+    fn neutral_pose_matches_the_hand_computation() {
+        let g = VaroneGeometry::PROTOTYPE;
+        let t = g.forward(super::super::AnatomicalAngles::NEUTRAL.to_dh());
+        assert!((t.translation.vector - Vec3::new(45.0, 65.0, 75.0)).amax() < 1e-12);
+        // U, the handgrip's x axis (flexion axis to grip centre), along the forearm (+Y).
+        assert!((t.rotation.matrix().column(0) - Vec3::new(0.0, 1.0, 0.0)).amax() < 1e-15);
     }
 
     /// The closed form of 1T4 (A2 A3 A4) expanded by hand, which the inverse kinematics reads

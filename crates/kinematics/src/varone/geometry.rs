@@ -17,10 +17,10 @@ pub struct VaroneParams {
     pub a1_mm: f64,
     /// d1: height of the pronosupination axis above NURSE's end-effector plane, mm.
     pub d1_mm: f64,
-    /// a2: offset of the deviation gimbal from the pronosupination axis, mm.
+    /// a2: offset of the deviation bearing from the pronosupination axis, along x2, mm.
     pub a2_mm: f64,
-    /// a3: radius of the deviation gimbal ring; the DH table also shifts by -a3 along z2 to
-    /// centre the ring on the hand, mm.
+    /// a3: offset of the flexion/extension axis from the deviation axis, along x3; the DH table
+    /// also shifts by -a3 along z2, mm.
     pub a3_mm: f64,
     /// a4: from the flexion/extension axis to the handgrip frame (the centre of the grip), mm.
     pub a4_mm: f64,
@@ -31,22 +31,30 @@ pub struct VaroneParams {
 }
 
 impl VaroneParams {
-    /// This project's estimate of the prototype's dimensions, for an adult hand:
+    /// This project's estimate of the prototype's dimensions, for an adult hand. The one
+    /// constraint the estimates must meet: pronosupination turns the hand about the forearm's
+    /// own axis, which runs through the grasped handle, so at the neutral posture (deviation
+    /// and flexion 0, DH theta3 = 90 deg) the handgrip centre lies on the pronosupination axis
+    /// z1. In frame 1 it sits at `(a2, a3)` off that axis there (the deviation bearing's offset
+    /// and the flexion axis's), whatever theta2, so a2 and a3 are the small offsets of a gimbal
+    /// whose three axes nearly cross at the wrist, not the rings' radii:
     ///
     /// - d1 = 80 mm: the forearm rests on a trough above the end-effector plate, so the
     ///   forearm's axis (about which it pronates) sits some 80 mm above F's plane.
     /// - a1 = 40 mm: the bracket from F's vertical axis to the trough's centre line.
-    /// - a2 = 30 mm: the pronosupination ring's arm out to the deviation bearing.
-    /// - a3 = 55 mm: the deviation ring surrounds a handgrip of 100-120 mm (an adult palm is
-    ///   about 85 mm wide), so half a 110 mm grip.
+    /// - a2 = 5 mm: the deviation bearing's offset from the forearm's axis.
+    /// - a3 = 5 mm: the flexion axis's offset from the deviation axis (table 2 also shifts by
+    ///   -a3 along it). With a2, the handgrip centre is sqrt(a2^2 + a3^2) = 7.1 mm from the
+    ///   pronosupination axis at neutral (the earlier a2 = 30, a3 = 55 mm read a3 as the ring's
+    ///   radius and put it 63 mm off, 155 mm at the old 15 deg rest posture).
     /// - a4 = 60 mm: from the wrist's flexion axis to the centre of the grasped handle, about
     ///   the distance from the wrist crease to the middle of an adult palm.
     /// - theta1 = 0: the forearm along NURSE's Y axis.
     pub const PROTOTYPE: VaroneParams = VaroneParams {
         a1_mm: 40.0,
         d1_mm: 80.0,
-        a2_mm: 30.0,
-        a3_mm: 55.0,
+        a2_mm: 5.0,
+        a3_mm: 5.0,
         a4_mm: 60.0,
         theta1_rad: 0.0,
     };
@@ -146,13 +154,15 @@ impl VaroneGeometry {
     }
 }
 
-/// The three passive joint angles of the wrist (theta1 is the mount's constant and lives in
-/// [`VaroneParams`]).
+/// The three passive joint angles of the wrist as the DH chain has them (theta1 is the mount's
+/// constant and lives in [`VaroneParams`]). Kinematics-internal: deviation is theta3 - 90 deg,
+/// and what a person reads is [`AnatomicalAngles`](super::AnatomicalAngles).
 #[derive(Debug, Clone, Copy, PartialEq, Default)]
 pub struct WristAngles {
     /// theta2, forearm pronosupination, rad.
     pub theta2_rad: f64,
-    /// theta3, ulnar/radial deviation, rad.
+    /// theta3, the deviation joint's DH angle, rad (90 deg at neutral deviation; 0 is the
+    /// gimbal lock).
     pub theta3_rad: f64,
     /// theta4, flexion/extension, rad.
     pub theta4_rad: f64,

@@ -7,11 +7,11 @@
 //!   flexion axis), whose frame-1 z is exactly a3 sin(theta3). The paper's text says q_z and its
 //!   formula q_y; with table 2 the handgrip origin's own z is (a3 + a4 cos theta4) sin theta3,
 //!   so only the wrist point gives equation (4). It is found from the pose as
-//!   `q - a4 U`. The asin branch |theta3| <= pi/2 is the one returned, which covers the
-//!   human wrist's deviation range (about +/-40 deg) twice over; a pose beyond it fails the
-//!   final check as [`WristIkError::PoseMismatch`]. The angle is computed as
-//!   `atan2(q_z / a3, W_z)` (W_z = cos theta3, clamped to the branch), the same value as asin
-//!   but without its lost digits near +/-pi/2.
+//!   `q - a4 U`. The paper's asin covers only |theta3| <= pi/2, but the neutral wrist sits at
+//!   theta3 = pi/2 (deviation 0, see [`super::anatomical`]) and radial deviation lies beyond
+//!   it; the pose gives cos(theta3) too (W_z below), so the angle is computed as
+//!   `atan2(q_z / a3, W_z)` over the whole turn (-pi, pi]: the same value as asin on its
+//!   branch, without its lost digits near +/-pi/2, and either side of the neutral posture.
 //! - (5): the paper squares W_y and W_z, which loses theta2's sign. The same column W of 1T4 is
 //!   `(-c2 s3, -s2 s3, c3)`, so theta2 = atan2(-W_y, -W_x) after dividing by sin(theta3); the
 //!   paper's identity `W_y^2 + W_z^2 = s2^2 s3^2 + c3^2` still holds and is tested. Both forms
@@ -72,7 +72,7 @@ const ASIN_SLACK: f64 = 1e-12;
 
 impl VaroneGeometry {
     /// The wrist angles that put the handgrip frame at `target` (in VARONE's base frame 0),
-    /// with theta3 in [-pi/2, pi/2] and theta2, theta4 in (-pi, pi]; the pose must be reached
+    /// with theta2, theta3, theta4 in (-pi, pi]; the pose must be reached
     /// to round-off ([`PoseTolerance::EXACT`]).
     ///
     /// # Errors
@@ -117,11 +117,8 @@ impl VaroneGeometry {
             });
         }
         // sin(theta3) from equation (4), cos(theta3) = W_z from the column equation (5) uses:
-        // the same angle as asin on its branch, without asin's lost digits near +/-pi/2.
-        let theta3 = atan2(
-            libm::fmax(-1.0, libm::fmin(1.0, ratio)),
-            libm::fmax(w.z, 0.0),
-        );
+        // the whole turn, so that both sides of the neutral theta3 = pi/2 are reached.
+        let theta3 = atan2(libm::fmax(-1.0, libm::fmin(1.0, ratio)), w.z);
         let (s3, c3) = (sin(theta3), cos(theta3));
 
         if libm::fabs(theta3) < SINGULAR_THETA3_RAD {
@@ -159,6 +156,7 @@ impl VaroneGeometry {
 
 #[cfg(test)]
 mod tests {
+    use super::super::anatomical::AnatomicalAngles;
     use super::super::dh::{Mat3, Rotation};
     use super::*;
 
@@ -196,6 +194,19 @@ mod tests {
                 assert!((theta2_plus_theta4_rad - 1.3).abs() < 1e-12);
             }
             other => panic!("expected Singular, got {other:?}"),
+        }
+    }
+
+    /// Radial deviation puts theta3 beyond pi/2, outside the paper's asin branch.
+    #[test]
+    fn solves_either_side_of_the_neutral_deviation() {
+        let g = VaroneGeometry::PROTOTYPE;
+        for deviation_deg in [-30.0, -5.0, 0.0, 5.0, 20.0] {
+            let q = AnatomicalAngles::from_degrees(15.0, deviation_deg, -25.0).to_dh();
+            let back = g.inverse(&g.forward(q)).unwrap();
+            for (a, b) in back.to_array().iter().zip(q.to_array()) {
+                assert!((a - b).abs() < 1e-12, "{back:?} vs {q:?}");
+            }
         }
     }
 
@@ -245,7 +256,7 @@ mod tests {
     #[test]
     fn a_measured_pose_passes_only_a_tolerance_that_admits_its_noise() {
         let g = VaroneGeometry::PROTOTYPE;
-        let q = WristAngles::from_degrees(-12.0, 30.0, 25.0);
+        let q = AnatomicalAngles::from_degrees(-12.0, 10.0, 25.0).to_dh();
         let mut measured = g.forward(q);
         measured.translation.vector += Vec3::new(0.02, -0.01, 0.0);
         assert!(matches!(

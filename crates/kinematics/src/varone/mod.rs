@@ -5,7 +5,12 @@
 //!
 //! Joints, in table 2's order: theta1 the constant mount angle (part of [`VaroneGeometry`]),
 //! theta2 pronosupination, theta3 ulnar/radial deviation, theta4 flexion/extension (together
-//! [`WristAngles`]). Millimetres and radians, as everywhere in the crate.
+//! [`WristAngles`], the DH angles). Millimetres and radians, as everywhere in the crate.
+//!
+//! - [`anatomical`]: the angles a person reads, [`AnatomicalAngles`] (pronosupination,
+//!   deviation = theta3 - 90 deg, flexion; zero at the neutral posture, where the gimbal's
+//!   axes are orthogonal), and the one conversion to and from the DH angles. Every interface a
+//!   person reads uses them; the DH angles stay inside the kinematics.
 //!
 //! - [`dh`]: the standard DH transform `Rot_z(theta) Trans_z(d) Trans_x(a) Rot_x(alpha)`, and
 //!   the names the chain gives nalgebra's fixed-size f64 types: [`Vec3`], [`Mat3`],
@@ -23,16 +28,17 @@
 //! - [`WristDynamics`]: mass matrix, velocity coupling and gravity of equations (10)-(22).
 //!
 //! ```
-//! use nurse_kinematics::varone::{VaroneGeometry, WristAngles};
+//! use nurse_kinematics::varone::{AnatomicalAngles, VaroneGeometry};
 //!
 //! let wrist = VaroneGeometry::PROTOTYPE;
-//! let q = WristAngles::from_degrees(20.0, -15.0, 36.8);
+//! let q = AnatomicalAngles::from_degrees(20.0, -15.0, 36.8).to_dh();
 //! let pose = wrist.forward(q);
 //! let back = wrist.inverse(&pose)?;
 //! assert!((back.theta4_rad - q.theta4_rad).abs() < 1e-12);
 //! # Ok::<(), nurse_kinematics::varone::WristIkError>(())
 //! ```
 
+pub mod anatomical;
 pub mod dh;
 mod dynamics;
 mod error;
@@ -44,6 +50,7 @@ mod nurse;
 mod orientation;
 pub mod quaternion;
 
+pub use anatomical::{AnatomicalAngles, NEUTRAL_THETA3_RAD};
 pub use dh::{DhRow, Mat3, Rotation, Transform, Vec3, all_finite, is_finite, rotation_defect};
 pub use dynamics::{LinkInertia, WristDynamics};
 pub use error::{VaroneGeometryError, WristDimension, WristIkError};
