@@ -31,9 +31,9 @@ fn a_higher_level_means_more_error_and_more_torque() {
             brake[0] < brake[1] && brake[1] < brake[2],
             "{joint:?} {brake:?}"
         );
-        // At level 0 only bearing drag and the inertia of the hand (155 mm off the
-        // pronosupination axis with the estimated dimensions) are left.
-        assert!(rms[0] < 1.0, "{joint:?} at level 0: {rms:?}");
+        // At level 0 only bearing drag and the inertia of the hand are left; with the grip on
+        // the pronosupination axis (issue 17) that is well under 0.3 deg on every joint.
+        assert!(rms[0] < 0.3, "{joint:?} at level 0: {rms:?}");
     }
 }
 
@@ -72,13 +72,13 @@ fn a_seeded_run_repeats_exactly() {
 /// Largest and RMS |recovered - true| angle over a run, deg, joint by joint.
 fn angle_errors_deg(
     r: &WristRun,
-    recovered: &[nurse_kinematics::varone::WristAngles],
+    recovered: &[nurse_kinematics::varone::AnatomicalAngles],
 ) -> ([f64; 3], [f64; 3]) {
     let mut worst = [0.0f64; 3];
     let mut sq = [0.0f64; 3];
     for (rec, q) in r.records.iter().zip(recovered) {
         for i in 0..3 {
-            let e = (q.to_array()[i] - rec.angles.to_array()[i])
+            let e = (q.to_array()[i] - rec.anatomical().to_array()[i])
                 .to_degrees()
                 .abs();
             worst[i] = worst[i].max(e);
@@ -90,7 +90,7 @@ fn angle_errors_deg(
 }
 
 #[test]
-fn exact_readings_give_back_the_simulated_angles_even_through_the_gimbal_lock() {
+fn exact_readings_give_back_the_simulated_angles() {
     let g = nurse_kinematics::varone::VaroneGeometry::PROTOTYPE;
     for joint in WristJoint::ALL {
         let r = run(joint, 4, 3.2, ImuNoise::default());
@@ -98,16 +98,10 @@ fn exact_readings_give_back_the_simulated_angles_even_through_the_gimbal_lock() 
         let (worst, _) = angle_errors_deg(&r, &angles);
         let held = held.iter().filter(|h| **h).count();
         eprintln!("{joint:?}: worst {worst:?} deg, {held} held");
-        // Deviation swings through theta3 = 0; there pronosupination is held at its last
-        // well-determined value, off only by what the dynamic coupling moves it meanwhile
-        // (a few hundredths of a degree); elsewhere the recovery is exact.
-        let tolerance = if joint == WristJoint::Deviation {
-            0.1
-        } else {
-            1e-6
-        };
-        assert!(worst.iter().all(|e| *e < tolerance), "{joint:?}: {worst:?}");
-        assert_eq!(held > 0, joint == WristJoint::Deviation);
+        // Deviation swings +-30 deg about neutral, 60 deg or more from the gimbal lock at
+        // -90 deg: no sample is held and every recovery is exact.
+        assert!(worst.iter().all(|e| *e < 1e-6), "{joint:?}: {worst:?}");
+        assert_eq!(held, 0, "{joint:?}");
     }
 }
 
@@ -131,13 +125,14 @@ fn a_noisy_imu_is_assessed_within_a_stated_tolerance() {
             "{joint:?} level {level}: filtered angle error worst {worst:?}, rms {rms:?} deg; tracking rms {:.3} (truth {truth:.3}) deg, lag {:.3} s, SPARC {:.3}",
             a.tracking.rms_error_deg, a.tracking.lag_s, a.smoothness.value
         );
-        // With theta3 at its 15 deg rest, orientation noise on theta2 and theta4 grows by
-        // 1 / sin(15 deg) ~ 3.9; the filter brings it back down. Stated tolerance: every
-        // filtered angle within 0.35 deg RMS and 1.5 deg at worst (the ends, where the
-        // zero-phase filter has only one side) of the truth, the
-        // exercised joint's tracking RMS within 0.1 deg of the true one.
-        assert!(rms.iter().all(|e| *e < 0.35), "{joint:?}: {rms:?}");
-        assert!(worst.iter().all(|e| *e < 1.5), "{joint:?}: {worst:?}");
+        // At neutral deviation the axes are orthogonal, so orientation noise reaches theta2
+        // and theta4 unamplified (1 / sin(theta3) = 1, where the old 15 deg DH rest amplified
+        // it 3.9 times); the filter brings it down. Stated tolerance: every filtered angle
+        // within 0.15 deg RMS and 1 deg at worst (the ends, where the zero-phase filter has
+        // only one side) of the truth, the exercised joint's tracking RMS within 0.1 deg of
+        // the true one.
+        assert!(rms.iter().all(|e| *e < 0.15), "{joint:?}: {rms:?}");
+        assert!(worst.iter().all(|e| *e < 1.0), "{joint:?}: {worst:?}");
         assert!((a.tracking.rms_error_deg - truth).abs() < 0.1, "{joint:?}");
         let j = joint.index();
         assert!(a.range[j].span_rad().to_degrees() > 55.0);

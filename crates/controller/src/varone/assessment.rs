@@ -4,8 +4,9 @@
 //! every joint and the smoothness of the movement added, as a therapist reads them.
 //!
 //! Steps, all on the samples as recorded (no resampling; they must be evenly spaced):
-//! 1. angles: [`AngleTracker`] per sample, unwrapped so that a joint crossing +/-180 deg does
-//!    not jump (a human wrist never gets there; a mounting mistake might);
+//! 1. angles: [`AngleTracker`] per sample, read as anatomical angles ([`AnatomicalAngles`]:
+//!    deviation = DH theta3 - 90 deg), unwrapped so that a joint crossing +/-180 deg does not
+//!    jump (a human wrist never gets there; a mounting mistake might);
 //! 2. filter: each angle through [`filtfilt`] with a [`Butterworth2`] at
 //!    [`AssessmentParams::cutoff_hz`] (5 Hz by default: voluntary wrist motion lies below
 //!    it, physiological tremor at 8-12 Hz and sensor noise above);
@@ -19,7 +20,7 @@
 
 use alloc::vec::Vec;
 
-use nurse_kinematics::varone::{Mat3, VaroneGeometry, Vec3, WristAngles, all_finite};
+use nurse_kinematics::varone::{AnatomicalAngles, Mat3, VaroneGeometry, Vec3, all_finite};
 
 use super::butterworth::{Butterworth2, default_pad, filtfilt};
 use super::error::VaroneError;
@@ -86,7 +87,7 @@ pub struct Assessment {
     pub rate_hz: f64,
     /// Samples near the gimbal lock, whose theta2 was held.
     pub held_samples: usize,
-    /// Range of motion of `[theta2, theta3, theta4]`, filtered, rad.
+    /// Range of motion of `[pronosupination, deviation, flexion]` (anatomical), filtered, rad.
     pub range: [JointRange; 3],
     /// The exercised joint against the prescription.
     pub tracking: Tracking,
@@ -94,16 +95,17 @@ pub struct Assessment {
     pub smoothness: Sparc,
     /// Sample times relative to the first, s.
     pub t_s: Vec<f64>,
-    /// Recovered angles before filtering, rad.
-    pub raw: Vec<WristAngles>,
-    /// Filtered angles, rad.
-    pub filtered: Vec<WristAngles>,
+    /// Recovered anatomical angles before filtering, rad.
+    pub raw: Vec<AnatomicalAngles>,
+    /// Filtered anatomical angles, rad.
+    pub filtered: Vec<AnatomicalAngles>,
 }
 
 /// The fewest samples worth assessing: a second at 16 Hz, or a fifth of a second at 100.
 pub const MIN_SAMPLES: usize = 16;
 
-/// Recovers, unwrapped, the wrist angles of every sample, and which were held near the lock.
+/// Recovers, unwrapped, the anatomical wrist angles of every sample, and which were held near
+/// the lock.
 ///
 /// # Errors
 /// A non-finite rate or time, or an orientation the inverse refuses (none in practice: a unit
@@ -112,9 +114,9 @@ pub fn recover_angles(
     geometry: &VaroneGeometry,
     samples: &[ImuSample],
     near_singular_deg: f64,
-) -> Result<(Vec<WristAngles>, Vec<bool>), VaroneError> {
+) -> Result<(Vec<AnatomicalAngles>, Vec<bool>), VaroneError> {
     let mut tracker = AngleTracker::new(*geometry, near_singular_deg);
-    let mut angles: Vec<WristAngles> = Vec::with_capacity(samples.len());
+    let mut angles: Vec<AnatomicalAngles> = Vec::with_capacity(samples.len());
     let mut held = Vec::with_capacity(samples.len());
     for (index, s) in samples.iter().enumerate() {
         if !(s.t_s.is_finite() && all_finite(&s.rate_rad_s)) {
@@ -123,14 +125,15 @@ pub fn recover_angles(
         let r = tracker
             .update(s.orientation)
             .map_err(|error| VaroneError::Inverse { index, error })?;
+        let a = r.angles.anatomical();
         let q = match angles.last() {
             Some(prev) => {
                 let p = prev.to_array();
-                WristAngles::from_array(core::array::from_fn(|i| {
-                    unwrap_near(r.angles.to_array()[i], p[i])
+                AnatomicalAngles::from_array(core::array::from_fn(|i| {
+                    unwrap_near(a.to_array()[i], p[i])
                 }))
             }
-            None => r.angles,
+            None => a,
         };
         angles.push(q);
         held.push(r.held);
@@ -172,8 +175,8 @@ pub fn assess(
         let series: Vec<f64> = raw.iter().map(|q| q.to_array()[j]).collect();
         filtfilt(&filter, &series, pad)
     });
-    let filtered: Vec<WristAngles> = (0..raw.len())
-        .map(|i| WristAngles::new(per_joint[0][i], per_joint[1][i], per_joint[2][i]))
+    let filtered: Vec<AnatomicalAngles> = (0..raw.len())
+        .map(|i| AnatomicalAngles::new(per_joint[0][i], per_joint[1][i], per_joint[2][i]))
         .collect();
     let t0 = samples[0].t_s;
     let t_s: Vec<f64> = samples.iter().map(|s| s.t_s - t0).collect();
@@ -284,9 +287,9 @@ fn fit_cosine(rate_rad_s: f64, t_s: &[f64], y: &[f64]) -> (f64, f64, f64) {
 mod tests {
     use super::*;
     use crate::varone::WristJoint;
-    use nurse_kinematics::varone::quaternion;
+    use nurse_kinematics::varone::{WristAngles, quaternion};
 
-    /// A stream of exact orientations for angles `q(t)`, rates left at a plausible constant.
+    /// A stream of exact orientations for DH angles `q(t)`, rates left at a plausible constant.
     fn stream(n: usize, rate_hz: f64, q: impl Fn(f64) -> WristAngles) -> Vec<ImuSample> {
         let g = VaroneGeometry::PROTOTYPE;
         (0..n)
@@ -354,12 +357,36 @@ mod tests {
         assert!((late.tracking.offset_deg - offset_deg).abs() < 0.05);
     }
 
+    /// Deviation is assessed about its anatomical zero: the DH theta3 swings about 90 deg, the
+    /// reported range about 0.
+    #[test]
+    fn deviation_is_read_about_the_neutral_posture() {
+        let motion = PrescribedMotion::paper(WristJoint::Deviation);
+        let samples = stream(1000, 100.0, |t| {
+            let (q, _, _) = motion.posture(t);
+            WristAngles::from_array(q)
+        });
+        let a = assess(
+            &VaroneGeometry::PROTOTYPE,
+            &samples,
+            &motion,
+            &AssessmentParams::DEFAULT,
+        )
+        .unwrap();
+        assert!(a.tracking.rms_error_raw_deg < 1e-9, "{:?}", a.tracking);
+        assert!((a.range[1].max_rad.to_degrees() - 30.0).abs() < 0.05);
+        assert!((a.range[1].min_rad.to_degrees() + 30.0).abs() < 0.05);
+        assert!(a.range[0].span_rad().abs() < 1e-9 && a.range[2].span_rad().abs() < 1e-9);
+        assert_eq!(a.held_samples, 0);
+    }
+
     #[test]
     fn refuses_bad_timing() {
         let motion = PrescribedMotion::paper(WristJoint::Flexion);
         let g = VaroneGeometry::PROTOTYPE;
         let p = AssessmentParams::DEFAULT;
-        let mut samples = stream(100, 100.0, |_| WristAngles::from_degrees(0.0, 15.0, 0.0));
+        let neutral = AnatomicalAngles::NEUTRAL.to_dh();
+        let mut samples = stream(100, 100.0, |_| neutral);
         assert!(matches!(
             assess(&g, &samples[..5], &motion, &p),
             Err(VaroneError::Analysis(_))
@@ -369,7 +396,7 @@ mod tests {
             assess(&g, &samples, &motion, &p),
             Err(VaroneError::TimeNotIncreasing { index: 50 })
         );
-        let mut gappy = stream(100, 100.0, |_| WristAngles::from_degrees(0.0, 15.0, 0.0));
+        let mut gappy = stream(100, 100.0, |_| neutral);
         for s in &mut gappy[60..] {
             s.t_s += 0.5;
         }

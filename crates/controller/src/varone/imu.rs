@@ -8,7 +8,10 @@
 //!
 //! [`AngleTracker`] turns orientations into angles with
 //! [`VaroneGeometry::inverse_orientation`], sample after sample, choosing the twin posture
-//! nearest the previous one. Near the gimbal lock (|theta3| below a threshold) the orientation
+//! nearest the previous one. The wrist's angles come out as the chain's DH angles
+//! ([`WristAngles`]); read them anatomically with `WristAngles::anatomical`. Near the gimbal
+//! lock (|sin theta3| below the sine of a threshold: DH theta3 near 0, a deviation of -90 deg
+//! that no wrist takes, or a mounting mistake) the orientation
 //! still fixes theta3 and theta2 + theta4 well but splits them badly (noise on theta2 grows like
 //! 1 / sin(theta3)), so there theta2 is held at its last well-determined value and theta3,
 //! theta4 solved with it; such samples are reported as held.
@@ -37,8 +40,9 @@ pub struct Recovered {
     pub held: bool,
 }
 
-/// Default threshold of the held zone: 5 deg of deviation, where 0.1 deg of orientation noise
-/// already moves theta2 by more than a degree.
+/// Default threshold of the held zone: within 5 deg of the gimbal lock (DH theta3 = 0, i.e.
+/// -90 deg of deviation), where 0.1 deg of orientation noise already moves theta2 by more than a
+/// degree.
 pub const NEAR_SINGULAR_DEG: f64 = 5.0;
 
 /// Recovers wrist angles from a stream of orientations, one sample at a time, without
@@ -51,7 +55,8 @@ pub struct AngleTracker {
 }
 
 impl AngleTracker {
-    /// A tracker for `geometry` whose held zone is |theta3| < `near_singular_deg`, starting
+    /// A tracker for `geometry` whose held zone is |sin theta3| < sin(`near_singular_deg`),
+    /// starting
     /// from a forearm at neutral (theta2 = 0).
     #[must_use]
     pub fn new(geometry: VaroneGeometry, near_singular_deg: f64) -> Self {
@@ -62,7 +67,7 @@ impl AngleTracker {
         }
     }
 
-    /// The angles of the next orientation.
+    /// The DH angles of the next orientation.
     ///
     /// # Errors
     /// Only what [`VaroneGeometry::inverse_orientation`] refuses other than the lock (a unit
@@ -73,7 +78,11 @@ impl AngleTracker {
             .geometry
             .inverse_orientation(&rotation, self.last_theta2_rad)
         {
-            Ok(q) if libm::fabs(q.theta3_rad) >= self.near_singular_rad => Some(q),
+            Ok(q)
+                if libm::fabs(libm::sin(q.theta3_rad)) >= libm::sin(self.near_singular_rad) =>
+            {
+                Some(q)
+            }
             Ok(_) | Err(WristIkError::Singular { .. }) => None,
             Err(e) => return Err(e),
         };

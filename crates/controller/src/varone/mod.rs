@@ -9,11 +9,12 @@
 //! - [`WristResistance`]: friction ([`FrictionBrake`]) on deviation and flexion, eddy drag
 //!   ([`EddyBrake`]) on pronosupination, torque and its slope per joint; the laws and which
 //!   numbers are estimates are in [`resistance`].
-//! - [`PrescribedMotion`]: p = 30 cos(2 t) deg on one joint, the others at rest.
+//! - [`PrescribedMotion`]: p = 30 cos(2 t) deg on one joint, the others at neutral; anatomical
+//!   angles (deviation = DH theta3 - 90 deg, `nurse_kinematics::varone::AnatomicalAngles`).
 //! - [`ImuSample`], [`AngleTracker`]: the handgrip's orientation -> wrist angles, holding
 //!   pronosupination through the gimbal lock.
 //! - [`Butterworth2`] and, with `alloc`, [`filtfilt`], [`assess`] ([`Assessment`]): range of
-//!   motion, RMS tracking error, lag and SPARC smoothness.
+//!   motion, RMS tracking error, lag and SPARC smoothness, all in anatomical angles.
 //!
 //! Everything is `no_std`; the filtering over a whole record and the assessment need `alloc`.
 //!
@@ -46,5 +47,5 @@ pub use command::{ElectromagnetCommand, LevelScale, PatientResistance};
 pub use error::VaroneError;
 pub use imu::{AngleTracker, ImuSample, NEAR_SINGULAR_DEG, Recovered};
 pub use joint::WristJoint;
-pub use prescribed::{PrescribedMotion, REST_DEVIATION_DEG};
+pub use prescribed::PrescribedMotion;
 pub use resistance::{EddyBrake, FrictionBrake, JointResistance, WristResistance};

@@ -4,7 +4,7 @@
 use nurse_controller::varone::{
     ElectromagnetCommand, ImuSample, PrescribedMotion, WristResistance,
 };
-use nurse_kinematics::varone::{VaroneGeometry, WristAngles, WristDynamics};
+use nurse_kinematics::varone::{AnatomicalAngles, VaroneGeometry, WristAngles, WristDynamics};
 
 use super::hand::WristHand;
 use super::imu::{ImuNoise, SimulatedImu};
@@ -101,16 +101,24 @@ impl WristRunConfig {
 pub struct WristRecord {
     /// What the IMU reported.
     pub imu: ImuSample,
-    /// The true joint angles.
+    /// The true joint angles, DH (read them with [`WristRecord::anatomical`]).
     pub angles: WristAngles,
     /// The true joint rates, rad/s.
     pub rates_rad_s: [f64; 3],
-    /// The exercised joint's prescribed angle, deg.
+    /// The exercised joint's prescribed anatomical angle, deg.
     pub prescribed_deg: f64,
     /// The brakes' torques, N mm.
     pub resistance_nmm: [f64; 3],
     /// The hand's torques, N mm.
     pub hand_nmm: [f64; 3],
+}
+
+impl WristRecord {
+    /// The true joint angles, anatomical.
+    #[must_use]
+    pub fn anatomical(&self) -> AnatomicalAngles {
+        self.angles.anatomical()
+    }
 }
 
 /// The result of [`simulate_wrist`].
@@ -147,7 +155,7 @@ impl WristRun {
         peak(self.records.iter().map(|r| r.hand_nmm))
     }
 
-    /// RMS of the exercised joint's true angle against the prescription, deg.
+    /// RMS of the exercised joint's true anatomical angle against the prescription, deg.
     #[must_use]
     pub fn rms_error_deg(&self) -> f64 {
         let j = self.config.wrist.motion.joint.index();
@@ -155,7 +163,7 @@ impl WristRun {
             .records
             .iter()
             .map(|r| {
-                let e = r.angles.to_array()[j].to_degrees() - r.prescribed_deg;
+                let e = r.anatomical().to_degrees()[j] - r.prescribed_deg;
                 e * e
             })
             .sum();
