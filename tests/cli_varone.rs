@@ -131,11 +131,23 @@ fn fk_and_ik_round_trip_through_the_command_line() {
         .map(|v| v.to_string())
         .collect();
     let ik = scratch.json(&["varone", "ik", &q[0], &q[1], &q[2], &q[3]]);
-    assert!((number(&ik, "theta2_deg") - 20.0).abs() < 1e-9, "{ik}");
-    assert!((number(&ik, "theta3_deg") + 15.0).abs() < 1e-9, "{ik}");
-    assert!((number(&ik, "theta4_deg") - 36.8).abs() < 1e-9, "{ik}");
-    // All angles zero: theta3 = 0 is the gimbal lock.
-    let zero = scratch.json(&["varone", "fk", "0", "0", "0"]);
+    assert!((number(&ik, "pronosupination_deg") - 20.0).abs() < 1e-9, "{ik}");
+    assert!((number(&ik, "deviation_deg") + 15.0).abs() < 1e-9, "{ik}");
+    assert!((number(&ik, "flexion_deg") - 36.8).abs() < 1e-9, "{ik}");
+    // The neutral posture is regular (orthogonal axes) and comes back as zeros.
+    let neutral = scratch.json(&["varone", "fk", "0", "0", "0"]);
+    let q: Vec<String> = neutral["quaternion"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .map(|v| v.to_string())
+        .collect();
+    let ik = scratch.json(&["varone", "ik", &q[0], &q[1], &q[2], &q[3]]);
+    for name in ["pronosupination_deg", "deviation_deg", "flexion_deg"] {
+        assert!(number(&ik, name).abs() < 1e-9, "{ik}");
+    }
+    // -90 deg of deviation (DH theta3 = 0) is the gimbal lock.
+    let zero = scratch.json(&["varone", "fk", "0", "-90", "0"]);
     let q: Vec<String> = zero["quaternion"]
         .as_array()
         .unwrap()

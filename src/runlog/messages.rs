@@ -201,16 +201,16 @@ pub struct VaroneImu {
 pub struct VaroneJoints {
     /// Run time, s.
     pub t_s: f64,
-    /// The exercised joint's prescribed angle, deg.
+    /// The exercised joint's prescribed angle, deg (anatomical).
     pub prescribed_deg: f64,
-    /// Pronosupination, deg.
-    pub theta2_deg: f64,
-    /// Ulnar/radial deviation, deg.
-    pub theta3_deg: f64,
-    /// Flexion/extension, deg.
-    pub theta4_deg: f64,
-    /// The brakes' torques on theta2, theta3, theta4, N mm.
+    /// Pronosupination, deg (0 neutral).
+    pub pronosupination_deg: f64,
+    /// Ulnar/radial deviation, deg (0 neutral; DH theta3 - 90 deg).
+    pub deviation_deg: f64,
+    /// Flexion/extension, deg (0 neutral).
+    pub flexion_deg: f64,
+    /// The brakes' torques on pronosupination, deviation, flexion, N mm.
     pub resistance_nmm: [f64; 3],
-    /// The hand's torques on theta2, theta3, theta4, N mm.
+    /// The hand's torques on pronosupination, deviation, flexion, N mm.
     pub hand_nmm: [f64; 3],
 }

@@ -2,7 +2,10 @@
 //! assessment of an IMU stream, over `nurse_kinematics::varone`, `nurse_controller::varone`
 //! and `nurse_sim::varone`. Nothing here computes what those crates do not.
 //!
-//! Units as in the crates: the kinematics take and give radians and millimetres; the
+//! Angles are anatomical everywhere here (`[pronosupination, deviation, flexion]`, zero at
+//! the neutral posture, deviation = DH theta3 - 90 deg: `nurse_kinematics::varone::anatomical`);
+//! the DH angles stay inside the kinematics. Units as in the crates: the kinematics take and
+//! give radians and millimetres; the
 //! simulated runs and the assessment give their angle series in degrees (as the VARONE
 //! log channels and `nurse-ctl varone ... --json` do), torques in N mm. Quaternions are
 //! `[w, x, y, z]`, the handgrip frame in VARONE's base frame.
@@ -15,7 +18,7 @@ use nurse_controller::varone::{
     PrescribedMotion, WristJoint, WristResistance, assess, recover_angles,
 };
 use nurse_kinematics::varone::{
-    Mat3, PoseTolerance, Rotation, Transform, VaroneGeometry, VaroneParams, Vec3, WristAngles,
+    AnatomicalAngles, Mat3, PoseTolerance, Rotation, Transform, VaroneGeometry, VaroneParams, Vec3,
     quaternion,
 };
 use nurse_sim::varone::{ImuNoise, WristRunConfig, simulate_wrist};
@@ -138,7 +141,8 @@ fn rotation_entries(r: &Rotation) -> [f64; 9] {
     core::array::from_fn(|k| m[(k / 3, k % 3)])
 }
 
-/// The handgrip frame for wrist angles `[theta2, theta3, theta4]` in rad, shape (..., 3):
+/// The handgrip frame for anatomical wrist angles `[pronosupination, deviation, flexion]` in
+/// rad, shape (..., 3):
 /// a dict of `position_mm` (..., 3), the handgrip origin in VARONE's base frame (origin at
 /// NURSE's F, NURSE's axes); `rotation` (..., 3, 3), the handgrip's axes as columns;
 /// `quaternion` (..., 4), the same orientation as `[w, x, y, z]` with w >= 0 (what the IMU
@@ -160,8 +164,8 @@ pub(crate) fn varone_fk<'py>(
         ("wrist_point_mm", &[3]),
     ];
     let outputs = keys.map(|(_, tail)| input.output(py, tail));
-    map_all(py, input.rows::<3>(), &outputs, |&[t2, t3, t4]| {
-        let q = WristAngles::new(t2, t3, t4);
+    map_all(py, input.rows::<3>(), &outputs, |&a| {
+        let q = AnatomicalAngles::from_array(a).to_dh();
         let pose = g.forward(q);
         let mut out = [0.0; 19];
         out[..3].copy_from_slice(pose.translation.vector.as_slice());
@@ -213,26 +217,27 @@ fn orientations<'a>(
     Ok((input, rotations))
 }
 
-/// Wrist angles `[theta2, theta3, theta4]` in rad, shape (..., 3), for handgrip orientations:
+/// Anatomical wrist angles `[pronosupination, deviation, flexion]` in rad, shape (..., 3), for
+/// handgrip orientations:
 /// quaternions `[w, x, y, z]` (..., 4) or rotation matrices (..., 3, 3).
 ///
 /// Without `position_mm` this is the orientation-only inverse (what an IMU allows,
-/// `nurse-ctl varone ik`): of the two twin postures, the one whose theta2 is nearer to
-/// `theta2_hint_rad`. With `position_mm` (..., 3), the handgrip origin, it is the paper's
+/// `nurse-ctl varone ik`): of the two twin postures, the one whose pronosupination is nearer
+/// to `pronosupination_hint_rad`. With `position_mm` (..., 3), the handgrip origin, it is the paper's
 /// closed-form inverse of the whole pose, checked by the forward kinematics within
 /// `tolerance` = (position mm, rotation entry), by default round-off only.
 ///
-/// Refusals raise `VaroneError` with `limit` (`singular` at the gimbal lock theta3 = 0,
+/// Refusals raise `VaroneError` with `limit` (`singular` at the gimbal lock, -90 deg deviation,
 /// `not_a_rotation`, `deviation_out_of_reach`, `pose_mismatch`, `non_finite`, `not_unit`),
 /// `details` and `index`; with `strict=False` refused rows are NaN instead.
 #[pyfunction(name = "ik")]
-#[pyo3(signature = (orientation, *, position_mm=None, theta2_hint_rad=0.0, tolerance=None, geometry=None, strict=true))]
+#[pyo3(signature = (orientation, *, position_mm=None, pronosupination_hint_rad=0.0, tolerance=None, geometry=None, strict=true))]
 #[allow(clippy::too_many_arguments)]
 pub(crate) fn varone_ik<'py>(
     py: Python<'py>,
     orientation: PyArrayLikeDyn<'py, f64, AllowTypeChange>,
     position_mm: Option<PyArrayLikeDyn<'py, f64, AllowTypeChange>>,
-    theta2_hint_rad: f64,
+    pronosupination_hint_rad: f64,
     tolerance: Option<(f64, f64)>,
     geometry: Option<PyRef<'py, PyVaroneGeometry>>,
     strict: bool,
@@ -275,10 +280,10 @@ pub(crate) fn varone_ik<'py>(
                         Transform::from_parts(Vec3::new(t[0], t[1], t[2]).into(), *rotation);
                     g.inverse_within(&target, tolerance)
                 }
-                None => g.inverse_orientation(rotation, theta2_hint_rad),
+                None => g.inverse_orientation(rotation, pronosupination_hint_rad),
             };
             *slot = match result {
-                Ok(q) => q.to_array(),
+                Ok(q) => q.anatomical().to_array(),
                 Err(why) if strict => return Err((i, why)),
                 Err(_) => [f64::NAN; 3],
             };
@@ -353,16 +358,17 @@ fn samples_of(
         .collect()
 }
 
-fn angles_deg(angles: &[WristAngles]) -> Vec<f64> {
+fn angles_deg(angles: &[AnatomicalAngles]) -> Vec<f64> {
     angles
         .iter()
         .flat_map(|q| q.to_array().map(f64::to_degrees))
         .collect()
 }
 
-/// Wrist angles of a stream of handgrip orientations, sample after sample, as the
+/// Anatomical wrist angles of a stream of handgrip orientations, sample after sample, as the
 /// assessment recovers them (step 1 of `assess`): each sample's twin posture nearest
-/// the previous one, theta2 held within `near_singular_deg` of the gimbal lock, unwrapped.
+/// the previous one, pronosupination held within `near_singular_deg` of the gimbal lock,
+/// unwrapped.
 /// `quaternions` (N, 4) `[w, x, y, z]`. Returns `(angles_rad (N, 3), held (N,) bool)`.
 #[pyfunction(name = "recover_angles")]
 #[pyo3(signature = (quaternions, *, near_singular_deg=None, geometry=None))]
@@ -482,7 +488,7 @@ pub(crate) fn varone_assess<'py>(
 
 /// A simulated VARONE exercise (`nurse-ctl varone simulate`, without the log): the prototype
 /// wrist, a healthy hand following the paper's p = 30 cos(2 t) deg on the `motion` joint (the
-/// others at rest, deviation at 15 deg), resistance `level` on every joint or per-joint
+/// others at neutral), resistance `level` on every joint or per-joint
 /// `levels` (pronosupination, deviation, flexion; 0 coils off .. 10 full current), 1 ms
 /// physics steps, an IMU at `rate_hz` with optional seeded noise. Runs without the GIL.
 ///
@@ -538,7 +544,7 @@ pub(crate) fn varone_simulate<'py>(
         t.push(r.imu.t_s);
         quat.extend(quaternion::wxyz(&r.imu.orientation));
         gyro.extend(r.imu.rate_rad_s.iter().copied());
-        angles.extend(r.angles.to_array().map(f64::to_degrees));
+        angles.extend(r.anatomical().to_degrees());
         rates.extend(r.rates_rad_s);
         prescribed.push(r.prescribed_deg);
         brake.extend(r.resistance_nmm);
@@ -586,7 +592,7 @@ pub(crate) fn varone_simulate<'py>(
 }
 
 /// The prototype brakes' torques (`WristResistance::PROTOTYPE`), N mm, shape (..., 3), for
-/// joint rates `[theta2, theta3, theta4]` in rad/s (..., 3) at resistance `level` on every
+/// joint rates `[pronosupination, deviation, flexion]` in rad/s (..., 3) at resistance `level` on every
 /// joint or per-joint `levels`: eddy drag on pronosupination, friction on deviation and
 /// flexion, always opposing the rate.
 #[pyfunction(name = "resistance_nmm")]
@@ -651,7 +657,7 @@ pub(crate) fn register(parent: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_function(wrap_pyfunction!(varone_simulate, &m)?)?;
     m.add_function(wrap_pyfunction!(varone_resistance_nmm, &m)?)?;
     m.add_function(wrap_pyfunction!(varone_prescribed, &m)?)?;
-    // The joints' stable names, in the chain's order (theta2, theta3, theta4).
+    // The joints' stable names, in the chain's order (DH theta2, theta3, theta4).
     let joints: Vec<&str> = WristJoint::ALL.iter().map(|j| j.name()).collect();
     m.add("JOINTS", joints)?;
     m.add("MAX_LEVEL", LevelScale::DEFAULT.max_level())?;

@@ -1,5 +1,7 @@
 """VARONE from Python against nurse-ctl's answers and the Rust tests' figures: the wrist's
-kinematics, the simulated exercise, the assessment of its IMU stream and the refusals."""
+kinematics, the simulated exercise, the assessment of its IMU stream and the refusals. Angles
+are anatomical ([pronosupination, deviation, flexion], 0 at neutral; deviation = DH theta3 - 90
+deg), as nurse-ctl prints them."""
 
 import json
 import math
@@ -33,13 +35,18 @@ def test_fk_matches_nurse_ctl_varone_fk(nurse_ctl):
     np.testing.assert_allclose(nurse.varone.ik(pose["rotation"]), nurse.varone.ik(pose["quaternion"]), atol=1e-12)
 
 
-def test_all_zero_pose_worked_by_hand():
-    # The Rust test's hand-worked pose: x = a1 + a2 + a3 + a4, y = 0, z = d1 - a3.
+def test_neutral_pose_worked_by_hand():
+    # The Rust test's hand-worked neutral pose (DH theta3 = 90 deg): x = a1 + a2, y = a3 + a4,
+    # z = d1 - a3, the grip sqrt(a2^2 + a3^2) from the pronosupination axis (x = a1, z = d1).
     p = nurse.varone.Geometry.prototype().params
     pose = nurse.varone.fk([0.0, 0.0, 0.0])
-    expected = [p["a1_mm"] + p["a2_mm"] + p["a3_mm"] + p["a4_mm"], 0.0, p["d1_mm"] - p["a3_mm"]]
+    expected = [p["a1_mm"] + p["a2_mm"], p["a3_mm"] + p["a4_mm"], p["d1_mm"] - p["a3_mm"]]
     np.testing.assert_allclose(pose["position_mm"], expected, atol=1e-12)
     assert pose["position_mm"].shape == (3,) and pose["quaternion"].shape == (4,)
+    off_axis = math.hypot(pose["position_mm"][0] - p["a1_mm"], pose["position_mm"][2] - p["d1_mm"])
+    assert off_axis < 10.0
+    # The neutral posture is regular: its orientation gives back zeros.
+    np.testing.assert_allclose(nurse.varone.ik(pose["quaternion"]), 0.0, atol=1e-12)
 
 
 def test_ik_matches_nurse_ctl_varone_ik_and_its_twin(nurse_ctl):
@@ -49,18 +56,20 @@ def test_ik_matches_nurse_ctl_varone_ik_and_its_twin(nurse_ctl):
     for quaternion, q in zip(pose["quaternion"], angles):
         status, doc = nurse_ctl("varone", "ik", *quaternion.tolist())
         assert status == 0
-        np.testing.assert_allclose(np.degrees(q), [doc["theta2_deg"], doc["theta3_deg"], doc["theta4_deg"]], atol=1e-12)
-    # The twin posture (theta2 + pi, -theta3, theta4 + pi), chosen by the hint as nurse-ctl does.
+        np.testing.assert_allclose(np.degrees(q), [doc["pronosupination_deg"], doc["deviation_deg"], doc["flexion_deg"]], atol=1e-12)
+    # The twin posture (DH theta2 + pi, -theta3, theta4 + pi), chosen by the hint as nurse-ctl
+    # does: DH theta3 75 deg -> -75 deg, a deviation of -165 deg.
     quaternion = pose["quaternion"][0]
-    twin = nurse.varone.ik(quaternion, theta2_hint_rad=math.radians(170.0))
-    status, doc = nurse_ctl("varone", "ik", *quaternion.tolist(), "--theta2-hint-deg", 170)
-    np.testing.assert_allclose(np.degrees(twin), [doc["theta2_deg"], doc["theta3_deg"], doc["theta4_deg"]], atol=1e-12)
-    assert math.degrees(twin[1]) == pytest.approx(15.0, abs=1e-9)
+    twin = nurse.varone.ik(quaternion, pronosupination_hint_rad=math.radians(170.0))
+    status, doc = nurse_ctl("varone", "ik", *quaternion.tolist(), "--pronosupination-hint-deg", 170)
+    np.testing.assert_allclose(np.degrees(twin), [doc["pronosupination_deg"], doc["deviation_deg"], doc["flexion_deg"]], atol=1e-12)
+    assert math.degrees(twin[1]) == pytest.approx(-165.0, abs=1e-9)
     np.testing.assert_allclose(nurse.varone.fk(twin)["quaternion"], quaternion, atol=1e-12)
 
 
 def test_gimbal_lock_is_refused_like_nurse_ctl(nurse_ctl):
-    locked = nurse.varone.fk(np.radians([17.0, 0.0, 29.0]))["quaternion"]
+    # -90 deg of deviation is DH theta3 = 0, the gimbal lock.
+    locked = nurse.varone.fk(np.radians([17.0, -90.0, 29.0]))["quaternion"]
     status, doc = nurse_ctl("varone", "ik", *locked.tolist())
     assert status == 2 and doc["limit"] == "singular"
     good = nurse.varone.fk(np.radians([17.0, 20.0, 29.0]))["quaternion"]
@@ -93,7 +102,7 @@ def test_a_quaternion_that_is_not_a_unit_one_is_refused(nurse_ctl):
 def test_full_pose_inverse_round_trips_and_checks_the_pose():
     rng = np.random.default_rng(3)
     q = np.stack(
-        [rng.uniform(-1.2, 1.2, (2, 6)), rng.uniform(0.1, 0.7, (2, 6)) * rng.choice([-1, 1], (2, 6)), rng.uniform(-1.2, 1.2, (2, 6))],
+        [rng.uniform(-1.2, 1.2, (2, 6)), rng.uniform(-0.6, 0.5, (2, 6)), rng.uniform(-1.2, 1.2, (2, 6))],
         axis=-1,
     )
     pose = nurse.varone.fk(q)
@@ -167,7 +176,7 @@ def test_run_arrays_are_consistent(varone_run):
     np.testing.assert_allclose(np.linalg.norm(r["imu_quaternion"], axis=1), 1.0, atol=1e-12)
     assert r["levels"] == (6, 6, 6)
     np.testing.assert_allclose(r["duty"], math.sqrt(0.6), atol=1e-15)
-    np.testing.assert_allclose(r["rest_deg"], [0.0, 15.0, 0.0], atol=1e-12)
+    np.testing.assert_allclose(r["rest_deg"], [0.0, 0.0, 0.0], atol=1e-12)
     # The summary is made of the rows.
     err = r["angles_deg"][:, 2] - r["prescribed_deg"]
     assert r["rms_error_deg"] == pytest.approx(math.sqrt(np.mean(err**2)), rel=1e-12)
@@ -196,7 +205,7 @@ def test_simulate_and_assess_match_nurse_ctl(tmp_path, nurse_ctl):
     # The log's channels hold the same rows.
     channels = nurse.read_log(log)["channels"]
     joints, imu = channels["/varone/joints"], channels["/varone/imu"]
-    np.testing.assert_allclose(joints["theta2_deg"], run["angles_deg"][:, 0], atol=1e-12)
+    np.testing.assert_allclose(joints["pronosupination_deg"], run["angles_deg"][:, 0], atol=1e-12)
     np.testing.assert_allclose(joints["prescribed_deg"], run["prescribed_deg"], atol=1e-12)
     logged_q = np.stack([imu[f"orientation.{c}"] for c in "wxyz"], axis=-1)
     np.testing.assert_allclose(logged_q, run["imu_quaternion"], atol=1e-15)
@@ -223,14 +232,14 @@ def test_simulate_and_assess_match_nurse_ctl(tmp_path, nurse_ctl):
 @pytest.mark.parametrize("motion,level", [("flexion", 8), ("pronosupination", 2)])
 def test_assessment_of_a_noisy_imu_within_the_rust_tolerance(motion, level):
     # crates/sim/tests/varone.rs: 0.2 deg orientation and 1 deg/s gyro noise, seed 7, 6.4 s;
-    # filtered angles within 0.35 deg RMS and 1.5 deg at worst of the truth, the tracking RMS
+    # filtered angles within 0.15 deg RMS and 1 deg at worst of the truth, the tracking RMS
     # within 0.1 deg of the true one, more than 55 deg of range on the exercised joint.
     r = nurse.varone.simulate(motion, level, duration_s=6.4, noise_deg=0.2, gyro_noise_deg_s=1.0, seed=7)
     a = nurse.varone.assess(r["t_s"], r["imu_quaternion"], r["imu_rate_rad_s"], motion=motion)
     j = nurse.varone.JOINTS.index(motion)
     error = np.abs(a["filtered_deg"] - r["angles_deg"])
-    assert (np.sqrt(np.mean(error**2, axis=0)) < 0.35).all()
-    assert (error.max(axis=0) < 1.5).all()
+    assert (np.sqrt(np.mean(error**2, axis=0)) < 0.15).all()
+    assert (error.max(axis=0) < 1.0).all()
     assert abs(a["rms_error_deg"] - r["rms_error_deg"]) < 0.1
     assert a["rom_deg"][j] > 55.0
     np.testing.assert_allclose(a["rom_deg"], a["max_deg"] - a["min_deg"], atol=1e-12)
@@ -248,7 +257,7 @@ def test_a_higher_level_means_more_error_and_more_torque(motion):
     hand = [r["peak_hand_nmm"][j] for r in runs]
     assert rms[0] < rms[1] < rms[2]
     assert brake[0] < brake[1] < brake[2]
-    assert rms[0] < 1.0
+    assert rms[0] < 0.3  # the grip on the pronosupination axis: little inertia at level 0
     assert hand[2] > hand[0]
     assessed = [nurse.varone.assess(r["t_s"], r["imu_quaternion"], r["imu_rate_rad_s"], motion=motion)["rms_error_deg"] for r in runs]
     assert assessed[0] < assessed[1] < assessed[2]
@@ -264,15 +273,15 @@ def test_seeded_noise_repeats():
     np.testing.assert_array_equal(a["angles_deg"], c["angles_deg"])
 
 
-def test_recovered_angles_through_the_gimbal_lock():
-    # crates/sim/tests/varone.rs: exact readings give back the angles, within 0.1 deg where
-    # deviation swings through theta3 = 0 (theta2 held there), 1e-6 deg elsewhere.
+def test_recovered_angles_are_exact_away_from_the_gimbal_lock():
+    # crates/sim/tests/varone.rs: exact readings give back the angles within 1e-6 deg; deviation
+    # swings +-30 deg about neutral, 60 deg or more from the lock at -90, so nothing is held.
     for motion in nurse.varone.JOINTS:
         r = nurse.varone.simulate(motion, 4, duration_s=3.2)
         angles, held = nurse.varone.recover_angles(r["imu_quaternion"])
         worst = np.abs(np.degrees(angles) - r["angles_deg"]).max()
-        assert worst < (0.1 if motion == "deviation" else 1e-6), motion
-        assert held.dtype == np.bool_ and held.any() == (motion == "deviation")
+        assert worst < 1e-6, motion
+        assert held.dtype == np.bool_ and not held.any()
 
 
 def test_resistance_law():
@@ -322,7 +331,7 @@ def test_prescribed_motion():
     p = nurse.varone.prescribed("deviation", t_s=[[0.0, math.pi / 4.0], [math.pi / 2.0, math.pi]])
     assert p["joint"] == "deviation" and p["amplitude_deg"] == 30.0 and p["rate_rad_s"] == 2.0
     assert p["period_s"] == pytest.approx(math.pi)
-    np.testing.assert_allclose(p["rest_deg"], [0.0, 15.0, 0.0], atol=1e-12)
+    np.testing.assert_allclose(p["rest_deg"], [0.0, 0.0, 0.0], atol=1e-12)
     np.testing.assert_allclose(p["angle_deg"], [[30.0, 0.0], [-30.0, 30.0]], atol=1e-12)
     assert "angle_deg" not in nurse.varone.prescribed()
 

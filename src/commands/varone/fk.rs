@@ -1,7 +1,8 @@
-//! `varone fk`: the handgrip frame for three wrist angles.
+//! `varone fk`: the handgrip frame for three anatomical wrist angles (deviation 0 at the
+//! neutral posture, DH theta3 = 90 deg; `docs/device.md`).
 
 use clap::Args;
-use nurse_kinematics::varone::{VaroneGeometry, WristAngles, quaternion};
+use nurse_kinematics::varone::{AnatomicalAngles, VaroneGeometry, quaternion};
 use serde::Serialize;
 
 use crate::cli::{GlobalOptions, finite_number};
@@ -11,22 +12,23 @@ use crate::output::emit;
 #[derive(Debug, Args)]
 #[command(allow_negative_numbers = true)]
 pub struct FkArgs {
-    /// Pronosupination theta2, deg.
+    /// Forearm pronosupination, deg (0 neutral).
     #[arg(value_parser = finite_number)]
-    pub theta2_deg: f64,
-    /// Ulnar/radial deviation theta3, deg.
+    pub pronosupination_deg: f64,
+    /// Ulnar/radial deviation, deg (0 neutral, the hand in line with the forearm; the gimbal
+    /// lock is at -90).
     #[arg(value_parser = finite_number)]
-    pub theta3_deg: f64,
-    /// Flexion/extension theta4, deg.
+    pub deviation_deg: f64,
+    /// Flexion/extension, deg (0 neutral).
     #[arg(value_parser = finite_number)]
-    pub theta4_deg: f64,
+    pub flexion_deg: f64,
 }
 
 #[derive(Serialize)]
 struct FkResult {
-    theta2_deg: f64,
-    theta3_deg: f64,
-    theta4_deg: f64,
+    pronosupination_deg: f64,
+    deviation_deg: f64,
+    flexion_deg: f64,
     /// Handgrip origin in VARONE's base frame (origin at F, NURSE's axes), mm.
     x_mm: f64,
     y_mm: f64,
@@ -38,13 +40,17 @@ struct FkResult {
 /// Runs `varone fk` on the prototype's estimated dimensions.
 pub fn run(args: &FkArgs, global: &GlobalOptions) -> anyhow::Result<()> {
     let g = VaroneGeometry::PROTOTYPE;
-    let q = WristAngles::from_degrees(args.theta2_deg, args.theta3_deg, args.theta4_deg);
-    let pose = g.forward(q);
+    let q = AnatomicalAngles::from_degrees(
+        args.pronosupination_deg,
+        args.deviation_deg,
+        args.flexion_deg,
+    );
+    let pose = g.forward(q.to_dh());
     let t = pose.translation.vector;
     let result = FkResult {
-        theta2_deg: args.theta2_deg,
-        theta3_deg: args.theta3_deg,
-        theta4_deg: args.theta4_deg,
+        pronosupination_deg: args.pronosupination_deg,
+        deviation_deg: args.deviation_deg,
+        flexion_deg: args.flexion_deg,
         x_mm: t.x,
         y_mm: t.y,
         z_mm: t.z,

@@ -1,4 +1,4 @@
-//! `varone ik`: wrist angles from the handgrip's orientation.
+//! `varone ik`: anatomical wrist angles from the handgrip's orientation.
 
 use clap::Args;
 use nurse_kinematics::varone::{VaroneGeometry, quaternion};
@@ -27,14 +27,14 @@ pub struct IkArgs {
     /// Of the two postures with this orientation, the one whose pronosupination is nearer
     /// to this, deg.
     #[arg(long, default_value_t = 0.0, value_parser = finite_number)]
-    pub theta2_hint_deg: f64,
+    pub pronosupination_hint_deg: f64,
 }
 
 #[derive(Serialize)]
 struct IkResult {
-    theta2_deg: f64,
-    theta3_deg: f64,
-    theta4_deg: f64,
+    pronosupination_deg: f64,
+    deviation_deg: f64,
+    flexion_deg: f64,
 }
 
 /// Runs `varone ik` on the prototype's estimated dimensions.
@@ -42,17 +42,21 @@ pub fn run(args: &IkArgs, global: &GlobalOptions) -> anyhow::Result<()> {
     let q = quaternion::from_wxyz(args.qw, args.qx, args.qy, args.qz)
         .map_err(|e| Refusal::new(e.to_string()))?;
     let angles = VaroneGeometry::PROTOTYPE
-        .inverse_orientation(&q.to_rotation_matrix(), args.theta2_hint_deg.to_radians())
+        .inverse_orientation(
+            &q.to_rotation_matrix(),
+            args.pronosupination_hint_deg.to_radians(),
+        )
         .map_err(|e| Refusal::limit(e.to_string(), e.reason_name()))?;
+    let [pronosupination_deg, deviation_deg, flexion_deg] = angles.anatomical().to_degrees();
     let result = IkResult {
-        theta2_deg: angles.theta2_rad.to_degrees(),
-        theta3_deg: angles.theta3_rad.to_degrees(),
-        theta4_deg: angles.theta4_rad.to_degrees(),
+        pronosupination_deg,
+        deviation_deg,
+        flexion_deg,
     };
     emit(global.json, &result, |r| {
         format!(
             "pronosupination {:.4} deg, deviation {:.4} deg, flexion {:.4} deg",
-            r.theta2_deg, r.theta3_deg, r.theta4_deg
+            r.pronosupination_deg, r.deviation_deg, r.flexion_deg
         )
     })
 }

@@ -23,21 +23,22 @@ pub enum VaroneCommand {
     /// Assesses a recorded IMU stream (CSV or MCAP): range of motion per joint, RMS tracking
     /// error against the prescribed motion, lag and SPARC smoothness.
     Assess(assess::AssessArgs),
-    /// Forward kinematics: the handgrip frame for wrist angles THETA2 THETA3 THETA4 (deg).
+    /// Forward kinematics: the handgrip frame for the anatomical wrist angles PRONOSUPINATION
+    /// DEVIATION FLEXION (deg, all 0 at the neutral posture).
     Fk(fk::FkArgs),
     /// Inverse kinematics from the handgrip's orientation (a unit quaternion, as the IMU
-    /// gives it) to the wrist angles; refuses the gimbal lock at theta3 = 0.
+    /// gives it) to the anatomical wrist angles; refuses the gimbal lock at -90 deg deviation.
     Ik(ik::IkArgs),
 }
 
 /// The joint a prescribed motion exercises, as typed on the command line.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, ValueEnum)]
 pub enum MotionArg {
-    /// theta2, forearm pronosupination (magnetic brake).
+    /// Forearm pronosupination (magnetic brake).
     Pronosupination,
-    /// theta3, ulnar/radial deviation (friction brake).
+    /// Ulnar/radial deviation (friction brake).
     Deviation,
-    /// theta4, wrist flexion/extension (friction brake); the joint the paper assessed.
+    /// Wrist flexion/extension (friction brake); the joint the paper assessed.
     Flexion,
 }
 

@@ -20,7 +20,7 @@ use crate::runlog::{RunLog, Topic};
 /// Arguments of `varone simulate`.
 #[derive(Debug, Args)]
 pub struct SimulateArgs {
-    /// The joint that follows p = 30 cos(2 t) deg; the others rest (deviation at 15 deg).
+    /// The joint that follows p = 30 cos(2 t) deg about its neutral; the others rest at neutral.
     #[arg(long, value_enum, default_value_t = MotionArg::Flexion)]
     pub motion: MotionArg,
     /// Resistance level on every joint, 0 (coils off) to 10 (full current).
@@ -163,16 +163,16 @@ pub fn run(args: &SimulateArgs, global: &GlobalOptions) -> anyhow::Result<()> {
     for r in &run.records {
         let t = Duration::from_secs_f64(r.imu.t_s);
         log.write(Topic::VaroneImu, t, &stream::to_message(&r.imu))?;
-        let [theta2_deg, theta3_deg, theta4_deg] = r.angles.to_array().map(f64::to_degrees);
+        let [pronosupination_deg, deviation_deg, flexion_deg] = r.anatomical().to_degrees();
         log.write(
             Topic::VaroneJoints,
             t,
             &VaroneJoints {
                 t_s: r.imu.t_s,
                 prescribed_deg: r.prescribed_deg,
-                theta2_deg,
-                theta3_deg,
-                theta4_deg,
+                pronosupination_deg,
+                deviation_deg,
+                flexion_deg,
                 resistance_nmm: r.resistance_nmm,
                 hand_nmm: r.hand_nmm,
             },
@@ -192,7 +192,7 @@ pub fn run(args: &SimulateArgs, global: &GlobalOptions) -> anyhow::Result<()> {
             let angles = run
                 .records
                 .iter()
-                .map(|r| r.angles.to_array()[i].to_degrees());
+                .map(|r| r.anatomical().to_degrees()[i]);
             let (min_deg, max_deg) = angles
                 .fold((f64::INFINITY, f64::NEG_INFINITY), |(lo, hi), a| {
                     (lo.min(a), hi.max(a))

@@ -141,7 +141,8 @@ impl fmt::Display for WristIkError {
                 theta2_plus_theta4_rad,
             } => write!(
                 f,
-                "VARONE inverse: singular at theta3 = {:.3e} deg (gimbal lock); only theta2 + theta4 = {:.3} deg is determined",
+                "VARONE inverse: gimbal lock at {:.3} deg of deviation (DH theta3 = {:.3e} deg, the flexion axis along the forearm's); only pronosupination + flexion = {:.3} deg is determined",
+                (theta3_rad - super::anatomical::NEUTRAL_THETA3_RAD).to_degrees(),
                 theta3_rad.to_degrees(),
                 theta2_plus_theta4_rad.to_degrees()
             ),

@@ -255,9 +255,9 @@ def progress(data_dir: PathLike, patient_id: str, *, path: Optional[PathLike] = 
 
 #: Axis labels of the VARONE joints, in the chain's order (``nurse.varone.JOINTS``).
 VARONE_JOINT_LABELS = {
-    "pronosupination": "pronosupination theta2",
-    "deviation": "ulnar/radial deviation theta3",
-    "flexion": "flexion/extension theta4",
+    "pronosupination": "pronosupination",
+    "deviation": "ulnar/radial deviation",
+    "flexion": "flexion/extension",
 }
 
 

@@ -1,8 +1,9 @@
 """VARONE, the passive 3-DoF wrist: its kinematics, brakes, simulated exercise and the paper's
 assessment of an IMU stream, over the same Rust code as ``nurse-ctl varone``.
 
-Angles ``[theta2, theta3, theta4]`` (``JOINTS``: pronosupination, ulnar/radial deviation,
-flexion/extension). The kinematics take and give radians and millimetres; the simulated runs
+Angles are anatomical, ``[pronosupination, deviation, flexion]`` (``JOINTS``), each zero at the
+neutral posture (deviation = DH theta3 - 90 deg; the gimbal lock is at -90 deg of deviation,
+``docs/device.md``). The kinematics take and give radians and millimetres; the simulated runs
 and the assessment give angle series in degrees, as the VARONE log channels do, with ``_deg``
 in every such name. Quaternions are ``[w, x, y, z]``, the handgrip frame in VARONE's base
 frame. Refusals raise ``VaroneError`` (``nurse.VaroneError``).
@@ -90,7 +91,7 @@ def log_series(log: Union[PathLike, dict]) -> dict:
         out["levels"] = tuple(int(v) for v in configuration["varone.levels"].split(","))
     joints = channels.get("/varone/joints")
     if joints is not None:
-        out["angles_deg"] = np.stack([np.asarray(joints[f"theta{k}_deg"], dtype=float) for k in (2, 3, 4)], axis=-1)
+        out["angles_deg"] = np.stack([np.asarray(joints[f"{j}_deg"], dtype=float) for j in JOINTS], axis=-1)
         out["prescribed_deg"] = np.asarray(joints["prescribed_deg"], dtype=float)
         for key in ("resistance_nmm", "hand_nmm"):
             out[key] = np.stack([np.asarray(joints[f"{key}.{i}"], dtype=float) for i in range(3)], axis=-1)

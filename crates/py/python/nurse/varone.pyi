@@ -12,7 +12,7 @@ from nurse._nurse import VaroneError as VaroneError
 _F64 = NDArray[np.float64]
 _PathLike = Union[str, os.PathLike[str]]
 
-#: VARONE's joints in the chain's order (theta2, theta3, theta4): pronosupination, deviation,
+#: VARONE's joints in the chain's order (DH theta2, theta3, theta4): pronosupination, deviation,
 #: flexion. The index of every (..., 3) VARONE array.
 JOINTS: list[str]
 #: The top of VARONE's resistance scale (0 coils off .. this, full current).
@@ -21,7 +21,7 @@ MAX_LEVEL: int
 class Geometry:
     """VARONE's Denavit-Hartenberg dimensions (the paper's table 2). Lengths in mm, the mount
     angle in degrees; each argument left out takes the prototype's value (this project's
-    estimate: a1 40, d1 80, a2 30, a3 55, a4 60 mm, theta1 0 deg)."""
+    estimate: a1 40, d1 80, a2 5, a3 5, a4 60 mm, theta1 0 deg)."""
 
     def __init__(
         self,
@@ -39,20 +39,20 @@ class Geometry:
     def params(self) -> dict[str, float]: ...
 
 def fk(angles_rad: ArrayLike, *, geometry: Optional[Geometry] = None) -> dict[str, _F64]:
-    """Handgrip frame for ``[theta2, theta3, theta4]`` rad (..., 3): ``position_mm`` (..., 3),
+    """Handgrip frame for anatomical ``[pronosupination, deviation, flexion]`` rad (..., 3): ``position_mm`` (..., 3),
     ``rotation`` (..., 3, 3), ``quaternion`` (..., 4) ``[w, x, y, z]``, ``wrist_point_mm`` (..., 3)."""
 
 def ik(
     orientation: ArrayLike,
     *,
     position_mm: Optional[ArrayLike] = None,
-    theta2_hint_rad: float = 0.0,
+    pronosupination_hint_rad: float = 0.0,
     tolerance: Optional[Tuple[float, float]] = None,
     geometry: Optional[Geometry] = None,
     strict: bool = True,
 ) -> _F64:
-    """``[theta2, theta3, theta4]`` rad (..., 3) for quaternions (..., 4) or rotations (..., 3, 3);
-    orientation only (the twin nearest ``theta2_hint_rad``) or, with ``position_mm``, the
+    """Anatomical ``[pronosupination, deviation, flexion]`` rad (..., 3) for quaternions (..., 4) or rotations (..., 3, 3);
+    orientation only (the twin nearest ``pronosupination_hint_rad``) or, with ``position_mm``, the
     closed-form inverse of the whole pose within ``tolerance`` (mm, rotation entry)."""
 
 def recover_angles(
