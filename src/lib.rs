@@ -71,7 +71,7 @@ pub fn run(cli: &Cli) -> anyhow::Result<()> {
         Command::Backup(args) => commands::backup::run(args, global),
         Command::Restore(args) => commands::restore::run(args, global),
         Command::Ui(args) => commands::ui::run(args, &config, global),
-        Command::Varone(cmd) => commands::varone::run(cmd, global),
+        Command::Varone(cmd) => commands::varone::run(cmd, &config, global),
         Command::Clinic(cmd) => commands::clinic::run(cmd, global),
     }
 }

@@ -106,6 +106,10 @@ pub struct PrescribeArgs {
     /// Repetitions per session.
     #[arg(long, default_value_t = 1, value_parser = clap::value_parser!(u32).range(1..=i64::from(crate::preflight::MAX_REPETITIONS)))]
     pub repeat: u32,
+    /// Also sets the patient's VARONE resistance levels, pronosupination,deviation,flexion
+    /// (0 coils off .. 10 full current each, e.g. 2,4,6), which their wrist sessions use.
+    #[arg(long, value_name = "P,D,F", value_parser = crate::commands::varone::parse_levels)]
+    pub varone_levels: Option<[u8; 3]>,
 }
 
 /// Human arm segments outside this range are almost certainly typing errors (cm for mm).
@@ -116,7 +120,18 @@ struct PatientDetails {
     #[serde(flatten)]
     patient: Patient,
     prescriptions: Vec<Prescription>,
+    /// VARONE's resistance levels, `[pronosupination, deviation, flexion]`, if set.
+    varone_levels: Option<[u8; 3]>,
     sessions: usize,
+}
+
+/// A prescription, with the VARONE levels it set.
+#[derive(Serialize)]
+struct Prescribed {
+    #[serde(flatten)]
+    prescription: Prescription,
+    #[serde(skip_serializing_if = "Option::is_none")]
+    varone_levels: Option<[u8; 3]>,
 }
 
 /// Runs a `patient` subcommand.
@@ -154,6 +169,10 @@ pub fn run(cmd: &PatientCommand, config: &Config, global: &GlobalOptions) -> any
             let patient = store.patient(id).map_err(refuse_user_errors)?;
             let details = PatientDetails {
                 prescriptions: store.prescriptions(id).map_err(refuse_user_errors)?,
+                varone_levels: store
+                    .varone_levels(id)
+                    .map_err(refuse_user_errors)?
+                    .map(|r| r.levels),
                 sessions: store.sessions(Some(id)).map_err(refuse_user_errors)?.len(),
                 patient,
             };
@@ -180,13 +199,29 @@ pub fn run(cmd: &PatientCommand, config: &Config, global: &GlobalOptions) -> any
                         rx.duration_s.map_or(String::new(), |d| format!(", {d} s"))
                     ));
                 }
+                if let Some([p, dv, f]) = d.varone_levels {
+                    text.push_str(&format!(
+                        "\n  varone levels: pronosupination {p}, deviation {dv}, flexion {f}"
+                    ));
+                }
                 text
             })
         }
         PatientCommand::Prescribe(args) => {
-            let rx = prescribe(args, config, global)?;
+            let prescription = prescribe(args, config, global)?;
+            let rx = Prescribed {
+                prescription,
+                varone_levels: args.varone_levels,
+            };
             emit(global.json, &rx, |rx| {
-                format!("prescribed {} to {}", rx.exercise, rx.patient_id)
+                let mut text = format!(
+                    "prescribed {} to {}",
+                    rx.prescription.exercise, rx.prescription.patient_id
+                );
+                if let Some([p, d, f]) = rx.varone_levels {
+                    text.push_str(&format!(", VARONE levels {p},{d},{f}"));
+                }
+                text
             })
         }
         PatientCommand::Export { id, out } => {
@@ -385,6 +420,18 @@ pub fn prescribe(
             center_mm: args.center,
             duration_s: args.duration,
             repetitions: args.repeat,
+        })
+        .and_then(|rx| {
+            if let Some(levels) = args.varone_levels {
+                store.set_varone_levels(
+                    &args.id,
+                    &nurse_controller::varone::PatientResistance {
+                        scale: nurse_controller::varone::LevelScale::DEFAULT,
+                        levels,
+                    },
+                )?;
+            }
+            Ok(rx)
         })
         .map_err(refuse_user_errors)
 }

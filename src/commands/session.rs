@@ -61,7 +61,7 @@ fn trend(ys: &[f64]) -> Option<f64> {
 }
 
 fn describe(s: &Session) -> String {
-    format!(
+    let mut text = format!(
         "{:>4}  {}  {:<14} {:<10} {:<9} {}",
         s.id,
         s.started_at,
@@ -70,7 +70,18 @@ fn describe(s: &Session) -> String {
         s.stopped,
         s.rms_error_mm
             .map_or("-".to_owned(), |e| format!("rms {e:.2} mm"))
-    )
+    );
+    // VARONE's figures beside NURSE's, for a session in which the wrist worked.
+    if let Some(v) = &s.varone {
+        let [p, d, f] = v.levels;
+        text.push_str(&format!(
+            "  varone {} at levels {p},{d},{f}: {}",
+            v.motion,
+            v.rms_error_deg
+                .map_or("-".to_owned(), |e| format!("rms {e:.2} deg"))
+        ));
+    }
+    text
 }
 
 /// Runs a `session` subcommand.

@@ -25,6 +25,17 @@ pub(super) struct ConfigFile {
     pub(super) limits: LimitsSection,
     #[serde(default)]
     pub(super) device: DeviceSection,
+    #[serde(default)]
+    pub(super) varone: VaroneSection,
+}
+
+#[derive(Debug, Default, Deserialize, Serialize)]
+#[serde(deny_unknown_fields)]
+pub(super) struct VaroneSection {
+    pub(super) pronosupination_level: Option<i64>,
+    pub(super) deviation_level: Option<i64>,
+    pub(super) flexion_level: Option<i64>,
+    pub(super) cutoff_hz: Option<f64>,
 }
 
 #[derive(Debug, Default, Deserialize, Serialize)]
@@ -159,6 +170,15 @@ impl ConfigFile {
                     PathRate::Hz120 => 120,
                 }),
                 path_horizon_ms: Some(r.path_horizon.as_secs_f64() * 1e3),
+            },
+            varone: {
+                let [p, d, f] = config.varone.levels.levels.map(i64::from);
+                VaroneSection {
+                    pronosupination_level: Some(p),
+                    deviation_level: Some(d),
+                    flexion_level: Some(f),
+                    cutoff_hz: Some(config.varone.cutoff_hz),
+                }
             },
         }
     }

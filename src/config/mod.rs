@@ -54,11 +54,18 @@
 //!                        # buffers; "stream": a trapezoidal goal per cycle
 //! path_rate_hz = 60      # path points at 60 Hz, or 120 (the boards' fast-path option)
 //! path_horizon_ms = 200.0  # path kept loaded ahead; from cycle_ms + two points to 250
+//!
+//! [varone]               # the passive wrist (`docs/device.md`)
+//! pronosupination_level = 0  # 0 (coils off) to 10: the levels of a patient who has none
+//! deviation_level = 0        # stored (`patient prescribe --varone-levels`), and of runs
+//! flexion_level = 0          # without a patient
+//! cutoff_hz = 5.0        # the assessment's low-pass cut-off; 1 to 20
 //! ```
 
 use std::collections::BTreeMap;
 use std::path::Path;
 
+use nurse_controller::varone::{AssessmentParams, LevelScale, PatientResistance};
 use nurse_kinematics::Geometry;
 
 use crate::failure::Refusal;
@@ -71,7 +78,7 @@ mod file;
 mod tests;
 
 use bounds::{apply_device, apply_gains, apply_limits, geometry_of};
-use file::ConfigFile;
+use file::{ConfigFile, VaroneSection};
 
 /// The validated configuration every command works with.
 #[derive(Debug, Clone)]
@@ -82,6 +89,71 @@ pub struct Config {
     pub run: RunSettings,
     /// The serial port of the RS-485 adapter, when the file names one (`--port` overrides it).
     pub port: Option<String>,
+    /// VARONE's settings.
+    pub varone: VaroneSettings,
+}
+
+/// VARONE's settings (`[varone]`).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct VaroneSettings {
+    /// The resistance levels of a patient who has none stored, and of runs without a patient.
+    pub levels: PatientResistance,
+    /// The assessment's low-pass cut-off, Hz.
+    pub cutoff_hz: f64,
+}
+
+impl VaroneSettings {
+    /// Coils off on every joint, and the assessment's default 5 Hz cut-off.
+    pub const DEFAULT: VaroneSettings = VaroneSettings {
+        levels: PatientResistance {
+            scale: LevelScale::DEFAULT,
+            levels: [0; 3],
+        },
+        cutoff_hz: AssessmentParams::DEFAULT.cutoff_hz,
+    };
+}
+
+/// The accepted range of `[varone] cutoff_hz`: below 1 Hz the filter would take out the
+/// prescribed motion's own harmonics (the cosine is at 0.32 Hz), above 20 Hz it keeps tremor
+/// and sensor noise and comes near the Nyquist rate of a slow IMU.
+const VARONE_CUTOFF_HZ: std::ops::RangeInclusive<f64> = 1.0..=20.0;
+
+/// `[varone]` checked, key by key.
+fn varone_of(s: &VaroneSection) -> Result<VaroneSettings, String> {
+    let d = VaroneSettings::DEFAULT;
+    let top = LevelScale::DEFAULT.max_level();
+    let level = |key: &str, value: Option<i64>, default: u8| -> Result<u8, String> {
+        match value {
+            None => Ok(default),
+            Some(v) => u8::try_from(v)
+                .ok()
+                .filter(|l| *l <= top)
+                .ok_or_else(|| format!("[varone] {key} = {v} must be a level from 0 to {top}")),
+        }
+    };
+    let levels = [
+        level("pronosupination_level", s.pronosupination_level, d.levels.levels[0])?,
+        level("deviation_level", s.deviation_level, d.levels.levels[1])?,
+        level("flexion_level", s.flexion_level, d.levels.levels[2])?,
+    ];
+    let cutoff_hz = match s.cutoff_hz {
+        None => d.cutoff_hz,
+        Some(v) if VARONE_CUTOFF_HZ.contains(&v) => v,
+        Some(v) => {
+            return Err(format!(
+                "[varone] cutoff_hz = {v} must be between {} and {} Hz",
+                VARONE_CUTOFF_HZ.start(),
+                VARONE_CUTOFF_HZ.end()
+            ));
+        }
+    };
+    Ok(VaroneSettings {
+        levels: PatientResistance {
+            scale: LevelScale::DEFAULT,
+            levels,
+        },
+        cutoff_hz,
+    })
 }
 
 /// One mebibyte holds a thousand times the longest configuration anyone writes by hand.
@@ -93,6 +165,7 @@ impl Default for Config {
             geometry: Geometry::prototype(),
             run: RunSettings::prototype(),
             port: None,
+            varone: VaroneSettings::DEFAULT,
         }
     }
 }
@@ -150,10 +223,12 @@ impl Config {
             }
             other => other,
         };
+        let varone = varone_of(&file.varone)?;
         let config = Self {
             geometry,
             run,
             port,
+            varone,
         };
         config.check_the_device_can_run()?;
         Ok(config)

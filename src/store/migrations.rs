@@ -57,6 +57,19 @@ const MIGRATIONS: &[&str] = &[
         summary_json TEXT
     );
     CREATE INDEX sessions_by_patient ON sessions(patient_id, started_at);",
+    // 2: VARONE: a patient's resistance levels (0 coils off .. 10 full current, per joint), and
+    // a session's wrist figures beside NURSE's (levels as "P,D,F", RMS of the exercised joint
+    // against the prescription, deg).
+    "CREATE TABLE varone_levels (
+        patient_id TEXT PRIMARY KEY REFERENCES patients(id) ON DELETE CASCADE,
+        pronosupination INTEGER NOT NULL CHECK (pronosupination BETWEEN 0 AND 10),
+        deviation INTEGER NOT NULL CHECK (deviation BETWEEN 0 AND 10),
+        flexion INTEGER NOT NULL CHECK (flexion BETWEEN 0 AND 10),
+        updated_at TEXT NOT NULL DEFAULT (strftime('%Y-%m-%dT%H:%M:%SZ', 'now'))
+    );
+    ALTER TABLE sessions ADD COLUMN varone_motion TEXT;
+    ALTER TABLE sessions ADD COLUMN varone_levels TEXT;
+    ALTER TABLE sessions ADD COLUMN varone_rms_error_deg REAL;",
 ];
 
 /// The schema version this build writes.

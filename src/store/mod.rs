@@ -27,6 +27,7 @@ mod migrations;
 mod patients;
 mod recordings;
 mod sessions;
+mod varone;
 mod writable;
 
 use std::path::{Path, PathBuf};
@@ -39,7 +40,7 @@ pub use erase::Erased;
 pub use export::Exported;
 pub use patients::{Arm, Patient, Prescription};
 pub use recordings::{Recording, RecordingSample};
-pub use sessions::{Session, SessionEnd, SessionStart};
+pub use sessions::{Session, SessionEnd, SessionStart, VaroneFigures};
 
 /// What can go wrong with the store.
 #[derive(Debug, Error)]

@@ -55,6 +55,35 @@ pub struct Session {
     pub rms_error_mm: Option<f64>,
     /// Largest tracking error at F, mm.
     pub max_error_mm: Option<f64>,
+    /// VARONE's figures, for a session in which the wrist worked too.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub varone: Option<VaroneFigures>,
+}
+
+/// What a session records of VARONE, beside NURSE's figures.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct VaroneFigures {
+    /// The exercised wrist joint (`pronosupination`, `deviation`, `flexion`).
+    pub motion: String,
+    /// The resistance levels, `[pronosupination, deviation, flexion]`.
+    pub levels: [u8; 3],
+    /// RMS of the exercised joint's anatomical angle against the prescription, deg.
+    pub rms_error_deg: Option<f64>,
+}
+
+/// `"P,D,F"` as the three levels, or why not.
+fn levels_of(text: &str) -> Result<[u8; 3], String> {
+    let parts: Vec<&str> = text.split(',').collect();
+    let [p, d, f] = parts.as_slice() else {
+        return Err(format!("varone_levels '{text}' is not three levels P,D,F"));
+    };
+    let level = |v: &str| {
+        v.parse::<u8>()
+            .ok()
+            .filter(|l| *l <= super::varone::MAX_LEVEL)
+            .ok_or_else(|| format!("varone_levels '{text}': '{v}' is not a level 0..=10"))
+    };
+    Ok([level(p)?, level(d)?, level(f)?])
 }
 
 fn session_from_row(r: &Row<'_>) -> rusqlite::Result<Result<Session, StoreError>> {
@@ -73,11 +102,46 @@ fn session_fields(r: &Row<'_>) -> rusqlite::Result<Session> {
         log_path: r.get("log_path")?,
         rms_error_mm: r.get("rms_error_mm")?,
         max_error_mm: r.get("max_error_mm")?,
+        varone: None,
     })
 }
 
+/// The session with its VARONE columns read: a session that names a wrist motion has its
+/// levels, and levels that are not three of 0..=10 make the row damaged.
+fn with_varone(r: &Row<'_>) -> rusqlite::Result<Result<Session, StoreError>> {
+    let session = match session_from_row(r)? {
+        Ok(s) => s,
+        Err(e) => return Ok(Err(e)),
+    };
+    let motion: Option<String> = r.get("varone_motion")?;
+    let levels: Option<String> = r.get("varone_levels")?;
+    let rms_error_deg: Option<f64> = r.get("varone_rms_error_deg")?;
+    let Some(motion) = motion else {
+        return Ok(Ok(session));
+    };
+    let corrupt = |reason: String| StoreError::Corrupt {
+        table: "sessions",
+        id: session.id.to_string(),
+        reason,
+    };
+    let levels = match levels.as_deref().map(levels_of) {
+        Some(Ok(l)) => l,
+        Some(Err(reason)) => return Ok(Err(corrupt(reason))),
+        None => return Ok(Err(corrupt("varone_motion without varone_levels".into()))),
+    };
+    Ok(Ok(Session {
+        varone: Some(VaroneFigures {
+            motion,
+            levels,
+            rms_error_deg,
+        }),
+        ..session
+    }))
+}
+
 const SESSION_COLUMNS: &str = "id, patient_id, exercise, started_at, ended_at, stopped, reason, \
-                               log_path, rms_error_mm, max_error_mm";
+                               log_path, rms_error_mm, max_error_mm, varone_motion, \
+                               varone_levels, varone_rms_error_deg";
 
 impl Store {
     /// Records the start of a run and returns its session id.
@@ -131,7 +195,7 @@ impl Store {
             .query_row(
                 &format!("SELECT {SESSION_COLUMNS} FROM sessions WHERE id = ?1"),
                 [id],
-                session_from_row,
+                with_varone,
             )
             .optional()?
             .transpose()?
@@ -168,8 +232,33 @@ impl Store {
             "SELECT {SESSION_COLUMNS} FROM sessions
              WHERE ?1 IS NULL OR patient_id = ?1 ORDER BY started_at, id"
         ))?;
-        let rows = stmt.query_map([patient_id], session_from_row)?;
+        let rows = stmt.query_map([patient_id], with_varone)?;
         rows.map(|r| r?).collect()
+    }
+
+    /// Records VARONE's figures on session `id`.
+    ///
+    /// # Errors
+    /// [`StoreError::NotFound`] for an unknown session.
+    pub fn record_varone(&self, id: i64, figures: &VaroneFigures) -> Result<(), StoreError> {
+        let [p, d, f] = figures.levels;
+        let changed = self.conn.execute(
+            "UPDATE sessions SET varone_motion = ?2, varone_levels = ?3, varone_rms_error_deg = ?4
+             WHERE id = ?1",
+            params![
+                id,
+                figures.motion,
+                format!("{p},{d},{f}"),
+                figures.rms_error_deg
+            ],
+        )?;
+        if changed == 0 {
+            return Err(StoreError::NotFound {
+                what: "session",
+                key: id.to_string(),
+            });
+        }
+        Ok(())
     }
 }
 

@@ -9,6 +9,7 @@ use serde::Serialize;
 
 use super::{MotionArg, refused, stream};
 use crate::cli::{GlobalOptions, finite_number, positive_number};
+use crate::config::Config;
 use crate::failure::Refusal;
 use crate::input::{MIB, read_user_file};
 use crate::output::emit;
@@ -32,9 +33,10 @@ pub struct AssessArgs {
     /// Angular rate of the prescribed cosine, rad/s (the paper's p = 30 cos(2 f)).
     #[arg(long, default_value_t = 2.0, value_parser = positive_number)]
     pub rate_rad_s: f64,
-    /// Cut-off of the zero-phase second-order Butterworth low-pass, Hz.
-    #[arg(long, default_value_t = 5.0, value_parser = positive_number)]
-    pub cutoff_hz: f64,
+    /// Cut-off of the zero-phase second-order Butterworth low-pass, Hz [default: the
+    /// configuration's `[varone] cutoff_hz`, 5].
+    #[arg(long, value_parser = positive_number)]
+    pub cutoff_hz: Option<f64>,
 }
 
 #[derive(Serialize)]
@@ -73,7 +75,7 @@ struct AssessResult {
 }
 
 /// Runs `varone assess`.
-pub fn run(args: &AssessArgs, global: &GlobalOptions) -> anyhow::Result<()> {
+pub fn run(args: &AssessArgs, config: &Config, global: &GlobalOptions) -> anyhow::Result<()> {
     let name = args.file.display().to_string();
     let bytes = read_user_file(&args.file, "IMU stream", MAX_STREAM_BYTES)?;
     let is_mcap = args
@@ -103,7 +105,7 @@ pub fn run(args: &AssessArgs, global: &GlobalOptions) -> anyhow::Result<()> {
         ..PrescribedMotion::paper(joint)
     };
     let params = AssessmentParams {
-        cutoff_hz: args.cutoff_hz,
+        cutoff_hz: args.cutoff_hz.unwrap_or(config.varone.cutoff_hz),
         ..AssessmentParams::DEFAULT
     };
     let a = assess(&VaroneGeometry::PROTOTYPE, &samples, &motion, &params)
@@ -131,7 +133,7 @@ pub fn run(args: &AssessArgs, global: &GlobalOptions) -> anyhow::Result<()> {
         rate_hz: a.rate_hz,
         filter: FilterResult {
             kind: "butterworth2_zero_phase",
-            cutoff_hz: args.cutoff_hz,
+            cutoff_hz: params.cutoff_hz,
         },
         joints,
         rms_error_deg: t.rms_error_deg,

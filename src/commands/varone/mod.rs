@@ -9,9 +9,10 @@ pub mod simulate;
 pub mod stream;
 
 use clap::{Subcommand, ValueEnum};
-use nurse_controller::varone::WristJoint;
+use nurse_controller::varone::{LevelScale, WristJoint};
 
 use crate::cli::GlobalOptions;
+use crate::config::Config;
 use crate::failure::Refusal;
 
 /// `varone` subcommands.
@@ -19,6 +20,7 @@ use crate::failure::Refusal;
 pub enum VaroneCommand {
     /// Simulates a patient following the prescribed motion p = 30 cos(2 t) deg on one joint at
     /// a resistance level; writes an MCAP log (/varone/imu, /varone/joints) and optionally a CSV.
+    /// With --patient, at the patient's stored levels, recorded in their session history.
     Simulate(simulate::SimulateArgs),
     /// Assesses a recorded IMU stream (CSV or MCAP): range of motion per joint, RMS tracking
     /// error against the prescribed motion, lag and SPARC smoothness.
@@ -55,13 +57,37 @@ impl MotionArg {
 }
 
 /// Runs a `varone` subcommand.
-pub fn run(cmd: &VaroneCommand, global: &GlobalOptions) -> anyhow::Result<()> {
+pub fn run(cmd: &VaroneCommand, config: &Config, global: &GlobalOptions) -> anyhow::Result<()> {
     match cmd {
-        VaroneCommand::Simulate(args) => simulate::run(args, global),
-        VaroneCommand::Assess(args) => assess::run(args, global),
+        VaroneCommand::Simulate(args) => simulate::run(args, config, global),
+        VaroneCommand::Assess(args) => assess::run(args, config, global),
         VaroneCommand::Fk(args) => fk::run(args, global),
         VaroneCommand::Ik(args) => ik::run(args, global),
     }
+}
+
+/// Three resistance levels 0..=10 separated by commas, pronosupination,deviation,flexion (the
+/// spelling of `--levels` and `patient prescribe --varone-levels`).
+///
+/// # Errors
+/// The text, and which part is not a level.
+pub fn parse_levels(s: &str) -> Result<[u8; 3], String> {
+    let parts: Vec<&str> = s.split(',').map(str::trim).collect();
+    let [p, d, f] = parts.as_slice() else {
+        return Err(format!(
+            "'{s}' must be three levels, pronosupination,deviation,flexion"
+        ));
+    };
+    let level = |v: &str| -> Result<u8, String> {
+        let l: u8 = v
+            .parse()
+            .map_err(|_| format!("'{v}' is not a level 0..=10"))?;
+        LevelScale::DEFAULT
+            .command(l)
+            .map(|_| l)
+            .map_err(|e| e.to_string())
+    };
+    Ok([level(p)?, level(d)?, level(f)?])
 }
 
 /// A refusal from a VARONE model error, with what was being done.

@@ -10,8 +10,11 @@ use nurse_controller::varone::{LevelScale, PatientResistance, PrescribedMotion, 
 use nurse_sim::varone::{ImuNoise, WristRunConfig, simulate_wrist};
 use serde::Serialize;
 
-use super::{MotionArg, refused, stream};
+use super::{MotionArg, parse_levels, refused, stream};
 use crate::cli::{GlobalOptions, finite_number, positive_number};
+use crate::config::Config;
+use crate::data::{open_store, refuse_user_errors};
+use crate::store::{SessionEnd, SessionStart, VaroneFigures};
 use crate::failure::Refusal;
 use crate::output::emit;
 use crate::runlog::messages::VaroneJoints;
@@ -23,12 +26,18 @@ pub struct SimulateArgs {
     /// The joint that follows p = 30 cos(2 t) deg about its neutral; the others rest at neutral.
     #[arg(long, value_enum, default_value_t = MotionArg::Flexion)]
     pub motion: MotionArg,
-    /// Resistance level on every joint, 0 (coils off) to 10 (full current).
-    #[arg(long, default_value_t = 0, value_parser = clap::value_parser!(u8).range(0..=10))]
-    pub level: u8,
-    /// A patient's levels per joint instead: pronosupination, deviation, flexion (e.g. 2,5,8).
+    /// Resistance level on every joint, 0 (coils off) to 10 (full current) [default: the
+    /// patient's stored levels with --patient, else the configuration's `[varone]` levels, 0].
+    #[arg(long, value_parser = clap::value_parser!(u8).range(0..=10))]
+    pub level: Option<u8>,
+    /// Levels per joint instead: pronosupination, deviation, flexion (e.g. 2,5,8).
     #[arg(long, value_name = "P,D,F", value_parser = parse_levels, conflicts_with = "level")]
     pub levels: Option<[u8; 3]>,
+    /// The patient (their id) whose session this is: at their stored levels (`patient
+    /// prescribe ID EXERCISE --varone-levels P,D,F`) unless --level or --levels says otherwise,
+    /// and recorded in their session history with VARONE's figures.
+    #[arg(long, value_name = "ID")]
+    pub patient: Option<String>,
     /// How long, s.
     #[arg(long, default_value_t = 10.0, value_parser = positive_number)]
     pub duration: f64,
@@ -49,26 +58,6 @@ pub struct SimulateArgs {
     pub csv: Option<PathBuf>,
 }
 
-/// Three levels 0..=10 separated by commas.
-fn parse_levels(s: &str) -> Result<[u8; 3], String> {
-    let parts: Vec<&str> = s.split(',').map(str::trim).collect();
-    let [p, d, f] = parts.as_slice() else {
-        return Err(format!(
-            "'{s}' must be three levels, pronosupination,deviation,flexion"
-        ));
-    };
-    let level = |v: &str| -> Result<u8, String> {
-        let l: u8 = v
-            .parse()
-            .map_err(|_| format!("'{v}' is not a level 0..=10"))?;
-        LevelScale::DEFAULT
-            .command(l)
-            .map(|_| l)
-            .map_err(|e| e.to_string())
-    };
-    Ok([level(p)?, level(d)?, level(f)?])
-}
-
 #[derive(Serialize)]
 struct JointSummary {
     joint: &'static str,
@@ -81,6 +70,9 @@ struct JointSummary {
 
 #[derive(Serialize)]
 struct SimulateResult {
+    /// The session recorded in the patient's history, with --patient.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    session: Option<i64>,
     motion: &'static str,
     /// The exercised joint's level.
     level: u8,
@@ -97,11 +89,29 @@ struct SimulateResult {
 }
 
 /// Runs `varone simulate`.
-pub fn run(args: &SimulateArgs, global: &GlobalOptions) -> anyhow::Result<()> {
+pub fn run(args: &SimulateArgs, config: &Config, global: &GlobalOptions) -> anyhow::Result<()> {
     let joint = args.motion.joint();
+    // The patient's store is opened (and the patient looked up) before anything is written.
+    let store = match &args.patient {
+        Some(id) => {
+            let store = open_store(global)?;
+            store.patient(id).map_err(refuse_user_errors)?;
+            Some(store)
+        }
+        None => None,
+    };
+    let stored = match (&store, &args.patient) {
+        (Some(store), Some(id)) => store.varone_levels(id).map_err(refuse_user_errors)?,
+        _ => None,
+    };
+    let levels = args
+        .levels
+        .or(args.level.map(|l| [l; 3]))
+        .or(stored.map(|r| r.levels))
+        .unwrap_or(config.varone.levels.levels);
     let patient = PatientResistance {
         scale: LevelScale::DEFAULT,
-        levels: args.levels.unwrap_or([args.level; 3]),
+        levels,
     };
     let commands = patient.commands().map_err(|e| refused("--level", e))?;
     let mut config =
@@ -207,7 +217,8 @@ pub fn run(args: &SimulateArgs, global: &GlobalOptions) -> anyhow::Result<()> {
             }
         })
         .collect();
-    let result = SimulateResult {
+    let mut result = SimulateResult {
+        session: None,
         motion: joint.name(),
         level: patient.level(joint),
         duration_s: args.duration,
@@ -220,6 +231,32 @@ pub fn run(args: &SimulateArgs, global: &GlobalOptions) -> anyhow::Result<()> {
         log: log.display().to_string(),
         csv: args.csv.as_ref().map(|p| p.display().to_string()),
     };
+    if let (Some(store), Some(id)) = (&store, &args.patient) {
+        let session = store.begin_session(&SessionStart {
+            patient_id: Some(id.clone()),
+            exercise: format!("varone-{}", joint.name()),
+            log_path: Some(result.log.clone()),
+        })?;
+        result.session = Some(session);
+        store.record_varone(
+            session,
+            &VaroneFigures {
+                motion: joint.name().to_owned(),
+                levels: patient.levels,
+                rms_error_deg: Some(result.rms_error_deg),
+            },
+        )?;
+        store.end_session(
+            session,
+            &SessionEnd {
+                stopped: "completed",
+                reason: None,
+                rms_error_mm: None,
+                max_error_mm: None,
+                summary_json: serde_json::to_string(&result).ok(),
+            },
+        )?;
+    }
     emit(global.json, &result, |r| {
         let mut text = format!(
             "{} at level {}: {} samples over {} s, RMS {:.2} deg from the prescription\n  log: {}",
@@ -233,6 +270,9 @@ pub fn run(args: &SimulateArgs, global: &GlobalOptions) -> anyhow::Result<()> {
         }
         if let Some(csv) = &r.csv {
             text.push_str(&format!("\n  csv: {csv}"));
+        }
+        if let Some(session) = r.session {
+            text.push_str(&format!("\n  session {session}"));
         }
         text
     })

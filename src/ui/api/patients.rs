@@ -182,6 +182,7 @@ pub async fn prescribe(
             center: rx.center_mm,
             duration: rx.duration_s,
             repeat: rx.repeat.unwrap_or(1),
+            varone_levels: None,
         };
         crate::commands::patient::prescribe(&args, &config, &global)
     })
