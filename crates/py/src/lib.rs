@@ -27,6 +27,7 @@ mod geometry;
 mod log;
 mod sim;
 mod varone;
+mod varone_model;
 mod workspace;
 
 use pyo3::prelude::*;

@@ -38,6 +38,13 @@ pub(crate) struct PyVaroneGeometry {
     inner: VaroneGeometry,
 }
 
+impl PyVaroneGeometry {
+    /// The validated geometry.
+    pub(crate) fn inner(&self) -> VaroneGeometry {
+        self.inner
+    }
+}
+
 #[pymethods]
 impl PyVaroneGeometry {
     #[new]
@@ -657,6 +664,9 @@ pub(crate) fn register(parent: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_function(wrap_pyfunction!(varone_simulate, &m)?)?;
     m.add_function(wrap_pyfunction!(varone_resistance_nmm, &m)?)?;
     m.add_function(wrap_pyfunction!(varone_prescribed, &m)?)?;
+    m.add_function(wrap_pyfunction!(crate::varone_model::varone_jacobian, &m)?)?;
+    m.add_function(wrap_pyfunction!(crate::varone_model::varone_dynamics, &m)?)?;
+    m.add_function(wrap_pyfunction!(crate::varone_model::varone_on_nurse, &m)?)?;
     // The joints' stable names, in the chain's order (DH theta2, theta3, theta4).
     let joints: Vec<&str> = WristJoint::ALL.iter().map(|j| j.name()).collect();
     m.add("JOINTS", joints)?;

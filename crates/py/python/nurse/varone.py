@@ -42,6 +42,9 @@ assess = _compiled.assess
 simulate = _compiled.simulate
 resistance_nmm = _compiled.resistance_nmm
 prescribed = _compiled.prescribed
+jacobian = _compiled.jacobian
+dynamics = _compiled.dynamics
+on_nurse = _compiled.on_nurse
 
 __all__ = [
     "JOINTS",
@@ -49,9 +52,12 @@ __all__ = [
     "Geometry",
     "VaroneError",
     "assess",
+    "dynamics",
     "fk",
     "ik",
+    "jacobian",
     "log_series",
+    "on_nurse",
     "prescribed",
     "recover_angles",
     "resistance_nmm",

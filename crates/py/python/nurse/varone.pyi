@@ -105,6 +105,24 @@ def prescribed(motion: str = "flexion", t_s: Optional[ArrayLike] = None) -> dict
     """The paper's prescription on ``motion``: joint, amplitude_deg, rate_rad_s, period_s,
     rest_deg (3,), and angle_deg (...) at ``t_s`` when given."""
 
+def jacobian(angles_rad: ArrayLike, *, geometry: Optional[Geometry] = None) -> dict[str, _F64]:
+    """The handgrip origin's geometric Jacobian at anatomical angles (..., 3) rad: ``linear``
+    (..., 3, 3) mm/rad and ``angular`` (..., 3, 3), columns pronosupination, deviation,
+    flexion, in VARONE's base frame."""
+
+def dynamics(
+    angles_rad: ArrayLike, rates_rad_s: Optional[ArrayLike] = None, *, geometry: Optional[Geometry] = None
+) -> dict[str, _F64]:
+    """M(q) q'' + V(q, q') + G(q) = tau for the prototype's masses: ``mass_kg_mm2`` (..., 3, 3),
+    ``velocity_nmm`` (..., 3) and ``gravity_nmm`` (..., 3) at anatomical angles and rates."""
+
+def on_nurse(
+    q_rad: ArrayLike, *, geometry: Optional[Geometry] = None, nurse_geometry: Any = None, strict: bool = True
+) -> dict[str, _F64]:
+    """The 5-DoF chain for ``[motor1, motor2, pronosupination, deviation, flexion]`` rad
+    (..., 5): ``position_mm`` (..., 3), ``rotation`` (..., 3, 3) and the Jacobian ``linear``,
+    ``angular`` (..., 3, 5), in NURSE's frame."""
+
 def log_series(log: Union[_PathLike, dict[str, Any]]) -> dict[str, Any]:
     """A ``nurse-ctl varone simulate`` log as the arrays ``simulate`` returns: t_s,
     imu_quaternion (N, 4), imu_rate_rad_s (N, 3), and the truth and settings the log holds."""
