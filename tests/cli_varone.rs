@@ -131,7 +131,10 @@ fn fk_and_ik_round_trip_through_the_command_line() {
         .map(|v| v.to_string())
         .collect();
     let ik = scratch.json(&["varone", "ik", &q[0], &q[1], &q[2], &q[3]]);
-    assert!((number(&ik, "pronosupination_deg") - 20.0).abs() < 1e-9, "{ik}");
+    assert!(
+        (number(&ik, "pronosupination_deg") - 20.0).abs() < 1e-9,
+        "{ik}"
+    );
     assert!((number(&ik, "deviation_deg") + 15.0).abs() < 1e-9, "{ik}");
     assert!((number(&ik, "flexion_deg") - 36.8).abs() < 1e-9, "{ik}");
     // The neutral posture is regular (orthogonal axes) and comes back as zeros.

@@ -9,7 +9,15 @@ mod common;
 use common::{Scratch, refused};
 
 fn add_patient(s: &Scratch, id: &str) {
-    s.json(&["patient", "add", id, "--upper-arm-mm", "300", "--forearm-mm", "360"]);
+    s.json(&[
+        "patient",
+        "add",
+        id,
+        "--upper-arm-mm",
+        "300",
+        "--forearm-mm",
+        "360",
+    ]);
 }
 
 #[test]
@@ -26,7 +34,11 @@ fn prescribed_levels_drive_the_wrist_session_and_show_in_the_history() {
     ]);
     assert_eq!(rx["varone_levels"], serde_json::json!([2, 4, 6]), "{rx}");
     let shown = s.json(&["patient", "show", "P1"]);
-    assert_eq!(shown["varone_levels"], serde_json::json!([2, 4, 6]), "{shown}");
+    assert_eq!(
+        shown["varone_levels"],
+        serde_json::json!([2, 4, 6]),
+        "{shown}"
+    );
 
     // No --level: the patient's stored levels.
     let sim = s.json(&[
@@ -63,7 +75,14 @@ fn prescribed_levels_drive_the_wrist_session_and_show_in_the_history() {
 
     // --level still wins over the stored levels.
     let sim = s.json(&[
-        "varone", "simulate", "--duration", "1", "--patient", "P1", "--level", "0",
+        "varone",
+        "simulate",
+        "--duration",
+        "1",
+        "--patient",
+        "P1",
+        "--level",
+        "0",
     ]);
     assert_eq!(sim["level"], 0);
 
@@ -121,12 +140,28 @@ fn the_configuration_gives_the_levels_of_a_patient_without_any() {
     let bad = s.0.join("bad.toml");
     std::fs::write(&bad, "[varone]\ndeviation_level = 11\n").unwrap();
     refused(
-        &s.run(&["--config", bad.to_str().unwrap(), "varone", "fk", "0", "0", "0"]),
+        &s.run(&[
+            "--config",
+            bad.to_str().unwrap(),
+            "varone",
+            "fk",
+            "0",
+            "0",
+            "0",
+        ]),
         "[varone] deviation_level = 11 must be a level from 0 to 10",
     );
     std::fs::write(&bad, "[varone]\ncutoff_hz = 60.0\n").unwrap();
     refused(
-        &s.run(&["--config", bad.to_str().unwrap(), "varone", "fk", "0", "0", "0"]),
+        &s.run(&[
+            "--config",
+            bad.to_str().unwrap(),
+            "varone",
+            "fk",
+            "0",
+            "0",
+            "0",
+        ]),
         "cutoff_hz = 60 must be between 1 and 20 Hz",
     );
 }

@@ -132,7 +132,11 @@ fn varone_of(s: &VaroneSection) -> Result<VaroneSettings, String> {
         }
     };
     let levels = [
-        level("pronosupination_level", s.pronosupination_level, d.levels.levels[0])?,
+        level(
+            "pronosupination_level",
+            s.pronosupination_level,
+            d.levels.levels[0],
+        )?,
         level("deviation_level", s.deviation_level, d.levels.levels[1])?,
         level("flexion_level", s.flexion_level, d.levels.levels[2])?,
     ];

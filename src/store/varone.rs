@@ -102,7 +102,10 @@ mod tests {
         assert_eq!(store.varone_levels("P1").unwrap(), Some(r));
         r.levels = [0, 0, 10];
         store.set_varone_levels("P1", &r).unwrap();
-        assert_eq!(store.varone_levels("P1").unwrap().unwrap().levels, [0, 0, 10]);
+        assert_eq!(
+            store.varone_levels("P1").unwrap().unwrap().levels,
+            [0, 0, 10]
+        );
         assert!(matches!(
             store.set_varone_levels("P9", &r),
             Err(StoreError::NotFound { .. })
@@ -136,11 +139,11 @@ mod tests {
         assert_eq!(store.sessions(Some("P1")).unwrap()[0].varone, Some(figures));
         store
             .conn
-            .execute("UPDATE sessions SET varone_levels = '1,2' WHERE id = ?1", [id])
+            .execute(
+                "UPDATE sessions SET varone_levels = '1,2' WHERE id = ?1",
+                [id],
+            )
             .unwrap();
-        assert!(matches!(
-            store.session(id),
-            Err(StoreError::Corrupt { .. })
-        ));
+        assert!(matches!(store.session(id), Err(StoreError::Corrupt { .. })));
     }
 }

@@ -152,7 +152,9 @@ pub(crate) fn varone_on_nurse<'py>(
         }
         Ok(out)
     })?
-    .map_err(|(i, why)| errors::unreachable(py, &why, input.index_of(i), [rows[i][0], rows[i][1]]))?;
+    .map_err(|(i, why)| {
+        errors::unreachable(py, &why, input.index_of(i), [rows[i][0], rows[i][1]])
+    })?;
     let d = PyDict::new(py);
     let [position, rotation, linear, angular] = outputs;
     d.set_item("position_mm", position)?;

@@ -14,11 +14,11 @@ use super::{MotionArg, parse_levels, refused, stream};
 use crate::cli::{GlobalOptions, finite_number, positive_number};
 use crate::config::Config;
 use crate::data::{open_store, refuse_user_errors};
-use crate::store::{SessionEnd, SessionStart, VaroneFigures};
 use crate::failure::Refusal;
 use crate::output::emit;
 use crate::runlog::messages::VaroneJoints;
 use crate::runlog::{RunLog, Topic};
+use crate::store::{SessionEnd, SessionStart, VaroneFigures};
 
 /// Arguments of `varone simulate`.
 #[derive(Debug, Args)]
@@ -199,10 +199,7 @@ pub fn run(args: &SimulateArgs, config: &Config, global: &GlobalOptions) -> anyh
         .into_iter()
         .map(|j| {
             let i = j.index();
-            let angles = run
-                .records
-                .iter()
-                .map(|r| r.anatomical().to_degrees()[i]);
+            let angles = run.records.iter().map(|r| r.anatomical().to_degrees()[i]);
             let (min_deg, max_deg) = angles
                 .fold((f64::INFINITY, f64::NEG_INFINITY), |(lo, hi), a| {
                     (lo.min(a), hi.max(a))

@@ -78,9 +78,7 @@ impl AngleTracker {
             .geometry
             .inverse_orientation(&rotation, self.last_theta2_rad)
         {
-            Ok(q)
-                if libm::fabs(libm::sin(q.theta3_rad)) >= libm::sin(self.near_singular_rad) =>
-            {
+            Ok(q) if libm::fabs(libm::sin(q.theta3_rad)) >= libm::sin(self.near_singular_rad) => {
                 Some(q)
             }
             Ok(_) | Err(WristIkError::Singular { .. }) => None,

@@ -68,7 +68,11 @@ impl AnatomicalAngles {
     /// `[pronosupination, deviation, flexion]`, rad (the chain's joint order).
     #[must_use]
     pub const fn to_array(self) -> [f64; 3] {
-        [self.pronosupination_rad, self.deviation_rad, self.flexion_rad]
+        [
+            self.pronosupination_rad,
+            self.deviation_rad,
+            self.flexion_rad,
+        ]
     }
 
     /// From `[pronosupination, deviation, flexion]`, rad.
