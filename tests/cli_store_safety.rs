@@ -15,6 +15,56 @@ use rusqlite::Connection;
 /// The header's `application_id` of a nurse-ctl database ("NRSE").
 const NURSE_APPLICATION_ID: i32 = 0x4E52_5345;
 
+/// The schema version this build writes (the number of its migrations,
+/// `src/store/migrations.rs`).
+const SCHEMA_VERSION: i64 = 2;
+
+/// The schema nurse-ctl's first release wrote (its migration 1, text for text: a file is
+/// recognised by its schema being exactly what the migrations make), for the file of an earlier
+/// nurse-ctl.
+const FIRST_SCHEMA: &str = "CREATE TABLE patients (
+        id TEXT PRIMARY KEY,
+        name TEXT NOT NULL DEFAULT '',
+        arm TEXT NOT NULL CHECK (arm IN ('left', 'right')),
+        upper_arm_mm REAL NOT NULL CHECK (upper_arm_mm > 0),
+        forearm_mm REAL NOT NULL CHECK (forearm_mm > 0),
+        notes TEXT NOT NULL DEFAULT '',
+        created_at TEXT NOT NULL DEFAULT (strftime('%Y-%m-%dT%H:%M:%SZ', 'now'))
+    );
+    CREATE TABLE prescriptions (
+        id INTEGER PRIMARY KEY,
+        patient_id TEXT NOT NULL REFERENCES patients(id) ON DELETE CASCADE,
+        exercise TEXT NOT NULL,
+        scale REAL NOT NULL DEFAULT 1.0,
+        center_x_mm REAL,
+        center_y_mm REAL,
+        duration_s REAL,
+        repetitions INTEGER NOT NULL DEFAULT 1 CHECK (repetitions >= 1),
+        created_at TEXT NOT NULL DEFAULT (strftime('%Y-%m-%dT%H:%M:%SZ', 'now'))
+    );
+    CREATE TABLE recordings (
+        name TEXT PRIMARY KEY,
+        patient_id TEXT REFERENCES patients(id) ON DELETE SET NULL,
+        duration_s REAL NOT NULL,
+        samples_json TEXT NOT NULL,
+        created_at TEXT NOT NULL DEFAULT (strftime('%Y-%m-%dT%H:%M:%SZ', 'now'))
+    );
+    CREATE TABLE sessions (
+        id INTEGER PRIMARY KEY,
+        patient_id TEXT REFERENCES patients(id) ON DELETE SET NULL,
+        exercise TEXT NOT NULL,
+        started_at TEXT NOT NULL DEFAULT (strftime('%Y-%m-%dT%H:%M:%SZ', 'now')),
+        ended_at TEXT,
+        stopped TEXT NOT NULL DEFAULT 'running'
+            CHECK (stopped IN ('running', 'completed', 'estop', 'fault')),
+        reason TEXT,
+        log_path TEXT,
+        rms_error_mm REAL,
+        max_error_mm REAL,
+        summary_json TEXT
+    );
+    CREATE INDEX sessions_by_patient ON sessions(patient_id, started_at);";
+
 /// The files SQLite may leave beside a database.
 const SIDECARS: [&str; 3] = ["-wal", "-shm", "-journal"];
 
@@ -97,7 +147,11 @@ fn many_processes_opening_a_new_folder_at_once_all_succeed() {
                 String::from_utf8_lossy(&out.stderr)
             );
         }
-        assert_eq!(header(&dir), (NURSE_APPLICATION_ID, 1), "round {round}");
+        assert_eq!(
+            header(&dir),
+            (NURSE_APPLICATION_ID, SCHEMA_VERSION),
+            "round {round}"
+        );
         let c = Connection::open(database_path(&dir)).unwrap();
         let tables: Vec<String> = c
             .prepare("SELECT name FROM sqlite_schema WHERE type = 'table' ORDER BY name")
@@ -108,7 +162,13 @@ fn many_processes_opening_a_new_folder_at_once_all_succeed() {
             .unwrap();
         assert_eq!(
             tables,
-            ["patients", "prescriptions", "recordings", "sessions"]
+            [
+                "patients",
+                "prescriptions",
+                "recordings",
+                "sessions",
+                "varone_levels"
+            ]
         );
         let integrity: String = c
             .query_row("PRAGMA integrity_check", [], |r| r.get(0))
@@ -269,17 +329,16 @@ fn a_refused_file_in_wal_mode_gets_nothing_beside_it() {
 #[test]
 fn a_database_of_an_earlier_nurse_ctl_is_adopted() {
     let data = Scratch::new("store-old");
-    let add = data.run(&["patient", "add", "P-old", "--name", "Ada"]);
-    assert!(
-        add.status.success(),
-        "{}",
-        String::from_utf8_lossy(&add.stderr)
+    // What an earlier nurse-ctl left: version 1's schema and no mark (it had none).
+    write_database(
+        &data.0,
+        &format!(
+            "{FIRST_SCHEMA}
+             INSERT INTO patients (id, name, arm, upper_arm_mm, forearm_mm)
+                 VALUES ('P-old', 'Ada', 'right', 300, 367.5);
+             PRAGMA user_version = 1;"
+        ),
     );
-    {
-        // What an earlier nurse-ctl left: no mark (it had none); its files were in WAL mode.
-        let c = Connection::open(database_path(&data.0)).unwrap();
-        c.pragma_update(None, "application_id", 0).unwrap();
-    }
     assert_eq!(header(&data.0), (0, 1));
     let list = data.json(&["patient", "list"]);
     let ids: Vec<&str> = list
@@ -289,7 +348,8 @@ fn a_database_of_an_earlier_nurse_ctl_is_adopted() {
         .map(|p| p["id"].as_str().unwrap())
         .collect();
     assert_eq!(ids, ["P-old"]);
-    assert_eq!(header(&data.0), (NURSE_APPLICATION_ID, 1));
+    // Stamped as ours and brought up to this build's schema.
+    assert_eq!(header(&data.0), (NURSE_APPLICATION_ID, SCHEMA_VERSION));
 }
 
 /// `nurse-ctl args` with `dir` as its data folder, run inside a private user and mount
