@@ -7,6 +7,8 @@
 //!   revoking it.
 //! - [`push`]: the clinic's half of a device's sync: patients and sessions (figures, repetitions,
 //!   log) written as the device, idempotent by their UUIDs.
+//! - [`view`]: the therapist's view across devices (`nurse-ctl ui --clinic`): the dashboard,
+//!   progress, the latest session, prescriptions.
 //!
 //! Row-level security lives in the database (migration V2), not here: whatever client a device's
 //! credential is used with, it reads and writes only that device's rows.
@@ -19,6 +21,7 @@
 pub mod devices;
 pub mod push;
 pub mod schema;
+pub mod view;
 
 use std::str::FromStr as _;
 use std::time::Duration;

@@ -102,7 +102,7 @@ fn connect(db: &DbArgs) -> anyhow::Result<postgres::Client> {
 }
 
 /// A refusal (exit 2) for what was refused with nothing written, a fault (exit 1) otherwise.
-fn into_anyhow(err: ClinicError) -> anyhow::Error {
+pub(crate) fn into_anyhow(err: ClinicError) -> anyhow::Error {
     if err.is_refusal() {
         Refusal::new(err.to_string()).into()
     } else {

@@ -18,7 +18,17 @@ pub struct UiArgs {
     /// Port 0 picks a free one.
     #[arg(long, value_name = "ADDR:PORT", default_value = DEFAULT_LISTEN)]
     pub listen: SocketAddr,
+    /// Serve the clinic's view instead of a device: every patient across the devices that sync
+    /// to this clinic database, their progress, and prescriptions for the next session at home.
+    /// A therapist's login (a role granted nurse_therapist):
+    /// postgresql://USER:PASSWORD@HOST:PORT/DATABASE?sslmode=require. Better given in
+    /// NURSE_UI_CLINIC. There is no device then: no run, no emergency stop, no patient view.
+    #[arg(long, value_name = "URL", env = CLINIC_ENV, hide_env_values = true)]
+    pub clinic: Option<String>,
 }
+
+/// Where `ui --clinic` may be given instead, so that the password is not on the command line.
+pub const CLINIC_ENV: &str = "NURSE_UI_CLINIC";
 
 /// Runs `ui` until Ctrl-C.
 ///
@@ -33,5 +43,5 @@ pub fn run(args: &UiArgs, config: &Config, global: &GlobalOptions) -> anyhow::Re
         ))
         .into());
     }
-    crate::ui::serve(args.listen, config, global)
+    crate::ui::serve(args.listen, config, global, args.clinic.as_deref())
 }

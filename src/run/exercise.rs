@@ -205,13 +205,28 @@ pub fn prepare(
     if let Some(d) = args.duration_s {
         params.period_s = d;
     }
+    let play = check_params(kind, &params, config)?;
+    Ok((play, params))
+}
+
+/// The checks of [`prepare`] on the parameters of an exercise already put together (the
+/// patient's arm, the dose): the dose, the workspace with the joint margin, and the pace
+/// limits. The clinic's view checks a prescription for a patient at home with it.
+///
+/// # Errors
+/// A [`Refusal`] naming what is wrong.
+pub fn check_params(
+    kind: ExerciseKind,
+    params: &ExerciseParams,
+    config: &Config,
+) -> anyhow::Result<CheckedExercise> {
     crate::preflight::refuse_odd_dose(
         kind.name(),
         params.scale,
         Some(params.period_s),
         params.repetitions,
     )?;
-    let exercise = Exercise::new(kind, &params)
+    let exercise = Exercise::new(kind, params)
         .map_err(|e| Refusal::new(format!("exercise {}: {e}", kind.name())))?;
     let check =
         nurse_controller::exercise::WorkspaceCheck::with_margin(config.run.limits.joint_margin_rad);
@@ -231,7 +246,7 @@ pub fn prepare(
         other => Refusal::new(format!("exercise {}: {other}", kind.name())),
     })?;
     crate::preflight::refuse_pace(&play, &config.run.limits)?;
-    Ok((play, params))
+    Ok(play)
 }
 
 /// Plays the exercise of `args` on the device and records the session.

@@ -6,9 +6,15 @@
 //! it comes from (`Origin`), come from the interface's own pages.
 //!
 //! On any other address a token, printed when the server starts, is required on every API
-//! request (`Authorization: Bearer TOKEN`, or `?token=TOKEN` where a header cannot be set, as
-//! for the WebSocket), so that no one else on the network can read patient data or move the
-//! arm. The emergency stop needs no token: anyone who can reach the server may stop the arm.
+//! request, so that no one else on the network can read patient data or move the arm. It is
+//! taken from a header, `Authorization: Bearer TOKEN`, or from the cookie
+//! `nurse_token_PORT=TOKEN` (what a browser sends on its own with the live channel's WebSocket
+//! and a log's download link, where a page cannot set a header), never from the URL: an
+//! address's query ends up in proxies' and servers' logs and in the browser's history. The
+//! printed address carries the token in its fragment (`#token=`), which browsers do not send;
+//! the page moves it into the header and the cookie (`SameSite=Strict`: never sent with a
+//! request another site makes) and drops it from the address. The emergency stop needs no
+//! token: anyone who can reach the server may stop the arm.
 
 use std::net::SocketAddr;
 
@@ -30,6 +36,9 @@ pub struct Access {
     pub token: Option<String>,
     /// Whether the server listens on a loopback address.
     pub loopback: bool,
+    /// The cookie that may carry the token: `nurse_token_PORT` (cookies are per host, not per
+    /// port, so two servers on one computer keep theirs apart).
+    pub cookie: String,
 }
 
 impl Access {
@@ -44,12 +53,17 @@ impl Access {
         } else {
             Some(random_token()?)
         };
-        Ok(Self { token, loopback })
+        Ok(Self {
+            token,
+            loopback,
+            cookie: format!("nurse_token_{}", addr.port()),
+        })
     }
 
-    /// Whether `headers` and `query` carry this server's token (always, without one).
+    /// Whether `headers` carry this server's token, in `Authorization` or in the cookie
+    /// (always, without one).
     #[must_use]
-    pub fn admits(&self, headers: &HeaderMap, query: Option<&str>) -> bool {
+    pub fn admits(&self, headers: &HeaderMap) -> bool {
         let Some(token) = &self.token else {
             return true;
         };
@@ -57,11 +71,17 @@ impl Access {
             .get(header::AUTHORIZATION)
             .and_then(|v| v.to_str().ok())
             .and_then(|v| v.strip_prefix("Bearer "));
-        let from_query =
-            query.and_then(|q| q.split('&').find_map(|pair| pair.strip_prefix("token=")));
-        [from_header, from_query]
+        let from_cookie = headers
+            .get_all(header::COOKIE)
+            .iter()
+            .filter_map(|v| v.to_str().ok())
+            .flat_map(|v| v.split(';'))
+            .filter_map(|pair| pair.trim().split_once('='))
+            .filter(|(name, _)| *name == self.cookie)
+            .map(|(_, value)| value);
+        from_header
             .into_iter()
-            .flatten()
+            .chain(from_cookie)
             .any(|given| constant_time_eq(given.as_bytes(), token.as_bytes()))
     }
 }
@@ -123,10 +143,13 @@ fn check(access: &Access, request: &Request) -> Result<(), ApiError> {
     }
     // The guard sits on the router nested under `/api`, which sees the path without it.
     let is_stop = request.uri().path() == "/stop";
-    if !is_stop && !access.admits(headers, request.uri().query()) {
+    if !is_stop && !access.admits(headers) {
         return Err(ApiError::status(
             StatusCode::UNAUTHORIZED,
-            "this request needs the token printed when `nurse-ctl ui` started (Authorization: Bearer TOKEN, or ?token=TOKEN)",
+            format!(
+                "this request needs the token printed when `nurse-ctl ui` started (Authorization: Bearer TOKEN, or the cookie {}=TOKEN; never in the URL)",
+                access.cookie
+            ),
         ));
     }
     Ok(())
@@ -160,18 +183,28 @@ mod tests {
     #[test]
     fn the_token_is_needed_off_loopback_only() {
         let open = Access::for_address("127.0.0.1:0".parse().unwrap()).unwrap();
-        assert!(open.token.is_none() && open.admits(&HeaderMap::new(), None));
-        let closed = Access::for_address("0.0.0.0:0".parse().unwrap()).unwrap();
+        assert!(open.token.is_none() && open.admits(&HeaderMap::new()));
+        let closed = Access::for_address("0.0.0.0:8080".parse().unwrap()).unwrap();
         let token = closed.token.clone().unwrap();
         assert_eq!(token.len(), 2 * TOKEN_BYTES);
-        assert!(!closed.admits(&HeaderMap::new(), None));
-        assert!(!closed.admits(&HeaderMap::new(), Some("token=wrong")));
-        assert!(closed.admits(&HeaderMap::new(), Some(&format!("a=1&token={token}"))));
-        let mut headers = HeaderMap::new();
-        headers.insert(
-            header::AUTHORIZATION,
-            format!("Bearer {token}").parse().unwrap(),
-        );
-        assert!(closed.admits(&headers, None));
+        assert_eq!(closed.cookie, "nurse_token_8080");
+        assert!(!closed.admits(&HeaderMap::new()));
+        let with = |name: header::HeaderName, value: String| {
+            let mut headers = HeaderMap::new();
+            headers.insert(name, value.parse().unwrap());
+            headers
+        };
+        assert!(closed.admits(&with(header::AUTHORIZATION, format!("Bearer {token}"))));
+        assert!(!closed.admits(&with(header::AUTHORIZATION, "Bearer wrong".into())));
+        assert!(closed.admits(&with(
+            header::COOKIE,
+            format!("a=1; nurse_token_8080={token}")
+        )));
+        // Another server's cookie, or the right value under another name, is no token here.
+        assert!(!closed.admits(&with(
+            header::COOKIE,
+            format!("nurse_token_9090={token}")
+        )));
+        assert!(!closed.admits(&with(header::COOKIE, format!("token={token}"))));
     }
 }

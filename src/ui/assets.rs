@@ -28,6 +28,36 @@ pub async fn page(uri: Uri) -> Response {
         "" => "index.html",
         other => other,
     };
+    if CLINIC_ONLY.contains(&path) {
+        return not_here();
+    }
+    file(path)
+}
+
+/// The files of the clinic's page only.
+const CLINIC_ONLY: &[&str] = &["clinic.html", "clinic.js"];
+
+/// The files a clinic server serves (`/` is `clinic.html`): the device's pages are not there.
+const CLINIC_FILES: &[&str] = &["clinic.html", "clinic.js", "common.js", "style.css"];
+
+/// A page or file of the clinic's (`/` is `clinic.html`), or a 404.
+pub async fn clinic_page(uri: Uri) -> Response {
+    let path = match uri.path().trim_start_matches('/') {
+        "" => "clinic.html",
+        other => other,
+    };
+    if CLINIC_FILES.contains(&path) {
+        file(path)
+    } else {
+        not_here()
+    }
+}
+
+fn not_here() -> Response {
+    (StatusCode::NOT_FOUND, "no such page").into_response()
+}
+
+fn file(path: &str) -> Response {
     match Assets::get(path) {
         Some(file) => (
             [
@@ -38,11 +68,13 @@ pub async fn page(uri: Uri) -> Response {
                     "default-src 'self'; connect-src 'self'; img-src 'self' data:; frame-ancestors 'none'",
                 ),
                 (header::CACHE_CONTROL, "no-cache"),
+                // The pages' addresses never leave for another site.
+                (header::REFERRER_POLICY, "no-referrer"),
             ],
             file.data,
         )
             .into_response(),
-        None => (StatusCode::NOT_FOUND, "no such page").into_response(),
+        None => not_here(),
     }
 }
 
@@ -58,6 +90,8 @@ mod tests {
             ("app.js", "text/javascript; charset=utf-8"),
             ("patient.js", "text/javascript; charset=utf-8"),
             ("common.js", "text/javascript; charset=utf-8"),
+            ("clinic.html", "text/html; charset=utf-8"),
+            ("clinic.js", "text/javascript; charset=utf-8"),
             ("style.css", "text/css; charset=utf-8"),
         ] {
             assert!(Assets::get(path).is_some(), "{path} is embedded");

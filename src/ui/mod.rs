@@ -7,6 +7,8 @@
 //!   and the dead man.
 //! - [`history`]: a session's tracking and the progress figures, from the logs.
 //! - [`assets`]: the pages (`src/ui/assets/`), compiled in.
+//! - [`clinic`]: the clinic mode (`--clinic URL`): the view across devices, from the clinic's
+//!   database, with no device behind it.
 //!
 //! The pages: `/` the therapist's (patients, prescriptions, the exercise library with its
 //! preview over the workspace, the device, runs and the emergency stop, history) and
@@ -17,6 +19,7 @@
 pub mod access;
 pub mod api;
 pub mod assets;
+pub mod clinic;
 pub mod error;
 pub mod history;
 pub mod runs;
@@ -29,7 +32,7 @@ use axum::Router;
 use axum::extract::State;
 use axum::extract::ws::{Message, WebSocket, WebSocketUpgrade};
 use axum::response::Response;
-use axum::routing::{get, post};
+use axum::routing::{any, get, post};
 use serde_json::Value;
 use tokio::sync::broadcast::error::RecvError;
 
@@ -48,6 +51,8 @@ pub struct Ui {
     pub runs: Arc<runs::Runs>,
     /// The workspace map, computed at the first request.
     pub workspace: OnceLock<Value>,
+    /// The clinic's database, in clinic mode (`--clinic`): then there is no device.
+    pub clinic: Option<Arc<clinic::ClinicDb>>,
 }
 
 /// The handlers' state.
@@ -56,8 +61,11 @@ pub type AppState = Arc<Ui>;
 /// How often the server looks whether a stop signal asks it to end.
 const SIGNAL_POLL: Duration = Duration::from_millis(100);
 
-/// The application: pages and API.
+/// The application: pages and API (the clinic's, in clinic mode).
 pub fn router(state: AppState) -> Router {
+    if state.clinic.is_some() {
+        return clinic_router(state);
+    }
     let api = Router::new()
         .route("/exercises", get(api::exercises))
         .route("/preview", post(api::preview))
@@ -84,12 +92,7 @@ pub fn router(state: AppState) -> Router {
         .route("/stop", post(api::stop))
         .route("/device", get(api::device))
         .route("/live", get(live))
-        .fallback(|| async {
-            error::ApiError::status(
-                axum::http::StatusCode::NOT_FOUND,
-                "no such endpoint: docs/ui.md lists them",
-            )
-        })
+        .fallback(no_endpoint)
         .layer(axum::middleware::from_fn_with_state(
             state.clone(),
             access::guard,
@@ -98,6 +101,56 @@ pub fn router(state: AppState) -> Router {
         .nest("/api", api)
         .fallback(assets::page)
         .with_state(state)
+}
+
+/// The application of a clinic server: the clinic's page and API; every endpoint of the
+/// device answers 403 (there is none behind this server).
+fn clinic_router(state: AppState) -> Router {
+    let api = Router::new()
+        .route("/exercises", get(api::exercises))
+        .route("/clinic/status", get(clinic::status))
+        .route("/clinic/patients", get(clinic::patients))
+        .route("/clinic/patients/{id}", get(clinic::patient))
+        .route("/clinic/patients/{id}/progress", get(clinic::progress))
+        .route("/clinic/patients/{id}/latest", get(clinic::latest))
+        .route(
+            "/clinic/patients/{id}/prescriptions",
+            get(clinic::prescriptions).post(clinic::prescribe),
+        );
+    let api = DEVICE_ENDPOINTS
+        .iter()
+        .fold(api, |api, path| api.route(path, any(clinic::no_device)))
+        .fallback(no_endpoint)
+        .layer(axum::middleware::from_fn_with_state(
+            state.clone(),
+            access::guard,
+        ));
+    Router::new()
+        .nest("/api", api)
+        .fallback(assets::clinic_page)
+        .with_state(state)
+}
+
+/// The device's endpoints (under `/api`), refused on a clinic server.
+const DEVICE_ENDPOINTS: &[&str] = &[
+    "/preview",
+    "/workspace",
+    "/patients",
+    "/patients/{*rest}",
+    "/sessions",
+    "/sessions/{*rest}",
+    "/runs",
+    "/run",
+    "/stop",
+    "/device",
+    "/live",
+];
+
+async fn no_endpoint() -> error::ApiError {
+    error::ApiError::status(
+        axum::http::StatusCode::NOT_FOUND,
+        "no such endpoint: docs/ui.md lists them",
+    )
 }
 
 /// `GET /api/live`: the WebSocket every page keeps open: the state when it connects, then
@@ -140,11 +193,28 @@ async fn follow(state: AppState, mut socket: WebSocket) {
 }
 
 /// Serves the interface on `listen` until a stop signal (Ctrl-C, SIGTERM, SIGHUP), which also
-/// stops a run under way; then waits for that run's smooth stop.
+/// stops a run under way; then waits for that run's smooth stop. With `clinic` (a therapist's
+/// URL of the clinic database) it serves the clinic's view instead, with no device.
 ///
 /// # Errors
-/// The address cannot be listened on, or the server fails.
-pub fn serve(listen: SocketAddr, config: &Config, global: &GlobalOptions) -> anyhow::Result<()> {
+/// The address cannot be listened on, the clinic database cannot be used (a refusal: a bad
+/// URL, no server, a failed login, a schema of another version, a role that is not a
+/// therapist's), or the server fails.
+pub fn serve(
+    listen: SocketAddr,
+    config: &Config,
+    global: &GlobalOptions,
+    clinic: Option<&str>,
+) -> anyhow::Result<()> {
+    // Checked before anything listens: a clinic server that cannot reach its database says so
+    // and ends (exit 2), rather than serve pages that can show nothing.
+    let clinic = clinic
+        .map(|url| {
+            clinic::ClinicDb::open(url)
+                .map(Arc::new)
+                .map_err(crate::commands::clinic::into_anyhow)
+        })
+        .transpose()?;
     let runtime = tokio::runtime::Builder::new_multi_thread()
         .worker_threads(2)
         .enable_all()
@@ -168,9 +238,12 @@ pub fn serve(listen: SocketAddr, config: &Config, global: &GlobalOptions) -> any
             runs: runs::Runs::new(config.clone(), global.clone()),
             access,
             workspace: OnceLock::new(),
+            clinic,
         });
-        announce(bound, &state.access);
-        tokio::spawn(state.runs.clone().watch_dead_man());
+        announce(bound, &state);
+        if state.clinic.is_none() {
+            tokio::spawn(state.runs.clone().watch_dead_man());
+        }
         let runs = state.runs.clone();
         axum::serve(listener, router(state))
             .with_graceful_shutdown(async {
@@ -187,8 +260,10 @@ pub fn serve(listen: SocketAddr, config: &Config, global: &GlobalOptions) -> any
     })
 }
 
-/// Prints where to open the pages (on stdout, one line each, so a script can read them).
-fn announce(bound: SocketAddr, access: &access::Access) {
+/// Prints where to open the pages (on stdout, one line each, so a script can read them). The
+/// token, off loopback, is in the address's fragment (`#token=`), which a browser never sends
+/// to a server: it stays out of request logs, and the page drops it from its address at once.
+fn announce(bound: SocketAddr, state: &Ui) {
     let host = if bound.ip().is_unspecified() {
         "THIS-COMPUTER".to_owned()
     } else {
@@ -198,14 +273,25 @@ fn announce(bound: SocketAddr, access: &access::Access) {
         }
     };
     let base = format!("http://{host}:{}", bound.port());
-    let query = access
+    let fragment = state
+        .access
         .token
         .as_ref()
-        .map_or(String::new(), |t| format!("?token={t}"));
-    println!("therapist: {base}/{query}");
-    println!("patient:   {base}/patient.html{query}");
-    if let Some(token) = &access.token {
+        .map_or(String::new(), |t| format!("#token={t}"));
+    println!("therapist: {base}/{fragment}");
+    if state.clinic.is_none() {
+        println!("patient:   {base}/patient.html{fragment}");
+    }
+    if let Some(token) = &state.access.token {
         println!("token:     {token}");
     }
-    eprintln!("nurse-ctl ui: serving; Ctrl-C ends it (and stops a run under way smoothly)");
+    match &state.clinic {
+        Some(db) => eprintln!(
+            "nurse-ctl ui: serving the clinic's view as role {} (no device here); Ctrl-C ends it",
+            db.therapist.role
+        ),
+        None => eprintln!(
+            "nurse-ctl ui: serving; Ctrl-C ends it (and stops a run under way smoothly)"
+        ),
+    }
 }

@@ -212,9 +212,7 @@ impl Runs {
             let mut slot = lock(&self.slot);
             match &*slot {
                 Slot::Idle => {
-                    // The emergency stop counts from this request on, as from a command's
-                    // start: a press while the run is checked and brought up stops it.
-                    EstopFile::note_command_start(data_dir(&self.global).join(ESTOP_FILE));
+                    // A press from the interface from here on stops the run, in memory.
                     *lock(&self.stop) = Some(EmergencyStop::new());
                     *slot = Slot::Starting;
                 }
@@ -229,6 +227,18 @@ impl Runs {
                     ));
                 }
             }
+        }
+        // The emergency-stop file counts from this request on, as from a command's start: a
+        // press while the run is checked and brought up stops it. Reading the file is disk
+        // work, kept off the server's workers.
+        let estop = data_dir(&self.global).join(ESTOP_FILE);
+        if let Err(e) =
+            tokio::task::spawn_blocking(move || EstopFile::note_command_start(estop)).await
+        {
+            self.free();
+            return Err(StartError::Failed(anyhow::anyhow!(
+                "cannot note the emergency-stop file: {e}"
+            )));
         }
         self.heard();
         self.dead_man_pressed.store(false, Ordering::SeqCst);
@@ -329,7 +339,13 @@ impl Runs {
                     "nurse-ctl ui: no interface heard from for {:.1} s: emergency stop",
                     silent_for.as_secs_f64()
                 );
-                if let Err(e) = self.press_stop("dead_man") {
+                // The file press syncs to disk: off the server's workers (the run's own stop
+                // is pressed in memory first, inside it).
+                let runs = Arc::clone(&self);
+                let pressed = tokio::task::spawn_blocking(move || runs.press_stop("dead_man"))
+                    .await
+                    .unwrap_or_else(|e| Err(std::io::Error::other(e.to_string())));
+                if let Err(e) = pressed {
                     eprintln!("nurse-ctl ui: the dead man cannot press the emergency stop: {e}");
                     self.dead_man_pressed.store(false, Ordering::SeqCst);
                 }

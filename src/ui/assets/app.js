@@ -14,35 +14,8 @@
     livePath: [],
   };
 
-  // ---- small helpers ----
-  function notice(text, kind) {
-    const n = $("notice");
-    n.textContent = text;
-    n.className = "notice " + (kind || "");
-  }
-  function cell(row, text) {
-    const td = document.createElement("td");
-    td.textContent = text;
-    row.appendChild(td);
-    return td;
-  }
-  function fixed(v, digits) {
-    return v === null || v === undefined || Number.isNaN(v) ? "–" : Number(v).toFixed(digits);
-  }
-  function facts(dl, pairs) {
-    dl.replaceChildren();
-    for (const [key, value, id] of pairs) {
-      const dt = document.createElement("dt");
-      dt.textContent = key;
-      const dd = document.createElement("dd");
-      dd.textContent = value;
-      if (id) dd.id = id;
-      dl.append(dt, dd);
-    }
-  }
-  function numberOrNull(input) {
-    return input.value.trim() === "" ? null : Number(input.value);
-  }
+  // The helpers both therapist pages share (common.js).
+  const { notice, cell, fixed, facts, numberOrNull, chart } = Nurse;
 
   // ---- views ----
   function show(view) {
@@ -485,66 +458,6 @@
   $("device-refresh").addEventListener("click", loadDevice);
 
   // ---- history ----
-  function chart(canvas, series, labels) {
-    const ctx = Nurse.fit(canvas);
-    const w = canvas.width;
-    const h = canvas.height;
-    ctx.fillStyle = "#fff";
-    ctx.fillRect(0, 0, w, h);
-    const all = series.flatMap((s) => s.values.filter((v) => v !== null && Number.isFinite(v)));
-    ctx.fillStyle = "#333";
-    ctx.font = "12px sans-serif";
-    if (all.length === 0) {
-      ctx.fillText("no completed sessions yet", 10, h / 2);
-      return;
-    }
-    let lo = Math.min(...all);
-    let hi = Math.max(...all);
-    if (hi - lo < Math.max(1e-9, 0.02 * Math.abs(hi))) {
-      // One value (or all alike): a band around it, so that the point sits in the middle.
-      const mid = (hi + lo) / 2;
-      const pad = Math.max(0.1 * Math.abs(mid), 0.5);
-      lo = mid - pad;
-      hi = mid + pad;
-    }
-    const left = 44;
-    const n = Math.max(...series.map((s) => s.values.length));
-    const x = (i) => left + ((w - left - 10) * (n === 1 ? 0.5 : i / (n - 1)));
-    const y = (v) => h - 20 - ((h - 30) * (v - lo)) / (hi - lo);
-    ctx.strokeStyle = "#ccc";
-    ctx.beginPath();
-    ctx.moveTo(left, 10);
-    ctx.lineTo(left, h - 20);
-    ctx.lineTo(w - 10, h - 20);
-    ctx.stroke();
-    ctx.fillText(hi.toPrecision(3), 2, 14);
-    ctx.fillText(lo.toPrecision(3), 2, h - 20);
-    ctx.fillText(labels[0] || "", left, h - 4);
-    ctx.fillText(labels[labels.length - 1] || "", w - 60, h - 4);
-    for (const s of series) {
-      ctx.strokeStyle = s.colour;
-      ctx.fillStyle = s.colour;
-      ctx.lineWidth = 2;
-      ctx.beginPath();
-      s.values.forEach((v, i) => {
-        if (v === null) return;
-        if (i === 0) ctx.moveTo(x(i), y(v));
-        else ctx.lineTo(x(i), y(v));
-      });
-      ctx.stroke();
-      s.values.forEach((v, i) => {
-        if (v === null) return;
-        // Squares and circles: the two series differ in shape as well as colour.
-        if (s.square) ctx.fillRect(x(i) - 4, y(v) - 4, 8, 8);
-        else {
-          ctx.beginPath();
-          ctx.arc(x(i), y(v), 4, 0, 2 * Math.PI);
-          ctx.fill();
-        }
-      });
-    }
-  }
-
   async function loadHistory() {
     const body = $("sessions").tBodies[0];
     body.replaceChildren();

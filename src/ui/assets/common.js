@@ -4,9 +4,19 @@
 "use strict";
 
 const Nurse = (() => {
-  const query = new URLSearchParams(location.search);
-  const token = query.get("token") || sessionStorage.getItem("nurse-token") || "";
-  if (token) sessionStorage.setItem("nurse-token", token);
+  // Off loopback the printed address carries the token in its fragment (#token=...), which
+  // the browser never sends to a server. It is kept for this tab, sent as a header with every
+  // request, and as a cookie where a page cannot set a header (the live channel, a log's
+  // download link); the server never takes it from a URL. The fragment is dropped from the
+  // address at once, so the token stays out of the history.
+  const fragment = new URLSearchParams(location.hash.replace(/^#/, ""));
+  const token = fragment.get("token") || sessionStorage.getItem("nurse-token") || "";
+  if (fragment.has("token")) history.replaceState(null, "", location.pathname + location.search);
+  if (token) {
+    sessionStorage.setItem("nurse-token", token);
+    const port = location.port || (location.protocol === "https:" ? "443" : "80");
+    document.cookie = "nurse_token_" + port + "=" + encodeURIComponent(token) + "; path=/; SameSite=Strict";
+  }
 
   const colours = {
     target: "#F0E442", // yellow
@@ -44,9 +54,9 @@ const Nurse = (() => {
     return doc;
   }
 
-  /** A link to another page of the interface, with the token. */
+  /** A link to another page of the interface (the token in the fragment, for a new window). */
   function link(page) {
-    return token ? page + "?token=" + encodeURIComponent(token) : page;
+    return token && page.endsWith(".html") ? page + "#token=" + encodeURIComponent(token) : page;
   }
 
   /**
@@ -57,8 +67,8 @@ const Nurse = (() => {
     let socket = null;
     function open() {
       const scheme = location.protocol === "https:" ? "wss:" : "ws:";
-      const suffix = token ? "?token=" + encodeURIComponent(token) : "";
-      socket = new WebSocket(scheme + "//" + location.host + "/api/live" + suffix);
+      // The token goes in the cookie: a WebSocket's handshake takes no header from a page.
+      socket = new WebSocket(scheme + "//" + location.host + "/api/live");
       socket.onopen = () => onConnection(true);
       let answered_ms = 0;
       socket.onmessage = (m) => {
@@ -189,5 +199,103 @@ const Nurse = (() => {
     ctx.stroke();
   }
 
-  return { api, link, live, wireStop, setRunning, emergencyStop, view, bounds, fit, polyline, colours };
+  // ---- the therapist pages' helpers ----
+  /** Says `text` in the page's notice line (`kind`: good or bad). */
+  function notice(text, kind) {
+    const n = document.getElementById("notice");
+    n.textContent = text;
+    n.className = "notice " + (kind || "");
+  }
+  function cell(row, text) {
+    const td = document.createElement("td");
+    td.textContent = text;
+    row.appendChild(td);
+    return td;
+  }
+  function fixed(v, digits) {
+    return v === null || v === undefined || Number.isNaN(v) ? "–" : Number(v).toFixed(digits);
+  }
+  function facts(dl, pairs) {
+    dl.replaceChildren();
+    for (const [key, value, id] of pairs) {
+      const dt = document.createElement("dt");
+      dt.textContent = key;
+      const dd = document.createElement("dd");
+      dd.textContent = value;
+      if (id) dd.id = id;
+      dl.append(dt, dd);
+    }
+  }
+  function numberOrNull(input) {
+    return input.value.trim() === "" ? null : Number(input.value);
+  }
+
+  /**
+   * A progress chart on `canvas`: each of `series` ({values, colour, square}) over the
+   * sessions, `labels` the first and last sessions' names.
+   */
+  function chart(canvas, series, labels) {
+    const ctx = Nurse.fit(canvas);
+    const w = canvas.width;
+    const h = canvas.height;
+    ctx.fillStyle = "#fff";
+    ctx.fillRect(0, 0, w, h);
+    const all = series.flatMap((s) => s.values.filter((v) => v !== null && Number.isFinite(v)));
+    ctx.fillStyle = "#333";
+    ctx.font = "12px sans-serif";
+    if (all.length === 0) {
+      ctx.fillText("no completed sessions yet", 10, h / 2);
+      return;
+    }
+    let lo = Math.min(...all);
+    let hi = Math.max(...all);
+    if (hi - lo < Math.max(1e-9, 0.02 * Math.abs(hi))) {
+      // One value (or all alike): a band around it, so that the point sits in the middle.
+      const mid = (hi + lo) / 2;
+      const pad = Math.max(0.1 * Math.abs(mid), 0.5);
+      lo = mid - pad;
+      hi = mid + pad;
+    }
+    const left = 44;
+    const n = Math.max(...series.map((s) => s.values.length));
+    const x = (i) => left + ((w - left - 10) * (n === 1 ? 0.5 : i / (n - 1)));
+    const y = (v) => h - 20 - ((h - 30) * (v - lo)) / (hi - lo);
+    ctx.strokeStyle = "#ccc";
+    ctx.beginPath();
+    ctx.moveTo(left, 10);
+    ctx.lineTo(left, h - 20);
+    ctx.lineTo(w - 10, h - 20);
+    ctx.stroke();
+    ctx.fillText(hi.toPrecision(3), 2, 14);
+    ctx.fillText(lo.toPrecision(3), 2, h - 20);
+    ctx.fillText(labels[0] || "", left, h - 4);
+    ctx.fillText(labels[labels.length - 1] || "", w - 60, h - 4);
+    for (const s of series) {
+      ctx.strokeStyle = s.colour;
+      ctx.fillStyle = s.colour;
+      ctx.lineWidth = 2;
+      ctx.beginPath();
+      s.values.forEach((v, i) => {
+        if (v === null) return;
+        if (i === 0) ctx.moveTo(x(i), y(v));
+        else ctx.lineTo(x(i), y(v));
+      });
+      ctx.stroke();
+      s.values.forEach((v, i) => {
+        if (v === null) return;
+        // Squares and circles: the two series differ in shape as well as colour.
+        if (s.square) ctx.fillRect(x(i) - 4, y(v) - 4, 8, 8);
+        else {
+          ctx.beginPath();
+          ctx.arc(x(i), y(v), 4, 0, 2 * Math.PI);
+          ctx.fill();
+        }
+      });
+    }
+  }
+
+  return {
+    api, link, live, wireStop, setRunning, emergencyStop, view, bounds, fit, polyline, colours,
+    notice, cell, fixed, facts, numberOrNull, chart,
+  };
 })();

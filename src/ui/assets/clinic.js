@@ -1,0 +1,209 @@
+// The clinic's page (`nurse-ctl ui --clinic`): every patient across devices, their progress,
+// the latest session, and a prescription for the next session at home. Every action is one
+// call of the JSON API under /api/clinic; there is no device behind this server.
+"use strict";
+
+(() => {
+  const $ = (id) => document.getElementById(id);
+  const { api, notice, cell, fixed, facts, numberOrNull, chart, colours } = Nurse;
+  let selected = null; // the selected patient's record id
+
+  async function status() {
+    const s = $("clinic-status");
+    try {
+      const doc = await api("GET", "/clinic/status");
+      s.textContent = "clinic database: " + doc.role + ", schema " + doc.schema_version;
+      s.className = "connection up";
+    } catch (e) {
+      s.textContent = "clinic database unreachable";
+      s.className = "connection down";
+      notice(e.message, "bad");
+    }
+  }
+
+  /** Sessions per week as small bars, oldest first, with the numbers for a screen reader. */
+  function weeks(td, perWeek) {
+    const box = document.createElement("span");
+    box.className = "weeks";
+    const top = Math.max(1, ...perWeek);
+    perWeek.forEach((n) => {
+      const bar = document.createElement("i");
+      bar.style.height = Math.max(8, (100 * n) / top) + "%";
+      if (n === 0) bar.className = "none";
+      box.appendChild(bar);
+    });
+    box.title = "sessions per week, oldest first: " + perWeek.join(", ");
+    box.setAttribute("aria-label", box.title);
+    td.appendChild(box);
+    const last = document.createElement("span");
+    last.className = "hint";
+    last.textContent = " " + perWeek[perWeek.length - 1] + " this week";
+    td.appendChild(last);
+  }
+
+  async function loadPatients() {
+    const n = $("weeks-form").elements.weeks.value;
+    let board;
+    try {
+      board = await api("GET", "/clinic/patients?weeks=" + encodeURIComponent(n));
+    } catch (e) {
+      notice(e.message, "bad");
+      return;
+    }
+    const body = $("clinic-patients").tBodies[0];
+    body.replaceChildren();
+    for (const p of board.patients) {
+      const tr = document.createElement("tr");
+      tr.dataset.id = p.id;
+      tr.tabIndex = 0;
+      cell(tr, p.device);
+      cell(tr, p.pseudonym);
+      cell(tr, p.arm);
+      cell(tr, String(p.sessions));
+      weeks(cell(tr, ""), p.per_week);
+      const last = p.last_session;
+      cell(tr, last ? last.started_at.replace("T", " ").replace("Z", "") + " " + last.exercise + " (" + last.stopped + ")" : "none");
+      cell(tr, last ? fixed(last.rms_error_mm, 2) : "–");
+      if (p.id === selected) tr.classList.add("selected");
+      tr.addEventListener("click", () => selectPatient(p.id));
+      tr.addEventListener("keydown", (e) => {
+        if (e.key === "Enter") selectPatient(p.id);
+      });
+      body.appendChild(tr);
+    }
+    if (board.patients.length === 0) notice("No patient has been synced to the clinic yet.");
+  }
+
+  async function selectPatient(id) {
+    selected = id;
+    for (const tr of $("clinic-patients").tBodies[0].rows) tr.classList.toggle("selected", tr.dataset.id === id);
+    $("refusal").hidden = true;
+    let patient, trend, latest;
+    try {
+      [patient, trend, latest] = await Promise.all([
+        api("GET", "/clinic/patients/" + id),
+        api("GET", "/clinic/patients/" + id + "/progress"),
+        api("GET", "/clinic/patients/" + id + "/latest"),
+      ]);
+    } catch (e) {
+      notice(e.message, "bad");
+      return;
+    }
+    $("clinic-patient").hidden = false;
+    $("who").textContent = patient.pseudonym + " on " + patient.device;
+    $("patient-title").textContent = "Patient " + patient.pseudonym + " (device " + patient.device + ")";
+    facts($("patient-facts"), [
+      ["Arm", patient.arm],
+      ["Upper arm, mm", fixed(patient.upper_arm_mm, 1)],
+      ["Forearm, mm", fixed(patient.forearm_mm, 1)],
+    ]);
+    drawTrend(trend.sessions);
+    showLatest(latest);
+    showPrescriptions(patient.prescriptions);
+  }
+
+  function drawTrend(sessions) {
+    const labels = sessions.length ? ["#" + sessions[0].device_seq, "#" + sessions[sessions.length - 1].device_seq] : [];
+    const joint = (k, key) => sessions.map((s) => (s.joints ? s.joints[k][key] : null));
+    const both = (key) => [
+      { values: joint(0, key), colour: colours.blue },
+      { values: joint(1, key), colour: colours.warn, square: true },
+    ];
+    chart($("chart-rms"), [{ values: sessions.map((s) => s.rms_error_mm), colour: colours.blue }], labels);
+    chart($("chart-rom"), both("range_deg"), labels);
+    chart($("chart-speed"), both("peak_speed_deg_s"), labels);
+    chart($("chart-shake"), both("rms_acc_error_deg_s2"), labels);
+  }
+
+  function showLatest(s) {
+    const reps = $("repetitions").tBodies[0];
+    reps.replaceChildren();
+    if (!s) {
+      facts($("latest"), [["none yet", ""]]);
+      return;
+    }
+    facts($("latest"), [
+      ["Session", "#" + s.device_seq + " " + s.exercise],
+      ["Started", s.started_at],
+      ["Ended", s.ended_at || "–"],
+      ["Stopped", s.stopped + (s.reason ? ": " + s.reason : ""), "latest-stopped"],
+      ["Played, s", fixed(s.duration_s, 1) + " of " + fixed(s.planned_s, 1)],
+      ["RMS error, mm", fixed(s.rms_error_mm, 3), "latest-rms"],
+      ["Max error, mm", fixed(s.max_error_mm, 3)],
+      ["Range of motion, deg", s.joints ? fixed(s.joints[0].range_deg, 1) + " / " + fixed(s.joints[1].range_deg, 1) : "–"],
+      ["Log", s.log_bytes === null ? "not sent" : (s.log_bytes / 1024).toFixed(0) + " KiB at the clinic"],
+      ["Received", s.received_at],
+    ]);
+    for (const r of s.repetitions) {
+      const tr = document.createElement("tr");
+      cell(tr, String(r.repetition));
+      cell(tr, fixed(r.duration_s, 2));
+      cell(tr, fixed(r.rms_error_mm, 3));
+      cell(tr, fixed(r.max_error_mm, 3));
+      reps.appendChild(tr);
+    }
+  }
+
+  function showPrescriptions(list) {
+    const body = $("prescriptions").tBodies[0];
+    body.replaceChildren();
+    for (const rx of list) {
+      const tr = document.createElement("tr");
+      cell(tr, rx.exercise);
+      cell(tr, fixed(rx.scale, 2));
+      cell(tr, rx.center_mm ? rx.center_mm.map((v) => v.toFixed(0)).join(", ") : "default");
+      cell(tr, rx.duration_s === null ? "default" : fixed(rx.duration_s, 1));
+      cell(tr, String(rx.repetitions));
+      cell(tr, rx.prescribed_by);
+      cell(tr, rx.created_at.replace("T", " ").replace("Z", ""));
+      body.appendChild(tr);
+    }
+  }
+
+  async function loadLibrary() {
+    const select = $("prescribe").elements.exercise;
+    try {
+      for (const e of await api("GET", "/exercises")) {
+        const o = document.createElement("option");
+        o.value = e.name;
+        o.textContent = e.name;
+        select.appendChild(o);
+      }
+    } catch (e) {
+      notice(e.message, "bad");
+    }
+  }
+
+  async function prescribe(event) {
+    event.preventDefault();
+    const f = $("prescribe").elements;
+    const cx = numberOrNull(f.cx);
+    const cy = numberOrNull(f.cy);
+    const body = { exercise: f.exercise.value, scale: Number(f.scale.value), repeat: Number(f.repeat.value) };
+    if (cx !== null || cy !== null) body.center_mm = [cx, cy];
+    const d = numberOrNull(f.duration_s);
+    if (d !== null) body.duration_s = d;
+    const box = $("refusal");
+    try {
+      const rx = await api("POST", "/clinic/patients/" + selected + "/prescriptions", body);
+      box.hidden = true;
+      notice("Prescribed " + rx.exercise + " for the next session, as " + rx.prescribed_by + ".", "good");
+      const patient = await api("GET", "/clinic/patients/" + selected);
+      showPrescriptions(patient.prescriptions);
+    } catch (e) {
+      box.textContent = e.message;
+      box.hidden = false;
+    }
+  }
+
+  $("weeks-form").addEventListener("change", loadPatients);
+  $("prescribe").addEventListener("submit", prescribe);
+  status();
+  loadLibrary();
+  loadPatients();
+  // The dashboard follows what devices sync, without a reload.
+  setInterval(() => {
+    status();
+    loadPatients();
+  }, 30000);
+})();
