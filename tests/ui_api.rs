@@ -343,25 +343,40 @@ async fn off_loopback_every_request_needs_the_printed_token_and_the_stop_none() 
             .await;
         assert_eq!(wrong.0, 401, "{method} {path}");
     }
-    let (status, doc) = s
+    // Never from the URL, even the right one: a query ends up in logs and the history.
+    for query in [format!("token=wrong{token}"), format!("token={token}")] {
+        let (status, doc) = s
+            .call_with("GET", &format!("/api/patients?{query}"), None, &[])
+            .await;
+        assert_eq!(status, 401, "{doc}");
+        assert!(doc["error"].as_str().unwrap().contains("never in the URL"));
+    }
+    // Another server's cookie is not this one's.
+    let (status, _) = s
         .call_with(
             "GET",
-            &format!("/api/patients?token=wrong{token}"),
+            "/api/patients",
             None,
-            &[],
+            &[("cookie", &format!("nurse_token_1={token}"))],
         )
         .await;
-    assert_eq!(status, 401, "{doc}");
+    assert_eq!(status, 401);
     assert_eq!(log_files(&s), 0, "nothing moved");
-    // With it (header or query): as on loopback.
+    // With it (header or cookie): as on loopback.
     let (status, _) = s
         .call("POST", "/api/patients", Some(&json!({ "id": "P-001" })))
         .await;
     assert_eq!(status, 201);
+    let cookie = s.token_cookie().unwrap();
     let (status, list) = s
-        .call_with("GET", &format!("/api/patients?token={token}"), None, &[])
+        .call_with("GET", "/api/patients", None, &[("cookie", &cookie)])
         .await;
     assert_eq!((status, list.as_array().map(Vec::len)), (200, Some(1)));
+    // The live channel takes the cookie, as a browser sends it with the WebSocket.
+    let mut live = s.live().await;
+    let hello = live.next(Duration::from_secs(5)).await.expect("the state");
+    assert_eq!(hello["type"], "state");
+    live.close().await;
     // The emergency stop needs none: anyone who reaches the server may stop the arm.
     let (status, doc) = s.call_with("POST", "/api/stop", None, &[]).await;
     assert_eq!(

@@ -44,24 +44,27 @@ pub struct Therapist {
     pub schema_version: i32,
 }
 
-/// Refuses a connection that is not a therapist's under row-level security: a schema not at
-/// this build's version, a role that is not a member of `nurse_therapist`, a device's role, a
-/// superuser or a role that bypasses row-level security, and the schema's owner.
+/// Refuses a connection that is not a therapist's under row-level security (the schema's
+/// owner, a superuser or a role that bypasses row-level security, a device's role, a role that
+/// is not a member of `nurse_therapist`), and a schema not at this build's version.
 ///
 /// # Errors
 /// [`ClinicError::Refused`] naming the role and what to log in as instead.
 pub fn require_therapist(client: &mut Client) -> Result<Therapist, ClinicError> {
-    schema::require_current(client)?;
+    // Only the catalogues, which every role reads: a role without the schema's privileges
+    // is told what it is, not that a table is out of its reach.
     let row = client
         .query_one(
             "SELECT current_user::text,
-                    pg_has_role(current_user, $1, 'MEMBER'),
-                    pg_has_role(current_user, $2, 'MEMBER'),
+                    CASE WHEN EXISTS (SELECT 1 FROM pg_roles WHERE rolname = $1)
+                         THEN pg_has_role(current_user, $1, 'MEMBER') ELSE false END,
+                    CASE WHEN EXISTS (SELECT 1 FROM pg_roles WHERE rolname = $2)
+                         THEN pg_has_role(current_user, $2, 'MEMBER') ELSE false END,
                     r.rolsuper OR r.rolbypassrls,
-                    pg_has_role(current_user, c.relowner, 'MEMBER')
-             FROM pg_roles r, pg_class c
-             WHERE r.rolname = current_user AND c.oid = 'clinic.patients'::regclass",
-            &[&THERAPIST_GROUP, &DEVICE_GROUP],
+                    EXISTS (SELECT 1 FROM pg_namespace n WHERE n.nspname = $3
+                            AND pg_has_role(current_user, n.nspowner, 'MEMBER'))
+             FROM pg_roles r WHERE r.rolname = current_user",
+            &[&THERAPIST_GROUP, &DEVICE_GROUP, &super::SCHEMA],
         )
         .map_err(|e| ClinicError::database("checking the view's role", &e))?;
     let (role, therapist, device, bypasses, owner): (String, bool, bool, bool, bool) =
@@ -72,18 +75,21 @@ pub fn require_therapist(client: &mut Client) -> Result<Therapist, ClinicError> 
              {THERAPIST_GROUP} (docs/clinic.md)"
         )))
     };
-    if device {
-        return refuse("is a device's (it would see its own rows only)");
+    // The owner first: the administrator is a member of every device's role (to end their
+    // connections on revocation), so of the devices' group too.
+    if owner {
+        return refuse("owns the clinic schema (row-level security does not hold it)");
     }
     if bypasses {
         return refuse("is a superuser or bypasses row-level security");
     }
-    if owner {
-        return refuse("owns the clinic schema (row-level security does not hold it)");
+    if device {
+        return refuse("is a device's (it would see its own rows only)");
     }
     if !therapist {
         return refuse(&format!("is not a member of {THERAPIST_GROUP}"));
     }
+    schema::require_current(client)?;
     Ok(Therapist {
         role,
         schema_version: schema::version(),

@@ -201,10 +201,7 @@ mod tests {
             format!("a=1; nurse_token_8080={token}")
         )));
         // Another server's cookie, or the right value under another name, is no token here.
-        assert!(!closed.admits(&with(
-            header::COOKIE,
-            format!("nurse_token_9090={token}")
-        )));
+        assert!(!closed.admits(&with(header::COOKIE, format!("nurse_token_9090={token}"))));
         assert!(!closed.admits(&with(header::COOKIE, format!("token={token}"))));
     }
 }

@@ -314,7 +314,8 @@ fn checked(
     patient: &view::PatientInfo,
     config: &Config,
 ) -> Result<NewPrescription, ClinicError> {
-    let refuse = |e: anyhow::Error| ClinicError::Refused(crate::failure::one_line(&format!("{e:#}")));
+    let refuse =
+        |e: anyhow::Error| ClinicError::Refused(crate::failure::one_line(&format!("{e:#}")));
     let kind = ExerciseKind::from_name(&rx.exercise).ok_or_else(|| {
         let names: Vec<_> = ExerciseKind::ALL.iter().map(|k| k.name()).collect();
         ClinicError::Refused(format!(

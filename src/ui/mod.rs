@@ -290,8 +290,8 @@ fn announce(bound: SocketAddr, state: &Ui) {
             "nurse-ctl ui: serving the clinic's view as role {} (no device here); Ctrl-C ends it",
             db.therapist.role
         ),
-        None => eprintln!(
-            "nurse-ctl ui: serving; Ctrl-C ends it (and stops a run under way smoothly)"
-        ),
+        None => {
+            eprintln!("nurse-ctl ui: serving; Ctrl-C ends it (and stops a run under way smoothly)")
+        }
     }
 }

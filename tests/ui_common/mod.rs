@@ -33,12 +33,19 @@ pub(crate) struct UiServer {
 impl UiServer {
     /// `nurse-ctl ui --listen LISTEN` in a fresh data folder named after `name`.
     pub(crate) fn start(name: &str, listen: &str) -> Self {
+        Self::start_with(name, listen, &[])
+    }
+
+    /// As [`start`](Self::start), with more environment (`NURSE_UI_CLINIC` for the clinic's
+    /// view).
+    pub(crate) fn start_with(name: &str, listen: &str, env: &[(&str, &str)]) -> Self {
         let data = std::env::temp_dir().join(format!("nurse-ui-{name}-{}", std::process::id()));
         let _ = std::fs::remove_dir_all(&data);
         std::fs::create_dir_all(&data).unwrap();
         let mut child = Command::new(env!("CARGO_BIN_EXE_nurse-ctl"))
             .args(["ui", "--listen", listen])
             .env("NURSE_DATA_DIR", &data)
+            .envs(env.iter().copied())
             .stdout(Stdio::piped())
             .stderr(if std::env::var_os("NURSE_UI_TEST_STDERR").is_some() {
                 Stdio::inherit()
@@ -56,7 +63,7 @@ impl UiServer {
             if let Some(url) = line.strip_prefix("therapist: ") {
                 let port = url
                     .trim_start_matches("http://")
-                    .split(['/', '?'])
+                    .split(['/', '?', '#'])
                     .next()
                     .unwrap()
                     .rsplit(':')
@@ -159,14 +166,29 @@ impl UiServer {
         (status, bytes.to_vec())
     }
 
-    /// Opens the live channel.
-    pub(crate) async fn live(&self) -> Live {
-        let query = self
-            .token
+    /// The server's port.
+    pub(crate) fn port(&self) -> &str {
+        self.base.rsplit(':').next().unwrap()
+    }
+
+    /// The cookie that carries the token (`nurse_token_PORT=TOKEN`), as a page sets it.
+    pub(crate) fn token_cookie(&self) -> Option<String> {
+        self.token
             .as_ref()
-            .map_or(String::new(), |t| format!("?token={t}"));
-        let url = format!("{}/api/live{query}", self.base.replacen("http", "ws", 1));
-        let (socket, _) = tokio_tungstenite::connect_async(url)
+            .map(|t| format!("nurse_token_{}={t}", self.port()))
+    }
+
+    /// Opens the live channel, with the token in its cookie as a browser sends it.
+    pub(crate) async fn live(&self) -> Live {
+        use tokio_tungstenite::tungstenite::client::IntoClientRequest as _;
+        let url = format!("{}/api/live", self.base.replacen("http", "ws", 1));
+        let mut request = url.into_client_request().unwrap();
+        if let Some(cookie) = self.token_cookie() {
+            request
+                .headers_mut()
+                .insert("cookie", cookie.parse().unwrap());
+        }
+        let (socket, _) = tokio_tungstenite::connect_async(request)
             .await
             .expect("the live channel opens");
         Live {

@@ -1,0 +1,569 @@
+//! `nurse-ctl ui --clinic URL`: the clinic's view over a throwaway PostgreSQL cluster (see
+//! `tests/cluster`), filled as devices fill it (`nurse::clinic::push`, as each device's role).
+//! The view's figures against what was pushed, prescriptions written under the therapist's own
+//! name only (migration V3), the device's endpoints refused, only a therapist's login served,
+//! and a database that goes away answered with a 503, not a hang.
+
+mod clinic_fill;
+mod cluster;
+mod common;
+mod ui_common;
+
+use std::process::Stdio;
+use std::time::{Duration, Instant};
+
+use clinic_fill::Figures;
+use serde_json::{Value, json};
+use ui_common::UiServer;
+use uuid::Uuid;
+
+const LOOPBACK: &str = "127.0.0.1:0";
+
+/// A test's clinic database, initialised.
+fn clinic(name: &str) -> (std::sync::Arc<cluster::Cluster>, String) {
+    let cluster = cluster::shared();
+    let db = cluster.new_database(&format!("view_{name}"));
+    clinic_fill::init(&cluster, &db);
+    (cluster, db)
+}
+
+fn completed(seq: i64, days_ago: f64, rms_mm: f64, range_deg: [f64; 2]) -> Figures {
+    Figures {
+        seq,
+        days_ago,
+        stopped: "completed",
+        rms_mm,
+        range_deg,
+        repetitions: 2,
+    }
+}
+
+fn refused(status: u16, doc: &Value, needle: &str) {
+    assert_eq!(status, 400, "{doc}");
+    let line = doc["error"].as_str().expect("an error line");
+    assert!(!line.contains('\n'), "one line: {line}");
+    assert!(line.contains(needle), "{needle:?} in {line}");
+}
+
+/// Blocking database work (the sync client) inside an async test.
+fn db<T>(f: impl FnOnce() -> T) -> T {
+    tokio::task::block_in_place(f)
+}
+
+fn close(a: f64, b: f64) -> bool {
+    (a - b).abs() < 1e-9
+}
+
+#[tokio::test(flavor = "multi_thread", worker_threads = 2)]
+async fn the_view_shows_what_the_devices_pushed_and_prescribes_for_home() {
+    let (_cluster, _db, mut a, mut b, a1, a2, b1, a1_sessions, pushed, therapist) =
+        self::db(|| {
+            let (cluster, db) = clinic("figures");
+            let mut a = clinic_fill::device(&cluster, &db, "view-a");
+            let mut b = clinic_fill::device(&cluster, &db, "view-b");
+            // The same pseudonym on two devices is two patients.
+            let a1 = clinic_fill::patient(&mut a, "P-001", "right");
+            let a2 = clinic_fill::patient(&mut a, "P-002", "left");
+            let b1 = clinic_fill::patient(&mut b, "P-001", "right");
+            let a1_sessions = [
+                completed(1, 30.0, 2.0, [20.0, 15.0]),
+                completed(2, 16.0, 1.8, [24.0, 18.0]),
+                completed(3, 9.0, 1.5, [30.0, 22.0]),
+                Figures {
+                    stopped: "estop",
+                    ..completed(4, 2.5, 4.0, [5.0, 5.0])
+                },
+                completed(5, 1.0, 1.2, [34.0, 25.0]),
+                // The device's clock was set back: its newest session has an earlier start. The
+                // history follows the device's numbers.
+                completed(6, 3.0, 1.1, [36.0, 26.0]),
+            ];
+            let pushed: Vec<_> = a1_sessions
+                .iter()
+                .map(|f| clinic_fill::session(&mut a, a1, f))
+                .collect();
+            clinic_fill::session(&mut b, b1, &completed(1, 0.5, 0.9, [40.0, 30.0]));
+            let therapist = clinic_fill::therapist(&cluster, &db, "view_therapist");
+            (
+                cluster,
+                db,
+                a,
+                b,
+                a1,
+                a2,
+                b1,
+                a1_sessions,
+                pushed,
+                therapist,
+            )
+        });
+
+    let s = UiServer::start_with("clinic", LOOPBACK, &[("NURSE_UI_CLINIC", &therapist)]);
+    let (status, doc) = s.call("GET", "/api/clinic/status", None).await;
+    assert_eq!(status, 200, "{doc}");
+    assert_eq!(
+        (doc["role"].as_str(), doc["reachable"].as_bool()),
+        (Some("view_therapist"), Some(true))
+    );
+
+    // The dashboard: every patient of both devices, by device then pseudonym.
+    let (status, board) = s.call("GET", "/api/clinic/patients?weeks=6", None).await;
+    assert_eq!(status, 200, "{board}");
+    assert_eq!(board["weeks"], 6);
+    let rows = board["patients"].as_array().unwrap();
+    let who: Vec<(&str, &str)> = rows
+        .iter()
+        .map(|r| {
+            (
+                r["device"].as_str().unwrap(),
+                r["pseudonym"].as_str().unwrap(),
+            )
+        })
+        .collect();
+    assert_eq!(
+        who,
+        [
+            ("view-a", "P-001"),
+            ("view-a", "P-002"),
+            ("view-b", "P-001")
+        ]
+    );
+    let row = |id: Uuid| {
+        rows.iter()
+            .find(|r| r["id"] == id.to_string())
+            .unwrap()
+            .clone()
+    };
+    let r1 = row(a1);
+    assert_eq!(r1["sessions"], 6);
+    // Weeks oldest first; the last counts the last 7 days (days 1, 2.5, 3), the one before
+    // days 7 to 14 (day 9), then day 16; day 30 is in the fifth week back.
+    assert_eq!(r1["per_week"], json!([0, 1, 0, 1, 1, 3]));
+    assert_eq!(r1["last_session"]["device_seq"], 6, "{r1}");
+    assert!(close(
+        r1["last_session"]["rms_error_mm"].as_f64().unwrap(),
+        1.1
+    ));
+    let r2 = row(a2);
+    assert_eq!(
+        (r2["sessions"].as_i64(), &r2["last_session"]),
+        (Some(0), &Value::Null)
+    );
+    assert_eq!(r2["per_week"], json!([0, 0, 0, 0, 0, 0]));
+    assert_eq!(r2["arm"], "left");
+    assert_eq!(row(b1)["per_week"], json!([0, 0, 0, 0, 0, 1]));
+
+    // The trend: the completed sessions in the device's order, figures from their summaries.
+    let (status, trend) = s
+        .call("GET", &format!("/api/clinic/patients/{a1}/progress"), None)
+        .await;
+    assert_eq!(status, 200, "{trend}");
+    let points = trend["sessions"].as_array().unwrap();
+    let seqs: Vec<i64> = points
+        .iter()
+        .map(|p| p["device_seq"].as_i64().unwrap())
+        .collect();
+    assert_eq!(seqs, [1, 2, 3, 5, 6], "the estop is not progress");
+    for point in points {
+        let f = a1_sessions
+            .iter()
+            .find(|f| f.seq == point["device_seq"].as_i64().unwrap())
+            .unwrap();
+        assert!(close(point["rms_error_mm"].as_f64().unwrap(), f.rms_mm));
+        assert!(close(
+            point["max_error_mm"].as_f64().unwrap(),
+            3.0 * f.rms_mm
+        ));
+        for k in 0..2 {
+            let joint = &point["joints"][k];
+            assert!(
+                close(joint["range_deg"].as_f64().unwrap(), f.range_deg[k]),
+                "{point}"
+            );
+            assert!(close(
+                joint["peak_speed_deg_s"].as_f64().unwrap(),
+                20.0 + f.range_deg[k]
+            ));
+        }
+    }
+
+    // The latest session in detail, with its repetitions.
+    let (status, latest) = s
+        .call("GET", &format!("/api/clinic/patients/{a1}/latest"), None)
+        .await;
+    assert_eq!(status, 200, "{latest}");
+    let last = &pushed[5];
+    assert_eq!(latest["id"], last.id.to_string());
+    assert_eq!(latest["stopped"], "completed");
+    assert!(close(latest["duration_s"].as_f64().unwrap(), 24.0));
+    let reps = latest["repetitions"].as_array().unwrap();
+    assert_eq!(reps.len(), 2);
+    for (got, sent) in reps.iter().zip(&last.repetitions) {
+        assert_eq!(got["repetition"], sent.repetition);
+        assert!(close(
+            got["rms_error_mm"].as_f64().unwrap(),
+            sent.rms_error_mm.unwrap()
+        ));
+    }
+    assert_eq!(latest["log_bytes"], Value::Null);
+    let (status, none) = s
+        .call("GET", &format!("/api/clinic/patients/{a2}/latest"), None)
+        .await;
+    assert_eq!((status, none), (200, Value::Null));
+
+    // Bad input: a 400 with the one line.
+    let (status, doc) = s.call("GET", "/api/clinic/patients?weeks=0", None).await;
+    refused(status, &doc, "outside 1 to");
+    let (status, doc) = s.call("GET", "/api/clinic/patients?weeks=two", None).await;
+    refused(status, &doc, "whole number");
+    let (status, doc) = s
+        .call("GET", "/api/clinic/patients/P-001/progress", None)
+        .await;
+    refused(status, &doc, "not a record id");
+    let nobody = Uuid::new_v4();
+    let (status, doc) = s
+        .call(
+            "GET",
+            &format!("/api/clinic/patients/{nobody}/latest"),
+            None,
+        )
+        .await;
+    refused(status, &doc, &nobody.to_string());
+
+    // A prescription for the next session at home: written under the therapist's name, read
+    // by the patient's device, and not by the other.
+    let rx_path = format!("/api/clinic/patients/{a1}/prescriptions");
+    let (status, rx) = s
+        .call(
+            "POST",
+            &rx_path,
+            Some(&json!({ "exercise": "circle", "scale": 0.8, "repeat": 3 })),
+        )
+        .await;
+    assert_eq!(status, 201, "{rx}");
+    assert_eq!(rx["prescribed_by"], "view_therapist");
+    assert_eq!(rx["repetitions"], 3);
+    let seen: Vec<(String, String, f64)> = self::db(|| {
+        a.query(
+            "SELECT exercise, prescribed_by::text, scale FROM clinic.prescriptions
+             WHERE patient_id = $1",
+            &[&a1],
+        )
+        .unwrap()
+        .iter()
+        .map(|r| (r.get(0), r.get(1), r.get(2)))
+        .collect()
+    });
+    assert_eq!(seen, [("circle".into(), "view_therapist".into(), 0.8)]);
+    let other: i64 = self::db(|| {
+        b.query_one("SELECT count(*) FROM clinic.prescriptions", &[])
+            .unwrap()
+            .get(0)
+    });
+    assert_eq!(other, 0, "device b reads none of device a's prescriptions");
+    // Refused, nothing written: a dose the device could not play for this patient, a name
+    // given by the page, an unknown exercise, too many repetitions.
+    for (body, needle) in [
+        (
+            json!({ "exercise": "circle", "scale": 5.0 }),
+            "leaves the workspace",
+        ),
+        (
+            json!({ "exercise": "circle", "prescribed_by": "someone_else" }),
+            "unknown field",
+        ),
+        (json!({ "exercise": "juggling" }), "unknown exercise"),
+        (json!({ "exercise": "circle", "repeat": 5000 }), "1000"),
+    ] {
+        let (status, doc) = s.call("POST", &rx_path, Some(&body)).await;
+        refused(status, &doc, needle);
+    }
+    let (status, list) = s.call("GET", &rx_path, None).await;
+    assert_eq!(
+        (status, list.as_array().map(Vec::len)),
+        (200, Some(1)),
+        "{list}"
+    );
+    let (status, p) = s
+        .call("GET", &format!("/api/clinic/patients/{a1}"), None)
+        .await;
+    assert_eq!(status, 200);
+    assert_eq!(p["prescriptions"][0]["exercise"], "circle");
+
+    // No device here: its endpoints are refused and its pages are not served.
+    for (method, path, body) in [
+        ("POST", "/api/runs", Some(json!({ "exercise": "circle" }))),
+        ("POST", "/api/stop", None),
+        ("GET", "/api/run", None),
+        ("GET", "/api/device", None),
+        ("GET", "/api/live", None),
+        ("GET", "/api/patients", None),
+        (
+            "POST",
+            "/api/patients/P-001/prescriptions",
+            Some(json!({ "exercise": "circle" })),
+        ),
+        ("GET", "/api/sessions/1/log", None),
+    ] {
+        let (status, doc) = s.call(method, path, body.as_ref()).await;
+        assert_eq!(status, 403, "{method} {path}: {doc}");
+        assert!(
+            doc["error"].as_str().unwrap().contains("no device"),
+            "{doc}"
+        );
+    }
+    assert!(
+        !s.data.join("ESTOP").exists(),
+        "no emergency-stop file was written"
+    );
+    let (status, page) = s.get_bytes("/").await;
+    assert_eq!(status, 200);
+    assert!(String::from_utf8_lossy(&page).contains("clinic.js"));
+    for page in ["/index.html", "/patient.html", "/app.js"] {
+        assert_eq!(s.get_bytes(page).await.0, 404, "{page}");
+    }
+    let (status, library) = s.call("GET", "/api/exercises", None).await;
+    assert_eq!((status, library.as_array().is_some()), (200, true));
+    // The sync clients end off the test's runtime.
+    self::db(|| drop((a, b)));
+}
+
+/// The V3 fix: a therapist writes prescriptions under its own name only, and amends or
+/// withdraws only its own, whatever client it uses.
+#[test]
+fn a_prescription_under_another_therapists_name_is_refused() {
+    let (cluster, db) = clinic("spoof");
+    let mut device = clinic_fill::device(&cluster, &db, "spoof-a");
+    let patient = clinic_fill::patient(&mut device, "P-001", "right");
+    clinic_fill::therapist(&cluster, &db, "spoof_alice");
+    clinic_fill::therapist(&cluster, &db, "spoof_bob");
+    let mut alice = cluster.connect("spoof_alice", clinic_fill::THERAPIST_PASSWORD, &db);
+    let mut bob = cluster.connect("spoof_bob", clinic_fill::THERAPIST_PASSWORD, &db);
+    let err = alice
+        .execute(
+            "INSERT INTO clinic.prescriptions (patient_id, exercise, prescribed_by)
+             VALUES ($1, 'circle', 'spoof_bob')",
+            &[&patient],
+        )
+        .unwrap_err();
+    let message = err.as_db_error().unwrap().message().to_owned();
+    assert!(message.contains("row-level security"), "{message}");
+    // Her own name (given or left to the default) is written.
+    let id: Uuid = alice
+        .query_one(
+            "INSERT INTO clinic.prescriptions (patient_id, exercise) VALUES ($1, 'circle')
+             RETURNING id",
+            &[&patient],
+        )
+        .unwrap()
+        .get(0);
+    alice
+        .execute(
+            "INSERT INTO clinic.prescriptions (patient_id, exercise, prescribed_by)
+             VALUES ($1, 'line', 'spoof_alice')",
+            &[&patient],
+        )
+        .unwrap();
+    // Nor can she rename hers to his.
+    let err = alice
+        .execute(
+            "UPDATE clinic.prescriptions SET prescribed_by = 'spoof_bob' WHERE id = $1",
+            &[&id],
+        )
+        .unwrap_err();
+    assert!(
+        err.as_db_error()
+            .unwrap()
+            .message()
+            .contains("row-level security")
+    );
+    // He reads hers but can neither change nor withdraw them.
+    let seen: i64 = bob
+        .query_one("SELECT count(*) FROM clinic.prescriptions", &[])
+        .unwrap()
+        .get(0);
+    assert_eq!(seen, 2);
+    assert_eq!(
+        bob.execute(
+            "UPDATE clinic.prescriptions SET scale = 2 WHERE id = $1",
+            &[&id]
+        )
+        .unwrap(),
+        0
+    );
+    assert_eq!(
+        bob.execute("DELETE FROM clinic.prescriptions WHERE id = $1", &[&id])
+            .unwrap(),
+        0
+    );
+    let authors: Vec<(String, f64)> = cluster
+        .admin(&db)
+        .query(
+            "SELECT prescribed_by::text, scale FROM clinic.prescriptions ORDER BY exercise",
+            &[],
+        )
+        .unwrap()
+        .iter()
+        .map(|r| (r.get(0), r.get(1)))
+        .collect();
+    assert_eq!(
+        authors,
+        [("spoof_alice".into(), 1.0), ("spoof_alice".into(), 1.0)]
+    );
+    // She may still amend and withdraw her own.
+    assert_eq!(
+        alice
+            .execute(
+                "UPDATE clinic.prescriptions SET scale = 0.9 WHERE id = $1",
+                &[&id]
+            )
+            .unwrap(),
+        1
+    );
+    assert_eq!(
+        alice
+            .execute("DELETE FROM clinic.prescriptions WHERE id = $1", &[&id])
+            .unwrap(),
+        1
+    );
+}
+
+/// `nurse-ctl ui --clinic URL` that must be refused: exit 2, one line, nothing served (the
+/// process is killed after 30 s if it serves, and the test fails).
+fn ui_refused(url: &str, needle: &str) {
+    let data = common::Scratch::new("ui-clinic-refused");
+    let mut child = data
+        .command(&["ui", "--listen", LOOPBACK])
+        .env("NURSE_UI_CLINIC", url)
+        .stdout(Stdio::piped())
+        .stderr(Stdio::piped())
+        .spawn()
+        .unwrap();
+    let since = Instant::now();
+    while child.try_wait().unwrap().is_none() {
+        if since.elapsed() > Duration::from_secs(30) {
+            let _ = child.kill();
+            let out = child.wait_with_output().unwrap();
+            panic!(
+                "still serving with {needle:?} expected: {}",
+                String::from_utf8_lossy(&out.stdout)
+            );
+        }
+        std::thread::sleep(Duration::from_millis(50));
+    }
+    let out = child.wait_with_output().unwrap();
+    common::refused(&out, needle);
+    assert!(out.stdout.is_empty(), "nothing served");
+    assert!(
+        !String::from_utf8_lossy(&out.stderr).contains("secret-pw"),
+        "the password is never repeated"
+    );
+}
+
+/// Only a therapist's login serves the view: a device's credential (which would see its own
+/// rows only), the schema's owner (which row-level security does not hold), a role of no
+/// clinic group, a schema of another version, no server, a wrong password, a malformed URL.
+#[test]
+fn only_a_therapists_login_serves_the_view() {
+    let (cluster, db) = clinic("roles");
+    let credential =
+        nurse::clinic::devices::add(&mut cluster.admin(&db), "roles-a").expect("add-device");
+    let mut a = cluster.connect(&credential.role, &credential.password, &db);
+    let mut b = clinic_fill::device(&cluster, &db, "roles-b");
+    let own = clinic_fill::patient(&mut a, "P-001", "right");
+    clinic_fill::patient(&mut b, "P-002", "right");
+    // Through the view's own queries a device's credential reads only its rows.
+    let seen = nurse::clinic::view::dashboard(&mut a, 4).unwrap();
+    let ids: Vec<Uuid> = seen.patients.iter().map(|p| p.patient.id).collect();
+    assert_eq!(ids, [own]);
+    assert!(nurse::clinic::view::require_therapist(&mut a).is_err());
+    // And the interface refuses to serve it.
+    ui_refused(
+        &cluster.url(&credential.role, &credential.password, &db),
+        "is a device's",
+    );
+    ui_refused(&cluster.admin_url(&db), "owns the clinic schema");
+    cluster
+        .admin(&db)
+        .batch_execute("CREATE ROLE roles_nobody LOGIN PASSWORD 'nobody-test'; GRANT CONNECT ON DATABASE view_roles TO roles_nobody")
+        .unwrap();
+    ui_refused(
+        &cluster.url("roles_nobody", "nobody-test", &db),
+        "is not a member of nurse_therapist",
+    );
+    let therapist = clinic_fill::therapist(&cluster, &db, "roles_therapist");
+    ui_refused(
+        &therapist.replace(clinic_fill::THERAPIST_PASSWORD, "secret-pw"),
+        "cannot connect",
+    );
+    ui_refused(
+        "postgresql://roles_therapist@host:notaport/x",
+        "--clinic: not a PostgreSQL connection URL",
+    );
+    // Nobody there: a port no server listens on.
+    let port = std::net::TcpListener::bind("127.0.0.1:0")
+        .unwrap()
+        .local_addr()
+        .unwrap()
+        .port();
+    ui_refused(
+        &format!("postgresql://roles_therapist:x@127.0.0.1:{port}/x?sslmode=disable"),
+        "cannot connect",
+    );
+    // A schema of an older nurse-ctl.
+    let old = cluster.new_database("view_roles_old");
+    nurse::clinic::schema::init_up_to(&mut cluster.admin(&old), 2).unwrap();
+    ui_refused(
+        &cluster.url("roles_therapist", clinic_fill::THERAPIST_PASSWORD, &old),
+        "run nurse-ctl clinic init first",
+    );
+}
+
+/// A database that goes away mid-use: each request answers 503 with the reason (no hang), and
+/// the view picks up again by itself once the database is back.
+#[tokio::test(flavor = "multi_thread", worker_threads = 2)]
+async fn a_lost_clinic_database_is_a_503_and_the_view_recovers() {
+    let (cluster, db, url) = self::db(|| {
+        let (cluster, db) = clinic("lost");
+        let mut a = clinic_fill::device(&cluster, &db, "lost-a");
+        clinic_fill::patient(&mut a, "P-001", "right");
+        let url = clinic_fill::therapist(&cluster, &db, "lost_therapist");
+        (cluster, db, url)
+    });
+    let s = UiServer::start_with("clinic-lost", LOOPBACK, &[("NURSE_UI_CLINIC", &url)]);
+    let (status, _) = s.call("GET", "/api/clinic/patients", None).await;
+    assert_eq!(status, 200);
+    // The login is refused and its connections ended, as when the server restarts or the
+    // clinic locks the account.
+    let mut admin = self::db(|| cluster.admin(&db));
+    self::db(|| {
+        admin
+            .batch_execute(
+                "GRANT lost_therapist TO CURRENT_USER;
+                 ALTER ROLE lost_therapist NOLOGIN;
+                 SELECT pg_terminate_backend(pid) FROM pg_stat_activity
+                 WHERE usename = 'lost_therapist';",
+            )
+            .unwrap();
+    });
+    for _ in 0..3 {
+        let (status, doc) = s.call("GET", "/api/clinic/patients", None).await;
+        assert_eq!(status, 503, "{doc}");
+        let line = doc["error"].as_str().unwrap();
+        assert!(
+            line.contains("clinic database") && !line.contains('\n'),
+            "{line}"
+        );
+    }
+    let (status, doc) = s.call("GET", "/api/clinic/status", None).await;
+    assert_eq!(status, 503, "{doc}");
+    self::db(|| {
+        admin
+            .batch_execute("ALTER ROLE lost_therapist LOGIN")
+            .unwrap()
+    });
+    let (status, board) = s.call("GET", "/api/clinic/patients", None).await;
+    assert_eq!(status, 200, "{board}");
+    assert_eq!(board["patients"].as_array().unwrap().len(), 1);
+    self::db(|| drop(admin));
+}
