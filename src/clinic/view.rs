@@ -168,6 +168,66 @@ pub fn check_weeks(weeks: u32) -> Result<(), ClinicError> {
     }
 }
 
+/// The dashboard's patients, each with its device, its count of sessions and its latest one.
+fn dashboard_sql() -> String {
+    format!(
+        "SELECT p.id, d.name, p.pseudonym, p.arm, p.upper_arm_mm, p.forearm_mm,
+                (SELECT count(*) FROM clinic.sessions n WHERE n.patient_id = p.id),
+                l.device_seq, {}, l.exercise, l.stopped, l.rms_error_mm
+         FROM clinic.patients p
+         JOIN clinic.devices d ON d.id = p.device_id
+         LEFT JOIN LATERAL (
+             SELECT s.device_seq, s.started_at, s.exercise, s.stopped, s.rms_error_mm
+             FROM clinic.sessions s WHERE s.patient_id = p.id
+             ORDER BY s.device_seq DESC LIMIT 1
+         ) l ON true
+         ORDER BY d.name, p.pseudonym",
+        utc("l.started_at")
+    )
+}
+
+/// The dashboard's sessions per patient and week back from now (0: the last 7 days), over
+/// the last `$1` weeks.
+const WEEKLY_COUNTS_SQL: &str = "SELECT s.patient_id,
+            floor(extract(epoch FROM now() - s.started_at) / 604800)::int AS week,
+            count(*)
+     FROM clinic.sessions s
+     WHERE s.patient_id IS NOT NULL
+       AND s.started_at > now() - make_interval(weeks => $1)
+       AND s.started_at <= now()
+     GROUP BY 1, 2";
+
+/// The plans of the dashboard's two queries as the server runs them now (`EXPLAIN ANALYZE`),
+/// for the benchmark's check: each line of the two plans, the second after a blank line.
+///
+/// # Errors
+/// [`ClinicError::Refused`] for `weeks` outside 1 to [`MAX_WEEKS`]; a database error.
+pub fn dashboard_plans(client: &mut Client, weeks: u32) -> Result<Vec<String>, ClinicError> {
+    check_weeks(weeks)?;
+    let fail = |e: postgres::Error| ClinicError::database("explaining the dashboard", &e);
+    let mut lines: Vec<String> = client
+        .query(
+            &format!("EXPLAIN (ANALYZE, BUFFERS) {}", dashboard_sql()),
+            &[],
+        )
+        .map_err(fail)?
+        .iter()
+        .map(|r| r.get(0))
+        .collect();
+    lines.push(String::new());
+    lines.extend(
+        client
+            .query(
+                &format!("EXPLAIN (ANALYZE, BUFFERS) {WEEKLY_COUNTS_SQL}"),
+                &[&(weeks as i32)],
+            )
+            .map_err(fail)?
+            .iter()
+            .map(|r| r.get::<_, String>(0)),
+    );
+    Ok(lines)
+}
+
 /// The dashboard: every patient the role sees, with its device, its latest session and its
 /// sessions per week over the last `weeks`, in one snapshot (one read-only transaction).
 ///
@@ -186,37 +246,9 @@ pub fn dashboard(client: &mut Client, weeks: u32) -> Result<Dashboard, ClinicErr
         .query_one(&format!("SELECT {}", utc("now()")), &[])
         .map_err(fail)?
         .get(0);
-    let rows = tx
-        .query(
-            &format!(
-                "SELECT p.id, d.name, p.pseudonym, p.arm, p.upper_arm_mm, p.forearm_mm,
-                        (SELECT count(*) FROM clinic.sessions n WHERE n.patient_id = p.id),
-                        l.device_seq, {}, l.exercise, l.stopped, l.rms_error_mm
-                 FROM clinic.patients p
-                 JOIN clinic.devices d ON d.id = p.device_id
-                 LEFT JOIN LATERAL (
-                     SELECT s.device_seq, s.started_at, s.exercise, s.stopped, s.rms_error_mm
-                     FROM clinic.sessions s WHERE s.patient_id = p.id
-                     ORDER BY s.device_seq DESC LIMIT 1
-                 ) l ON true
-                 ORDER BY d.name, p.pseudonym",
-                utc("l.started_at")
-            ),
-            &[],
-        )
-        .map_err(fail)?;
+    let rows = tx.query(&dashboard_sql(), &[]).map_err(fail)?;
     let counts = tx
-        .query(
-            "SELECT s.patient_id,
-                    floor(extract(epoch FROM now() - s.started_at) / 604800)::int AS week,
-                    count(*)
-             FROM clinic.sessions s
-             WHERE s.patient_id IS NOT NULL
-               AND s.started_at > now() - make_interval(weeks => $1)
-               AND s.started_at <= now()
-             GROUP BY 1, 2",
-            &[&(weeks as i32)],
-        )
+        .query(WEEKLY_COUNTS_SQL, &[&(weeks as i32)])
         .map_err(fail)?;
     tx.commit().map_err(fail)?;
     let mut per_patient: std::collections::HashMap<Uuid, Vec<i64>> =
