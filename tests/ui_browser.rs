@@ -9,7 +9,13 @@
 //! emergency-stop button ends a run within 0.5 s in a smooth stop with the motors off, and the
 //! session row says so; and closing the pages mid-run stops a run within 2.5 s (the dead man).
 //! A screenshot of every view is written under `target/tmp/ui-screenshots/`.
+//!
+//! The clinic's page (`ui --clinic`, over a throwaway PostgreSQL cluster filled by two
+//! devices): the patients of both devices, one's latest session, and a prescription written
+//! for the next session at home, which that patient's device then reads.
 
+mod clinic_fill;
+mod cluster;
 mod common;
 mod ui_common;
 
@@ -455,4 +461,113 @@ async fn a_therapist_runs_a_figure_eight_while_the_patient_watches() {
 
     therapist.close().await.unwrap();
     patient.close().await.unwrap();
+}
+
+#[tokio::test(flavor = "multi_thread", worker_threads = 2)]
+#[ignore = "needs Debian's chromium and chromium-driver: scripts/test installs them and runs it"]
+async fn the_clinic_page_shows_two_devices_patients_and_prescribes() {
+    // The sync client blocks: off the test's runtime.
+    let (cluster, name, mut a, a1, rms, therapist) = tokio::task::block_in_place(|| {
+        let cluster = cluster::shared();
+        let name = cluster.new_database("browser_clinic");
+        clinic_fill::init(&cluster, &name);
+        let mut a = clinic_fill::device(&cluster, &name, "home-a");
+        let mut b = clinic_fill::device(&cluster, &name, "home-b");
+        let a1 = clinic_fill::patient(&mut a, "P-001", "right");
+        let b1 = clinic_fill::patient(&mut b, "P-007", "left");
+        let figures = |seq: i64, days_ago: f64, rms_mm: f64, range: f64| clinic_fill::Figures {
+            seq,
+            days_ago,
+            stopped: "completed",
+            rms_mm,
+            range_deg: [range, 0.7 * range],
+            repetitions: 3,
+        };
+        for (seq, days, rms, range) in [
+            (1, 20.0, 2.1, 22.0),
+            (2, 13.0, 1.7, 27.0),
+            (3, 6.0, 1.4, 31.0),
+            (4, 1.0, 1.234, 35.0),
+        ] {
+            clinic_fill::session(&mut a, a1, &figures(seq, days, rms, range));
+        }
+        for (seq, days, rms, range) in [(1, 9.0, 2.5, 18.0), (2, 2.0, 2.2, 21.0)] {
+            clinic_fill::session(&mut b, b1, &figures(seq, days, rms, range));
+        }
+        drop(b);
+        let therapist = clinic_fill::therapist(&cluster, &name, "browser_therapist");
+        (
+            cluster,
+            name,
+            clinic_fill::OffRuntime(Some(a)),
+            a1,
+            1.234,
+            therapist,
+        )
+    });
+    let server = UiServer::start_with(
+        "browser-clinic",
+        "127.0.0.1:0",
+        &[("NURSE_UI_CLINIC", &therapist)],
+    );
+    let driver = Driver::start();
+    let c = driver.browser(&shots().join("profile-clinic")).await;
+    c.goto(&format!("{}/", server.base)).await.unwrap();
+    // Both devices' patients, with their sessions per week.
+    let list = wait_text(&c, "#clinic-patients tbody", Duration::from_secs(10), |t| {
+        t.contains("home-a") && t.contains("home-b")
+    })
+    .await;
+    assert!(list.contains("P-001") && list.contains("P-007"), "{list}");
+    wait_text(&c, "#clinic-status", Duration::from_secs(10), |t| {
+        t.contains("browser_therapist")
+    })
+    .await;
+    // The latest session of one of them.
+    click(&c, &format!("#clinic-patients tr[data-id='{a1}']")).await;
+    let shown = wait_text(&c, "#latest-rms", Duration::from_secs(10), |t| {
+        !t.is_empty()
+    })
+    .await;
+    assert_eq!(shown, format!("{rms:.3}"));
+    assert_eq!(
+        c.find_all(Locator::Css("#repetitions tbody tr"))
+            .await
+            .unwrap()
+            .len(),
+        3
+    );
+    // A prescription the device could not play is refused with its reason; then one is written.
+    click(&c, "#prescribe select[name=exercise] option[value=circle]").await;
+    type_into(&c, "#prescribe input[name=scale]", "5").await;
+    click(&c, "#prescribe-button").await;
+    let refusal = wait_text(&c, "#refusal", Duration::from_secs(10), |t| !t.is_empty()).await;
+    assert!(refusal.contains("leaves the workspace"), "{refusal}");
+    type_into(&c, "#prescribe input[name=scale]", "0.8").await;
+    type_into(&c, "#prescribe input[name=repeat]", "4").await;
+    click(&c, "#prescribe-button").await;
+    let rx = wait_text(&c, "#prescriptions tbody", Duration::from_secs(10), |t| {
+        t.contains("circle")
+    })
+    .await;
+    assert!(rx.contains("browser_therapist"), "{rx}");
+    c.execute("window.scrollTo(0, 0)", vec![]).await.unwrap();
+    screenshot(&c, "clinic").await;
+    // The patient's device reads it, as its next sync will.
+    let seen: Vec<(String, f64, i32)> = tokio::task::block_in_place(|| {
+        let rows = a
+            .get()
+            .query(
+                "SELECT exercise, scale, repetitions FROM clinic.prescriptions WHERE patient_id = $1",
+                &[&a1],
+            )
+            .unwrap()
+            .iter()
+            .map(|r| (r.get(0), r.get(1), r.get(2)))
+            .collect();
+        rows
+    });
+    assert_eq!(seen, [("circle".to_owned(), 0.8, 4)]);
+    c.close().await.unwrap();
+    drop((cluster, name));
 }

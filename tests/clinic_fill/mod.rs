@@ -168,3 +168,23 @@ fn civil_from_days(z: i64) -> (i64, i64, i64) {
     let m = if mp < 10 { mp + 3 } else { mp - 9 };
     (if m <= 2 { y + 1 } else { y }, m, d)
 }
+
+/// A sync client held by an async test: dropped off the test's runtime (the `postgres` client
+/// runs a runtime of its own, which may not end on a runtime's thread), also when the test
+/// fails. Needs the multi-thread runtime.
+pub(crate) struct OffRuntime<T>(pub(crate) Option<T>);
+
+impl<T> OffRuntime<T> {
+    /// The value.
+    pub(crate) fn get(&mut self) -> &mut T {
+        self.0.as_mut().expect("held until dropped")
+    }
+}
+
+impl<T> Drop for OffRuntime<T> {
+    fn drop(&mut self) {
+        if let Some(value) = self.0.take() {
+            tokio::task::block_in_place(|| drop(value));
+        }
+    }
+}

@@ -62,7 +62,7 @@
       cell(tr, String(p.sessions));
       weeks(cell(tr, ""), p.per_week);
       const last = p.last_session;
-      cell(tr, last ? last.started_at.replace("T", " ").replace("Z", "") + " " + last.exercise + " (" + last.stopped + ")" : "none");
+      cell(tr, last ? last.started_at.slice(0, 10) + " " + last.exercise + (last.stopped === "completed" ? "" : " (" + last.stopped + ")") : "none");
       cell(tr, last ? fixed(last.rms_error_mm, 2) : "–");
       if (p.id === selected) tr.classList.add("selected");
       tr.addEventListener("click", () => selectPatient(p.id));
