@@ -555,8 +555,7 @@ async fn the_clinic_page_shows_two_devices_patients_and_prescribes() {
     screenshot(&c, "clinic").await;
     // The patient's device reads it, as its next sync will.
     let seen: Vec<(String, f64, i32)> = tokio::task::block_in_place(|| {
-        let rows = a
-            .get()
+        a.get()
             .query(
                 "SELECT exercise, scale, repetitions FROM clinic.prescriptions WHERE patient_id = $1",
                 &[&a1],
@@ -564,8 +563,7 @@ async fn the_clinic_page_shows_two_devices_patients_and_prescribes() {
             .unwrap()
             .iter()
             .map(|r| (r.get(0), r.get(1), r.get(2)))
-            .collect();
-        rows
+            .collect()
     });
     assert_eq!(seen, [("circle".to_owned(), 0.8, 4)]);
     c.close().await.unwrap();
