@@ -76,12 +76,16 @@ fn main() {
                  duration_s, rms_error_mm, max_error_mm)
              SELECT gen_random_uuid(), s.id, s.device_id, r, 20, s.rms_error_mm,
                     s.max_error_mm
-             FROM clinic.sessions s, generate_series(1, 3) r;
-
-             VACUUM ANALYZE clinic.patients, clinic.sessions, clinic.session_repetitions,
-                 clinic.devices;"
+             FROM clinic.sessions s, generate_series(1, 3) r;"
         ))
         .expect("the bulk fill");
+    // On its own: a batch of several statements is one transaction, and VACUUM needs none.
+    admin
+        .batch_execute(
+            "VACUUM ANALYZE clinic.patients, clinic.sessions, clinic.session_repetitions, \
+             clinic.devices",
+        )
+        .expect("vacuum");
     let counts = admin
         .query_one(
             "SELECT (SELECT count(*) FROM clinic.devices), (SELECT count(*) FROM clinic.patients),
@@ -106,6 +110,8 @@ fn main() {
     );
     clinic_fill::therapist(&cluster, &db, "bench_therapist");
     let mut therapist = cluster.connect("bench_therapist", clinic_fill::THERAPIST_PASSWORD, &db);
+    // As the interface's connections are.
+    view::set_up(&mut therapist).unwrap();
     view::require_therapist(&mut therapist).expect("a therapist's login");
 
     // Warm the caches, then time each call.

@@ -43,9 +43,6 @@ pub const NO_DEVICE: &str = "this is the clinic's interface (nurse-ctl ui --clin
 /// The longest a request waits for the clinic database before it answers 503.
 pub const ANSWER_WITHIN: Duration = Duration::from_secs(15);
 
-/// The longest one statement may run on the server (`statement_timeout`), ms.
-const STATEMENT_TIMEOUT_MS: u32 = 10_000;
-
 /// Idle connections kept for the next requests.
 const IDLE_CONNECTIONS: usize = 4;
 
@@ -75,11 +72,7 @@ impl ClinicDb {
 
     fn connect(url: &str) -> Result<(Client, Therapist), ClinicError> {
         let mut client = crate::clinic::connect("--clinic", url)?;
-        client
-            .batch_execute(&format!(
-                "SET statement_timeout = {STATEMENT_TIMEOUT_MS}; SET application_name = 'nurse-ctl ui --clinic'"
-            ))
-            .map_err(|e| ClinicError::database("setting up the connection", &e))?;
+        view::set_up(&mut client)?;
         let therapist = view::require_therapist(&mut client)?;
         Ok((client, therapist))
     }
