@@ -9,6 +9,8 @@
 //! (about 78,000 sessions, with the summary JSON a run gives), 3 repetitions per session.
 //!
 //! Run with `cargo bench -p nurse --bench clinic_view` (`-- --plans` also prints the plans).
+//! Under `cargo test --all-targets` (no `--bench` argument) it runs once on 4 devices, a check
+//! that it still works, not a figure.
 
 #[path = "../tests/clinic_fill/mod.rs"]
 mod clinic_fill;
@@ -19,19 +21,23 @@ use std::time::{Duration, Instant};
 
 use nurse::clinic::view;
 
-const DEVICES: usize = 200;
 const PATIENTS_PER_DEVICE: i32 = 5;
 const WEEKS_OF_HISTORY: i32 = 26;
-const RUNS: usize = 100;
 
 fn main() {
     let plans = std::env::args().any(|a| a == "--plans");
+    // `cargo bench` passes `--bench`; `cargo test` does not.
+    let (devices_made, runs) = if std::env::args().any(|a| a == "--bench") {
+        (200, 100)
+    } else {
+        (4, 3)
+    };
     let cluster = cluster::shared();
     let db = cluster.new_database("bench_view");
     clinic_fill::init(&cluster, &db);
     let fill = Instant::now();
     let mut admin = cluster.admin(&db);
-    for d in 0..DEVICES {
+    for d in 0..devices_made {
         nurse::clinic::devices::add(&mut admin, &format!("bench-{d:03}")).expect("add-device");
     }
     admin
@@ -119,33 +125,35 @@ fn main() {
     for _ in 0..5 {
         view::dashboard(&mut therapist, view::DEFAULT_WEEKS).unwrap();
     }
-    let t = timed(|| {
+    let t = timed(runs, || {
         let board = view::dashboard(&mut therapist, view::DEFAULT_WEEKS).unwrap();
         assert_eq!(board.patients.len() as i64, patients);
     });
     println!(
         "dashboard, {patients} patients on {devices} devices, {sessions} sessions, {} weeks, \
-         {RUNS} runs: min {:.1} ms, median {:.1} ms, p95 {:.1} ms, max {:.1} ms",
+         {runs} runs: min {:.1} ms, median {:.1} ms, p95 {:.1} ms, max {:.1} ms",
         view::DEFAULT_WEEKS,
         ms(t[0]),
-        ms(t[RUNS / 2]),
-        ms(t[RUNS * 95 / 100]),
-        ms(t[RUNS - 1])
+        ms(t[runs / 2]),
+        ms(t[runs * 95 / 100]),
+        ms(t[runs - 1])
     );
     let one = view::dashboard(&mut therapist, 1).unwrap().patients[0]
         .patient
         .id;
-    let t = timed(|| drop(view::trend(&mut therapist, one).unwrap()));
+    let t = timed(runs, || drop(view::trend(&mut therapist, one).unwrap()));
     println!(
         "progress of one patient: median {:.2} ms, p95 {:.2} ms",
-        ms(t[RUNS / 2]),
-        ms(t[RUNS * 95 / 100])
+        ms(t[runs / 2]),
+        ms(t[runs * 95 / 100])
     );
-    let t = timed(|| drop(view::latest_session(&mut therapist, one).unwrap()));
+    let t = timed(runs, || {
+        drop(view::latest_session(&mut therapist, one).unwrap())
+    });
     println!(
         "latest session of one patient: median {:.2} ms, p95 {:.2} ms",
-        ms(t[RUNS / 2]),
-        ms(t[RUNS * 95 / 100])
+        ms(t[runs / 2]),
+        ms(t[runs * 95 / 100])
     );
     if plans {
         for line in view::dashboard_plans(&mut therapist, view::DEFAULT_WEEKS).unwrap() {
@@ -154,9 +162,9 @@ fn main() {
     }
 }
 
-/// The times of [`RUNS`] calls of `f`, sorted.
-fn timed(mut f: impl FnMut()) -> Vec<Duration> {
-    let mut times: Vec<Duration> = (0..RUNS)
+/// The times of `runs` calls of `f`, sorted.
+fn timed(runs: usize, mut f: impl FnMut()) -> Vec<Duration> {
+    let mut times: Vec<Duration> = (0..runs)
         .map(|_| {
             let at = Instant::now();
             f();
