@@ -323,6 +323,12 @@ async fn off_loopback_every_request_needs_the_printed_token_and_the_stop_none() 
     let s = UiServer::start("token", "0.0.0.0:0");
     let token = s.token.clone().expect("a token is printed off loopback");
     assert_eq!(token.len(), 32);
+    // The printed address carries it in its fragment, which a browser never sends.
+    assert!(
+        s.printed.ends_with(&format!("/#token={token}")),
+        "{}",
+        s.printed
+    );
     // Without the token, or with a wrong one: 401, nothing read, nothing moved.
     for (method, path, body) in [
         ("GET", "/api/patients", None),

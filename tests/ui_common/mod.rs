@@ -25,6 +25,8 @@ pub(crate) struct UiServer {
     pub(crate) base: String,
     /// The printed token, off loopback.
     pub(crate) token: Option<String>,
+    /// The therapist's address as printed.
+    pub(crate) printed: String,
     /// The data folder.
     pub(crate) data: PathBuf,
     client: Client<HttpConnector, Full<Bytes>>,
@@ -57,10 +59,12 @@ impl UiServer {
         let mut lines = BufReader::new(child.stdout.take().unwrap()).lines();
         let mut base = None;
         let mut token = None;
+        let mut printed = String::new();
         let off_loopback = !listen.starts_with("127.");
         while base.is_none() || (off_loopback && token.is_none()) {
             let line = lines.next().expect("the addresses are printed").unwrap();
             if let Some(url) = line.strip_prefix("therapist: ") {
+                url.clone_into(&mut printed);
                 let port = url
                     .trim_start_matches("http://")
                     .split(['/', '?', '#'])
@@ -82,6 +86,7 @@ impl UiServer {
             child,
             base: base.unwrap(),
             token,
+            printed,
             data,
             client: Client::builder(TokioExecutor::new()).build_http(),
         }
