@@ -322,6 +322,31 @@ async fn the_view_shows_what_the_devices_pushed_and_prescribes_for_home() {
     for page in ["/index.html", "/patient.html", "/app.js"] {
         assert_eq!(s.get_bytes(page).await.0, 404, "{page}");
     }
+    // The same access rule as a device's interface: another site's page, another host name.
+    let (status, _) = s
+        .call_with(
+            "POST",
+            &rx_path,
+            Some(&json!({ "exercise": "circle" })),
+            &[("origin", "http://evil.example")],
+        )
+        .await;
+    assert_eq!(status, 403, "a page from another site");
+    let (status, _) = s
+        .call_with(
+            "GET",
+            "/api/clinic/patients",
+            None,
+            &[("host", "evil.example")],
+        )
+        .await;
+    assert_eq!(status, 403, "DNS rebinding");
+    let (status, list) = s.call("GET", &rx_path, None).await;
+    assert_eq!(
+        list.as_array().map(Vec::len),
+        Some(1),
+        "{status}: nothing written"
+    );
     let (status, library) = s.call("GET", "/api/exercises", None).await;
     assert_eq!((status, library.as_array().is_some()), (200, true));
     // The sync clients end off the test's runtime.
