@@ -148,6 +148,13 @@ impl Clock for DeviceLink {
             Self::Simulated(t, _) => t.now(),
         }
     }
+
+    fn timing_exact(&self) -> bool {
+        match self {
+            Self::Serial(t) => t.timing_exact(),
+            Self::Simulated(t, _) => t.timing_exact(),
+        }
+    }
 }
 
 /// Opens `--port` (or the configuration's port), or builds the simulated device (with the

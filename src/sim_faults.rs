@@ -5,7 +5,8 @@
 //!   starts at power-up, about 0.3 s before the first motion): `cable@T` (the cable comes
 //!   out), `mute@T:m1` (the board of motor 1 stops answering), `reset@T:m2` (the board of
 //!   motor 2 browns out), `supply@T[:m1]` (the motor supply goes, or one motor's), `block@T` (something blocks
-//!   the arm), `jump@T:m1:COUNTS` (the encoder of motor 1 jumps);
+//!   the arm), `jump@T:m1:COUNTS` (the encoder of motor 1 jumps), `lostreply@T` (the reply
+//!   to the next Add Path Points a board takes is lost on its way back);
 //! - `NAME=VALUE`, noise on the wire, per byte and both ways: `drop=P`, `corrupt=P` (one bit
 //!   flipped), `duplicate=P`, `delay=MS` (every read waits longer), `seed=N`;
 //! - `hand=N`, a patient's hand that pulls F with up to N newtons towards a target wandering
@@ -78,13 +79,16 @@ fn apply(value: &str, plan: &mut FaultPlan) -> Result<(), String> {
                 .parse()
                 .map_err(|_| format!("'{counts}' is not a whole number of counts"))?,
         },
-        ("cable" | "block", _) => return Err(format!("{name} takes no arguments")),
+        ("lostreply", []) => DeviceFault::PathReplyLost,
+        ("cable" | "block" | "lostreply", _) => {
+            return Err(format!("{name} takes no arguments"));
+        }
         ("supply", _) => return Err("supply takes at most the motor: supply@T:m1".into()),
         ("mute" | "reset", _) => return Err(format!("{name} needs the motor: {name}@T:m1")),
         ("jump", _) => return Err("jump needs the motor and the counts: jump@T:m1:500".into()),
         _ => {
             return Err(format!(
-                "unknown fault '{name}': use cable, mute, reset, supply, block or jump"
+                "unknown fault '{name}': use cable, mute, reset, supply, block, jump or lostreply"
             ));
         }
     };
@@ -314,6 +318,7 @@ mod tests {
             "mute@1:m3",
             "jump@1:m1",
             "jump@1:m1:1.5",
+            "lostreply@1:m1",
             "melt@1",
             "drop=2",
             "drop=NaN",

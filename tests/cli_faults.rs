@@ -299,3 +299,55 @@ fn a_monitor_factor_out_of_range_is_refused() {
     ]);
     common::refused(&out, "monitor=2");
 }
+
+/// A lost Add Path Points reply where the link's clock is exact (the in-process simulated
+/// device): the segments begun are reckoned from the start, the points left say the batch
+/// arrived, and the run carries on without sending it again. A batch sent twice (or skipped)
+/// would offset every later point by its length: the figure eight would end far off its path.
+#[test]
+fn a_lost_path_reply_on_an_exact_link_is_resolved_and_the_run_completes() {
+    let o = run_with("lost-reply-exact", &[&format!("lostreply@{AT}")]);
+    assert_eq!(o.status, Some(0), "{}", o.stderr);
+    assert_eq!(o.result["stopped"], "completed");
+    let rms = o.result["rms_error_mm"].as_f64().unwrap();
+    assert!(rms < 0.3, "RMS {rms} mm: a batch sent twice or skipped");
+    let message = o.event("injected_fault")["message"].as_str().unwrap();
+    assert!(message.contains("Add Path Points"), "{message}");
+    assert!(o.events.iter().all(|e| e["kind"] != "bus_monitor"));
+}
+
+/// The same lost reply on a link whose timing is not exact (every read held back, as by a
+/// USB adapter): the points left cannot tell whether the batch arrived without the clock, so
+/// the batch is not sent again, and the run ends in the smooth stop with the motors off and a
+/// reason that says so.
+#[test]
+fn a_lost_path_reply_on_a_late_link_ends_in_a_smooth_stop_with_the_reason() {
+    let o = run_with("lost-reply-late", &["delay=3", &format!("lostreply@{AT}")]);
+    stopped_on(&o, "communication", "smooth_stop_then_motor_off");
+    let reason = o.result["reason"].as_str().unwrap();
+    assert!(
+        reason.contains("Add Path Points")
+            && reason.contains("the reply was lost")
+            && reason.contains("timing is not exact"),
+        "{reason}"
+    );
+    let off = o.seconds_after("motors without drive").expect("motors off");
+    assert!(off < 0.5, "motors off after {off} s");
+}
+
+/// Without the lost reply, the late link plays the figure eight to the end: the stop above
+/// is the lost reply's, not the delay's. And a reply lost before the path starts (the first
+/// batch of the approach, armed at power-up) is resolved on the late link too: nothing has
+/// played, so the points left are the points taken, whatever the clock.
+#[test]
+fn a_late_link_completes_and_a_reply_lost_before_the_start_is_resolved() {
+    for (name, faults) in [
+        ("late-only", &["delay=3"][..]),
+        ("lost-before-start", &["delay=3", "lostreply@0"][..]),
+    ] {
+        let o = run_with(name, faults);
+        assert_eq!(o.status, Some(0), "{name}: {}", o.stderr);
+        let rms = o.result["rms_error_mm"].as_f64().unwrap();
+        assert!(rms < 0.3, "{name}: RMS {rms} mm");
+    }
+}

@@ -7,6 +7,8 @@ use std::collections::VecDeque;
 use std::time::Duration;
 
 use nurse_kinematics::{JointAngles, Point};
+use nurse_picservo::codec::frame::{CMD_OFFSET, HEADER};
+use nurse_picservo::codec::{CmdByte, CommandCode};
 use nurse_picservo::driver::{Clock, LineNoise, Transport, TransportError};
 
 use crate::error::SimError;
@@ -47,6 +49,10 @@ pub struct SimulatedDevice {
     pending: VecDeque<ScheduledFault>,
     fired: Vec<FiredFault>,
     cable_pulled: bool,
+    /// [`DeviceFault::PathReplyLost`] has struck and waits for an Add Path Points packet.
+    path_reply_armed: bool,
+    /// The reply to the packet just written is lost: the next read returns nothing.
+    swallow_reply: bool,
 }
 
 impl SimulatedDevice {
@@ -76,6 +82,8 @@ impl SimulatedDevice {
             pending: pending.into(),
             fired: Vec::new(),
             cable_pulled: false,
+            path_reply_armed: false,
+            swallow_reply: false,
         })
     }
 
@@ -187,6 +195,7 @@ impl SimulatedDevice {
             DeviceFault::EncoderJump { axis, counts } => {
                 self.bus.plant_mut().jump_encoder(axis, counts);
             }
+            DeviceFault::PathReplyLost => self.path_reply_armed = true,
         }
     }
 
@@ -258,6 +267,10 @@ impl Transport for SimulatedDevice {
             self.bus.write_all(&damaged)?;
         }
         self.settle();
+        if self.path_reply_armed && is_add_path_points(bytes) {
+            self.path_reply_armed = false;
+            self.swallow_reply = true;
+        }
         Ok(())
     }
 
@@ -265,6 +278,14 @@ impl Transport for SimulatedDevice {
         let delay = self.noise.faults().delay;
         if !delay.is_zero() {
             self.wait(delay);
+        }
+        if self.swallow_reply {
+            // The board answers within a millisecond; the whole reply is gone by the timeout.
+            self.swallow_reply = false;
+            self.wait(timeout);
+            self.settle();
+            self.bus.clear_input()?;
+            return Ok(0);
         }
         if self.noise.silent_at(self.bus.now()) {
             self.wait(timeout);
@@ -292,4 +313,18 @@ impl Clock for SimulatedDevice {
     fn now(&self) -> Duration {
         self.bus.now()
     }
+
+    /// Exact in virtual time, unless `delay=` holds every read back: then a reply's arrival
+    /// is late, as on a USB adapter.
+    fn timing_exact(&self) -> bool {
+        self.noise.faults().delay.is_zero()
+    }
+}
+
+/// Whether `bytes` is an Add Path Points packet (to any board) as the host wrote it.
+fn is_add_path_points(bytes: &[u8]) -> bool {
+    bytes.first() == Some(&HEADER)
+        && bytes
+            .get(CMD_OFFSET)
+            .is_some_and(|&cmd| CmdByte::from_byte(cmd).code() == CommandCode::AddPathPoints)
 }

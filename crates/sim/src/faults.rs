@@ -44,6 +44,9 @@ pub enum DeviceFault {
         /// Size of the jump, counts.
         counts: i32,
     },
+    /// The reply to the next Add Path Points any board takes is lost on its way back: the
+    /// board has the points, the host cannot know it from that exchange.
+    PathReplyLost,
 }
 
 impl DeviceFault {
@@ -57,6 +60,7 @@ impl DeviceFault {
             Self::SupplyLost { .. } => "supply_lost",
             Self::ArmBlocked => "arm_blocked",
             Self::EncoderJump { .. } => "encoder_jump",
+            Self::PathReplyLost => "path_reply_lost",
         }
     }
 }
@@ -76,6 +80,9 @@ impl fmt::Display for DeviceFault {
             Self::ArmBlocked => f.write_str("the arm is blocked"),
             Self::EncoderJump { axis, counts } => {
                 write!(f, "the encoder of {axis:?} jumps by {counts} counts")
+            }
+            Self::PathReplyLost => {
+                f.write_str("the reply to the next Add Path Points is lost on its way back")
             }
         }
     }

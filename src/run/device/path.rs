@@ -8,6 +8,13 @@
 //! Op, which may be repeated) and decides from the points left whether the batch arrived: the
 //! host knows how many points it added, and when each segment began (one every
 //! [`Device::path_segment`] from the start), so the two possible counts differ by the batch.
+//!
+//! When each segment began is known only where the link's clock is exact (the in-process
+//! simulated device, [`Clock::timing_exact`]). On a serial port a reply arrives up to 16 ms
+//! late, by a varying amount, which can miscount the segments begun by one: a batch sent
+//! twice or skipped. There, a lost reply before the path starts is still resolved (nothing
+//! has been played, so the count is exact), and one after the start ends the run in the
+//! smooth stop with the motors off ([`DriverError::Undecided`]).
 
 use std::time::Duration;
 
@@ -23,6 +30,9 @@ use super::{Device, Readout};
 /// tell whether a batch arrived: the sample instant is known to a servo tick on the simulator,
 /// to the adapter's latency on a real port.
 const BOUNDARY_MARGIN: Duration = Duration::from_millis(2);
+
+/// Why a lost Add Path Points reply ends the run on a link whose timing is not exact.
+const UNDECIDED_ON_A_REAL_PORT: &str = "the path is playing on a link whose timing is not exact (a serial port: the adapter's latency varies by up to 16 ms, a path segment is 8 or 16 ms), so the points left cannot tell whether the batch arrived";
 
 /// How many times one batch of points is sent before the exchange counts as failed.
 const BATCH_ATTEMPTS: u32 = 3;
@@ -157,6 +167,13 @@ impl<T: Transport + Clock> Device<T> {
                 Err(e @ DriverError::NotRetried { .. }) => e,
                 other => return other,
             };
+            if load.started_at.is_some() && !self.net_ref().transport().timing_exact() {
+                return Err(DriverError::Undecided {
+                    command: CommandCode::AddPathPoints,
+                    address: self.address_of(axis),
+                    why: UNDECIDED_ON_A_REAL_PORT,
+                });
+            }
             match self.batch_arrived(axis, added_before, count, load)? {
                 Some((true, reply)) => return Ok(reply),
                 // Lost on the way: send it again, as a fresh exchange.
@@ -266,12 +283,16 @@ impl<T: Transport + Clock> Device<T> {
     ) -> DriverError {
         DriverError::Encode {
             command,
-            address: self
-                .net_ref()
-                .boards()
-                .get(axis)
-                .map_or(0, |b| b.address.get()),
+            address: self.address_of(axis),
             reason,
         }
+    }
+
+    /// The bus address of `axis`'s board (0 if there is no such board).
+    fn address_of(&self, axis: usize) -> u8 {
+        self.net_ref()
+            .boards()
+            .get(axis)
+            .map_or(0, |b| b.address.get())
     }
 }

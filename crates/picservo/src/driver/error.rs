@@ -76,6 +76,20 @@ pub enum DriverError {
         /// What went wrong the first time.
         first: Box<DriverError>,
     },
+    /// A reply to a command that must not be sent twice was lost, and whether the board took
+    /// the command cannot be told safely (path points on a link whose timing is not exact):
+    /// the caller stops rather than guess.
+    #[error(
+        "{command} to {address:#04x}: the reply was lost and {why}; stopped rather than risk sending it twice or not at all"
+    )]
+    Undecided {
+        /// The command.
+        command: CommandCode,
+        /// Where it was sent.
+        address: u8,
+        /// Why it cannot be told.
+        why: &'static str,
+    },
     /// A request that the codec cannot encode (a value out of the wire's range).
     #[error("{command} to {address:#04x}: cannot encode: {reason}")]
     Encode {

@@ -195,4 +195,9 @@ impl<T: Transport + Clock> Clock for FaultInjector<T> {
     fn now(&self) -> Duration {
         self.inner.now()
     }
+
+    /// A delayed read returns its bytes late: the arrival no longer tells the sample instant.
+    fn timing_exact(&self) -> bool {
+        self.inner.timing_exact() && self.noise.faults().delay.is_zero()
+    }
 }

@@ -62,6 +62,15 @@ pub trait Transport {
 pub trait Clock {
     /// Time since the link's epoch.
     fn now(&self) -> Duration;
+
+    /// Whether a reply's arrival on this clock, less its time on the wire, is when the board
+    /// sampled it, to within a servo tick: true on an emulated bus in virtual time; false on a
+    /// serial port (a USB adapter delivers bytes up to 16 ms late, and by a varying amount),
+    /// which is the default. Path mode reckons the segments the boards have begun from this
+    /// clock only where it is exact.
+    fn timing_exact(&self) -> bool {
+        false
+    }
 }
 
 impl<T: Transport + ?Sized> Transport for &mut T {

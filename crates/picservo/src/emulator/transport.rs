@@ -57,4 +57,8 @@ impl<M: Mechanism> Clock for Bus<M> {
     fn now(&self) -> Duration {
         Bus::now(self)
     }
+
+    fn timing_exact(&self) -> bool {
+        true
+    }
 }
