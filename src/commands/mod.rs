@@ -5,6 +5,7 @@ pub mod clinic;
 pub mod estop;
 pub mod exercise;
 pub mod goto;
+pub mod handgrip;
 pub mod joint;
 pub mod kin;
 pub mod learn;

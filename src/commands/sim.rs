@@ -24,6 +24,12 @@ pub enum SimCommand {
         #[arg(long, value_name = "PATH")]
         link: Option<PathBuf>,
     },
+    /// Runs an emulated VARONE handgrip behind a pseudo-terminal: a simulated patient follows
+    /// the prescribed motion, the simulated IMU's samples go out in real time as the
+    /// handgrip's frames (docs/varone.md) once a host sends the start byte, with faults to
+    /// inject by sequence number. Prints the port's path; ends when every sample is sent, the
+    /// link is pulled with --pull close, or on Ctrl-C.
+    Handgrip(super::handgrip::HandgripArgs),
 }
 
 #[derive(Serialize)]
@@ -34,7 +40,10 @@ struct Serving {
 
 /// Runs a `sim` subcommand.
 pub fn run(cmd: &SimCommand, config: &Config, global: &GlobalOptions) -> anyhow::Result<()> {
-    let SimCommand::Serve { link } = cmd;
+    let link = match cmd {
+        SimCommand::Serve { link } => link,
+        SimCommand::Handgrip(args) => return super::handgrip::run(args, global),
+    };
     let plant = PlantConfig {
         geometry: config.geometry,
         ..PlantConfig::default()
@@ -76,7 +85,7 @@ pub fn run(cmd: &SimCommand, config: &Config, global: &GlobalOptions) -> anyhow:
 /// Makes `link` a symbolic link to `port`, before anything is served: a stale link (to a port
 /// that no longer exists) is replaced, but the link of a simulated device still served by
 /// another `sim serve` is refused, and anything else at that path is left alone.
-fn claim_link(link: &Path, port: &str) -> Result<(), Refusal> {
+pub(crate) fn claim_link(link: &Path, port: &str) -> Result<(), Refusal> {
     let refuse = |why: String| Refusal::new(format!("--link {}: {why}", link.display()));
     if let Ok(meta) = std::fs::symlink_metadata(link)
         && meta.file_type().is_symlink()
@@ -96,7 +105,7 @@ fn claim_link(link: &Path, port: &str) -> Result<(), Refusal> {
 }
 
 /// Removes `link` if it is still the link to `port` (another server may have taken it over).
-fn release_link(link: &Path, port: &str) {
+pub(crate) fn release_link(link: &Path, port: &str) {
     if std::fs::read_link(link).is_ok_and(|target| target == Path::new(port)) {
         let _ = std::fs::remove_file(link);
     }

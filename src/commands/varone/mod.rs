@@ -5,6 +5,7 @@
 pub mod assess;
 pub mod fk;
 pub mod ik;
+pub mod live;
 pub mod simulate;
 pub mod stream;
 
@@ -25,6 +26,11 @@ pub enum VaroneCommand {
     Assess(assess::AssessArgs),
     /// Forward kinematics: the handgrip frame for wrist angles THETA2 THETA3 THETA4 (deg).
     Fk(fk::FkArgs),
+    /// Reads the handgrip's IMU stream from its serial port in real time: assesses it as it
+    /// comes (RMS against the prescribed motion, range of motion so far, printed each second),
+    /// logs /varone/imu, and reports the stream's health (bad frames, gaps, reordering, a
+    /// silent sensor). Frame format: docs/varone.md.
+    Live(live::LiveArgs),
     /// Inverse kinematics from the handgrip's orientation (a unit quaternion, as the IMU
     /// gives it) to the wrist angles; refuses the gimbal lock at theta3 = 0.
     Ik(ik::IkArgs),
@@ -60,6 +66,7 @@ pub fn run(cmd: &VaroneCommand, global: &GlobalOptions) -> anyhow::Result<()> {
         VaroneCommand::Assess(args) => assess::run(args, global),
         VaroneCommand::Fk(args) => fk::run(args, global),
         VaroneCommand::Ik(args) => ik::run(args, global),
+        VaroneCommand::Live(args) => live::run(args, global),
     }
 }
 
