@@ -377,7 +377,7 @@ mod tests {
             prop_assert!(matches!(pieces[0], Piece::Frame(g) if same(&g, &f)));
         }
 
-        /// Any one byte of a frame changed, to any other value, delimiter included, is never
+        /// Any one byte of a frame changed, to any other value, is never
         /// read as a frame: the pieces it leaves are bad (one, or two if it became a zero),
         /// and the next frame is read whole.
         #[test]
@@ -400,13 +400,37 @@ mod tests {
         }
     }
 
+    /// The property above, every position and every value, on frames with zeros in many
+    /// places (so many COBS code bytes) and on frames with none.
+    #[test]
+    fn every_single_byte_corruption_of_these_frames_is_detected() {
+        let frames = [
+            frame(0, 0, [1.0, 0.0, 0.0, 0.0], [0.0; 3]),
+            frame(0x0100, 0x0001_0000, [0.0, 0.0, 0.0, 1.0], [0.0, 1.0, 0.0]),
+            frame(65_535, u32::MAX, [0.5, -0.5, 0.5, -0.5], [1.5, -2.25, 3.0]),
+            frame(4_242, 123_456_789, [0.9, 0.1, -0.3, 0.3], [0.01, 0.02, -0.03]),
+        ];
+        for f in frames {
+            for at in 0..WIRE_LEN - 1 {
+                for flip in 1u8..=255 {
+                    let mut wire = f.encode();
+                    wire[at] ^= flip;
+                    let mut bytes = vec![0u8];
+                    bytes.extend(wire);
+                    let pieces = read_all(&bytes);
+                    assert!(
+                        !pieces.is_empty() && pieces.iter().all(|p| matches!(p, Piece::Bad(_))),
+                        "{f:?}, byte {at} ^ {flip:#04x}: {pieces:?}"
+                    );
+                }
+            }
+        }
+    }
+
     #[test]
     fn a_sample_survives_the_frame_to_f32_precision() {
-        let q = quaternion::from_wxyz(0.9, 0.1, -0.3, 0.3).unwrap_or_else(|_| {
-            nurse_kinematics::varone::UnitQuaternion::new_normalize(nalgebra::Quaternion::new(
-                0.9, 0.1, -0.3, 0.3,
-            ))
-        });
+        // Norm 1: 0.81 + 0.01 + 0.09 + 0.09.
+        let q = quaternion::from_wxyz(0.9, 0.1, -0.3, 0.3).unwrap();
         let s = ImuSample {
             t_s: 0.0,
             orientation: q,
