@@ -101,7 +101,10 @@ fn log_is_closed_with(result: &Value, frames: u64, ended: &str) {
         })
         .expect("stream_health metadata");
     assert_eq!(health["ended"], ended);
-    assert_eq!(health["bad_frames"], result["stream"]["bad_frames"].to_string());
+    assert_eq!(
+        health["bad_frames"],
+        result["stream"]["bad_frames"].to_string()
+    );
     assert_eq!(health["gaps"], result["stream"]["gaps"].to_string());
 }
 
@@ -234,6 +237,17 @@ fn the_duration_or_a_stop_signal_ends_the_stream_with_the_log_closed() {
     assert_eq!(frames, 151);
     assert_eq!(o.result["stream"]["missing_frames"], 0);
     log_is_closed_with(&o.result, frames, "duration");
+    // The log is a VARONE log like `varone simulate`'s: `varone assess` reads it, and finds
+    // what the live assessment found (the same samples, the same code).
+    let offline = s.json(&["varone", "assess", o.result["log"].as_str().unwrap()]);
+    assert_eq!(offline["samples"], 151);
+    assert_eq!(offline["motion"], "flexion");
+    let live_rms = o.result["assessment"]["rms_error_deg"].as_f64().unwrap();
+    let offline_rms = offline["rms_error_deg"].as_f64().unwrap();
+    assert!(
+        (live_rms - offline_rms).abs() < 1e-9,
+        "{live_rms} {offline_rms}"
+    );
 
     // The same port again, as a second session would: the stream goes on where it was (the
     // handgrip does not restart), and SIGTERM ends it as Ctrl-C does.

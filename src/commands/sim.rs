@@ -26,7 +26,7 @@ pub enum SimCommand {
     },
     /// Runs an emulated VARONE handgrip behind a pseudo-terminal: a simulated patient follows
     /// the prescribed motion, the simulated IMU's samples go out in real time as the
-    /// handgrip's frames (docs/varone.md) once a host sends the start byte, with faults to
+    /// handgrip's frames (docs/handgrip.md) once a host sends the start byte, with faults to
     /// inject by sequence number. Prints the port's path; ends when every sample is sent, the
     /// link is pulled with --pull close, or on Ctrl-C.
     Handgrip(super::handgrip::HandgripArgs),

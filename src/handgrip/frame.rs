@@ -1,5 +1,5 @@
 //! The handgrip's IMU frame: one sample of the MPU-9250's fused orientation and gyro rate, as
-//! the handgrip sends it through its wireless serial module (`docs/varone.md`, "Live handgrip
+//! the handgrip sends it through its wireless serial module (`docs/handgrip.md`, "The
 //! stream").
 //!
 //! A frame is 37 bytes, little-endian:
@@ -408,7 +408,12 @@ mod tests {
             frame(0, 0, [1.0, 0.0, 0.0, 0.0], [0.0; 3]),
             frame(0x0100, 0x0001_0000, [0.0, 0.0, 0.0, 1.0], [0.0, 1.0, 0.0]),
             frame(65_535, u32::MAX, [0.5, -0.5, 0.5, -0.5], [1.5, -2.25, 3.0]),
-            frame(4_242, 123_456_789, [0.9, 0.1, -0.3, 0.3], [0.01, 0.02, -0.03]),
+            frame(
+                4_242,
+                123_456_789,
+                [0.9, 0.1, -0.3, 0.3],
+                [0.01, 0.02, -0.03],
+            ),
         ];
         for f in frames {
             for at in 0..WIRE_LEN - 1 {

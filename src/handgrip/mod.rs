@@ -6,7 +6,7 @@
 //! - [`emulator`]: an emulated handgrip (the simulated hand and IMU of `nurse_sim::varone`)
 //!   served on a pseudo-terminal, with faults to inject.
 //!
-//! `docs/varone.md` ("Live handgrip stream") documents the format; `nurse-ctl varone live`
+//! `docs/handgrip.md` documents the format; `nurse-ctl varone live`
 //! reads it, `nurse-ctl sim handgrip` serves it.
 
 pub mod emulator;

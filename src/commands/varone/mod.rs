@@ -29,7 +29,7 @@ pub enum VaroneCommand {
     /// Reads the handgrip's IMU stream from its serial port in real time: assesses it as it
     /// comes (RMS against the prescribed motion, range of motion so far, printed each second),
     /// logs /varone/imu, and reports the stream's health (bad frames, gaps, reordering, a
-    /// silent sensor). Frame format: docs/varone.md.
+    /// silent sensor). Frame format: docs/handgrip.md.
     Live(live::LiveArgs),
     /// Inverse kinematics from the handgrip's orientation (a unit quaternion, as the IMU
     /// gives it) to the wrist angles; refuses the gimbal lock at theta3 = 0.
