@@ -171,8 +171,7 @@ impl ImuFrame {
         // with fewer than 254 bytes there is no 0xFF block.
         let mut code_at = 0;
         let mut code = 1u8;
-        let mut at = 1;
-        for &byte in &raw {
+        for (at, &byte) in (1..).zip(raw.iter()) {
             if byte == 0 {
                 out[code_at] = code;
                 code_at = at;
@@ -181,7 +180,6 @@ impl ImuFrame {
                 out[at] = byte;
                 code += 1;
             }
-            at += 1;
         }
         out[code_at] = code;
         out[WIRE_LEN - 1] = DELIMITER;
