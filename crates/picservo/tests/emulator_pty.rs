@@ -99,3 +99,149 @@ fn raw_bytes_through_a_pty_get_the_virtual_time_replies() {
         "bus time follows the wall clock"
     );
 }
+
+/// Set Baud to every board (group 0xFF, nobody answers), as packet bytes.
+use nurse_picservo::driver::wire_time;
+
+fn set_baud_packet(rate: nurse_picservo::codec::BaudRate) -> [u8; 5] {
+    let (address, cmd, data) = (0xFFu8, 0x1Au8, rate.code());
+    [
+        0xAA,
+        address,
+        cmd,
+        data,
+        address.wrapping_add(cmd).wrapping_add(data),
+    ]
+}
+
+/// The bus-speed switch as a host library does it: Set Baud, the wait the datasheet asks for,
+/// the host's own port switched, and at once the next command, which must be answered at the
+/// new rate, at every rate the SC supports (230400 included), five times round; served on
+/// either end of the pair (`sim serve` serves the master, the driver's tests the slave).
+#[test]
+fn a_command_written_at_once_after_the_switch_is_understood_at_every_rate() {
+    use nurse_picservo::codec::BaudRate;
+    for server_on_master in [false, true] {
+        let (master, slave) = {
+            let _guard = PTY_PAIR
+                .lock()
+                .unwrap_or_else(|poisoned| poisoned.into_inner());
+            TTYPort::pair().expect("a pseudo-terminal pair")
+        };
+        let (mut served, mut host) = if server_on_master {
+            (master, slave)
+        } else {
+            (slave, master)
+        };
+        let stop = Arc::new(AtomicBool::new(false));
+        let server = {
+            let stop = Arc::clone(&stop);
+            thread::spawn(move || {
+                let mut bus = two_board_bus();
+                serve_pty(&mut bus, &mut served, &stop).map(|()| bus.now())
+            })
+        };
+        host.set_timeout(Duration::from_millis(20)).unwrap();
+        host.set_baud_rate(19_200).unwrap();
+        thread::sleep(Duration::from_millis(20));
+        // Address the boards (1 and 2) at the power-up rate.
+        for (bytes, len) in &SCRIPT[..3] {
+            host.write_all(bytes).unwrap();
+            assert_eq!(
+                read_from(&mut host, *len, Duration::from_secs(2)).len(),
+                *len
+            );
+        }
+        let no_op = [0xAA, 0x02, 0x0E, 0x10];
+        let mut failures = Vec::new();
+        let mut old_rate = 19_200;
+        for round in 0..5 {
+            for rate in [
+                BaudRate::B57600,
+                BaudRate::B115200,
+                BaudRate::B230400,
+                BaudRate::B9600,
+                BaudRate::B19200,
+            ] {
+                host.write_all(&set_baud_packet(rate)).unwrap();
+                host.flush().unwrap();
+                // The packet's time on the wire at the old rate (a pseudo-terminal drains at
+                // once), then the driver's wait after a command nobody answers
+                // (`Timing::unanswered_gap`).
+                thread::sleep(wire_time(5, old_rate) + Duration::from_millis(2));
+                old_rate = rate.bits_per_second();
+                host.set_baud_rate(rate.bits_per_second()).unwrap();
+                host.write_all(&no_op).unwrap();
+                let reply = read_from(&mut host, 2, Duration::from_millis(500));
+                if reply.len() != 2 {
+                    failures.push((round, rate.bits_per_second(), reply));
+                    // Back in step for the next rate: resend until answered.
+                    for _ in 0..10 {
+                        host.write_all(&no_op).unwrap();
+                        if read_from(&mut host, 2, Duration::from_millis(100)).len() == 2 {
+                            break;
+                        }
+                    }
+                }
+            }
+        }
+        stop.store(true, Ordering::Release);
+        server
+            .join()
+            .expect("server thread")
+            .expect("served cleanly");
+        assert!(
+            failures.is_empty(),
+            "server on the {}: first command after the switch lost (round, rate, reply): {failures:?}",
+            if server_on_master { "master" } else { "slave" }
+        );
+    }
+}
+
+/// The server late on a loaded machine: the Set Baud (sent at the old rate, 19200), the
+/// host's switch and the next command (at the new rate) all come in one read. Fed as sent at
+/// either rate, timed at the slower, the Set Baud reaches the boards at the old rate and the
+/// command at the new one. Fed at the old rate alone (as before), the command is lost; fed at
+/// the new rate alone (re-reading the setting after the read and trusting it), the Set Baud is,
+/// and the boards stay behind.
+#[test]
+fn a_set_baud_read_late_together_with_the_switch_still_moves_the_bus() {
+    use nurse_picservo::codec::BaudRate;
+    use nurse_picservo::driver::Transport as _;
+    for rate in [
+        BaudRate::B57600,
+        BaudRate::B115200,
+        BaudRate::B230400,
+        BaudRate::B9600,
+    ] {
+        for feed in ["either", "old", "new"] {
+            let mut bus = two_board_bus();
+            for (bytes, len) in &SCRIPT[..3] {
+                assert_eq!(exchange(&mut bus, bytes, *len).len(), *len);
+            }
+            let mut late = set_baud_packet(rate).to_vec();
+            late.extend([0xAA, 0x02, 0x0E, 0x10]);
+            match feed {
+                "either" => {
+                    bus.set_host_bits_per_second(rate.bits_per_second());
+                    bus.send_at_either(&late, 19_200);
+                }
+                "old" => {
+                    bus.send(&late);
+                    bus.set_host_bits_per_second(rate.bits_per_second());
+                }
+                _ => {
+                    bus.set_host_bits_per_second(rate.bits_per_second());
+                    bus.send(&late);
+                }
+            }
+            let answered = read_reply(&mut bus, 2).len() == 2;
+            assert_eq!(answered, feed == "either", "{rate:?}, fed at {feed}");
+            // The boards followed the Set Baud unless it was fed at the new rate alone: a
+            // second No Op at the new rate is answered.
+            bus.write_all(&[0xAA, 0x02, 0x0E, 0x10]).unwrap();
+            let again = read_reply(&mut bus, 2).len() == 2;
+            assert_eq!(again, feed != "new", "{rate:?}, fed at {feed}, again");
+        }
+    }
+}

@@ -31,7 +31,9 @@ use crate::driver::SERVO_TICK;
 struct HostByte {
     end: Duration,
     byte: u8,
-    bits_per_second: u32,
+    /// The rate it was sent at, or the two it may have been sent at (the same one twice when
+    /// it is known).
+    bits_per_second: [u32; 2],
 }
 
 /// PIC-SERVO SC boards daisy-chained on one bus, driving one mechanism, in virtual time.
@@ -171,13 +173,32 @@ impl<M: Mechanism> Bus<M> {
     ///
     /// Choice: each byte keeps the rate the host UART had when it was written.
     pub fn send(&mut self, bytes: &[u8]) {
+        self.send_at(bytes, [self.host_bits_per_second; 2]);
+    }
+
+    /// [`Bus::send`] for bytes that were sent at the host's rate or at `other_bits_per_second`,
+    /// it is not known which: each is framed by a board at either, and timed at the slower.
+    ///
+    /// Choice, for a host port whose rate changed among bytes read together (a pseudo-terminal
+    /// says that its setting changed, not where among the bytes it did): the bytes of that
+    /// one read may be the last at the old rate (a Set Baud the server was late to read) or
+    /// the first at the new one (a host that writes at once after switching). The slower
+    /// rate's spacing keeps what follows a late Set Baud out of the servo tick in which it
+    /// runs as far as the two rates allow (the gap the host left after it is lost in the late
+    /// read); bytes that arrive in that tick break the Set Baud.
+    pub fn send_at_either(&mut self, bytes: &[u8], other_bits_per_second: u32) {
+        self.send_at(bytes, [self.host_bits_per_second, other_bits_per_second]);
+    }
+
+    fn send_at(&mut self, bytes: &[u8], bits_per_second: [u32; 2]) {
         let start = self.host_tx_free.max(self.now);
+        let timing = bits_per_second[0].min(bits_per_second[1]);
         for (index, &byte) in bytes.iter().enumerate() {
-            let end = byte_end(start, index, self.host_bits_per_second);
+            let end = byte_end(start, index, timing);
             self.host_tx.push_back(HostByte {
                 end,
                 byte,
-                bits_per_second: self.host_bits_per_second,
+                bits_per_second,
             });
             self.host_tx_free = end;
         }
@@ -267,7 +288,10 @@ impl<M: Mechanism> Bus<M> {
                 continue;
             }
             let board = &mut self.boards[index];
-            if board.baud().bits_per_second() == byte.bits_per_second {
+            if byte
+                .bits_per_second
+                .contains(&board.baud().bits_per_second())
+            {
                 board.receive_byte(byte.byte);
             } else {
                 board.receive_unframed();

@@ -48,7 +48,15 @@ pub fn serve_pty<M: Mechanism>(
         match port.read(&mut input) {
             Ok(count) => {
                 bus.advance_to(bus_start + wall_start.elapsed());
-                bus.send(&input[..count]);
+                // The host may have switched its port while this read waited: its bytes are
+                // then the last at the old rate or the first at the new one.
+                let before = bus.host_bits_per_second();
+                follow_host_rate(bus, port, &mut port_rate);
+                if bus.host_bits_per_second() == before {
+                    bus.send(&input[..count]);
+                } else {
+                    bus.send_at_either(&input[..count], before);
+                }
             }
             Err(e) if matches!(e.kind(), ErrorKind::TimedOut | ErrorKind::WouldBlock) => {}
             Err(e) if e.kind() == ErrorKind::Interrupted => {}
