@@ -317,18 +317,41 @@ fn a_lost_path_reply_on_an_exact_link_is_resolved_and_the_run_completes() {
 }
 
 /// The same lost reply on a link whose timing is not exact (every read held back, as by a
-/// USB adapter): the points left cannot tell whether the batch arrived without the clock, so
-/// the batch is not sent again, and the run ends in the smooth stop with the motors off and a
-/// reason that says so.
+/// USB adapter), mid-exercise: the clock cannot count the segments begun, but the board's own
+/// status can: the points left say which segment it plays under each answer, and its command
+/// position lies on only one of them. The run resumes without sending the batch again: it
+/// tracks as the late link does without the lost reply (a batch sent twice or skipped would
+/// offset every later point).
 #[test]
-fn a_lost_path_reply_on_a_late_link_ends_in_a_smooth_stop_with_the_reason() {
+fn a_lost_path_reply_on_a_late_link_is_resolved_from_the_boards_status() {
+    let alone = run_with("late-alone", &["delay=3"]);
+    assert_eq!(alone.status, Some(0), "{}", alone.stderr);
     let o = run_with("lost-reply-late", &["delay=3", &format!("lostreply@{AT}")]);
+    assert_eq!(o.status, Some(0), "{}", o.stderr);
+    let rms = |o: &Outcome| o.result["rms_error_mm"].as_f64().unwrap();
+    assert!(
+        (rms(&o) - rms(&alone)).abs() < 0.005,
+        "RMS {} mm against {} mm without the lost reply",
+        rms(&o),
+        rms(&alone)
+    );
+    assert!(o.events.iter().all(|e| e["kind"] != "bus_monitor"));
+}
+
+/// A reply lost on the late link just after the approach has started, while the path merges
+/// in so slowly that the board's command position lies on the segment it would play either
+/// way: nothing can tell whether the batch arrived, so it is not sent again, and the run ends
+/// in the smooth stop with the motors off and a reason that says so.
+#[test]
+fn an_undecidable_lost_path_reply_ends_in_a_smooth_stop_with_the_reason() {
+    let o = run_with("lost-reply-undecided", &["delay=3", "lostreply@0.4"]);
     stopped_on(&o, "communication", "smooth_stop_then_motor_off");
     let reason = o.result["reason"].as_str().unwrap();
     assert!(
         reason.contains("Add Path Points")
             && reason.contains("the reply was lost")
-            && reason.contains("timing is not exact"),
+            && reason.contains("timing is not exact")
+            && reason.contains("either way"),
         "{reason}"
     );
     let off = o.seconds_after("motors without drive").expect("motors off");

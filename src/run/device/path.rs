@@ -13,9 +13,12 @@
 //! simulated device, [`Clock::timing_exact`]). On a serial port a reply arrives up to 16 ms
 //! late, by a varying amount, which can miscount the segments begun by one: a batch sent
 //! twice or skipped. There, a lost reply before the path starts is still resolved (nothing
-//! has been played, so the count is exact), and one after the start ends the run in the
-//! smooth stop with the motors off ([`DriverError::Undecided`]).
+//! has been played, so the count is exact); one after the start is resolved from the board's
+//! status alone (the points left and its command position, `batch_arrived_by_position`), and
+//! when those cannot tell, ends the run in the smooth stop with the motors off
+//! ([`DriverError::Undecided`]).
 
+use std::collections::VecDeque;
 use std::time::Duration;
 
 use nurse_picservo::codec::{
@@ -32,13 +35,13 @@ use super::{Device, Readout};
 const BOUNDARY_MARGIN: Duration = Duration::from_millis(2);
 
 /// Why a lost Add Path Points reply ends the run on a link whose timing is not exact.
-const UNDECIDED_ON_A_REAL_PORT: &str = "the path is playing on a link whose timing is not exact (a serial port: the adapter's latency varies by up to 16 ms, a path segment is 8 or 16 ms), so the points left cannot tell whether the batch arrived";
+const UNDECIDED_ON_A_REAL_PORT: &str = "the path is playing on a link whose timing is not exact (a serial port: the adapter's latency varies by up to 16 ms, a path segment is 8 or 16 ms), and the board's command position lies on the segment it would be playing either way";
 
 /// How many times one batch of points is sent before the exchange counts as failed.
 const BATCH_ATTEMPTS: u32 = 3;
 
 /// The path being loaded or played.
-#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+#[derive(Debug, Clone, PartialEq, Eq)]
 pub struct PathLoad {
     /// Where each board's last buffered point lies, counts (the path's origin at first).
     last_counts: [i32; 2],
@@ -46,6 +49,39 @@ pub struct PathLoad {
     added: [u32; 2],
     /// When the group Start Path ran on the boards (link clock), once it did.
     started_at: Option<Duration>,
+    /// The latest points of each board, counts, absolute: point `first[axis] + i` is
+    /// `recent[axis][i]` (point 0, the origin; at most [`RECENT_POINTS`] kept).
+    recent: [VecDeque<i32>; 2],
+    first: [u32; 2],
+}
+
+/// How many of the latest points are kept for telling a lost batch from the command position:
+/// a full buffer and a batch, twice over.
+const RECENT_POINTS: usize = 2 * (128 + PathPoints::MAX);
+
+impl PathLoad {
+    /// Point `index` of `axis`, counts, if it is still kept.
+    fn point(&self, axis: usize, index: u32) -> Option<i32> {
+        let i = index.checked_sub(self.first[axis])?;
+        self.recent[axis].get(usize::try_from(i).ok()?).copied()
+    }
+
+    fn push(&mut self, axis: usize, counts: i32) {
+        self.recent[axis].push_back(counts);
+        if self.recent[axis].len() > RECENT_POINTS {
+            self.recent[axis].pop_front();
+            self.first[axis] += 1;
+        }
+    }
+
+    /// Whether `command` (a board's command position, counts) lies on segment `k` (from
+    /// point k - 1 to point k, as the board interpolates it), to a count; `None` if the
+    /// segment is not kept.
+    fn on_segment(&self, axis: usize, k: u32, command: i32) -> Option<bool> {
+        let a = self.point(axis, k.checked_sub(1)?)?;
+        let b = self.point(axis, k)?;
+        Some((a.min(b) - 1..=a.max(b) + 1).contains(&command))
+    }
 }
 
 impl<T: Transport + Clock> Device<T> {
@@ -63,7 +99,7 @@ impl<T: Transport + Clock> Device<T> {
     /// When the group Start Path of the current path ran on the boards, link clock.
     #[must_use]
     pub fn path_started_at(&self) -> Option<Duration> {
-        self.path.and_then(|p| p.started_at)
+        self.path.as_ref().and_then(|p| p.started_at)
     }
 
     /// Begins a path from `from`'s command positions (encoder plus position error, the exact
@@ -94,6 +130,8 @@ impl<T: Transport + Clock> Device<T> {
             last_counts: from.command_counts,
             added: [0; 2],
             started_at: None,
+            recent: from.command_counts.map(|c| VecDeque::from([c])),
+            first: [0; 2],
         });
         Ok(())
     }
@@ -106,7 +144,7 @@ impl<T: Transport + Clock> Device<T> {
     /// No path begun; a difference that does not fit a path word (a joint faster than the
     /// word allows); a failed exchange.
     pub fn add_path_points(&mut self, targets: &[[i32; 2]]) -> Result<Readout, DriverError> {
-        let Some(mut load) = self.path else {
+        let Some(mut load) = self.path.clone() else {
             return Err(self.encode_error(
                 0,
                 CommandCode::AddPathPoints,
@@ -138,6 +176,9 @@ impl<T: Transport + Clock> Device<T> {
                 }
                 let points = PathPoints::new(&words[..batch.len()]).expect("1 to 7 points");
                 let count = u32::try_from(batch.len()).unwrap_or(u32::MAX);
+                for target in batch {
+                    load.push(axis, target[axis]);
+                }
                 let reply = self.add_batch(axis, points, load.added[axis], count, &load)?;
                 load.added[axis] += count;
                 load.last_counts[axis] = last;
@@ -167,14 +208,21 @@ impl<T: Transport + Clock> Device<T> {
                 Err(e @ DriverError::NotRetried { .. }) => e,
                 other => return other,
             };
-            if load.started_at.is_some() && !self.net_ref().transport().timing_exact() {
-                return Err(DriverError::Undecided {
-                    command: CommandCode::AddPathPoints,
-                    address: self.address_of(axis),
-                    why: UNDECIDED_ON_A_REAL_PORT,
-                });
-            }
-            match self.batch_arrived(axis, added_before, count, load)? {
+            let decided = if load.started_at.is_some() && !self.net_ref().transport().timing_exact()
+            {
+                let decided = self.batch_arrived_by_position(axis, added_before, count, load)?;
+                if decided.is_none() {
+                    return Err(DriverError::Undecided {
+                        command: CommandCode::AddPathPoints,
+                        address: self.address_of(axis),
+                        why: UNDECIDED_ON_A_REAL_PORT,
+                    });
+                }
+                decided
+            } else {
+                self.batch_arrived(axis, added_before, count, load)?
+            };
+            match decided {
                 Some((true, reply)) => return Ok(reply),
                 // Lost on the way: send it again, as a fresh exchange.
                 Some((false, _)) => {
@@ -232,6 +280,45 @@ impl<T: Transport + Clock> Device<T> {
             });
         }
         Ok(None)
+    }
+
+    /// Whether the batch of `count` points after `added_before` reached `axis`, from the
+    /// board's own status alone, with no clock: the points left say which segment the board
+    /// is playing under each answer (the batch there or not, `count` segments apart), and its
+    /// command position (position plus position error) must lie on that segment. `None` when
+    /// it lies on both or neither (a path at rest, a segment no longer kept, a buffer run dry).
+    fn batch_arrived_by_position(
+        &mut self,
+        axis: usize,
+        added_before: u32,
+        count: u32,
+        load: &PathLoad,
+    ) -> Result<Option<(bool, Sampled)>, DriverError> {
+        let Sampled { reply, at } = self.net().status_sampled(axis)?;
+        let (Some(left), Some(position), Some(error)) =
+            (reply.path_points_left, reply.position, reply.position_error)
+        else {
+            return Ok(None);
+        };
+        let left = u32::from(left);
+        if left == 0 {
+            return Ok(None);
+        }
+        let command = position.get().wrapping_add(i32::from(error.get()));
+        let playing = |added: u32| {
+            added
+                .checked_sub(left)
+                .filter(|&k| k >= 1)
+                .and_then(|k| load.on_segment(axis, k, command))
+        };
+        let sampled = Sampled { reply, at };
+        Ok(
+            match (playing(added_before + count), playing(added_before)) {
+                (Some(true), Some(false) | None) => Some((true, sampled)),
+                (Some(false) | None, Some(true)) => Some((false, sampled)),
+                _ => None,
+            },
+        )
     }
 
     /// Starts the buffered path on both boards in the same servo tick (group Start Path) and
