@@ -5,6 +5,7 @@
 pub mod assess;
 pub mod fk;
 pub mod ik;
+pub mod live;
 pub mod simulate;
 pub mod stream;
 
@@ -28,6 +29,11 @@ pub enum VaroneCommand {
     /// Forward kinematics: the handgrip frame for the anatomical wrist angles PRONOSUPINATION
     /// DEVIATION FLEXION (deg, all 0 at the neutral posture).
     Fk(fk::FkArgs),
+    /// Reads the handgrip's IMU stream from its serial port in real time: assesses it as it
+    /// comes (RMS against the prescribed motion, range of motion so far, printed each second),
+    /// logs /varone/imu, and reports the stream's health (bad frames, gaps, reordering, a
+    /// silent sensor). Frame format: docs/handgrip.md.
+    Live(live::LiveArgs),
     /// Inverse kinematics from the handgrip's orientation (a unit quaternion, as the IMU
     /// gives it) to the anatomical wrist angles; refuses the gimbal lock at -90 deg deviation.
     Ik(ik::IkArgs),
@@ -63,6 +69,7 @@ pub fn run(cmd: &VaroneCommand, config: &Config, global: &GlobalOptions) -> anyh
         VaroneCommand::Assess(args) => assess::run(args, config, global),
         VaroneCommand::Fk(args) => fk::run(args, global),
         VaroneCommand::Ik(args) => ik::run(args, global),
+        VaroneCommand::Live(args) => live::run(args, global),
     }
 }
 
