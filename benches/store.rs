@@ -65,6 +65,7 @@ fn store_file() -> &'static Path {
                         rms_error_mm: Some(0.6),
                         max_error_mm: Some(1.2),
                         summary_json: Some(summary.clone()),
+                        repetitions: Vec::new(),
                     },
                 )
                 .unwrap();

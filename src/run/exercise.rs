@@ -350,6 +350,7 @@ pub fn play_checked_live(
         })
         .unwrap_or_else(|e| Stopped::Fault(format!("{e:#}")));
     let mut stats = RunStats::new(config.run.cycle.as_secs_f64());
+    let mut per_repetition = super::RepetitionStats::new(config.run.cycle.as_secs_f64());
     let mut played = None::<(f64, f64)>;
     let mut bus = BusFigures::default();
     if stopped == Stopped::Completed {
@@ -365,6 +366,16 @@ pub fn play_checked_live(
                     rec,
                     Phase::Exercise,
                     played.map_or(0.0, |(first, t)| t - first),
+                );
+                per_repetition.push(
+                    repetition_at(
+                        played.map_or(0.0, |(first, t)| t - first),
+                        duration_s,
+                        repetitions,
+                    ),
+                    rec.t_s,
+                    rec.setpoint.f,
+                    rec.measured_f,
                 );
                 stats.push(
                     rec.t_s,
@@ -427,6 +438,7 @@ pub fn play_checked_live(
             rms_error_mm: Some(rms_error_mm),
             max_error_mm: Some(max_error_mm),
             summary_json: serde_json::to_string(&result).ok(),
+            repetitions: per_repetition.figures(),
         },
     )?;
     Ok(result)

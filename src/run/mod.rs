@@ -27,4 +27,4 @@ pub use device::{Device, Readout};
 pub use device_run::DeviceRun;
 pub use player::{CycleRecord, Player, Stopped};
 pub use settings::{Motion, RunSettings};
-pub use stats::{JointFigures, RunStats};
+pub use stats::{JointFigures, RepetitionStats, RunStats};

@@ -164,6 +164,60 @@ impl RunStats {
     }
 }
 
+/// The tracking error of each repetition of an exercise, for the session's figures per
+/// repetition (`store::RepetitionFigures`, what the clinic's `session_repetitions` holds).
+#[derive(Debug, Clone, Default)]
+pub struct RepetitionStats {
+    /// Per repetition from 1: first and last sample time, samples, sum of squared errors,
+    /// largest error.
+    reps: Vec<(f64, f64, usize, f64, f64)>,
+    cycle_s: f64,
+}
+
+impl RepetitionStats {
+    /// Statistics of cycles `cycle_s` apart.
+    #[must_use]
+    pub fn new(cycle_s: f64) -> Self {
+        Self {
+            reps: Vec::new(),
+            cycle_s,
+        }
+    }
+
+    /// One cycle of repetition `repetition` (from 1) at `t_s`.
+    pub fn push(&mut self, repetition: u32, t_s: f64, commanded: Point, measured: Point) {
+        let index = repetition.max(1) as usize - 1;
+        if self.reps.len() <= index {
+            self.reps.resize(index + 1, (t_s, t_s, 0, 0.0, 0.0));
+        }
+        let d = commanded.distance(measured);
+        let rep = &mut self.reps[index];
+        if rep.2 == 0 {
+            rep.0 = t_s;
+        }
+        rep.1 = t_s;
+        rep.2 += 1;
+        rep.3 += d * d;
+        rep.4 = rep.4.max(d);
+    }
+
+    /// The figures of each repetition that has samples, in order.
+    #[must_use]
+    pub fn figures(&self) -> Vec<crate::store::RepetitionFigures> {
+        self.reps
+            .iter()
+            .enumerate()
+            .filter(|(_, r)| r.2 > 0)
+            .map(|(i, &(first, last, n, sum_sq, max))| crate::store::RepetitionFigures {
+                repetition: i as u32 + 1,
+                duration_s: last - first + self.cycle_s,
+                rms_error_mm: (sum_sq / n as f64).sqrt(),
+                max_error_mm: max,
+            })
+            .collect()
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -204,5 +258,22 @@ mod tests {
         // (3 - 1) / (2 x 0.5) = 2 rad/s^2 there, against none commanded.
         assert!((j0.rms_acc_error_deg_s2 - 2f64.to_degrees()).abs() < 1e-12);
         assert!((stats.joint(1).min_deg + 0.3f64.to_degrees()).abs() < 1e-12);
+    }
+
+    #[test]
+    fn each_repetition_has_its_own_figures() {
+        let mut reps = super::RepetitionStats::new(0.5);
+        let at = |x: f64| Point::new(x, 400.0);
+        reps.push(1, 0.0, at(0.0), at(1.0));
+        reps.push(1, 0.5, at(0.0), at(1.0));
+        reps.push(2, 1.0, at(0.0), at(3.0));
+        reps.push(2, 1.5, at(0.0), at(4.0));
+        let figures = reps.figures();
+        assert_eq!(figures.len(), 2);
+        assert_eq!(figures[0].repetition, 1);
+        assert!((figures[0].duration_s - 1.0).abs() < 1e-12);
+        assert!((figures[0].rms_error_mm - 1.0).abs() < 1e-12);
+        assert!((figures[1].rms_error_mm - 12.5f64.sqrt()).abs() < 1e-12);
+        assert!((figures[1].max_error_mm - 4.0).abs() < 1e-12);
     }
 }

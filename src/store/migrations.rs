@@ -57,6 +57,101 @@ const MIGRATIONS: &[&str] = &[
         summary_json TEXT
     );
     CREATE INDEX sessions_by_patient ON sessions(patient_id, started_at);",
+    // 2: the clinic's sync (docs/clinic.md). Every patient, session and prescription gets a
+    // stable UUID (made by the triggers for a new row, here for the existing ones); sessions
+    // get their figures per repetition and `device_seq`, the number the clinic acknowledged for
+    // them; prescriptions say whether they came from the clinic; the outbox holds what is to be
+    // pushed, each entry kept until the clinic has acknowledged its `version`.
+    "ALTER TABLE patients ADD COLUMN uuid TEXT;
+    ALTER TABLE sessions ADD COLUMN uuid TEXT;
+    ALTER TABLE sessions ADD COLUMN device_seq INTEGER CHECK (device_seq > 0);
+    ALTER TABLE prescriptions ADD COLUMN uuid TEXT;
+    ALTER TABLE prescriptions ADD COLUMN from_clinic INTEGER NOT NULL DEFAULT 0
+        CHECK (from_clinic IN (0, 1));
+    UPDATE patients SET uuid = lower(hex(randomblob(4)) || '-' || hex(randomblob(2)) || '-4'
+        || substr(hex(randomblob(2)), 2) || '-' || substr('89ab', 1 + abs(random() % 4), 1)
+        || substr(hex(randomblob(2)), 2) || '-' || hex(randomblob(6)));
+    UPDATE sessions SET uuid = lower(hex(randomblob(4)) || '-' || hex(randomblob(2)) || '-4'
+        || substr(hex(randomblob(2)), 2) || '-' || substr('89ab', 1 + abs(random() % 4), 1)
+        || substr(hex(randomblob(2)), 2) || '-' || hex(randomblob(6)));
+    UPDATE prescriptions SET uuid = lower(hex(randomblob(4)) || '-' || hex(randomblob(2))
+        || '-4' || substr(hex(randomblob(2)), 2) || '-' || substr('89ab', 1 + abs(random() % 4), 1)
+        || substr(hex(randomblob(2)), 2) || '-' || hex(randomblob(6)));
+    CREATE UNIQUE INDEX patients_by_uuid ON patients(uuid);
+    CREATE UNIQUE INDEX sessions_by_uuid ON sessions(uuid);
+    CREATE UNIQUE INDEX sessions_by_device_seq ON sessions(device_seq);
+    CREATE UNIQUE INDEX prescriptions_by_uuid ON prescriptions(uuid);
+    CREATE TABLE session_repetitions (
+        session_id INTEGER NOT NULL REFERENCES sessions(id) ON DELETE CASCADE,
+        repetition INTEGER NOT NULL CHECK (repetition >= 1),
+        uuid TEXT NOT NULL UNIQUE,
+        duration_s REAL,
+        rms_error_mm REAL,
+        max_error_mm REAL,
+        PRIMARY KEY (session_id, repetition)
+    );
+    CREATE TABLE outbox (
+        id INTEGER PRIMARY KEY,
+        patient_id TEXT UNIQUE REFERENCES patients(id) ON DELETE CASCADE,
+        session_id INTEGER UNIQUE REFERENCES sessions(id) ON DELETE CASCADE,
+        version INTEGER NOT NULL DEFAULT 1,
+        queued_at TEXT NOT NULL DEFAULT (strftime('%Y-%m-%dT%H:%M:%SZ', 'now')),
+        CHECK ((patient_id IS NULL) <> (session_id IS NULL))
+    );
+    INSERT INTO outbox (patient_id) SELECT id FROM patients ORDER BY id;
+    INSERT INTO outbox (session_id) SELECT id FROM sessions ORDER BY id;
+    CREATE TRIGGER patients_uuid AFTER INSERT ON patients WHEN NEW.uuid IS NULL
+    BEGIN
+        UPDATE patients SET uuid = lower(hex(randomblob(4)) || '-' || hex(randomblob(2))
+            || '-4' || substr(hex(randomblob(2)), 2) || '-'
+            || substr('89ab', 1 + abs(random() % 4), 1) || substr(hex(randomblob(2)), 2) || '-'
+            || hex(randomblob(6)))
+        WHERE id = NEW.id;
+    END;
+    CREATE TRIGGER sessions_uuid AFTER INSERT ON sessions WHEN NEW.uuid IS NULL
+    BEGIN
+        UPDATE sessions SET uuid = lower(hex(randomblob(4)) || '-' || hex(randomblob(2))
+            || '-4' || substr(hex(randomblob(2)), 2) || '-'
+            || substr('89ab', 1 + abs(random() % 4), 1) || substr(hex(randomblob(2)), 2) || '-'
+            || hex(randomblob(6)))
+        WHERE id = NEW.id;
+    END;
+    CREATE TRIGGER prescriptions_uuid AFTER INSERT ON prescriptions WHEN NEW.uuid IS NULL
+    BEGIN
+        UPDATE prescriptions SET uuid = lower(hex(randomblob(4)) || '-' || hex(randomblob(2))
+            || '-4' || substr(hex(randomblob(2)), 2) || '-'
+            || substr('89ab', 1 + abs(random() % 4), 1) || substr(hex(randomblob(2)), 2) || '-'
+            || hex(randomblob(6)))
+        WHERE id = NEW.id;
+    END;
+    CREATE TRIGGER patients_queued AFTER INSERT ON patients
+    BEGIN
+        INSERT INTO outbox (patient_id) VALUES (NEW.id)
+            ON CONFLICT (patient_id) DO UPDATE SET version = version + 1;
+    END;
+    CREATE TRIGGER patients_changed AFTER UPDATE OF arm, upper_arm_mm, forearm_mm ON patients
+    WHEN OLD.arm IS NOT NEW.arm OR OLD.upper_arm_mm IS NOT NEW.upper_arm_mm
+        OR OLD.forearm_mm IS NOT NEW.forearm_mm
+    BEGIN
+        INSERT INTO outbox (patient_id) VALUES (NEW.id)
+            ON CONFLICT (patient_id) DO UPDATE SET version = version + 1;
+    END;
+    CREATE TRIGGER sessions_queued AFTER INSERT ON sessions
+    BEGIN
+        INSERT INTO outbox (session_id) VALUES (NEW.id)
+            ON CONFLICT (session_id) DO UPDATE SET version = version + 1;
+    END;
+    CREATE TRIGGER sessions_changed AFTER UPDATE OF patient_id, ended_at, stopped, reason,
+        rms_error_mm, max_error_mm, summary_json ON sessions
+    BEGIN
+        INSERT INTO outbox (session_id) VALUES (NEW.id)
+            ON CONFLICT (session_id) DO UPDATE SET version = version + 1;
+    END;
+    CREATE TRIGGER repetitions_changed AFTER INSERT ON session_repetitions
+    BEGIN
+        INSERT INTO outbox (session_id) VALUES (NEW.session_id)
+            ON CONFLICT (session_id) DO UPDATE SET version = version + 1;
+    END;",
 ];
 
 /// The schema version this build writes.
@@ -163,5 +258,40 @@ mod tests {
         let err = migrate(&mut other).unwrap_err().to_string();
         assert!(err.contains("another program"), "{err}");
         assert!(check::schema_of(&other).unwrap().is_empty());
+    }
+
+    /// A store of version 1 with history is migrated: every row gets its own UUID and every
+    /// patient and session is queued for the clinic, patients first.
+    #[test]
+    fn migration_2_gives_existing_rows_uuids_and_queues_them() {
+        let mut conn = Connection::open_in_memory().unwrap();
+        conn.execute_batch(MIGRATIONS[0]).unwrap();
+        conn.execute_batch(
+            "PRAGMA user_version = 1;
+             INSERT INTO patients (id, arm, upper_arm_mm, forearm_mm)
+                 VALUES ('P1', 'left', 300, 360), ('P2', 'right', 310, 350);
+             INSERT INTO sessions (patient_id, exercise) VALUES ('P1', 'circle'), (NULL, 'x');
+             INSERT INTO prescriptions (patient_id, exercise) VALUES ('P2', 'circle');",
+        )
+        .unwrap();
+        migrate(&mut conn).unwrap();
+        let uuids: Vec<String> = conn
+            .prepare(
+                "SELECT uuid FROM patients UNION ALL SELECT uuid FROM sessions
+                 UNION ALL SELECT uuid FROM prescriptions",
+            )
+            .unwrap()
+            .query_map([], |r| r.get(0))
+            .unwrap()
+            .collect::<Result<_, _>>()
+            .unwrap();
+        assert_eq!(uuids.len(), 5);
+        let distinct: std::collections::BTreeSet<_> = uuids.iter().collect();
+        assert_eq!(distinct.len(), 5);
+        assert!(uuids.iter().all(|u| uuid::Uuid::parse_str(u).is_ok()));
+        let queued: i64 = conn
+            .query_row("SELECT count(*) FROM outbox", [], |r| r.get(0))
+            .unwrap();
+        assert_eq!(queued, 4);
     }
 }

@@ -24,6 +24,7 @@ mod erase;
 pub mod export;
 pub mod folder;
 mod migrations;
+mod outbox;
 mod patients;
 mod recordings;
 mod sessions;
@@ -37,6 +38,10 @@ use thiserror::Error;
 pub use backup::{BackupCopy, KnownBackup, Restored};
 pub use erase::Erased;
 pub use export::Exported;
+pub use outbox::{
+    OutboxEntry, OutboxItem, PatientToSync, Pulled, PulledPrescription, RepetitionFigures,
+    SessionToSync,
+};
 pub use patients::{Arm, Patient, Prescription};
 pub use recordings::{Recording, RecordingSample};
 pub use sessions::{Session, SessionEnd, SessionStart};

@@ -119,7 +119,7 @@ use crate::preflight::MAX_REPETITIONS;
 /// A stored prescription whose numbers the command line would have refused (a hand-edited
 /// row: a scale of 0 or 1e999, a centre at infinity, a million repetitions) is damaged: played,
 /// it would make no exercise or one that runs for days.
-fn checked_prescription(rx: Prescription) -> Result<Prescription, StoreError> {
+pub(super) fn checked_prescription(rx: Prescription) -> Result<Prescription, StoreError> {
     let corrupt = |reason: String| StoreError::Corrupt {
         table: "prescriptions",
         id: rx.id.to_string(),

@@ -4,6 +4,7 @@
 use rusqlite::{OptionalExtension as _, Row, params};
 use serde::Serialize;
 
+use super::outbox::RepetitionFigures;
 use super::{Store, StoreError};
 
 /// What is known when a run starts.
@@ -30,6 +31,8 @@ pub struct SessionEnd {
     pub max_error_mm: Option<f64>,
     /// The run's full JSON result.
     pub summary_json: Option<String>,
+    /// The figures of each repetition played.
+    pub repetitions: Vec<RepetitionFigures>,
 }
 
 /// A stored session.
@@ -100,7 +103,9 @@ impl Store {
     /// # Errors
     /// [`StoreError::NotFound`] for an unknown session.
     pub fn end_session(&self, id: i64, end: &SessionEnd) -> Result<(), StoreError> {
-        let changed = self.conn.execute(
+        // One transaction: the session's end, its repetitions and its place in the outbox.
+        let tx = self.conn.unchecked_transaction()?;
+        let changed = tx.execute(
             "UPDATE sessions SET ended_at = strftime('%Y-%m-%dT%H:%M:%SZ', 'now'), stopped = ?2,
                  reason = ?3, rms_error_mm = ?4, max_error_mm = ?5, summary_json = ?6
              WHERE id = ?1",
@@ -119,6 +124,22 @@ impl Store {
                 key: id.to_string(),
             });
         }
+        for rep in &end.repetitions {
+            tx.execute(
+                "INSERT INTO session_repetitions
+                     (session_id, repetition, uuid, duration_s, rms_error_mm, max_error_mm)
+                 VALUES (?1, ?2, ?3, ?4, ?5, ?6)",
+                params![
+                    id,
+                    rep.repetition,
+                    uuid::Uuid::new_v4().to_string(),
+                    rep.duration_s,
+                    rep.rms_error_mm,
+                    rep.max_error_mm
+                ],
+            )?;
+        }
+        tx.commit()?;
         Ok(())
     }
 
@@ -212,6 +233,7 @@ mod tests {
                     rms_error_mm: Some(0.4),
                     max_error_mm: Some(1.1),
                     summary_json: Some("{}".into()),
+                    repetitions: Vec::new(),
                 },
             )
             .unwrap();
@@ -253,6 +275,7 @@ mod tests {
             rms_error_mm: None,
             max_error_mm: None,
             summary_json: None,
+            repetitions: Vec::new(),
         };
         assert!(store.end_session(id, &end).is_err());
     }
