@@ -129,6 +129,13 @@ pub enum Command {
     /// devices (run by the clinic's administrator; moves nothing).
     #[command(subcommand)]
     Clinic(crate::commands::clinic::ClinicCommand),
+    /// Pushes this device's new and changed patients and sessions (figures, repetitions, logs
+    /// within the size limit) to the clinic's database and pulls the prescriptions the clinic
+    /// set; idempotent, and resumes after a cut (docs/clinic.md). Exit 2: refused, nothing
+    /// written (no or a malformed URL, a wrong password or revoked credential, a clinic
+    /// schema of another version) or a record the clinic holds as another device's (the others
+    /// synced); exit 1: the clinic failed mid-sync (the rest stays queued: sync again).
+    Sync(crate::commands::sync::SyncArgs),
 }
 
 /// `kin ik` and `kin fk`.

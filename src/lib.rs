@@ -73,5 +73,6 @@ pub fn run(cli: &Cli) -> anyhow::Result<()> {
         Command::Ui(args) => commands::ui::run(args, &config, global),
         Command::Varone(cmd) => commands::varone::run(cmd, global),
         Command::Clinic(cmd) => commands::clinic::run(cmd, global),
+        Command::Sync(args) => commands::sync::run(args, &config, global),
     }
 }

@@ -518,7 +518,7 @@ fn a_push_is_idempotent_and_never_takes_another_devices_record() {
     );
     let running = SessionRecord {
         id: Uuid::new_v4(),
-        device_seq: 1,
+        device_seq: Some(1),
         patient_id: Some(patient.id),
         exercise: "circle".into(),
         started_at: "2026-12-01T10:00:00Z".into(),
@@ -587,13 +587,15 @@ fn a_push_is_idempotent_and_never_takes_another_devices_record() {
     // A log over the limit is left out, the session still written.
     let big = SessionRecord {
         id: Uuid::new_v4(),
-        device_seq: 2,
+        device_seq: None,
         log: Some((Uuid::new_v4(), vec![0; 2048])),
         repetitions: Vec::new(),
         ..completed.clone()
     };
     let pushed = push_session(&mut a, &big, 1024).unwrap();
     assert!(pushed.session_written && pushed.log_over_limit && !pushed.log_written);
+    // A session never pushed takes the number after the device's last at the clinic.
+    assert_eq!((first.device_seq, again.device_seq, pushed.device_seq), (1, 1, 2));
 
     // Device B sends records with A's ids: refused (by the policy, or by the check after an
     // upsert that found nothing to change), A's rows unchanged.

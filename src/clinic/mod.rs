@@ -7,6 +7,9 @@
 //!   revoking it.
 //! - [`push`]: the clinic's half of a device's sync: patients and sessions (figures, repetitions,
 //!   log) written as the device, idempotent by their UUIDs.
+//! - [`pull`]: the prescriptions the clinic set for the device's patients.
+//! - [`sync`]: the device's half: the store's outbox pushed, acknowledged record by record,
+//!   and the prescriptions pulled into the store.
 //!
 //! Row-level security lives in the database (migration V2), not here: whatever client a device's
 //! credential is used with, it reads and writes only that device's rows.
@@ -17,8 +20,10 @@
 //! with one line that never repeats the password.
 
 pub mod devices;
+pub mod pull;
 pub mod push;
 pub mod schema;
+pub mod sync;
 
 use std::str::FromStr as _;
 use std::time::Duration;

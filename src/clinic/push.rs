@@ -7,7 +7,8 @@
 //! running by a late copy of its start. Row-level security decides whose records these are: a
 //! record whose id another device's record has is refused by the database, not overwritten.
 //!
-//! The device side (the outbox in the SQLite store, `nurse-ctl sync`) is not built yet.
+//! The device side is [`super::sync`]: it reads the outbox of the SQLite store and calls these
+//! for each record, acknowledging it only once the transaction here has committed.
 
 use postgres::Client;
 use serde::Serialize;
@@ -50,8 +51,11 @@ pub struct RepetitionRecord {
 pub struct SessionRecord {
     /// Stable id, made on the device.
     pub id: Uuid,
-    /// The session's number on the device: the order of its history.
-    pub device_seq: i64,
+    /// The session's number in the device's history, once the clinic has given it one; `None`
+    /// for a session never pushed, which takes the next after the device's last at the clinic
+    /// (so a store made again, or restored from an older backup, never renumbers into the
+    /// history the clinic holds).
+    pub device_seq: Option<i64>,
     /// The patient's record id, if the run was for one.
     pub patient_id: Option<Uuid>,
     /// Exercise (or mode) name.
@@ -85,6 +89,9 @@ pub struct SessionRecord {
 /// What a push of one session did.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize)]
 pub struct Pushed {
+    /// The session's number in the device's history at the clinic (the one it had, or the one
+    /// it was given now): the device keeps it.
+    pub device_seq: i64,
     /// The session's row was new or changed (false: the clinic had it as it is, or had it ended
     /// and this copy was an older, running one).
     pub session_written: bool,
@@ -120,11 +127,46 @@ pub fn push_patient(client: &mut Client, patient: &PatientRecord) -> Result<bool
                 &patient.forearm_mm,
             ],
         )
-        .map_err(|e| ClinicError::database("pushing a patient", &e))?;
+        .map_err(|e| refused_or("pushing a patient", "patient", patient.id, &e))?;
     if written == 0 {
         require_own(client, "patients", "patient", patient.id)?;
     }
     Ok(written > 0)
+}
+
+/// A write that row-level security refused is a record of another device's: refused, as
+/// [`require_own`] says it; any other error is the database's.
+fn refused_or(context: &'static str, what: &str, id: Uuid, err: &postgres::Error) -> ClinicError {
+    let rls = err.code() == Some(&postgres::error::SqlState::INSUFFICIENT_PRIVILEGE)
+        && err
+            .as_db_error()
+            .is_some_and(|db| db.message().contains("row-level security"));
+    if rls {
+        ClinicError::Refused(format!(
+            "{what} {id} is another device's record: refused, nothing written"
+        ))
+    } else {
+        ClinicError::database(context, err)
+    }
+}
+
+/// The id under which the connected device's patient `pseudonym` is at the clinic, if it is
+/// there: a store made again gives its patients new ids, and takes these instead of pushing a
+/// second record of the same patient (which the clinic's unique pseudonym refuses).
+///
+/// # Errors
+/// A database error.
+pub fn patient_id_at_clinic(
+    client: &mut Client,
+    pseudonym: &str,
+) -> Result<Option<Uuid>, ClinicError> {
+    Ok(client
+        .query_opt(
+            "SELECT id FROM clinic.patients WHERE pseudonym = $1",
+            &[&pseudonym],
+        )
+        .map_err(|e| ClinicError::database("looking up a patient", &e))?
+        .map(|r| r.get(0)))
 }
 
 /// Refuses a record `id` of `table` that was not written because the connected device cannot
@@ -163,8 +205,20 @@ pub fn push_session(
     session: &SessionRecord,
     log_limit_bytes: usize,
 ) -> Result<Pushed, ClinicError> {
-    let fail = |e: postgres::Error| ClinicError::database("pushing a session", &e);
+    let fail = |e: postgres::Error| refused_or("pushing a session", "session", session.id, &e);
     let mut tx = client.transaction().map_err(fail)?;
+    let device_seq = match session.device_seq {
+        Some(seq) => seq,
+        // Ignored by the upsert below if the clinic has the session already (a push whose
+        // acknowledgement was lost): its number stays the one it was given.
+        None => tx
+            .query_one(
+                "SELECT coalesce(max(device_seq), 0) + 1 FROM clinic.sessions",
+                &[],
+            )
+            .map_err(fail)?
+            .get(0),
+    };
     let session_written = tx
         .execute(
             "INSERT INTO clinic.sessions (id, device_seq, patient_id, exercise, started_at,
@@ -192,7 +246,7 @@ pub fn push_session(
                        EXCLUDED.summary)",
             &[
                 &session.id,
-                &session.device_seq,
+                &device_seq,
                 &session.patient_id,
                 &session.exercise,
                 &session.started_at,
@@ -212,6 +266,13 @@ pub fn push_session(
     if !session_written {
         require_own(&mut tx, "sessions", "session", session.id)?;
     }
+    let device_seq: i64 = tx
+        .query_one(
+            "SELECT device_seq FROM clinic.sessions WHERE id = $1",
+            &[&session.id],
+        )
+        .map_err(fail)?
+        .get(0);
     let mut repetitions_written = 0;
     for rep in &session.repetitions {
         let written = tx
@@ -262,6 +323,7 @@ pub fn push_session(
     }
     tx.commit().map_err(fail)?;
     Ok(Pushed {
+        device_seq,
         session_written,
         repetitions_written,
         log_written,

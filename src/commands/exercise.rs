@@ -69,7 +69,14 @@ pub fn run(cmd: &ExerciseCommand, config: &Config, global: &GlobalOptions) -> an
             })
         }
         ExerciseCommand::Run(args) => {
-            report(&run_exercise(&args.request(), config, global)?, global)
+            let result = run_exercise(&args.request(), config, global)?;
+            let reported = report(&result, global);
+            // The session is stored whatever its end: it goes to the clinic, and a failed
+            // sync changes neither the result nor the exit status.
+            if result.session.is_some() {
+                super::sync::after_session(config, global);
+            }
+            reported
         }
     }
 }

@@ -14,6 +14,7 @@ pub mod restore;
 pub mod session;
 pub mod sim;
 pub mod status;
+pub mod sync;
 pub mod ui;
 pub mod varone;
 pub mod workspace;

@@ -25,6 +25,40 @@ pub(super) struct ConfigFile {
     pub(super) limits: LimitsSection,
     #[serde(default)]
     pub(super) device: DeviceSection,
+    #[serde(default)]
+    pub(super) clinic: ClinicSection,
+}
+
+#[derive(Debug, Default, Deserialize, Serialize)]
+#[serde(deny_unknown_fields)]
+pub(super) struct ClinicSection {
+    /// Never written back: it holds the device's password.
+    #[serde(skip_serializing)]
+    pub(super) url: Option<String>,
+    pub(super) log_limit_mib: Option<u32>,
+    pub(super) auto_sync: Option<bool>,
+}
+
+/// The `[clinic]` section checked: a URL that parses (the message never repeats it), a log
+/// limit the clinic's schema can hold.
+pub(super) fn clinic_of(section: ClinicSection) -> Result<super::ClinicSettings, String> {
+    use crate::clinic::sync::MAX_LOG_LIMIT_MIB;
+    let defaults = super::ClinicSettings::default();
+    let log_limit_mib = section.log_limit_mib.unwrap_or(defaults.log_limit_mib);
+    if log_limit_mib > MAX_LOG_LIMIT_MIB {
+        return Err(format!(
+            "[clinic] log_limit_mib = {log_limit_mib} is over the clinic's {MAX_LOG_LIMIT_MIB} \
+             MiB a log may be: set 0 to {MAX_LOG_LIMIT_MIB}"
+        ));
+    }
+    if let Some(url) = &section.url {
+        crate::clinic::parse_url("[clinic] url", url).map_err(|e| e.to_string())?;
+    }
+    Ok(super::ClinicSettings {
+        url: section.url,
+        log_limit_mib,
+        auto_sync: section.auto_sync.unwrap_or(defaults.auto_sync),
+    })
 }
 
 #[derive(Debug, Default, Deserialize, Serialize)]
@@ -159,6 +193,11 @@ impl ConfigFile {
                     PathRate::Hz120 => 120,
                 }),
                 path_horizon_ms: Some(r.path_horizon.as_secs_f64() * 1e3),
+            },
+            clinic: ClinicSection {
+                url: None,
+                log_limit_mib: Some(config.clinic.log_limit_mib),
+                auto_sync: Some(config.clinic.auto_sync),
             },
         }
     }

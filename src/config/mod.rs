@@ -54,7 +54,15 @@
 //!                        # buffers; "stream": a trapezoidal goal per cycle
 //! path_rate_hz = 60      # path points at 60 Hz, or 120 (the boards' fast-path option)
 //! path_horizon_ms = 200.0  # path kept loaded ahead; from cycle_ms + two points to 250
+//!
+//! [clinic]               # the clinic's database this device syncs with (docs/clinic.md)
+//! url = "postgresql://nurse_device_home1:PASSWORD@clinic.example:5432/clinic?sslmode=require"
+//! log_limit_mib = 16     # a session's MCAP log larger than this is not sent; 0 to 64
+//! auto_sync = true       # sync after each session (when url is set)
 //! ```
+//!
+//! The `[clinic]` url holds the device's credential: it is never written back (not in a run
+//! log's metadata, not in a message), and the file is the owner's only.
 
 use std::collections::BTreeMap;
 use std::path::Path;
@@ -82,6 +90,40 @@ pub struct Config {
     pub run: RunSettings,
     /// The serial port of the RS-485 adapter, when the file names one (`--port` overrides it).
     pub port: Option<String>,
+    /// The clinic this device syncs with (`[clinic]`).
+    pub clinic: ClinicSettings,
+}
+
+/// The `[clinic]` section: where and how the device syncs (`nurse-ctl sync`).
+#[derive(Clone, PartialEq, Eq)]
+pub struct ClinicSettings {
+    /// The clinic database's URL with the device's credential, if the file names one.
+    pub url: Option<String>,
+    /// A session's MCAP log larger than this is not sent, MiB.
+    pub log_limit_mib: u32,
+    /// Sync after each session when `url` is set.
+    pub auto_sync: bool,
+}
+
+impl Default for ClinicSettings {
+    fn default() -> Self {
+        Self {
+            url: None,
+            log_limit_mib: crate::clinic::sync::DEFAULT_LOG_LIMIT_MIB,
+            auto_sync: true,
+        }
+    }
+}
+
+/// The URL holds a password: never shown.
+impl std::fmt::Debug for ClinicSettings {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.debug_struct("ClinicSettings")
+            .field("url", &self.url.as_ref().map(|_| "(set, not shown)"))
+            .field("log_limit_mib", &self.log_limit_mib)
+            .field("auto_sync", &self.auto_sync)
+            .finish()
+    }
 }
 
 /// One mebibyte holds a thousand times the longest configuration anyone writes by hand.
@@ -93,6 +135,7 @@ impl Default for Config {
             geometry: Geometry::prototype(),
             run: RunSettings::prototype(),
             port: None,
+            clinic: ClinicSettings::default(),
         }
     }
 }
@@ -150,10 +193,12 @@ impl Config {
             }
             other => other,
         };
+        let clinic = file::clinic_of(file.clinic)?;
         let config = Self {
             geometry,
             run,
             port,
+            clinic,
         };
         config.check_the_device_can_run()?;
         Ok(config)

@@ -119,10 +119,13 @@ fn the_documented_example_names_every_key() {
         port: Some("/dev/ttyUSB0".into()),
         ..Config::default()
     };
-    let keys: std::collections::BTreeSet<_> = ConfigFile::of(&config)
+    let mut keys: std::collections::BTreeSet<_> = ConfigFile::of(&config)
         .keys_and_values()
         .into_keys()
         .collect();
+    // The one key never written back: the clinic's URL holds the device's password.
+    assert!(!keys.contains("clinic.url"));
+    keys.insert("clinic.url".to_owned());
     assert_eq!(documented, keys);
 }
 
@@ -317,4 +320,27 @@ proptest::proptest! {
             Err(e) => proptest::prop_assert!(!e.contains('\n'), "{}", e),
         }
     }
+}
+
+/// The `[clinic]` section: its URL checked without being repeated, its log limit bounded by
+/// the clinic's, and the URL kept out of everything written back.
+#[test]
+fn the_clinic_section_is_checked_and_its_url_never_shown() {
+    let config = Config::parse(
+        "[clinic]\nurl = \"postgresql://dev:s3cret@clinic.example/clinic\"\nlog_limit_mib = 2\n\
+         auto_sync = false\n",
+    )
+    .unwrap();
+    assert_eq!(config.clinic.log_limit_mib, 2);
+    assert!(!config.clinic.auto_sync);
+    assert!(config.clinic.url.is_some());
+    assert!(!format!("{config:?}").contains("s3cret"));
+    assert!(!format!("{:?}", config.metadata()).contains("s3cret"));
+    let err = Config::parse("[clinic]\nurl = \"postgresql://dev:s3cret@host:notaport/c\"\n")
+        .unwrap_err();
+    assert!(err.starts_with("[clinic] url: not a PostgreSQL connection URL"), "{err}");
+    assert!(!err.contains("s3cret"), "{err}");
+    let err = Config::parse("[clinic]\nlog_limit_mib = 65\n").unwrap_err();
+    assert!(err.contains("0 to 64"), "{err}");
+    assert!(Config::default().clinic.auto_sync);
 }

@@ -1,0 +1,303 @@
+//! The device's sync with the clinic (`nurse-ctl sync`, and after each session when the
+//! configuration names a clinic): the outbox of the SQLite store pushed through [`super::push`],
+//! then the clinic's prescriptions pulled through [`super::pull`].
+//!
+//! Each record is acknowledged in the outbox only after the clinic's transaction for it has
+//! committed, so a sync cut anywhere (the server killed, the connection lost, this process
+//! killed) loses nothing and, the pushes being idempotent by UUID, duplicates nothing: the next
+//! sync sends again what was not acknowledged. A record the clinic refuses as another device's
+//! is left in the outbox and the sync goes on with the others; it ends refused, naming it.
+
+use std::io::Read as _;
+use std::path::Path;
+
+use postgres::Client;
+use serde::Serialize;
+use uuid::Uuid;
+
+use super::ClinicError;
+use super::pull;
+use super::push::{self, PatientRecord, RepetitionRecord, SessionRecord};
+use crate::store::{
+    OutboxEntry, OutboxItem, Pulled, PulledPrescription, SessionToSync, Store, StoreError,
+};
+
+/// The most a log may be at the clinic (`session_logs`' check), MiB.
+pub const MAX_LOG_LIMIT_MIB: u32 = 64;
+/// The log size limit when the configuration sets none, MiB.
+pub const DEFAULT_LOG_LIMIT_MIB: u32 = 16;
+
+/// How a sync runs.
+#[derive(Debug, Clone, Copy)]
+pub struct SyncOptions {
+    /// A session's MCAP log larger than this is not sent (the session is).
+    pub log_limit_bytes: u64,
+    /// Show a progress bar on stderr (when it is a terminal).
+    pub progress: bool,
+}
+
+impl Default for SyncOptions {
+    fn default() -> Self {
+        Self {
+            log_limit_bytes: u64::from(DEFAULT_LOG_LIMIT_MIB) * crate::input::MIB,
+            progress: false,
+        }
+    }
+}
+
+/// What a sync did (`nurse-ctl sync --json`).
+#[derive(Debug, Clone, Default, PartialEq, Eq, Serialize)]
+pub struct SyncReport {
+    /// Patients new or changed at the clinic.
+    pub pushed_patients: usize,
+    /// Sessions new or changed at the clinic.
+    pub pushed_sessions: usize,
+    /// Records the clinic already had as they are (sent again after a cut): acknowledged,
+    /// nothing written.
+    pub skipped: usize,
+    /// Logs stored at the clinic.
+    pub logs_sent: usize,
+    /// Sessions whose log was larger than the limit and was left out (the session was sent).
+    pub logs_over_limit: usize,
+    /// Prescriptions pulled: new or changed on the device, withdrawn, refused.
+    pub pulled: Pulled,
+    /// Records the clinic refused as another device's: kept in the outbox.
+    pub refused: Vec<String>,
+    /// Entries left in the outbox (changed during the sync, or refused).
+    pub outbox_left: usize,
+}
+
+/// What a sync can end with.
+#[derive(Debug, thiserror::Error)]
+pub enum SyncError {
+    /// The clinic refused or failed.
+    #[error(transparent)]
+    Clinic(#[from] ClinicError),
+    /// The local store failed.
+    #[error(transparent)]
+    Store(#[from] StoreError),
+}
+
+/// Pushes the outbox of `store` and pulls the prescriptions, as the device connected on
+/// `client`. The clinic schema must be this build's.
+///
+/// # Errors
+/// [`ClinicError::Refused`] for a schema too old or too new (nothing written); a database
+/// error that stopped the sync (what was acknowledged stays acknowledged, the rest queued);
+/// a store error.
+pub fn sync(
+    store: &Store,
+    client: &mut Client,
+    options: &SyncOptions,
+) -> Result<SyncReport, SyncError> {
+    super::schema::require_current(client)?;
+    let mut report = SyncReport::default();
+    let outbox = store.outbox()?;
+    let bar = if options.progress {
+        crate::output::progress(outbox.len() as u64, "sync")
+    } else {
+        indicatif::ProgressBar::hidden()
+    };
+    // Patients refused this time: their sessions wait with them.
+    let mut held: Vec<String> = Vec::new();
+    for entry in &outbox {
+        let outcome = match &entry.item {
+            OutboxItem::Patient(id) => push_patient(store, client, entry, id, &mut report),
+            OutboxItem::Session(id) => {
+                push_session(store, client, entry, *id, &held, options, &mut report)
+            }
+        };
+        match outcome {
+            Ok(()) => {}
+            Err(SyncError::Clinic(ClinicError::Refused(reason))) => {
+                if let OutboxItem::Patient(id) = &entry.item {
+                    held.push(id.clone());
+                }
+                report.refused.push(reason);
+            }
+            Err(e) => {
+                bar.finish_and_clear();
+                return Err(e);
+            }
+        }
+        bar.inc(1);
+    }
+    bar.finish_and_clear();
+    report.pulled = pull_prescriptions(store, client)?;
+    report.outbox_left = store.outbox()?.len();
+    Ok(report)
+}
+
+fn push_patient(
+    store: &Store,
+    client: &mut Client,
+    entry: &OutboxEntry,
+    id: &str,
+    report: &mut SyncReport,
+) -> Result<(), SyncError> {
+    let mut patient = store.patient_to_sync(id)?;
+    if let Some(known) = push::patient_id_at_clinic(client, &patient.id)?
+        && known.to_string() != patient.uuid
+    {
+        store.adopt_patient_uuid(id, &known.to_string())?;
+        patient.uuid = known.to_string();
+    }
+    let written = push::push_patient(
+        client,
+        &PatientRecord {
+            id: parse_uuid("patients", id, &patient.uuid)?,
+            pseudonym: patient.id,
+            arm: patient.arm,
+            upper_arm_mm: patient.upper_arm_mm,
+            forearm_mm: patient.forearm_mm,
+        },
+    )?;
+    if written {
+        report.pushed_patients += 1;
+    } else {
+        report.skipped += 1;
+    }
+    store.acknowledge(entry, None)?;
+    Ok(())
+}
+
+fn push_session(
+    store: &Store,
+    client: &mut Client,
+    entry: &OutboxEntry,
+    id: i64,
+    held: &[String],
+    options: &SyncOptions,
+    report: &mut SyncReport,
+) -> Result<(), SyncError> {
+    let session = store.session_to_sync(id)?;
+    if let Some(patient) = &session.patient_uuid
+        && !held.is_empty()
+        && held
+            .iter()
+            .any(|p| store.patient_to_sync(p).is_ok_and(|h| &h.uuid == patient))
+    {
+        return Err(ClinicError::Refused(format!(
+            "session {id} waits for its patient, refused by the clinic"
+        ))
+        .into());
+    }
+    let (log, over_limit) = read_log(&session, options.log_limit_bytes);
+    let record = session_record(&session, log)?;
+    let limit = usize::try_from(options.log_limit_bytes).unwrap_or(usize::MAX);
+    let pushed = push::push_session(client, &record, limit)?;
+    if pushed.session_written || pushed.repetitions_written > 0 || pushed.log_written {
+        report.pushed_sessions += 1;
+    } else {
+        report.skipped += 1;
+    }
+    report.logs_sent += usize::from(pushed.log_written);
+    report.logs_over_limit += usize::from(over_limit || pushed.log_over_limit);
+    store.acknowledge(entry, Some(pushed.device_seq))?;
+    Ok(())
+}
+
+/// The session's log if it is there and within the limit (the clinic's id of it is the
+/// session's own: one log per session), and whether it was over the limit.
+fn read_log(session: &SessionToSync, limit: u64) -> (Option<Vec<u8>>, bool) {
+    let Some(path) = session.log_path.as_deref().map(Path::new) else {
+        return (None, false);
+    };
+    // A running session's log is still being written: it goes with its end.
+    if session.stopped == "running" {
+        return (None, false);
+    }
+    let Ok(mut file) = std::fs::File::open(path) else {
+        return (None, false);
+    };
+    match file.metadata() {
+        Ok(meta) if meta.len() > limit => return (None, true),
+        Ok(_) => {}
+        Err(_) => return (None, false),
+    }
+    let mut bytes = Vec::new();
+    // Read at most one byte over the limit: a log that grew since is over it.
+    match file.by_ref().take(limit + 1).read_to_end(&mut bytes) {
+        Ok(n) if n as u64 > limit => (None, true),
+        Ok(_) => (Some(bytes), false),
+        Err(_) => (None, false),
+    }
+}
+
+fn session_record(
+    session: &SessionToSync,
+    log: Option<Vec<u8>>,
+) -> Result<SessionRecord, SyncError> {
+    let key = session.id.to_string();
+    let id = parse_uuid("sessions", &key, &session.uuid)?;
+    let summary: Option<serde_json::Value> = session
+        .summary_json
+        .as_deref()
+        .and_then(|s| serde_json::from_str(s).ok());
+    let figure = |name: &str| summary.as_ref().and_then(|v| v.get(name)?.as_f64());
+    let repetitions = session
+        .repetitions
+        .iter()
+        .map(|(uuid, rep)| {
+            Ok(RepetitionRecord {
+                id: parse_uuid("session_repetitions", uuid, uuid)?,
+                repetition: i32::try_from(rep.repetition).unwrap_or(i32::MAX),
+                duration_s: Some(rep.duration_s),
+                rms_error_mm: Some(rep.rms_error_mm),
+                max_error_mm: Some(rep.max_error_mm),
+            })
+        })
+        .collect::<Result<_, SyncError>>()?;
+    Ok(SessionRecord {
+        id,
+        device_seq: session.device_seq,
+        patient_id: session
+            .patient_uuid
+            .as_deref()
+            .map(|p| parse_uuid("patients", &key, p))
+            .transpose()?,
+        exercise: session.exercise.clone(),
+        started_at: session.started_at.clone(),
+        ended_at: session.ended_at.clone(),
+        stopped: session.stopped.clone(),
+        reason: session.reason.clone(),
+        duration_s: figure("duration_s"),
+        planned_s: figure("planned_s"),
+        samples: summary
+            .as_ref()
+            .and_then(|v| v.get("samples")?.as_i64()),
+        rms_error_mm: session.rms_error_mm,
+        max_error_mm: session.max_error_mm,
+        summary_json: session.summary_json.clone().filter(|_| summary.is_some()),
+        repetitions,
+        log: log.map(|bytes| (id, bytes)),
+    })
+}
+
+fn pull_prescriptions(store: &Store, client: &mut Client) -> Result<Pulled, SyncError> {
+    let records = pull::prescriptions(client)?;
+    let pulled: Vec<PulledPrescription> = records
+        .into_iter()
+        .map(|r| PulledPrescription {
+            uuid: r.id.to_string(),
+            patient_uuid: r.patient_id.to_string(),
+            exercise: r.exercise,
+            scale: r.scale,
+            center_mm: r.center_mm,
+            duration_s: r.duration_s,
+            repetitions: u32::try_from(r.repetitions).unwrap_or(0),
+        })
+        .collect();
+    Ok(store.store_pulled_prescriptions(&pulled)?)
+}
+
+fn parse_uuid(table: &'static str, key: &str, text: &str) -> Result<Uuid, SyncError> {
+    Uuid::parse_str(text).map_err(|e| {
+        StoreError::Corrupt {
+            table,
+            id: key.to_owned(),
+            reason: format!("uuid '{text}': {e}"),
+        }
+        .into()
+    })
+}

@@ -1,0 +1,166 @@
+//! `sync`: the device's patients and sessions pushed to the clinic's database, and the
+//! clinic's prescriptions pulled (`docs/clinic.md`); also run after each session when the
+//! configuration names a clinic ([`after_session`]).
+
+use clap::Args;
+
+use crate::cli::GlobalOptions;
+use crate::clinic::sync::{SyncError, SyncOptions, SyncReport, sync};
+use crate::clinic::{self, ClinicError};
+use crate::config::Config;
+use crate::failure::Refusal;
+use crate::output::emit;
+
+/// The environment variable that may hold `--clinic` (keeps the password out of the process
+/// list).
+pub const CLINIC_ENV: &str = "NURSE_CLINIC_URL";
+
+/// Options of `sync`.
+#[derive(Debug, Args)]
+pub struct SyncArgs {
+    /// The clinic database, with this device's credential:
+    /// postgresql://nurse_device_NAME:PASSWORD@HOST:PORT/DATABASE?sslmode=require
+    /// [default: the configuration's [clinic] url]. Better given in NURSE_CLINIC_URL or the
+    /// configuration file than on the command line.
+    #[arg(long, value_name = "URL", env = CLINIC_ENV, hide_env_values = true)]
+    pub clinic: Option<String>,
+}
+
+/// Runs `sync`.
+///
+/// # Errors
+/// A refusal (exit 2) for a missing or malformed URL, a failed login (a wrong password or a
+/// revoked credential), a clinic schema of another version, a record of another device's; a
+/// fault (exit 1) when the clinic fails during the sync (what was acknowledged stays so, the
+/// rest stays queued for the next sync).
+pub fn run(args: &SyncArgs, config: &Config, global: &GlobalOptions) -> anyhow::Result<()> {
+    let (what, url) = match (&args.clinic, &config.clinic.url) {
+        (Some(url), _) => ("--clinic", url.as_str()),
+        (None, Some(url)) => ("[clinic] url", url.as_str()),
+        (None, None) => {
+            return Err(Refusal::new(
+                "no clinic to sync with: give --clinic URL (or NURSE_CLINIC_URL), or set url in \
+                 the configuration's [clinic] section",
+            )
+            .into());
+        }
+    };
+    let report = run_sync(what, url, config, global, true)?;
+    emit(global.json, &report, text)?;
+    if let Some(first) = report.refused.first() {
+        return Err(Refusal::new(format!(
+            "{first}; {} record(s) refused by the clinic are kept in the outbox (the others were \
+             synced)",
+            report.refused.len()
+        ))
+        .into());
+    }
+    Ok(())
+}
+
+/// After a session: syncs when the configuration names a clinic and `auto_sync` is on. A sync
+/// that fails never fails the session: it says so in one `notice:` line on stderr, and the
+/// session waits in the outbox for the next sync.
+pub fn after_session(config: &Config, global: &GlobalOptions) {
+    let Some(url) = config.clinic.url.as_deref().filter(|_| config.clinic.auto_sync) else {
+        return;
+    };
+    let outcome = run_sync("[clinic] url", url, config, global, false);
+    let line = match outcome {
+        Ok(report) if report.refused.is_empty() => return,
+        Ok(report) => format!(
+            "{} record(s) refused by the clinic ({})",
+            report.refused.len(),
+            report.refused[0]
+        ),
+        Err(e) => crate::failure::one_line(&format!("{e:#}")),
+    };
+    eprintln!(
+        "notice: the session is kept for the clinic, its sync did not complete: {line}; run \
+         nurse-ctl sync later"
+    );
+}
+
+fn run_sync(
+    what: &str,
+    url: &str,
+    config: &Config,
+    global: &GlobalOptions,
+    progress: bool,
+) -> anyhow::Result<SyncReport> {
+    // The URL, the login and the schema are checked before the store is opened: bad input
+    // writes nothing, here or at the clinic.
+    let mut client = clinic::connect(what, url).map_err(|e| match e {
+        ClinicError::Connect(reason) => refusal(&connect_hint(&reason)),
+        other => into_anyhow(other),
+    })?;
+    clinic::schema::require_current(&mut client).map_err(into_anyhow)?;
+    let store = crate::data::open_store(global)?;
+    let options = SyncOptions {
+        log_limit_bytes: u64::from(config.clinic.log_limit_mib) * crate::input::MIB,
+        progress,
+    };
+    sync(&store, &mut client, &options).map_err(|e| match e {
+        SyncError::Clinic(e) => into_anyhow(e),
+        SyncError::Store(e) => anyhow::Error::new(e).context("the device's store"),
+    })
+}
+
+/// A failed login says what to check: the server's "password authentication failed" is also
+/// what a revoked credential gets.
+fn connect_hint(reason: &str) -> String {
+    if reason.contains("password authentication failed") {
+        format!(
+            "cannot connect to the clinic database: {reason} (a wrong password, or a credential \
+             the clinic revoked: ask the clinic for this device's credential)"
+        )
+    } else {
+        format!("cannot connect to the clinic database: {reason}")
+    }
+}
+
+fn refusal(line: &str) -> anyhow::Error {
+    Refusal::new(line.to_owned()).into()
+}
+
+/// A refusal (exit 2) for what was refused with nothing written, a fault (exit 1) otherwise:
+/// the sync stopped part way, the rest stays queued.
+fn into_anyhow(err: ClinicError) -> anyhow::Error {
+    if err.is_refusal() {
+        Refusal::new(err.to_string()).into()
+    } else {
+        anyhow::Error::new(err).context(
+            "the sync stopped; what was not acknowledged stays in the outbox: run nurse-ctl sync \
+             again",
+        )
+    }
+}
+
+fn text(r: &SyncReport) -> String {
+    let mut line = format!(
+        "synced: {} patient(s) and {} session(s) pushed, {} already at the clinic, {} log(s) \
+         sent; prescriptions: {} pulled, {} withdrawn",
+        r.pushed_patients,
+        r.pushed_sessions,
+        r.skipped,
+        r.logs_sent,
+        r.pulled.written,
+        r.pulled.removed
+    );
+    if r.logs_over_limit > 0 {
+        line.push_str(&format!(
+            "; {} log(s) over the size limit left out",
+            r.logs_over_limit
+        ));
+    }
+    if r.pulled.refused > 0 {
+        line.push_str(&format!(
+            "; {} prescription(s) the device cannot play left out",
+            r.pulled.refused
+        ));
+    }
+    if r.outbox_left > 0 {
+        line.push_str(&format!("; {} left in the outbox", r.outbox_left));
+    }
+    line
+}
