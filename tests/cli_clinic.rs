@@ -595,7 +595,10 @@ fn a_push_is_idempotent_and_never_takes_another_devices_record() {
     let pushed = push_session(&mut a, &big, 1024).unwrap();
     assert!(pushed.session_written && pushed.log_over_limit && !pushed.log_written);
     // A session never pushed takes the number after the device's last at the clinic.
-    assert_eq!((first.device_seq, again.device_seq, pushed.device_seq), (1, 1, 2));
+    assert_eq!(
+        (first.device_seq, again.device_seq, pushed.device_seq),
+        (1, 1, 2)
+    );
 
     // Device B sends records with A's ids: refused (by the policy, or by the check after an
     // upsert that found nothing to change), A's rows unchanged.

@@ -63,6 +63,9 @@ pub struct SyncReport {
     pub pulled: Pulled,
     /// Records the clinic refused as another device's: kept in the outbox.
     pub refused: Vec<String>,
+    /// Sessions kept in the outbox behind a refused one (or one whose patient was refused),
+    /// so that the clinic numbers the device's sessions in the device's order.
+    pub waiting: usize,
     /// Entries left in the outbox (changed during the sync, or refused).
     pub outbox_left: usize,
 }
@@ -91,6 +94,12 @@ pub fn sync(
     options: &SyncOptions,
 ) -> Result<SyncReport, SyncError> {
     super::schema::require_current(client)?;
+    // A record leaves the outbox when its commit returns: the commit must then be durable,
+    // whatever the server's default (a server that crashes after acknowledging an
+    // asynchronous commit loses it, and the device would not send it again).
+    client
+        .batch_execute("SET synchronous_commit = on")
+        .map_err(|e| ClinicError::database("setting up the sync", &e))?;
     let mut report = SyncReport::default();
     let outbox = store.outbox()?;
     let bar = if options.progress {
@@ -98,11 +107,18 @@ pub fn sync(
     } else {
         indicatif::ProgressBar::hidden()
     };
-    // Patients refused this time: their sessions wait with them.
+    // Patients refused this time: their sessions wait with them, and so does every later
+    // session (the clinic numbers sessions in the order they arrive, which must be the
+    // device's).
     let mut held: Vec<String> = Vec::new();
+    let mut sessions_held = false;
     for entry in &outbox {
         let outcome = match &entry.item {
             OutboxItem::Patient(id) => push_patient(store, client, entry, id, &mut report),
+            OutboxItem::Session(_) if sessions_held => {
+                report.waiting += 1;
+                Ok(())
+            }
             OutboxItem::Session(id) => {
                 push_session(store, client, entry, *id, &held, options, &mut report)
             }
@@ -110,8 +126,12 @@ pub fn sync(
         match outcome {
             Ok(()) => {}
             Err(SyncError::Clinic(ClinicError::Refused(reason))) => {
-                if let OutboxItem::Patient(id) = &entry.item {
-                    held.push(id.clone());
+                match &entry.item {
+                    OutboxItem::Patient(id) => held.push(id.clone()),
+                    OutboxItem::Session(_) => {
+                        sessions_held = true;
+                        report.waiting += 1;
+                    }
                 }
                 report.refused.push(reason);
             }
@@ -263,9 +283,7 @@ fn session_record(
         reason: session.reason.clone(),
         duration_s: figure("duration_s"),
         planned_s: figure("planned_s"),
-        samples: summary
-            .as_ref()
-            .and_then(|v| v.get("samples")?.as_i64()),
+        samples: summary.as_ref().and_then(|v| v.get("samples")?.as_i64()),
         rms_error_mm: session.rms_error_mm,
         max_error_mm: session.max_error_mm,
         summary_json: session.summary_json.clone().filter(|_| summary.is_some()),

@@ -46,7 +46,7 @@ pub fn run(args: &SyncArgs, config: &Config, global: &GlobalOptions) -> anyhow::
         }
     };
     let report = run_sync(what, url, config, global, true)?;
-    emit(global.json, &report, text)?;
+    // A refusal is the one line (and with --json the one document) the command ends with.
     if let Some(first) = report.refused.first() {
         return Err(Refusal::new(format!(
             "{first}; {} record(s) refused by the clinic are kept in the outbox (the others were \
@@ -55,14 +55,19 @@ pub fn run(args: &SyncArgs, config: &Config, global: &GlobalOptions) -> anyhow::
         ))
         .into());
     }
-    Ok(())
+    emit(global.json, &report, text)
 }
 
 /// After a session: syncs when the configuration names a clinic and `auto_sync` is on. A sync
 /// that fails never fails the session: it says so in one `notice:` line on stderr, and the
 /// session waits in the outbox for the next sync.
 pub fn after_session(config: &Config, global: &GlobalOptions) {
-    let Some(url) = config.clinic.url.as_deref().filter(|_| config.clinic.auto_sync) else {
+    let Some(url) = config
+        .clinic
+        .url
+        .as_deref()
+        .filter(|_| config.clinic.auto_sync)
+    else {
         return;
     };
     let outcome = run_sync("[clinic] url", url, config, global, false);

@@ -336,9 +336,12 @@ fn the_clinic_section_is_checked_and_its_url_never_shown() {
     assert!(config.clinic.url.is_some());
     assert!(!format!("{config:?}").contains("s3cret"));
     assert!(!format!("{:?}", config.metadata()).contains("s3cret"));
-    let err = Config::parse("[clinic]\nurl = \"postgresql://dev:s3cret@host:notaport/c\"\n")
-        .unwrap_err();
-    assert!(err.starts_with("[clinic] url: not a PostgreSQL connection URL"), "{err}");
+    let err =
+        Config::parse("[clinic]\nurl = \"postgresql://dev:s3cret@host:notaport/c\"\n").unwrap_err();
+    assert!(
+        err.starts_with("[clinic] url: not a PostgreSQL connection URL"),
+        "{err}"
+    );
     assert!(!err.contains("s3cret"), "{err}");
     let err = Config::parse("[clinic]\nlog_limit_mib = 65\n").unwrap_err();
     assert!(err.contains("0 to 64"), "{err}");

@@ -243,9 +243,17 @@ pub fn run_exercise(
     config: &Config,
     global: &GlobalOptions,
 ) -> anyhow::Result<ExerciseResult> {
-    let (play, _params) = prepare(args, config, global)?;
+    let (play, params) = prepare(args, config, global)?;
     let name = play.exercise().name().to_owned();
-    play_checked(play, &name, args.patient.as_deref(), config, global)
+    play_repeated(
+        play,
+        &name,
+        args.patient.as_deref(),
+        config,
+        global,
+        None,
+        params.repetitions,
+    )
 }
 
 /// The `session` metadata record of a run's log: the session's row id and the patient's
@@ -289,8 +297,23 @@ pub fn play_checked_live(
     global: &GlobalOptions,
     live: Option<LiveRun<'_>>,
 ) -> anyhow::Result<ExerciseResult> {
-    let name = name.to_owned();
     let repetitions = live.map_or(1, |l| l.repetitions);
+    play_repeated(play, name, patient, config, global, live, repetitions)
+}
+
+/// [`play_checked_live`] of an exercise of `repetitions`, which divide its figures per
+/// repetition in the session.
+#[allow(clippy::too_many_arguments)]
+fn play_repeated(
+    play: CheckedExercise,
+    name: &str,
+    patient: Option<&str>,
+    config: &Config,
+    global: &GlobalOptions,
+    live: Option<LiveRun<'_>>,
+    repetitions: u32,
+) -> anyhow::Result<ExerciseResult> {
+    let name = name.to_owned();
     let path_mm = live.map(|_| super::live::path_points(&play));
     let duration_s = play.duration_s();
     let start = play

@@ -208,12 +208,14 @@ impl RepetitionStats {
             .iter()
             .enumerate()
             .filter(|(_, r)| r.2 > 0)
-            .map(|(i, &(first, last, n, sum_sq, max))| crate::store::RepetitionFigures {
-                repetition: i as u32 + 1,
-                duration_s: last - first + self.cycle_s,
-                rms_error_mm: (sum_sq / n as f64).sqrt(),
-                max_error_mm: max,
-            })
+            .map(
+                |(i, &(first, last, n, sum_sq, max))| crate::store::RepetitionFigures {
+                    repetition: i as u32 + 1,
+                    duration_s: last - first + self.cycle_s,
+                    rms_error_mm: (sum_sq / n as f64).sqrt(),
+                    max_error_mm: max,
+                },
+            )
             .collect()
     }
 }

@@ -79,7 +79,6 @@ const MIGRATIONS: &[&str] = &[
         || substr(hex(randomblob(2)), 2) || '-' || hex(randomblob(6)));
     CREATE UNIQUE INDEX patients_by_uuid ON patients(uuid);
     CREATE UNIQUE INDEX sessions_by_uuid ON sessions(uuid);
-    CREATE UNIQUE INDEX sessions_by_device_seq ON sessions(device_seq);
     CREATE UNIQUE INDEX prescriptions_by_uuid ON prescriptions(uuid);
     CREATE TABLE session_repetitions (
         session_id INTEGER NOT NULL REFERENCES sessions(id) ON DELETE CASCADE,

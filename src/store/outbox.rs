@@ -158,7 +158,9 @@ impl Store {
         let patient = self.patient(id)?;
         let uuid: Option<String> =
             self.conn
-                .query_row("SELECT uuid FROM patients WHERE id = ?1", [id], |r| r.get(0))?;
+                .query_row("SELECT uuid FROM patients WHERE id = ?1", [id], |r| {
+                    r.get(0)
+                })?;
         Ok(PatientToSync {
             uuid: uuid.ok_or_else(|| missing_uuid("patients", id))?,
             id: patient.id,

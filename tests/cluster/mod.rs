@@ -53,6 +53,15 @@ pub(crate) struct Cluster {
 }
 
 static SHARED: Mutex<Weak<Cluster>> = Mutex::new(Weak::new());
+/// The server's `max_connections`, [`DEFAULT_MAX_CONNECTIONS`] unless a binary (the sync
+/// benchmark's 200 devices) sets more with [`set_max_connections`] before its first cluster.
+static MAX_CONNECTIONS: OnceLock<u32> = OnceLock::new();
+const DEFAULT_MAX_CONNECTIONS: u32 = 60;
+
+/// Sets the cluster's `max_connections`; only before this binary's first [`shared`].
+pub(crate) fn set_max_connections(n: u32) {
+    let _ = MAX_CONNECTIONS.set(n);
+}
 /// Set once this process has initialised its cluster's files (a restart reuses them).
 static INITIALISED: OnceLock<()> = OnceLock::new();
 
@@ -173,9 +182,13 @@ impl Cluster {
              durability.\n\
              listen_addresses = '127.0.0.1'\nunix_socket_directories = '{}'\nport = {}\n\
              ssl = on\nssl_cert_file = 'server.crt'\nssl_key_file = 'server.key'\n\
-             max_connections = 60\nfsync = off\nsynchronous_commit = off\nfull_page_writes = off\n",
+             max_connections = {}\nfsync = off\nsynchronous_commit = off\nfull_page_writes = off\n",
             self.socket_dir.display(),
-            self.port
+            self.port,
+            MAX_CONNECTIONS
+                .get()
+                .copied()
+                .unwrap_or(DEFAULT_MAX_CONNECTIONS)
         );
         // TCP without TLS is turned away before initdb's password lines are looked at.
         let hba = self.data().join("pg_hba.conf");
@@ -276,6 +289,17 @@ impl Cluster {
                 String::from_utf8_lossy(&out.stderr)
             );
         }
+    }
+
+    /// Kills the server as a crash would (`pg_ctl stop -m immediate`): every connection is
+    /// cut, nothing is shut down cleanly. [`Self::restart`] brings it back on the same files.
+    pub(crate) fn kill_server(&self) {
+        self.pg_ctl(&["stop", "-m", "immediate", "-w", "-t", "60"], None);
+    }
+
+    /// Starts the server again after [`Self::kill_server`] (it recovers from its WAL).
+    pub(crate) fn restart(&self) {
+        self.pg_ctl(&["start", "-w", "-t", "120", "-l"], Some(&self.log()));
     }
 
     /// A connection URL over the cluster's socket.

@@ -1,0 +1,699 @@
+//! `nurse-ctl sync` against a throwaway PostgreSQL cluster (`tests/cluster`): a device's store
+//! pushed to the clinic and the clinic's prescriptions pulled, through every fault of issue 16
+//! (the server killed mid-sync, the connection cut, the device killed, the same push twice, a
+//! revoked credential, another device's patient) and the bad input (a malformed URL, a wrong
+//! password, a clinic schema too old or too new, a store of an older nurse-ctl). After each:
+//! nothing lost, nothing duplicated (the clinic's rows counted against the store's), one clear
+//! line, and the next sync completes.
+
+mod cluster;
+mod common;
+
+use std::path::PathBuf;
+use std::process::Output;
+use std::sync::{Arc, RwLock};
+use std::time::{Duration, Instant};
+
+use cluster::Cluster;
+use common::{Scratch, refused};
+use nurse::store::{Arm, Patient, RepetitionFigures, SessionEnd, SessionStart, Store};
+use postgres::Client;
+use serde_json::Value;
+
+/// Tests share the cluster; the one that kills the server takes it for itself.
+static CLUSTER_USE: RwLock<()> = RwLock::new(());
+
+fn shared_use() -> std::sync::RwLockReadGuard<'static, ()> {
+    CLUSTER_USE
+        .read()
+        .unwrap_or_else(std::sync::PoisonError::into_inner)
+}
+
+/// A clinic database with one registered device, and that device's data folder.
+struct Device {
+    cluster: Arc<Cluster>,
+    db: String,
+    scratch: Scratch,
+    role: String,
+    password: String,
+}
+
+impl Device {
+    fn new(name: &str) -> Self {
+        let cluster = cluster::shared();
+        let db = cluster.new_database(&format!("sync_{name}"));
+        let scratch = Scratch::new(&format!("sync-{name}"));
+        let admin_url = cluster.admin_url(&db);
+        let clinic = |args: &[&str]| {
+            let out = scratch
+                .command(&[&["--json", "clinic"][..], args].concat())
+                .env("NURSE_CLINIC_DB", &admin_url)
+                .output()
+                .unwrap();
+            common::json_of(args, &out)
+        };
+        clinic(&["init"]);
+        // Roles are the cluster's: each test's device has a name of its own.
+        let credential = clinic(&["add-device", name]);
+        Self {
+            role: credential["role"].as_str().unwrap().to_owned(),
+            password: credential["password"].as_str().unwrap().to_owned(),
+            cluster,
+            db,
+            scratch,
+        }
+    }
+
+    /// Another device of the same clinic: its role and password.
+    fn another(&self, name: &str) -> (String, String) {
+        let out = self
+            .scratch
+            .command(&["--json", "clinic", "add-device", name])
+            .env("NURSE_CLINIC_DB", self.cluster.admin_url(&self.db))
+            .output()
+            .unwrap();
+        let c = common::json_of(&["add-device"], &out);
+        (
+            c["role"].as_str().unwrap().to_owned(),
+            c["password"].as_str().unwrap().to_owned(),
+        )
+    }
+
+    fn url(&self) -> String {
+        self.cluster.url(&self.role, &self.password, &self.db)
+    }
+
+    /// `nurse-ctl --json sync` with this device's URL in the environment, not yet run.
+    fn sync_command(&self) -> std::process::Command {
+        let mut c = self.scratch.command(&["--json", "sync"]);
+        c.env("NURSE_CLINIC_URL", self.url());
+        c
+    }
+
+    fn sync(&self) -> Output {
+        self.sync_command().output().unwrap()
+    }
+
+    /// A sync that must succeed, and its summary.
+    fn synced(&self) -> Value {
+        common::json_of(&["sync"], &self.sync())
+    }
+
+    fn database(&self) -> PathBuf {
+        self.scratch.0.join("nurse.sqlite3")
+    }
+
+    fn store(&self) -> Store {
+        Store::open(&self.database()).unwrap()
+    }
+
+    fn admin(&self) -> Client {
+        self.cluster.admin(&self.db)
+    }
+
+    /// Patients and `n` ended sessions of two repetitions each, with a log of `log_bytes`.
+    fn fill(&self, patients: &[&str], n: usize, log_bytes: usize) {
+        let store = self.store();
+        for id in patients {
+            store.add_patient(&patient(id)).unwrap();
+        }
+        use std::os::unix::fs::PermissionsExt as _;
+        let logs = self.scratch.0.join("logs");
+        std::fs::create_dir_all(&logs).unwrap();
+        // Private, as nurse-ctl keeps patient data (a wider one is tightened with a notice).
+        std::fs::set_permissions(&logs, std::fs::Permissions::from_mode(0o700)).unwrap();
+        for i in 0..n {
+            let log = logs.join(format!("{i}.mcap"));
+            std::fs::write(&log, vec![(i % 251) as u8; log_bytes]).unwrap();
+            std::fs::set_permissions(&log, std::fs::Permissions::from_mode(0o600)).unwrap();
+            let id = store
+                .begin_session(&SessionStart {
+                    patient_id: Some(patients[i % patients.len()].to_owned()),
+                    exercise: "circle".into(),
+                    log_path: Some(log.display().to_string()),
+                })
+                .unwrap();
+            store.end_session(id, &ended()).unwrap();
+        }
+    }
+}
+
+fn patient(id: &str) -> Patient {
+    Patient {
+        id: id.into(),
+        name: "Not for the clinic".into(),
+        arm: Arm::Right,
+        upper_arm_mm: 300.0,
+        forearm_mm: 367.5,
+        notes: "private notes".into(),
+        created_at: String::new(),
+    }
+}
+
+fn ended() -> SessionEnd {
+    let rep = |repetition| RepetitionFigures {
+        repetition,
+        duration_s: 10.0,
+        rms_error_mm: 0.25 * f64::from(repetition),
+        max_error_mm: 1.0,
+    };
+    SessionEnd {
+        stopped: "completed",
+        reason: None,
+        rms_error_mm: Some(0.4),
+        max_error_mm: Some(1.0),
+        summary_json: Some(
+            r#"{"duration_s": 20.0, "planned_s": 20.0, "samples": 1000, "stopped": "completed"}"#
+                .into(),
+        ),
+        repetitions: vec![rep(1), rep(2)],
+    }
+}
+
+fn scalar(client: &mut Client, sql: &str) -> i64 {
+    client.query_one(sql, &[]).unwrap().get(0)
+}
+
+/// The clinic holds exactly the store's sessions (by UUID, each once), their repetitions and
+/// patients, in the store's order, and the outbox is empty.
+fn in_step(device: &Device) {
+    let store = device.store();
+    let local = store.sessions(None).unwrap();
+    let mut admin = device.admin();
+    let rows = admin
+        .query(
+            "SELECT s.id::text, s.device_seq FROM clinic.sessions s
+             JOIN clinic.devices d ON d.id = s.device_id WHERE d.role_name = $1
+             ORDER BY s.device_seq",
+            &[&device.role],
+        )
+        .unwrap();
+    let clinic: Vec<(String, i64)> = rows.iter().map(|r| (r.get(0), r.get(1))).collect();
+    let mine: Vec<(String, i64)> = local
+        .iter()
+        .map(|s| {
+            let s = store.session_to_sync(s.id).unwrap();
+            (s.uuid, s.device_seq.expect("acknowledged with its number"))
+        })
+        .collect();
+    assert_eq!(clinic.len(), local.len(), "each session once at the clinic");
+    assert_eq!(
+        clinic, mine,
+        "the same sessions, numbered in the device's order"
+    );
+    let mut mine_only = |table: &str| -> i64 {
+        admin
+            .query_one(
+                &format!(
+                    "SELECT count(*) FROM clinic.{table} t
+                     JOIN clinic.devices d ON d.id = t.device_id WHERE d.role_name = $1"
+                ),
+                &[&device.role],
+            )
+            .unwrap()
+            .get(0)
+    };
+    let repetitions: usize = local
+        .iter()
+        .map(|s| store.session_to_sync(s.id).unwrap().repetitions.len())
+        .sum();
+    assert_eq!(mine_only("session_repetitions"), repetitions as i64);
+    assert_eq!(
+        mine_only("patients"),
+        store.patients().unwrap().len() as i64
+    );
+    assert!(store.outbox().unwrap().is_empty(), "the outbox is empty");
+}
+
+/// Waits until the clinic has at least `n` sessions (the sync is under way).
+fn wait_for_sessions(device: &Device, n: i64) {
+    let mut admin = device.admin();
+    let start = Instant::now();
+    while scalar(&mut admin, "SELECT count(*) FROM clinic.sessions") < n {
+        assert!(
+            start.elapsed() < Duration::from_secs(60),
+            "the sync did not get going"
+        );
+        std::thread::sleep(Duration::from_millis(10));
+    }
+}
+
+fn one_line(out: &Output) -> String {
+    let stderr = String::from_utf8_lossy(&out.stderr).into_owned();
+    assert_eq!(stderr.trim_end().lines().count(), 1, "one line: {stderr}");
+    stderr
+}
+
+#[test]
+fn a_sync_pushes_each_record_once_and_pulls_the_prescriptions() {
+    let _use = shared_use();
+    let device = Device::new("once");
+    device.fill(&["P1", "P2"], 6, 2048);
+    // One log over the limit of the configuration: the session goes, its log does not.
+    std::fs::write(
+        device.scratch.0.join("logs/5.mcap"),
+        vec![0u8; 2 * 1024 * 1024],
+    )
+    .unwrap();
+    let config = device.scratch.0.join("device.toml");
+    std::fs::write(&config, "[clinic]\nlog_limit_mib = 1\n").unwrap();
+    let run = |cmd: &mut std::process::Command| {
+        common::json_of(
+            &["sync"],
+            &cmd.arg("--config").arg(&config).output().unwrap(),
+        )
+    };
+    let first = run(&mut device.sync_command());
+    assert_eq!(first["pushed_patients"], 2);
+    assert_eq!(first["pushed_sessions"], 6);
+    assert_eq!(first["logs_sent"], 5);
+    assert_eq!(first["logs_over_limit"], 1);
+    assert_eq!(first["outbox_left"], 0);
+    in_step(&device);
+    let mut admin = device.admin();
+    // Nothing but the pseudonym and the arm's figures leaves the device.
+    let leaked = scalar(
+        &mut admin,
+        "SELECT count(*) FROM clinic.patients p WHERE row_to_json(p)::text LIKE '%private%'
+            OR row_to_json(p)::text LIKE '%Not for%'",
+    );
+    assert_eq!(leaked, 0);
+    let samples = scalar(&mut admin, "SELECT min(samples) FROM clinic.sessions");
+    assert_eq!(samples, 1000);
+
+    // The same push twice: everything is at the clinic already, nothing is written.
+    {
+        let store = device.store();
+        let conn = rusqlite::Connection::open(device.database()).unwrap();
+        conn.execute_batch(
+            "INSERT INTO outbox (session_id) SELECT id FROM sessions;
+             INSERT INTO outbox (patient_id) SELECT id FROM patients;",
+        )
+        .unwrap();
+        assert_eq!(store.outbox().unwrap().len(), 8);
+    }
+    let again = run(&mut device.sync_command());
+    assert_eq!(
+        (again["pushed_sessions"].as_i64(), again["skipped"].as_i64()),
+        (Some(0), Some(8))
+    );
+    in_step(&device);
+
+    // The therapist prescribes; the device pulls it into its store, and never pushes it back.
+    admin
+        .batch_execute(
+            "CREATE ROLE dr_once LOGIN PASSWORD 'therapist-test' IN ROLE nurse_therapist",
+        )
+        .unwrap();
+    let mut therapist = device
+        .cluster
+        .connect("dr_once", "therapist-test", &device.db);
+    therapist
+        .execute(
+            "INSERT INTO clinic.prescriptions (patient_id, exercise, scale, repetitions)
+             SELECT id, 'figure-eight', 0.8, 4 FROM clinic.patients WHERE pseudonym = 'P2'",
+            &[],
+        )
+        .unwrap();
+    let pulled = run(&mut device.sync_command());
+    assert_eq!(pulled["pulled"]["written"], 1);
+    let rx = device
+        .store()
+        .latest_prescription("P2", "figure-eight")
+        .unwrap()
+        .expect("the clinic's prescription on the device");
+    assert_eq!((rx.scale, rx.repetitions), (0.8, 4));
+    assert!(device.store().outbox().unwrap().is_empty());
+    let quiet = run(&mut device.sync_command());
+    assert_eq!(quiet["pulled"]["written"], 0);
+}
+
+/// The server killed with `pg_ctl stop -m immediate` while a sync of many sessions runs: the
+/// sync ends in one line (exit 1), and once the server is back the next sync completes with
+/// each session once.
+#[test]
+fn postgresql_killed_mid_sync_loses_and_duplicates_nothing() {
+    let _alone = CLUSTER_USE
+        .write()
+        .unwrap_or_else(std::sync::PoisonError::into_inner);
+    let device = Device::new("killed");
+    device.fill(&["P1"], 300, 256 * 1024);
+    let child = device
+        .sync_command()
+        .stdout(std::process::Stdio::piped())
+        .stderr(std::process::Stdio::piped())
+        .spawn()
+        .unwrap();
+    wait_for_sessions(&device, 10);
+    device.cluster.kill_server();
+    let out = child.wait_with_output().unwrap();
+    device.cluster.restart();
+    assert_eq!(out.status.code(), Some(1), "the sync was cut");
+    let line = one_line(&out);
+    assert!(line.contains("run nurse-ctl sync again"), "{line}");
+    let left = device.store().outbox().unwrap().len();
+    assert!(left > 0 && left < 301, "{left} left in the outbox");
+    let resumed = device.synced();
+    assert_eq!(resumed["outbox_left"], 0);
+    in_step(&device);
+}
+
+/// The connection cut by the server (the backend terminated) mid-sync.
+#[test]
+fn a_connection_cut_mid_sync_loses_and_duplicates_nothing() {
+    let _use = shared_use();
+    let device = Device::new("cut");
+    device.fill(&["P1", "P2"], 200, 256 * 1024);
+    let child = device
+        .sync_command()
+        .stdout(std::process::Stdio::piped())
+        .stderr(std::process::Stdio::piped())
+        .spawn()
+        .unwrap();
+    wait_for_sessions(&device, 10);
+    let cut = scalar(
+        &mut device.admin(),
+        &format!(
+            "SELECT count(pg_terminate_backend(pid)) FROM pg_stat_activity WHERE usename = '{}'",
+            device.role
+        ),
+    );
+    let out = child.wait_with_output().unwrap();
+    assert_eq!(cut, 1, "one connection of the device's");
+    assert_eq!(out.status.code(), Some(1));
+    let line = one_line(&out);
+    assert!(line.contains("run nurse-ctl sync again"), "{line}");
+    device.synced();
+    in_step(&device);
+}
+
+/// The device's process SIGKILLed mid-sync.
+#[test]
+fn the_device_killed_mid_sync_loses_and_duplicates_nothing() {
+    let _use = shared_use();
+    let device = Device::new("sigkill");
+    device.fill(&["P1"], 200, 256 * 1024);
+    let mut child = device
+        .sync_command()
+        .stdout(std::process::Stdio::null())
+        .stderr(std::process::Stdio::null())
+        .spawn()
+        .unwrap();
+    wait_for_sessions(&device, 10);
+    child.kill().unwrap();
+    let status = child.wait().unwrap();
+    assert!(!status.success());
+    assert!(!device.store().outbox().unwrap().is_empty());
+    device.synced();
+    in_step(&device);
+}
+
+/// A revoked credential: one line, exit 2, nothing written; the records wait in the outbox.
+#[test]
+fn a_revoked_credential_is_refused_and_the_outbox_kept() {
+    let _use = shared_use();
+    let device = Device::new("revoked");
+    device.fill(&["P1"], 2, 100);
+    device.synced();
+    device.fill(&["P2"], 1, 100);
+    let out = device
+        .scratch
+        .command(&["clinic", "revoke-device", "revoked"])
+        .env("NURSE_CLINIC_DB", device.cluster.admin_url(&device.db))
+        .output()
+        .unwrap();
+    assert!(out.status.success());
+    let out = device.sync();
+    refused(&out, "revoked");
+    assert!(!String::from_utf8_lossy(&out.stderr).contains(&device.password));
+    let mut admin = device.admin();
+    assert_eq!(
+        scalar(&mut admin, "SELECT count(*) FROM clinic.sessions"),
+        2
+    );
+    assert_eq!(device.store().outbox().unwrap().len(), 2);
+}
+
+/// A store whose patient has another device's record id: that patient and its sessions are
+/// refused (one line, exit 2, the other device's row untouched), the rest is synced, and once
+/// the id is the device's own the next sync completes.
+#[test]
+fn a_device_reaching_for_another_devices_patient_is_refused() {
+    let _use = shared_use();
+    let device = Device::new("reach");
+    let (other_role, other_password) = device.another("reach-neighbour");
+    let mut other = device
+        .cluster
+        .connect(&other_role, &other_password, &device.db);
+    let theirs = uuid::Uuid::new_v4();
+    nurse::clinic::push::push_patient(
+        &mut other,
+        &nurse::clinic::push::PatientRecord {
+            id: theirs,
+            pseudonym: "N1".into(),
+            arm: "left".into(),
+            upper_arm_mm: 280.0,
+            forearm_mm: 330.0,
+        },
+    )
+    .unwrap();
+    device.fill(&["P1", "P2"], 4, 100);
+    device
+        .store()
+        .adopt_patient_uuid("P1", &theirs.to_string())
+        .unwrap();
+    let out = device.sync();
+    refused(&out, "another device's record");
+    let mut admin = device.admin();
+    let row = admin
+        .query_one(
+            "SELECT p.arm, p.pseudonym, d.role_name::text FROM clinic.patients p
+             JOIN clinic.devices d ON d.id = p.device_id WHERE p.id = $1",
+            &[&theirs],
+        )
+        .unwrap();
+    let (arm, pseudonym, owner): (String, String, String) = (row.get(0), row.get(1), row.get(2));
+    assert_eq!((arm.as_str(), pseudonym.as_str()), ("left", "N1"));
+    assert_eq!(owner, other_role);
+    // P2 went; the sessions wait from P1's first on (the clinic numbers them in the device's
+    // order), none of them lost.
+    assert_eq!(
+        scalar(&mut admin, "SELECT count(*) FROM clinic.patients"),
+        2
+    );
+    assert_eq!(
+        scalar(&mut admin, "SELECT count(*) FROM clinic.sessions"),
+        0
+    );
+    assert_eq!(device.store().outbox().unwrap().len(), 5);
+    device
+        .store()
+        .adopt_patient_uuid("P1", &uuid::Uuid::new_v4().to_string())
+        .unwrap();
+    device.synced();
+    in_step(&device);
+}
+
+#[test]
+fn bad_input_is_refused_in_one_line_with_nothing_written() {
+    let _use = shared_use();
+    let device = Device::new("bad");
+    // A malformed URL, no URL: refused before the store is even made.
+    let out = device
+        .scratch
+        .command(&[
+            "sync",
+            "--clinic",
+            "postgresql://dev:s3cret@host:notaport/clinic",
+        ])
+        .output()
+        .unwrap();
+    refused(&out, "--clinic: not a PostgreSQL connection URL");
+    assert!(!String::from_utf8_lossy(&out.stderr).contains("s3cret"));
+    refused(&device.scratch.run(&["sync"]), "no clinic to sync with");
+    assert!(!device.database().exists(), "nothing written on the device");
+    // A wrong password.
+    device.fill(&["P1"], 1, 100);
+    let wrong = device
+        .cluster
+        .url(&device.role, "not-the-password", &device.db);
+    let out = device
+        .scratch
+        .command(&["sync"])
+        .env("NURSE_CLINIC_URL", &wrong)
+        .output()
+        .unwrap();
+    refused(&out, "password authentication failed");
+    assert!(!String::from_utf8_lossy(&out.stderr).contains("not-the-password"));
+    let mut admin = device.admin();
+    assert_eq!(
+        scalar(&mut admin, "SELECT count(*) FROM clinic.patients"),
+        0
+    );
+    // A clinic schema newer than this nurse-ctl, then one older.
+    let ours = nurse::clinic::schema::version();
+    admin
+        .execute(
+            "INSERT INTO clinic.schema_history (version, name, applied_on, checksum)
+             VALUES ($1, 'from_the_future', '2030-01-01T00:00:00Z', '1')",
+            &[&(ours + 1)],
+        )
+        .unwrap();
+    refused(&device.sync(), "newer than this nurse-ctl");
+    admin
+        .execute(
+            "DELETE FROM clinic.schema_history WHERE version >= $1",
+            &[&ours],
+        )
+        .unwrap();
+    refused(&device.sync(), "run nurse-ctl clinic init first");
+    assert_eq!(
+        scalar(&mut admin, "SELECT count(*) FROM clinic.patients"),
+        0
+    );
+    assert_eq!(device.store().outbox().unwrap().len(), 2);
+}
+
+/// A store of the first schema version (before the sync) is migrated on opening: its history
+/// gets UUIDs and is queued, and the sync pushes it.
+#[test]
+fn a_store_of_an_older_nurse_ctl_is_migrated_and_synced() {
+    let _use = shared_use();
+    let device = Device::new("older");
+    let conn = rusqlite::Connection::open(device.database()).unwrap();
+    conn.execute_batch(VERSION_1_STORE).unwrap();
+    drop(conn);
+    let report = device.synced();
+    assert_eq!(report["pushed_patients"], 1);
+    assert_eq!(report["pushed_sessions"], 2);
+    let mut admin = device.admin();
+    assert_eq!(
+        scalar(&mut admin, "SELECT count(*) FROM clinic.sessions"),
+        2
+    );
+    let version: i64 = rusqlite::Connection::open(device.database())
+        .unwrap()
+        .query_row("PRAGMA user_version", [], |r| r.get(0))
+        .unwrap();
+    assert!(version >= 2, "migrated to {version}");
+}
+
+/// After a session, the configuration's clinic gets it; a clinic that refuses the sync does
+/// not fail the session: one notice, the session's result and exit status unchanged, the
+/// session kept in the outbox.
+#[test]
+fn a_session_is_synced_after_it_ends_and_a_failed_sync_never_fails_it() {
+    let _use = shared_use();
+    let device = Device::new("auto");
+    device.fill(&["P1"], 0, 0);
+    let config = device.scratch.0.join("device.toml");
+    let write_config = |url: &str| {
+        std::fs::write(&config, format!("[clinic]\nurl = \"{url}\"\n")).unwrap();
+    };
+    let play = || {
+        device
+            .scratch
+            .command(&["--json", "exercise", "run", "circle", "--patient", "P1"])
+            .args(["--duration", "2", "--repeat", "2", "--config"])
+            .arg(&config)
+            .output()
+            .unwrap()
+    };
+    write_config(&device.url());
+    let out = play();
+    let result = common::json_of(&["exercise", "run"], &out);
+    assert_eq!(result["stopped"], "completed");
+    let mut admin = device.admin();
+    assert_eq!(
+        scalar(&mut admin, "SELECT count(*) FROM clinic.sessions"),
+        1
+    );
+    assert_eq!(
+        scalar(
+            &mut admin,
+            "SELECT count(*) FROM clinic.session_repetitions"
+        ),
+        2
+    );
+    assert_eq!(
+        scalar(&mut admin, "SELECT count(*) FROM clinic.session_logs"),
+        1
+    );
+    in_step(&device);
+
+    write_config(&device.cluster.url(&device.role, "wrong", &device.db));
+    let out = play();
+    assert!(out.status.success());
+    let result: Value = serde_json::from_slice(&out.stdout).unwrap();
+    assert_eq!(result["stopped"], "completed");
+    let stderr = String::from_utf8_lossy(&out.stderr);
+    let notices: Vec<&str> = stderr
+        .lines()
+        .filter(|l| l.starts_with("notice: the session is kept for the clinic"))
+        .collect();
+    assert_eq!(notices.len(), 1, "{stderr}");
+    assert!(!stderr.contains("wrong@"), "{stderr}");
+    assert_eq!(device.store().outbox().unwrap().len(), 1);
+    assert_eq!(
+        scalar(&mut admin, "SELECT count(*) FROM clinic.sessions"),
+        1
+    );
+    write_config(&device.url());
+    device
+        .sync_command()
+        .arg("--config")
+        .arg(&config)
+        .output()
+        .unwrap();
+    in_step(&device);
+}
+
+/// A store as the first nurse-ctl schema made it (migration 1, exactly), with history.
+const VERSION_1_STORE: &str = "CREATE TABLE patients (
+        id TEXT PRIMARY KEY,
+        name TEXT NOT NULL DEFAULT '',
+        arm TEXT NOT NULL CHECK (arm IN ('left', 'right')),
+        upper_arm_mm REAL NOT NULL CHECK (upper_arm_mm > 0),
+        forearm_mm REAL NOT NULL CHECK (forearm_mm > 0),
+        notes TEXT NOT NULL DEFAULT '',
+        created_at TEXT NOT NULL DEFAULT (strftime('%Y-%m-%dT%H:%M:%SZ', 'now'))
+    );
+    CREATE TABLE prescriptions (
+        id INTEGER PRIMARY KEY,
+        patient_id TEXT NOT NULL REFERENCES patients(id) ON DELETE CASCADE,
+        exercise TEXT NOT NULL,
+        scale REAL NOT NULL DEFAULT 1.0,
+        center_x_mm REAL,
+        center_y_mm REAL,
+        duration_s REAL,
+        repetitions INTEGER NOT NULL DEFAULT 1 CHECK (repetitions >= 1),
+        created_at TEXT NOT NULL DEFAULT (strftime('%Y-%m-%dT%H:%M:%SZ', 'now'))
+    );
+    CREATE TABLE recordings (
+        name TEXT PRIMARY KEY,
+        patient_id TEXT REFERENCES patients(id) ON DELETE SET NULL,
+        duration_s REAL NOT NULL,
+        samples_json TEXT NOT NULL,
+        created_at TEXT NOT NULL DEFAULT (strftime('%Y-%m-%dT%H:%M:%SZ', 'now'))
+    );
+    CREATE TABLE sessions (
+        id INTEGER PRIMARY KEY,
+        patient_id TEXT REFERENCES patients(id) ON DELETE SET NULL,
+        exercise TEXT NOT NULL,
+        started_at TEXT NOT NULL DEFAULT (strftime('%Y-%m-%dT%H:%M:%SZ', 'now')),
+        ended_at TEXT,
+        stopped TEXT NOT NULL DEFAULT 'running'
+            CHECK (stopped IN ('running', 'completed', 'estop', 'fault')),
+        reason TEXT,
+        log_path TEXT,
+        rms_error_mm REAL,
+        max_error_mm REAL,
+        summary_json TEXT
+    );
+    CREATE INDEX sessions_by_patient ON sessions(patient_id, started_at);
+    PRAGMA application_id = 1314018117;
+    PRAGMA user_version = 1;
+    INSERT INTO patients (id, arm, upper_arm_mm, forearm_mm) VALUES ('P1', 'left', 300, 360);
+    INSERT INTO sessions (patient_id, exercise, ended_at, stopped, rms_error_mm, max_error_mm)
+        VALUES ('P1', 'circle', '2026-01-05T10:00:00Z', 'completed', 0.5, 1.5),
+               ('P1', 'line', NULL, 'running', NULL, NULL);";
