@@ -97,7 +97,11 @@ fn many_processes_opening_a_new_folder_at_once_all_succeed() {
                 String::from_utf8_lossy(&out.stderr)
             );
         }
-        assert_eq!(header(&dir), (NURSE_APPLICATION_ID, 1), "round {round}");
+        assert_eq!(
+            header(&dir),
+            (NURSE_APPLICATION_ID, common::STORE_VERSION),
+            "round {round}"
+        );
         let c = Connection::open(database_path(&dir)).unwrap();
         let tables: Vec<String> = c
             .prepare("SELECT name FROM sqlite_schema WHERE type = 'table' ORDER BY name")
@@ -108,7 +112,14 @@ fn many_processes_opening_a_new_folder_at_once_all_succeed() {
             .unwrap();
         assert_eq!(
             tables,
-            ["patients", "prescriptions", "recordings", "sessions"]
+            [
+                "outbox",
+                "patients",
+                "prescriptions",
+                "recordings",
+                "session_repetitions",
+                "sessions"
+            ]
         );
         let integrity: String = c
             .query_row("PRAGMA integrity_check", [], |r| r.get(0))
@@ -269,16 +280,16 @@ fn a_refused_file_in_wal_mode_gets_nothing_beside_it() {
 #[test]
 fn a_database_of_an_earlier_nurse_ctl_is_adopted() {
     let data = Scratch::new("store-old");
-    let add = data.run(&["patient", "add", "P-old", "--name", "Ada"]);
-    assert!(
-        add.status.success(),
-        "{}",
-        String::from_utf8_lossy(&add.stderr)
-    );
     {
-        // What an earlier nurse-ctl left: no mark (it had none); its files were in WAL mode.
+        // What an earlier nurse-ctl left: the first schema, no mark (it had none), WAL mode.
         let c = Connection::open(database_path(&data.0)).unwrap();
-        c.pragma_update(None, "application_id", 0).unwrap();
+        c.execute_batch(common::STORE_V1_SCHEMA).unwrap();
+        c.execute_batch(
+            "PRAGMA user_version = 1; PRAGMA journal_mode = WAL;
+             INSERT INTO patients (id, name, arm, upper_arm_mm, forearm_mm)
+             VALUES ('P-old', 'Ada', 'right', 300, 367.5);",
+        )
+        .unwrap();
     }
     assert_eq!(header(&data.0), (0, 1));
     let list = data.json(&["patient", "list"]);
@@ -289,7 +300,10 @@ fn a_database_of_an_earlier_nurse_ctl_is_adopted() {
         .map(|p| p["id"].as_str().unwrap())
         .collect();
     assert_eq!(ids, ["P-old"]);
-    assert_eq!(header(&data.0), (NURSE_APPLICATION_ID, 1));
+    assert_eq!(
+        header(&data.0),
+        (NURSE_APPLICATION_ID, common::STORE_VERSION)
+    );
 }
 
 /// `nurse-ctl args` with `dir` as its data folder, run inside a private user and mount

@@ -561,7 +561,16 @@ fn a_store_of_an_older_nurse_ctl_is_migrated_and_synced() {
     let _use = shared_use();
     let device = Device::new("older");
     let conn = rusqlite::Connection::open(device.database()).unwrap();
-    conn.execute_batch(VERSION_1_STORE).unwrap();
+    conn.execute_batch(common::STORE_V1_SCHEMA).unwrap();
+    conn.execute_batch(
+        "PRAGMA application_id = 1314018117;
+         PRAGMA user_version = 1;
+         INSERT INTO patients (id, arm, upper_arm_mm, forearm_mm) VALUES ('P1', 'left', 300, 360);
+         INSERT INTO sessions (patient_id, exercise, ended_at, stopped, rms_error_mm, max_error_mm)
+             VALUES ('P1', 'circle', '2026-01-05T10:00:00Z', 'completed', 0.5, 1.5),
+                    ('P1', 'line', NULL, 'running', NULL, NULL);",
+    )
+    .unwrap();
     drop(conn);
     let report = device.synced();
     assert_eq!(report["pushed_patients"], 1);
@@ -647,53 +656,3 @@ fn a_session_is_synced_after_it_ends_and_a_failed_sync_never_fails_it() {
         .unwrap();
     in_step(&device);
 }
-
-/// A store as the first nurse-ctl schema made it (migration 1, exactly), with history.
-const VERSION_1_STORE: &str = "CREATE TABLE patients (
-        id TEXT PRIMARY KEY,
-        name TEXT NOT NULL DEFAULT '',
-        arm TEXT NOT NULL CHECK (arm IN ('left', 'right')),
-        upper_arm_mm REAL NOT NULL CHECK (upper_arm_mm > 0),
-        forearm_mm REAL NOT NULL CHECK (forearm_mm > 0),
-        notes TEXT NOT NULL DEFAULT '',
-        created_at TEXT NOT NULL DEFAULT (strftime('%Y-%m-%dT%H:%M:%SZ', 'now'))
-    );
-    CREATE TABLE prescriptions (
-        id INTEGER PRIMARY KEY,
-        patient_id TEXT NOT NULL REFERENCES patients(id) ON DELETE CASCADE,
-        exercise TEXT NOT NULL,
-        scale REAL NOT NULL DEFAULT 1.0,
-        center_x_mm REAL,
-        center_y_mm REAL,
-        duration_s REAL,
-        repetitions INTEGER NOT NULL DEFAULT 1 CHECK (repetitions >= 1),
-        created_at TEXT NOT NULL DEFAULT (strftime('%Y-%m-%dT%H:%M:%SZ', 'now'))
-    );
-    CREATE TABLE recordings (
-        name TEXT PRIMARY KEY,
-        patient_id TEXT REFERENCES patients(id) ON DELETE SET NULL,
-        duration_s REAL NOT NULL,
-        samples_json TEXT NOT NULL,
-        created_at TEXT NOT NULL DEFAULT (strftime('%Y-%m-%dT%H:%M:%SZ', 'now'))
-    );
-    CREATE TABLE sessions (
-        id INTEGER PRIMARY KEY,
-        patient_id TEXT REFERENCES patients(id) ON DELETE SET NULL,
-        exercise TEXT NOT NULL,
-        started_at TEXT NOT NULL DEFAULT (strftime('%Y-%m-%dT%H:%M:%SZ', 'now')),
-        ended_at TEXT,
-        stopped TEXT NOT NULL DEFAULT 'running'
-            CHECK (stopped IN ('running', 'completed', 'estop', 'fault')),
-        reason TEXT,
-        log_path TEXT,
-        rms_error_mm REAL,
-        max_error_mm REAL,
-        summary_json TEXT
-    );
-    CREATE INDEX sessions_by_patient ON sessions(patient_id, started_at);
-    PRAGMA application_id = 1314018117;
-    PRAGMA user_version = 1;
-    INSERT INTO patients (id, arm, upper_arm_mm, forearm_mm) VALUES ('P1', 'left', 300, 360);
-    INSERT INTO sessions (patient_id, exercise, ended_at, stopped, rms_error_mm, max_error_mm)
-        VALUES ('P1', 'circle', '2026-01-05T10:00:00Z', 'completed', 0.5, 1.5),
-               ('P1', 'line', NULL, 'running', NULL, NULL);";

@@ -175,3 +175,51 @@ pub(crate) fn spawn_exercise(s: &Scratch, link: &Path, name: &str) -> Child {
     .spawn()
     .unwrap()
 }
+
+/// The store's schema version this build writes (`src/store/migrations.rs`).
+pub(crate) const STORE_VERSION: i64 = 2;
+
+/// The store's schema as the first nurse-ctl made it (migration 1, text exactly): what a store
+/// of an older nurse-ctl holds.
+pub(crate) const STORE_V1_SCHEMA: &str = "CREATE TABLE patients (
+        id TEXT PRIMARY KEY,
+        name TEXT NOT NULL DEFAULT '',
+        arm TEXT NOT NULL CHECK (arm IN ('left', 'right')),
+        upper_arm_mm REAL NOT NULL CHECK (upper_arm_mm > 0),
+        forearm_mm REAL NOT NULL CHECK (forearm_mm > 0),
+        notes TEXT NOT NULL DEFAULT '',
+        created_at TEXT NOT NULL DEFAULT (strftime('%Y-%m-%dT%H:%M:%SZ', 'now'))
+    );
+    CREATE TABLE prescriptions (
+        id INTEGER PRIMARY KEY,
+        patient_id TEXT NOT NULL REFERENCES patients(id) ON DELETE CASCADE,
+        exercise TEXT NOT NULL,
+        scale REAL NOT NULL DEFAULT 1.0,
+        center_x_mm REAL,
+        center_y_mm REAL,
+        duration_s REAL,
+        repetitions INTEGER NOT NULL DEFAULT 1 CHECK (repetitions >= 1),
+        created_at TEXT NOT NULL DEFAULT (strftime('%Y-%m-%dT%H:%M:%SZ', 'now'))
+    );
+    CREATE TABLE recordings (
+        name TEXT PRIMARY KEY,
+        patient_id TEXT REFERENCES patients(id) ON DELETE SET NULL,
+        duration_s REAL NOT NULL,
+        samples_json TEXT NOT NULL,
+        created_at TEXT NOT NULL DEFAULT (strftime('%Y-%m-%dT%H:%M:%SZ', 'now'))
+    );
+    CREATE TABLE sessions (
+        id INTEGER PRIMARY KEY,
+        patient_id TEXT REFERENCES patients(id) ON DELETE SET NULL,
+        exercise TEXT NOT NULL,
+        started_at TEXT NOT NULL DEFAULT (strftime('%Y-%m-%dT%H:%M:%SZ', 'now')),
+        ended_at TEXT,
+        stopped TEXT NOT NULL DEFAULT 'running'
+            CHECK (stopped IN ('running', 'completed', 'estop', 'fault')),
+        reason TEXT,
+        log_path TEXT,
+        rms_error_mm REAL,
+        max_error_mm REAL,
+        summary_json TEXT
+    );
+    CREATE INDEX sessions_by_patient ON sessions(patient_id, started_at);";
