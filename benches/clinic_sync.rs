@@ -3,7 +3,7 @@
 //! p50 and p99 of one device's sync (its login included), and the database's size per session.
 //!
 //! Each device is a store of its own (5 patients, 100 ended sessions of two repetitions, each
-//! with its run summary and a 32 KiB log), on /dev/shm where there is one so that making them
+//! with its run summary and a 32 KiB log of incompressible bytes), on /dev/shm where there is one so that making them
 //! measures nothing of the disk; each syncs on its own thread with its own login, as
 //! `nurse-ctl sync` does (`nurse::clinic::sync::sync`), over the cluster's unix socket.
 //!
@@ -175,7 +175,7 @@ fn make_store(dir: &Path, sessions: usize) {
     .to_string();
     for s in 0..sessions {
         let log = dir.join(format!("{s}.mcap"));
-        std::fs::write(&log, vec![(s % 251) as u8; LOG_BYTES]).unwrap();
+        std::fs::write(&log, log_bytes(s as u64)).unwrap();
         let id = store
             .begin_session(&SessionStart {
                 patient_id: Some(format!("P{}", s % PATIENTS)),
@@ -203,4 +203,18 @@ fn make_store(dir: &Path, sessions: usize) {
             )
             .unwrap();
     }
+}
+
+/// A log's bytes: pseudo-random, as an MCAP log compressed with zstd is to the database (which
+/// would otherwise compress a repeated byte to nothing and flatter the size per session).
+fn log_bytes(seed: u64) -> Vec<u8> {
+    let mut x = seed.wrapping_mul(0x9E37_79B9_7F4A_7C15) | 1;
+    (0..LOG_BYTES)
+        .map(|_| {
+            x ^= x << 13;
+            x ^= x >> 7;
+            x ^= x << 17;
+            (x >> 24) as u8
+        })
+        .collect()
 }

@@ -464,6 +464,10 @@ fn a_device_reaching_for_another_devices_patient_is_refused() {
         .unwrap();
     let out = device.sync();
     refused(&out, "another device's record");
+    refused(
+        &out,
+        "1 record(s) refused and 4 session(s) waiting behind them",
+    );
     let mut admin = device.admin();
     let row = admin
         .query_one(

@@ -115,12 +115,13 @@ pub fn sync(
     for entry in &outbox {
         let outcome = match &entry.item {
             OutboxItem::Patient(id) => push_patient(store, client, entry, id, &mut report),
-            OutboxItem::Session(_) if sessions_held => {
+            OutboxItem::Session(id) if sessions_held || waits_for(store, *id, &held)? => {
+                sessions_held = true;
                 report.waiting += 1;
                 Ok(())
             }
             OutboxItem::Session(id) => {
-                push_session(store, client, entry, *id, &held, options, &mut report)
+                push_session(store, client, entry, *id, options, &mut report)
             }
         };
         match outcome {
@@ -181,27 +182,28 @@ fn push_patient(
     Ok(())
 }
 
+/// Whether session `id` is of a patient the clinic refused in this sync.
+fn waits_for(store: &Store, id: i64, held: &[String]) -> Result<bool, SyncError> {
+    if held.is_empty() {
+        return Ok(false);
+    }
+    let patient = store.session_to_sync(id)?.patient_uuid;
+    Ok(held.iter().any(|p| {
+        store
+            .patient_to_sync(p)
+            .is_ok_and(|h| Some(&h.uuid) == patient.as_ref())
+    }))
+}
+
 fn push_session(
     store: &Store,
     client: &mut Client,
     entry: &OutboxEntry,
     id: i64,
-    held: &[String],
     options: &SyncOptions,
     report: &mut SyncReport,
 ) -> Result<(), SyncError> {
     let session = store.session_to_sync(id)?;
-    if let Some(patient) = &session.patient_uuid
-        && !held.is_empty()
-        && held
-            .iter()
-            .any(|p| store.patient_to_sync(p).is_ok_and(|h| &h.uuid == patient))
-    {
-        return Err(ClinicError::Refused(format!(
-            "session {id} waits for its patient, refused by the clinic"
-        ))
-        .into());
-    }
     let (log, over_limit) = read_log(&session, options.log_limit_bytes);
     let record = session_record(&session, log)?;
     let limit = usize::try_from(options.log_limit_bytes).unwrap_or(usize::MAX);

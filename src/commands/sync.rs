@@ -49,9 +49,10 @@ pub fn run(args: &SyncArgs, config: &Config, global: &GlobalOptions) -> anyhow::
     // A refusal is the one line (and with --json the one document) the command ends with.
     if let Some(first) = report.refused.first() {
         return Err(Refusal::new(format!(
-            "{first}; {} record(s) refused by the clinic are kept in the outbox (the others were \
-             synced)",
-            report.refused.len()
+            "{first}; {} record(s) refused and {} session(s) waiting behind them are kept in the \
+             outbox, the rest was synced",
+            report.refused.len(),
+            report.waiting
         ))
         .into());
     }
