@@ -244,5 +244,7 @@ fn replay(args: &ReplayArgs, config: &Config, global: &GlobalOptions) -> anyhow:
     refuse_pace(&play, &config.run.limits)?;
     let result = play_checked(play, &name, args.patient.as_deref(), config, global)?;
     emit(global.json, &result, ExerciseResult::text)?;
+    // As after `exercise run`: the session goes to the clinic, a failed sync fails nothing.
+    super::sync::after_session(config, global);
     result.into_result()
 }
