@@ -36,8 +36,8 @@ pub struct GlobalOptions {
     /// Print the result as one JSON document on stdout (progress and errors go to stderr).
     #[arg(long, global = true)]
     pub json: bool,
-    /// Device configuration file (TOML: [geometry], [gains], [limits], [device]); what it leaves
-    /// out keeps the prototype's value.
+    /// Device configuration file (TOML: [geometry], [gains], [limits], [device], [clinic]); what
+    /// it leaves out keeps the prototype's value.
     // The section names are `--help` text, not links.
     #[allow(rustdoc::broken_intra_doc_links)]
     #[arg(long, global = true, value_name = "FILE")]
