@@ -36,8 +36,8 @@ pub struct GlobalOptions {
     /// Print the result as one JSON document on stdout (progress and errors go to stderr).
     #[arg(long, global = true)]
     pub json: bool,
-    /// Device configuration file (TOML: [geometry], [gains], [limits], [device], [varone]);
-    /// what it leaves out keeps the prototype's value.
+    /// Device configuration file (TOML: [geometry], [gains], [limits], [device], [varone],
+    /// [clinic]); what it leaves out keeps the prototype's value.
     // The section names are `--help` text, not links.
     #[allow(rustdoc::broken_intra_doc_links)]
     #[arg(long, global = true, value_name = "FILE")]
@@ -130,6 +130,13 @@ pub enum Command {
     /// devices (run by the clinic's administrator; moves nothing).
     #[command(subcommand)]
     Clinic(crate::commands::clinic::ClinicCommand),
+    /// Pushes this device's new and changed patients and sessions (figures, repetitions, logs
+    /// within the size limit) to the clinic's database and pulls the prescriptions the clinic
+    /// set; idempotent, and resumes after a cut (docs/clinic.md). Exit 2: refused, nothing
+    /// written (no or a malformed URL, a wrong password or revoked credential, a clinic
+    /// schema of another version) or a record the clinic holds as another device's (the others
+    /// synced); exit 1: the clinic failed mid-sync (the rest stays queued: sync again).
+    Sync(crate::commands::sync::SyncArgs),
 }
 
 /// `kin ik` and `kin fk`.

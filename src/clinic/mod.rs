@@ -7,6 +7,9 @@
 //!   revoking it.
 //! - [`push`]: the clinic's half of a device's sync: patients and sessions (figures, repetitions,
 //!   log) written as the device, idempotent by their UUIDs.
+//! - [`pull`]: the prescriptions the clinic set for the device's patients.
+//! - [`sync`]: the device's half: the store's outbox pushed, acknowledged record by record,
+//!   and the prescriptions pulled into the store.
 //! - [`view`]: the therapist's view across devices (`nurse-ctl ui --clinic`): the dashboard,
 //!   progress, the latest session, prescriptions.
 //!
@@ -19,8 +22,10 @@
 //! with one line that never repeats the password.
 
 pub mod devices;
+pub mod pull;
 pub mod push;
 pub mod schema;
+pub mod sync;
 pub mod view;
 
 use std::str::FromStr as _;

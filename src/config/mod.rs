@@ -60,7 +60,15 @@
 //! deviation_level = 0        # stored (`patient prescribe --varone-levels`), and of runs
 //! flexion_level = 0          # without a patient
 //! cutoff_hz = 5.0        # the assessment's low-pass cut-off; 1 to 20
+//!
+//! [clinic]               # the clinic's database this device syncs with (docs/clinic.md)
+//! url = "postgresql://nurse_device_home1:PASSWORD@clinic.example:5432/clinic?sslmode=require"
+//! log_limit_mib = 16     # a session's MCAP log larger than this is not sent; 0 to 64
+//! auto_sync = true       # sync after each session (when url is set)
 //! ```
+//!
+//! The `[clinic]` url holds the device's credential: it is never written back (not in a run
+//! log's metadata, not in a message), and the file is the owner's only.
 
 use std::collections::BTreeMap;
 use std::path::Path;
@@ -91,6 +99,8 @@ pub struct Config {
     pub port: Option<String>,
     /// VARONE's settings.
     pub varone: VaroneSettings,
+    /// The clinic this device syncs with (`[clinic]`).
+    pub clinic: ClinicSettings,
 }
 
 /// VARONE's settings (`[varone]`).
@@ -160,6 +170,38 @@ fn varone_of(s: &VaroneSection) -> Result<VaroneSettings, String> {
     })
 }
 
+/// The `[clinic]` section: where and how the device syncs (`nurse-ctl sync`).
+#[derive(Clone, PartialEq, Eq)]
+pub struct ClinicSettings {
+    /// The clinic database's URL with the device's credential, if the file names one.
+    pub url: Option<String>,
+    /// A session's MCAP log larger than this is not sent, MiB.
+    pub log_limit_mib: u32,
+    /// Sync after each session when `url` is set.
+    pub auto_sync: bool,
+}
+
+impl Default for ClinicSettings {
+    fn default() -> Self {
+        Self {
+            url: None,
+            log_limit_mib: crate::clinic::sync::DEFAULT_LOG_LIMIT_MIB,
+            auto_sync: true,
+        }
+    }
+}
+
+/// The URL holds a password: never shown.
+impl std::fmt::Debug for ClinicSettings {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.debug_struct("ClinicSettings")
+            .field("url", &self.url.as_ref().map(|_| "(set, not shown)"))
+            .field("log_limit_mib", &self.log_limit_mib)
+            .field("auto_sync", &self.auto_sync)
+            .finish()
+    }
+}
+
 /// One mebibyte holds a thousand times the longest configuration anyone writes by hand.
 const MAX_CONFIG_BYTES: u64 = MIB;
 
@@ -170,6 +212,7 @@ impl Default for Config {
             run: RunSettings::prototype(),
             port: None,
             varone: VaroneSettings::DEFAULT,
+            clinic: ClinicSettings::default(),
         }
     }
 }
@@ -228,11 +271,13 @@ impl Config {
             other => other,
         };
         let varone = varone_of(&file.varone)?;
+        let clinic = file::clinic_of(file.clinic)?;
         let config = Self {
             geometry,
             run,
             port,
             varone,
+            clinic,
         };
         config.check_the_device_can_run()?;
         Ok(config)

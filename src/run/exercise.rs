@@ -258,9 +258,17 @@ pub fn run_exercise(
     config: &Config,
     global: &GlobalOptions,
 ) -> anyhow::Result<ExerciseResult> {
-    let (play, _params) = prepare(args, config, global)?;
+    let (play, params) = prepare(args, config, global)?;
     let name = play.exercise().name().to_owned();
-    play_checked(play, &name, args.patient.as_deref(), config, global)
+    play_repeated(
+        play,
+        &name,
+        args.patient.as_deref(),
+        config,
+        global,
+        None,
+        params.repetitions,
+    )
 }
 
 /// The `session` metadata record of a run's log: the session's row id and the patient's
@@ -304,8 +312,23 @@ pub fn play_checked_live(
     global: &GlobalOptions,
     live: Option<LiveRun<'_>>,
 ) -> anyhow::Result<ExerciseResult> {
-    let name = name.to_owned();
     let repetitions = live.map_or(1, |l| l.repetitions);
+    play_repeated(play, name, patient, config, global, live, repetitions)
+}
+
+/// [`play_checked_live`] of an exercise of `repetitions`, which divide its figures per
+/// repetition in the session.
+#[allow(clippy::too_many_arguments)]
+fn play_repeated(
+    play: CheckedExercise,
+    name: &str,
+    patient: Option<&str>,
+    config: &Config,
+    global: &GlobalOptions,
+    live: Option<LiveRun<'_>>,
+    repetitions: u32,
+) -> anyhow::Result<ExerciseResult> {
+    let name = name.to_owned();
     let path_mm = live.map(|_| super::live::path_points(&play));
     let duration_s = play.duration_s();
     let start = play
@@ -365,6 +388,7 @@ pub fn play_checked_live(
         })
         .unwrap_or_else(|e| Stopped::Fault(format!("{e:#}")));
     let mut stats = RunStats::new(config.run.cycle.as_secs_f64());
+    let mut per_repetition = super::RepetitionStats::new(config.run.cycle.as_secs_f64());
     let mut played = None::<(f64, f64)>;
     let mut bus = BusFigures::default();
     if stopped == Stopped::Completed {
@@ -380,6 +404,16 @@ pub fn play_checked_live(
                     rec,
                     Phase::Exercise,
                     played.map_or(0.0, |(first, t)| t - first),
+                );
+                per_repetition.push(
+                    repetition_at(
+                        played.map_or(0.0, |(first, t)| t - first),
+                        duration_s,
+                        repetitions,
+                    ),
+                    rec.t_s,
+                    rec.setpoint.f,
+                    rec.measured_f,
                 );
                 stats.push(
                     rec.t_s,
@@ -442,6 +476,7 @@ pub fn play_checked_live(
             rms_error_mm: Some(rms_error_mm),
             max_error_mm: Some(max_error_mm),
             summary_json: serde_json::to_string(&result).ok(),
+            repetitions: per_repetition.figures(),
         },
     )?;
     Ok(result)
