@@ -592,3 +592,56 @@ async fn a_lost_clinic_database_is_a_503_and_the_view_recovers() {
     assert_eq!(board["patients"].as_array().unwrap().len(), 1);
     self::db(|| drop(admin));
 }
+
+#[tokio::test(flavor = "multi_thread", worker_threads = 2)]
+async fn a_run_from_the_device_interface_reaches_the_clinic_after_it_ends() {
+    // As after `exercise run`: the configuration names the clinic, so a session ended in the
+    // interface is synced on its own, with no `nurse-ctl sync`.
+    let (cluster, db) = self::db(|| clinic("ui_auto_sync"));
+    let credential = self::db(|| {
+        nurse::clinic::devices::add(&mut cluster.admin(&db), "ui-auto").expect("add-device")
+    });
+    let config =
+        std::env::temp_dir().join(format!("nurse-ui-auto-sync-{}.toml", std::process::id()));
+    let url = cluster.url(&credential.role, &credential.password, &db);
+    std::fs::write(&config, format!("[clinic]\nurl = \"{url}\"\n")).unwrap();
+    let s = UiServer::start_args(
+        "auto-sync",
+        LOOPBACK,
+        &[],
+        &["--config".as_ref(), config.as_os_str()],
+    );
+    let mut page = s.live().await;
+    let (status, started) = s
+        .call(
+            "POST",
+            "/api/runs",
+            Some(&json!({ "exercise": "circle", "duration_s": 2, "repeat": 2 })),
+        )
+        .await;
+    assert_eq!(status, 202, "{started}");
+    // A page that reads the live samples answers them (the dead man).
+    let (_, ended) = page.until("ended", Duration::from_secs(40)).await;
+    let ended = ended.expect("the run ends")["result"].clone();
+    assert_eq!(ended["stopped"], "completed", "{ended}");
+    page.close().await;
+    // The sync runs after the end is announced: wait for the clinic to have the session.
+    let deadline = Instant::now() + Duration::from_secs(20);
+    let (sessions, repetitions) = loop {
+        let counts = self::db(|| {
+            let mut admin = cluster.admin(&db);
+            let mut count = |sql: &str| admin.query_one(sql, &[]).unwrap().get::<_, i64>(0);
+            (
+                count("SELECT count(*) FROM clinic.sessions WHERE stopped = 'completed'"),
+                count("SELECT count(*) FROM clinic.session_repetitions"),
+            )
+        });
+        if counts.0 > 0 || Instant::now() > deadline {
+            break counts;
+        }
+        tokio::time::sleep(Duration::from_millis(200)).await;
+    };
+    assert_eq!(sessions, 1, "the interface's session is at the clinic");
+    assert_eq!(repetitions, 2);
+    let _ = std::fs::remove_file(&config);
+}

@@ -494,7 +494,11 @@ mod tests {
         std::fs::write(&temp, b"second").unwrap();
         let err = rename_if_free(&temp, &dest).unwrap_err();
         assert!(matches!(err, StoreError::Exists { .. }), "{err}");
-        assert_eq!(std::fs::read(&dest).unwrap(), b"new", "the first copy is kept");
+        assert_eq!(
+            std::fs::read(&dest).unwrap(),
+            b"new",
+            "the first copy is kept"
+        );
         assert!(!temp.exists(), "the refused copy is removed");
         std::fs::remove_dir_all(&dir).unwrap();
     }

@@ -317,9 +317,15 @@ impl Runs {
                 }
             }
         };
+        let stored = ended.get("session").is_some_and(|s| !s.is_null());
         *lock(&self.last) = Some(ended.clone());
         self.free();
         self.send(&json!({ "type": "ended", "result": ended }));
+        // As after `exercise run`: a stored session goes to the clinic the configuration names,
+        // on this thread, after the pages have the end; a failed sync is one notice line.
+        if stored {
+            crate::commands::sync::after_session(&self.config, &self.global);
+        }
     }
 
     /// The dead man: presses the stop when a run is under way and no page has been heard from

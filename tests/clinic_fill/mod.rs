@@ -107,7 +107,7 @@ pub(crate) fn session_record(patient: Uuid, f: &Figures) -> SessionRecord {
     });
     SessionRecord {
         id: Uuid::new_v4(),
-        device_seq: f.seq,
+        device_seq: Some(f.seq),
         patient_id: Some(patient),
         exercise: "figure-eight".to_owned(),
         started_at: timestamp(started_s),

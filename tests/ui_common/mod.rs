@@ -41,10 +41,21 @@ impl UiServer {
     /// As [`start`](Self::start), with more environment (`NURSE_UI_CLINIC` for the clinic's
     /// view).
     pub(crate) fn start_with(name: &str, listen: &str, env: &[(&str, &str)]) -> Self {
+        Self::start_args(name, listen, env, &[])
+    }
+
+    /// As [`start_with`](Self::start_with), with global options before `ui` (`--config FILE`).
+    pub(crate) fn start_args(
+        name: &str,
+        listen: &str,
+        env: &[(&str, &str)],
+        global: &[&std::ffi::OsStr],
+    ) -> Self {
         let data = std::env::temp_dir().join(format!("nurse-ui-{name}-{}", std::process::id()));
         let _ = std::fs::remove_dir_all(&data);
         std::fs::create_dir_all(&data).unwrap();
         let mut child = Command::new(env!("CARGO_BIN_EXE_nurse-ctl"))
+            .args(global)
             .args(["ui", "--listen", listen])
             .env("NURSE_DATA_DIR", &data)
             .envs(env.iter().copied())

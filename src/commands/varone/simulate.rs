@@ -251,6 +251,7 @@ pub fn run(args: &SimulateArgs, config: &Config, global: &GlobalOptions) -> anyh
                 rms_error_mm: None,
                 max_error_mm: None,
                 summary_json: serde_json::to_string(&result).ok(),
+                repetitions: Vec::new(),
             },
         )?;
     }
