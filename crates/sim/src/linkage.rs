@@ -256,6 +256,7 @@ impl Linkage {
         section: &BarSection,
         q0: JointAngles,
         drives: [ProximalDrive; 2],
+        payload_at_f_kg: f64,
         dt_s: f64,
         solver: SolverParams,
     ) -> Result<Self, SimError> {
@@ -283,12 +284,22 @@ impl Linkage {
                 _ => 0.0,
             };
             let mid = (start + end) * 0.5;
+            // L9 ends at F: a payload there is a point mass at the bar's far end, which moves
+            // the body's centre of mass along its axis and adds to its inertia about it.
+            let payload_kg = if link == Link::L9 { payload_at_f_kg } else { 0.0 };
+            let mass_kg = bar.mass_kg + payload_kg;
+            let half_m = length_mm * 0.5e-3;
+            let com_m = payload_kg * half_m / mass_kg;
+            let inertia_kg_m2 = bar.inertia_kg_m2
+                + extra
+                + bar.mass_kg * com_m * com_m
+                + payload_kg * (half_m - com_m) * (half_m - com_m);
             let body = RigidBodyBuilder::dynamic()
                 .pose(Pose2::new(to_m(mid), (end - start).angle_rad() as f32))
                 .additional_mass_properties(MassProperties::new(
-                    Vec2::ZERO,
-                    bar.mass_kg as f32,
-                    (bar.inertia_kg_m2 + extra) as f32,
+                    Vec2::new(com_m as f32, 0.0),
+                    mass_kg as f32,
+                    inertia_kg_m2 as f32,
                 ))
                 .can_sleep(false);
             world.insert_body(body)

@@ -26,6 +26,11 @@ pub struct PlantConfig {
     pub contact: ContactParams,
     /// The patient's hand on F.
     pub patient: Patient,
+    /// A device carried on F, kg (0 for none): a point mass at F in the linkage, so that it
+    /// loads the motors as it is accelerated in the plane. Its weight is on the wheel under F,
+    /// which [`ContactParams::normal_load_f_n`] must include. VARONE riding on NURSE is 0.858
+    /// kg (`nurse_kinematics::varone::DEVICE_MASS_KG`).
+    pub payload_at_f_kg: f64,
     /// Physics step. 1 ms by default; must be at most 1 ms.
     pub dt: Duration,
     /// Solver settings.
@@ -40,6 +45,7 @@ impl Default for PlantConfig {
             drives: [DriveParams::PROTOTYPE; 2],
             contact: ContactParams::PROTOTYPE,
             patient: Patient::Absent,
+            payload_at_f_kg: 0.0,
             dt: Duration::from_millis(1),
             solver: SolverParams::default(),
         }
@@ -140,6 +146,13 @@ impl Plant {
                 why: "must be positive and at most 1 ms",
             });
         }
+        if !(config.payload_at_f_kg.is_finite() && config.payload_at_f_kg >= 0.0) {
+            return Err(SimError::BadParameter {
+                name: "payload_at_f_kg",
+                value: config.payload_at_f_kg,
+                why: "must be a non-negative mass",
+            });
+        }
         if config.solver.iterations == 0 {
             return Err(SimError::BadParameter {
                 name: "solver.iterations",
@@ -166,6 +179,7 @@ impl Plant {
             &config.section,
             q0,
             proximal,
+            config.payload_at_f_kg,
             dt_s,
             config.solver,
         )?;

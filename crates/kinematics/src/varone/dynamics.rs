@@ -20,7 +20,12 @@ use super::jacobian::point_jacobian;
 const KG_MM2_S2_PER_NMM: f64 = 1000.0;
 
 /// Standard gravity, mm/s^2.
-const G_MM_S2: f64 = 9806.65;
+pub const G_MM_S2: f64 = 9806.65;
+
+/// The whole VARONE prototype as the paper weighs it, base, links and handgrip, without the
+/// hand, kg: what NURSE carries at F in the 5-DoF session (the hand's weight is the patient's
+/// arm load, there already).
+pub const DEVICE_MASS_KG: f64 = 0.858;
 
 /// One moving link's mass properties, in its own DH frame.
 #[derive(Debug, Clone, Copy, PartialEq)]

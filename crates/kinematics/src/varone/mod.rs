@@ -52,7 +52,7 @@ pub mod quaternion;
 
 pub use anatomical::{AnatomicalAngles, NEUTRAL_THETA3_RAD};
 pub use dh::{DhRow, Mat3, Rotation, Transform, Vec3, all_finite, is_finite, rotation_defect};
-pub use dynamics::{LinkInertia, WristDynamics};
+pub use dynamics::{DEVICE_MASS_KG, G_MM_S2, LinkInertia, WristDynamics};
 pub use error::{VaroneGeometryError, WristDimension, WristIkError};
 pub use geometry::{VaroneGeometry, VaroneParams, WristAngles};
 pub use inverse::{PoseTolerance, ROTATION_TOLERANCE, SINGULAR_THETA3_RAD};

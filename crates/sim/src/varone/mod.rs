@@ -10,7 +10,8 @@
 //!   The step is implicit in the rates because the friction's smooth zero crossing is a very
 //!   stiff damper; a millisecond step then stays stable and deterministic.
 //! - [`SimulatedImu`], [`ImuNoise`]: orientation and gyro rate, optionally with seeded noise.
-//! - [`simulate_wrist`]: a whole exercise, [`WristRun`] with the truth beside each reading.
+//! - [`simulate_wrist`]: a whole exercise, [`WristRun`] with the truth beside each reading;
+//!   [`WristStepper`]: the same, stepped from another loop's clock (the 5-DoF session).
 
 mod hand;
 mod imu;
@@ -20,5 +21,5 @@ mod wrist;
 
 pub use hand::WristHand;
 pub use imu::{ImuNoise, SimulatedImu};
-pub use run::{WristRecord, WristRun, WristRunConfig, simulate_wrist};
+pub use run::{WristRecord, WristRun, WristRunConfig, WristStepper, simulate_wrist};
 pub use wrist::{SimulatedWrist, WristSimConfig, WristState};

@@ -177,52 +177,124 @@ fn peak(rows: impl Iterator<Item = [f64; 3]>) -> [f64; 3] {
     })
 }
 
-/// Runs a simulated exercise.
-///
-/// # Errors
-/// [`SimError::BadParameter`] as [`WristRunConfig::steps_per_sample`] says.
-pub fn simulate_wrist(config: &WristRunConfig) -> Result<WristRun, SimError> {
-    let steps = config.steps_per_sample()?;
-    let samples = (config.duration_s * config.imu_rate_hz + 1e-9).floor() as u64 + 1;
-    let geometry = config.wrist.dynamics.geometry;
-    let mut wrist = SimulatedWrist::new(config.wrist);
-    let mut imu = SimulatedImu::new(geometry, config.noise);
-    let w = &config.wrist;
-    let mut records = Vec::with_capacity(samples as usize);
-    let (mut hand_work_j, mut dissipated_j) = (0.0, 0.0);
-    let start_energy = wrist.energy_j();
-    for k in 0..samples {
-        let s = *wrist.state();
-        let t_s = k as f64 / config.imu_rate_hz;
+/// The wrist stepped at its own fixed step inside another loop, on that loop's clock: each
+/// [`WristStepper::advance_to`] runs the integration up to a time and hands back the IMU
+/// samples due by then. [`simulate_wrist`] is one call to it; the 5-DoF session (`exercise
+/// run ... --varone-levels`) calls it once per NURSE control cycle.
+#[derive(Debug, Clone)]
+pub struct WristStepper {
+    config: WristRunConfig,
+    steps: u64,
+    samples: u64,
+    next: u64,
+    wrist: SimulatedWrist,
+    imu: SimulatedImu,
+    hand_work_j: f64,
+    dissipated_j: f64,
+    start_energy_j: f64,
+}
+
+impl WristStepper {
+    /// A wrist at rest at the start of its prescription, its first sample due at t = 0.
+    ///
+    /// # Errors
+    /// [`SimError::BadParameter`] as [`WristRunConfig::steps_per_sample`] says.
+    pub fn new(config: &WristRunConfig) -> Result<Self, SimError> {
+        let steps = config.steps_per_sample()?;
+        let samples = (config.duration_s * config.imu_rate_hz + 1e-9).floor() as u64 + 1;
+        let wrist = SimulatedWrist::new(config.wrist);
+        let start_energy_j = wrist.energy_j();
+        Ok(Self {
+            config: *config,
+            steps,
+            samples,
+            next: 0,
+            imu: SimulatedImu::new(config.wrist.dynamics.geometry, config.noise),
+            wrist,
+            hand_work_j: 0.0,
+            dissipated_j: 0.0,
+            start_energy_j,
+        })
+    }
+
+    /// The samples the whole run has (one at t = 0, one per period up to the duration).
+    #[must_use]
+    pub const fn samples(&self) -> u64 {
+        self.samples
+    }
+
+    /// Whether every sample has been taken.
+    #[must_use]
+    pub const fn done(&self) -> bool {
+        self.next >= self.samples
+    }
+
+    /// Takes every sample due at or before `t_s` (seconds since the wrist's start), stepping
+    /// the wrist between them; nothing past the duration.
+    pub fn advance_to(&mut self, t_s: f64) -> Vec<WristRecord> {
+        let mut out = Vec::new();
+        while self.next < self.samples {
+            let t_k = self.next as f64 / self.config.imu_rate_hz;
+            if t_k > t_s + 1e-9 {
+                break;
+            }
+            out.push(self.record(t_k));
+            self.next += 1;
+            if self.next < self.samples {
+                self.step_sample();
+            }
+        }
+        out
+    }
+
+    fn record(&mut self, t_s: f64) -> WristRecord {
+        let w = &self.config.wrist;
+        let s = *self.wrist.state();
         let q = WristAngles::from_array(s.q_rad);
         let gravity = w.dynamics.gravity_nmm(q);
         let (qt, qdt, _) = w.motion.posture(t_s);
-        records.push(WristRecord {
-            imu: imu.read(t_s, q, s.qd_rad_s),
+        WristRecord {
+            imu: self.imu.read(t_s, q, s.qd_rad_s),
             angles: q,
             rates_rad_s: s.qd_rad_s,
             prescribed_deg: w.motion.angle_deg(t_s),
             resistance_nmm: w.resistance.torques_nmm(w.commands, s.qd_rad_s),
             hand_nmm: w.hand.torques_nmm((qt, qdt), s.q_rad, s.qd_rad_s, gravity),
-        });
-        if k + 1 == samples {
-            break;
         }
-        for _ in 0..steps {
-            wrist.step();
-            let after = wrist.state();
+    }
+
+    fn step_sample(&mut self) {
+        let dt_s = self.config.wrist.dt_s;
+        for _ in 0..self.steps {
+            self.wrist.step();
+            let after = self.wrist.state();
             // Power at the new rates (the ones the positions moved with), times the step.
             for i in 0..3 {
-                hand_work_j += after.hand_nmm[i] * after.qd_rad_s[i] * w.dt_s * 1e-3;
-                dissipated_j -= after.resistance_nmm[i] * after.qd_rad_s[i] * w.dt_s * 1e-3;
+                self.hand_work_j += after.hand_nmm[i] * after.qd_rad_s[i] * dt_s * 1e-3;
+                self.dissipated_j -= after.resistance_nmm[i] * after.qd_rad_s[i] * dt_s * 1e-3;
             }
         }
     }
-    Ok(WristRun {
-        config: *config,
-        records,
-        hand_work_j,
-        dissipated_j,
-        energy_j: [start_energy, wrist.energy_j()],
-    })
+
+    /// The run so far, from `records` (the samples taken, in order).
+    #[must_use]
+    pub fn finish(self, records: Vec<WristRecord>) -> WristRun {
+        WristRun {
+            config: self.config,
+            records,
+            hand_work_j: self.hand_work_j,
+            dissipated_j: self.dissipated_j,
+            energy_j: [self.start_energy_j, self.wrist.energy_j()],
+        }
+    }
+}
+
+/// Runs a simulated exercise.
+///
+/// # Errors
+/// [`SimError::BadParameter`] as [`WristRunConfig::steps_per_sample`] says.
+pub fn simulate_wrist(config: &WristRunConfig) -> Result<WristRun, SimError> {
+    let mut stepper = WristStepper::new(config)?;
+    let records = stepper.advance_to(config.duration_s);
+    Ok(stepper.finish(records))
 }
