@@ -7,7 +7,10 @@ use serde::Serialize;
 use crate::cli::{GlobalOptions, parse_point, positive_number};
 use crate::config::Config;
 use crate::output::emit;
-use crate::run::exercise::{ExerciseRequest, ExerciseResult, run_exercise};
+use crate::commands::varone::MotionArg;
+use crate::data::{open_store, refuse_user_errors};
+use crate::run::exercise::{ExerciseRequest, ExerciseResult, run_exercise_riding};
+use crate::run::fivedof::VaroneRide;
 
 /// `exercise` subcommands.
 #[derive(Debug, Subcommand)]
@@ -40,6 +43,16 @@ pub struct RunArgs {
     /// the defaults, and the session is stored in their history.
     #[arg(long)]
     pub patient: Option<String>,
+    /// The 5-DoF session: VARONE rides on F at these resistance levels (pronosupination,
+    /// deviation, flexion, 0..10 each, e.g. 2,5,8) while the patient's wrist works it. Without
+    /// this or --varone-motion, NURSE runs alone, whatever the patient's stored levels.
+    #[arg(long, value_name = "P,D,F", value_parser = crate::commands::varone::parse_levels)]
+    pub varone_levels: Option<[u8; 3]>,
+    /// The 5-DoF session's wrist motion (p = 30 cos(2 t) deg on that joint) [default:
+    /// flexion]; alone, at the patient's stored levels (`patient prescribe --varone-levels`),
+    /// else the configuration's `[varone]` levels.
+    #[arg(long, value_enum, value_name = "JOINT")]
+    pub varone_motion: Option<MotionArg>,
 }
 
 #[derive(Serialize)]
@@ -69,7 +82,11 @@ pub fn run(cmd: &ExerciseCommand, config: &Config, global: &GlobalOptions) -> an
             })
         }
         ExerciseCommand::Run(args) => {
-            report(&run_exercise(&args.request(), config, global)?, global)
+            let ride = args.ride(config, global)?;
+            report(
+                &run_exercise_riding(&args.request(), ride, config, global)?,
+                global,
+            )
         }
     }
 }
@@ -84,6 +101,33 @@ pub fn report(result: &ExerciseResult, global: &GlobalOptions) -> anyhow::Result
 }
 
 impl RunArgs {
+    /// VARONE on F, if asked: the levels given, else the patient's stored ones, else the
+    /// configuration's.
+    ///
+    /// # Errors
+    /// An unknown patient, or a store that cannot be read.
+    pub fn ride(&self, config: &Config, global: &GlobalOptions) -> anyhow::Result<Option<VaroneRide>> {
+        if self.varone_levels.is_none() && self.varone_motion.is_none() {
+            return Ok(None);
+        }
+        let stored = match (&self.varone_levels, &self.patient) {
+            (None, Some(id)) => {
+                let store = open_store(global)?;
+                store.patient(id).map_err(refuse_user_errors)?;
+                store.varone_levels(id).map_err(refuse_user_errors)?
+            }
+            _ => None,
+        };
+        let levels = self
+            .varone_levels
+            .or(stored.map(|r| r.levels))
+            .unwrap_or(config.varone.levels.levels);
+        Ok(Some(VaroneRide {
+            motion: self.varone_motion.unwrap_or(MotionArg::Flexion).joint(),
+            levels,
+        }))
+    }
+
     /// The request these options make.
     #[must_use]
     pub fn request(&self) -> ExerciseRequest {

@@ -18,7 +18,7 @@ use crate::link::DeviceLink;
 use crate::lock::RunLock;
 use crate::run::{CycleRecord, Device, Player, Stopped};
 use crate::runlog::messages::{ModeChange, SafetyEvent};
-use crate::runlog::{LogPlace, RunLog};
+use crate::runlog::{LogPlace, RunLog, Topic};
 use crate::stop::{ESTOP_FILE, EmergencyStop, EstopFile, Watch};
 
 /// One run on the device.
@@ -67,7 +67,32 @@ impl DeviceRun {
         run_name: &str,
         plant: PlantConfig,
     ) -> anyhow::Result<Self> {
-        Self::open_inner(global, config, run_name, plant, EmergencyStop::new())
+        Self::open_inner(
+            global,
+            config,
+            run_name,
+            plant,
+            EmergencyStop::new(),
+            &Topic::ALL,
+        )
+    }
+
+    /// [`DeviceRun::open_with`], also stopped when `stop` is pressed (as
+    /// [`DeviceRun::open_stopped_by`]), with `more_topics` in the log beside [`Topic::ALL`]
+    /// (the 5-DoF session's VARONE channels).
+    ///
+    /// # Errors
+    /// As [`DeviceRun::open`].
+    pub fn open_with_topics(
+        global: &GlobalOptions,
+        config: &Config,
+        run_name: &str,
+        plant: PlantConfig,
+        stop: EmergencyStop,
+        more_topics: &[Topic],
+    ) -> anyhow::Result<Self> {
+        let topics: Vec<Topic> = Topic::ALL.iter().chain(more_topics).copied().collect();
+        Self::open_inner(global, config, run_name, plant, stop, &topics)
     }
 
     /// [`DeviceRun::open`], also stopped when `stop` is pressed: the interface's button and
@@ -86,7 +111,7 @@ impl DeviceRun {
             geometry: config.geometry,
             ..PlantConfig::default()
         };
-        Self::open_inner(global, config, run_name, plant, stop)
+        Self::open_inner(global, config, run_name, plant, stop, &Topic::ALL)
     }
 
     fn open_inner(
@@ -95,6 +120,7 @@ impl DeviceRun {
         run_name: &str,
         plant: PlantConfig,
         stop: EmergencyStop,
+        topics: &[Topic],
     ) -> anyhow::Result<Self> {
         let settings = config.run.clone();
         let geometry = config.geometry;
@@ -125,7 +151,7 @@ impl DeviceRun {
                 run_name: run_name.to_owned(),
             },
         };
-        let log = RunLog::create(&place, &metadata)?;
+        let log = RunLog::create_with_topics(&place, &metadata, topics)?;
         let watch = estop_file.watch(stop.clone());
         let params = geometry.params();
         let device = Device::connect(link, global.baud, settings.clone())
@@ -209,6 +235,12 @@ impl DeviceRun {
             .map_err(|e| anyhow::anyhow!("the device does not answer: {e}"))?
             .measured
             .angles)
+    }
+
+    /// Sets (or removes) what else each recorded cycle of the motions to come writes into
+    /// the log: see [`Companion`](crate::run::player::Companion).
+    pub fn set_companion(&mut self, companion: Option<crate::run::player::Companion>) {
+        self.player.set_companion(companion);
     }
 
     /// The device (for the simulated plant's read-outs in tests and learning mode).

@@ -6,16 +6,20 @@ use nurse_controller::exercise::{
     ArmModel, ArmSide, CheckError, CheckedExercise, Exercise, ExerciseKind, ExerciseParams,
 };
 use nurse_kinematics::Point;
+use nurse_sim::PlantConfig;
 use nurse_picservo::driver::{BITS_PER_BYTE, LinkStats};
 use serde::Serialize;
 
 use super::live::{LiveRun, LiveSample, Phase, RunStarted, repetition_at, wall_ms};
+use super::fivedof::{RideFigures, RideHandle, VaroneRide};
 use super::{CycleRecord, DeviceRun, JointFigures, RunStats, Stopped};
 use crate::cli::GlobalOptions;
 use crate::config::Config;
 use crate::data::{open_store, refuse_user_errors};
 use crate::failure::{Fault, Refusal};
-use crate::store::{Arm, SessionEnd, SessionStart};
+use crate::runlog::Topic;
+use crate::stop::EmergencyStop;
+use crate::store::{Arm, SessionEnd, SessionStart, VaroneFigures};
 
 /// An exercise to play, customised; what is left out comes from the patient's prescription,
 /// else from the exercise's defaults.
@@ -66,6 +70,9 @@ pub struct ExerciseResult {
     pub session: Option<i64>,
     /// The bus while the exercise played (without the approach).
     pub bus: BusFigures,
+    /// VARONE's figures, for a 5-DoF session (VARONE riding on F).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub varone: Option<RideFigures>,
 }
 
 /// What the exercise cost the bus: the traffic both ways while it played.
@@ -131,6 +138,13 @@ impl ExerciseResult {
             text.push_str(&format!(
                 "\n  {name}: {:.2} .. {:.2} deg, |vel| <= {:.2} deg/s, |acc| <= {:.1} deg/s^2, |torque| <= {:.0} N mm",
                 j.min_deg, j.max_deg, j.max_abs_vel_deg_s, j.max_abs_acc_deg_s2, j.peak_torque_nmm
+            ));
+        }
+        if let Some(v) = &self.varone {
+            let [p, d, f] = v.levels;
+            text.push_str(&format!(
+                "\n  VARONE on F ({:.3} kg): {} at levels {p},{d},{f}, {} samples, RMS {:.3} deg from the prescription",
+                v.carried_kg, v.motion, v.samples, v.rms_error_deg
             ));
         }
         text.push_str(&format!("\n  log: {}", self.log));
@@ -243,9 +257,30 @@ pub fn run_exercise(
     config: &Config,
     global: &GlobalOptions,
 ) -> anyhow::Result<ExerciseResult> {
+    run_exercise_riding(args, None, config, global)
+}
+
+/// [`run_exercise`], with VARONE riding on F if `ride` says so: the 5-DoF session.
+///
+/// # Errors
+/// As [`run_exercise`].
+pub fn run_exercise_riding(
+    args: &ExerciseRequest,
+    ride: Option<VaroneRide>,
+    config: &Config,
+    global: &GlobalOptions,
+) -> anyhow::Result<ExerciseResult> {
     let (play, _params) = prepare(args, config, global)?;
     let name = play.exercise().name().to_owned();
-    play_checked(play, &name, args.patient.as_deref(), config, global)
+    play_session(
+        play,
+        &name,
+        args.patient.as_deref(),
+        config,
+        global,
+        None,
+        ride,
+    )
 }
 
 /// The `session` metadata record of a run's log: the session's row id and the patient's
@@ -289,6 +324,18 @@ pub fn play_checked_live(
     global: &GlobalOptions,
     live: Option<LiveRun<'_>>,
 ) -> anyhow::Result<ExerciseResult> {
+    play_session(play, name, patient, config, global, live, None)
+}
+
+fn play_session(
+    play: CheckedExercise,
+    name: &str,
+    patient: Option<&str>,
+    config: &Config,
+    global: &GlobalOptions,
+    live: Option<LiveRun<'_>>,
+    ride: Option<VaroneRide>,
+) -> anyhow::Result<ExerciseResult> {
     let name = name.to_owned();
     let repetitions = live.map_or(1, |l| l.repetitions);
     let path_mm = live.map(|_| super::live::path_points(&play));
@@ -300,9 +347,22 @@ pub fn play_checked_live(
     // The store first: a data folder or database that is wrong is refused before the device
     // is brought up or a log is started.
     let store = open_store(global)?;
-    let mut motion = match &live {
-        Some(live) => DeviceRun::open_stopped_by(global, config, &name, live.stop.clone())?,
-        None => DeviceRun::open(global, config, &name)?,
+    let riding = ride
+        .map(|r| RideHandle::new(r, config.geometry, duration_s))
+        .transpose()?;
+    let mut motion = match (&live, ride) {
+        (_, Some(ride)) => {
+            let plant = ride.carried_by(PlantConfig {
+                geometry: config.geometry,
+                ..PlantConfig::default()
+            });
+            let stop = live.map_or_else(EmergencyStop::new, |l| l.stop.clone());
+            DeviceRun::open_with_topics(global, config, &name, plant, stop, &Topic::FIVE_DOF)?
+        }
+        (Some(live), None) => {
+            DeviceRun::open_stopped_by(global, config, &name, live.stop.clone())?
+        }
+        (None, None) => DeviceRun::open(global, config, &name)?,
     };
     // The approach is planned before the session starts: a refusal leaves no session behind.
     motion.plan_line(start, config.run.approach_speed_mm_s)?;
@@ -315,6 +375,20 @@ pub fn play_checked_live(
     // notes: a log can be shared for analysis). A failed write fails the log, and the run's
     // next write ends it as a fault with the session row.
     let _ = motion.log_metadata("session", session_metadata(session, patient));
+    if let Some(ride) = ride {
+        let _ = motion.log_metadata(
+            "varone",
+            std::collections::BTreeMap::from([
+                ("motion".to_owned(), ride.motion.name().to_owned()),
+                ("levels".to_owned(), ride.levels_text()),
+                (
+                    "carried_kg".to_owned(),
+                    nurse_kinematics::varone::DEVICE_MASS_KG.to_string(),
+                ),
+                ("imu_rate_hz".to_owned(), "100".to_owned()),
+            ]),
+        );
+    }
     if let (Some(live), Some(path_mm)) = (live, path_mm) {
         live.sink.started(&RunStarted {
             session,
@@ -357,6 +431,7 @@ pub fn play_checked_live(
         let from = motion.device().now();
         let cycles = (duration_s / config.run.cycle.as_secs_f64()).ceil() as u64;
         let progress = crate::output::progress(cycles, &name);
+        motion.set_companion(riding.as_ref().map(RideHandle::companion));
         stopped = motion
             .play(play, |rec| {
                 progress.inc(1);
@@ -384,6 +459,7 @@ pub fn play_checked_live(
             })
             .unwrap_or_else(|e| Stopped::Fault(format!("{e:#}")));
         progress.finish_and_clear();
+        motion.set_companion(None);
         let device = motion.device();
         bus = BusFigures::between(
             before,
@@ -418,7 +494,18 @@ pub fn play_checked_live(
         patient: patient.map(str::to_owned),
         session: Some(session),
         bus,
+        varone: riding.as_ref().map(RideHandle::figures),
     };
+    if let Some(v) = &result.varone {
+        store.record_varone(
+            session,
+            &VaroneFigures {
+                motion: v.motion.to_owned(),
+                levels: v.levels,
+                rms_error_deg: v.rms_error_deg.is_finite().then_some(v.rms_error_deg),
+            },
+        )?;
+    }
     store.end_session(
         session,
         &SessionEnd {

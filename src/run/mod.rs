@@ -8,6 +8,7 @@
 //! - [`device`]: the two boards as one device in radians and seconds.
 //! - [`device_run`]: one run on the device: lock, emergency stop, log, motions, close.
 //! - [`exercise`]: an exercise played as a session of a patient's history.
+//! - [`fivedof`]: the 5-DoF session, VARONE riding on F with the wrist stepped in the loop.
 //! - [`path_feed`]: path mode's points: which are due, what each stands for, the path
 //!   played at any instant.
 //! - [`live`]: the run as it happens, for a live view (the interface's patient view).
@@ -17,6 +18,7 @@
 pub mod device;
 pub mod device_run;
 pub mod exercise;
+pub mod fivedof;
 pub mod live;
 pub mod path_feed;
 pub mod player;

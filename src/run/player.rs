@@ -121,7 +121,14 @@ pub struct Player<T: Transport + Clock> {
     /// Run time zero on the link's clock.
     epoch: Duration,
     cycles: u64,
+    /// What else each recorded cycle writes into the log (the wrist riding on F).
+    companion: Option<Companion>,
 }
+
+/// A writer called with every recorded cycle and the run's log, after the cycle's own
+/// messages, on the run's clock: another device simulated inside the loop (the 5-DoF session's
+/// wrist). An error it returns is a log failure: the motion stops as a fault.
+pub type Companion = Box<dyn FnMut(&CycleRecord, &mut RunLog) -> anyhow::Result<()>>;
 
 impl<T: Transport + Clock> Player<T> {
     /// A loop over `device`; `estop` is polled every cycle. Run time zero is now.
@@ -141,7 +148,13 @@ impl<T: Transport + Clock> Player<T> {
             estop,
             epoch,
             cycles: 0,
+            companion: None,
         }
+    }
+
+    /// Sets (or, with `None`, removes) the [`Companion`] of the motions to come.
+    pub fn set_companion(&mut self, companion: Option<Companion>) {
+        self.companion = companion;
     }
 
     /// Run time now, s.
@@ -650,7 +663,11 @@ impl<T: Transport + Clock> Player<T> {
                 error_mm: rec.setpoint.f.distance(rec.measured_f),
             },
         )?;
-        self.log_measured(rec.t_s, &rec.readout)
+        self.log_measured(rec.t_s, &rec.readout)?;
+        match (&mut self.companion, self.log.as_mut()) {
+            (Some(companion), Some(log)) => companion(rec, log),
+            _ => Ok(()),
+        }
     }
 
     /// Logs what the boards reported: joint positions, board status and, every few cycles,

@@ -214,3 +214,19 @@ pub struct VaroneJoints {
     /// The hand's torques on pronosupination, deviation, flexion, N mm.
     pub hand_nmm: [f64; 3],
 }
+
+/// Where the handgrip is in NURSE's frame (`/varone/grip`, the 5-DoF session): the chain of
+/// NURSE's two motors to F and VARONE's three wrist joints on it, mm and a unit quaternion.
+#[derive(Debug, Clone, Copy, Serialize, Deserialize, JsonSchema)]
+pub struct VaroneGrip {
+    /// Run time, s.
+    pub t_s: f64,
+    /// The handgrip centre along NURSE's X, mm.
+    pub x_mm: f64,
+    /// Along NURSE's Y, mm.
+    pub y_mm: f64,
+    /// Along NURSE's Z (up from the table plane at F), mm.
+    pub z_mm: f64,
+    /// The handgrip frame's orientation in NURSE's frame (Foxglove's x, y, z, w).
+    pub orientation: Quaternion,
+}

@@ -6,7 +6,7 @@ use schemars::generate::SchemaSettings;
 use serde_json::Value;
 
 use super::messages::{
-    BoardStatus, EndEffector, FrameTransforms, Joints, ModeChange, SafetyEvent, VaroneImu,
+    BoardStatus, EndEffector, FrameTransforms, Joints, ModeChange, SafetyEvent, VaroneGrip, VaroneImu,
     VaroneJoints,
 };
 
@@ -31,6 +31,8 @@ pub enum Topic {
     VaroneImu,
     /// VARONE's joints, prescription and torques ([`VaroneJoints`]); only in VARONE logs.
     VaroneJoints,
+    /// The handgrip's pose in NURSE's frame ([`VaroneGrip`]); only in 5-DoF session logs.
+    VaroneGrip,
 }
 
 impl Topic {
@@ -48,6 +50,10 @@ impl Topic {
     /// The topics of a VARONE log (`nurse-ctl varone simulate`).
     pub const VARONE: [Topic; 2] = [Topic::VaroneImu, Topic::VaroneJoints];
 
+    /// The topics a 5-DoF session (`exercise run ... --varone-levels`) adds to [`Topic::ALL`]:
+    /// VARONE's, and the handgrip in NURSE's frame.
+    pub const FIVE_DOF: [Topic; 3] = [Topic::VaroneImu, Topic::VaroneJoints, Topic::VaroneGrip];
+
     /// The channel's topic name.
     #[must_use]
     pub const fn name(self) -> &'static str {
@@ -61,6 +67,7 @@ impl Topic {
             Topic::Linkage => "/tf",
             Topic::VaroneImu => "/varone/imu",
             Topic::VaroneJoints => "/varone/joints",
+            Topic::VaroneGrip => "/varone/grip",
         }
     }
 
@@ -76,6 +83,7 @@ impl Topic {
             Topic::Linkage => "foxglove.FrameTransforms",
             Topic::VaroneImu => "nurse.VaroneImu",
             Topic::VaroneJoints => "nurse.VaroneJoints",
+            Topic::VaroneGrip => "nurse.VaroneGrip",
         }
     }
 
@@ -96,6 +104,7 @@ impl Topic {
             Topic::Linkage => generator.into_root_schema_for::<FrameTransforms>(),
             Topic::VaroneImu => generator.into_root_schema_for::<VaroneImu>(),
             Topic::VaroneJoints => generator.into_root_schema_for::<VaroneJoints>(),
+            Topic::VaroneGrip => generator.into_root_schema_for::<VaroneGrip>(),
         };
         schema.to_value()
     }
@@ -107,7 +116,7 @@ mod tests {
 
     #[test]
     fn schemas_are_inline_and_name_their_unit_carrying_fields() {
-        for topic in Topic::ALL.into_iter().chain(Topic::VARONE) {
+        for topic in Topic::ALL.into_iter().chain(Topic::FIVE_DOF) {
             let text = topic.schema().to_string();
             assert!(!text.contains("$ref"), "{topic:?} has a $ref: {text}");
         }

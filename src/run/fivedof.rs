@@ -1,0 +1,227 @@
+//! The 5-DoF session: VARONE riding on NURSE's F while NURSE plays an exercise and the
+//! simulated patient's wrist works VARONE at its resistance levels (`exercise run NAME
+//! --varone-levels P,D,F`).
+//!
+//! - NURSE's plant carries VARONE: its 0.858 kg as a point mass at F (it loads the motors as
+//!   F accelerates) and its weight on the wheel under F. The hand's own weight is the arm load
+//!   the plant has already. The hand's torques act about VARONE's axes, between the hand and
+//!   the device: inside what F carries, they add no in-plane force at F but the handgrip's
+//!   mass accelerated about the axes, and the grip is within 7.1 mm of the pronosupination
+//!   axis (`docs/device.md`), so that force is left out.
+//! - The wrist is stepped inside NURSE's loop, on its clock: every recorded cycle runs the
+//!   wrist's 1 ms integration up to the cycle's run time and writes the IMU samples due by
+//!   then (100 Hz) with their own time stamps, so both devices' channels are in one log on one
+//!   clock. Each sample also gives the handgrip's pose in NURSE's frame, from the chain of the
+//!   motor angles measured in that cycle and the wrist's angles.
+//! - The wrist starts with the exercise (not the approach) and runs for its duration; a stop
+//!   of NURSE (trip, fault, emergency stop) ends the wrist with it.
+
+use std::sync::{Arc, Mutex, PoisonError};
+use std::time::Duration;
+
+use nurse_controller::varone::{LevelScale, PatientResistance, PrescribedMotion, WristJoint};
+use nurse_kinematics::Geometry;
+use nurse_kinematics::varone::{DEVICE_MASS_KG, G_MM_S2, VaroneGeometry, quaternion};
+use nurse_sim::PlantConfig;
+use nurse_sim::varone::{WristRecord, WristRun, WristRunConfig, WristStepper};
+use serde::Serialize;
+
+use super::CycleRecord;
+use super::player::Companion;
+use crate::failure::Refusal;
+use crate::runlog::messages::{Quaternion, VaroneGrip, VaroneJoints};
+use crate::runlog::{RunLog, Topic};
+
+/// VARONE on F for one exercise: which wrist motion the patient works, at which levels.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub struct VaroneRide {
+    /// The joint that follows the paper's prescription p = 30 cos(2 t) deg.
+    pub motion: WristJoint,
+    /// Resistance levels, `[pronosupination, deviation, flexion]`, 0..=10.
+    pub levels: [u8; 3],
+}
+
+impl VaroneRide {
+    /// NURSE's plant with VARONE on F: `plant` plus the device's mass at F and its weight on
+    /// the wheel under F.
+    #[must_use]
+    pub fn carried_by(&self, mut plant: PlantConfig) -> PlantConfig {
+        plant.payload_at_f_kg += DEVICE_MASS_KG;
+        plant.contact.normal_load_f_n += DEVICE_MASS_KG * G_MM_S2 * 1e-3;
+        plant
+    }
+
+    /// The wrist's simulation for an exercise of `duration_s`: the prototype wrist, a
+    /// healthy hand, a noiseless 100 Hz IMU (as `varone simulate`'s defaults).
+    ///
+    /// # Errors
+    /// A [`Refusal`] for a level out of 0..=10.
+    pub fn wrist(&self, duration_s: f64) -> Result<WristRunConfig, Refusal> {
+        let commands = PatientResistance {
+            scale: LevelScale::DEFAULT,
+            levels: self.levels,
+        }
+        .commands()
+        .map_err(|e| Refusal::new(format!("--varone-levels: {e}")))?;
+        let config =
+            WristRunConfig::prototype(PrescribedMotion::paper(self.motion), commands, duration_s);
+        config
+            .steps_per_sample()
+            .map_err(|e| Refusal::new(format!("--varone-levels: {e}")))?;
+        Ok(config)
+    }
+
+    /// The levels as `patient prescribe --varone-levels` and the store spell them, `P,D,F`.
+    #[must_use]
+    pub fn levels_text(&self) -> String {
+        self.levels.map(|l| l.to_string()).join(",")
+    }
+}
+
+/// VARONE's figures of a 5-DoF session, beside NURSE's in the result.
+#[derive(Debug, Clone, Serialize)]
+pub struct RideFigures {
+    /// The exercised wrist joint.
+    pub motion: &'static str,
+    /// `[pronosupination, deviation, flexion]`.
+    pub levels: [u8; 3],
+    /// IMU samples taken (100 Hz over the exercise as played).
+    pub samples: usize,
+    /// RMS of the exercised joint's anatomical angle against the prescription, deg.
+    pub rms_error_deg: f64,
+    /// The largest |torque| of each brake, N mm.
+    pub peak_resistance_nmm: [f64; 3],
+    /// The largest |torque| the hand applied on each joint, N mm.
+    pub peak_hand_torque_nmm: [f64; 3],
+    /// Energy the hand put into the wrist, J.
+    pub hand_work_j: f64,
+    /// The mass NURSE carried at F, kg.
+    pub carried_kg: f64,
+}
+
+/// The wrist while NURSE plays: the stepper, the samples so far, and the run time its
+/// t = 0 is at (the first cycle of the exercise).
+struct Riding {
+    stepper: Option<WristStepper>,
+    records: Vec<WristRecord>,
+    start_s: Option<f64>,
+    nurse: Geometry,
+    varone: VaroneGeometry,
+}
+
+/// The wrist of one 5-DoF session, shared between the run loop (which steps and logs it) and
+/// the caller (who reads its figures at the end).
+#[derive(Clone)]
+pub struct RideHandle {
+    ride: VaroneRide,
+    state: Arc<Mutex<Riding>>,
+}
+
+impl RideHandle {
+    /// A wrist at rest, for an exercise of `duration_s` on NURSE of `nurse` geometry.
+    ///
+    /// # Errors
+    /// As [`VaroneRide::wrist`].
+    pub fn new(ride: VaroneRide, nurse: Geometry, duration_s: f64) -> Result<Self, Refusal> {
+        let config = ride.wrist(duration_s)?;
+        let stepper = WristStepper::new(&config).map_err(|e| Refusal::new(e.to_string()))?;
+        Ok(Self {
+            ride,
+            state: Arc::new(Mutex::new(Riding {
+                stepper: Some(stepper),
+                records: Vec::new(),
+                start_s: None,
+                nurse,
+                varone: config.wrist.dynamics.geometry,
+            })),
+        })
+    }
+
+    /// The run loop's writer: steps the wrist up to each cycle and logs its samples.
+    #[must_use]
+    pub fn companion(&self) -> Companion {
+        let state = Arc::clone(&self.state);
+        Box::new(move |rec: &CycleRecord, log: &mut RunLog| {
+            let mut riding = state.lock().unwrap_or_else(PoisonError::into_inner);
+            riding.cycle(rec, log)
+        })
+    }
+
+    /// The wrist's figures once NURSE has stopped.
+    #[must_use]
+    pub fn figures(&self) -> RideFigures {
+        let mut riding = self.state.lock().unwrap_or_else(PoisonError::into_inner);
+        let records = std::mem::take(&mut riding.records);
+        let run: Option<WristRun> = riding.stepper.take().map(|s| s.finish(records));
+        let (samples, rms, brake, hand, work) = match &run {
+            Some(run) if !run.records.is_empty() => (
+                run.records.len(),
+                run.rms_error_deg(),
+                run.peak_resistance_nmm(),
+                run.peak_hand_nmm(),
+                run.hand_work_j,
+            ),
+            _ => (0, f64::NAN, [0.0; 3], [0.0; 3], 0.0),
+        };
+        RideFigures {
+            motion: self.ride.motion.name(),
+            levels: self.ride.levels,
+            samples,
+            rms_error_deg: rms,
+            peak_resistance_nmm: brake,
+            peak_hand_torque_nmm: hand,
+            hand_work_j: work,
+            carried_kg: DEVICE_MASS_KG,
+        }
+    }
+}
+
+impl Riding {
+    fn cycle(&mut self, rec: &CycleRecord, log: &mut RunLog) -> anyhow::Result<()> {
+        let start_s = *self.start_s.get_or_insert(rec.t_s);
+        let Some(stepper) = self.stepper.as_mut() else {
+            return Ok(());
+        };
+        let due = stepper.advance_to(rec.t_s - start_s);
+        let motors = rec.readout.measured.angles;
+        for r in due {
+            let t_s = start_s + r.imu.t_s;
+            let t = Duration::from_secs_f64(t_s);
+            let mut imu = crate::commands::varone::stream::to_message(&r.imu);
+            imu.t_s = t_s;
+            log.write(Topic::VaroneImu, t, &imu)?;
+            let [pronosupination_deg, deviation_deg, flexion_deg] = r.anatomical().to_degrees();
+            log.write(
+                Topic::VaroneJoints,
+                t,
+                &VaroneJoints {
+                    t_s,
+                    prescribed_deg: r.prescribed_deg,
+                    pronosupination_deg,
+                    deviation_deg,
+                    flexion_deg,
+                    resistance_nmm: r.resistance_nmm,
+                    hand_nmm: r.hand_nmm,
+                },
+            )?;
+            // Encoders that give no pose of F leave the grip out for that sample; the
+            // supervisor judges such a cycle on its own.
+            if let Ok(grip) = self.varone.forward_on_nurse(&self.nurse, motors, r.angles) {
+                let [w, x, y, z] = quaternion::wxyz(&quaternion::from_rotation(&grip.rotation));
+                log.write(
+                    Topic::VaroneGrip,
+                    t,
+                    &VaroneGrip {
+                        t_s,
+                        x_mm: grip.translation.x,
+                        y_mm: grip.translation.y,
+                        z_mm: grip.translation.z,
+                        orientation: Quaternion { x, y, z, w },
+                    },
+                )?;
+            }
+            self.records.push(r);
+        }
+        Ok(())
+    }
+}
