@@ -211,5 +211,8 @@ fn a_patients_stored_levels_ride_and_the_session_keeps_the_figures() {
         &s.run(&["exercise", "run", "circle", "--varone-levels", "2,11,0"]),
         "11",
     );
-    assert_eq!(s.json(&["session", "list"]).as_array().unwrap().len(), before);
+    assert_eq!(
+        s.json(&["session", "list"]).as_array().unwrap().len(),
+        before
+    );
 }

@@ -5,10 +5,10 @@ use nurse_controller::exercise::ExerciseKind;
 use serde::Serialize;
 
 use crate::cli::{GlobalOptions, parse_point, positive_number};
-use crate::config::Config;
-use crate::output::emit;
 use crate::commands::varone::MotionArg;
+use crate::config::Config;
 use crate::data::{open_store, refuse_user_errors};
+use crate::output::emit;
 use crate::run::exercise::{ExerciseRequest, ExerciseResult, run_exercise_riding};
 use crate::run::fivedof::VaroneRide;
 
@@ -106,7 +106,11 @@ impl RunArgs {
     ///
     /// # Errors
     /// An unknown patient, or a store that cannot be read.
-    pub fn ride(&self, config: &Config, global: &GlobalOptions) -> anyhow::Result<Option<VaroneRide>> {
+    pub fn ride(
+        &self,
+        config: &Config,
+        global: &GlobalOptions,
+    ) -> anyhow::Result<Option<VaroneRide>> {
         if self.varone_levels.is_none() && self.varone_motion.is_none() {
             return Ok(None);
         }

@@ -6,12 +6,12 @@ use nurse_controller::exercise::{
     ArmModel, ArmSide, CheckError, CheckedExercise, Exercise, ExerciseKind, ExerciseParams,
 };
 use nurse_kinematics::Point;
-use nurse_sim::PlantConfig;
 use nurse_picservo::driver::{BITS_PER_BYTE, LinkStats};
+use nurse_sim::PlantConfig;
 use serde::Serialize;
 
-use super::live::{LiveRun, LiveSample, Phase, RunStarted, repetition_at, wall_ms};
 use super::fivedof::{RideFigures, RideHandle, VaroneRide};
+use super::live::{LiveRun, LiveSample, Phase, RunStarted, repetition_at, wall_ms};
 use super::{CycleRecord, DeviceRun, JointFigures, RunStats, Stopped};
 use crate::cli::GlobalOptions;
 use crate::config::Config;
@@ -359,9 +359,7 @@ fn play_session(
             let stop = live.map_or_else(EmergencyStop::new, |l| l.stop.clone());
             DeviceRun::open_with_topics(global, config, &name, plant, stop, &Topic::FIVE_DOF)?
         }
-        (Some(live), None) => {
-            DeviceRun::open_stopped_by(global, config, &name, live.stop.clone())?
-        }
+        (Some(live), None) => DeviceRun::open_stopped_by(global, config, &name, live.stop.clone())?,
         (None, None) => DeviceRun::open(global, config, &name)?,
     };
     // The approach is planned before the session starts: a refusal leaves no session behind.

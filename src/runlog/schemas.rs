@@ -6,8 +6,8 @@ use schemars::generate::SchemaSettings;
 use serde_json::Value;
 
 use super::messages::{
-    BoardStatus, EndEffector, FrameTransforms, Joints, ModeChange, SafetyEvent, VaroneGrip, VaroneImu,
-    VaroneJoints,
+    BoardStatus, EndEffector, FrameTransforms, Joints, ModeChange, SafetyEvent, VaroneGrip,
+    VaroneImu, VaroneJoints,
 };
 
 /// A topic of the run log.

@@ -286,7 +286,11 @@ impl Linkage {
             let mid = (start + end) * 0.5;
             // L9 ends at F: a payload there is a point mass at the bar's far end, which moves
             // the body's centre of mass along its axis and adds to its inertia about it.
-            let payload_kg = if link == Link::L9 { payload_at_f_kg } else { 0.0 };
+            let payload_kg = if link == Link::L9 {
+                payload_at_f_kg
+            } else {
+                0.0
+            };
             let mass_kg = bar.mass_kg + payload_kg;
             let half_m = length_mm * 0.5e-3;
             let com_m = payload_kg * half_m / mass_kg;
