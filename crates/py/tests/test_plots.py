@@ -119,3 +119,31 @@ def test_varone_tracking_one_joint_without_assessment(varone_run):
     fig = plot.varone_tracking(varone_run, joints=["flexion"])
     assert len(fig.axes) == 2
     assert [line.get_label() for line in fig.axes[0].get_lines()] == ["prescribed", "simulated"]
+
+
+def test_five_dof_session_from_its_log(tmp_path, nurse_ctl):
+    status, ride = nurse_ctl("--data-dir", tmp_path, "exercise", "run", "circle", "--varone-levels", "0,0,6")
+    assert status == 0, ride
+    log = nurse.read_log(ride["log"])
+    out = tmp_path / "fivedof.png"
+    fig = plot.five_dof_session(log, path=out)
+    assert _is_png(out)
+    assert len(fig.axes) == 4
+    plane, error, wrist, current = fig.axes
+    lines = {line.get_label(): line for line in plane.get_lines()}
+    assert list(lines) == ["F commanded", "F measured", "handgrip"]
+    grip = log["channels"]["/varone/grip"]
+    np.testing.assert_array_equal(lines["handgrip"].get_xdata(), grip["x_mm"])
+    assert len(grip["x_mm"]) == ride["varone"]["samples"]
+    # One clock: the wrist's samples lie inside NURSE's cycles on the same time axis.
+    t_nurse = np.asarray(log["channels"]["/end_effector"]["t_s"])
+    t_wrist = np.asarray(wrist.get_lines()[1].get_xdata())
+    assert t_nurse[0] <= t_wrist[0] and t_wrist[-1] <= t_nurse[-1] + 1e-9
+    assert error.get_shared_x_axes().joined(error, current)
+    simulated = np.asarray(wrist.get_lines()[1].get_ydata())
+    prescribed = np.asarray(wrist.get_lines()[0].get_ydata())
+    rms = float(np.sqrt(np.mean((simulated - prescribed) ** 2)))
+    assert rms == pytest.approx(ride["varone"]["rms_error_deg"], rel=1e-9)
+    assert [line.get_label() for line in current.get_lines()] == ["M1", "M2"]
+    assert all(np.all(np.asarray(line.get_ydata()) >= 0.0) for line in current.get_lines())
+    assert "flexion at levels 0,0,6" in fig.get_suptitle()

@@ -12,6 +12,9 @@ Agg included, works), returns it, and also saves it as a PNG when ``path`` is gi
 - ``progress``: a patient's tracking error over their sessions, from ``nurse-ctl``'s database.
 - ``varone_tracking``: a VARONE exercise, prescribed vs measured wrist angle and the joint
   torques, per joint (VARONE paper figures 17 and 18).
+- ``five_dof_session``: a 5-DoF session's log (VARONE riding on NURSE): F and the handgrip in
+  the table plane, and on the run's one clock the error at F, the wrist's exercised joint and
+  the motor currents.
 """
 
 from __future__ import annotations
@@ -331,5 +334,62 @@ def varone_tracking(
     fig.suptitle(
         f"VARONE: {motion} following {run.get('amplitude_deg', 30.0):g} cos({run.get('rate_prescribed_rad_s', 2.0):g} t) deg"
         + (f", resistance levels {tuple(levels)}" if levels is not None else "")
+    )
+    return _save(fig, path)
+
+
+def five_dof_session(log, *, path: Optional[PathLike] = None) -> Figure:
+    """A 5-DoF session from its log (``nurse-ctl exercise run NAME --varone-levels P,D,F``;
+    ``log`` is the log's path or what ``nurse.read_log`` returned).
+
+    Left: F commanded and measured and the handgrip (``/varone/grip``, NURSE's frame) in the
+    table plane. Right, on the run's one clock (s): the distance between commanded and
+    measured F (``/end_effector``); the wrist's exercised joint against its prescription
+    (``/varone/joints``); each motor's |current| (``/board/status``).
+    """
+    data = log if isinstance(log, dict) else _nurse.read_log(Path(log))
+    channels = data["channels"]
+    ee = channels["/end_effector"]
+    grip = channels["/varone/grip"]
+    joints = channels["/varone/joints"]
+    status = channels["/board/status"]
+    ride = dict(data["metadata"].get("varone", {}))
+    motion = ride.get("motion", "flexion")
+    run = dict(data["metadata"].get("configuration", {})).get("run", "exercise")
+    fig = Figure(figsize=(12.0, 7.0), layout="constrained")
+    grid = fig.add_gridspec(3, 2, width_ratios=[1.0, 1.4])
+    plane = fig.add_subplot(grid[:, 0])
+    plane.plot(ee["commanded_x_mm"], ee["commanded_y_mm"], "-", color="k", linewidth=1.0, label="F commanded")
+    plane.plot(ee["measured_x_mm"], ee["measured_y_mm"], "--", color="tab:blue", label="F measured")
+    plane.plot(grip["x_mm"], grip["y_mm"], "-", color="tab:orange", linewidth=0.9, label="handgrip")
+    plane.set_aspect("equal", adjustable="datalim")
+    plane.set_xlabel("x (mm)")
+    plane.set_ylabel("y (mm)")
+    plane.set_title("table plane (NURSE's frame)", fontsize="medium")
+    plane.legend(fontsize="small")
+
+    error = fig.add_subplot(grid[0, 1])
+    error.plot(ee["t_s"], ee["error_mm"], "-", color="tab:blue", label="error at F")
+    error.set_ylabel("error at F (mm)")
+    wrist = fig.add_subplot(grid[1, 1], sharex=error)
+    wrist.plot(joints["t_s"], joints["prescribed_deg"], "-", color="k", linewidth=1.0, label="prescribed")
+    wrist.plot(joints["t_s"], joints[f"{motion}_deg"], "--", color="tab:orange", label="simulated")
+    wrist.set_ylabel(f"{VARONE_JOINT_LABELS.get(motion, motion)} (deg)")
+    wrist.legend(fontsize="small")
+    current = fig.add_subplot(grid[2, 1], sharex=error)
+    axis = np.asarray(status["axis"])
+    t = np.asarray(status["t_s"], dtype=float)
+    amps = np.abs(np.asarray(status["current_a"], dtype=float))
+    for k, name in enumerate(("M1", "M2")):
+        mine = axis == k
+        current.plot(t[mine], amps[mine], "-", linewidth=0.8, label=name)
+    current.set_ylabel("|current| (A)")
+    current.set_xlabel("run time (s)")
+    current.legend(fontsize="small")
+    levels = ride.get("levels")
+    fig.suptitle(
+        f"5-DoF session: {run} on NURSE, VARONE {motion}"
+        + (f" at levels {levels}" if levels else "")
+        + (f", {float(ride['carried_kg']):g} kg carried at F" if "carried_kg" in ride else "")
     )
     return _save(fig, path)
