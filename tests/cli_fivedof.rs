@@ -3,7 +3,8 @@
 //! stamped on one clock, each monotonic; the wrist at level 0 tracks as `varone simulate` does
 //! alone; carrying VARONE raises NURSE's motor currents against the run without it; a
 //! patient's stored levels are used when only the motion is given, and the session row carries
-//! VARONE's figures; bad levels are refused with nothing written.
+//! VARONE's figures; a trip stops NURSE and the wrist with it; bad levels are refused with
+//! nothing written.
 
 mod common;
 
@@ -215,4 +216,43 @@ fn a_patients_stored_levels_ride_and_the_session_keeps_the_figures() {
         s.json(&["session", "list"]).as_array().unwrap().len(),
         before
     );
+}
+
+#[test]
+fn a_trip_stops_nurse_and_the_wrist_with_it() {
+    let s = Scratch::new("fivedof-trip");
+    let out = s.run(&[
+        "--json",
+        "--sim-fault",
+        "block@6",
+        "exercise",
+        "run",
+        "circle",
+        "--varone-levels",
+        "0,0,0",
+    ]);
+    assert_eq!(out.status.code(), Some(1), "a stopped run exits 1");
+    let ride: Value = serde_json::from_slice(&out.stdout).unwrap();
+    assert_eq!(ride["stopped"], "fault", "{ride}");
+    assert!(
+        ride["reason"].as_str().unwrap().contains("safety"),
+        "{ride}"
+    );
+    // The wrist sampled only while NURSE played: 100 Hz over the time played.
+    let played_s = ride["duration_s"].as_f64().unwrap();
+    assert!(played_s < ride["planned_s"].as_f64().unwrap());
+    let samples = ride["varone"]["samples"].as_f64().unwrap();
+    assert!(
+        (samples - (played_s * 100.0 + 1.0)).abs() <= 3.0,
+        "{samples} samples over {played_s} s"
+    );
+    let log = Path::new(ride["log"].as_str().unwrap());
+    let last_wrist = stamped(log, "/varone/imu").last().unwrap().0;
+    let trip = stamped(log, "/safety");
+    assert!(!trip.is_empty(), "the trip is logged");
+    assert!(last_wrist <= trip.last().unwrap().0 + 1e-6);
+    let list = s.json(&["session", "list"]);
+    let row = &list.as_array().unwrap()[0];
+    assert_eq!(row["stopped"], "fault");
+    assert_eq!(row["varone"]["levels"], serde_json::json!([0, 0, 0]));
 }
