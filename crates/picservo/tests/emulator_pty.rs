@@ -245,3 +245,89 @@ fn a_set_baud_read_late_together_with_the_switch_still_moves_the_bus() {
         }
     }
 }
+
+/// A host that does not know the bus's rate, as host libraries do when they start: a simple
+/// Hard Reset to the universal address (0xFF) at every rate the SC supports, slowest first,
+/// then the network initialisation at the power-up rate (20 null bytes, a wait, the input
+/// flushed) and the boards addressed anew. Whatever rate the boards were left at, the one
+/// reset sent at that rate resets them, the resets at the other rates are noise to them, and
+/// both boards answer at 19200 afterwards.
+#[test]
+fn a_host_that_scans_every_rate_with_hard_reset_finds_the_boards_again() {
+    use nurse_picservo::codec::BaudRate;
+    let universal_reset = [0xAA, 0xFF, 0x0F, 0x0E];
+    let no_op = [0xAA, 0x02, 0x0E, 0x10];
+    for left_at in BaudRate::ALL {
+        let (mut served, mut host) = {
+            let _guard = PTY_PAIR
+                .lock()
+                .unwrap_or_else(|poisoned| poisoned.into_inner());
+            TTYPort::pair().expect("a pseudo-terminal pair")
+        };
+        let stop = Arc::new(AtomicBool::new(false));
+        let server = {
+            let stop = Arc::clone(&stop);
+            thread::spawn(move || {
+                let mut bus = two_board_bus();
+                serve_pty(&mut bus, &mut served, &stop).map(|()| bus.now())
+            })
+        };
+        host.set_timeout(Duration::from_millis(20)).unwrap();
+        host.set_baud_rate(19_200).unwrap();
+        thread::sleep(Duration::from_millis(20));
+        // An earlier host addressed the boards and left them at `left_at`.
+        for (bytes, len) in &SCRIPT[..3] {
+            host.write_all(bytes).unwrap();
+            assert_eq!(
+                read_from(&mut host, *len, Duration::from_secs(2)).len(),
+                *len
+            );
+        }
+        host.write_all(&set_baud_packet(left_at)).unwrap();
+        host.flush().unwrap();
+        thread::sleep(wire_time(5, 19_200) + Duration::from_millis(2));
+        host.set_baud_rate(left_at.bits_per_second()).unwrap();
+        host.write_all(&no_op).unwrap();
+        assert_eq!(
+            read_from(&mut host, 2, Duration::from_millis(500)).len(),
+            2,
+            "the boards answer at {}",
+            left_at.bits_per_second()
+        );
+
+        // A new host: reset at every rate, slowest first; nobody answers a reset.
+        for rate in BaudRate::ALL {
+            host.set_baud_rate(rate.bits_per_second()).unwrap();
+            host.write_all(&universal_reset).unwrap();
+            host.flush().unwrap();
+            thread::sleep(wire_time(4, rate.bits_per_second()) + Duration::from_millis(2));
+        }
+        host.set_baud_rate(19_200).unwrap();
+        host.write_all(&[0u8; 20]).unwrap();
+        host.flush().unwrap();
+        thread::sleep(wire_time(20, 19_200) + Duration::from_millis(2));
+        let stray = read_from(&mut host, 32, Duration::from_millis(50));
+        assert!(
+            stray.is_empty(),
+            "no board answered a reset or the nulls: {stray:02X?}"
+        );
+        // Both boards are at address 0 again: address them as at power-up.
+        for (bytes, len) in &SCRIPT[..3] {
+            host.write_all(bytes).unwrap();
+            let reply = read_from(&mut host, *len, Duration::from_secs(2));
+            assert_eq!(
+                reply.len(),
+                *len,
+                "left at {}: {bytes:02X?} answered {reply:02X?}",
+                left_at.bits_per_second()
+            );
+        }
+        host.write_all(&no_op).unwrap();
+        assert_eq!(read_from(&mut host, 2, Duration::from_millis(500)).len(), 2);
+        stop.store(true, Ordering::Release);
+        server
+            .join()
+            .expect("server thread")
+            .expect("served cleanly");
+    }
+}
