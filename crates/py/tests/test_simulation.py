@@ -141,3 +141,23 @@ def test_ctrl_c_is_pythons_again_after_a_run(figure_eight_run):
     with pytest.raises(KeyboardInterrupt):
         os.kill(os.getpid(), signal.SIGINT)
         time.sleep(2.0)
+
+
+def test_path_mode_shakes_the_joints_less_than_the_issue_allows(tmp_path):
+    """The figure eight in path mode (the default) against the streamed mode, by the measure
+    the streamed mode's figures were first stated in (numpy.gradient twice over the exercise's
+    50 Hz samples: 6 / 16 deg/s^2 and peaks of 44 / 60 where the path needs 27): the measured
+    minus the commanded acceleration stays within 5 deg/s^2 on both motors in path mode."""
+    stream_config = tmp_path / "stream.toml"
+    stream_config.write_text('[device]\nmotion = "stream"\n')
+    path = nurse.simulate_exercise("figure-eight", data_dir=tmp_path / "path")
+    stream = nurse.simulate_exercise(
+        "figure-eight", data_dir=tmp_path / "stream", config=stream_config
+    )
+    assert path.result["stopped"] == "completed"
+    assert stream.result["stopped"] == "completed"
+    path_error = nurse.acceleration_error_deg_s2(path.series)
+    stream_error = nurse.acceleration_error_deg_s2(stream.series)
+    assert (path_error <= 5.0).all(), path_error
+    # The streamed figures as first stated, within 1 deg/s^2: the measure is the same.
+    assert np.allclose(stream_error, [6.0, 16.0], atol=1.0), stream_error

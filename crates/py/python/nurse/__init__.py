@@ -49,6 +49,7 @@ from nurse._nurse import (
 )
 from nurse.simulation import (
     Run,
+    acceleration_error_deg_s2,
     log_series,
     simulate_exercise,
     simulate_repeatability,
@@ -71,6 +72,7 @@ __all__ = [
     "WorkspaceMap",
     "__version__",
     "exercises",
+    "acceleration_error_deg_s2",
     "log_series",
     "read_log",
     "simulate_exercise",

@@ -152,7 +152,8 @@ def log_series(log: Union[PathLike, dict]) -> dict:
     - ``theta_commanded_rad``, ``theta_measured_rad`` (N, 2): motor angles.
     - ``velocity_rad_s``, ``acceleration_rad_s2`` (N, 2): first and second time derivatives
       of the measured angles by finite differences (``numpy.gradient``); the log does not
-      carry rates.
+      carry rates. ``commanded_acceleration_rad_s2`` (N, 2): the commanded angles' second
+      derivative, the same way.
     - ``f_commanded_mm``, ``f_measured_mm`` (N, 2) and ``error_mm`` (N,): the end-effector.
     - ``current_a`` (N, 2): each board's motor current from its CUR_SENSE reading, A. The
       reading is a magnitude, so it is never negative.
@@ -180,9 +181,11 @@ def log_series(log: Union[PathLike, dict]) -> dict:
     if len(t) > 1:
         velocity = np.gradient(theta_measured, t, axis=0)
         acceleration = np.gradient(velocity, t, axis=0)
+        commanded_acceleration = np.gradient(np.gradient(theta_commanded, t, axis=0), t, axis=0)
     else:
         velocity = np.zeros_like(theta_measured)
         acceleration = np.zeros_like(theta_measured)
+        commanded_acceleration = np.zeros_like(theta_commanded)
     current = np.full((len(t), 2), np.nan)
     if status is not None:
         axis = np.asarray(status["axis"])
@@ -208,6 +211,7 @@ def log_series(log: Union[PathLike, dict]) -> dict:
         "theta_measured_rad": theta_measured,
         "velocity_rad_s": velocity,
         "acceleration_rad_s2": acceleration,
+        "commanded_acceleration_rad_s2": commanded_acceleration,
         "f_commanded_mm": pair(end_effector, "commanded_x_mm", "commanded_y_mm"),
         "f_measured_mm": pair(end_effector, "measured_x_mm", "measured_y_mm"),
         "error_mm": _on(t, end_effector, "error_mm"),
@@ -217,3 +221,21 @@ def log_series(log: Union[PathLike, dict]) -> dict:
         "exercise_window_s": window,
         "configuration": dict(configuration),
     }
+
+
+def acceleration_error_deg_s2(series: dict) -> np.ndarray:
+    """RMS over the exercise (``exercise_window_s``) of the measured minus the commanded joint
+    acceleration, both by ``numpy.gradient`` twice over the 50 Hz samples of ``log_series``:
+    how much the joints are shaken beyond the motion asked of them, (M1, M2) in deg/s^2.
+
+    This is a wider difference stencil than the run result's ``rms_acc_error_deg_s2`` (a central
+    difference of the rates between consecutive samples), so it weighs less the velocity steps
+    at each path point that a 50 Hz sampling cannot resolve; ``BENCHMARKS.md`` gives both.
+    """
+    window = series["exercise_window_s"]
+    if window is None:
+        raise ValueError("the run never reached the exercise")
+    t = series["t_s"]
+    inside = (t >= window[0]) & (t <= window[1])
+    error = np.degrees(series["acceleration_rad_s2"] - series["commanded_acceleration_rad_s2"])
+    return np.sqrt(np.mean(error[inside] ** 2, axis=0))
