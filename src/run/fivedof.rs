@@ -190,20 +190,7 @@ impl Riding {
             let mut imu = crate::commands::varone::stream::to_message(&r.imu);
             imu.t_s = t_s;
             log.write(Topic::VaroneImu, t, &imu)?;
-            let [pronosupination_deg, deviation_deg, flexion_deg] = r.anatomical().to_degrees();
-            log.write(
-                Topic::VaroneJoints,
-                t,
-                &VaroneJoints {
-                    t_s,
-                    prescribed_deg: r.prescribed_deg,
-                    pronosupination_deg,
-                    deviation_deg,
-                    flexion_deg,
-                    resistance_nmm: r.resistance_nmm,
-                    hand_nmm: r.hand_nmm,
-                },
-            )?;
+            log.write(Topic::VaroneJoints, t, &VaroneJoints::of(&r, t_s))?;
             // Encoders that give no pose of F leave the grip out for that sample; the
             // supervisor judges such a cycle on its own.
             if let Ok(grip) = self.varone.forward_on_nurse(&self.nurse, motors, r.angles) {

@@ -215,6 +215,24 @@ pub struct VaroneJoints {
     pub hand_nmm: [f64; 3],
 }
 
+impl VaroneJoints {
+    /// The message of a simulated wrist's sample, stamped `t_s` (its own time in
+    /// `varone simulate`, NURSE's run time in the 5-DoF session).
+    #[must_use]
+    pub fn of(record: &nurse_sim::varone::WristRecord, t_s: f64) -> Self {
+        let [pronosupination_deg, deviation_deg, flexion_deg] = record.anatomical().to_degrees();
+        Self {
+            t_s,
+            prescribed_deg: record.prescribed_deg,
+            pronosupination_deg,
+            deviation_deg,
+            flexion_deg,
+            resistance_nmm: record.resistance_nmm,
+            hand_nmm: record.hand_nmm,
+        }
+    }
+}
+
 /// Where the handgrip is in NURSE's frame (`/varone/grip`, the 5-DoF session): the chain of
 /// NURSE's two motors to F and VARONE's three wrist joints on it, mm and a unit quaternion.
 #[derive(Debug, Clone, Copy, Serialize, Deserialize, JsonSchema)]

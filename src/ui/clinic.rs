@@ -24,12 +24,12 @@ use axum::response::{IntoResponse, Response};
 use nurse_controller::exercise::{ArmModel, ArmSide, ExerciseKind, ExerciseParams};
 use nurse_kinematics::Point;
 use postgres::Client;
-use serde::Deserialize;
 use serde_json::{Value, json};
 use uuid::Uuid;
 
 use super::AppState;
 use super::api::body;
+use super::api::patients::PrescriptionBody;
 use super::error::{ApiError, ApiResult};
 use crate::clinic::view::{self, NewPrescription, Therapist};
 use crate::clinic::{ClinicError, describe};
@@ -263,22 +263,6 @@ pub async fn prescriptions(
     let id = patient_id(&id)?;
     let list = query(&state, move |c| view::prescriptions(c, id)).await?;
     Ok(Json(serde_json::to_value(list).map_err(internal)?))
-}
-
-/// The body of `POST /api/clinic/patients/{id}/prescriptions` (the device's prescription's,
-/// without a name: the database writes the therapist's own).
-#[derive(Debug, Deserialize)]
-#[serde(deny_unknown_fields)]
-pub struct PrescriptionBody {
-    exercise: String,
-    #[serde(default)]
-    scale: Option<f64>,
-    #[serde(default)]
-    center_mm: Option<[f64; 2]>,
-    #[serde(default)]
-    duration_s: Option<f64>,
-    #[serde(default)]
-    repeat: Option<u32>,
 }
 
 /// `POST /api/clinic/patients/{id}/prescriptions`: the next session's exercise for a patient

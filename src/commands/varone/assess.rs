@@ -3,7 +3,9 @@
 use std::path::PathBuf;
 
 use clap::Args;
-use nurse_controller::varone::{AssessmentParams, PrescribedMotion, WristJoint, assess};
+use nurse_controller::varone::{
+    Assessment, AssessmentParams, PrescribedMotion, WristJoint, assess,
+};
 use nurse_kinematics::varone::VaroneGeometry;
 use serde::Serialize;
 
@@ -39,12 +41,31 @@ pub struct AssessArgs {
     pub cutoff_hz: Option<f64>,
 }
 
+/// A joint's range in an assessment, anatomical degrees: `varone assess` and `varone live`.
 #[derive(Serialize)]
-struct JointResult {
-    joint: &'static str,
-    min_deg: f64,
-    max_deg: f64,
-    rom_deg: f64,
+pub(super) struct JointResult {
+    pub(super) joint: &'static str,
+    pub(super) min_deg: f64,
+    pub(super) max_deg: f64,
+    pub(super) rom_deg: f64,
+}
+
+impl JointResult {
+    /// Every joint's range in `a`, pronosupination first.
+    pub(super) fn all_of(a: &Assessment) -> Vec<Self> {
+        WristJoint::ALL
+            .into_iter()
+            .map(|j| {
+                let r = a.range[j.index()];
+                JointResult {
+                    joint: j.name(),
+                    min_deg: r.min_rad.to_degrees(),
+                    max_deg: r.max_rad.to_degrees(),
+                    rom_deg: r.span_rad().to_degrees(),
+                }
+            })
+            .collect()
+    }
 }
 
 #[derive(Serialize)]
@@ -111,18 +132,7 @@ pub fn run(args: &AssessArgs, config: &Config, global: &GlobalOptions) -> anyhow
     let a = assess(&VaroneGeometry::PROTOTYPE, &samples, &motion, &params)
         .map_err(|e| refused(&name, e))?;
 
-    let joints = WristJoint::ALL
-        .into_iter()
-        .map(|j| {
-            let r = a.range[j.index()];
-            JointResult {
-                joint: j.name(),
-                min_deg: r.min_rad.to_degrees(),
-                max_deg: r.max_rad.to_degrees(),
-                rom_deg: r.span_rad().to_degrees(),
-            }
-        })
-        .collect();
+    let joints = JointResult::all_of(&a);
     let t = a.tracking;
     let result = AssessResult {
         file: name,

@@ -13,11 +13,12 @@ use std::time::{Duration, Instant};
 use anyhow::Context as _;
 use clap::Args;
 use nurse_controller::varone::{
-    Assessment, AssessmentParams, ImuSample, MIN_SAMPLES, PrescribedMotion, WristJoint, assess,
+    Assessment, AssessmentParams, ImuSample, MIN_SAMPLES, PrescribedMotion, assess,
 };
 use nurse_kinematics::varone::VaroneGeometry;
 use serde::Serialize;
 
+use super::assess::JointResult;
 use super::{MotionArg, stream};
 use crate::cli::{GlobalOptions, positive_number};
 use crate::failure::{Fault, Refusal};
@@ -118,14 +119,6 @@ struct Health {
 }
 
 #[derive(Serialize)]
-struct JointResult {
-    joint: &'static str,
-    min_deg: f64,
-    max_deg: f64,
-    rom_deg: f64,
-}
-
-#[derive(Serialize)]
 struct AssessmentResult {
     rms_error_deg: f64,
     max_error_deg: f64,
@@ -183,18 +176,7 @@ fn assessment_result(a: &Assessment) -> AssessmentResult {
         lag_s: a.tracking.lag_s,
         sparc: a.smoothness.value,
         held_samples: a.held_samples,
-        joints: WristJoint::ALL
-            .into_iter()
-            .map(|j| {
-                let r = a.range[j.index()];
-                JointResult {
-                    joint: j.name(),
-                    min_deg: r.min_rad.to_degrees(),
-                    max_deg: r.max_rad.to_degrees(),
-                    rom_deg: r.span_rad().to_degrees(),
-                }
-            })
-            .collect(),
+        joints: JointResult::all_of(a),
     }
 }
 

@@ -173,20 +173,7 @@ pub fn run(args: &SimulateArgs, config: &Config, global: &GlobalOptions) -> anyh
     for r in &run.records {
         let t = Duration::from_secs_f64(r.imu.t_s);
         log.write(Topic::VaroneImu, t, &stream::to_message(&r.imu))?;
-        let [pronosupination_deg, deviation_deg, flexion_deg] = r.anatomical().to_degrees();
-        log.write(
-            Topic::VaroneJoints,
-            t,
-            &VaroneJoints {
-                t_s: r.imu.t_s,
-                prescribed_deg: r.prescribed_deg,
-                pronosupination_deg,
-                deviation_deg,
-                flexion_deg,
-                resistance_nmm: r.resistance_nmm,
-                hand_nmm: r.hand_nmm,
-            },
-        )?;
+        log.write(Topic::VaroneJoints, t, &VaroneJoints::of(r, r.imu.t_s))?;
     }
     let log = log.finish()?;
     if let Some((file, path)) = csv {

@@ -149,19 +149,20 @@ pub async fn patient(
     .await
 }
 
-/// The body of `POST /api/patients/{id}/prescriptions`.
+/// The body of `POST /api/patients/{id}/prescriptions`, and of the clinic's
+/// `POST /api/clinic/patients/{id}/prescriptions`.
 #[derive(Debug, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct PrescriptionBody {
-    exercise: String,
+    pub(crate) exercise: String,
     #[serde(default)]
-    scale: Option<f64>,
+    pub(crate) scale: Option<f64>,
     #[serde(default)]
-    center_mm: Option<[f64; 2]>,
+    pub(crate) center_mm: Option<[f64; 2]>,
     #[serde(default)]
-    duration_s: Option<f64>,
+    pub(crate) duration_s: Option<f64>,
     #[serde(default)]
-    repeat: Option<u32>,
+    pub(crate) repeat: Option<u32>,
 }
 
 /// `POST /api/patients/{id}/prescriptions`: `patient prescribe`, after the exercise's
