@@ -365,11 +365,28 @@ fn remove_stale_copies(db: &Path) {
 }
 
 /// Steps of [`restore`] once the copy is aside in `temp`; returns where the old store is kept.
-fn put_in_place(db: &Path, temp: &Path) -> Result<Option<PathBuf>, StoreError> {
+/// The name the store a restore replaces is kept under, beside it: the time, with a count after
+/// it where that name (or one of its journal files) is taken, as a restore killed earlier in the
+/// same second leaves it.
+fn free_replaced_name(db: &Path) -> PathBuf {
     let stamp = std::time::SystemTime::now()
         .duration_since(std::time::UNIX_EPOCH)
         .map_or(0, |d| d.as_secs());
-    let kept = sidecar(db, &format!("{REPLACED_SUFFIX}{stamp}"));
+    (1u32..)
+        .map(|n| match n {
+            1 => sidecar(db, &format!("{REPLACED_SUFFIX}{stamp}")),
+            n => sidecar(db, &format!("{REPLACED_SUFFIX}{stamp}-{n}")),
+        })
+        .find(|kept| {
+            ["", "-wal", "-shm", "-journal"]
+                .iter()
+                .all(|suffix| std::fs::symlink_metadata(sidecar(kept, suffix)).is_err())
+        })
+        .expect("a count that no file has")
+}
+
+fn put_in_place(db: &Path, temp: &Path) -> Result<Option<PathBuf>, StoreError> {
+    let kept = free_replaced_name(db);
     let exists = std::fs::symlink_metadata(db).is_ok();
     if exists && check::look(db).is_ok() {
         fold_in_wal(db)?;
@@ -500,6 +517,27 @@ mod tests {
             "the first copy is kept"
         );
         assert!(!temp.exists(), "the refused copy is removed");
+        std::fs::remove_dir_all(&dir).unwrap();
+    }
+
+    #[test]
+    fn the_replaced_store_never_takes_a_name_a_killed_restore_left() {
+        // A restore killed after it kept the old store leaves that name behind; the next
+        // restore in the same second must not fail on it (it did: "File exists").
+        let dir = scratch("kept");
+        let db = dir.join("nurse.sqlite3");
+        std::fs::write(&db, b"db").unwrap();
+        let first = free_replaced_name(&db);
+        std::fs::write(&first, b"left by a killed restore").unwrap();
+        std::fs::write(sidecar(&first, "-wal"), b"").unwrap();
+        let second = free_replaced_name(&db);
+        assert_ne!(second, first);
+        assert!(!second.exists());
+        assert!(
+            second
+                .to_string_lossy()
+                .starts_with(&format!("{}{REPLACED_SUFFIX}", db.display()))
+        );
         std::fs::remove_dir_all(&dir).unwrap();
     }
 
