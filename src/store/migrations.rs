@@ -13,6 +13,17 @@ use super::check::{self, Found};
 /// The header's `application_id` of a nurse-ctl database: "NRSE" in ASCII.
 pub(super) const APPLICATION_ID: i32 = 0x4E52_5345;
 
+/// A random version-4 UUID in lower-case text, as an SQLite expression (SQLite has no UUID
+/// function): the one spelling migration 2 fills the `uuid` columns with, for the rows a store
+/// already holds and, in its triggers, for each new one.
+macro_rules! uuid_v4 {
+    () => {
+        "lower(hex(randomblob(4)) || '-' || hex(randomblob(2)) || '-4' \
+         || substr(hex(randomblob(2)), 2) || '-' || substr('89ab', 1 + abs(random() % 4), 1) \
+         || substr(hex(randomblob(2)), 2) || '-' || hex(randomblob(6)))"
+    };
+}
+
 const MIGRATIONS: &[&str] = &[
     // 1: patients, prescriptions, recordings, sessions.
     "CREATE TABLE patients (
@@ -62,21 +73,22 @@ const MIGRATIONS: &[&str] = &[
     // get their figures per repetition and `device_seq`, the number the clinic acknowledged for
     // them; prescriptions say whether they came from the clinic; the outbox holds what is to be
     // pushed, each entry kept until the clinic has acknowledged its `version`.
-    "ALTER TABLE patients ADD COLUMN uuid TEXT;
+    concat!(
+        "ALTER TABLE patients ADD COLUMN uuid TEXT;
     ALTER TABLE sessions ADD COLUMN uuid TEXT;
     ALTER TABLE sessions ADD COLUMN device_seq INTEGER CHECK (device_seq > 0);
     ALTER TABLE prescriptions ADD COLUMN uuid TEXT;
     ALTER TABLE prescriptions ADD COLUMN from_clinic INTEGER NOT NULL DEFAULT 0
         CHECK (from_clinic IN (0, 1));
-    UPDATE patients SET uuid = lower(hex(randomblob(4)) || '-' || hex(randomblob(2)) || '-4'
-        || substr(hex(randomblob(2)), 2) || '-' || substr('89ab', 1 + abs(random() % 4), 1)
-        || substr(hex(randomblob(2)), 2) || '-' || hex(randomblob(6)));
-    UPDATE sessions SET uuid = lower(hex(randomblob(4)) || '-' || hex(randomblob(2)) || '-4'
-        || substr(hex(randomblob(2)), 2) || '-' || substr('89ab', 1 + abs(random() % 4), 1)
-        || substr(hex(randomblob(2)), 2) || '-' || hex(randomblob(6)));
-    UPDATE prescriptions SET uuid = lower(hex(randomblob(4)) || '-' || hex(randomblob(2))
-        || '-4' || substr(hex(randomblob(2)), 2) || '-' || substr('89ab', 1 + abs(random() % 4), 1)
-        || substr(hex(randomblob(2)), 2) || '-' || hex(randomblob(6)));
+    UPDATE patients SET uuid = ",
+        uuid_v4!(),
+        ";
+    UPDATE sessions SET uuid = ",
+        uuid_v4!(),
+        ";
+    UPDATE prescriptions SET uuid = ",
+        uuid_v4!(),
+        ";
     CREATE UNIQUE INDEX patients_by_uuid ON patients(uuid);
     CREATE UNIQUE INDEX sessions_by_uuid ON sessions(uuid);
     CREATE UNIQUE INDEX prescriptions_by_uuid ON prescriptions(uuid);
@@ -101,26 +113,23 @@ const MIGRATIONS: &[&str] = &[
     INSERT INTO outbox (session_id) SELECT id FROM sessions ORDER BY id;
     CREATE TRIGGER patients_uuid AFTER INSERT ON patients WHEN NEW.uuid IS NULL
     BEGIN
-        UPDATE patients SET uuid = lower(hex(randomblob(4)) || '-' || hex(randomblob(2))
-            || '-4' || substr(hex(randomblob(2)), 2) || '-'
-            || substr('89ab', 1 + abs(random() % 4), 1) || substr(hex(randomblob(2)), 2) || '-'
-            || hex(randomblob(6)))
+        UPDATE patients SET uuid = ",
+        uuid_v4!(),
+        "
         WHERE id = NEW.id;
     END;
     CREATE TRIGGER sessions_uuid AFTER INSERT ON sessions WHEN NEW.uuid IS NULL
     BEGIN
-        UPDATE sessions SET uuid = lower(hex(randomblob(4)) || '-' || hex(randomblob(2))
-            || '-4' || substr(hex(randomblob(2)), 2) || '-'
-            || substr('89ab', 1 + abs(random() % 4), 1) || substr(hex(randomblob(2)), 2) || '-'
-            || hex(randomblob(6)))
+        UPDATE sessions SET uuid = ",
+        uuid_v4!(),
+        "
         WHERE id = NEW.id;
     END;
     CREATE TRIGGER prescriptions_uuid AFTER INSERT ON prescriptions WHEN NEW.uuid IS NULL
     BEGIN
-        UPDATE prescriptions SET uuid = lower(hex(randomblob(4)) || '-' || hex(randomblob(2))
-            || '-4' || substr(hex(randomblob(2)), 2) || '-'
-            || substr('89ab', 1 + abs(random() % 4), 1) || substr(hex(randomblob(2)), 2) || '-'
-            || hex(randomblob(6)))
+        UPDATE prescriptions SET uuid = ",
+        uuid_v4!(),
+        "
         WHERE id = NEW.id;
     END;
     CREATE TRIGGER patients_queued AFTER INSERT ON patients
@@ -150,7 +159,8 @@ const MIGRATIONS: &[&str] = &[
     BEGIN
         INSERT INTO outbox (session_id) VALUES (NEW.session_id)
             ON CONFLICT (session_id) DO UPDATE SET version = version + 1;
-    END;",
+    END;"
+    ),
     // 3: VARONE: a patient's resistance levels (0 coils off .. 10 full current, per joint), and
     // a session's wrist figures beside NURSE's (levels as "P,D,F", RMS of the exercised joint
     // against the prescription, deg).
