@@ -39,6 +39,48 @@ fn read_from(port: &mut TTYPort, len: usize, timeout: Duration) -> Vec<u8> {
     reply
 }
 
+/// The two-board bus served behind a pseudo-terminal pair, on its master (as `sim serve`
+/// serves it) or its slave (as the driver's tests have it); the other end is the host's.
+struct Served {
+    stop: Arc<AtomicBool>,
+    server: thread::JoinHandle<Result<Duration, nurse_picservo::emulator::EmulatorError>>,
+}
+
+impl Served {
+    /// A new pair and its server; returns the host's end.
+    fn start(server_on_master: bool) -> (Self, TTYPort) {
+        let (master, slave) = {
+            let _guard = PTY_PAIR
+                .lock()
+                .unwrap_or_else(|poisoned| poisoned.into_inner());
+            TTYPort::pair().expect("a pseudo-terminal pair")
+        };
+        let (mut served, host) = if server_on_master {
+            (master, slave)
+        } else {
+            (slave, master)
+        };
+        let stop = Arc::new(AtomicBool::new(false));
+        let server = {
+            let stop = Arc::clone(&stop);
+            thread::spawn(move || {
+                let mut bus = two_board_bus();
+                serve_pty(&mut bus, &mut served, &stop).map(|()| bus.now())
+            })
+        };
+        (Self { stop, server }, host)
+    }
+
+    /// Stops the server; how much bus time it served.
+    fn finish(self) -> Duration {
+        self.stop.store(true, Ordering::Release);
+        self.server
+            .join()
+            .expect("server thread")
+            .expect("served cleanly")
+    }
+}
+
 #[test]
 fn raw_bytes_through_a_pty_get_the_virtual_time_replies() {
     let mut virtual_bus = two_board_bus();
@@ -48,20 +90,7 @@ fn raw_bytes_through_a_pty_get_the_virtual_time_replies() {
         .collect();
     assert_eq!(expected[3].len(), 19);
 
-    let (mut master, mut slave) = {
-        let _guard = PTY_PAIR
-            .lock()
-            .unwrap_or_else(|poisoned| poisoned.into_inner());
-        TTYPort::pair().expect("a pseudo-terminal pair")
-    };
-    let stop = Arc::new(AtomicBool::new(false));
-    let server = {
-        let stop = Arc::clone(&stop);
-        thread::spawn(move || {
-            let mut bus = two_board_bus();
-            serve_pty(&mut bus, &mut slave, &stop).map(|()| bus.now())
-        })
-    };
+    let (served, mut master) = Served::start(false);
     master.set_timeout(Duration::from_millis(20)).unwrap();
     let mut got = Vec::new();
     for (bytes, len) in SCRIPT {
@@ -88,11 +117,7 @@ fn raw_bytes_through_a_pty_get_the_virtual_time_replies() {
     master.write_all(&[0xAA, 0x02, 0x0E, 0x10]).unwrap();
     assert_eq!(read_from(&mut master, 2, Duration::from_secs(2)).len(), 2);
 
-    stop.store(true, Ordering::Release);
-    let served_for = server
-        .join()
-        .expect("server thread")
-        .expect("served cleanly");
+    let served_for = served.finish();
     assert_eq!(got, expected);
     assert!(
         served_for > Duration::from_millis(200),
@@ -122,25 +147,7 @@ fn set_baud_packet(rate: nurse_picservo::codec::BaudRate) -> [u8; 5] {
 fn a_command_written_at_once_after_the_switch_is_understood_at_every_rate() {
     use nurse_picservo::codec::BaudRate;
     for server_on_master in [false, true] {
-        let (master, slave) = {
-            let _guard = PTY_PAIR
-                .lock()
-                .unwrap_or_else(|poisoned| poisoned.into_inner());
-            TTYPort::pair().expect("a pseudo-terminal pair")
-        };
-        let (mut served, mut host) = if server_on_master {
-            (master, slave)
-        } else {
-            (slave, master)
-        };
-        let stop = Arc::new(AtomicBool::new(false));
-        let server = {
-            let stop = Arc::clone(&stop);
-            thread::spawn(move || {
-                let mut bus = two_board_bus();
-                serve_pty(&mut bus, &mut served, &stop).map(|()| bus.now())
-            })
-        };
+        let (served, mut host) = Served::start(server_on_master);
         host.set_timeout(Duration::from_millis(20)).unwrap();
         host.set_baud_rate(19_200).unwrap();
         thread::sleep(Duration::from_millis(20));
@@ -185,11 +192,7 @@ fn a_command_written_at_once_after_the_switch_is_understood_at_every_rate() {
                 }
             }
         }
-        stop.store(true, Ordering::Release);
-        server
-            .join()
-            .expect("server thread")
-            .expect("served cleanly");
+        served.finish();
         assert!(
             failures.is_empty(),
             "server on the {}: first command after the switch lost (round, rate, reply): {failures:?}",
@@ -258,20 +261,7 @@ fn a_host_that_scans_every_rate_with_hard_reset_finds_the_boards_again() {
     let universal_reset = [0xAA, 0xFF, 0x0F, 0x0E];
     let no_op = [0xAA, 0x02, 0x0E, 0x10];
     for left_at in BaudRate::ALL {
-        let (mut served, mut host) = {
-            let _guard = PTY_PAIR
-                .lock()
-                .unwrap_or_else(|poisoned| poisoned.into_inner());
-            TTYPort::pair().expect("a pseudo-terminal pair")
-        };
-        let stop = Arc::new(AtomicBool::new(false));
-        let server = {
-            let stop = Arc::clone(&stop);
-            thread::spawn(move || {
-                let mut bus = two_board_bus();
-                serve_pty(&mut bus, &mut served, &stop).map(|()| bus.now())
-            })
-        };
+        let (served, mut host) = Served::start(false);
         host.set_timeout(Duration::from_millis(20)).unwrap();
         host.set_baud_rate(19_200).unwrap();
         thread::sleep(Duration::from_millis(20));
@@ -324,10 +314,6 @@ fn a_host_that_scans_every_rate_with_hard_reset_finds_the_boards_again() {
         }
         host.write_all(&no_op).unwrap();
         assert_eq!(read_from(&mut host, 2, Duration::from_millis(500)).len(), 2);
-        stop.store(true, Ordering::Release);
-        server
-            .join()
-            .expect("server thread")
-            .expect("served cleanly");
+        served.finish();
     }
 }
