@@ -9,9 +9,13 @@ use nurse_kinematics::{Geometry, GeometryParams, JointAngles, Side};
 use nurse_picservo::codec::PathRate;
 use nurse_picservo::driver::SERVO_TICK;
 
+use nurse_controller::varone::{LevelScale, PatientResistance};
+
 use super::file::{
-    DeviceSection, GainsSection, GeometrySection, LimitsSection, MotionName, SideName,
+    ClinicSection, DeviceSection, GainsSection, GeometrySection, LimitsSection, MotionName,
+    SideName, VaroneSection,
 };
+use super::{ClinicSettings, VaroneSettings};
 use crate::run::{Motion, RunSettings};
 
 /// The slowest status watchdog accepted, ms.
@@ -477,4 +481,73 @@ pub(super) fn check_position_error_limit(run: &RunSettings) -> Result<(), String
         ));
     }
     Ok(())
+}
+
+/// The accepted range of `[varone] cutoff_hz`: below 1 Hz the filter would take out the
+/// prescribed motion's own harmonics (the cosine is at 0.32 Hz), above 20 Hz it keeps tremor
+/// and sensor noise and comes near the Nyquist rate of a slow IMU.
+const VARONE_CUTOFF_HZ: std::ops::RangeInclusive<f64> = 1.0..=20.0;
+
+/// `[varone]` checked, key by key.
+pub(super) fn varone_of(s: &VaroneSection) -> Result<VaroneSettings, String> {
+    let d = VaroneSettings::DEFAULT;
+    let top = LevelScale::DEFAULT.max_level();
+    let level = |key: &str, value: Option<i64>, default: u8| -> Result<u8, String> {
+        match value {
+            None => Ok(default),
+            Some(v) => u8::try_from(v)
+                .ok()
+                .filter(|l| *l <= top)
+                .ok_or_else(|| format!("[varone] {key} = {v} must be a level from 0 to {top}")),
+        }
+    };
+    let levels = [
+        level(
+            "pronosupination_level",
+            s.pronosupination_level,
+            d.levels.levels[0],
+        )?,
+        level("deviation_level", s.deviation_level, d.levels.levels[1])?,
+        level("flexion_level", s.flexion_level, d.levels.levels[2])?,
+    ];
+    let cutoff_hz = match s.cutoff_hz {
+        None => d.cutoff_hz,
+        Some(v) if VARONE_CUTOFF_HZ.contains(&v) => v,
+        Some(v) => {
+            return Err(format!(
+                "[varone] cutoff_hz = {v} must be between {} and {} Hz",
+                VARONE_CUTOFF_HZ.start(),
+                VARONE_CUTOFF_HZ.end()
+            ));
+        }
+    };
+    Ok(VaroneSettings {
+        levels: PatientResistance {
+            scale: LevelScale::DEFAULT,
+            levels,
+        },
+        cutoff_hz,
+    })
+}
+
+/// The `[clinic]` section checked: a URL that parses (the message never repeats it), a log
+/// limit the clinic's schema can hold.
+pub(super) fn clinic_of(section: ClinicSection) -> Result<ClinicSettings, String> {
+    use crate::clinic::sync::MAX_LOG_LIMIT_MIB;
+    let defaults = ClinicSettings::default();
+    let log_limit_mib = section.log_limit_mib.unwrap_or(defaults.log_limit_mib);
+    if log_limit_mib > MAX_LOG_LIMIT_MIB {
+        return Err(format!(
+            "[clinic] log_limit_mib = {log_limit_mib} is over the clinic's {MAX_LOG_LIMIT_MIB} \
+             MiB a log may be: set 0 to {MAX_LOG_LIMIT_MIB}"
+        ));
+    }
+    if let Some(url) = &section.url {
+        crate::clinic::parse_url("[clinic] url", url).map_err(|e| e.to_string())?;
+    }
+    Ok(ClinicSettings {
+        url: section.url,
+        log_limit_mib,
+        auto_sync: section.auto_sync.unwrap_or(defaults.auto_sync),
+    })
 }

@@ -50,28 +50,6 @@ pub(super) struct ClinicSection {
     pub(super) auto_sync: Option<bool>,
 }
 
-/// The `[clinic]` section checked: a URL that parses (the message never repeats it), a log
-/// limit the clinic's schema can hold.
-pub(super) fn clinic_of(section: ClinicSection) -> Result<super::ClinicSettings, String> {
-    use crate::clinic::sync::MAX_LOG_LIMIT_MIB;
-    let defaults = super::ClinicSettings::default();
-    let log_limit_mib = section.log_limit_mib.unwrap_or(defaults.log_limit_mib);
-    if log_limit_mib > MAX_LOG_LIMIT_MIB {
-        return Err(format!(
-            "[clinic] log_limit_mib = {log_limit_mib} is over the clinic's {MAX_LOG_LIMIT_MIB} \
-             MiB a log may be: set 0 to {MAX_LOG_LIMIT_MIB}"
-        ));
-    }
-    if let Some(url) = &section.url {
-        crate::clinic::parse_url("[clinic] url", url).map_err(|e| e.to_string())?;
-    }
-    Ok(super::ClinicSettings {
-        url: section.url,
-        log_limit_mib,
-        auto_sync: section.auto_sync.unwrap_or(defaults.auto_sync),
-    })
-}
-
 #[derive(Debug, Default, Deserialize, Serialize)]
 #[serde(deny_unknown_fields)]
 pub(super) struct GeometrySection {

@@ -85,8 +85,8 @@ mod file;
 #[cfg(test)]
 mod tests;
 
-use bounds::{apply_device, apply_gains, apply_limits, geometry_of};
-use file::{ConfigFile, VaroneSection};
+use bounds::{apply_device, apply_gains, apply_limits, clinic_of, geometry_of, varone_of};
+use file::ConfigFile;
 
 /// The validated configuration every command works with.
 #[derive(Debug, Clone)]
@@ -121,53 +121,6 @@ impl VaroneSettings {
         },
         cutoff_hz: AssessmentParams::DEFAULT.cutoff_hz,
     };
-}
-
-/// The accepted range of `[varone] cutoff_hz`: below 1 Hz the filter would take out the
-/// prescribed motion's own harmonics (the cosine is at 0.32 Hz), above 20 Hz it keeps tremor
-/// and sensor noise and comes near the Nyquist rate of a slow IMU.
-const VARONE_CUTOFF_HZ: std::ops::RangeInclusive<f64> = 1.0..=20.0;
-
-/// `[varone]` checked, key by key.
-fn varone_of(s: &VaroneSection) -> Result<VaroneSettings, String> {
-    let d = VaroneSettings::DEFAULT;
-    let top = LevelScale::DEFAULT.max_level();
-    let level = |key: &str, value: Option<i64>, default: u8| -> Result<u8, String> {
-        match value {
-            None => Ok(default),
-            Some(v) => u8::try_from(v)
-                .ok()
-                .filter(|l| *l <= top)
-                .ok_or_else(|| format!("[varone] {key} = {v} must be a level from 0 to {top}")),
-        }
-    };
-    let levels = [
-        level(
-            "pronosupination_level",
-            s.pronosupination_level,
-            d.levels.levels[0],
-        )?,
-        level("deviation_level", s.deviation_level, d.levels.levels[1])?,
-        level("flexion_level", s.flexion_level, d.levels.levels[2])?,
-    ];
-    let cutoff_hz = match s.cutoff_hz {
-        None => d.cutoff_hz,
-        Some(v) if VARONE_CUTOFF_HZ.contains(&v) => v,
-        Some(v) => {
-            return Err(format!(
-                "[varone] cutoff_hz = {v} must be between {} and {} Hz",
-                VARONE_CUTOFF_HZ.start(),
-                VARONE_CUTOFF_HZ.end()
-            ));
-        }
-    };
-    Ok(VaroneSettings {
-        levels: PatientResistance {
-            scale: LevelScale::DEFAULT,
-            levels,
-        },
-        cutoff_hz,
-    })
 }
 
 /// The `[clinic]` section: where and how the device syncs (`nurse-ctl sync`).
@@ -271,7 +224,7 @@ impl Config {
             other => other,
         };
         let varone = varone_of(&file.varone)?;
-        let clinic = file::clinic_of(file.clinic)?;
+        let clinic = clinic_of(file.clinic)?;
         let config = Self {
             geometry,
             run,
