@@ -148,7 +148,7 @@ fn main() {
         ms(t[runs * 95 / 100])
     );
     let t = timed(runs, || {
-        drop(view::latest_session(&mut therapist, one).unwrap())
+        drop(view::latest_session(&mut therapist, one, view::Page::REPETITIONS).unwrap())
     });
     println!(
         "latest session of one patient: median {:.2} ms, p95 {:.2} ms",

@@ -1,5 +1,9 @@
-//! Devices of the clinic: each logs in as a database role of its own, `nurse_device_<name>`,
-//! member of the group role `nurse_device` whose policies let it see only its own rows.
+//! Devices of the clinic: each logs in as a database role of its own, member of the group role
+//! `nurse_device` whose policies let it see only its own rows. The role's name is
+//! [`ROLE_PREFIX`] and random hex digits, never the device's name: every role of a cluster can
+//! list every role's name (`pg_roles`), and a device's name may say whose home it is in. The
+//! name is kept in `clinic.devices`, whose `name` column devices cannot read (migration V4);
+//! `add-device` and `revoke-device` take it.
 //!
 //! The password is made here from the operating system's random source and shown once; the
 //! server is sent only its SCRAM-SHA-256 verifier, so it never appears in the server's
@@ -11,12 +15,26 @@ use uuid::Uuid;
 
 use super::{ClinicError, quote_ident, quote_literal, schema};
 
-/// The longest device name: with [`ROLE_PREFIX`] it stays well inside PostgreSQL's 63-byte
-/// identifiers.
+/// The longest device name (the schema's `devices.name` check).
 pub const MAX_NAME_LEN: usize = 32;
 
-/// Every device's role is named this followed by the device's name.
+/// Every device's role is named this followed by [`ROLE_RANDOM_BYTES`] random bytes in hex.
 pub const ROLE_PREFIX: &str = "nurse_device_";
+
+/// Random bytes in a device's role name (hex-encoded: 16 digits, as migration V4 gives the
+/// roles it renames).
+const ROLE_RANDOM_BYTES: usize = 8;
+
+/// The defaults every device's role logs in with (migration V4 sets the same on the roles it
+/// renames): a device's session cannot wait on a lock, run a statement or sit in an open
+/// transaction for longer. A misbehaving client may lower or raise them for itself; it still
+/// holds no lock another device or the view waits on, since a device writes through the
+/// schema's functions only.
+pub const ROLE_SETTINGS: [(&str, &str); 3] = [
+    ("lock_timeout", "5s"),
+    ("statement_timeout", "60s"),
+    ("idle_in_transaction_session_timeout", "60s"),
+];
 
 /// The group role of every device (made by migration V2).
 pub const DEVICE_GROUP: &str = "nurse_device";
@@ -57,10 +75,9 @@ pub struct Revocation {
     pub connections_ended: i64,
 }
 
-/// The role of device `name`.
-#[must_use]
-pub fn role_name(name: &str) -> String {
-    format!("{ROLE_PREFIX}{name}")
+/// A new role name for a device: [`ROLE_PREFIX`] and random hex digits.
+fn new_role_name() -> Result<String, ClinicError> {
+    Ok(format!("{ROLE_PREFIX}{}", random_hex::<ROLE_RANDOM_BYTES>("role name")?))
 }
 
 /// Refuses a device name unless it is 1 to [`MAX_NAME_LEN`] lower-case letters, digits, `-` or
@@ -83,8 +100,8 @@ pub fn check_name(name: &str) -> Result<(), ClinicError> {
     }
 }
 
-/// Registers device `name`: its role (LOGIN, a new random password, member of
-/// [`DEVICE_GROUP`]) and its row, in one transaction. The connected role needs `CREATEROLE`
+/// Registers device `name`: its role (a random name, LOGIN, a new random password, member of
+/// [`DEVICE_GROUP`], [`ROLE_SETTINGS`]) and its row, in one transaction. The connected role needs `CREATEROLE`
 /// and is made a member of the device's role, which lets it end the role's connections when
 /// the device is revoked.
 ///
@@ -94,7 +111,6 @@ pub fn check_name(name: &str) -> Result<(), ClinicError> {
 pub fn add(client: &mut Client, name: &str) -> Result<DeviceCredential, ClinicError> {
     check_name(name)?;
     schema::require_current(client)?;
-    let role = role_name(name);
     let password = new_password()?;
     let verifier = postgres_protocol::password::scram_sha_256(password.as_bytes());
     let fail = |e: postgres::Error| ClinicError::database("registering the device", &e);
@@ -116,23 +132,29 @@ pub fn add(client: &mut Client, name: &str) -> Result<DeviceCredential, ClinicEr
             "device '{name}' is already {state}: choose another name"
         )));
     }
-    let role_exists: bool = tx
-        .query_one(
-            "SELECT EXISTS (SELECT 1 FROM pg_roles WHERE rolname = $1)",
-            &[&role],
-        )
-        .map_err(fail)?
-        .get(0);
-    if role_exists {
-        return Err(ClinicError::Refused(format!(
-            "a database role '{role}' already exists in this cluster: choose another device name"
-        )));
-    }
+    let role = loop {
+        let candidate = new_role_name()?;
+        let taken: bool = tx
+            .query_one(
+                "SELECT EXISTS (SELECT 1 FROM pg_roles WHERE rolname = $1)",
+                &[&candidate],
+            )
+            .map_err(fail)?
+            .get(0);
+        if !taken {
+            break candidate;
+        }
+    };
     let quoted = quote_ident(&role);
+    let settings: String = ROLE_SETTINGS
+        .iter()
+        .map(|(key, value)| format!("ALTER ROLE {quoted} SET {key} = {};\n", quote_literal(value)))
+        .collect();
     tx.batch_execute(&format!(
         "CREATE ROLE {quoted} LOGIN CONNECTION LIMIT {CONNECTION_LIMIT} PASSWORD {} \
          IN ROLE {DEVICE_GROUP};
-         GRANT {quoted} TO CURRENT_USER;",
+         GRANT {quoted} TO CURRENT_USER;
+         {settings}",
         quote_literal(&verifier)
     ))
     .map_err(fail)?;
@@ -202,10 +224,15 @@ pub fn revoke(client: &mut Client, name: &str) -> Result<Revocation, ClinicError
 
 /// A new password: [`PASSWORD_BYTES`] from the operating system's random source, hex-encoded.
 fn new_password() -> Result<String, ClinicError> {
-    let mut bytes = [0u8; PASSWORD_BYTES];
+    random_hex::<PASSWORD_BYTES>("password")
+}
+
+/// `N` bytes from the operating system's random source, hex-encoded, for the device's `what`.
+fn random_hex<const N: usize>(what: &str) -> Result<String, ClinicError> {
+    let mut bytes = [0u8; N];
     getrandom::fill(&mut bytes).map_err(|e| ClinicError::Database {
-        context: "making the device's password",
-        message: e.to_string(),
+        context: "making a device's credential",
+        message: format!("{what}: {e}"),
     })?;
     Ok(bytes.iter().map(|b| format!("{b:02x}")).collect())
 }
@@ -220,7 +247,15 @@ mod tests {
         for bad in ["", "Home", "a b", "a;drop", &"x".repeat(MAX_NAME_LEN + 1)] {
             assert!(check_name(bad).is_err(), "{bad:?}");
         }
-        assert!(role_name(&"x".repeat(MAX_NAME_LEN)).len() <= 63);
+    }
+
+    #[test]
+    fn role_names_say_nothing_of_the_device() {
+        let (a, b) = (new_role_name().unwrap(), new_role_name().unwrap());
+        let digits = a.strip_prefix(ROLE_PREFIX).unwrap();
+        assert_eq!(digits.len(), 2 * ROLE_RANDOM_BYTES);
+        assert!(digits.bytes().all(|c| c.is_ascii_hexdigit()));
+        assert_ne!(a, b);
     }
 
     #[test]

@@ -13,8 +13,12 @@
 //! - [`view`]: the therapist's view across devices (`nurse-ctl ui --clinic`): the dashboard,
 //!   progress, the latest session, prescriptions.
 //!
+//! - [`security`]: the check, before a sync and before the view serves, that the database
+//!   still holds the row-level security and privileges its migrations made.
+//!
 //! Row-level security lives in the database (migration V2), not here: whatever client a device's
-//! credential is used with, it reads and writes only that device's rows.
+//! credential is used with, it reads only that device's rows, and it writes only through the
+//! schema's functions (migration V4), which write only that device's rows.
 //!
 //! The client is the synchronous `postgres` crate (it runs its small runtime internally), with
 //! TLS through the system's OpenSSL (`postgres-native-tls`). A connection is described by a
@@ -25,6 +29,7 @@ pub mod devices;
 pub mod pull;
 pub mod push;
 pub mod schema;
+pub mod security;
 pub mod sync;
 pub mod view;
 
@@ -60,6 +65,24 @@ pub enum ClinicError {
     /// Input or a state of the database that the command refuses, with nothing written.
     #[error("{0}")]
     Refused(String),
+    /// One record the clinic's rules refuse (a check, a bound, a key), named with the rule:
+    /// nothing of it written, and a sync goes on with the other records.
+    #[error("{0}")]
+    Rejected(String),
+    /// The clinic database's row-level security or privileges are not what its migrations
+    /// made (row-level security switched off, a policy changed, a write privilege granted to
+    /// the devices): nothing is read or written until the administrator restores them.
+    #[error("{0}")]
+    Unsafe(String),
+    /// The database did not answer in time: a lock held by another session, or a statement
+    /// over its time limit. Nothing of the statement was done; trying again later may work.
+    #[error("clinic database: {context}: {message}")]
+    Busy {
+        /// What the command was doing.
+        context: &'static str,
+        /// The server's reason.
+        message: String,
+    },
     /// The database failed while the command ran (what was done so far is rolled back).
     #[error("clinic database: {context}: {message}")]
     Database {
@@ -74,19 +97,59 @@ impl ClinicError {
     /// Whether this is input refused with nothing written (exit status 2), not a fault.
     #[must_use]
     pub fn is_refusal(&self) -> bool {
-        !matches!(self, Self::Database { .. })
+        !matches!(self, Self::Database { .. } | Self::Busy { .. })
     }
 
     /// A database error while doing `context`; a lack of privilege is a refusal that says which
     /// role to use.
     pub(crate) fn database(context: &'static str, err: &postgres::Error) -> Self {
+        use postgres::error::SqlState;
         let message = describe(err);
-        if err.code() == Some(&postgres::error::SqlState::INSUFFICIENT_PRIVILEGE) {
-            return Self::Refused(format!(
+        match err.code() {
+            Some(&SqlState::INSUFFICIENT_PRIVILEGE) => Self::Refused(format!(
                 "{context}: {message}; run it as the clinic's administrator (see docs/clinic.md)"
+            )),
+            Some(
+                &SqlState::LOCK_NOT_AVAILABLE
+                | &SqlState::QUERY_CANCELED
+                | &SqlState::IDLE_IN_TRANSACTION_SESSION_TIMEOUT,
+            ) => Self::Busy {
+                context,
+                message: format!(
+                    "{message} (another session holds what this needs, or the server is \
+                     overloaded: try again later)"
+                ),
+            },
+            _ => Self::Database { context, message },
+        }
+    }
+
+    /// An error while writing record `what` (e.g. "session 0f3c..."): another device's record
+    /// is [`Self::Refused`]; a value or a key the clinic's rules refuse is [`Self::Rejected`],
+    /// naming the record and the rule; anything else as [`Self::database`].
+    pub(crate) fn record(context: &'static str, what: &str, err: &postgres::Error) -> Self {
+        use postgres::error::SqlState;
+        let Some(db) = err.as_db_error() else {
+            return Self::database(context, err);
+        };
+        let code = db.code().code();
+        if db.code() == &SqlState::INSUFFICIENT_PRIVILEGE
+            && db.message().contains("another device's record")
+        {
+            return Self::Refused(format!("{}: refused, nothing written", db.message()));
+        }
+        // Class 23, integrity constraints (a check, a key); class 22, data exceptions (a
+        // timestamp or a JSON document that does not parse, a number out of range).
+        if code.starts_with("23") || code.starts_with("22") {
+            let rule = db
+                .constraint()
+                .map_or_else(String::new, |c| format!("rule {c}: "));
+            return Self::Rejected(format!(
+                "{what} refused by the clinic: {rule}{}",
+                db.message()
             ));
         }
-        Self::Database { context, message }
+        Self::database(context, err)
     }
 }
 

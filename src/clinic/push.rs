@@ -4,8 +4,9 @@
 //!
 //! Who owns what (`docs/clinic.md`): the device owns its patients and sessions, so a newer
 //! state of a record replaces the older one; a session that has ended is never set back to
-//! running by a late copy of its start. Row-level security decides whose records these are: a
-//! record whose id another device's record has is refused by the database, not overwritten.
+//! running by a late copy of its start. A device writes only through the schema's functions
+//! (migration V4), which write the calling device's rows and refuse a record whose id another
+//! device's record has: it is never overwritten.
 //!
 //! The device side is [`super::sync`]: it reads the outbox of the SQLite store and calls these
 //! for each record, acknowledging it only once the transaction here has committed.
@@ -103,22 +104,18 @@ pub struct Pushed {
     pub log_over_limit: bool,
 }
 
-/// Writes `patient` as the connected device's: new, or its figures updated.
+/// Writes `patient` as the connected device's: new, or its figures updated
+/// (`clinic.push_patient`, migration V4: a device writes through the schema's functions only).
 ///
 /// # Errors
-/// A database error: another device's record with this id (row-level security), a pseudonym
-/// the device already has under another id.
+/// [`ClinicError::Refused`] for another device's record with this id; [`ClinicError::Rejected`]
+/// for a record the clinic's rules refuse (a figure that is not finite, a pseudonym the device
+/// already has under another id); a database error.
 pub fn push_patient(client: &mut Client, patient: &PatientRecord) -> Result<bool, ClinicError> {
-    let written = client
-        .execute(
-            "INSERT INTO clinic.patients (id, pseudonym, arm, upper_arm_mm, forearm_mm)
-             VALUES ($1, $2, $3, $4, $5)
-             ON CONFLICT (id) DO UPDATE
-                SET arm = EXCLUDED.arm, upper_arm_mm = EXCLUDED.upper_arm_mm,
-                    forearm_mm = EXCLUDED.forearm_mm, updated_at = now()
-                WHERE (clinic.patients.arm, clinic.patients.upper_arm_mm,
-                       clinic.patients.forearm_mm)
-                      IS DISTINCT FROM (EXCLUDED.arm, EXCLUDED.upper_arm_mm, EXCLUDED.forearm_mm)",
+    let what = format!("patient {}", patient.id);
+    client
+        .query_one(
+            "SELECT clinic.push_patient($1, $2, $3, $4, $5)",
             &[
                 &patient.id,
                 &patient.pseudonym,
@@ -127,27 +124,8 @@ pub fn push_patient(client: &mut Client, patient: &PatientRecord) -> Result<bool
                 &patient.forearm_mm,
             ],
         )
-        .map_err(|e| refused_or("pushing a patient", "patient", patient.id, &e))?;
-    if written == 0 {
-        require_own(client, "patients", "patient", patient.id)?;
-    }
-    Ok(written > 0)
-}
-
-/// A write that row-level security refused is a record of another device's: refused, as
-/// [`require_own`] says it; any other error is the database's.
-fn refused_or(context: &'static str, what: &str, id: Uuid, err: &postgres::Error) -> ClinicError {
-    let rls = err.code() == Some(&postgres::error::SqlState::INSUFFICIENT_PRIVILEGE)
-        && err
-            .as_db_error()
-            .is_some_and(|db| db.message().contains("row-level security"));
-    if rls {
-        ClinicError::Refused(format!(
-            "{what} {id} is another device's record: refused, nothing written"
-        ))
-    } else {
-        ClinicError::database(context, err)
-    }
+        .map(|row| row.get(0))
+        .map_err(|e| ClinicError::record("pushing a patient", &what, &e))
 }
 
 /// The id under which the connected device's patient `pseudonym` is at the clinic, if it is
@@ -169,84 +147,32 @@ pub fn patient_id_at_clinic(
         .map(|r| r.get(0)))
 }
 
-/// Refuses a record `id` of `table` that was not written because the connected device cannot
-/// see it: another device's. (An upsert whose `WHERE` finds nothing to change does not reach
-/// the row-level security check, so the refusal is made here.)
-fn require_own(
-    client: &mut impl postgres::GenericClient,
-    table: &str,
-    what: &str,
-    id: Uuid,
-) -> Result<(), ClinicError> {
-    let visible = client
-        .query_opt(
-            &format!("SELECT 1 FROM clinic.{table} WHERE id = $1"),
-            &[&id],
-        )
-        .map_err(|e| ClinicError::database("checking a record's owner", &e))?
-        .is_some();
-    if visible {
-        Ok(())
-    } else {
-        Err(ClinicError::Refused(format!(
-            "{what} {id} is another device's record: refused, nothing written"
-        )))
-    }
-}
-
 /// Writes `session`, its repetitions and (if at most `log_limit_bytes`) its log as the
-/// connected device's, in one transaction: all of it or none.
+/// connected device's, in one transaction: all of it or none (`clinic.push_session`,
+/// `push_repetition`, `push_log`, migration V4).
 ///
 /// # Errors
-/// A database error: another device's record with one of these ids (row-level security),
-/// another of the device's sessions with this `device_seq`, a patient the device does not have.
+/// [`ClinicError::Refused`] for another device's record with one of these ids;
+/// [`ClinicError::Rejected`] for a session the clinic's rules refuse (a figure that is not
+/// finite, a repetition beyond the device's bounds, a patient the device does not have,
+/// another of the device's sessions with this `device_seq`), naming the session and the rule;
+/// a database error.
 pub fn push_session(
     client: &mut Client,
     session: &SessionRecord,
     log_limit_bytes: usize,
 ) -> Result<Pushed, ClinicError> {
-    let fail = |e: postgres::Error| refused_or("pushing a session", "session", session.id, &e);
+    let what = format!("session {}", session.id);
+    let fail = |e: postgres::Error| ClinicError::record("pushing a session", &what, &e);
     let mut tx = client.transaction().map_err(fail)?;
-    let device_seq = match session.device_seq {
-        Some(seq) => seq,
-        // Ignored by the upsert below if the clinic has the session already (a push whose
-        // acknowledgement was lost): its number stays the one it was given.
-        None => tx
-            .query_one(
-                "SELECT coalesce(max(device_seq), 0) + 1 FROM clinic.sessions",
-                &[],
-            )
-            .map_err(fail)?
-            .get(0),
-    };
-    let session_written = tx
-        .execute(
-            "INSERT INTO clinic.sessions (id, device_seq, patient_id, exercise, started_at,
-                 ended_at, stopped, reason, duration_s, planned_s, samples, rms_error_mm,
-                 max_error_mm, summary)
-             VALUES ($1, $2, $3, $4, CAST($5::text AS timestamptz),
-                 CAST($6::text AS timestamptz), $7, $8, $9, $10, $11, $12, $13,
-                 CAST($14::text AS jsonb))
-             ON CONFLICT (id) DO UPDATE
-                SET ended_at = EXCLUDED.ended_at, stopped = EXCLUDED.stopped,
-                    reason = EXCLUDED.reason, duration_s = EXCLUDED.duration_s,
-                    planned_s = EXCLUDED.planned_s, samples = EXCLUDED.samples,
-                    rms_error_mm = EXCLUDED.rms_error_mm, max_error_mm = EXCLUDED.max_error_mm,
-                    summary = EXCLUDED.summary, received_at = now()
-                -- A copy of the session that is not newer changes nothing: an ended session
-                -- stays ended, and the same copy twice is written once.
-                WHERE (clinic.sessions.stopped = 'running' OR EXCLUDED.stopped <> 'running')
-                  AND (clinic.sessions.ended_at, clinic.sessions.stopped, clinic.sessions.reason,
-                       clinic.sessions.duration_s, clinic.sessions.samples,
-                       clinic.sessions.rms_error_mm, clinic.sessions.max_error_mm,
-                       clinic.sessions.summary)
-                      IS DISTINCT FROM
-                      (EXCLUDED.ended_at, EXCLUDED.stopped, EXCLUDED.reason, EXCLUDED.duration_s,
-                       EXCLUDED.samples, EXCLUDED.rms_error_mm, EXCLUDED.max_error_mm,
-                       EXCLUDED.summary)",
+    let row = tx
+        .query_one(
+            "SELECT device_seq, written FROM clinic.push_session($1, $2, $3, $4,
+                 CAST($5::text AS timestamptz), CAST($6::text AS timestamptz), $7, $8, $9, $10,
+                 $11, $12, $13, CAST($14::text AS jsonb))",
             &[
                 &session.id,
-                &device_seq,
+                &session.device_seq,
                 &session.patient_id,
                 &session.exercise,
                 &session.started_at,
@@ -261,33 +187,13 @@ pub fn push_session(
                 &session.summary_json,
             ],
         )
-        .map_err(fail)?
-        > 0;
-    if !session_written {
-        require_own(&mut tx, "sessions", "session", session.id)?;
-    }
-    let device_seq: i64 = tx
-        .query_one(
-            "SELECT device_seq FROM clinic.sessions WHERE id = $1",
-            &[&session.id],
-        )
-        .map_err(fail)?
-        .get(0);
+        .map_err(fail)?;
+    let (device_seq, session_written): (i64, bool) = (row.get(0), row.get(1));
     let mut repetitions_written = 0;
     for rep in &session.repetitions {
-        let written = tx
-            .execute(
-                "INSERT INTO clinic.session_repetitions
-                     (id, session_id, repetition, duration_s, rms_error_mm, max_error_mm)
-                 VALUES ($1, $2, $3, $4, $5, $6)
-                 ON CONFLICT (id) DO UPDATE
-                    SET duration_s = EXCLUDED.duration_s, rms_error_mm = EXCLUDED.rms_error_mm,
-                        max_error_mm = EXCLUDED.max_error_mm
-                    WHERE (clinic.session_repetitions.duration_s,
-                           clinic.session_repetitions.rms_error_mm,
-                           clinic.session_repetitions.max_error_mm)
-                          IS DISTINCT FROM
-                          (EXCLUDED.duration_s, EXCLUDED.rms_error_mm, EXCLUDED.max_error_mm)",
+        let written: bool = tx
+            .query_one(
+                "SELECT clinic.push_repetition($1, $2, $3, $4, $5, $6)",
                 &[
                     &rep.id,
                     &session.id,
@@ -297,11 +203,9 @@ pub fn push_session(
                     &rep.max_error_mm,
                 ],
             )
-            .map_err(fail)?;
-        if written == 0 {
-            require_own(&mut tx, "session_repetitions", "repetition", rep.id)?;
-        }
-        repetitions_written += written;
+            .map_err(fail)?
+            .get(0);
+        repetitions_written += u64::from(written);
     }
     let (mut log_written, mut log_over_limit) = (false, false);
     if let Some((log_id, mcap)) = &session.log {
@@ -309,16 +213,12 @@ pub fn push_session(
             log_over_limit = true;
         } else {
             log_written = tx
-                .execute(
-                    "INSERT INTO clinic.session_logs (id, session_id, mcap) VALUES ($1, $2, $3)
-                     ON CONFLICT (id) DO NOTHING",
+                .query_one(
+                    "SELECT clinic.push_log($1, $2, $3)",
                     &[log_id, &session.id, mcap],
                 )
                 .map_err(fail)?
-                > 0;
-            if !log_written {
-                require_own(&mut tx, "session_logs", "log", *log_id)?;
-            }
+                .get(0);
         }
     }
     tx.commit().map_err(fail)?;

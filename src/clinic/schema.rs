@@ -28,7 +28,26 @@ pub struct InitReport {
     pub version: i32,
     /// The migrations applied now, by name (none when it was up to date).
     pub applied: Vec<String>,
+    /// Device roles renamed now (migration V4: a role name no longer says whose device it
+    /// is). Each device's URL must name its new role; its password is unchanged.
+    pub renamed_roles: Vec<RenamedRole>,
 }
+
+/// A device's role renamed by a migration.
+#[derive(Debug, Clone, PartialEq, Eq, Serialize)]
+pub struct RenamedRole {
+    /// The device's name.
+    pub device: String,
+    /// Its role before.
+    pub from: String,
+    /// Its role now: the user of the device's clinic URL.
+    pub to: String,
+}
+
+/// How long `init` waits for a lock (the migration lock, a table a migration alters) before it
+/// gives up with nothing changed: a session holding a table open must not make every other
+/// session queue behind the migration's lock.
+pub const INIT_LOCK_TIMEOUT_S: u32 = 10;
 
 /// The schema version this build makes: its last migration's.
 #[must_use]
@@ -123,12 +142,75 @@ pub fn init(client: &mut Client) -> Result<InitReport, ClinicError> {
 /// As [`init`].
 pub fn init_up_to(client: &mut Client, target: i32) -> Result<InitReport, ClinicError> {
     client
+        .batch_execute(&format!("SET lock_timeout = '{INIT_LOCK_TIMEOUT_S}s'"))
+        .map_err(|e| ClinicError::database("setting up the migration", &e))?;
+    client
         .execute("SELECT pg_advisory_lock($1)", &[&MIGRATION_LOCK])
         .map_err(|e| ClinicError::database("taking the migration lock", &e))?;
     let result = migrate(client, target.min(version()));
     // The lock also ends with the session; an unlock that fails leaves it to that.
     let _ = client.execute("SELECT pg_advisory_unlock($1)", &[&MIGRATION_LOCK]);
+    let _ = client.batch_execute("RESET lock_timeout");
     result
+}
+
+/// Refuses a migration history refinery could not read (it panics on a checksum that is not a
+/// number, a date that is not RFC 3339, a missing name): such a history was written by hand.
+fn check_history(client: &mut Client) -> Result<(), ClinicError> {
+    let rows = client
+        .query(
+            &format!("SELECT version, name, applied_on, checksum FROM {HISTORY_TABLE} ORDER BY 1"),
+            &[],
+        )
+        .map_err(|e| ClinicError::database("reading the migration history", &e))?;
+    for row in &rows {
+        let version: i32 = row.get(0);
+        let (name, applied_on, checksum): (Option<String>, Option<String>, Option<String>) =
+            (row.get(1), row.get(2), row.get(3));
+        let bad = if name.is_none() {
+            Some("no name".to_owned())
+        } else if checksum.as_deref().and_then(|c| c.parse::<u64>().ok()).is_none() {
+            Some(format!(
+                "checksum {:?} is not a number",
+                checksum.unwrap_or_default()
+            ))
+        } else if applied_on.as_deref().is_none_or(|d| {
+            time::OffsetDateTime::parse(d, &time::format_description::well_known::Rfc3339)
+                .is_err()
+        }) {
+            Some(format!(
+                "applied_on {:?} is not an RFC 3339 date",
+                applied_on.unwrap_or_default()
+            ))
+        } else {
+            None
+        };
+        if let Some(reason) = bad {
+            return Err(ClinicError::Refused(format!(
+                "the clinic schema's migration history ({HISTORY_TABLE}) is damaged: version \
+                 {version}: {reason}; it was not written by nurse-ctl clinic init: restore it \
+                 from a backup; nothing was changed"
+            )));
+        }
+    }
+    Ok(())
+}
+
+/// The devices' names and role names, when the schema has its `devices` table.
+fn device_roles(client: &mut Client) -> Result<Vec<(String, String)>, ClinicError> {
+    let exists: bool = client
+        .query_one("SELECT to_regclass('clinic.devices') IS NOT NULL", &[])
+        .map_err(|e| ClinicError::database("reading the devices", &e))?
+        .get(0);
+    if !exists {
+        return Ok(Vec::new());
+    }
+    Ok(client
+        .query("SELECT name, role_name::text FROM clinic.devices ORDER BY name", &[])
+        .map_err(|e| ClinicError::database("reading the devices", &e))?
+        .iter()
+        .map(|r| (r.get(0), r.get(1)))
+        .collect())
 }
 
 fn migrate(client: &mut Client, target: i32) -> Result<InitReport, ClinicError> {
@@ -141,12 +223,27 @@ fn migrate(client: &mut Client, target: i32) -> Result<InitReport, ClinicError> 
         client
             .batch_execute(&format!("CREATE SCHEMA IF NOT EXISTS {SCHEMA}"))
             .map_err(|e| ClinicError::database("creating the schema", &e))?;
+    } else {
+        check_history(client)?;
     }
+    let roles_before = device_roles(client)?;
     let mut runner = embedded::migrations::runner()
         .set_grouped(true)
         .set_target(refinery::Target::Version(target));
     runner.set_migration_table_name(HISTORY_TABLE);
     let report = runner.run(client).map_err(|e| migration_error(&e))?;
+    let roles_after = device_roles(client)?;
+    let renamed_roles = roles_before
+        .into_iter()
+        .filter_map(|(device, from)| {
+            let (_, to) = roles_after.iter().find(|(d, _)| *d == device)?;
+            (*to != from).then(|| RenamedRole {
+                device,
+                from,
+                to: to.clone(),
+            })
+        })
+        .collect();
     Ok(InitReport {
         from_version,
         version: from_version.max(target),
@@ -155,6 +252,7 @@ fn migrate(client: &mut Client, target: i32) -> Result<InitReport, ClinicError> 
             .iter()
             .map(ToString::to_string)
             .collect(),
+        renamed_roles,
     })
 }
 
@@ -169,15 +267,19 @@ fn migration_error(err: &refinery::Error) -> ClinicError {
             "the clinic schema has migration {migration}, which this nurse-ctl does not know; \
              nothing was changed"
         )),
-        Kind::Connection(context, cause) => {
-            let message = cause
-                .downcast_ref::<postgres::Error>()
-                .map_or_else(|| cause.to_string(), super::describe);
-            ClinicError::Database {
+        Kind::Connection(context, cause) => match cause.downcast_ref::<postgres::Error>() {
+            Some(e) => match ClinicError::database("applying the migrations", e) {
+                ClinicError::Database { context: c, message } => ClinicError::Database {
+                    context: c,
+                    message: format!("{context}: {message}"),
+                },
+                other => other,
+            },
+            None => ClinicError::Database {
                 context: "applying the migrations",
-                message: format!("{context}: {message}"),
-            }
-        }
+                message: format!("{context}: {cause}"),
+            },
+        },
         other => ClinicError::Database {
             context: "applying the migrations",
             message: other.to_string(),

@@ -5,8 +5,9 @@
 //! Each record is acknowledged in the outbox only after the clinic's transaction for it has
 //! committed, so a sync cut anywhere (the server killed, the connection lost, this process
 //! killed) loses nothing and, the pushes being idempotent by UUID, duplicates nothing: the next
-//! sync sends again what was not acknowledged. A record the clinic refuses as another device's
-//! is left in the outbox and the sync goes on with the others; it ends refused, naming it.
+//! sync sends again what was not acknowledged. A record the clinic refuses (another device's,
+//! or one its rules reject: a figure that is not finite, a bound of the device's) is left in
+//! the outbox, named, and the sync goes on with the others; it ends refused, naming it.
 
 use std::io::Read as _;
 use std::path::Path;
@@ -26,6 +27,12 @@ use crate::store::{
 pub const MAX_LOG_LIMIT_MIB: u32 = 64;
 /// The log size limit when the configuration sets none, MiB.
 pub const DEFAULT_LOG_LIMIT_MIB: u32 = 16;
+
+/// The longest a sync's statement waits for a lock another session holds, ms.
+pub const LOCK_TIMEOUT_MS: u32 = 3_000;
+
+/// The longest one statement of a sync may run (a session's 64 MiB log among them), ms.
+pub const STATEMENT_TIMEOUT_MS: u32 = 60_000;
 
 /// How a sync runs.
 #[derive(Debug, Clone, Copy)]
@@ -61,7 +68,8 @@ pub struct SyncReport {
     pub logs_over_limit: usize,
     /// Prescriptions pulled: new or changed on the device, withdrawn, refused.
     pub pulled: Pulled,
-    /// Records the clinic refused as another device's: kept in the outbox.
+    /// Records the clinic refused (another device's, or rejected by its rules), one line each
+    /// naming the record and the reason: kept in the outbox, sent again at the next sync.
     pub refused: Vec<String>,
     /// Sessions kept in the outbox behind a refused one (or one whose patient was refused),
     /// so that the clinic numbers the device's sessions in the device's order.
@@ -94,11 +102,18 @@ pub fn sync(
     options: &SyncOptions,
 ) -> Result<SyncReport, SyncError> {
     super::schema::require_current(client)?;
+    super::security::check(client)?;
     // A record leaves the outbox when its commit returns: the commit must then be durable,
     // whatever the server's default (a server that crashes after acknowledging an
-    // asynchronous commit loses it, and the device would not send it again).
+    // asynchronous commit loses it, and the device would not send it again). And a sync never
+    // waits long on another session: a lock it cannot have within LOCK_TIMEOUT_MS stops it
+    // (exit 1, the rest queued) instead of hanging the device.
     client
-        .batch_execute("SET synchronous_commit = on")
+        .batch_execute(&format!(
+            "SET synchronous_commit = on; SET lock_timeout = {LOCK_TIMEOUT_MS};
+             SET statement_timeout = {STATEMENT_TIMEOUT_MS};
+             SET idle_in_transaction_session_timeout = {STATEMENT_TIMEOUT_MS}"
+        ))
         .map_err(|e| ClinicError::database("setting up the sync", &e))?;
     let mut report = SyncReport::default();
     let outbox = store.outbox()?;
@@ -107,32 +122,45 @@ pub fn sync(
     } else {
         indicatif::ProgressBar::hidden()
     };
-    // Patients refused this time: their sessions wait with them, and so does every later
-    // session (the clinic numbers sessions in the order they arrive, which must be the
-    // device's).
-    let mut held: Vec<String> = Vec::new();
+    // Patients refused this time: their sessions wait with them. Behind another device's
+    // record, so does every later session (the clinic numbers sessions in the order they
+    // arrive, which must be the device's, and the administrator can give the record back).
+    // A record the clinic's rules reject holds back nothing else: it would be rejected at
+    // every sync, and the device's sessions would never reach the clinic again.
+    // (patient, whether its refusal holds back every later session)
+    let mut held: Vec<(String, bool)> = Vec::new();
     let mut sessions_held = false;
     for entry in &outbox {
         let outcome = match &entry.item {
             OutboxItem::Patient(id) => push_patient(store, client, entry, id, &mut report),
-            OutboxItem::Session(id) if sessions_held || waits_for(store, *id, &held)? => {
-                sessions_held = true;
+            OutboxItem::Session(_) if sessions_held => {
                 report.waiting += 1;
                 Ok(())
             }
-            OutboxItem::Session(id) => {
-                push_session(store, client, entry, *id, options, &mut report)
-            }
+            OutboxItem::Session(id) => match waits_for(store, *id, &held)? {
+                Some(holds_later) => {
+                    sessions_held |= holds_later;
+                    report.waiting += 1;
+                    Ok(())
+                }
+                None => push_session(store, client, entry, *id, options, &mut report),
+            },
         };
         match outcome {
             Ok(()) => {}
             Err(SyncError::Clinic(ClinicError::Refused(reason))) => {
                 match &entry.item {
-                    OutboxItem::Patient(id) => held.push(id.clone()),
+                    OutboxItem::Patient(id) => held.push((id.clone(), true)),
                     OutboxItem::Session(_) => {
                         sessions_held = true;
                         report.waiting += 1;
                     }
+                }
+                report.refused.push(reason);
+            }
+            Err(SyncError::Clinic(ClinicError::Rejected(reason))) => {
+                if let OutboxItem::Patient(id) = &entry.item {
+                    held.push((id.clone(), false));
                 }
                 report.refused.push(reason);
             }
@@ -182,17 +210,21 @@ fn push_patient(
     Ok(())
 }
 
-/// Whether session `id` is of a patient the clinic refused in this sync.
-fn waits_for(store: &Store, id: i64, held: &[String]) -> Result<bool, SyncError> {
+/// Whether session `id` is of a patient the clinic refused in this sync, and if so whether
+/// that refusal holds back every later session too.
+fn waits_for(store: &Store, id: i64, held: &[(String, bool)]) -> Result<Option<bool>, SyncError> {
     if held.is_empty() {
-        return Ok(false);
+        return Ok(None);
     }
     let patient = store.session_to_sync(id)?.patient_uuid;
-    Ok(held.iter().any(|p| {
-        store
-            .patient_to_sync(p)
-            .is_ok_and(|h| Some(&h.uuid) == patient.as_ref())
-    }))
+    Ok(held
+        .iter()
+        .find(|(p, _)| {
+            store
+                .patient_to_sync(p)
+                .is_ok_and(|h| Some(&h.uuid) == patient.as_ref())
+        })
+        .map(|(_, holds_later)| *holds_later))
 }
 
 fn push_session(

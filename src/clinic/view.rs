@@ -38,17 +38,29 @@ fn utc(column: &str) -> String {
 /// The longest one of the view's statements may run on the server, ms.
 pub const STATEMENT_TIMEOUT_MS: u32 = 10_000;
 
+/// The longest one of the view's statements waits for a lock another session holds, ms: the
+/// page then says the database is busy (503) instead of waiting out [`STATEMENT_TIMEOUT_MS`].
+pub const LOCK_TIMEOUT_MS: u32 = 2_000;
+
+/// The repetitions of a session one answer holds when the page does not say.
+pub const DEFAULT_REPETITIONS_PAGE: u32 = 100;
+
+/// The most repetitions of a session one answer holds.
+pub const MAX_REPETITIONS_PAGE: u32 = 200;
+
 /// Sets up a connection for the view: a statement that runs longer than
-/// [`STATEMENT_TIMEOUT_MS`] is cancelled by the server, and no JIT compilation (the view's
-/// queries are short; compiling them costs more than it saves, about 9 ms of the dashboard's 60
-/// over 1,000 patients).
+/// [`STATEMENT_TIMEOUT_MS`] or waits on a lock longer than [`LOCK_TIMEOUT_MS`] is cancelled by
+/// the server (and answered 503), and no JIT compilation (the view's queries are short;
+/// compiling them costs more than it saves, about 9 ms of the dashboard's 60 over 1,000
+/// patients).
 ///
 /// # Errors
 /// A database error.
 pub fn set_up(client: &mut Client) -> Result<(), ClinicError> {
     client
         .batch_execute(&format!(
-            "SET statement_timeout = {STATEMENT_TIMEOUT_MS}; SET jit = off;
+            "SET statement_timeout = {STATEMENT_TIMEOUT_MS}; SET lock_timeout = {LOCK_TIMEOUT_MS};
+             SET idle_in_transaction_session_timeout = {STATEMENT_TIMEOUT_MS}; SET jit = off;
              SET application_name = 'nurse-ctl ui --clinic'"
         ))
         .map_err(|e| ClinicError::database("setting up the connection", &e))
@@ -65,7 +77,8 @@ pub struct Therapist {
 
 /// Refuses a connection that is not a therapist's under row-level security (the schema's
 /// owner, a superuser or a role that bypasses row-level security, a device's role, a role that
-/// is not a member of `nurse_therapist`), and a schema not at this build's version.
+/// is not a member of `nurse_therapist`), a schema not at this build's version, and one whose
+/// row-level security is not the schema's ([`super::security::check`]).
 ///
 /// # Errors
 /// [`ClinicError::Refused`] naming the role and what to log in as instead.
@@ -109,6 +122,7 @@ pub fn require_therapist(client: &mut Client) -> Result<Therapist, ClinicError> 
         return refuse(&format!("is not a member of {THERAPIST_GROUP}"));
     }
     schema::require_current(client)?;
+    super::security::check(client)?;
     Ok(Therapist {
         role,
         schema_version: schema::version(),
@@ -492,19 +506,60 @@ pub struct SessionDetail {
     pub max_error_mm: Option<f64>,
     /// Motors M1 and M2, from the summary.
     pub joints: Option<[JointTrend; 2]>,
-    /// The figures of each repetition, in order.
+    /// The figures of the repetitions of the page asked for, in order.
     pub repetitions: Vec<RepetitionFigures>,
+    /// How many repetitions the session has in all.
+    pub repetitions_total: i64,
+    /// How many repetitions come before the page's first.
+    pub repetitions_offset: i64,
     /// The size of the MCAP log the device sent, bytes (none if it sent none).
     pub log_bytes: Option<i64>,
     /// When the clinic received the latest copy (UTC, RFC 3339).
     pub received_at: String,
 }
 
-/// The latest session of patient `id` (by its device's session number), whatever its end.
+/// A page of a list: `limit` items after the first `offset`.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub struct Page {
+    /// Items skipped.
+    pub offset: u32,
+    /// Items at most.
+    pub limit: u32,
+}
+
+impl Page {
+    /// The first page of the repetitions of a session.
+    pub const REPETITIONS: Self = Self {
+        offset: 0,
+        limit: DEFAULT_REPETITIONS_PAGE,
+    };
+
+    /// A page of repetitions, refused if it asks for more than [`MAX_REPETITIONS_PAGE`] or for
+    /// none.
+    ///
+    /// # Errors
+    /// [`ClinicError::Refused`] naming the value and the range.
+    pub fn repetitions(offset: u32, limit: u32) -> Result<Self, ClinicError> {
+        if (1..=MAX_REPETITIONS_PAGE).contains(&limit) {
+            Ok(Self { offset, limit })
+        } else {
+            Err(ClinicError::Refused(format!(
+                "limit {limit} is outside 1 to {MAX_REPETITIONS_PAGE} repetitions per answer"
+            )))
+        }
+    }
+}
+
+/// The latest session of patient `id` (by its device's session number), whatever its end,
+/// with the repetitions of `page`.
 ///
 /// # Errors
 /// [`ClinicError::Refused`] for a patient the role does not see; a database error.
-pub fn latest_session(client: &mut Client, id: Uuid) -> Result<Option<SessionDetail>, ClinicError> {
+pub fn latest_session(
+    client: &mut Client,
+    id: Uuid,
+    page: Page,
+) -> Result<Option<SessionDetail>, ClinicError> {
     patient(client, id)?;
     let fail = |e: postgres::Error| ClinicError::database("reading the latest session", &e);
     let Some(r) = client
@@ -529,11 +584,19 @@ pub fn latest_session(client: &mut Client, id: Uuid) -> Result<Option<SessionDet
         return Ok(None);
     };
     let session: Uuid = r.get(0);
+    let repetitions_total: i64 = client
+        .query_one(
+            "SELECT count(*) FROM clinic.session_repetitions WHERE session_id = $1",
+            &[&session],
+        )
+        .map_err(fail)?
+        .get(0);
     let repetitions = client
         .query(
             "SELECT repetition, duration_s, rms_error_mm, max_error_mm
-             FROM clinic.session_repetitions WHERE session_id = $1 ORDER BY repetition",
-            &[&session],
+             FROM clinic.session_repetitions WHERE session_id = $1 ORDER BY repetition
+             OFFSET $2 LIMIT $3",
+            &[&session, &i64::from(page.offset), &i64::from(page.limit)],
         )
         .map_err(fail)?
         .iter()
@@ -559,6 +622,8 @@ pub fn latest_session(client: &mut Client, id: Uuid) -> Result<Option<SessionDet
         max_error_mm: r.get(11),
         joints: joints_of(r.get(12)),
         repetitions,
+        repetitions_total,
+        repetitions_offset: i64::from(page.offset),
         log_bytes: r.get(13),
         received_at: r.get(14),
     }))

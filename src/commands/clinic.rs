@@ -59,7 +59,7 @@ pub fn run(cmd: &ClinicCommand, global: &GlobalOptions) -> anyhow::Result<()> {
             let mut client = connect(db)?;
             let report = schema::init(&mut client).map_err(into_anyhow)?;
             emit(global.json, &report, |r| {
-                if r.applied.is_empty() {
+                let mut text = if r.applied.is_empty() {
                     format!("clinic schema at version {}: up to date", r.version)
                 } else {
                     format!(
@@ -68,7 +68,15 @@ pub fn run(cmd: &ClinicCommand, global: &GlobalOptions) -> anyhow::Result<()> {
                         r.version,
                         r.applied.join(", ")
                     )
+                };
+                for renamed in &r.renamed_roles {
+                    text.push_str(&format!(
+                        "\n  device {}: its role {} is now {}: put it in the device's clinic URL \
+                         (the password is unchanged)",
+                        renamed.device, renamed.from, renamed.to
+                    ));
                 }
+                text
             })
         }
         ClinicCommand::AddDevice { name, db } => {

@@ -19,7 +19,8 @@ pub const CLINIC_ENV: &str = "NURSE_CLINIC_URL";
 #[derive(Debug, Args)]
 pub struct SyncArgs {
     /// The clinic database, with this device's credential:
-    /// postgresql://nurse_device_NAME:PASSWORD@HOST:PORT/DATABASE?sslmode=require
+    /// postgresql://ROLE:PASSWORD@HOST:PORT/DATABASE?sslmode=require (the role and password
+    /// clinic add-device printed)
     /// [default: the configuration's [clinic] url]. Better given in NURSE_CLINIC_URL or the
     /// configuration file than on the command line.
     #[arg(long, value_name = "URL", env = CLINIC_ENV, hide_env_values = true)]
@@ -30,7 +31,8 @@ pub struct SyncArgs {
 ///
 /// # Errors
 /// A refusal (exit 2) for a missing or malformed URL, a failed login (a wrong password or a
-/// revoked credential), a clinic schema of another version, a record of another device's; a
+/// revoked credential), a clinic schema of another version or whose row-level security is not
+/// the schema's, a record of another device's or one the clinic's rules reject; a
 /// fault (exit 1) when the clinic fails during the sync (what was acknowledged stays so, the
 /// rest stays queued for the next sync).
 pub fn run(args: &SyncArgs, config: &Config, global: &GlobalOptions) -> anyhow::Result<()> {
@@ -101,6 +103,7 @@ fn run_sync(
         other => into_anyhow(other),
     })?;
     clinic::schema::require_current(&mut client).map_err(into_anyhow)?;
+    clinic::security::check(&mut client).map_err(into_anyhow)?;
     let store = crate::data::open_store(global)?;
     let options = SyncOptions {
         log_limit_bytes: u64::from(config.clinic.log_limit_mib) * crate::input::MIB,

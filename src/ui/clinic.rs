@@ -11,6 +11,10 @@
 //! The database is reached through a few pooled connections. One that fails is dropped and the
 //! next request connects again, so a restarted server is picked up by itself; while it cannot
 //! be reached every request answers 503 with the reason, within [`ANSWER_WITHIN`] at the most.
+//! So does a request that waits on a lock another session holds (after
+//! [`view::LOCK_TIMEOUT_MS`]) or runs over [`view::STATEMENT_TIMEOUT_MS`], and every request
+//! while the database's row-level security is not the schema's (checked before each one:
+//! [`crate::clinic::security::check`]).
 
 use std::collections::HashMap;
 use std::sync::{Arc, Mutex, PoisonError};
@@ -89,7 +93,7 @@ impl ClinicDb {
             Some(client) if !client.is_closed() => client,
             _ => Self::connect(&self.url).map_err(unreachable)?.0,
         };
-        let result = f(&mut client);
+        let result = crate::clinic::security::check(&mut client).and_then(|()| f(&mut client));
         if client.is_closed() {
             // Lost under the query: the next request connects again.
             return Err(match result {
@@ -115,19 +119,26 @@ impl ClinicDb {
 /// A connection that could not be made: 503, with the reason (a server down, a login refused).
 fn unreachable(err: ClinicError) -> ApiError {
     let status = match err {
-        ClinicError::Connect(_) => StatusCode::SERVICE_UNAVAILABLE,
-        ClinicError::Refused(_) | ClinicError::BadUrl { .. } => StatusCode::FORBIDDEN,
-        ClinicError::Database { .. } => StatusCode::SERVICE_UNAVAILABLE,
+        ClinicError::Refused(_) | ClinicError::Rejected(_) | ClinicError::BadUrl { .. } => {
+            StatusCode::FORBIDDEN
+        }
+        ClinicError::Connect(_)
+        | ClinicError::Unsafe(_)
+        | ClinicError::Busy { .. }
+        | ClinicError::Database { .. } => StatusCode::SERVICE_UNAVAILABLE,
     };
     ApiError::status(status, format!("the clinic database: {err}"))
 }
 
-/// A refusal is a 400 (nothing written), a database failure a 500.
+/// A refusal is a 400 (nothing written); a database that is busy or not safe to use a 503
+/// (the request may be tried again later); any other database failure a 500.
 fn refused_or_failed(err: ClinicError) -> ApiError {
-    if err.is_refusal() {
-        ApiError::bad_request(err.to_string())
-    } else {
-        ApiError::status(StatusCode::INTERNAL_SERVER_ERROR, err.to_string())
+    match err {
+        ClinicError::Busy { .. } | ClinicError::Unsafe(_) => {
+            ApiError::status(StatusCode::SERVICE_UNAVAILABLE, err.to_string())
+        }
+        _ if err.is_refusal() => ApiError::bad_request(err.to_string()),
+        _ => ApiError::status(StatusCode::INTERNAL_SERVER_ERROR, err.to_string()),
     }
 }
 
@@ -245,13 +256,27 @@ pub async fn progress(
     Ok(Json(serde_json::to_value(trend).map_err(internal)?))
 }
 
-/// `GET /api/clinic/patients/{id}/latest`: its latest session in detail (`null` if none).
+/// `GET /api/clinic/patients/{id}/latest?offset=N&limit=M`: its latest session in detail
+/// (`null` if none), with M of its repetitions after the first N (0 and
+/// [`view::DEFAULT_REPETITIONS_PAGE`] unless given).
 pub async fn latest(
     State(state): State<AppState>,
     Path(id): Path<String>,
+    Query(params): Query<HashMap<String, String>>,
 ) -> ApiResult<Json<Value>> {
     let id = patient_id(&id)?;
-    let latest = query(&state, move |c| view::latest_session(c, id)).await?;
+    let number = |key: &str, default: u32| match params.get(key) {
+        None => Ok(default),
+        Some(text) => text.parse::<u32>().map_err(|_| {
+            ApiError::bad_request(format!("{key} '{text}' is not a whole number"))
+        }),
+    };
+    let page = view::Page::repetitions(
+        number("offset", view::Page::REPETITIONS.offset)?,
+        number("limit", view::Page::REPETITIONS.limit)?,
+    )
+    .map_err(refused_or_failed)?;
+    let latest = query(&state, move |c| view::latest_session(c, id, page)).await?;
     Ok(Json(serde_json::to_value(latest).map_err(internal)?))
 }
 

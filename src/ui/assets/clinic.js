@@ -7,6 +7,11 @@
   const $ = (id) => document.getElementById(id);
   const { api, notice, cell, fixed, facts, numberOrNull, chart, colours } = Nurse;
   let selected = null; // the selected patient's record id
+  let latestShown = null; // the latest session shown, for its pages of repetitions
+  const REPETITIONS_PAGE = 100; // the API's default page (view::DEFAULT_REPETITIONS_PAGE)
+
+  $("repetitions-prev").addEventListener("click", () => repetitionsPage(-1));
+  $("repetitions-next").addEventListener("click", () => repetitionsPage(1));
 
   async function status() {
     const s = $("clinic-status");
@@ -115,9 +120,23 @@
     chart($("chart-shake"), both("rms_acc_error_deg_s2"), labels);
   }
 
+  /** Another page of the latest session's repetitions (the API answers a page at a time). */
+  async function repetitionsPage(step) {
+    const s = latestShown;
+    if (!s || !selected) return;
+    const offset = Math.max(0, s.repetitions_offset + step * REPETITIONS_PAGE);
+    try {
+      showLatest(await api("GET", "/clinic/patients/" + selected + "/latest?offset=" + offset + "&limit=" + REPETITIONS_PAGE));
+    } catch (e) {
+      notice(e.message, "bad");
+    }
+  }
+
   function showLatest(s) {
+    latestShown = s;
     const reps = $("repetitions").tBodies[0];
     reps.replaceChildren();
+    $("repetitions-page").hidden = true;
     if (!s) {
       facts($("latest"), [["none yet", ""]]);
       return;
@@ -142,6 +161,11 @@
       cell(tr, fixed(r.max_error_mm, 3));
       reps.appendChild(tr);
     }
+    const last = s.repetitions_offset + s.repetitions.length;
+    $("repetitions-page").hidden = s.repetitions_total <= s.repetitions.length && s.repetitions_offset === 0;
+    $("repetitions-range").textContent = "repetitions " + (s.repetitions.length ? s.repetitions_offset + 1 : 0) + " to " + last + " of " + s.repetitions_total;
+    $("repetitions-prev").disabled = s.repetitions_offset === 0;
+    $("repetitions-next").disabled = last >= s.repetitions_total;
   }
 
   function showPrescriptions(list) {

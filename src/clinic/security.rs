@@ -1,0 +1,316 @@
+//! The check that the clinic database still holds the rules its migrations made, run before a
+//! device syncs and before the therapists' view serves anything: row-level security switched
+//! on for every clinic table, exactly the policies of migrations V2 and V3, the function every
+//! device policy is keyed on unchanged, and no write privilege on a table for the devices
+//! (they write through the functions of migration V4). A table owner can switch row-level
+//! security off or rewrite a policy with one statement, and nothing else would notice: devices
+//! would then read each other's rows.
+//!
+//! The check reads the catalogues only (every role may), in one transaction with the search
+//! path set to `pg_catalog`, so that the server prints every expression fully qualified.
+
+use postgres::Client;
+
+use super::ClinicError;
+use super::devices::DEVICE_GROUP;
+
+/// The clinic tables under row-level security (every table but the migrations' history).
+pub const TABLES: [&str; 6] = [
+    "devices",
+    "patients",
+    "prescriptions",
+    "sessions",
+    "session_repetitions",
+    "session_logs",
+];
+
+/// A device's own rows: the `USING` and `WITH CHECK` of every `device_own` policy.
+const OWN_DEVICE: &str = "(device_id = ( SELECT clinic.current_device() AS current_device))";
+
+/// Of a therapist's own prescriptions.
+const OWN_PRESCRIPTION: &str = "(prescribed_by = CURRENT_USER)";
+
+/// One policy as `pg_policies` shows it: table, name, command, role, `USING`, `WITH CHECK`
+/// (whitespace collapsed; all permissive).
+type Policy = (
+    &'static str,
+    &'static str,
+    &'static str,
+    &'static str,
+    Option<&'static str>,
+    Option<&'static str>,
+);
+
+/// The policies of this build's schema, by table and name.
+const POLICIES: [Policy; 15] = [
+    (
+        "devices",
+        "device_self",
+        "SELECT",
+        "nurse_device",
+        Some("(role_name = CURRENT_USER)"),
+        None,
+    ),
+    (
+        "devices",
+        "therapist_reads",
+        "SELECT",
+        "nurse_therapist",
+        Some("true"),
+        None,
+    ),
+    (
+        "patients",
+        "device_own",
+        "ALL",
+        "nurse_device",
+        Some(OWN_DEVICE),
+        Some(OWN_DEVICE),
+    ),
+    (
+        "patients",
+        "therapist_reads",
+        "SELECT",
+        "nurse_therapist",
+        Some("true"),
+        None,
+    ),
+    (
+        "prescriptions",
+        "device_reads",
+        "SELECT",
+        "nurse_device",
+        Some(
+            "(patient_id IN ( SELECT patients.id FROM clinic.patients WHERE \
+             (patients.device_id = ( SELECT clinic.current_device() AS current_device))))",
+        ),
+        None,
+    ),
+    (
+        "prescriptions",
+        "therapist_amends",
+        "UPDATE",
+        "nurse_therapist",
+        Some(OWN_PRESCRIPTION),
+        Some(OWN_PRESCRIPTION),
+    ),
+    (
+        "prescriptions",
+        "therapist_prescribes",
+        "INSERT",
+        "nurse_therapist",
+        None,
+        Some(OWN_PRESCRIPTION),
+    ),
+    (
+        "prescriptions",
+        "therapist_reads",
+        "SELECT",
+        "nurse_therapist",
+        Some("true"),
+        None,
+    ),
+    (
+        "prescriptions",
+        "therapist_withdraws",
+        "DELETE",
+        "nurse_therapist",
+        Some(OWN_PRESCRIPTION),
+        None,
+    ),
+    (
+        "session_logs",
+        "device_own",
+        "ALL",
+        "nurse_device",
+        Some(OWN_DEVICE),
+        Some(OWN_DEVICE),
+    ),
+    (
+        "session_logs",
+        "therapist_reads",
+        "SELECT",
+        "nurse_therapist",
+        Some("true"),
+        None,
+    ),
+    (
+        "session_repetitions",
+        "device_own",
+        "ALL",
+        "nurse_device",
+        Some(OWN_DEVICE),
+        Some(OWN_DEVICE),
+    ),
+    (
+        "session_repetitions",
+        "therapist_reads",
+        "SELECT",
+        "nurse_therapist",
+        Some("true"),
+        None,
+    ),
+    (
+        "sessions",
+        "device_own",
+        "ALL",
+        "nurse_device",
+        Some(OWN_DEVICE),
+        Some(OWN_DEVICE),
+    ),
+    (
+        "sessions",
+        "therapist_reads",
+        "SELECT",
+        "nurse_therapist",
+        Some("true"),
+        None,
+    ),
+];
+
+/// The body of `clinic.current_device()` (migration V1), on which every device policy rests.
+const CURRENT_DEVICE_BODY: &str =
+    "SELECT id FROM clinic.devices WHERE role_name = current_user AND revoked_at IS NULL";
+
+fn collapse(text: &str) -> String {
+    text.split_whitespace().collect::<Vec<_>>().join(" ")
+}
+
+/// Refuses a clinic database whose row-level security, policies or device privileges are not
+/// this build's schema's (call it after [`super::schema::require_current`]).
+///
+/// # Errors
+/// [`ClinicError::Unsafe`] naming the first table, policy or privilege that differs and what
+/// the administrator should do; a database error.
+pub fn check(client: &mut Client) -> Result<(), ClinicError> {
+    let fail = |e: postgres::Error| ClinicError::database("checking row-level security", &e);
+    let mut tx = client
+        .build_transaction()
+        .read_only(true)
+        .start()
+        .map_err(fail)?;
+    tx.batch_execute("SET LOCAL search_path = pg_catalog")
+        .map_err(fail)?;
+    let unsafe_ = |what: String| {
+        Err(ClinicError::Unsafe(format!(
+            "the clinic database is not safe to use: {what}; nothing was read or written: the \
+             clinic's administrator must restore it (nurse-ctl clinic init cannot: see \
+             docs/clinic.md, \"Roles and row-level security\")"
+        )))
+    };
+    let tables = tx
+        .query(
+            "SELECT c.relname::text, c.relrowsecurity
+             FROM pg_class c JOIN pg_namespace n ON n.oid = c.relnamespace
+             WHERE n.nspname = $1 AND c.relkind IN ('r', 'p') AND c.relname <> 'schema_history'",
+            &[&super::SCHEMA],
+        )
+        .map_err(fail)?;
+    for table in TABLES {
+        match tables.iter().find(|r| r.get::<_, String>(0) == table) {
+            None => return unsafe_(format!("the table clinic.{table} is missing")),
+            Some(r) if !r.get::<_, bool>(1) => {
+                return unsafe_(format!("row-level security is off on clinic.{table}"));
+            }
+            Some(_) => {}
+        }
+    }
+    if let Some(r) = tables
+        .iter()
+        .find(|r| !TABLES.contains(&r.get::<_, String>(0).as_str()) && !r.get::<_, bool>(1))
+    {
+        return unsafe_(format!(
+            "the table clinic.{} is not this schema's and has no row-level security",
+            r.get::<_, String>(0)
+        ));
+    }
+    let policies = tx
+        .query(
+            "SELECT tablename::text, policyname::text, permissive, cmd, roles::text[], qual,
+                    with_check
+             FROM pg_policies WHERE schemaname = $1 ORDER BY 1, 2",
+            &[&super::SCHEMA],
+        )
+        .map_err(fail)?;
+    for (table, name, cmd, role, using, check) in POLICIES {
+        let found = policies
+            .iter()
+            .find(|r| r.get::<_, String>(0) == table && r.get::<_, String>(1) == name);
+        let Some(r) = found else {
+            return unsafe_(format!("the policy {name} on clinic.{table} is missing"));
+        };
+        let same = r.get::<_, String>(2) == "PERMISSIVE"
+            && r.get::<_, String>(3) == cmd
+            && r.get::<_, Vec<String>>(4) == [role]
+            && r.get::<_, Option<String>>(5).map(|t| collapse(&t)) == using.map(collapse)
+            && r.get::<_, Option<String>>(6).map(|t| collapse(&t)) == check.map(collapse);
+        if !same {
+            return unsafe_(format!(
+                "the policy {name} on clinic.{table} was changed (it is not the schema's)"
+            ));
+        }
+    }
+    if let Some(r) = policies.iter().find(|r| {
+        let (table, name): (String, String) = (r.get(0), r.get(1));
+        !POLICIES.iter().any(|p| p.0 == table && p.1 == name)
+    }) {
+        return unsafe_(format!(
+            "the policy {} on clinic.{} is not the schema's",
+            r.get::<_, String>(1),
+            r.get::<_, String>(0)
+        ));
+    }
+    let body: Option<String> = tx
+        .query_opt(
+            "SELECT p.prosrc FROM pg_proc p JOIN pg_namespace n ON n.oid = p.pronamespace
+             WHERE n.nspname = $1 AND p.proname = 'current_device' AND NOT p.prosecdef",
+            &[&super::SCHEMA],
+        )
+        .map_err(fail)?
+        .map(|r| r.get(0));
+    if body.as_deref().map(collapse) != Some(collapse(CURRENT_DEVICE_BODY)) {
+        return unsafe_(
+            "the function clinic.current_device(), which every device policy is keyed on, was \
+             changed"
+                .to_owned(),
+        );
+    }
+    // The devices' group, each device's role and PUBLIC: no write privilege on any table.
+    let writer: Option<(String, String)> = tx
+        .query_opt(
+            "SELECT CASE WHEN g.oid = 0 THEN 'PUBLIC' ELSE g.rolname::text END, c.relname::text
+             FROM pg_class c JOIN pg_namespace n ON n.oid = c.relnamespace
+             CROSS JOIN (
+                 SELECT oid, rolname FROM pg_roles WHERE rolname = $2
+                 UNION ALL
+                 SELECT r.oid, r.rolname FROM pg_auth_members m
+                     JOIN pg_roles r ON r.oid = m.member
+                     JOIN pg_roles grp ON grp.oid = m.roleid AND grp.rolname = $2
+                 UNION ALL SELECT 0, 'PUBLIC'
+             ) g
+             WHERE n.nspname = $1 AND c.relkind IN ('r', 'p')
+               AND CASE WHEN g.oid = 0
+                   THEN EXISTS (SELECT 1 FROM aclexplode(coalesce(c.relacl, acldefault('r', c.relowner))) a
+                                WHERE a.grantee = 0
+                                  AND a.privilege_type IN ('INSERT', 'UPDATE', 'DELETE', 'TRUNCATE'))
+                   ELSE has_table_privilege(g.oid, c.oid, 'INSERT, UPDATE, DELETE, TRUNCATE')
+               END
+             LIMIT 1",
+            &[&super::SCHEMA, &DEVICE_GROUP],
+        )
+        .map_err(fail)?
+        .map(|r| (r.get(0), r.get(1)));
+    if let Some((role, table)) = writer {
+        let who = if role == DEVICE_GROUP || role == "PUBLIC" {
+            role
+        } else {
+            format!("the device role {role}")
+        };
+        return unsafe_(format!(
+            "{who} may write clinic.{table} directly (devices write through the schema's \
+             functions only)"
+        ));
+    }
+    tx.commit().map_err(fail)?;
+    Ok(())
+}
