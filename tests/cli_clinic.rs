@@ -106,12 +106,12 @@ fn fingerprint(client: &mut Client) -> Vec<String> {
         .collect()
 }
 
+/// A patient written as the device writes one: through the schema's function (V4).
 fn add_patient(device: &mut Client, pseudonym: &str) -> Uuid {
     let id = Uuid::new_v4();
     device
         .execute(
-            "INSERT INTO clinic.patients (id, pseudonym, arm, upper_arm_mm, forearm_mm)
-             VALUES ($1, $2, 'right', 300, 367.5)",
+            "SELECT clinic.push_patient($1, $2, 'right', 300, 367.5)",
             &[&id, &pseudonym],
         )
         .unwrap();
@@ -119,12 +119,21 @@ fn add_patient(device: &mut Client, pseudonym: &str) -> Uuid {
 }
 
 fn add_session(device: &mut Client, patient: Uuid, seq: i64) -> Result<Uuid, postgres::Error> {
-    let id = Uuid::new_v4();
+    push_session(device, Uuid::new_v4(), patient, seq, 1.25)
+}
+
+/// A completed session `id` of RMS error `rms_mm`, through the schema's function (V4).
+fn push_session(
+    device: &mut Client,
+    id: Uuid,
+    patient: Uuid,
+    seq: i64,
+    rms_mm: f64,
+) -> Result<Uuid, postgres::Error> {
     device.execute(
-        "INSERT INTO clinic.sessions (id, device_seq, patient_id, exercise, started_at, stopped,
-                                      rms_error_mm, max_error_mm)
-         VALUES ($1, $2, $3, 'circle', now(), 'completed', 1.25, 3.5)",
-        &[&id, &seq, &patient],
+        "SELECT clinic.push_session($1, $2, $3, 'circle', now(), now(), 'completed', NULL,
+                                    10, 10, 1000, $4, 3.5, NULL)",
+        &[&id, &seq, &patient, &rms_mm],
     )?;
     Ok(id)
 }
@@ -260,7 +269,11 @@ fn a_device_is_registered_and_revoked_and_its_rows_stay() {
     clinic.init();
     let (credential, mut device) = clinic.device("home-1");
     assert_eq!(credential["device"], "home-1");
-    assert_eq!(credential["role"], "nurse_device_home-1");
+    let role = credential["role"].as_str().unwrap().to_owned();
+    assert!(
+        role.starts_with("nurse_device_") && !role.contains("home"),
+        "{role}"
+    );
     let device_id: Uuid = credential["device_id"].as_str().unwrap().parse().unwrap();
     assert_eq!(credential["password"].as_str().unwrap().len(), 48);
     let me: Option<Uuid> = device
@@ -279,14 +292,14 @@ fn a_device_is_registered_and_revoked_and_its_rows_stay() {
     refused(&clinic.run(&["add-device", "Home 1"]), "lower-case letters");
 
     let revoked = clinic.json(&["revoke-device", "home-1"]);
-    assert_eq!(revoked["role"], "nurse_device_home-1");
+    assert_eq!(revoked["role"], role.as_str());
     assert_eq!(revoked["connections_ended"], 1);
     // The open connection was ended, and the credential no longer logs in.
     assert!(device.query_one("SELECT 1", &[]).is_err());
     let err = clinic
         .cluster
         .try_connect(
-            "nurse_device_home-1",
+            &role,
             credential["password"].as_str().unwrap(),
             &clinic.db,
         )
@@ -342,7 +355,8 @@ fn a_device_sees_and_writes_only_its_own_rows() {
         .unwrap();
     assert!(by_id.is_empty(), "A reads B's session by its id");
 
-    // Writing B's rows: an error, and B's rows unchanged.
+    // Writing B's rows: an error, and B's rows unchanged. A device has no write privilege on
+    // any table (V4): it writes through the schema's functions, which write its own rows only.
     let err = a
         .execute(
             "INSERT INTO clinic.patients (id, device_id, pseudonym, arm, upper_arm_mm, forearm_mm)
@@ -350,25 +364,21 @@ fn a_device_sees_and_writes_only_its_own_rows() {
             &[&Uuid::new_v4(), &b_id],
         )
         .unwrap_err();
-    assert!(db_message(&err).contains("row-level security"), "{err}");
+    assert!(db_message(&err).contains("permission denied"), "{err}");
     let err = add_session(&mut a, b_patient, 2).unwrap_err();
     assert!(db_message(&err).contains("foreign key"), "{err}");
+    let err = push_session(&mut a, b_session, a_patient, 9, 0.0).unwrap_err();
+    assert!(
+        db_message(&err).contains("is another device's record"),
+        "{err}"
+    );
     let err = a
-        .execute(
-            "INSERT INTO clinic.sessions (id, device_seq, patient_id, exercise, started_at, stopped)
-             VALUES ($1, 9, $2, 'circle', now(), 'completed')
-             ON CONFLICT (id) DO UPDATE SET rms_error_mm = 0",
-            &[&b_session, &a_patient],
-        )
-        .unwrap_err();
-    assert!(db_message(&err).contains("row-level security"), "{err}");
-    let updated = a
         .execute(
             "UPDATE clinic.sessions SET rms_error_mm = 0 WHERE id = $1",
             &[&b_session],
         )
-        .unwrap();
-    assert_eq!(updated, 0);
+        .unwrap_err();
+    assert!(db_message(&err).contains("permission denied"), "{err}");
     let rms: f64 = b
         .query_one(
             "SELECT rms_error_mm FROM clinic.sessions WHERE id = $1",
@@ -634,4 +644,288 @@ fn a_push_is_idempotent_and_never_takes_another_devices_record() {
         .unwrap()
         .get(0);
     assert_eq!(arm, "left");
+}
+
+/// Issue 29: a device's login could `LOCK TABLE clinic.sessions IN ACCESS EXCLUSIVE MODE` (its
+/// UPDATE right sufficed), and every other device's sync and the therapists' view waited on it.
+/// Since V4 a device has no write privilege on any table: no lock but ACCESS SHARE, no row
+/// locks, and its own open transaction holds nothing another device waits on.
+#[test]
+fn a_device_cannot_lock_the_clinics_tables() {
+    let clinic = Clinic::new("locks");
+    clinic.init();
+    let (a_cred, mut a) = clinic.device("lock-a");
+    let (_, mut b) = clinic.device("lock-b");
+    let a_patient = add_patient(&mut a, "P-A");
+    for table in nurse::clinic::security::TABLES {
+        for mode in ["ACCESS EXCLUSIVE", "EXCLUSIVE", "SHARE ROW EXCLUSIVE", "ROW EXCLUSIVE"] {
+            let mut tx = a.transaction().unwrap();
+            let err = tx
+                .batch_execute(&format!("LOCK TABLE clinic.{table} IN {mode} MODE"))
+                .unwrap_err();
+            assert!(
+                db_message(&err).contains("permission denied"),
+                "{table} {mode}: {err}"
+            );
+        }
+        let mut tx = a.transaction().unwrap();
+        let err = tx
+            .batch_execute(&format!("SELECT 1 FROM clinic.{table} FOR KEY SHARE"))
+            .unwrap_err();
+        assert!(db_message(&err).contains("permission denied"), "{table}: {err}");
+    }
+    // A's transaction left open in the middle of its own push: B pushes at once.
+    let mut tx = a.transaction().unwrap();
+    tx.execute(
+        "SELECT clinic.push_session($1, NULL, $2, 'circle', now(), NULL, 'running', NULL,
+                                    NULL, 10, NULL, NULL, NULL, NULL)",
+        &[&Uuid::new_v4(), &a_patient],
+    )
+    .unwrap();
+    let since = std::time::Instant::now();
+    let b_patient = add_patient(&mut b, "P-B");
+    add_session(&mut b, b_patient, 1).unwrap();
+    assert!(
+        since.elapsed() < std::time::Duration::from_secs(2),
+        "B waited {:?} on A",
+        since.elapsed()
+    );
+    tx.rollback().unwrap();
+    // And a device's role logs in with timeouts (a client may change its own, not others').
+    let settings: Vec<String> = clinic
+        .admin()
+        .query_one(
+            "SELECT rolconfig::text[] FROM pg_roles WHERE rolname = $1",
+            &[&a_cred["role"].as_str().unwrap()],
+        )
+        .unwrap()
+        .get(0);
+    for (key, value) in nurse::clinic::devices::ROLE_SETTINGS {
+        assert!(settings.contains(&format!("{key}={value}")), "{settings:?}");
+    }
+    let shown: String = a.query_one("SHOW lock_timeout", &[]).unwrap().get(0);
+    assert_eq!(shown, "5s");
+}
+
+/// Issue 29: NaN and Infinity passed V1's checks (in PostgreSQL `NaN > 0` is true), and a
+/// session of 1,000,000 repetitions was taken. Finite figures only, and the device's own
+/// bound of 1000 repetitions; a refusal names the record and the rule.
+#[test]
+fn nan_infinity_and_more_repetitions_than_a_device_plays_are_refused() {
+    use nurse::clinic::ClinicError;
+    use nurse::clinic::push::{PatientRecord, RepetitionRecord, SessionRecord};
+    let clinic = Clinic::new("finite");
+    clinic.init();
+    let (_, mut a) = clinic.device("finite-a");
+    let patient = add_patient(&mut a, "P-A");
+    for bad in [f64::NAN, f64::INFINITY] {
+        let err = nurse::clinic::push::push_patient(
+            &mut a,
+            &PatientRecord {
+                id: Uuid::new_v4(),
+                pseudonym: "P-NAN".into(),
+                arm: "left".into(),
+                upper_arm_mm: bad,
+                forearm_mm: 360.0,
+            },
+        )
+        .unwrap_err();
+        assert!(matches!(err, ClinicError::Rejected(_)), "{err}");
+        assert!(err.to_string().contains("patients_upper_arm_mm_finite"), "{err}");
+        for (column, rule) in [
+            ("rms_error_mm", "sessions_rms_error_mm_finite"),
+            ("duration_s", "sessions_duration_s_finite"),
+        ] {
+            let id = Uuid::new_v4();
+            let err = a
+                .execute(
+                    &format!(
+                        "SELECT clinic.push_session($1, NULL, $2, 'circle', now(), now(),
+                             'completed', NULL, {}, 10, 10, {}, 1, NULL)",
+                        if column == "duration_s" { "$3" } else { "1" },
+                        if column == "rms_error_mm" { "$3" } else { "1" },
+                    ),
+                    &[&id, &patient, &bad],
+                )
+                .unwrap_err();
+            assert!(db_message(&err).contains(rule), "{column} {bad}: {err}");
+        }
+    }
+    // 1000 repetitions are the device's most; the 1001st is refused, naming the session.
+    let session = SessionRecord {
+        id: Uuid::new_v4(),
+        device_seq: None,
+        patient_id: Some(patient),
+        exercise: "circle".into(),
+        started_at: "2026-12-01T10:00:00Z".into(),
+        ended_at: Some("2026-12-01T10:10:00Z".into()),
+        stopped: "completed".into(),
+        reason: None,
+        duration_s: Some(600.0),
+        planned_s: Some(600.0),
+        samples: Some(1000),
+        rms_error_mm: Some(0.5),
+        max_error_mm: Some(1.0),
+        summary_json: None,
+        repetitions: (1..=1001)
+            .map(|repetition| RepetitionRecord {
+                id: Uuid::new_v4(),
+                repetition,
+                duration_s: Some(0.6),
+                rms_error_mm: Some(0.5),
+                max_error_mm: Some(1.0),
+            })
+            .collect(),
+        log: None,
+    };
+    let err = nurse::clinic::push::push_session(&mut a, &session, 0).unwrap_err();
+    let text = err.to_string();
+    assert!(matches!(err, ClinicError::Rejected(_)), "{text}");
+    assert!(
+        text.starts_with(&format!("session {} refused by the clinic: rule session_repetitions_repetition_bound", session.id)),
+        "{text}"
+    );
+    assert_eq!(count(&mut clinic.admin(), "sessions"), 0, "all or nothing");
+    let mut fine = session.clone();
+    fine.repetitions.truncate(1000);
+    nurse::clinic::push::push_session(&mut a, &fine, 0).unwrap();
+    // A summary larger than 1 MiB.
+    let mut huge = session.clone();
+    huge.id = Uuid::new_v4();
+    huge.repetitions.clear();
+    huge.summary_json = Some(format!("{{\"pad\": \"{}\"}}", "x".repeat(1 << 20)));
+    let err = nurse::clinic::push::push_session(&mut a, &huge, 0).unwrap_err();
+    assert!(err.to_string().contains("sessions_summary_size"), "{err}");
+    // A therapist's prescription: finite too.
+    let mut therapist = clinic.therapist("finite_therapist");
+    for (column, value) in [
+        ("scale", "'NaN'"),
+        ("scale", "'Infinity'"),
+        ("duration_s", "'NaN'"),
+    ] {
+        let err = therapist
+            .execute(
+                &format!(
+                    "INSERT INTO clinic.prescriptions (patient_id, exercise, {column})
+                     VALUES ($1, 'circle', {value})"
+                ),
+                &[&patient],
+            )
+            .unwrap_err();
+        assert!(db_message(&err).contains("_finite"), "{column} {value}: {err}");
+    }
+    let err = therapist
+        .execute(
+            "INSERT INTO clinic.prescriptions (patient_id, exercise, center_x_mm, center_y_mm)
+             VALUES ($1, 'circle', 'NaN', 0)",
+            &[&patient],
+        )
+        .unwrap_err();
+    assert!(db_message(&err).contains("prescriptions_center_finite"), "{err}");
+}
+
+/// Issue 29: every device could list the others' role names in pg_roles, and a device's name
+/// (its role's, `nurse_device_<name>`) may say whose home it is in. Role names are random now,
+/// the name is in a column devices cannot read, `add-device` and `revoke-device` still take
+/// the name, and V4 renames the roles of an existing clinic (the passwords kept).
+#[test]
+fn role_names_say_nothing_of_the_device() {
+    let clinic = Clinic::new("role_names");
+    let mut admin = clinic.admin();
+    nurse::clinic::schema::init_up_to(&mut admin, 3).unwrap();
+    // A device registered by an older nurse-ctl: its role named after it.
+    admin
+        .batch_execute(
+            "CREATE ROLE \"nurse_device_rossi-home\" LOGIN PASSWORD 'old-password'
+                 IN ROLE nurse_device;
+             GRANT \"nurse_device_rossi-home\" TO CURRENT_USER;
+             INSERT INTO clinic.devices (name, role_name)
+                 VALUES ('rossi-home', 'nurse_device_rossi-home');",
+        )
+        .unwrap();
+    let report = clinic.init();
+    let renamed = report["renamed_roles"].as_array().unwrap();
+    assert_eq!(renamed.len(), 1, "{report}");
+    assert_eq!(renamed[0]["device"], "rossi-home");
+    assert_eq!(renamed[0]["from"], "nurse_device_rossi-home");
+    let role = renamed[0]["to"].as_str().unwrap().to_owned();
+    assert!(role.starts_with("nurse_device_") && !role.contains("rossi"), "{role}");
+    // The password survives the rename; the old name no longer logs in.
+    let mut old = clinic.cluster.connect(&role, "old-password", &clinic.db);
+    assert!(
+        clinic
+            .cluster
+            .try_connect("nurse_device_rossi-home", "old-password", &clinic.db)
+            .is_err()
+    );
+    // A device registered now: a random role too.
+    let (credential, mut bianchi) = clinic.device("bianchi-home");
+    let new_role = credential["role"].as_str().unwrap();
+    assert!(!new_role.contains("bianchi"), "{new_role}");
+    for device in [&mut old, &mut bianchi] {
+        let names: Vec<String> = device
+            .query("SELECT rolname::text FROM pg_roles", &[])
+            .unwrap()
+            .iter()
+            .map(|r| r.get(0))
+            .collect();
+        assert!(
+            names.iter().all(|n| !n.contains("home")),
+            "a device lists {names:?}"
+        );
+        let err = device
+            .query("SELECT name FROM clinic.devices", &[])
+            .unwrap_err();
+        assert!(db_message(&err).contains("permission denied"), "{err}");
+        let own: i64 = device
+            .query_one("SELECT count(*) FROM clinic.devices", &[])
+            .unwrap()
+            .get(0);
+        assert_eq!(own, 1);
+    }
+    // The old device syncs under its new role, and both are revoked by their names.
+    add_patient(&mut old, "P-001");
+    for name in ["rossi-home", "bianchi-home"] {
+        let revoked = clinic.json(&["revoke-device", name]);
+        assert!(!revoked["role"].as_str().unwrap().contains("home"), "{revoked}");
+    }
+    assert!(old.query_one("SELECT 1", &[]).is_err(), "its connection ended");
+    // Run again, init renames nothing.
+    assert_eq!(clinic.init()["renamed_roles"], serde_json::json!([]));
+}
+
+/// Issue 29: `clinic init` panicked (exit 101) on a migration history whose checksum was not a
+/// number (refinery's `expect`); a date that is not RFC 3339 did the same. One line, exit 2.
+#[test]
+fn a_damaged_migration_history_is_refused_in_one_line() {
+    let clinic = Clinic::new("history");
+    clinic.init();
+    let mut admin = clinic.admin();
+    let before = fingerprint(&mut admin);
+    for (column, value) in [("checksum", "not-a-number"), ("applied_on", "yesterday")] {
+        let original: String = admin
+            .query_one(
+                &format!("SELECT {column} FROM clinic.schema_history WHERE version = 1"),
+                &[],
+            )
+            .unwrap()
+            .get(0);
+        admin
+            .execute(
+                &format!("UPDATE clinic.schema_history SET {column} = $1 WHERE version = 1"),
+                &[&value],
+            )
+            .unwrap();
+        let out = clinic.run(&["init"]);
+        refused(&out, &format!("migration history (clinic.schema_history) is damaged: version 1: {column}"));
+        assert!(String::from_utf8_lossy(&out.stderr).contains(value));
+        assert_eq!(fingerprint(&mut admin), before);
+        admin
+            .execute(
+                &format!("UPDATE clinic.schema_history SET {column} = $1 WHERE version = 1"),
+                &[&original],
+            )
+            .unwrap();
+    }
+    assert!(clinic.init()["applied"].as_array().unwrap().is_empty());
 }

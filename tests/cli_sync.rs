@@ -660,3 +660,130 @@ fn a_session_is_synced_after_it_ends_and_a_failed_sync_never_fails_it() {
         .unwrap();
     in_step(&device);
 }
+
+/// Issue 29: one session the clinic refused (a check) stopped every sync with "run nurse-ctl
+/// sync again", for ever. Now it is named (which session, which rule) and kept in the outbox,
+/// sent again at each sync; the rest goes on, and nothing is duplicated.
+#[test]
+fn a_session_the_clinic_rejects_is_named_and_the_rest_synced() {
+    let _use = shared_use();
+    let device = Device::new("rejected");
+    device.fill(&["P-001"], 4, 64);
+    // The second session's RMS error infinite (SQLite keeps 9e999 as +Infinity).
+    let store = rusqlite::Connection::open(device.database()).unwrap();
+    store
+        .execute("UPDATE sessions SET rms_error_mm = 9e999 WHERE id = 2", [])
+        .unwrap();
+    let uuid: String = store
+        .query_row("SELECT uuid FROM sessions WHERE id = 2", [], |r| r.get(0))
+        .unwrap();
+    for _ in 0..2 {
+        let out = device.sync();
+        common::refused(
+            &out,
+            &format!("session {uuid} refused by the clinic: rule sessions_rms_error_mm_finite"),
+        );
+        let line = one_line(&out);
+        assert!(!line.contains("run nurse-ctl sync again"), "{line}");
+        assert!(line.contains("1 record(s) refused and 0 session(s) waiting"), "{line}");
+        let mut admin = device.admin();
+        assert_eq!(scalar(&mut admin, "SELECT count(*) FROM clinic.sessions"), 3);
+        assert_eq!(
+            scalar(&mut admin, "SELECT count(*) FROM clinic.session_repetitions"),
+            6
+        );
+        assert_eq!(device.store().outbox().unwrap().len(), 1, "it stays queued");
+    }
+    // Made finite on the device, it goes with the next sync (numbered after the others).
+    store
+        .execute("UPDATE sessions SET rms_error_mm = 0.5 WHERE id = 2", [])
+        .unwrap();
+    let report = device.synced();
+    assert_eq!(report["pushed_sessions"], 1, "{report}");
+    assert_eq!(report["outbox_left"], 0, "{report}");
+    let mut admin = device.admin();
+    assert_eq!(scalar(&mut admin, "SELECT count(*) FROM clinic.sessions"), 4);
+    let seq: i64 = admin
+        .query_one(
+            "SELECT device_seq FROM clinic.sessions WHERE id = $1::text::uuid",
+            &[&uuid],
+        )
+        .unwrap()
+        .get(0);
+    assert_eq!(seq, 4);
+}
+
+/// Issue 29: a clinic whose row-level security was switched off, or a policy changed, was
+/// synced with as if nothing had happened (devices would read each other's rows). The sync
+/// checks first and refuses, naming what differs, with nothing written.
+#[test]
+fn a_clinic_whose_row_level_security_was_changed_is_refused_before_a_sync() {
+    let _use = shared_use();
+    let device = Device::new("rls_changed");
+    device.fill(&["P-001"], 2, 64);
+    let mut admin = device.admin();
+    for (break_it, mend_it, needle) in [
+        (
+            "ALTER TABLE clinic.sessions DISABLE ROW LEVEL SECURITY",
+            "ALTER TABLE clinic.sessions ENABLE ROW LEVEL SECURITY",
+            "row-level security is off on clinic.sessions",
+        ),
+        (
+            "ALTER POLICY device_own ON clinic.patients USING (true)",
+            "ALTER POLICY device_own ON clinic.patients
+                 USING (device_id = (SELECT clinic.current_device()))",
+            "the policy device_own on clinic.patients was changed",
+        ),
+        (
+            "CREATE POLICY device_all ON clinic.sessions FOR SELECT TO nurse_device USING (true)",
+            "DROP POLICY device_all ON clinic.sessions",
+            "the policy device_all on clinic.sessions is not the schema's",
+        ),
+        (
+            "GRANT UPDATE ON clinic.sessions TO nurse_device",
+            "REVOKE UPDATE ON clinic.sessions FROM nurse_device",
+            "nurse_device may write clinic.sessions directly",
+        ),
+    ] {
+        admin.batch_execute(break_it).unwrap();
+        let out = device.sync();
+        common::refused(&out, needle);
+        assert!(
+            String::from_utf8_lossy(&out.stderr).contains("nothing was read or written"),
+            "{needle}"
+        );
+        assert_eq!(scalar(&mut admin, "SELECT count(*) FROM clinic.sessions"), 0);
+        admin.batch_execute(mend_it).unwrap();
+    }
+    device.synced();
+    in_step(&device);
+}
+
+/// Issue 29: while a session held a lock on clinic.sessions, every device's sync hung (an
+/// after-session sync took 44 s). A sync now waits at most its lock timeout and stops as a
+/// fault (exit 1, the rest queued); the next one completes.
+#[test]
+fn a_sync_behind_a_held_lock_stops_within_its_lock_timeout() {
+    let _use = shared_use();
+    let device = Device::new("held_lock");
+    device.fill(&["P-001"], 2, 64);
+    let mut admin = device.admin();
+    let mut tx = admin.transaction().unwrap();
+    tx.batch_execute("LOCK TABLE clinic.sessions IN ACCESS EXCLUSIVE MODE")
+        .unwrap();
+    let since = Instant::now();
+    let out = device.sync();
+    let took = since.elapsed();
+    assert_eq!(out.status.code(), Some(1), "{out:?}");
+    let line = one_line(&out);
+    assert!(
+        line.contains("run nurse-ctl sync again") && line.contains("lock timeout"),
+        "{line}"
+    );
+    let bound = Duration::from_millis(u64::from(nurse::clinic::sync::LOCK_TIMEOUT_MS))
+        + Duration::from_secs(3);
+    assert!(took < bound, "the sync took {took:?} behind the lock");
+    tx.rollback().unwrap();
+    device.synced();
+    in_step(&device);
+}

@@ -645,3 +645,131 @@ async fn a_run_from_the_device_interface_reaches_the_clinic_after_it_ends() {
     assert_eq!(repetitions, 2);
     let _ = std::fs::remove_file(&config);
 }
+
+/// Issue 29: while a device held `LOCK TABLE clinic.sessions IN ACCESS EXCLUSIVE MODE`, the
+/// therapists' view answered 500 after 10 s (the docs say 503). A device can no longer take
+/// that lock (`tests/cli_clinic.rs`); a lock held by anyone else (the administrator here) is a
+/// 503 within the view's lock timeout, and the view answers again once it is released.
+#[tokio::test(flavor = "multi_thread", worker_threads = 2)]
+async fn a_held_lock_is_a_503_within_the_lock_timeout() {
+    let (cluster, db, url) = self::db(|| {
+        let (cluster, db) = clinic("locked");
+        let mut a = clinic_fill::device(&cluster, &db, "locked-a");
+        let p = clinic_fill::patient(&mut a, "P-001", "right");
+        clinic_fill::session(&mut a, p, &completed(1, 1.0, 0.5, [40.0, 30.0]));
+        let url = clinic_fill::therapist(&cluster, &db, "locked_therapist");
+        (cluster, db, url)
+    });
+    let s = UiServer::start_with("clinic-locked", LOOPBACK, &[("NURSE_UI_CLINIC", &url)]);
+    let (status, _) = s.call("GET", "/api/clinic/patients", None).await;
+    assert_eq!(status, 200);
+    let mut admin = self::db(|| cluster.admin(&db));
+    self::db(|| {
+        admin
+            .batch_execute("BEGIN; LOCK TABLE clinic.sessions IN ACCESS EXCLUSIVE MODE")
+            .unwrap();
+    });
+    let since = Instant::now();
+    let (status, doc) = s.call("GET", "/api/clinic/patients", None).await;
+    let took = since.elapsed();
+    assert_eq!(status, 503, "{doc}");
+    let line = doc["error"].as_str().unwrap();
+    assert!(line.contains("lock timeout") && !line.contains('\n'), "{line}");
+    let bound = Duration::from_millis(u64::from(nurse::clinic::view::LOCK_TIMEOUT_MS))
+        + Duration::from_secs(3);
+    assert!(took < bound, "answered after {took:?}");
+    self::db(|| admin.batch_execute("ROLLBACK").unwrap());
+    let (status, _) = s.call("GET", "/api/clinic/patients", None).await;
+    assert_eq!(status, 200);
+    self::db(|| drop(admin));
+}
+
+/// Issue 29: a clinic schema with row-level security switched off, or a policy changed, was
+/// served as if nothing had happened. The view checks before it starts (exit 2) and before
+/// each request (503), naming what differs.
+#[tokio::test(flavor = "multi_thread", worker_threads = 2)]
+async fn the_view_refuses_a_clinic_whose_row_level_security_was_changed() {
+    let (cluster, db, url) = self::db(|| {
+        let (cluster, db) = clinic("rls_changed");
+        let mut a = clinic_fill::device(&cluster, &db, "rls-changed-a");
+        clinic_fill::patient(&mut a, "P-001", "right");
+        let url = clinic_fill::therapist(&cluster, &db, "rls_changed_therapist");
+        (cluster, db, url)
+    });
+    let mut admin = self::db(|| cluster.admin(&db));
+    self::db(|| {
+        admin
+            .batch_execute("ALTER TABLE clinic.patients DISABLE ROW LEVEL SECURITY")
+            .unwrap();
+        ui_refused(&url, "row-level security is off on clinic.patients");
+        admin
+            .batch_execute("ALTER TABLE clinic.patients ENABLE ROW LEVEL SECURITY")
+            .unwrap();
+    });
+    let s = UiServer::start_with("clinic-rls", LOOPBACK, &[("NURSE_UI_CLINIC", &url)]);
+    let (status, _) = s.call("GET", "/api/clinic/patients", None).await;
+    assert_eq!(status, 200);
+    self::db(|| {
+        admin
+            .batch_execute("ALTER POLICY device_own ON clinic.sessions USING (true)")
+            .unwrap();
+    });
+    let (status, doc) = s.call("GET", "/api/clinic/patients", None).await;
+    assert_eq!(status, 503, "{doc}");
+    let line = doc["error"].as_str().unwrap();
+    assert!(
+        line.contains("the policy device_own on clinic.sessions was changed"),
+        "{line}"
+    );
+    self::db(|| {
+        admin
+            .batch_execute(
+                "ALTER POLICY device_own ON clinic.sessions
+                     USING (device_id = (SELECT clinic.current_device()))",
+            )
+            .unwrap();
+    });
+    let (status, _) = s.call("GET", "/api/clinic/patients", None).await;
+    assert_eq!(status, 200);
+    self::db(|| drop(admin));
+}
+
+/// Issue 29: a session of 1,000,000 repetitions was taken and its latest-session answer (78 MB)
+/// froze the therapist's tab. The clinic takes at most the device's 1000, and the answer holds
+/// a page of them (100 unless asked, 200 at most) with their total.
+#[tokio::test(flavor = "multi_thread", worker_threads = 2)]
+async fn the_latest_session_is_answered_a_page_of_repetitions_at_a_time() {
+    let (patient, url) = self::db(|| {
+        let (cluster, db) = clinic("paged");
+        let mut a = clinic_fill::device(&cluster, &db, "paged-a");
+        let p = clinic_fill::patient(&mut a, "P-001", "right");
+        let mut f = completed(1, 1.0, 0.5, [40.0, 30.0]);
+        f.repetitions = 1000;
+        clinic_fill::session(&mut a, p, &f);
+        let url = clinic_fill::therapist(&cluster, &db, "paged_therapist");
+        (p, url)
+    });
+    let s = UiServer::start_with("clinic-paged", LOOPBACK, &[("NURSE_UI_CLINIC", &url)]);
+    let latest = format!("/api/clinic/patients/{patient}/latest");
+    let (status, doc) = s.call("GET", &latest, None).await;
+    assert_eq!(status, 200, "{doc}");
+    assert_eq!(doc["repetitions_total"], 1000);
+    assert_eq!(doc["repetitions_offset"], 0);
+    let reps = doc["repetitions"].as_array().unwrap();
+    assert_eq!(reps.len(), nurse::clinic::view::DEFAULT_REPETITIONS_PAGE as usize);
+    assert_eq!(reps[0]["repetition"], 1);
+    let (status, doc) = s
+        .call("GET", &format!("{latest}?offset=900&limit=200"), None)
+        .await;
+    assert_eq!(status, 200, "{doc}");
+    let reps = doc["repetitions"].as_array().unwrap();
+    assert_eq!(reps.len(), 100);
+    assert_eq!(reps[0]["repetition"], 901);
+    assert_eq!(reps[99]["repetition"], 1000);
+    for bad in ["limit=201", "limit=0", "offset=-1", "limit=many"] {
+        let (status, doc) = s.call("GET", &format!("{latest}?{bad}"), None).await;
+        assert_eq!(status, 400, "{bad}: {doc}");
+        let line = doc["error"].as_str().unwrap();
+        assert!(!line.contains('\n'), "{line}");
+    }
+}
