@@ -497,10 +497,17 @@ fn only_a_therapists_login_serves_the_view() {
     let mut b = clinic_fill::device(&cluster, &db, "roles-b");
     let own = clinic_fill::patient(&mut a, "P-001", "right");
     clinic_fill::patient(&mut b, "P-002", "right");
-    // Through the view's own queries a device's credential reads only its rows.
-    let seen = nurse::clinic::view::dashboard(&mut a, 4).unwrap();
-    let ids: Vec<Uuid> = seen.patients.iter().map(|p| p.patient.id).collect();
+    // A device's credential reads only its own patients, and not even its own device's name
+    // (migration V4), so the view's queries fail for it.
+    let ids: Vec<Uuid> = a
+        .query("SELECT id FROM clinic.patients", &[])
+        .unwrap()
+        .iter()
+        .map(|r| r.get(0))
+        .collect();
     assert_eq!(ids, [own]);
+    let err = nurse::clinic::view::dashboard(&mut a, 4).unwrap_err();
+    assert!(err.to_string().contains("permission denied for table devices"), "{err}");
     assert!(nurse::clinic::view::require_therapist(&mut a).is_err());
     // And the interface refuses to serve it.
     ui_refused(
