@@ -744,6 +744,20 @@ fn a_clinic_whose_row_level_security_was_changed_is_refused_before_a_sync() {
             "REVOKE UPDATE ON clinic.sessions FROM nurse_device",
             "nurse_device may write clinic.sessions directly",
         ),
+        (
+            "CREATE OR REPLACE FUNCTION clinic.current_device() RETURNS uuid LANGUAGE sql STABLE
+                 AS $$ SELECT id FROM clinic.devices LIMIT 1 $$",
+            "CREATE OR REPLACE FUNCTION clinic.current_device() RETURNS uuid LANGUAGE sql STABLE
+                 AS $$ SELECT id FROM clinic.devices WHERE role_name = current_user
+                       AND revoked_at IS NULL $$",
+            "the function clinic.current_device was changed",
+        ),
+        (
+            "CREATE FUNCTION clinic.every_session() RETURNS SETOF clinic.sessions
+                 LANGUAGE sql SECURITY DEFINER AS $$ SELECT * FROM clinic.sessions $$",
+            "DROP FUNCTION clinic.every_session()",
+            "the function clinic.every_session is not the schema's",
+        ),
     ] {
         admin.batch_execute(break_it).unwrap();
         let out = device.sync();

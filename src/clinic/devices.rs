@@ -115,6 +115,7 @@ pub fn add(client: &mut Client, name: &str) -> Result<DeviceCredential, ClinicEr
     let verifier = postgres_protocol::password::scram_sha_256(password.as_bytes());
     let fail = |e: postgres::Error| ClinicError::database("registering the device", &e);
     let mut tx = client.transaction().map_err(fail)?;
+    wait_at_most(&mut tx).map_err(fail)?;
     let taken = tx
         .query_opt(
             "SELECT revoked_at IS NOT NULL FROM clinic.devices WHERE name = $1",
@@ -187,6 +188,7 @@ pub fn revoke(client: &mut Client, name: &str) -> Result<Revocation, ClinicError
     schema::require_current(client)?;
     let fail = |e: postgres::Error| ClinicError::database("revoking the device", &e);
     let mut tx = client.transaction().map_err(fail)?;
+    wait_at_most(&mut tx).map_err(fail)?;
     let row = tx
         .query_opt(
             "UPDATE clinic.devices SET revoked_at = coalesce(revoked_at, now())
@@ -220,6 +222,15 @@ pub fn revoke(client: &mut Client, name: &str) -> Result<Revocation, ClinicError
         revoked_at,
         connections_ended,
     })
+}
+
+/// A registration or revocation waits at most [`schema::INIT_LOCK_TIMEOUT_S`] for a lock
+/// another session holds on `clinic.devices`, then fails with nothing changed.
+fn wait_at_most(tx: &mut postgres::Transaction<'_>) -> Result<(), postgres::Error> {
+    tx.batch_execute(&format!(
+        "SET LOCAL lock_timeout = '{}s'",
+        schema::INIT_LOCK_TIMEOUT_S
+    ))
 }
 
 /// A new password: [`PASSWORD_BYTES`] from the operating system's random source, hex-encoded.

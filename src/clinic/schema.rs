@@ -60,6 +60,16 @@ pub fn version() -> i32 {
         .unwrap_or(0)
 }
 
+/// The SQL of this build's migrations, oldest first.
+pub(crate) fn migrations_sql() -> Vec<String> {
+    let mut migrations = embedded::migrations::runner().get_migrations().clone();
+    migrations.sort_by_key(refinery::Migration::version);
+    migrations
+        .iter()
+        .filter_map(|m| m.sql().map(str::to_owned))
+        .collect()
+}
+
 /// The version of the clinic schema in the database, 0 if it has none.
 ///
 /// # Errors
@@ -304,5 +314,14 @@ mod tests {
         let expected: Vec<i32> = (1..=versions.len() as i32).collect();
         assert_eq!(versions, expected);
         assert_eq!(version(), versions.len() as i32);
+    }
+
+    /// The clinic holds a session's repetitions to the device's own bound (migration V4).
+    #[test]
+    fn the_clinics_repetition_bound_is_the_devices() {
+        let bound = format!("repetition <= {}", crate::preflight::MAX_REPETITIONS);
+        assert!(migrations_sql().iter().any(|sql| sql.contains(&bound)), "{bound}");
+        let rx = format!("repetitions BETWEEN 1 AND {}", crate::preflight::MAX_REPETITIONS);
+        assert!(migrations_sql().iter().any(|sql| sql.contains(&rx)), "{rx}");
     }
 }

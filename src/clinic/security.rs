@@ -1,8 +1,9 @@
 //! The check that the clinic database still holds the rules its migrations made, run before a
 //! device syncs and before the therapists' view serves anything: row-level security switched
-//! on for every clinic table, exactly the policies of migrations V2 and V3, the function every
-//! device policy is keyed on unchanged, and no write privilege on a table for the devices
-//! (they write through the functions of migration V4). A table owner can switch row-level
+//! on for every clinic table, exactly the policies of migrations V2 and V3, exactly the
+//! functions of the migrations (the one every device policy is keyed on, and those of V4 the
+//! devices write through, as their text in the migrations says), and no write privilege on a
+//! table for the devices. A table owner can switch row-level
 //! security off or rewrite a policy with one statement, and nothing else would notice: devices
 //! would then read each other's rows.
 //!
@@ -168,9 +169,26 @@ const POLICIES: [Policy; 15] = [
     ),
 ];
 
-/// The body of `clinic.current_device()` (migration V1), on which every device policy rests.
-const CURRENT_DEVICE_BODY: &str =
-    "SELECT id FROM clinic.devices WHERE role_name = current_user AND revoked_at IS NULL";
+/// The schema's functions as its migrations define them: name, body (between the `$$`), and
+/// whether it runs as its owner (SECURITY DEFINER). A later definition replaces an earlier one.
+fn functions() -> Vec<(String, String, bool)> {
+    let mut found: Vec<(String, String, bool)> = Vec::new();
+    for sql in super::schema::migrations_sql() {
+        for part in sql.split("CREATE FUNCTION clinic.").skip(1) {
+            let (Some(name), Some((header, rest))) = (part.split('(').next(), part.split_once("$$"))
+            else {
+                continue;
+            };
+            let Some((body, _)) = rest.split_once("$$") else {
+                continue;
+            };
+            let definer = header.contains("SECURITY DEFINER");
+            found.retain(|(n, _, _)| n != name);
+            found.push((name.to_owned(), body.to_owned(), definer));
+        }
+    }
+    found
+}
 
 fn collapse(text: &str) -> String {
     text.split_whitespace().collect::<Vec<_>>().join(" ")
@@ -260,20 +278,36 @@ pub fn check(client: &mut Client) -> Result<(), ClinicError> {
             r.get::<_, String>(0)
         ));
     }
-    let body: Option<String> = tx
-        .query_opt(
-            "SELECT p.prosrc FROM pg_proc p JOIN pg_namespace n ON n.oid = p.pronamespace
-             WHERE n.nspname = $1 AND p.proname = 'current_device' AND NOT p.prosecdef",
+    // The functions the policies are keyed on and the devices write through, as the
+    // migrations made them, and no other (one running as the owner could read any row).
+    let installed = tx
+        .query(
+            "SELECT p.proname::text, p.prosrc, p.prosecdef
+             FROM pg_proc p JOIN pg_namespace n ON n.oid = p.pronamespace
+             WHERE n.nspname = $1 ORDER BY 1",
             &[&super::SCHEMA],
         )
-        .map_err(fail)?
-        .map(|r| r.get(0));
-    if body.as_deref().map(collapse) != Some(collapse(CURRENT_DEVICE_BODY)) {
-        return unsafe_(
-            "the function clinic.current_device(), which every device policy is keyed on, was \
-             changed"
-                .to_owned(),
-        );
+        .map_err(fail)?;
+    let expected = functions();
+    for r in &installed {
+        let (name, body, definer): (String, String, bool) = (r.get(0), r.get(1), r.get(2));
+        match expected.iter().find(|(n, _, _)| *n == name) {
+            None => {
+                return unsafe_(format!("the function clinic.{name} is not the schema's"));
+            }
+            Some((_, b, d)) if collapse(b) != collapse(&body) || *d != definer => {
+                return unsafe_(format!(
+                    "the function clinic.{name} was changed (it is not the schema's)"
+                ));
+            }
+            Some(_) => {}
+        }
+    }
+    if let Some((name, _, _)) = expected
+        .iter()
+        .find(|(n, _, _)| !installed.iter().any(|r| r.get::<_, String>(0) == *n))
+    {
+        return unsafe_(format!("the function clinic.{name} is missing"));
     }
     // The devices' group, each device's role and PUBLIC: no write privilege on any table.
     let writer: Option<(String, String)> = tx
@@ -313,4 +347,35 @@ pub fn check(client: &mut Client) -> Result<(), ClinicError> {
     }
     tx.commit().map_err(fail)?;
     Ok(())
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn the_migrations_functions_are_read_from_their_text() {
+        let found = functions();
+        let names: Vec<&str> = found.iter().map(|(n, _, _)| n.as_str()).collect();
+        for name in [
+            "current_device",
+            "finite",
+            "calling_device",
+            "refuse_foreign",
+            "push_patient",
+            "push_session",
+            "push_repetition",
+            "push_log",
+        ] {
+            assert!(names.contains(&name), "{name} in {names:?}");
+        }
+        let definer = |name: &str| found.iter().find(|(n, _, _)| n == name).unwrap().2;
+        assert!(definer("push_session") && definer("calling_device"));
+        assert!(!definer("current_device") && !definer("finite"));
+        let (_, body, _) = found.iter().find(|(n, _, _)| n == "current_device").unwrap();
+        assert_eq!(
+            collapse(body),
+            "SELECT id FROM clinic.devices WHERE role_name = current_user AND revoked_at IS NULL"
+        );
+    }
 }

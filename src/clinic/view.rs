@@ -30,6 +30,9 @@ pub const DEFAULT_WEEKS: u32 = 8;
 /// The most sessions a trend returns (the newest ones).
 pub const MAX_TREND_SESSIONS: i64 = 500;
 
+/// The most prescriptions of a patient the view returns (the newest ones).
+pub const MAX_PRESCRIPTIONS: i64 = 100;
+
 /// A timestamp column as UTC RFC 3339 text, to the second.
 fn utc(column: &str) -> String {
     format!("to_char({column} AT TIME ZONE 'UTC', 'YYYY-MM-DD\"T\"HH24:MI:SS\"Z\"')")
@@ -692,7 +695,7 @@ fn prescription_row(r: &postgres::Row) -> PrescriptionRow {
     }
 }
 
-/// The prescriptions of patient `id`, newest first.
+/// The prescriptions of patient `id`, newest first: the newest [`MAX_PRESCRIPTIONS`].
 ///
 /// # Errors
 /// [`ClinicError::Refused`] for a patient the role does not see; a database error.
@@ -701,10 +704,10 @@ pub fn prescriptions(client: &mut Client, id: Uuid) -> Result<Vec<PrescriptionRo
     Ok(client
         .query(
             &format!(
-                "{} ORDER BY created_at DESC, id",
+                "{} ORDER BY created_at DESC, id LIMIT $2",
                 prescription_query("patient_id = $1")
             ),
-            &[&id],
+            &[&id, &MAX_PRESCRIPTIONS],
         )
         .map_err(|e| ClinicError::database("reading prescriptions", &e))?
         .iter()
