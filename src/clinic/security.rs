@@ -42,8 +42,9 @@ type Policy = (
     Option<&'static str>,
 );
 
-/// The policies of this build's schema, by table and name.
-const POLICIES: [Policy; 15] = [
+/// The policies of this build's schema, by table and name, but for each table's
+/// `therapist_reads` ([`therapist_reads`]).
+const POLICIES: [Policy; 9] = [
     (
         "devices",
         "device_self",
@@ -53,28 +54,12 @@ const POLICIES: [Policy; 15] = [
         None,
     ),
     (
-        "devices",
-        "therapist_reads",
-        "SELECT",
-        "nurse_therapist",
-        Some("true"),
-        None,
-    ),
-    (
         "patients",
         "device_own",
         "ALL",
         "nurse_device",
         Some(OWN_DEVICE),
         Some(OWN_DEVICE),
-    ),
-    (
-        "patients",
-        "therapist_reads",
-        "SELECT",
-        "nurse_therapist",
-        Some("true"),
-        None,
     ),
     (
         "prescriptions",
@@ -105,14 +90,6 @@ const POLICIES: [Policy; 15] = [
     ),
     (
         "prescriptions",
-        "therapist_reads",
-        "SELECT",
-        "nurse_therapist",
-        Some("true"),
-        None,
-    ),
-    (
-        "prescriptions",
         "therapist_withdraws",
         "DELETE",
         "nurse_therapist",
@@ -128,14 +105,6 @@ const POLICIES: [Policy; 15] = [
         Some(OWN_DEVICE),
     ),
     (
-        "session_logs",
-        "therapist_reads",
-        "SELECT",
-        "nurse_therapist",
-        Some("true"),
-        None,
-    ),
-    (
         "session_repetitions",
         "device_own",
         "ALL",
@@ -144,28 +113,12 @@ const POLICIES: [Policy; 15] = [
         Some(OWN_DEVICE),
     ),
     (
-        "session_repetitions",
-        "therapist_reads",
-        "SELECT",
-        "nurse_therapist",
-        Some("true"),
-        None,
-    ),
-    (
         "sessions",
         "device_own",
         "ALL",
         "nurse_device",
         Some(OWN_DEVICE),
         Some(OWN_DEVICE),
-    ),
-    (
-        "sessions",
-        "therapist_reads",
-        "SELECT",
-        "nurse_therapist",
-        Some("true"),
-        None,
     ),
 ];
 
@@ -188,6 +141,26 @@ fn functions() -> Vec<(String, String, bool)> {
         }
     }
     found
+}
+
+/// Every table's policy letting a therapist read all its rows.
+const fn therapist_reads(table: &'static str) -> Policy {
+    (
+        table,
+        "therapist_reads",
+        "SELECT",
+        "nurse_therapist",
+        Some("true"),
+        None,
+    )
+}
+
+/// Every policy of this build's schema.
+fn expected_policies() -> Vec<Policy> {
+    POLICIES
+        .into_iter()
+        .chain(TABLES.map(therapist_reads))
+        .collect()
 }
 
 fn collapse(text: &str) -> String {
@@ -250,7 +223,8 @@ pub fn check(client: &mut Client) -> Result<(), ClinicError> {
             &[&super::SCHEMA],
         )
         .map_err(fail)?;
-    for (table, name, cmd, role, using, check) in POLICIES {
+    let expected = expected_policies();
+    for &(table, name, cmd, role, using, check) in &expected {
         let found = policies
             .iter()
             .find(|r| r.get::<_, String>(0) == table && r.get::<_, String>(1) == name);
@@ -270,7 +244,7 @@ pub fn check(client: &mut Client) -> Result<(), ClinicError> {
     }
     if let Some(r) = policies.iter().find(|r| {
         let (table, name): (String, String) = (r.get(0), r.get(1));
-        !POLICIES.iter().any(|p| p.0 == table && p.1 == name)
+        !expected.iter().any(|p| p.0 == table && p.1 == name)
     }) {
         return unsafe_(format!(
             "the policy {} on clinic.{} is not the schema's",
@@ -288,10 +262,10 @@ pub fn check(client: &mut Client) -> Result<(), ClinicError> {
             &[&super::SCHEMA],
         )
         .map_err(fail)?;
-    let expected = functions();
+    let known = functions();
     for r in &installed {
         let (name, body, definer): (String, String, bool) = (r.get(0), r.get(1), r.get(2));
-        match expected.iter().find(|(n, _, _)| *n == name) {
+        match known.iter().find(|(n, _, _)| *n == name) {
             None => {
                 return unsafe_(format!("the function clinic.{name} is not the schema's"));
             }
@@ -303,7 +277,7 @@ pub fn check(client: &mut Client) -> Result<(), ClinicError> {
             Some(_) => {}
         }
     }
-    if let Some((name, _, _)) = expected
+    if let Some((name, _, _)) = known
         .iter()
         .find(|(n, _, _)| !installed.iter().any(|r| r.get::<_, String>(0) == *n))
     {
@@ -361,7 +335,7 @@ mod tests {
             "current_device",
             "finite",
             "calling_device",
-            "refuse_foreign",
+            "require_own",
             "push_patient",
             "push_session",
             "push_repetition",

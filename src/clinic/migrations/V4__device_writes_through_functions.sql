@@ -81,13 +81,20 @@ BEGIN
 END
 $$;
 
--- The refusal of a record whose id is another device's.
-CREATE FUNCTION clinic.refuse_foreign(what text, id uuid) RETURNS void
-    LANGUAGE plpgsql
+-- Refuses record `id` of `clinic.<tbl>` (a `what`) if another device holds it, and, with
+-- `must_exist` (after a write that changed nothing), if `device` does not hold it either.
+CREATE FUNCTION clinic.require_own(what text, tbl text, id uuid, device uuid, must_exist boolean)
+    RETURNS void
+    LANGUAGE plpgsql SET search_path = pg_catalog, pg_temp
     AS $$
+DECLARE
+    owner uuid;
 BEGIN
-    RAISE EXCEPTION USING ERRCODE = 'insufficient_privilege',
-        MESSAGE = format('%s %s is another device''s record', what, id);
+    EXECUTE format('SELECT device_id FROM clinic.%I WHERE id = $1', tbl) INTO owner USING id;
+    IF owner <> device OR (must_exist AND owner IS DISTINCT FROM device) THEN
+        RAISE EXCEPTION USING ERRCODE = 'insufficient_privilege',
+            MESSAGE = format('%s %s is another device''s record', what, id);
+    END IF;
 END
 $$;
 
@@ -100,11 +107,9 @@ CREATE FUNCTION clinic.push_patient(p_id uuid, p_pseudonym text, p_arm text,
     AS $$
 DECLARE
     device uuid := clinic.calling_device();
-    written integer;
+    n integer;
 BEGIN
-    IF EXISTS (SELECT 1 FROM clinic.patients WHERE id = p_id AND device_id <> device) THEN
-        PERFORM clinic.refuse_foreign('patient', p_id);
-    END IF;
+    PERFORM clinic.require_own('patient', 'patients', p_id, device, false);
     INSERT INTO clinic.patients AS p (id, device_id, pseudonym, arm, upper_arm_mm, forearm_mm)
         VALUES (p_id, device, p_pseudonym, p_arm, p_upper_arm_mm, p_forearm_mm)
         ON CONFLICT (id) DO UPDATE
@@ -113,13 +118,9 @@ BEGIN
             WHERE p.device_id = device
               AND (p.arm, p.upper_arm_mm, p.forearm_mm)
                   IS DISTINCT FROM (EXCLUDED.arm, EXCLUDED.upper_arm_mm, EXCLUDED.forearm_mm);
-    GET DIAGNOSTICS written = ROW_COUNT;
-    IF written = 0 AND NOT EXISTS (
-        SELECT 1 FROM clinic.patients WHERE id = p_id AND device_id = device
-    ) THEN
-        PERFORM clinic.refuse_foreign('patient', p_id);
-    END IF;
-    RETURN written > 0;
+    GET DIAGNOSTICS n = ROW_COUNT;
+    PERFORM clinic.require_own('patient', 'patients', p_id, device, n = 0);
+    RETURN n > 0;
 END
 $$;
 
@@ -142,9 +143,7 @@ DECLARE
     seq bigint := p_device_seq;
     n integer;
 BEGIN
-    IF EXISTS (SELECT 1 FROM clinic.sessions s WHERE s.id = p_id AND s.device_id <> device) THEN
-        PERFORM clinic.refuse_foreign('session', p_id);
-    END IF;
+    PERFORM clinic.require_own('session', 'sessions', p_id, device, false);
     IF seq IS NULL THEN
         SELECT coalesce(max(s.device_seq), 0) + 1 INTO seq
             FROM clinic.sessions s WHERE s.device_id = device;
@@ -171,11 +170,8 @@ BEGIN
                    EXCLUDED.summary);
     GET DIAGNOSTICS n = ROW_COUNT;
     written := n > 0;
-    SELECT s.device_seq INTO device_seq FROM clinic.sessions s
-        WHERE s.id = p_id AND s.device_id = device;
-    IF NOT FOUND THEN
-        PERFORM clinic.refuse_foreign('session', p_id);
-    END IF;
+    PERFORM clinic.require_own('session', 'sessions', p_id, device, NOT written);
+    SELECT s.device_seq INTO device_seq FROM clinic.sessions s WHERE s.id = p_id;
 END
 $$;
 
@@ -189,12 +185,9 @@ CREATE FUNCTION clinic.push_repetition(p_id uuid, p_session_id uuid, p_repetitio
     AS $$
 DECLARE
     device uuid := clinic.calling_device();
-    written integer;
+    n integer;
 BEGIN
-    IF EXISTS (SELECT 1 FROM clinic.session_repetitions r
-               WHERE r.id = p_id AND r.device_id <> device) THEN
-        PERFORM clinic.refuse_foreign('repetition', p_id);
-    END IF;
+    PERFORM clinic.require_own('repetition', 'session_repetitions', p_id, device, false);
     -- The composite foreign key takes only a session of this device.
     INSERT INTO clinic.session_repetitions AS r (id, session_id, device_id, repetition,
             duration_s, rms_error_mm, max_error_mm)
@@ -207,13 +200,9 @@ BEGIN
               AND (r.duration_s, r.rms_error_mm, r.max_error_mm)
                   IS DISTINCT FROM
                   (EXCLUDED.duration_s, EXCLUDED.rms_error_mm, EXCLUDED.max_error_mm);
-    GET DIAGNOSTICS written = ROW_COUNT;
-    IF written = 0 AND NOT EXISTS (
-        SELECT 1 FROM clinic.session_repetitions WHERE id = p_id AND device_id = device
-    ) THEN
-        PERFORM clinic.refuse_foreign('repetition', p_id);
-    END IF;
-    RETURN written > 0;
+    GET DIAGNOSTICS n = ROW_COUNT;
+    PERFORM clinic.require_own('repetition', 'session_repetitions', p_id, device, n = 0);
+    RETURN n > 0;
 END
 $$;
 
@@ -224,27 +213,21 @@ CREATE FUNCTION clinic.push_log(p_id uuid, p_session_id uuid, p_mcap bytea)
     AS $$
 DECLARE
     device uuid := clinic.calling_device();
-    written integer;
+    n integer;
 BEGIN
-    IF EXISTS (SELECT 1 FROM clinic.session_logs l WHERE l.id = p_id AND l.device_id <> device)
-    THEN
-        PERFORM clinic.refuse_foreign('log', p_id);
-    END IF;
+    PERFORM clinic.require_own('log', 'session_logs', p_id, device, false);
     INSERT INTO clinic.session_logs (id, session_id, device_id, mcap)
         VALUES (p_id, p_session_id, device, p_mcap)
         ON CONFLICT (id) DO NOTHING;
-    GET DIAGNOSTICS written = ROW_COUNT;
-    IF written = 0 AND NOT EXISTS (
-        SELECT 1 FROM clinic.session_logs WHERE id = p_id AND device_id = device
-    ) THEN
-        PERFORM clinic.refuse_foreign('log', p_id);
-    END IF;
-    RETURN written > 0;
+    GET DIAGNOSTICS n = ROW_COUNT;
+    PERFORM clinic.require_own('log', 'session_logs', p_id, device, n = 0);
+    RETURN n > 0;
 END
 $$;
 
 -- Functions are executable by PUBLIC unless revoked.
-REVOKE ALL ON FUNCTION clinic.calling_device(), clinic.refuse_foreign(text, uuid),
+REVOKE ALL ON FUNCTION clinic.calling_device(),
+    clinic.require_own(text, text, uuid, uuid, boolean),
     clinic.push_patient(uuid, text, text, double precision, double precision),
     clinic.push_session(uuid, bigint, uuid, text, timestamptz, timestamptz, text, text,
                         double precision, double precision, bigint, double precision,
