@@ -298,11 +298,7 @@ fn a_device_is_registered_and_revoked_and_its_rows_stay() {
     assert!(device.query_one("SELECT 1", &[]).is_err());
     let err = clinic
         .cluster
-        .try_connect(
-            &role,
-            credential["password"].as_str().unwrap(),
-            &clinic.db,
-        )
+        .try_connect(&role, credential["password"].as_str().unwrap(), &clinic.db)
         .err()
         .expect("a revoked credential cannot log in");
     assert!(
@@ -658,7 +654,12 @@ fn a_device_cannot_lock_the_clinics_tables() {
     let (_, mut b) = clinic.device("lock-b");
     let a_patient = add_patient(&mut a, "P-A");
     for table in nurse::clinic::security::TABLES {
-        for mode in ["ACCESS EXCLUSIVE", "EXCLUSIVE", "SHARE ROW EXCLUSIVE", "ROW EXCLUSIVE"] {
+        for mode in [
+            "ACCESS EXCLUSIVE",
+            "EXCLUSIVE",
+            "SHARE ROW EXCLUSIVE",
+            "ROW EXCLUSIVE",
+        ] {
             let mut tx = a.transaction().unwrap();
             let err = tx
                 .batch_execute(&format!("LOCK TABLE clinic.{table} IN {mode} MODE"))
@@ -672,7 +673,10 @@ fn a_device_cannot_lock_the_clinics_tables() {
         let err = tx
             .batch_execute(&format!("SELECT 1 FROM clinic.{table} FOR KEY SHARE"))
             .unwrap_err();
-        assert!(db_message(&err).contains("permission denied"), "{table}: {err}");
+        assert!(
+            db_message(&err).contains("permission denied"),
+            "{table}: {err}"
+        );
     }
     // A's transaction left open in the middle of its own push: B pushes at once.
     let mut tx = a.transaction().unwrap();
@@ -731,7 +735,10 @@ fn nan_infinity_and_more_repetitions_than_a_device_plays_are_refused() {
         )
         .unwrap_err();
         assert!(matches!(err, ClinicError::Rejected(_)), "{err}");
-        assert!(err.to_string().contains("patients_upper_arm_mm_finite"), "{err}");
+        assert!(
+            err.to_string().contains("patients_upper_arm_mm_finite"),
+            "{err}"
+        );
         for (column, rule) in [
             ("rms_error_mm", "sessions_rms_error_mm_finite"),
             ("duration_s", "sessions_duration_s_finite"),
@@ -782,7 +789,10 @@ fn nan_infinity_and_more_repetitions_than_a_device_plays_are_refused() {
     let text = err.to_string();
     assert!(matches!(err, ClinicError::Rejected(_)), "{text}");
     assert!(
-        text.starts_with(&format!("session {} refused by the clinic: rule session_repetitions_repetition_bound", session.id)),
+        text.starts_with(&format!(
+            "session {} refused by the clinic: rule session_repetitions_repetition_bound",
+            session.id
+        )),
         "{text}"
     );
     assert_eq!(count(&mut clinic.admin(), "sessions"), 0, "all or nothing");
@@ -812,7 +822,10 @@ fn nan_infinity_and_more_repetitions_than_a_device_plays_are_refused() {
                 &[&patient],
             )
             .unwrap_err();
-        assert!(db_message(&err).contains("_finite"), "{column} {value}: {err}");
+        assert!(
+            db_message(&err).contains("_finite"),
+            "{column} {value}: {err}"
+        );
     }
     let err = therapist
         .execute(
@@ -821,7 +834,10 @@ fn nan_infinity_and_more_repetitions_than_a_device_plays_are_refused() {
             &[&patient],
         )
         .unwrap_err();
-    assert!(db_message(&err).contains("prescriptions_center_finite"), "{err}");
+    assert!(
+        db_message(&err).contains("prescriptions_center_finite"),
+        "{err}"
+    );
 }
 
 /// Issue 29: every device could list the others' role names in pg_roles, and a device's name
@@ -849,7 +865,10 @@ fn role_names_say_nothing_of_the_device() {
     assert_eq!(renamed[0]["device"], "rossi-home");
     assert_eq!(renamed[0]["from"], "nurse_device_rossi-home");
     let role = renamed[0]["to"].as_str().unwrap().to_owned();
-    assert!(role.starts_with("nurse_device_") && !role.contains("rossi"), "{role}");
+    assert!(
+        role.starts_with("nurse_device_") && !role.contains("rossi"),
+        "{role}"
+    );
     // The password survives the rename; the old name no longer logs in.
     let mut old = clinic.cluster.connect(&role, "old-password", &clinic.db);
     assert!(
@@ -887,9 +906,15 @@ fn role_names_say_nothing_of_the_device() {
     add_patient(&mut old, "P-001");
     for name in ["rossi-home", "bianchi-home"] {
         let revoked = clinic.json(&["revoke-device", name]);
-        assert!(!revoked["role"].as_str().unwrap().contains("home"), "{revoked}");
+        assert!(
+            !revoked["role"].as_str().unwrap().contains("home"),
+            "{revoked}"
+        );
     }
-    assert!(old.query_one("SELECT 1", &[]).is_err(), "its connection ended");
+    assert!(
+        old.query_one("SELECT 1", &[]).is_err(),
+        "its connection ended"
+    );
     // Run again, init renames nothing.
     assert_eq!(clinic.init()["renamed_roles"], serde_json::json!([]));
 }
@@ -917,7 +942,10 @@ fn a_damaged_migration_history_is_refused_in_one_line() {
             )
             .unwrap();
         let out = clinic.run(&["init"]);
-        refused(&out, &format!("migration history (clinic.schema_history) is damaged: version 1: {column}"));
+        refused(
+            &out,
+            &format!("migration history (clinic.schema_history) is damaged: version 1: {column}"),
+        );
         assert!(String::from_utf8_lossy(&out.stderr).contains(value));
         assert_eq!(fingerprint(&mut admin), before);
         admin

@@ -685,11 +685,20 @@ fn a_session_the_clinic_rejects_is_named_and_the_rest_synced() {
         );
         let line = one_line(&out);
         assert!(!line.contains("run nurse-ctl sync again"), "{line}");
-        assert!(line.contains("1 record(s) refused and 0 session(s) waiting"), "{line}");
+        assert!(
+            line.contains("1 record(s) refused and 0 session(s) waiting"),
+            "{line}"
+        );
         let mut admin = device.admin();
-        assert_eq!(scalar(&mut admin, "SELECT count(*) FROM clinic.sessions"), 3);
         assert_eq!(
-            scalar(&mut admin, "SELECT count(*) FROM clinic.session_repetitions"),
+            scalar(&mut admin, "SELECT count(*) FROM clinic.sessions"),
+            3
+        );
+        assert_eq!(
+            scalar(
+                &mut admin,
+                "SELECT count(*) FROM clinic.session_repetitions"
+            ),
             6
         );
         assert_eq!(device.store().outbox().unwrap().len(), 1, "it stays queued");
@@ -702,7 +711,10 @@ fn a_session_the_clinic_rejects_is_named_and_the_rest_synced() {
     assert_eq!(report["pushed_sessions"], 1, "{report}");
     assert_eq!(report["outbox_left"], 0, "{report}");
     let mut admin = device.admin();
-    assert_eq!(scalar(&mut admin, "SELECT count(*) FROM clinic.sessions"), 4);
+    assert_eq!(
+        scalar(&mut admin, "SELECT count(*) FROM clinic.sessions"),
+        4
+    );
     let seq: i64 = admin
         .query_one(
             "SELECT device_seq FROM clinic.sessions WHERE id = $1::text::uuid",
@@ -766,7 +778,10 @@ fn a_clinic_whose_row_level_security_was_changed_is_refused_before_a_sync() {
             String::from_utf8_lossy(&out.stderr).contains("nothing was read or written"),
             "{needle}"
         );
-        assert_eq!(scalar(&mut admin, "SELECT count(*) FROM clinic.sessions"), 0);
+        assert_eq!(
+            scalar(&mut admin, "SELECT count(*) FROM clinic.sessions"),
+            0
+        );
         admin.batch_execute(mend_it).unwrap();
     }
     device.synced();

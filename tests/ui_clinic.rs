@@ -507,7 +507,11 @@ fn only_a_therapists_login_serves_the_view() {
         .collect();
     assert_eq!(ids, [own]);
     let err = nurse::clinic::view::dashboard(&mut a, 4).unwrap_err();
-    assert!(err.to_string().contains("permission denied for table devices"), "{err}");
+    assert!(
+        err.to_string()
+            .contains("permission denied for table devices"),
+        "{err}"
+    );
     assert!(nurse::clinic::view::require_therapist(&mut a).is_err());
     // And the interface refuses to serve it.
     ui_refused(
@@ -681,7 +685,10 @@ async fn a_held_lock_is_a_503_within_the_lock_timeout() {
     let took = since.elapsed();
     assert_eq!(status, 503, "{doc}");
     let line = doc["error"].as_str().unwrap();
-    assert!(line.contains("lock timeout") && !line.contains('\n'), "{line}");
+    assert!(
+        line.contains("lock timeout") && !line.contains('\n'),
+        "{line}"
+    );
     let bound = Duration::from_millis(u64::from(nurse::clinic::view::LOCK_TIMEOUT_MS))
         + Duration::from_secs(3);
     assert!(took < bound, "answered after {took:?}");
@@ -763,7 +770,10 @@ async fn the_latest_session_is_answered_a_page_of_repetitions_at_a_time() {
     assert_eq!(doc["repetitions_total"], 1000);
     assert_eq!(doc["repetitions_offset"], 0);
     let reps = doc["repetitions"].as_array().unwrap();
-    assert_eq!(reps.len(), nurse::clinic::view::DEFAULT_REPETITIONS_PAGE as usize);
+    assert_eq!(
+        reps.len(),
+        nurse::clinic::view::DEFAULT_REPETITIONS_PAGE as usize
+    );
     assert_eq!(reps[0]["repetition"], 1);
     let (status, doc) = s
         .call("GET", &format!("{latest}?offset=900&limit=200"), None)

@@ -77,7 +77,10 @@ pub struct Revocation {
 
 /// A new role name for a device: [`ROLE_PREFIX`] and random hex digits.
 fn new_role_name() -> Result<String, ClinicError> {
-    Ok(format!("{ROLE_PREFIX}{}", random_hex::<ROLE_RANDOM_BYTES>("role name")?))
+    Ok(format!(
+        "{ROLE_PREFIX}{}",
+        random_hex::<ROLE_RANDOM_BYTES>("role name")?
+    ))
 }
 
 /// Refuses a device name unless it is 1 to [`MAX_NAME_LEN`] lower-case letters, digits, `-` or
@@ -149,7 +152,12 @@ pub fn add(client: &mut Client, name: &str) -> Result<DeviceCredential, ClinicEr
     let quoted = quote_ident(&role);
     let settings: String = ROLE_SETTINGS
         .iter()
-        .map(|(key, value)| format!("ALTER ROLE {quoted} SET {key} = {};\n", quote_literal(value)))
+        .map(|(key, value)| {
+            format!(
+                "ALTER ROLE {quoted} SET {key} = {};\n",
+                quote_literal(value)
+            )
+        })
         .collect();
     tx.batch_execute(&format!(
         "CREATE ROLE {quoted} LOGIN CONNECTION LIMIT {CONNECTION_LIMIT} PASSWORD {} \

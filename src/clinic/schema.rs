@@ -179,14 +179,17 @@ fn check_history(client: &mut Client) -> Result<(), ClinicError> {
             (row.get(1), row.get(2), row.get(3));
         let bad = if name.is_none() {
             Some("no name".to_owned())
-        } else if checksum.as_deref().and_then(|c| c.parse::<u64>().ok()).is_none() {
+        } else if checksum
+            .as_deref()
+            .and_then(|c| c.parse::<u64>().ok())
+            .is_none()
+        {
             Some(format!(
                 "checksum {:?} is not a number",
                 checksum.unwrap_or_default()
             ))
         } else if applied_on.as_deref().is_none_or(|d| {
-            time::OffsetDateTime::parse(d, &time::format_description::well_known::Rfc3339)
-                .is_err()
+            time::OffsetDateTime::parse(d, &time::format_description::well_known::Rfc3339).is_err()
         }) {
             Some(format!(
                 "applied_on {:?} is not an RFC 3339 date",
@@ -216,7 +219,10 @@ fn device_roles(client: &mut Client) -> Result<Vec<(String, String)>, ClinicErro
         return Ok(Vec::new());
     }
     Ok(client
-        .query("SELECT name, role_name::text FROM clinic.devices ORDER BY name", &[])
+        .query(
+            "SELECT name, role_name::text FROM clinic.devices ORDER BY name",
+            &[],
+        )
         .map_err(|e| ClinicError::database("reading the devices", &e))?
         .iter()
         .map(|r| (r.get(0), r.get(1)))
@@ -279,7 +285,10 @@ fn migration_error(err: &refinery::Error) -> ClinicError {
         )),
         Kind::Connection(context, cause) => match cause.downcast_ref::<postgres::Error>() {
             Some(e) => match ClinicError::database("applying the migrations", e) {
-                ClinicError::Database { context: c, message } => ClinicError::Database {
+                ClinicError::Database {
+                    context: c,
+                    message,
+                } => ClinicError::Database {
                     context: c,
                     message: format!("{context}: {message}"),
                 },
@@ -320,8 +329,14 @@ mod tests {
     #[test]
     fn the_clinics_repetition_bound_is_the_devices() {
         let bound = format!("repetition <= {}", crate::preflight::MAX_REPETITIONS);
-        assert!(migrations_sql().iter().any(|sql| sql.contains(&bound)), "{bound}");
-        let rx = format!("repetitions BETWEEN 1 AND {}", crate::preflight::MAX_REPETITIONS);
+        assert!(
+            migrations_sql().iter().any(|sql| sql.contains(&bound)),
+            "{bound}"
+        );
+        let rx = format!(
+            "repetitions BETWEEN 1 AND {}",
+            crate::preflight::MAX_REPETITIONS
+        );
         assert!(migrations_sql().iter().any(|sql| sql.contains(&rx)), "{rx}");
     }
 }

@@ -128,7 +128,8 @@ fn functions() -> Vec<(String, String, bool)> {
     let mut found: Vec<(String, String, bool)> = Vec::new();
     for sql in super::schema::migrations_sql() {
         for part in sql.split("CREATE FUNCTION clinic.").skip(1) {
-            let (Some(name), Some((header, rest))) = (part.split('(').next(), part.split_once("$$"))
+            let (Some(name), Some((header, rest))) =
+                (part.split('(').next(), part.split_once("$$"))
             else {
                 continue;
             };
@@ -346,7 +347,10 @@ mod tests {
         let definer = |name: &str| found.iter().find(|(n, _, _)| n == name).unwrap().2;
         assert!(definer("push_session") && definer("calling_device"));
         assert!(!definer("current_device") && !definer("finite"));
-        let (_, body, _) = found.iter().find(|(n, _, _)| n == "current_device").unwrap();
+        let (_, body, _) = found
+            .iter()
+            .find(|(n, _, _)| n == "current_device")
+            .unwrap();
         assert_eq!(
             collapse(body),
             "SELECT id FROM clinic.devices WHERE role_name = current_user AND revoked_at IS NULL"

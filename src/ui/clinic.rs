@@ -267,9 +267,9 @@ pub async fn latest(
     let id = patient_id(&id)?;
     let number = |key: &str, default: u32| match params.get(key) {
         None => Ok(default),
-        Some(text) => text.parse::<u32>().map_err(|_| {
-            ApiError::bad_request(format!("{key} '{text}' is not a whole number"))
-        }),
+        Some(text) => text
+            .parse::<u32>()
+            .map_err(|_| ApiError::bad_request(format!("{key} '{text}' is not a whole number"))),
     };
     let page = view::Page::repetitions(
         number("offset", view::Page::REPETITIONS.offset)?,
