@@ -18,7 +18,7 @@ use super::{ClinicError, quote_ident, quote_literal, schema};
 /// The longest device name (the schema's `devices.name` check).
 pub const MAX_NAME_LEN: usize = 32;
 
-/// Every device's role is named this followed by [`ROLE_RANDOM_BYTES`] random bytes in hex.
+/// Every device's role is named this followed by 16 random hex digits (8 random bytes).
 pub const ROLE_PREFIX: &str = "nurse_device_";
 
 /// Random bytes in a device's role name (hex-encoded: 16 digits, as migration V4 gives the
