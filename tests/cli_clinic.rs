@@ -869,6 +869,17 @@ fn role_names_say_nothing_of_the_device() {
         role.starts_with("nurse_device_") && !role.contains("rossi"),
         "{role}"
     );
+    // It keeps the device roles' timeouts, as add-device gives them.
+    let settings: Vec<String> = admin
+        .query_one(
+            "SELECT rolconfig::text[] FROM pg_roles WHERE rolname = $1",
+            &[&role],
+        )
+        .unwrap()
+        .get(0);
+    for (key, value) in nurse::clinic::devices::ROLE_SETTINGS {
+        assert!(settings.contains(&format!("{key}={value}")), "{settings:?}");
+    }
     // The password survives the rename; the old name no longer logs in.
     let mut old = clinic.cluster.connect(&role, "old-password", &clinic.db);
     assert!(

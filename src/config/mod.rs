@@ -62,7 +62,7 @@
 //! cutoff_hz = 5.0        # the assessment's low-pass cut-off; 1 to 20
 //!
 //! [clinic]               # the clinic's database this device syncs with (docs/clinic.md)
-//! url = "postgresql://nurse_device_home1:PASSWORD@clinic.example:5432/clinic?sslmode=require"
+//! url = "postgresql://nurse_device_5f0c2a9e7b13d846:PASSWORD@clinic.example:5432/clinic?sslmode=require"
 //! log_limit_mib = 16     # a session's MCAP log larger than this is not sent; 0 to 64
 //! auto_sync = true       # sync after each session (when url is set)
 //! ```
