@@ -968,3 +968,48 @@ fn a_damaged_migration_history_is_refused_in_one_line() {
     }
     assert!(clinic.init()["applied"].as_array().unwrap().is_empty());
 }
+
+/// Found with issue 29: a session holding a clinic table open (a device's plain SELECT in a
+/// transaction left open) made `clinic init` wait for ever on the migration's lock, and every
+/// later session queue behind it. `init`, `add-device` and `revoke-device` now wait at most
+/// their lock timeout and fail with nothing changed.
+#[test]
+fn init_and_add_device_wait_at_most_their_lock_timeout() {
+    let clinic = Clinic::new("init_lock");
+    let mut admin = clinic.admin();
+    nurse::clinic::schema::init_up_to(&mut admin, 3).unwrap();
+    let mut holder = clinic.admin();
+    let bound =
+        std::time::Duration::from_secs(u64::from(nurse::clinic::schema::INIT_LOCK_TIMEOUT_S) + 5);
+    for (lock, args) in [
+        (
+            "LOCK TABLE clinic.sessions IN ACCESS SHARE MODE",
+            &["init"][..],
+        ),
+        (
+            "LOCK TABLE clinic.devices IN SHARE MODE",
+            &["add-device", "late"][..],
+        ),
+    ] {
+        if args[0] == "add-device" {
+            clinic.init();
+        }
+        let mut tx = holder.transaction().unwrap();
+        tx.batch_execute(lock).unwrap();
+        let since = std::time::Instant::now();
+        let out = clinic.run(args);
+        let took = since.elapsed();
+        assert_eq!(out.status.code(), Some(1), "{args:?}: {out:?}");
+        let stderr = String::from_utf8_lossy(&out.stderr);
+        assert_eq!(stderr.trim_end().lines().count(), 1, "one line: {stderr}");
+        assert!(stderr.contains("lock timeout"), "{stderr}");
+        assert!(took < bound, "{args:?} took {took:?}");
+        tx.rollback().unwrap();
+        if args[0] == "init" {
+            let version = nurse::clinic::schema::installed_version(&mut admin).unwrap();
+            assert_eq!(version, 3, "the refused init changed nothing");
+        }
+    }
+    assert_eq!(count(&mut admin, "devices"), 0);
+    clinic.device("late");
+}
