@@ -3,7 +3,10 @@
 //! are the controller's (`WorkspaceCheck`, `CheckedExercise::check_pace`); this module words
 //! them for the person at the command line, the interface and the Python package alike.
 
-use nurse_controller::exercise::{CheckedExercise, PaceLimit, WorkspaceCheck};
+use nurse_controller::dynamics::{BarSpec, LinkageDynamics, TableLoads};
+use nurse_controller::exercise::{
+    CheckedExercise, Exercise, ExerciseKind, ExerciseParams, PaceLimit, PeakTorque, WorkspaceCheck,
+};
 use nurse_controller::safety::SafetyLimits;
 use nurse_kinematics::{Point, Unreachable};
 
@@ -92,6 +95,147 @@ pub fn refuse_pace(play: &CheckedExercise, limits: &SafetyLimits) -> Result<(), 
             "acceleration",
         ),
     })
+}
+
+/// The share of the supervisor's current limit (`[limits] max_current_a`) that a dose's
+/// modelled peak current may reach. The rest is for what the rigid-body model leaves out:
+/// the servo's following error and its corrections, the gearhead's losses beyond the
+/// catalogue's, a patient's hand pulling or holding back. On the simulated device the
+/// measured peaks lie within about a third of the model's either way (`BENCHMARKS.md`, "The
+/// dose's current").
+pub const CURRENT_MARGIN: f64 = 0.8;
+
+/// The rigid-body model of the prototype's linkage ([`LinkageDynamics`]): its bars, the
+/// motors' rotors through the gearheads, the table's rolling resistance under the patient's
+/// arm; those of the simulated device, which is built to the prototype's parts.
+#[must_use]
+pub fn linkage_dynamics(config: &Config) -> LinkageDynamics {
+    let bar = nurse_sim::BarSection::PROTOTYPE;
+    let drive = nurse_sim::DriveParams::PROTOTYPE;
+    let contact = nurse_sim::ContactParams::PROTOTYPE;
+    let rolling_coefficient = match contact.friction {
+        nurse_sim::TableFriction::Rolling { coefficient } => coefficient,
+        _ => nurse_sim::TableFriction::DEFAULT_ROLLING_COEFFICIENT,
+    };
+    LinkageDynamics::new(
+        config.geometry,
+        BarSpec {
+            kg_per_m: bar.kg_per_m(),
+            width_mm: bar.width_mm,
+        },
+        drive.reflected_inertia_kg_m2(),
+        TableLoads {
+            rolling_coefficient,
+            load_f_n: contact.normal_load_f_n,
+            load_e_n: contact.normal_load_e_n,
+        },
+    )
+}
+
+/// The repetitions the current check looks at: the first two, which hold the start from rest
+/// and a join between repetitions; the others repeat them.
+const CURRENT_CHECK_REPETITIONS: f64 = 2.0;
+
+/// The peak current a checked exercise asks of a motor by the model, A, with when and which.
+#[must_use]
+pub fn modelled_peak_current(
+    play: &CheckedExercise,
+    dynamics: &LinkageDynamics,
+    config: &Config,
+    period_s: f64,
+) -> (f64, PeakTorque) {
+    let peak = play.peak_torque(dynamics, CURRENT_CHECK_REPETITIONS * period_s);
+    (peak.torque_nmm / config.run.torque_nmm_per_a, peak)
+}
+
+/// Refuses a dose whose modelled peak current along the exercise is above
+/// [`CURRENT_MARGIN`] of the supervisor's current limit: the drives could not play it, and
+/// the run would trip on its current every time. The refusal names the peak, the limit and
+/// the largest scale (and, when a slower pace helps, the shortest repetition) that passes.
+///
+/// # Errors
+/// The [`Refusal`].
+pub fn refuse_current(
+    play: &CheckedExercise,
+    params: &ExerciseParams,
+    kind: ExerciseKind,
+    config: &Config,
+) -> Result<(), Refusal> {
+    let dynamics = linkage_dynamics(config);
+    let allowed_a = CURRENT_MARGIN * config.run.limits.max_current_a;
+    let (current_a, peak) = modelled_peak_current(play, &dynamics, config, params.period_s);
+    if current_a <= allowed_a {
+        return Ok(());
+    }
+    let passes = |p: &ExerciseParams| {
+        let Ok(exercise) = Exercise::new(kind, p) else {
+            return false;
+        };
+        let check = WorkspaceCheck::with_margin(config.run.limits.joint_margin_rad);
+        exercise.check(&config.geometry, &check).is_ok_and(|play| {
+            modelled_peak_current(&play, &dynamics, config, p.period_s).0 <= allowed_a
+        })
+    };
+    let largest_scale = largest_passing(MIN_SCALE, params.scale, |scale| {
+        passes(&ExerciseParams { scale, ..*params })
+    });
+    let longest = params.period_s * 20.0;
+    let shortest_period = passes(&ExerciseParams {
+        period_s: longest,
+        ..*params
+    })
+    .then(|| {
+        // The shortest repetition that passes: the largest 1/period.
+        1.0 / largest_passing(1.0 / longest, 1.0 / params.period_s, |rate| {
+            passes(&ExerciseParams {
+                period_s: 1.0 / rate,
+                ..*params
+            })
+        })
+        .unwrap_or(1.0 / longest)
+    });
+    let name = kind.name();
+    // Said rounded towards what passes: the scale down, the repetition up.
+    let largest_scale = largest_scale.map(|s| (s * 100.0).floor() / 100.0);
+    let shortest_period = shortest_period.map(|p| (p * 10.0).ceil() / 10.0);
+    let advice = match (largest_scale, shortest_period) {
+        (Some(scale), Some(period)) => format!(
+            "make it scale {scale:.2} or smaller, or slower: {period:.1} s or more per repetition"
+        ),
+        (Some(scale), None) => format!("make it scale {scale:.2} or smaller, or move its centre"),
+        (None, Some(period)) => format!("make it slower: {period:.1} s or more per repetition"),
+        (None, None) => "make it smaller or move its centre".to_owned(),
+    };
+    Err(Refusal::limit(
+        format!(
+            "exercise {name} needs {current_a:.2} A of motor {} at t = {:.3} s ({:.0} N mm), above the {allowed_a:.2} A a dose may take ({:.0} % of the {:.1} A current limit); {advice}",
+            peak.joint + 1,
+            peak.t_s,
+            peak.torque_nmm,
+            CURRENT_MARGIN * 100.0,
+            config.run.limits.max_current_a,
+        ),
+        "current",
+    ))
+}
+
+/// The largest value in `[low, high]` for which `passes` holds, to about 0.5 % (a bisection:
+/// `passes` is taken to hold below some value and fail above it), or `None` if it fails at
+/// `low`.
+fn largest_passing(low: f64, high: f64, passes: impl Fn(f64) -> bool) -> Option<f64> {
+    if !passes(low) {
+        return None;
+    }
+    let (mut lo, mut hi) = (low, high);
+    while hi - lo > 0.005 * hi {
+        let mid = 0.5 * (lo + hi);
+        if passes(mid) {
+            lo = mid;
+        } else {
+            hi = mid;
+        }
+    }
+    Some(lo)
 }
 
 /// The longest exercise one run plays, s (four hours). The workspace and pace checks sample

@@ -260,6 +260,7 @@ pub fn check_params(
         other => Refusal::new(format!("exercise {}: {other}", kind.name())),
     })?;
     crate::preflight::refuse_pace(&play, &config.run.limits)?;
+    crate::preflight::refuse_current(&play, params, kind, config)?;
     Ok(play)
 }
 

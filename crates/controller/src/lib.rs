@@ -17,6 +17,8 @@
 //!   scale, period, repetitions, arm side, arm lengths), accepted only after a sampled workspace
 //!   check that names the first refused sample; a [`exercise::CheckedExercise`] yields joint
 //!   set-points.
+//! - [`dynamics`]: the linkage's rigid-body inverse dynamics, the torques a motion needs at
+//!   the gear outputs (the exercises' current check).
 //! - [`mode`]: joint, Cartesian, exercise and learning modes as one state machine with its
 //!   allowed transitions, stop and fault.
 //! - [`safety`]: the per-cycle supervisor (joint limits, workspace, rate, acceleration,
@@ -80,6 +82,7 @@ pub mod firmware;
 extern crate alloc;
 
 pub mod analysis;
+pub mod dynamics;
 pub mod exercise;
 pub mod mode;
 pub mod path;

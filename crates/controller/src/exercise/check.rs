@@ -7,6 +7,7 @@ use nurse_kinematics::{
 };
 
 use super::Exercise;
+use crate::dynamics::LinkageDynamics;
 use crate::path::Trajectory;
 
 /// How an exercise is checked: sampled at `rate_hz` from t = 0 to its exact end, each sample
@@ -242,6 +243,17 @@ pub struct TooFast {
     pub limit: PaceLimit,
 }
 
+/// The largest torque a motor needs along an exercise ([`CheckedExercise::peak_torque`]).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct PeakTorque {
+    /// When, s from the start of the exercise.
+    pub t_s: f64,
+    /// The motor: 0 for M1 (theta1), 1 for M2.
+    pub joint: usize,
+    /// Its magnitude at the gear output, N mm.
+    pub torque_nmm: f64,
+}
+
 impl CheckedExercise {
     /// Samples the set-points at the check's rate, from t = 0 to the exact end, and returns
     /// the first sample whose joint rate exceeds `max_rate_rad_s` or whose joint acceleration
@@ -289,6 +301,49 @@ impl CheckedExercise {
             previous = Some(sp.rates_rad_s);
         }
         Ok(())
+    }
+
+    /// The largest torque either motor needs along the exercise, by the rigid-body model
+    /// `dynamics` (the linkage's inertia, the rotors', the table's rolling resistance), from
+    /// t = 0 to `until_s` (or the end): sampled at the check's rate, each sample's
+    /// accelerations the second differences of the poses one sample before and after it.
+    /// A time the inverse kinematics refuses is skipped: the workspace check has passed it.
+    #[must_use]
+    pub fn peak_torque(&self, dynamics: &LinkageDynamics, until_s: f64) -> PeakTorque {
+        let rate_hz = self.check.rate_hz;
+        let h_s = 1.0 / rate_hz;
+        let end_s = self.duration_s().min(until_s);
+        let samples = libm::ceil(end_s * rate_hz) as usize;
+        let angles = |t_s: f64| {
+            let t_s = t_s.clamp(0.0, self.duration_s());
+            self.geometry.inverse(self.exercise.position(t_s))
+        };
+        let mut peak = PeakTorque {
+            t_s: 0.0,
+            joint: 0,
+            torque_nmm: 0.0,
+        };
+        for i in 0..=samples {
+            let t_s = (i as f64 * h_s).min(end_s);
+            let (Ok(q0), Ok(q1), Ok(q2)) = (angles(t_s - h_s), angles(t_s), angles(t_s + h_s))
+            else {
+                continue;
+            };
+            let Ok(torque) = dynamics.torques_nmm([q0, q1, q2], h_s, Point::ORIGIN, Point::ORIGIN)
+            else {
+                continue;
+            };
+            for (joint, &t) in torque.iter().enumerate() {
+                if libm::fabs(t) > peak.torque_nmm {
+                    peak = PeakTorque {
+                        t_s,
+                        joint,
+                        torque_nmm: libm::fabs(t),
+                    };
+                }
+            }
+        }
+        peak
     }
 
     /// The exercise.

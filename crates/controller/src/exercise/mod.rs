@@ -21,7 +21,8 @@ mod replay;
 
 pub use arm::ArmModel;
 pub use check::{
-    CheckError, CheckedExercise, JointSetpoint, OutOfReach, PaceLimit, TooFast, WorkspaceCheck,
+    CheckError, CheckedExercise, JointSetpoint, OutOfReach, PaceLimit, PeakTorque, TooFast,
+    WorkspaceCheck,
 };
 pub use error::ExerciseError;
 pub use library::ExerciseKind;
