@@ -265,6 +265,14 @@ impl DeviceRun {
         }
     }
 
+    /// Removes the run's log, before the run's first motion (after it, the log is kept: it
+    /// says what moved). For a run refused once the device is up, as [`Self::plan_line`] does.
+    pub fn discard_log_unmoved(&mut self) {
+        if !self.moved {
+            self.player.discard_log();
+        }
+    }
+
     /// The straight line from where F is now to `target`, its peak speed `speed_mm_s`, checked
     /// against the workspace (with the joint margin) and the supervisor's rate and acceleration
     /// limits.

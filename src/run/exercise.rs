@@ -385,11 +385,22 @@ fn play_repeated(
     };
     // The approach is planned before the session starts: a refusal leaves no session behind.
     motion.plan_line(start, config.run.approach_speed_mm_s)?;
-    let session = store.begin_session(&SessionStart {
-        patient_id: patient.map(str::to_owned),
-        exercise: name.clone(),
-        log_path: motion.log_path().map(|p| p.display().to_string()),
-    })?;
+    // The run lock is held from here on, so `patient delete` cannot run now; it may have run
+    // between the checks and the lock. Its patient gone, the run is refused with its log
+    // removed, as if it had been asked for an unknown patient (before, it ended as a fault
+    // and left a log of nobody's).
+    let session = store
+        .begin_session(&SessionStart {
+            patient_id: patient.map(str::to_owned),
+            exercise: name.clone(),
+            log_path: motion.log_path().map(|p| p.display().to_string()),
+        })
+        .map_err(|e| {
+            if matches!(e, crate::store::StoreError::NotFound { .. }) {
+                motion.discard_log_unmoved();
+            }
+            crate::data::refuse_user_errors(e)
+        })?;
     // The log says which session it is and whose, by the pseudonymous id only (no name or
     // notes: a log can be shared for analysis). A failed write fails the log, and the run's
     // next write ends it as a fault with the session row.

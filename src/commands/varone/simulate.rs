@@ -216,11 +216,20 @@ pub fn run(args: &SimulateArgs, config: &Config, global: &GlobalOptions) -> anyh
         csv: args.csv.as_ref().map(|p| p.display().to_string()),
     };
     if let (Some(store), Some(id)) = (&store, &args.patient) {
-        let session = store.begin_session(&SessionStart {
-            patient_id: Some(id.clone()),
-            exercise: format!("varone-{}", joint.name()),
-            log_path: Some(result.log.clone()),
-        })?;
+        // A patient erased while the simulation ran: refused, and its log removed (it would
+        // be a log of nobody's, which no `patient delete` finds again).
+        let session = store
+            .begin_session(&SessionStart {
+                patient_id: Some(id.clone()),
+                exercise: format!("varone-{}", joint.name()),
+                log_path: Some(result.log.clone()),
+            })
+            .map_err(|e| {
+                if matches!(e, crate::store::StoreError::NotFound { .. }) {
+                    let _ = std::fs::remove_file(&log);
+                }
+                crate::data::refuse_user_errors(e)
+            })?;
         result.session = Some(session);
         store.record_varone(
             session,
