@@ -61,6 +61,36 @@ pub struct GlobalOptions {
     pub sim_wall_clock: bool,
 }
 
+/// Whether the environment variable `name` is set but holds nothing but white space: a value
+/// no one means (a folder named " ", a URL of one space), refused by the commands that read it
+/// rather than taken as given or as unset.
+#[must_use]
+pub fn env_is_blank(name: &str) -> bool {
+    std::env::var_os(name).is_some_and(|v| v.to_string_lossy().trim().is_empty())
+}
+
+/// The name of where a clinic URL came from, `option` or its environment variable `env`, for
+/// the lines that speak of it; a blank one is refused naming that source. Before, an empty
+/// `NURSE_UI_CLINIC` was reported as a malformed `--clinic`, which the user had not typed.
+///
+/// # Errors
+/// The refusal of a URL that is empty or only white space.
+pub fn url_source(
+    url: &str,
+    option: &'static str,
+    env: &'static str,
+) -> Result<&'static str, crate::failure::Refusal> {
+    let from_env = std::env::var(env).is_ok_and(|v| v == url);
+    if !url.trim().is_empty() {
+        return Ok(if from_env { env } else { option });
+    }
+    Err(crate::failure::Refusal::new(if from_env {
+        format!("{env} is set but empty; put the URL in it (or give {option} URL), or unset it")
+    } else {
+        format!("{option} is empty; give the URL")
+    }))
+}
+
 impl GlobalOptions {
     /// The options of a run on the simulated device at 115200 baud, with a new log under
     /// `data_dir` and `config` (or the prototype's settings): what a caller of the library (the

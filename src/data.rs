@@ -2,7 +2,7 @@
 
 use std::path::{Path, PathBuf};
 
-use crate::cli::GlobalOptions;
+use crate::cli::{GlobalOptions, env_is_blank};
 use crate::failure::Refusal;
 use crate::store::folder::{self, FolderError};
 use serde::Serialize;
@@ -13,7 +13,9 @@ use crate::store::{BackupCopy, Erased, Exported, Restored, Store, StoreError, ba
 pub const DATABASE_FILE: &str = "nurse.sqlite3";
 
 /// The data folder: `--data-dir` (or `NURSE_DATA_DIR`), else `$XDG_DATA_HOME/nurse`, else
-/// `~/.local/share/nurse`, else `./nurse-data` when there is no home at all.
+/// `~/.local/share/nurse`, else `./nurse-data` when there is no home at all. A relative
+/// `XDG_DATA_HOME` is ignored, as the XDG Base Directory specification says: it would put the
+/// patients' data under whatever folder the command happened to be started in.
 #[must_use]
 pub fn data_dir(global: &GlobalOptions) -> PathBuf {
     if let Some(dir) = &global.data_dir {
@@ -25,6 +27,7 @@ pub fn data_dir(global: &GlobalOptions) -> PathBuf {
             .map(PathBuf::from)
     };
     from_env("XDG_DATA_HOME")
+        .filter(|d| d.is_absolute())
         .map(|d| d.join("nurse"))
         .or_else(|| from_env("HOME").map(|h| h.join(".local/share/nurse")))
         .unwrap_or_else(|| PathBuf::from("nurse-data"))
@@ -33,19 +36,28 @@ pub fn data_dir(global: &GlobalOptions) -> PathBuf {
 /// The environment variable that names the data folder when `--data-dir` is not given.
 pub const DATA_DIR_ENV: &str = "NURSE_DATA_DIR";
 
-/// The refusal of a [`DATA_DIR_ENV`] that is set but empty, when no `--data-dir` overrides it.
-/// Falling back to the default folder would put the patients' data where the user did not
-/// ask; the command line parser would call it a missing `--data-dir` value, which the user did
-/// not type.
+/// The refusal of a [`DATA_DIR_ENV`] that is set but empty (or only white space), when no
+/// `--data-dir` overrides it, and of a `--data-dir` of only white space. Falling back to the
+/// default folder would put the patients' data where the user did not ask, and taking it as
+/// given would make a folder named " "; the command line parser would call an empty variable
+/// a missing `--data-dir` value, which the user did not type.
 #[must_use]
 pub fn empty_data_dir_env(global: &GlobalOptions) -> Option<Refusal> {
-    let empty = std::env::var_os(DATA_DIR_ENV).is_some_and(|v| v.is_empty());
-    (empty && global.data_dir.is_none()).then(|| {
-        Refusal::new(format!(
-            "{DATA_DIR_ENV} is set but empty; name a data folder in it (or with --data-dir), \
-             or unset it to use the default folder"
-        ))
-    })
+    match &global.data_dir {
+        Some(dir) if dir.as_os_str().to_string_lossy().trim().is_empty() => {
+            Some(Refusal::new(format!(
+                "--data-dir '{}' is only white space; name a data folder",
+                dir.display()
+            )))
+        }
+        Some(_) => None,
+        None => env_is_blank(DATA_DIR_ENV).then(|| {
+            Refusal::new(format!(
+                "{DATA_DIR_ENV} is set but empty; name a data folder in it (or with \
+                 --data-dir), or unset it to use the default folder"
+            ))
+        }),
+    }
 }
 
 /// Opens (creating the folder and the file if needed) the database in the data folder.

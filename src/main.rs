@@ -4,6 +4,7 @@ use std::process::ExitCode;
 
 use clap::{CommandFactory as _, FromArgMatches as _};
 use nurse::cli::Cli;
+use nurse::cli::env_is_blank;
 use nurse::data::{DATA_DIR_ENV, empty_data_dir_env};
 use nurse::failure;
 
@@ -17,8 +18,8 @@ fn main() -> ExitCode {
         Ok(cli) => cli,
         Err(err) => return failure::report_usage_error(&err),
     };
-    // An empty NURSE_DATA_DIR is not read as a `--data-dir` value (clap would call it a
-    // missing one); it is refused here unless `--data-dir` was given.
+    // An empty (or blank) NURSE_DATA_DIR is not read as a `--data-dir` value (clap would call
+    // it a missing one); it is refused here unless `--data-dir` was given.
     if let Some(refusal) = empty_data_dir_env(&cli.global) {
         return failure::report(&refusal.into(), cli.global.json);
     }
@@ -28,10 +29,10 @@ fn main() -> ExitCode {
     }
 }
 
-/// The command line, with `NURSE_DATA_DIR` left unread when it is set but empty.
+/// The command line, with `NURSE_DATA_DIR` left unread when it is set but empty or blank.
 fn parse() -> Result<Cli, clap::Error> {
     let mut command = Cli::command();
-    if std::env::var_os(DATA_DIR_ENV).is_some_and(|v| v.is_empty()) {
+    if env_is_blank(DATA_DIR_ENV) {
         command = command.mut_arg("data_dir", |arg| arg.env(None));
     }
     let mut matches = command.try_get_matches()?;

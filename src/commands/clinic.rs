@@ -98,7 +98,8 @@ pub fn run(cmd: &ClinicCommand, global: &GlobalOptions) -> anyhow::Result<()> {
 }
 
 fn connect(db: &DbArgs) -> anyhow::Result<postgres::Client> {
-    clinic::connect("--db", &db.db).map_err(into_anyhow)
+    let what = crate::cli::url_source(&db.db, "--db", DB_ENV)?;
+    clinic::connect(what, &db.db).map_err(into_anyhow)
 }
 
 /// A refusal (exit 2) for what was refused with nothing written, a fault (exit 1) otherwise.

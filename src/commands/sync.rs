@@ -35,7 +35,10 @@ pub struct SyncArgs {
 /// rest stays queued for the next sync).
 pub fn run(args: &SyncArgs, config: &Config, global: &GlobalOptions) -> anyhow::Result<()> {
     let (what, url) = match (&args.clinic, &config.clinic.url) {
-        (Some(url), _) => ("--clinic", url.as_str()),
+        (Some(url), _) => (
+            crate::cli::url_source(url, "--clinic", CLINIC_ENV)?,
+            url.as_str(),
+        ),
         (None, Some(url)) => ("[clinic] url", url.as_str()),
         (None, None) => {
             return Err(Refusal::new(

@@ -43,5 +43,8 @@ pub fn run(args: &UiArgs, config: &Config, global: &GlobalOptions) -> anyhow::Re
         ))
         .into());
     }
+    if let Some(url) = &args.clinic {
+        crate::cli::url_source(url, "--clinic", CLINIC_ENV)?;
+    }
     crate::ui::serve(args.listen, config, global, args.clinic.as_deref())
 }
