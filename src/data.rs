@@ -194,6 +194,98 @@ pub fn backup_logs_folder(dest: &Path) -> PathBuf {
     PathBuf::from(name)
 }
 
+/// `path` as it would be reached: the nearest part of it that exists, with its symbolic links
+/// followed, and the rest appended. Two paths that name one place resolve alike, whether it
+/// exists yet or not.
+fn resolved(path: &Path) -> PathBuf {
+    let absolute = std::path::absolute(path).unwrap_or_else(|_| path.to_owned());
+    let mut rest = Vec::new();
+    let mut at = absolute.as_path();
+    loop {
+        if let Ok(real) = at.canonicalize() {
+            return rest.iter().rev().fold(real, |p, part| p.join(part));
+        }
+        match (at.parent(), at.file_name()) {
+            (Some(parent), Some(name)) => {
+                rest.push(name.to_owned());
+                at = parent;
+            }
+            _ => return absolute,
+        }
+    }
+}
+
+/// Whether `path` is inside the data folder `dir` (or is it), once both are [`resolved`].
+#[must_use]
+pub fn is_inside(dir: &Path, path: &Path) -> bool {
+    resolved(path).starts_with(resolved(dir))
+}
+
+/// Refuses an output that `option` would write inside the data folder (`backup FILE` and its
+/// `FILE.logs`, `patient export --out`): the folder's own files have meanings there (a file
+/// named `nurse.sqlite3-journal` is deleted by the next command as SQLite's hot journal,
+/// `ESTOP` and `run.reserve` are rewritten by every run), and a copy kept beside the
+/// original is no backup.
+///
+/// # Errors
+/// The [`Refusal`], naming the path and the folder.
+pub fn refuse_output_in_data_folder(
+    global: &GlobalOptions,
+    path: &Path,
+    option: &str,
+) -> Result<(), Refusal> {
+    let dir = data_dir(global);
+    if !is_inside(&dir, path) {
+        return Ok(());
+    }
+    Err(Refusal::new(format!(
+        "{option} {} is inside the data folder {}, whose files nurse-ctl itself writes and \
+         removes: choose a place outside it",
+        crate::output::field(path.display()),
+        crate::output::field(dir.display())
+    )))
+}
+
+/// The data folder's own files, by name: the database and SQLite's files beside it, the run
+/// lock and reserve, the emergency stop, the backup journal.
+fn own_file(name: &str) -> bool {
+    let sqlite = ["", "-wal", "-shm", "-journal"]
+        .iter()
+        .any(|suffix| name == format!("{DATABASE_FILE}{suffix}"));
+    sqlite
+        || [
+            crate::lock::RUN_LOCK_FILE,
+            crate::lock::RESERVE_FILE,
+            crate::stop::ESTOP_FILE,
+            backup::JOURNAL_FILE,
+        ]
+        .contains(&name)
+}
+
+/// Refuses to restore from one of the data folder's own files or logs (the live database,
+/// its journal, the run lock...): opening one as a backup could change it. A backup kept
+/// inside the folder (`nurse.sqlite3.before-restore-SECONDS`, or one an older nurse-ctl
+/// wrote there) may be restored.
+///
+/// # Errors
+/// The [`Refusal`], naming the file.
+fn refuse_restore_of_own_file(dir: &Path, from: &Path) -> Result<(), Refusal> {
+    let (dir, from) = (resolved(dir), resolved(from));
+    let Ok(inner) = from.strip_prefix(&dir) else {
+        return Ok(());
+    };
+    let own = inner.starts_with(folder::LOGS_FOLDER)
+        || inner.as_os_str().is_empty()
+        || inner.to_str().is_some_and(own_file);
+    if !own {
+        return Ok(());
+    }
+    Err(Refusal::new(format!(
+        "{} is the data folder's own, not a backup: name a file nurse-ctl backup wrote",
+        crate::output::field(from.display())
+    )))
+}
+
 /// Writes a consistent copy of the store to the new file `dest`, while a run may be writing
 /// to it; with `with_logs`, also copies the run logs into the new folder
 /// [`backup_logs_folder`] (a log still being written is copied as far as it is written).
@@ -206,6 +298,11 @@ pub fn backup_store(
     dest: &Path,
     with_logs: bool,
 ) -> anyhow::Result<BackupReport> {
+    refuse_output_in_data_folder(global, dest, "backup")?;
+    let logs_dest = backup_logs_folder(dest);
+    if with_logs {
+        refuse_output_in_data_folder(global, &logs_dest, "backup --with-logs")?;
+    }
     let store = open_store(global)?;
     if dest.is_dir() {
         return Err(Refusal::new(format!(
@@ -214,7 +311,6 @@ pub fn backup_store(
         ))
         .into());
     }
-    let logs_dest = backup_logs_folder(dest);
     if with_logs && std::fs::symlink_metadata(&logs_dest).is_ok() {
         return Err(Refusal::new(format!(
             "{} exists already: nurse-ctl never writes over a file; name a new backup",
@@ -288,6 +384,7 @@ fn copy_logs(from: &Path, to: &Path) -> std::io::Result<()> {
 /// store in use, a run under way; the old store is then left as it was.
 pub fn restore_store(global: &GlobalOptions, from: &Path) -> anyhow::Result<Restored> {
     let dir = data_dir(global);
+    refuse_restore_of_own_file(&dir, from)?;
     prepare_folder(&dir)?;
     let _lock = crate::lock::RunLock::acquire(&dir)?;
     let path = dir.join(DATABASE_FILE);
@@ -319,6 +416,7 @@ pub fn erase_patient(global: &GlobalOptions, id: &str) -> anyhow::Result<Erased>
 /// # Errors
 /// A [`Refusal`] for an unknown patient or an `out` that exists; the store's refusals.
 pub fn export_patient(global: &GlobalOptions, id: &str, out: &Path) -> anyhow::Result<Exported> {
+    refuse_output_in_data_folder(global, out, "--out")?;
     let store = open_store(global)?;
     store.export_patient(id, out).map_err(|e| match e {
         StoreError::Exists { .. } => Refusal::new(format!(
