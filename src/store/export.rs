@@ -30,6 +30,9 @@ pub struct Exported {
     pub logs: usize,
     /// Logs that sessions name but that are no longer there.
     pub logs_missing: Vec<String>,
+    /// Files that sessions name as their logs but that are not copied, each with the reason:
+    /// not a regular MCAP file inside the data folder (the interface's rule).
+    pub logs_refused: Vec<String>,
 }
 
 /// A session with its full result, as `patient.json` holds it.
@@ -134,10 +137,24 @@ impl Store {
         let written = (|| {
             let mut files = Vec::new();
             let mut logs_missing = Vec::new();
+            let mut logs_refused = Vec::new();
             let mut records = Vec::new();
+            let data_folder = self
+                .file()
+                .as_deref()
+                .and_then(Path::parent)
+                .map(Path::to_owned);
             for session in sessions {
-                let log_file = match &session.log_path {
-                    Some(log) if Path::new(log).is_file() => {
+                // The interface's rule: only a regular MCAP file inside the data folder is
+                // the session's log; a row naming another file has it refused, not copied.
+                let readable = session.log_path.as_deref().map(|log| {
+                    data_folder
+                        .as_deref()
+                        .ok_or(super::folder::NotASessionLog::Missing)
+                        .and_then(|folder| super::folder::session_log(folder, Path::new(log)))
+                });
+                let log_file = match (&session.log_path, readable) {
+                    (Some(_), Some(Ok(log))) => {
                         let logs = out.join(LOGS_FOLDER);
                         if !logs.exists() {
                             create_private_folder(&logs)?;
@@ -145,16 +162,20 @@ impl Store {
                         let name = format!("session-{}.mcap", session.id);
                         let dest = logs.join(&name);
                         let mut to = crate::output::create_private(&dest)?;
-                        std::io::copy(&mut std::fs::File::open(log)?, &mut to)?;
+                        std::io::copy(&mut std::fs::File::open(&log)?, &mut to)?;
                         to.sync_all()?;
                         files.push(dest);
                         Some(format!("{LOGS_FOLDER}/{name}"))
                     }
-                    Some(log) => {
+                    (Some(log), Some(Err(super::folder::NotASessionLog::Missing))) => {
                         logs_missing.push(log.clone());
                         None
                     }
-                    None => None,
+                    (Some(log), Some(Err(why))) => {
+                        logs_refused.push(format!("{log} {why}"));
+                        None
+                    }
+                    _ => None,
                 };
                 let result = results
                     .get(&session.id)
@@ -216,10 +237,10 @@ impl Store {
             }
             csv.flush()?;
             files.push(csv_path);
-            Ok::<_, std::io::Error>((files, records.len(), logs_missing))
+            Ok::<_, std::io::Error>((files, records.len(), logs_missing, logs_refused))
         })();
         match written {
-            Ok((files, sessions, logs_missing)) => Ok(Exported {
+            Ok((files, sessions, logs_missing, logs_refused)) => Ok(Exported {
                 folder: out.to_owned(),
                 logs: files
                     .iter()
@@ -228,6 +249,7 @@ impl Store {
                 files,
                 sessions,
                 logs_missing,
+                logs_refused,
             }),
             Err(e) => {
                 let _ = std::fs::remove_dir_all(out);

@@ -24,6 +24,60 @@ const OTHERS: u32 = 0o077;
 /// The folder of run logs inside the data folder.
 pub const LOGS_FOLDER: &str = "logs";
 
+/// Why the file a session row names is not read as its log ([`session_log`]).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Error)]
+pub enum NotASessionLog {
+    /// Nothing is there (or the data folder itself is not).
+    #[error("is no longer there")]
+    Missing,
+    /// It resolves to a place outside the data folder.
+    #[error("is not inside the data folder")]
+    Outside,
+    /// Its name does not end in `.mcap`.
+    #[error("is not an .mcap file")]
+    NotMcapName,
+    /// A folder, a device, a FIFO...
+    #[error("is not a regular file")]
+    NotRegular,
+    /// It does not start with MCAP's magic.
+    #[error("is not an MCAP file")]
+    NotMcap,
+}
+
+/// The log a session row names, if it may be read as that session's log: a regular MCAP file
+/// (its name ends in `.mcap` and it starts with MCAP's magic) inside the data folder `folder`,
+/// symbolic links followed. A row (from a restored backup, or edited by hand) could name any
+/// file the user can read; the interface serves, and `patient export` copies, only these.
+/// Returns the resolved path.
+///
+/// # Errors
+/// Why it is not a session's log.
+pub fn session_log(folder: &Path, log: &Path) -> Result<PathBuf, NotASessionLog> {
+    use std::io::Read as _;
+    let (Ok(folder), Ok(real)) = (folder.canonicalize(), log.canonicalize()) else {
+        return Err(NotASessionLog::Missing);
+    };
+    if !real.starts_with(&folder) {
+        return Err(NotASessionLog::Outside);
+    }
+    if !real.extension().is_some_and(|e| e == "mcap") {
+        return Err(NotASessionLog::NotMcapName);
+    }
+    // Not opened before it is known to be a regular file: opening a FIFO would block.
+    if !std::fs::metadata(&real).is_ok_and(|m| m.is_file()) {
+        return Err(NotASessionLog::NotRegular);
+    }
+    let mut magic = [0; 8];
+    let is_mcap = std::fs::File::open(&real)
+        .and_then(|mut f| f.read_exact(&mut magic))
+        .is_ok()
+        && magic.as_slice() == mcap::MAGIC;
+    if !is_mcap {
+        return Err(NotASessionLog::NotMcap);
+    }
+    Ok(real)
+}
+
 /// What is wrong with a data folder.
 #[derive(Debug, Error)]
 pub enum FolderError {

@@ -69,17 +69,12 @@ fn log_of(global: &crate::cli::GlobalOptions, id: i64) -> anyhow::Result<std::pa
         .ok_or_else(|| crate::failure::Refusal::new(format!("session {id} has no log")))?;
     // Only an MCAP log inside the data folder is served: a session row (from a restored
     // backup, say) could name any file the user can read.
-    let folder = crate::data::data_dir(global).canonicalize()?;
-    let inside = path
-        .canonicalize()
-        .is_ok_and(|p| p.starts_with(&folder) && p.extension().is_some_and(|e| e == "mcap"));
-    if !inside {
-        return Err(crate::failure::Refusal::new(format!(
+    crate::store::folder::session_log(&crate::data::data_dir(global), &path).map_err(|_| {
+        crate::failure::Refusal::new(format!(
             "the log of session {id} is not an MCAP file in the data folder: open it where it is"
         ))
-        .into());
-    }
-    Ok(path)
+        .into()
+    })
 }
 
 /// `GET /api/sessions/{id}/tracking`: commanded and measured F over time, from the log.
