@@ -122,20 +122,30 @@ fn whole_argument(
 }
 
 /// Joins a possibly multi-line message into one line. Other control characters (a name typed
-/// with an escape sequence or a NUL in it) are shown escaped, so that the line stays one line
-/// on the terminal and in a log, and names the value as it was given.
+/// with an escape sequence or a NUL in it) are shown escaped ([`escape_controls`]), so that
+/// the line stays one line on the terminal and in a log, and names the value as it was given.
 pub fn one_line(message: &str) -> String {
-    message
-        .split_whitespace()
-        .collect::<Vec<_>>()
-        .join(" ")
-        .chars()
-        .map(|c| {
-            if c.is_control() {
-                c.escape_default().to_string()
-            } else {
-                c.to_string()
-            }
-        })
-        .collect()
+    escape_controls(&message.split_whitespace().collect::<Vec<_>>().join(" "))
+}
+
+/// `text` with every control character (a newline, a tab, an escape sequence's ESC, a NUL)
+/// and every bidirectional-text control (which reorders what a terminal shows) written as
+/// its Rust escape (`\n`, `\u{1b}`, `\u{202e}`): what a user typed (a patient's name, a
+/// path) shown as one field, unable to start a row or to reach the terminal as a command.
+#[must_use]
+pub fn escape_controls(text: &str) -> String {
+    let mut out = String::with_capacity(text.len());
+    for c in text.chars() {
+        if c.is_control() || is_bidi_control(c) {
+            out.extend(c.escape_default());
+        } else {
+            out.push(c);
+        }
+    }
+    out
+}
+
+/// The Unicode bidirectional formatting characters (marks, embeddings, overrides, isolates).
+const fn is_bidi_control(c: char) -> bool {
+    matches!(c, '\u{061c}' | '\u{200e}' | '\u{200f}' | '\u{202a}'..='\u{202e}' | '\u{2066}'..='\u{2069}')
 }

@@ -61,6 +61,11 @@ pub fn create_new_file(path: &Path, option: &str) -> Result<File, Refusal> {
 /// Prints `value` as JSON if `json`, else the text that `human` writes. A reader that has
 /// gone (`nurse-ctl ... | head`) is not an error: the result has been produced, and the run
 /// behind it already ended the way it ended.
+///
+/// The text's lines (and tabs) are its own; any other control character in it (an escape sequence in a
+/// stored name, a carriage return) is shown escaped, never sent to the terminal. The fields a
+/// user typed are escaped whole, newlines included, where `human` puts them in
+/// ([`field`]), so that a newline in a name cannot start a row.
 pub fn emit<T: Serialize>(
     json: bool,
     value: &T,
@@ -71,11 +76,27 @@ pub fn emit<T: Serialize>(
         serde_json::to_string_pretty(value)?
     } else {
         human(value)
+            .split('\n')
+            .map(|line| {
+                line.split('\t')
+                    .map(crate::failure::escape_controls)
+                    .collect::<Vec<_>>()
+                    .join("\t")
+            })
+            .collect::<Vec<_>>()
+            .join("\n")
     };
     match writeln!(std::io::stdout().lock(), "{text}") {
         Err(e) if e.kind() == std::io::ErrorKind::BrokenPipe => Ok(()),
         other => Ok(other?),
     }
+}
+
+/// A value a user gave (a name, notes, a path), as one field of a human-readable line: its
+/// control characters, newlines included, escaped (`failure::escape_controls`).
+#[must_use]
+pub fn field(value: impl std::fmt::Display) -> String {
+    crate::failure::escape_controls(&value.to_string())
 }
 
 /// A progress bar on stderr for long work, when stderr is a terminal; hidden otherwise (in

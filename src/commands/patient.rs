@@ -9,7 +9,7 @@ use crate::config::Config;
 use crate::data::open_store;
 use crate::data::refuse_user_errors;
 use crate::failure::Refusal;
-use crate::output::emit;
+use crate::output::{emit, field};
 use crate::store::{Arm, Patient, Prescription};
 
 /// The exercise library's default arm: the design paper's mean shoulder-to-mid-hand length
@@ -140,7 +140,7 @@ pub fn run(cmd: &PatientCommand, config: &Config, global: &GlobalOptions) -> any
         PatientCommand::Add(args) => {
             let patient = add(args, global)?;
             emit(global.json, &patient, |p| {
-                format!("added patient {} ({} arm)", p.id, p.arm.as_str())
+                format!("added patient {} ({} arm)", field(&p.id), p.arm.as_str())
             })
         }
         PatientCommand::List => {
@@ -153,11 +153,11 @@ pub fn run(cmd: &PatientCommand, config: &Config, global: &GlobalOptions) -> any
                     .map(|p| {
                         format!(
                             "{:<12} {:<5} {:>6.1} + {:>6.1} mm  {}",
-                            p.id,
+                            field(&p.id),
                             p.arm.as_str(),
                             p.upper_arm_mm,
                             p.forearm_mm,
-                            p.name
+                            field(&p.name)
                         )
                     })
                     .collect::<Vec<_>>()
@@ -179,8 +179,8 @@ pub fn run(cmd: &PatientCommand, config: &Config, global: &GlobalOptions) -> any
             emit(global.json, &details, |d| {
                 let mut text = format!(
                     "{} {}\n  arm: {}, upper arm {} mm, forearm {} mm\n  sessions: {}",
-                    d.patient.id,
-                    d.patient.name,
+                    field(&d.patient.id),
+                    field(&d.patient.name),
                     d.patient.arm.as_str(),
                     d.patient.upper_arm_mm,
                     d.patient.forearm_mm,
@@ -189,7 +189,7 @@ pub fn run(cmd: &PatientCommand, config: &Config, global: &GlobalOptions) -> any
                 for rx in &d.prescriptions {
                     text.push_str(&format!(
                         "\n  prescribed: {} x{}, scale {}{}{}",
-                        rx.exercise,
+                        field(&rx.exercise),
                         rx.repetitions,
                         rx.scale,
                         rx.center_mm.map_or(String::new(), |c| format!(
@@ -216,7 +216,8 @@ pub fn run(cmd: &PatientCommand, config: &Config, global: &GlobalOptions) -> any
             emit(global.json, &rx, |rx| {
                 let mut text = format!(
                     "prescribed {} to {}",
-                    rx.prescription.exercise, rx.prescription.patient_id
+                    field(&rx.prescription.exercise),
+                    field(&rx.prescription.patient_id)
                 );
                 if let Some([p, d, f]) = rx.varone_levels {
                     text.push_str(&format!(", VARONE levels {p},{d},{f}"));
@@ -235,14 +236,16 @@ pub fn run(cmd: &PatientCommand, config: &Config, global: &GlobalOptions) -> any
                     "exported patient {id}: {} sessions, {} logs, into {}",
                     e.sessions,
                     e.logs,
-                    e.folder.display()
+                    field(e.folder.display())
                 );
                 if !e.logs_missing.is_empty() {
                     text.push_str(&format!(
-                        "
-{} logs named by sessions are no longer there",
+                        "\n{} logs named by sessions are no longer there",
                         e.logs_missing.len()
                     ));
+                }
+                for refused in &e.logs_refused {
+                    text.push_str(&format!("\nnot copied: {}", field(refused)));
                 }
                 text
             })
@@ -264,7 +267,7 @@ pub fn run(cmd: &PatientCommand, config: &Config, global: &GlobalOptions) -> any
 fn erased_text(e: &crate::store::Erased) -> String {
     let mut text = format!(
         "erased patient {}: {} sessions, {} prescriptions, {} recordings, {} logs",
-        e.patient,
+        field(&e.patient),
         e.sessions,
         e.prescriptions,
         e.recordings,
@@ -274,7 +277,7 @@ fn erased_text(e: &crate::store::Erased) -> String {
         text.push_str(&format!(
             "
 a log of theirs outside the data folder is left for you to remove: {}",
-            log.display()
+            field(log.display())
         ));
     }
     if !e.wal_emptied {
@@ -291,7 +294,7 @@ another nurse-ctl is reading the database: its write-ahead log is emptied when \
             e.backups_holding_them.len(),
             e.backups_holding_them
                 .last()
-                .map_or(String::new(), |b| b.file.display().to_string())
+                .map_or(String::new(), |b| field(b.file.display()))
         ));
     }
     if !e.replaced_stores.is_empty() {
@@ -301,7 +304,7 @@ another nurse-ctl is reading the database: its write-ahead log is emptied when \
             e.replaced_stores.len(),
             e.replaced_stores
                 .iter()
-                .map(|p| p.display().to_string())
+                .map(|p| field(p.display()))
                 .collect::<Vec<_>>()
                 .join(", ")
         ));

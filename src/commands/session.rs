@@ -6,7 +6,7 @@ use serde::Serialize;
 use crate::cli::GlobalOptions;
 use crate::data::open_store;
 use crate::data::refuse_user_errors;
-use crate::output::emit;
+use crate::output::{emit, field};
 use crate::store::Session;
 
 /// `session` subcommands.
@@ -64,10 +64,10 @@ fn describe(s: &Session) -> String {
     let mut text = format!(
         "{:>4}  {}  {:<14} {:<10} {:<9} {}",
         s.id,
-        s.started_at,
-        s.exercise,
-        s.patient_id.as_deref().unwrap_or("-"),
-        s.stopped,
+        field(&s.started_at),
+        field(&s.exercise),
+        field(s.patient_id.as_deref().unwrap_or("-")),
+        field(&s.stopped),
         s.rms_error_mm
             .map_or("-".to_owned(), |e| format!("rms {e:.2} mm"))
     );
@@ -76,7 +76,7 @@ fn describe(s: &Session) -> String {
         let [p, d, f] = v.levels;
         text.push_str(&format!(
             "  varone {} at levels {p},{d},{f}: {}",
-            v.motion,
+            field(&v.motion),
             v.rms_error_deg
                 .map_or("-".to_owned(), |e| format!("rms {e:.2} deg"))
         ));
@@ -108,10 +108,10 @@ pub fn run(cmd: &SessionCommand, global: &GlobalOptions) -> anyhow::Result<()> {
             emit(global.json, &session, |s| {
                 let mut text = describe(s);
                 if let Some(reason) = &s.reason {
-                    text.push_str(&format!("\n  stopped: {reason}"));
+                    text.push_str(&format!("\n  stopped: {}", field(reason)));
                 }
                 if let Some(log) = &s.log_path {
-                    text.push_str(&format!("\n  log: {log}"));
+                    text.push_str(&format!("\n  log: {}", field(log)));
                 }
                 text
             })
@@ -133,7 +133,11 @@ pub fn run(cmd: &SessionCommand, global: &GlobalOptions) -> anyhow::Result<()> {
                 sessions,
             };
             emit(global.json, &progress, |p| {
-                let mut text = format!("{}: {} completed session(s)", p.patient, p.sessions.len());
+                let mut text = format!(
+                    "{}: {} completed session(s)",
+                    field(&p.patient),
+                    p.sessions.len()
+                );
                 for s in &p.sessions {
                     text.push('\n');
                     text.push_str(&describe(s));
