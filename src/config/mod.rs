@@ -82,6 +82,7 @@ use crate::run::RunSettings;
 
 mod bounds;
 mod file;
+mod redact;
 #[cfg(test)]
 mod tests;
 
@@ -261,13 +262,13 @@ impl Config {
 
 /// A TOML error on one line: where it is (line and column, and the line itself, which names
 /// the key; `toml`'s own rendering puts these on further lines under a snippet of the file) and
-/// what is wrong.
+/// what is wrong. Credentials in the line (the `[clinic] url`'s password) are hidden.
 fn toml_error(text: &str, e: &toml::de::Error) -> String {
     /// Enough of a line to recognise it.
     const QUOTED_CHARS: usize = 60;
-    let message = e.message().trim();
+    let message = redact::redact_credentials(e.message().trim());
     let Some(span) = e.span() else {
-        return message.to_owned();
+        return message;
     };
     // Bytes, not chars: a span need not fall on a character boundary.
     let bytes = text.as_bytes();
@@ -282,11 +283,12 @@ fn toml_error(text: &str, e: &toml::de::Error) -> String {
         .map_or(bytes.len(), |i| at + i);
     let line = bytes[..at].iter().filter(|&&b| b == b'\n').count() + 1;
     let column = at - line_start + 1;
-    let quoted: String = String::from_utf8_lossy(&bytes[line_start..line_end])
-        .trim()
-        .chars()
-        .take(QUOTED_CHARS)
-        .collect();
+    // Hidden before it is cut, so that a cut never leaves a piece of a password.
+    let quoted: String =
+        redact::redact_credentials(String::from_utf8_lossy(&bytes[line_start..line_end]).trim())
+            .chars()
+            .take(QUOTED_CHARS)
+            .collect();
     if quoted.is_empty() {
         format!("line {line}, column {column}: {message}")
     } else {

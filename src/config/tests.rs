@@ -243,6 +243,23 @@ fn each_device_bound_takes_its_edge_and_refuses_past_it() {
     }
 }
 
+/// Issue 29: a TOML syntax error on the `[clinic] url` line quoted the line, password and
+/// all, in the error (which reaches the terminal and any log of stderr).
+#[test]
+fn a_toml_error_on_the_clinic_url_line_hides_the_password() {
+    for line in [
+        "url = \"postgresql://nurse_device_home1:s3cr3tpw@clinic.example:5432/clinic",
+        "url = postgresql://nurse_device_home1:s3cr3tpw@clinic.example/clinic",
+        "url = \"postgresql://nurse_device_home1:s3cr3tpw@clinic.example/clinic\" x",
+        "url = \"host=clinic.example password=s3cr3tpw\" 3",
+    ] {
+        let err = Config::parse(&format!("[clinic]\n{line}\n")).unwrap_err();
+        assert!(err.starts_with("line 2, column "), "{err}");
+        assert!(!err.contains("s3cr3t"), "{line:?}: {err}");
+        assert!(!err.contains("cr3tpw"), "{line:?}: {err}");
+    }
+}
+
 #[test]
 fn a_toml_error_names_its_line() {
     let err = Config::parse("[geometry]\n\nh_mm = \n").unwrap_err();
