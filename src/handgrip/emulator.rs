@@ -118,11 +118,19 @@ pub fn serve(
             return Ok(Served::Silent);
         }
         let due = start + period * u32::try_from(slot).unwrap_or(u32::MAX);
-        while Instant::now() < due {
+        // The stop is looked at before every frame, also when the stream is behind its
+        // schedule (a host that does not read makes each write wait for the port's
+        // timeout): before, only the wait for a frame's due time looked, and a stream behind
+        // schedule sent on for its whole length after a SIGTERM.
+        loop {
             if stop.load(Ordering::Relaxed) {
                 return Ok(Served::Stopped);
             }
-            std::thread::sleep((due - Instant::now()).min(Duration::from_millis(20)));
+            let now = Instant::now();
+            if now >= due {
+                break;
+            }
+            std::thread::sleep((due - now).min(Duration::from_millis(20)));
         }
         let t_us = u32::try_from(
             (period * u32::try_from(k).unwrap_or(u32::MAX)).as_micros() % (1u128 << 32),
