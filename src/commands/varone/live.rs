@@ -17,8 +17,10 @@ use nurse_controller::varone::{
 };
 use nurse_kinematics::varone::VaroneGeometry;
 use serde::Serialize;
+use std::sync::mpsc;
 
 use super::assess::JointResult;
+use super::live_figures::LiveFigures;
 use super::{MotionArg, stream};
 use crate::cli::{GlobalOptions, positive_number};
 use crate::failure::{Fault, Refusal};
@@ -152,22 +154,6 @@ const LIVE_PARAMS: AssessmentParams = AssessmentParams {
     ..AssessmentParams::DEFAULT
 };
 
-/// RMS of the filtered exercised joint against the prescription over the samples of the last
-/// `window_s` of `a`, deg.
-fn rolling_rms_deg(a: &Assessment, window_s: f64) -> f64 {
-    let j = a.motion.joint.index();
-    let from = a.duration_s - window_s;
-    let (mut sum, mut n) = (0.0, 0u32);
-    for (t, q) in a.t_s.iter().zip(&a.filtered) {
-        if *t >= from {
-            let e = q.to_array()[j].to_degrees() - a.motion.angle_deg(*t);
-            sum += e * e;
-            n += 1;
-        }
-    }
-    (sum / f64::from(n.max(1))).sqrt()
-}
-
 fn assessment_result(a: &Assessment) -> AssessmentResult {
     AssessmentResult {
         rms_error_deg: a.tracking.rms_error_deg,
@@ -232,6 +218,10 @@ pub fn run(args: &LiveArgs, global: &GlobalOptions) -> anyhow::Result<()> {
     let mut last_frame = opened;
     let mut longest_silence = Duration::ZERO;
     let mut next_progress = opened + PROGRESS_EVERY;
+    // The progress figures are kept on a thread of their own: the read loop only hands them
+    // each sample, so that no figure can make it fall behind the stream.
+    let (to_progress, progress_feed) = mpsc::channel();
+    let progress_thread = std::thread::spawn(move || progress(&progress_feed, motion));
     let mut buf = [0u8; 512];
     let end = 'read: loop {
         if crate::stop::signalled() {
@@ -267,6 +257,7 @@ pub fn run(args: &LiveArgs, global: &GlobalOptions) -> anyhow::Result<()> {
                         Duration::from_secs_f64(t_s),
                         &stream::to_message(&sample),
                     )?;
+                    let _ = to_progress.send(Progress::Sample(sample));
                     let at = samples.partition_point(|s| s.t_s < t_s);
                     samples.insert(at, sample);
                 }
@@ -286,9 +277,15 @@ pub fn run(args: &LiveArgs, global: &GlobalOptions) -> anyhow::Result<()> {
         }
         if now >= next_progress {
             next_progress += PROGRESS_EVERY;
-            progress(&samples, &motion, &tracker, bad_frames);
+            let c = tracker.counts();
+            let _ = to_progress.send(Progress::Line(format!(
+                "{} frames, {bad_frames} bad, {} gaps ({} missing), {} out of order",
+                c.frames, c.gaps, c.missing_frames, c.out_of_order
+            )));
         }
     };
+    drop(to_progress);
+    let _ = progress_thread.join();
     let health = Health {
         counts: tracker.counts(),
         bad_frames,
@@ -350,33 +347,41 @@ pub fn run(args: &LiveArgs, global: &GlobalOptions) -> anyhow::Result<()> {
     }
 }
 
-/// One line of progress on stderr: the RMS so far and over the last seconds, the range of
-/// motion so far of the exercised joint, and the stream's counts.
-fn progress(
-    samples: &[ImuSample],
-    motion: &PrescribedMotion,
-    tracker: &SequenceTracker,
-    bad_frames: u64,
-) {
-    let c = tracker.counts();
-    let health = format!(
-        "{} frames, {bad_frames} bad, {} gaps ({} missing), {} out of order",
-        c.frames, c.gaps, c.missing_frames, c.out_of_order
-    );
-    let t_s = samples.last().map_or(0.0, |s| s.t_s);
-    match assess(&VaroneGeometry::PROTOTYPE, samples, motion, &LIVE_PARAMS) {
-        Ok(a) => {
-            let r = a.range[motion.joint.index()];
-            eprintln!(
-                "t {t_s:6.1} s  RMS {:5.2} deg (last {ROLLING_WINDOW_S:.0} s {:5.2})  {} {:6.1} .. {:6.1} deg  {health}",
-                a.tracking.rms_error_deg,
-                rolling_rms_deg(&a, ROLLING_WINDOW_S),
-                motion.joint.name(),
-                r.min_rad.to_degrees(),
-                r.max_rad.to_degrees(),
-            );
+/// What the read loop hands the progress thread.
+enum Progress {
+    /// A sample, as it came.
+    Sample(ImuSample),
+    /// Time for a line, with the stream's counts.
+    Line(String),
+}
+
+/// The progress thread: one line on stderr each time the read loop asks, with the RMS so far
+/// and over the last seconds and the range of motion so far of the exercised joint
+/// ([`LiveFigures`], kept up sample by sample), and the stream's counts. Ends when the read
+/// loop drops its end of `feed`.
+fn progress(feed: &mpsc::Receiver<Progress>, motion: PrescribedMotion) {
+    let mut figures = LiveFigures::new(motion, LIVE_PARAMS.cutoff_hz, ROLLING_WINDOW_S);
+    let mut newest_s = 0.0_f64;
+    for message in feed {
+        match message {
+            Progress::Sample(sample) => {
+                newest_s = newest_s.max(sample.t_s);
+                figures.push(&sample);
+            }
+            Progress::Line(health) => match figures.update() {
+                Some(f) => eprintln!(
+                    "t {newest_s:6.1} s  RMS {:5.2} deg (last {ROLLING_WINDOW_S:.0} s {:5.2})  {} {:6.1} .. {:6.1} deg  {health}",
+                    f.rms_deg,
+                    f.rolling_rms_deg,
+                    motion.joint.name(),
+                    f.min_deg,
+                    f.max_deg,
+                ),
+                None => {
+                    eprintln!("t {newest_s:6.1} s  (not enough motion to assess yet)  {health}")
+                }
+            },
         }
-        Err(_) => eprintln!("t {t_s:6.1} s  (not enough motion to assess yet)  {health}"),
     }
 }
 

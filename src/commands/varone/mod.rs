@@ -6,6 +6,7 @@ pub mod assess;
 pub mod fk;
 pub mod ik;
 pub mod live;
+pub mod live_figures;
 pub mod simulate;
 pub mod stream;
 
