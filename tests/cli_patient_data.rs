@@ -206,11 +206,13 @@ fn a_backup_taken_during_a_run_holds_every_finished_session() {
     let server = serve_on(&s, &link);
     let run = spawn_exercise(&s, &link, "circle");
     let mut taken = Vec::new();
+    // Backups go outside the data folder, which refuses them.
+    let kept = Scratch::new("backup-during-run-copies");
     let deadline = Instant::now() + Duration::from_secs(60);
     let mut during_run = 0;
     for i in 0.. {
         let finished_before = finished_sessions(&database(&s.0)).len();
-        let file = s.0.join(format!("backup-{i}.sqlite3"));
+        let file = kept.0.join(format!("backup-{i}.sqlite3"));
         let v = s.json(&["backup", file.to_str().unwrap()]);
         assert_eq!(v["file"], file.to_str().unwrap());
         let sessions = v["sessions"].as_u64().unwrap();
@@ -267,12 +269,17 @@ fn a_backup_taken_during_a_run_holds_every_finished_session() {
     assert!(history.as_array().unwrap().len() >= 2, "{history}");
 }
 
-/// A store made with patient P1 and one backup of it, in `s`; returns the backup's path.
-fn store_with_backup(s: &Scratch) -> PathBuf {
+/// A store made with patient P1 and one backup of it, in `s`; returns the backup's path, in
+/// a folder of its own outside the data folder (which refuses backups), removed with it.
+fn store_with_backup(s: &Scratch) -> (Scratch, PathBuf) {
     s.json(&["patient", "add", "P1", "--name", "Ada Lovelace"]);
-    let backup = s.0.join("backup.sqlite3");
+    let kept = Scratch::new(&format!(
+        "{}-backups",
+        s.0.file_name().unwrap().to_string_lossy()
+    ));
+    let backup = kept.0.join("backup.sqlite3");
     s.json(&["backup", backup.to_str().unwrap()]);
-    backup
+    (kept, backup)
 }
 
 /// A truncated database is refused by every command (exit 2, one line), left byte for byte as
@@ -283,7 +290,7 @@ fn store_with_backup(s: &Scratch) -> PathBuf {
 fn a_truncated_database_is_refused_naming_the_backup() {
     let _turn = turn();
     let s = Scratch::new("truncated");
-    let backup = store_with_backup(&s);
+    let (_kept, backup) = store_with_backup(&s);
     for i in 0..40 {
         s.json(&[
             "patient",
@@ -334,7 +341,7 @@ fn a_truncated_database_is_refused_naming_the_backup() {
 fn restore_refuses_what_is_not_a_backup() {
     let _turn = turn();
     let s = Scratch::new("restore-refused");
-    let backup = store_with_backup(&s);
+    let (_kept, backup) = store_with_backup(&s);
     s.json(&["patient", "add", "P2"]);
     let db = database(&s.0);
     let before = std::fs::read(&db).unwrap();
@@ -402,7 +409,8 @@ fn a_restore_killed_midway_leaves_a_store_that_opens() {
         )
         .unwrap();
     }
-    let backup = s.0.join("big.sqlite3");
+    let kept = Scratch::new("restore-killed-copies");
+    let backup = kept.0.join("big.sqlite3");
     s.json(&["backup", backup.to_str().unwrap()]);
     let mut saw_old_after_kill = false;
     for delay_ms in [None, Some(0), Some(5), Some(20), Some(60)] {
@@ -470,7 +478,8 @@ fn a_patient_export_holds_their_sessions_prescriptions_and_logs() {
     s.json(&["patient", "prescribe", "P1", "circle", "--scale", "0.8"]);
     s.json(&["exercise", "run", "circle", "--patient", "P1"]);
     s.json(&["exercise", "run", "shoulder", "--patient", "P2"]);
-    let out = s.0.join("export-P1");
+    let elsewhere = Scratch::new("export-out");
+    let out = elsewhere.0.join("export-P1");
     let v = s.json(&["patient", "export", "P1", "--out", out.to_str().unwrap()]);
     assert_eq!(
         (v["sessions"].as_u64(), v["logs"].as_u64()),
@@ -514,11 +523,11 @@ fn a_patient_export_holds_their_sessions_prescriptions_and_logs() {
             "export",
             "P9",
             "--out",
-            s.0.join("x").to_str().unwrap(),
+            elsewhere.0.join("x").to_str().unwrap(),
         ]),
         "patient 'P9' does not exist",
     );
-    assert!(!s.0.join("x").exists());
+    assert!(!elsewhere.0.join("x").exists());
 }
 
 /// Whether `needle` occurs anywhere in `bytes`.
