@@ -1,5 +1,8 @@
 //! Inverse-dynamics cross-check: the torques the physics applies at the gear outputs along the
 //! figure eight agree with the torques an independent rigid-body model says the motion needs.
+//! The model is `nurse_controller::dynamics::LinkageDynamics`, the one the preflight's
+//! current check uses on every dose; here it gets the table's and the hand's forces as the
+//! physics read them (its own table model switched off).
 //!
 //! The model, by the principle of virtual work on the eight links as rigid bars:
 //!
@@ -9,8 +12,8 @@
 //! ```
 //!
 //! - link i is a solid bar between its two end pivots, centre of mass c_i at the midpoint,
-//!   angle phi_i along it; m_i = rho L w h and I_i = m_i (L^2 + w^2) / 12 are worked out here
-//!   from the bar section (25 x 16 mm aluminium), not taken from the simulator;
+//!   angle phi_i along it; m_i = rho L w h and I_i = m_i (L^2 + w^2) / 12 are worked out
+//!   from the bar section (25 x 16 mm aluminium), not taken from the simulator's bodies;
 //! - c_i(q) and phi_i(q) come from the forward kinematics of the measured motor angles q (every
 //!   pivot of `Geometry::forward`), their partial derivatives by central differences in q;
 //! - a_i and alpha_i are second differences in time of c_i(q(t)) and phi_i(q(t)) over the 1 ms
@@ -38,7 +41,8 @@
 
 mod chain;
 
-use nurse_kinematics::{Geometry, JointAngles, Point, Pose};
+use nurse_controller::dynamics::{BarSpec, LinkageDynamics, TableLoads};
+use nurse_kinematics::{Geometry, JointAngles, Point};
 use nurse_sim::{BarSection, DriveParams, Patient, PlantConfig};
 
 use chain::StepSample;
@@ -56,150 +60,43 @@ const MAX_RMS_SHARE: f64 = 0.03;
 /// 200 N mm is a fifth of the RMS torque of M2.
 const MAX_DIFFERENCE_NMM: f64 = 200.0;
 
-/// Step of the central differences in q, rad.
-const DQ_RAD: f64 = 1e-6;
-
 /// Seed of the patient's hand (the golden run's).
 const SEED: u64 = 2024;
 
-/// The two end pivots of a link in a pose, first to second along the bar.
-type Ends = fn(&Pose) -> (Point, Point);
-
-/// One rigid link: which pivots bound it, and its mass properties.
-#[derive(Debug, Clone, Copy)]
-struct Link {
-    ends: Ends,
-    mass_kg: f64,
-    /// About the centre of mass, kg m^2.
-    inertia_kg_m2: f64,
+/// The prototype's linkage as the model sees it: its bars, the rotors through the
+/// gearheads, and no table model (the physics' contact forces are given instead).
+fn model() -> LinkageDynamics {
+    let section = BarSection::PROTOTYPE;
+    LinkageDynamics::new(
+        Geometry::prototype(),
+        BarSpec {
+            kg_per_m: section.kg_per_m(),
+            width_mm: section.width_mm,
+        },
+        DriveParams::PROTOTYPE.reflected_inertia_kg_m2(),
+        TableLoads {
+            rolling_coefficient: 0.0,
+            load_f_n: 0.0,
+            load_e_n: 0.0,
+        },
+    )
 }
 
-/// A link's configuration: centre of mass (m) and angle (rad).
-#[derive(Debug, Clone, Copy)]
-struct LinkPlace {
-    x_m: f64,
-    y_m: f64,
-    angle_rad: f64,
-}
-
-impl Link {
-    fn place(&self, pose: &Pose) -> LinkPlace {
-        let (a, b) = (self.ends)(pose);
-        LinkPlace {
-            x_m: (a.x_mm + b.x_mm) * 0.5e-3,
-            y_m: (a.y_mm + b.y_mm) * 0.5e-3,
-            angle_rad: (b.y_mm - a.y_mm).atan2(b.x_mm - a.x_mm),
-        }
-    }
-}
-
-/// The difference of two angles, wrapped to (-pi, pi].
-fn angle_difference(a: f64, b: f64) -> f64 {
-    let d = (a - b).rem_euclid(std::f64::consts::TAU);
-    if d > std::f64::consts::PI {
-        d - std::f64::consts::TAU
-    } else {
-        d
-    }
-}
-
-/// The rigid-body model of the linkage.
-struct Model {
-    geometry: Geometry,
-    links: Vec<Link>,
-    /// Reflected rotor inertia at each output, kg m^2.
-    rotor_kg_m2: [f64; 2],
-}
-
-impl Model {
-    fn prototype() -> Self {
-        let geometry = Geometry::prototype();
-        let section = BarSection::PROTOTYPE;
-        let pose = geometry
-            .forward(JointAngles::from_degrees(120.0, 60.0))
-            .expect("a reachable pose");
-        let ends: [Ends; 8] = [
-            |p| (p.o, p.p1), // L1
-            |p| (p.o, p.p2), // L4
-            |p| (p.p1, p.e), // L2
-            |p| (p.p2, p.e), // L3
-            |p| (p.a, p.c),  // L6
-            |p| (p.b, p.e),  // L8
-            |p| (p.e, p.d),  // L7
-            |p| (p.c, p.f),  // L9
-        ];
-        let width_m = section.width_mm * 1e-3;
-        let links = ends
-            .into_iter()
-            .map(|ends| {
-                let (a, b) = ends(&pose);
-                let length_m = a.distance(b) * 1e-3;
-                let mass_kg = section.density_kg_m3 * length_m * width_m * section.height_mm * 1e-3;
-                Link {
-                    ends,
-                    mass_kg,
-                    inertia_kg_m2: mass_kg * (length_m * length_m + width_m * width_m) / 12.0,
-                }
-            })
-            .collect();
-        let drive = DriveParams::PROTOTYPE;
-        let rotor = drive.gearhead.ratio * drive.gearhead.ratio * drive.motor.rotor_inertia_kg_m2;
-        Self {
-            geometry,
-            links,
-            rotor_kg_m2: [rotor; 2],
-        }
-    }
-
-    fn pose(&self, q: JointAngles) -> Pose {
-        self.geometry
-            .forward(q)
-            .expect("the measured pose is reachable")
-    }
-
-    /// The torques (N mm) that drive the motion through `q[0] -> q[1] -> q[2]` (one step
-    /// `dt_s` apart) against the external forces of the step that ends at `q[2]`.
-    fn torques_nmm(&self, q: [JointAngles; 3], dt_s: f64, external: &StepSample) -> [f64; 2] {
-        let poses = q.map(|q| self.pose(q));
-        let mid = q[1];
-        let shifted = |k: usize, h: f64| {
-            let mut a = mid.to_array();
-            a[k] += h;
-            self.pose(JointAngles::new(a[0], a[1]))
-        };
-        let plus = [shifted(0, DQ_RAD), shifted(1, DQ_RAD)];
-        let minus = [shifted(0, -DQ_RAD), shifted(1, -DQ_RAD)];
-        let mut torque = [0.0; 2];
-        for link in &self.links {
-            let [p0, p1, p2] = [0, 1, 2].map(|i| link.place(&poses[i]));
-            let ax = (p2.x_m - 2.0 * p1.x_m + p0.x_m) / (dt_s * dt_s);
-            let ay = (p2.y_m - 2.0 * p1.y_m + p0.y_m) / (dt_s * dt_s);
-            let alpha = (angle_difference(p2.angle_rad, p1.angle_rad)
-                - angle_difference(p1.angle_rad, p0.angle_rad))
-                / (dt_s * dt_s);
-            for k in 0..2 {
-                let (hi, lo) = (link.place(&plus[k]), link.place(&minus[k]));
-                let dx = (hi.x_m - lo.x_m) / (2.0 * DQ_RAD);
-                let dy = (hi.y_m - lo.y_m) / (2.0 * DQ_RAD);
-                let dphi = angle_difference(hi.angle_rad, lo.angle_rad) / (2.0 * DQ_RAD);
-                torque[k] +=
-                    (link.mass_kg * (ax * dx + ay * dy) + link.inertia_kg_m2 * alpha * dphi) * 1e3;
-            }
-        }
-        for (k, t) in torque.iter_mut().enumerate() {
-            let qdd = (q[2].to_array()[k] - 2.0 * q[1].to_array()[k] + q[0].to_array()[k])
-                / (dt_s * dt_s);
-            *t += self.rotor_kg_m2[k] * qdd * 1e3;
-        }
-        let at_f = external.table_force_f_n + external.patient_force_n;
-        let from_f = self.geometry.jacobian(mid).torques_for_force(at_f);
-        let from_e = [0, 1].map(|k| {
-            let de_x = (plus[k].e.x_mm - minus[k].e.x_mm) / (2.0 * DQ_RAD);
-            let de_y = (plus[k].e.y_mm - minus[k].e.y_mm) / (2.0 * DQ_RAD);
-            de_x * external.table_force_e_n.x_mm + de_y * external.table_force_e_n.y_mm
-        });
-        [0, 1].map(|k| torque[k] - from_f[k] - from_e[k])
-    }
+/// The model's torques (N mm) through `q[0] -> q[1] -> q[2]` (one step `dt_s` apart)
+/// against the external forces of the step that ends at `q[2]`.
+fn torques_nmm(
+    model: &LinkageDynamics,
+    q: [JointAngles; 3],
+    dt_s: f64,
+    external: &StepSample,
+) -> [f64; 2] {
+    let at_f = Point::new(
+        external.table_force_f_n.x_mm + external.patient_force_n.x_mm,
+        external.table_force_f_n.y_mm + external.patient_force_n.y_mm,
+    );
+    model
+        .torques_nmm(q, dt_s, at_f, external.table_force_e_n)
+        .expect("the measured pose is reachable")
 }
 
 /// A moving mean over [`WINDOW_STEPS`] steps, applied twice (a triangular window twice as
@@ -228,7 +125,7 @@ struct Comparison {
 }
 
 fn compare_along_the_figure_eight() -> Comparison {
-    let model = Model::prototype();
+    let model = model();
     let run = chain::play_figure_eight(PlantConfig {
         patient: Patient::SpringDamper(chain::seeded_hand(SEED)),
         ..PlantConfig::default()
@@ -241,14 +138,14 @@ fn compare_along_the_figure_eight() -> Comparison {
         let dt_s = w[2].t_s - w[1].t_s;
         assert!((dt_s - 1e-3).abs() < 1e-9 && (w[1].t_s - w[0].t_s - dt_s).abs() < 1e-9);
         let q = [w[0].angles, w[1].angles, w[2].angles];
-        let full = model.torques_nmm(q, dt_s, &w[2]);
+        let full = torques_nmm(&model, q, dt_s, &w[2]);
         let no_forces = StepSample {
             table_force_e_n: Point::ORIGIN,
             table_force_f_n: Point::ORIGIN,
             patient_force_n: Point::ORIGIN,
             ..w[2]
         };
-        let inertia = model.torques_nmm(q, dt_s, &no_forces);
+        let inertia = torques_nmm(&model, q, dt_s, &no_forces);
         per_step.push((full, w[2].output_torque_nm.map(|t| t * 1e3), inertia));
     }
     let model_nmm = smooth(&per_step.iter().map(|s| s.0).collect::<Vec<_>>());
