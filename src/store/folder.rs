@@ -60,7 +60,7 @@ pub fn session_log(folder: &Path, log: &Path) -> Result<PathBuf, NotASessionLog>
     if !real.starts_with(&folder) {
         return Err(NotASessionLog::Outside);
     }
-    if !real.extension().is_some_and(|e| e == "mcap") {
+    if real.extension().is_none_or(|e| e != "mcap") {
         return Err(NotASessionLog::NotMcapName);
     }
     // Not opened before it is known to be a regular file: opening a FIFO would block.

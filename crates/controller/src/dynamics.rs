@@ -209,3 +209,75 @@ impl LinkageDynamics {
         Ok(torque)
     }
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    const BAR: BarSpec = BarSpec {
+        kg_per_m: 1.08,
+        width_mm: 25.0,
+    };
+    const NO_TABLE: TableLoads = TableLoads {
+        rolling_coefficient: 0.0,
+        load_f_n: 0.0,
+        load_e_n: 0.0,
+    };
+
+    #[test]
+    fn at_rest_without_forces_no_torque_is_needed() {
+        let model = LinkageDynamics::new(Geometry::prototype(), BAR, 5.4e-3, NO_TABLE);
+        let q = JointAngles::from_degrees(135.0, 45.0);
+        let t = model
+            .torques_nmm([q; 3], 5e-3, Point::ORIGIN, Point::ORIGIN)
+            .unwrap();
+        assert!(t.iter().all(|t| t.abs() < 1e-9), "{t:?}");
+    }
+
+    /// Holding still against a force at F takes minus the Jacobian's transpose of it: the
+    /// finite differences of the forward kinematics agree with the analytic Jacobian.
+    #[test]
+    fn a_force_at_f_is_held_by_the_jacobians_transpose() {
+        let geometry = Geometry::prototype();
+        let model = LinkageDynamics::new(geometry, BAR, 5.4e-3, NO_TABLE);
+        let q = JointAngles::from_degrees(120.0, 60.0);
+        let force = Point::new(3.0, -7.0);
+        let t = model
+            .torques_nmm([q; 3], 5e-3, force, Point::ORIGIN)
+            .unwrap();
+        let expected = geometry.jacobian(q).torques_for_force(force);
+        for k in 0..2 {
+            let scale = expected[k].abs().max(1.0);
+            assert!(
+                (t[k] + expected[k]).abs() < 1e-4 * scale,
+                "motor {}: {} against {}",
+                k + 1,
+                t[k],
+                -expected[k]
+            );
+        }
+    }
+
+    /// The rotor alone: an acceleration of motor 1 only, with massless bars, needs I_r qdd.
+    #[test]
+    fn the_rotor_inertia_takes_its_share() {
+        let massless = BarSpec {
+            kg_per_m: 0.0,
+            width_mm: 25.0,
+        };
+        let model = LinkageDynamics::new(Geometry::prototype(), massless, 5.4e-3, NO_TABLE);
+        let dt_s = 1e-2;
+        let qdd = 2.0;
+        let q = |k: f64| JointAngles::new(2.0 + 0.5 * qdd * (k * dt_s).powi(2), 0.8);
+        let t = model
+            .torques_nmm(
+                [q(-1.0), q(0.0), q(1.0)],
+                dt_s,
+                Point::ORIGIN,
+                Point::ORIGIN,
+            )
+            .unwrap();
+        assert!((t[0] - 5.4e-3 * qdd * 1e3).abs() < 1e-6, "{t:?}");
+        assert!(t[1].abs() < 1e-9, "{t:?}");
+    }
+}

@@ -126,8 +126,11 @@ impl LiveFigures {
         if settled_end > self.counted_here {
             let series: Vec<f64> = self.recent.iter().map(|&(_, a)| a).collect();
             let filtered = filtfilt(&filter, &series, pad);
-            for i in self.counted_here..settled_end {
-                self.count(self.recent[i].0, filtered[i]);
+            let newly: Vec<(f64, f64)> = (self.counted_here..settled_end)
+                .map(|i| (self.recent[i].0, filtered[i]))
+                .collect();
+            for (t_s, value) in newly {
+                self.count(t_s, value);
             }
             // Keep a padding of counted samples before the first uncounted one: the next
             // filtering starts from them, as the whole stream's would.
