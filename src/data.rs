@@ -215,7 +215,8 @@ fn resolved(path: &Path) -> PathBuf {
     }
 }
 
-/// Whether `path` is inside the data folder `dir` (or is it), once both are [`resolved`].
+/// Whether `path` is inside the data folder `dir` (or is it), once both are resolved: the
+/// nearest existing part of each, symbolic links followed.
 #[must_use]
 pub fn is_inside(dir: &Path, path: &Path) -> bool {
     resolved(path).starts_with(resolved(dir))
