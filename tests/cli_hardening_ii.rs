@@ -233,25 +233,7 @@ fn names_with_control_characters_are_shown_escaped() {
 fn sim_handgrip_behind_schedule_ends_on_sigterm() {
     let s = Scratch::new("handgrip-sigterm");
     let link = s.0.join("grip.pty");
-    let mut grip = KillOnDrop(
-        s.command(&[
-            "sim",
-            "handgrip",
-            "--link",
-            link.to_str().unwrap(),
-            "--duration",
-            "120",
-        ])
-        .stdout(Stdio::null())
-        .stderr(Stdio::null())
-        .spawn()
-        .unwrap(),
-    );
-    let deadline = Instant::now() + Duration::from_secs(30);
-    while !link.exists() {
-        assert!(Instant::now() < deadline, "no link appeared");
-        std::thread::sleep(Duration::from_millis(20));
-    }
+    let mut grip = common::handgrip_on(&s, &link, &["--duration", "120"]);
     // Ask for the stream, then read it slowly (as `varone live` did while it re-ran its
     // assessment): the pseudo-terminal fills, every write waits, the stream falls behind.
     let mut host = serialport::new(link.to_str().unwrap(), 115_200)
@@ -355,19 +337,16 @@ fn blank_and_relative_environment_values_are_not_taken_as_given() {
 
     let home = s.0.join("home");
     std::fs::create_dir(&home).unwrap();
+    let args = ["--json", "patient", "list"];
     let out = Command::new(env!("CARGO_BIN_EXE_nurse-ctl"))
-        .args(["--json", "patient", "list"])
+        .args(args)
         .current_dir(&s.0)
         .env_remove("NURSE_DATA_DIR")
         .env("HOME", &home)
         .env("XDG_DATA_HOME", "relative/data")
         .output()
         .unwrap();
-    assert!(
-        out.status.success(),
-        "{}",
-        String::from_utf8_lossy(&out.stderr)
-    );
+    common::json_of(&args, &out);
     assert!(
         !s.0.join("relative").exists(),
         "the relative XDG_DATA_HOME was used"

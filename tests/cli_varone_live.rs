@@ -14,21 +14,7 @@ use serde_json::Value;
 
 /// `sim handgrip --link LINK EXTRA...`, once its link is there.
 fn handgrip(s: &Scratch, link: &Path, extra: &[&str]) -> KillOnDrop {
-    let mut args = vec!["sim", "handgrip", "--link", link.to_str().unwrap()];
-    args.extend_from_slice(extra);
-    let child = s
-        .command(&args)
-        .stdout(Stdio::null())
-        .stderr(Stdio::null())
-        .spawn()
-        .unwrap();
-    let child = KillOnDrop(child);
-    let deadline = Instant::now() + Duration::from_secs(30);
-    while !link.exists() {
-        assert!(Instant::now() < deadline, "no link appeared");
-        std::thread::sleep(Duration::from_millis(20));
-    }
-    child
+    common::handgrip_on(s, link, extra)
 }
 
 fn spawn_live(s: &Scratch, link: &Path, extra: &[&str]) -> Child {

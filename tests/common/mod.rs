@@ -132,6 +132,26 @@ impl Drop for KillOnDrop {
     }
 }
 
+/// `sim handgrip --link LINK EXTRA...` with the scratch folder, once its link is there: the
+/// emulated handgrip behind a pseudo-terminal.
+pub(crate) fn handgrip_on(s: &Scratch, link: &Path, extra: &[&str]) -> KillOnDrop {
+    let mut args = vec!["sim", "handgrip", "--link", link.to_str().unwrap()];
+    args.extend_from_slice(extra);
+    let child = KillOnDrop(
+        s.command(&args)
+            .stdout(Stdio::null())
+            .stderr(Stdio::null())
+            .spawn()
+            .unwrap(),
+    );
+    let deadline = Instant::now() + Duration::from_secs(30);
+    while !link.exists() {
+        assert!(Instant::now() < deadline, "no link appeared");
+        std::thread::sleep(Duration::from_millis(20));
+    }
+    child
+}
+
 /// `sim serve --link LINK` with the scratch folder, once its link is there: the simulated
 /// device paced to the wall clock, so a run on it lasts as long as on the robot.
 pub(crate) fn serve_on(s: &Scratch, link: &Path) -> KillOnDrop {
