@@ -93,6 +93,20 @@ pub fn sync(
     client: &mut Client,
     options: &SyncOptions,
 ) -> Result<SyncReport, SyncError> {
+    sync_checked(store, client, options, &|_| true)
+}
+
+/// [`sync`], keeping only the pulled prescriptions `playable` accepts (the device's dose
+/// checks: `run::exercise::check_prescription`); the others count as refused.
+///
+/// # Errors
+/// As [`sync`].
+pub fn sync_checked(
+    store: &Store,
+    client: &mut Client,
+    options: &SyncOptions,
+    playable: &dyn Fn(&crate::store::Prescription) -> bool,
+) -> Result<SyncReport, SyncError> {
     super::schema::require_current(client)?;
     // A record leaves the outbox when its commit returns: the commit must then be durable,
     // whatever the server's default (a server that crashes after acknowledging an
@@ -144,7 +158,7 @@ pub fn sync(
         bar.inc(1);
     }
     bar.finish_and_clear();
-    report.pulled = pull_prescriptions(store, client)?;
+    report.pulled = pull_prescriptions(store, client, playable)?;
     report.outbox_left = store.outbox()?.len();
     Ok(report)
 }
@@ -294,7 +308,11 @@ fn session_record(
     })
 }
 
-fn pull_prescriptions(store: &Store, client: &mut Client) -> Result<Pulled, SyncError> {
+fn pull_prescriptions(
+    store: &Store,
+    client: &mut Client,
+    playable: &dyn Fn(&crate::store::Prescription) -> bool,
+) -> Result<Pulled, SyncError> {
     let records = pull::prescriptions(client)?;
     let pulled: Vec<PulledPrescription> = records
         .into_iter()
@@ -308,7 +326,7 @@ fn pull_prescriptions(store: &Store, client: &mut Client) -> Result<Pulled, Sync
             repetitions: u32::try_from(r.repetitions).unwrap_or(0),
         })
         .collect();
-    Ok(store.store_pulled_prescriptions(&pulled)?)
+    Ok(store.store_pulled_prescriptions_if(&pulled, playable)?)
 }
 
 fn parse_uuid(table: &'static str, key: &str, text: &str) -> Result<Uuid, SyncError> {

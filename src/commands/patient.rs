@@ -385,7 +385,7 @@ pub fn prescribe(
     global: &GlobalOptions,
 ) -> anyhow::Result<Prescription> {
     // A prescription of an exercise the library does not have could never be played.
-    let Some(kind) = nurse_controller::exercise::ExerciseKind::from_name(&args.exercise) else {
+    if nurse_controller::exercise::ExerciseKind::from_name(&args.exercise).is_none() {
         let names: Vec<_> = nurse_controller::exercise::ExerciseKind::ALL
             .iter()
             .map(|k| k.name())
@@ -396,34 +396,20 @@ pub fn prescribe(
             names.join(", ")
         ))
         .into());
+    }
+    let rx = Prescription {
+        id: 0,
+        patient_id: args.id.clone(),
+        exercise: args.exercise.clone(),
+        scale: args.scale,
+        center_mm: args.center,
+        duration_s: args.duration,
+        repetitions: args.repeat,
     };
-    crate::preflight::refuse_odd_dose(&args.exercise, args.scale, args.duration, args.repeat)?;
-    // Every value given, so that the check sees this prescription and not the patient's last.
-    let defaults = nurse_controller::exercise::ExerciseParams::defaults(kind);
-    let centre = defaults.centre;
-    crate::run::exercise::prepare(
-        &crate::run::exercise::ExerciseRequest {
-            name: args.exercise.clone(),
-            repeat: Some(args.repeat),
-            scale: Some(args.scale),
-            center_mm: Some(args.center.unwrap_or([centre.x_mm, centre.y_mm])),
-            duration_s: Some(args.duration.unwrap_or(defaults.period_s)),
-            patient: Some(args.id.clone()),
-        },
-        config,
-        global,
-    )?;
+    crate::run::exercise::check_prescription(&rx, config, global)?;
     let store = open_store(global)?;
     store
-        .prescribe(&Prescription {
-            id: 0,
-            patient_id: args.id.clone(),
-            exercise: args.exercise.clone(),
-            scale: args.scale,
-            center_mm: args.center,
-            duration_s: args.duration,
-            repetitions: args.repeat,
-        })
+        .prescribe(&rx)
         .and_then(|rx| {
             if let Some(levels) = args.varone_levels {
                 store.set_varone_levels(

@@ -5,7 +5,7 @@
 use clap::Args;
 
 use crate::cli::GlobalOptions;
-use crate::clinic::sync::{SyncError, SyncOptions, SyncReport, sync};
+use crate::clinic::sync::{SyncError, SyncOptions, SyncReport, sync_checked};
 use crate::clinic::{self, ClinicError};
 use crate::config::Config;
 use crate::failure::Refusal;
@@ -109,7 +109,12 @@ fn run_sync(
         log_limit_bytes: u64::from(config.clinic.log_limit_mib) * crate::input::MIB,
         progress,
     };
-    sync(&store, &mut client, &options).map_err(|e| match e {
+    // A prescription the device could not play is refused as it is pulled, with the checks
+    // of `patient prescribe` (the dose's workspace, pace and current for that patient).
+    let playable = |rx: &crate::store::Prescription| {
+        crate::run::exercise::check_prescription(rx, config, global).is_ok()
+    };
+    sync_checked(&store, &mut client, &options, &playable).map_err(|e| match e {
         SyncError::Clinic(e) => into_anyhow(e),
         SyncError::Store(e) => anyhow::Error::new(e).context("the device's store"),
     })

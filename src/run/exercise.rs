@@ -223,6 +223,35 @@ pub fn prepare(
     Ok((play, params))
 }
 
+/// The checks a prescription passes before it is kept: those of `exercise run --patient` on
+/// exactly its values (the dose's bounds, the workspace for the patient's arm, the pace, the
+/// current), so that what is prescribed can be played. `patient prescribe`, the interface's
+/// prescription and a prescription pulled from the clinic pass it.
+///
+/// # Errors
+/// A [`Refusal`] naming what is wrong.
+pub fn check_prescription(
+    rx: &crate::store::Prescription,
+    config: &Config,
+    global: &GlobalOptions,
+) -> anyhow::Result<()> {
+    crate::preflight::refuse_odd_dose(&rx.exercise, rx.scale, rx.duration_s, rx.repetitions)?;
+    let kind = ExerciseKind::from_name(&rx.exercise);
+    // Every value given, so that the check sees this prescription and not the patient's last.
+    let defaults = kind.map(ExerciseParams::defaults);
+    let request = ExerciseRequest {
+        name: rx.exercise.clone(),
+        repeat: Some(rx.repetitions),
+        scale: Some(rx.scale),
+        center_mm: rx
+            .center_mm
+            .or(defaults.map(|d| [d.centre.x_mm, d.centre.y_mm])),
+        duration_s: rx.duration_s.or(defaults.map(|d| d.period_s)),
+        patient: Some(rx.patient_id.clone()),
+    };
+    prepare(&request, config, global).map(drop)
+}
+
 /// The checks of [`prepare`] on the parameters of an exercise already put together (the
 /// patient's arm, the dose): the dose, the workspace with the joint margin, and the pace
 /// limits. The clinic's view checks a prescription for a patient at home with it.

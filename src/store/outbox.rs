@@ -293,6 +293,21 @@ impl Store {
         &self,
         pulled: &[PulledPrescription],
     ) -> Result<Pulled, StoreError> {
+        self.store_pulled_prescriptions_if(pulled, &|_| true)
+    }
+
+    /// [`Self::store_pulled_prescriptions`], refusing (and counting as refused) a
+    /// prescription `playable` says the device could not play: a dose the preflight would
+    /// refuse is not kept to be refused at the session. One the device held before and can
+    /// no longer play is removed with the withdrawn ones.
+    ///
+    /// # Errors
+    /// A database error.
+    pub fn store_pulled_prescriptions_if(
+        &self,
+        pulled: &[PulledPrescription],
+        playable: &dyn Fn(&Prescription) -> bool,
+    ) -> Result<Pulled, StoreError> {
         let tx = self.conn.unchecked_transaction()?;
         let mut report = Pulled::default();
         tx.execute_batch("CREATE TEMP TABLE IF NOT EXISTS pulled (uuid TEXT PRIMARY KEY)")?;
@@ -318,7 +333,7 @@ impl Store {
                 duration_s: rx.duration_s,
                 repetitions: rx.repetitions,
             });
-            let Ok(checked) = checked else {
+            let Some(checked) = checked.ok().filter(|rx| playable(rx)) else {
                 report.refused += 1;
                 continue;
             };
@@ -496,7 +511,7 @@ mod tests {
         // Changed at the clinic, then withdrawn: the device follows; its own stays.
         let changed = PulledPrescription {
             repetitions: 5,
-            ..rx
+            ..rx.clone()
         };
         assert_eq!(
             store
@@ -505,6 +520,21 @@ mod tests {
                 .written,
             1
         );
+        // One the device can no longer play (the preflight's dose check): refused, and the
+        // one it held removed.
+        let unplayable = store
+            .store_pulled_prescriptions_if(std::slice::from_ref(&rx), &|_| false)
+            .unwrap();
+        assert_eq!((unplayable.refused, unplayable.removed), (1, 1));
+        assert!(
+            store
+                .latest_prescription("P1", "figure-eight")
+                .unwrap()
+                .is_none()
+        );
+        store
+            .store_pulled_prescriptions(std::slice::from_ref(&rx))
+            .unwrap();
         let withdrawn = store.store_pulled_prescriptions(&[]).unwrap();
         assert_eq!(withdrawn.removed, 1);
         let left = store.prescriptions("P1").unwrap();
