@@ -223,6 +223,35 @@ pub fn prepare(
     Ok((play, params))
 }
 
+/// The checks a prescription passes before it is kept: those of `exercise run --patient` on
+/// exactly its values (the dose's bounds, the workspace for the patient's arm, the pace, the
+/// current), so that what is prescribed can be played. `patient prescribe`, the interface's
+/// prescription and a prescription pulled from the clinic pass it.
+///
+/// # Errors
+/// A [`Refusal`] naming what is wrong.
+pub fn check_prescription(
+    rx: &crate::store::Prescription,
+    config: &Config,
+    global: &GlobalOptions,
+) -> anyhow::Result<()> {
+    crate::preflight::refuse_odd_dose(&rx.exercise, rx.scale, rx.duration_s, rx.repetitions)?;
+    let kind = ExerciseKind::from_name(&rx.exercise);
+    // Every value given, so that the check sees this prescription and not the patient's last.
+    let defaults = kind.map(ExerciseParams::defaults);
+    let request = ExerciseRequest {
+        name: rx.exercise.clone(),
+        repeat: Some(rx.repetitions),
+        scale: Some(rx.scale),
+        center_mm: rx
+            .center_mm
+            .or(defaults.map(|d| [d.centre.x_mm, d.centre.y_mm])),
+        duration_s: rx.duration_s.or(defaults.map(|d| d.period_s)),
+        patient: Some(rx.patient_id.clone()),
+    };
+    prepare(&request, config, global).map(drop)
+}
+
 /// The checks of [`prepare`] on the parameters of an exercise already put together (the
 /// patient's arm, the dose): the dose, the workspace with the joint margin, and the pace
 /// limits. The clinic's view checks a prescription for a patient at home with it.
@@ -260,6 +289,7 @@ pub fn check_params(
         other => Refusal::new(format!("exercise {}: {other}", kind.name())),
     })?;
     crate::preflight::refuse_pace(&play, &config.run.limits)?;
+    crate::preflight::refuse_current(&play, params, kind, config)?;
     Ok(play)
 }
 
@@ -384,11 +414,22 @@ fn play_repeated(
     };
     // The approach is planned before the session starts: a refusal leaves no session behind.
     motion.plan_line(start, config.run.approach_speed_mm_s)?;
-    let session = store.begin_session(&SessionStart {
-        patient_id: patient.map(str::to_owned),
-        exercise: name.clone(),
-        log_path: motion.log_path().map(|p| p.display().to_string()),
-    })?;
+    // The run lock is held from here on, so `patient delete` cannot run now; it may have run
+    // between the checks and the lock. Its patient gone, the run is refused with its log
+    // removed, as if it had been asked for an unknown patient (before, it ended as a fault
+    // and left a log of nobody's).
+    let session = store
+        .begin_session(&SessionStart {
+            patient_id: patient.map(str::to_owned),
+            exercise: name.clone(),
+            log_path: motion.log_path().map(|p| p.display().to_string()),
+        })
+        .map_err(|e| {
+            if matches!(e, crate::store::StoreError::NotFound { .. }) {
+                motion.discard_log_unmoved();
+            }
+            crate::data::refuse_user_errors(e)
+        })?;
     // The log says which session it is and whose, by the pseudonymous id only (no name or
     // notes: a log can be shared for analysis). A failed write fails the log, and the run's
     // next write ends it as a fault with the session row.
