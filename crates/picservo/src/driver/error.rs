@@ -110,6 +110,17 @@ pub enum DriverError {
         /// Boards that answered.
         found: usize,
     },
+    /// A Set Address to the board at the power-up address lost its reply every time, and no
+    /// board answers at the new address.
+    #[error(
+        "Set Address to {address:#04x}: no board answers at the new address after {attempts} attempt(s): check the cable and the ADDR_IN/ADDR_OUT chain"
+    )]
+    AddressNotTaken {
+        /// The address handed out.
+        address: u8,
+        /// How many times it was sent.
+        attempts: u32,
+    },
     /// A board that is not a PIC-SERVO SC.
     #[error("board {address:#04x} is not a PIC-SERVO SC: device type {}, version {}", device.device_type.get(), device.version)]
     WrongModule {

@@ -166,7 +166,7 @@ impl<T: Transport> Link<T> {
     ) -> Result<StatusReply, DriverError> {
         let command = request.command.code();
         let address = request.address.get();
-        let repeatable = is_idempotent(&request.command);
+        let repeatable = is_repeatable(request);
         let mut last = None;
         for attempt in 1..=attempts {
             if attempt > 1 {
@@ -300,6 +300,17 @@ impl<T: Transport> Link<T> {
                 .reply_timeout(RESYNC_NULLS.len(), MAX_REPLY_LEN, self.bits_per_second);
         self.transport.delay(settle);
         self.transport.clear_input().map_err(link_error)
+    }
+}
+
+/// Whether sending `request` twice does what sending it once does: [`is_idempotent`], and a
+/// Set Address that keeps the board's own address (only its group changes), which the same
+/// board takes again with the same effect.
+#[must_use]
+pub fn is_repeatable(request: &Request) -> bool {
+    match &request.command {
+        Command::SetAddress(set) => set.address == request.address,
+        command => is_idempotent(command),
     }
 }
 

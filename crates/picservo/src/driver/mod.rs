@@ -9,11 +9,14 @@
 //!   seed ([`LineNoise`]), or falls silent, for resilience tests.
 //! - [`ScriptedTransport`]: a far end written as a closure, for tests of the driver logic.
 //! - [`Network`]: start-up and addressing down the daisy chain, the bus speed, the group for
-//!   coordinated starts, and a [`BoardHandle`] per motor.
+//!   coordinated starts, and a [`BoardHandle`] per motor. [`Network::find`] finds the boards
+//!   as a previous process left them and keeps their position counters ([`BusFound`]);
+//!   [`Network::init`] resets them (for homing only).
 
 mod axis;
 mod error;
 mod fault;
+mod find;
 mod link;
 mod network;
 mod scripted;
@@ -24,7 +27,8 @@ mod transport;
 pub use axis::BoardHandle;
 pub use error::DriverError;
 pub use fault::{FaultInjector, Faults, LineNoise};
-pub use link::{Link, LinkStats, is_idempotent};
+pub use find::{BusFound, FoundBoard};
+pub use link::{Link, LinkStats, is_idempotent, is_repeatable};
 pub use network::{BoardInfo, MAX_BOARDS, Network, NetworkConfig, POWER_UP_BAUD, Sampled};
 pub use scripted::ScriptedTransport;
 pub use serial::SerialTransport;

@@ -11,6 +11,7 @@ use crate::codec::{
 
 use super::axis::BoardHandle;
 use super::error::DriverError;
+use super::find::assign_address;
 use super::link::{Link, LinkStats};
 use super::timing::{Timing, wire_time};
 use super::transport::{Clock, Transport};
@@ -148,21 +149,15 @@ impl<T: Transport> Network<T> {
     }
 
     /// Hands out addresses 1, 2, ... to whichever board is at the power-up address 0 (each
-    /// Set Address lowers ADDR_OUT and so enables the next board), until nobody answers.
+    /// Set Address lowers ADDR_OUT and so enables the next board), until nobody answers. A
+    /// damaged reply to a Set Address is settled by reading the new address back
+    /// ([`assign_address`]), never by sending it again blindly.
     fn address_chain(link: &mut Link<T>) -> Result<Vec<BoardInfo>, DriverError> {
         let mut boards = Vec::new();
         for number in 1..=MAX_BOARDS {
             let address = Address::new(number);
-            let assign = Request::new(
-                Address::POWER_UP,
-                SetAddress {
-                    address,
-                    group: GroupAddress::ALL,
-                    leader: false,
-                },
-            );
             // After a reset only the status byte is defined, so the reply is 2 bytes.
-            if link.probe(&assign, StatusItems::empty())?.is_none() {
+            if !assign_address(link, address, StatusItems::empty(), true)? {
                 break;
             }
             let id = link.exchange(
@@ -230,9 +225,26 @@ impl<T: Transport> Network<T> {
         }
     }
 
+    /// A network of `boards` that are at `config`'s rate with its status items defined, in
+    /// group 0xFF: what [`Network::find`] has brought them to.
+    pub(super) fn from_found(
+        link: Link<T>,
+        boards: Vec<BoardInfo>,
+        config: &NetworkConfig,
+    ) -> Self {
+        Self {
+            link,
+            boards,
+            items: config.status_items,
+            group: config.group,
+            grouped: false,
+        }
+    }
+
     /// Puts every board in the coordination group, the first axis's board as its leader, so
-    /// that a group command reaches all of them and exactly one answers.
-    fn form_group(&mut self) -> Result<(), DriverError> {
+    /// that a group command reaches all of them and exactly one answers. Each Set Address
+    /// keeps the board's own address, so it is safe to repeat after a lost reply.
+    pub(super) fn form_group(&mut self) -> Result<(), DriverError> {
         for (i, board) in self.boards.clone().iter().enumerate() {
             let join = SetAddress {
                 address: board.address,
@@ -398,6 +410,14 @@ impl<T: Transport> Network<T> {
                 .exchange(&Request::new(board.address, ClearBits), self.items)?;
         }
         Ok(())
+    }
+
+    /// Gives the transport back and leaves the boards exactly as they are, motors included: what
+    /// a process killed now leaves behind (for tests of [`Network::find`]), or a bus handed to
+    /// another owner.
+    #[must_use]
+    pub fn into_transport(self) -> T {
+        self.link.into_transport()
     }
 
     /// Leaves the bus as the library recommends: motors off, every board back at 19200 baud
