@@ -15,7 +15,9 @@
 //! - Drive train ([`DriveParams`]): DC motor with inductance and back-EMF ([`DcMotorParams`]),
 //!   71:1 planetary gearhead with efficiency and optional backlash ([`GearheadParams`]),
 //!   reflected rotor inertia on the proximal link, a 1000-line quadrature encoder on the
-//!   motor shaft ([`EncoderParams`]) and an 8-bit current sense ([`CurrentSenseParams`]).
+//!   motor shaft with its index pulse once per turn at a phase drawn from the robot's seed
+//!   ([`EncoderParams`], [`PlantConfig::encoder_index_seed`]) and an 8-bit current sense
+//!   ([`CurrentSenseParams`]).
 //! - Table contact ([`ContactParams`]): rolling resistance of the ball wheels under E and F by
 //!   default, the design paper's stick-slip law as the worst case, the 37 N arm load on F.
 //! - Patient ([`Patient`]): a hand on F, as a spring-damper to a wandering target or a
@@ -72,6 +74,6 @@ pub use guard::{CommandGuard, CommandLimits, Violation, ViolationKind};
 pub use linkage::{ClosureGap, SolverParams};
 pub use motor::DcMotorParams;
 pub use patient::{ForceSample, Patient, RecordedForce, SpringDamperHand};
-pub use plant::{MAX_DT, Plant, PlantConfig, PlantReadout};
+pub use plant::{MAX_DT, PROTOTYPE_INDEX_SEED, Plant, PlantConfig, PlantReadout};
 pub use structure::{BarMass, BarSection};
 pub use wiring::{BOARD_AXES, SimulatedBus, simulated_bus};

@@ -35,7 +35,14 @@ pub struct PlantConfig {
     pub dt: Duration,
     /// Solver settings.
     pub solver: SolverParams,
+    /// The seed the encoders' index phases are drawn from
+    /// ([`crate::EncoderParams::index_phases`]): where on a motor turn each index pulse lies is
+    /// a property of the physical robot, so one seed is one robot.
+    pub encoder_index_seed: u64,
 }
+
+/// The index seed of the simulated prototype.
+pub const PROTOTYPE_INDEX_SEED: u64 = 24;
 
 impl Default for PlantConfig {
     fn default() -> Self {
@@ -48,6 +55,7 @@ impl Default for PlantConfig {
             payload_at_f_kg: 0.0,
             dt: Duration::from_millis(1),
             solver: SolverParams::default(),
+            encoder_index_seed: PROTOTYPE_INDEX_SEED,
         }
     }
 }
@@ -122,6 +130,8 @@ pub struct Plant {
     patient_force_n: Point,
     dt: Duration,
     dt_s: f64,
+    /// Where each motor's index pulse lies, counts after the shaft's zero (M1, M2).
+    index_phase_counts: [u32; 2],
     /// The moment the state is at: the end of the last physics step, since the plant was built.
     /// On the simulated device this is the bus's clock, run up to its last servo tick.
     now: Duration,
@@ -183,8 +193,14 @@ impl Plant {
             dt_s,
             config.solver,
         )?;
+        let index_phase_counts = [0, 1].map(|axis| {
+            config.drives[axis]
+                .encoder
+                .index_phases::<2>(config.encoder_index_seed)[axis]
+        });
         Ok(Self {
             linkage,
+            index_phase_counts,
             drives: config.drives.map(|d| Drive::new(d, 0.0)),
             contact: config.contact,
             patient: config.patient,
@@ -305,6 +321,25 @@ impl Plant {
     #[must_use]
     pub fn encoder_counts(&self, axis: Axis) -> i32 {
         self.drives[axis.index()].counts(self.linkage.rotor_angle_rad(axis))
+    }
+
+    /// The level of the encoder index of `axis`: one pulse per motor turn, one count wide,
+    /// at [`Plant::index_phase_counts`] after the shaft's zero. It follows the shaft, not the
+    /// counter: neither [`Plant::reset_encoder`] nor a glitch ([`Plant::jump_encoder`]) moves it.
+    #[must_use]
+    pub fn encoder_index(&self, axis: Axis) -> bool {
+        let drive = self.drives[axis.index()].params();
+        let motor_rad = self.linkage.rotor_angle_rad(axis) * drive.gearhead.ratio;
+        drive
+            .encoder
+            .index_level(motor_rad, self.index_phase_counts[axis.index()])
+    }
+
+    /// Where the index of `axis` lies, counts after the shaft's zero (the output angle 0 that
+    /// counts 0 when the plant is built), modulo one motor turn.
+    #[must_use]
+    pub fn index_phase_counts(&self, axis: Axis) -> u32 {
+        self.index_phase_counts[axis.index()]
     }
 
     /// Makes the present position of `axis` count 0 (the board's reset-position command).

@@ -5,7 +5,7 @@
 use std::time::Duration;
 
 use nurse_kinematics::JointAngles;
-use nurse_picservo::emulator::{AxisDrive, BoardInputs, Bus, Mechanism};
+use nurse_picservo::emulator::{AxisDrive, AxisInputs, BoardInputs, Bus, Mechanism};
 
 use crate::axis::Axis;
 use crate::drive::PwmCommand;
@@ -45,7 +45,10 @@ impl Mechanism for Plant {
         BoardInputs {
             encoder_counts: self.encoder_counts(axis),
             current_sense: self.current_adc(axis),
-            pins: Default::default(),
+            pins: AxisInputs {
+                index: self.encoder_index(axis),
+                ..AxisInputs::default()
+            },
         }
     }
 }

@@ -1,8 +1,9 @@
 //! One motor's board: gains, enabling, trajectories, stops and status.
 
 use crate::codec::{
-    AddPathPoints, Address, ClearBits, IoControl, IoFlags, LoadTrajectory, NoOp, PathPoints,
-    ReadStatus, Request, ResetPosition, SetGain, StatusItems, StatusReply, StopFlags, StopMotor,
+    AddPathPoints, Address, ClearBits, HomingFlags, IoControl, IoFlags, LoadTrajectory, NoOp,
+    PathPoints, ReadStatus, Request, ResetPosition, SetGain, SetHoming, StatusItems, StatusReply,
+    StopFlags, StopMotor,
 };
 
 use super::error::DriverError;
@@ -133,6 +134,17 @@ impl<'n, T: Transport> BoardHandle<'n, T> {
     /// A failed exchange.
     pub fn status(&mut self) -> Result<StatusReply, DriverError> {
         self.send(NoOp)
+    }
+
+    /// Set Homing: arms the capture of the position into the Home register on the first of
+    /// `flags`' conditions (a change of a limit or index pin, a position error, current
+    /// limiting), with the stop it asks for; HOME_IN_PROG is set until it fires. The empty set
+    /// cancels. It moves nothing: a motion towards the trigger must follow.
+    ///
+    /// # Errors
+    /// A failed exchange.
+    pub fn set_homing(&mut self, flags: HomingFlags) -> Result<StatusReply, DriverError> {
+        self.send(SetHoming { flags })
     }
 
     /// Read Status: `items` once, whatever the defined set is.
