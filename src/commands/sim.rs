@@ -1,12 +1,26 @@
 //! `sim serve`: the simulated device in real time behind a pseudo-terminal, so that any serial
 //! client (this program with `--port`, Kerr's library, a terminal) can drive it.
+//!
+//! It is one robot for as long as it runs, not a fresh start per host: the linkage's pose, the
+//! boards' counters, addresses and rates stay as the last host left them when it closes the
+//! port, and the next host to open it finds them so. Born at the home pose with the boards
+//! powered up there. SIGUSR1 cuts and restores the boards' logic supply; SIGUSR2 has an
+//! operator move the arm by hand to the home alignment mark; `--pose-file` reports the
+//! linkage's true pose from the physics.
 
 use std::path::{Path, PathBuf};
+use std::sync::Arc;
+use std::sync::atomic::{AtomicBool, Ordering};
+use std::time::{Duration, Instant};
 
 use anyhow::Context as _;
 use clap::Subcommand;
-use nurse_picservo::emulator::serve_pty;
-use nurse_sim::{PlantConfig, simulated_bus};
+use nurse_kinematics::{Geometry, JointAngles};
+use nurse_picservo::emulator::{EmulatorError, serve_pty_with};
+use nurse_sim::{
+    HandMove, OperatorRng, PlantConfig, SimulatedBus, cut_logic_supply, near_home_mark,
+    simulated_bus,
+};
 use serde::Serialize;
 use serialport::SerialPort as _;
 
@@ -19,10 +33,25 @@ use crate::failure::Refusal;
 pub enum SimCommand {
     /// Runs the simulated device (two emulated PIC-SERVO SC boards on one bus, paced to the
     /// wall clock) behind a pseudo-terminal until Ctrl-C; prints the port's path.
+    ///
+    /// One robot for as long as it runs: born at the home pose with the boards powered up
+    /// there, it keeps the linkage's pose and the boards' counters, addresses and rates from
+    /// one host connection to the next. SIGUSR1: the boards' logic supply is cut and restored
+    /// (they come up as at power-on, the linkage stays where it is). SIGUSR2: an operator
+    /// switches the motors off and moves the arm by hand to the home alignment mark, within
+    /// 1.5 deg per motor (drawn from --seed); the encoders count the motion.
     Serve {
         /// Also make PATH a symbolic link to the port (replacing an old link there).
         #[arg(long, value_name = "PATH")]
         link: Option<PathBuf>,
+        /// Write the linkage's true pose from the physics (not from the boards) to PATH as
+        /// JSON {"theta1_deg", "theta2_deg", "x_mm", "y_mm"} (F in the device frame), at
+        /// least every 0.5 s and at exit, replacing the file atomically.
+        #[arg(long, value_name = "PATH")]
+        pose_file: Option<PathBuf>,
+        /// The seed of the operator's errors when SIGUSR2 has the arm moved to the home mark.
+        #[arg(long, default_value_t = 0)]
+        seed: u64,
     },
     /// Runs an emulated VARONE handgrip behind a pseudo-terminal: a simulated patient follows
     /// the prescribed motion, the simulated IMU's samples go out in real time as the
@@ -40,8 +69,12 @@ struct Serving {
 
 /// Runs a `sim` subcommand.
 pub fn run(cmd: &SimCommand, config: &Config, global: &GlobalOptions) -> anyhow::Result<()> {
-    let link = match cmd {
-        SimCommand::Serve { link } => link,
+    let (link, pose_file, seed) = match cmd {
+        SimCommand::Serve {
+            link,
+            pose_file,
+            seed,
+        } => (link, pose_file, *seed),
         SimCommand::Handgrip(args) => return super::handgrip::run(args, global),
     };
     let plant = PlantConfig {
@@ -72,14 +105,116 @@ pub fn run(cmd: &SimCommand, config: &Config, global: &GlobalOptions) -> anyhow:
     }
     // Ctrl-C, SIGTERM and SIGHUP end the serving (see `crate::stop`).
     let stop = crate::stop::signal_flag();
-    // The slave stays open here, so a client closing its end does not hang up the master.
-    let result = serve_pty(&mut bus, &mut master, stop);
+    let mut outside = Outside::new(config.geometry, config.run.home, seed, pose_file.clone())?;
+    outside.write_pose(&bus)?;
+    // The slave stays open here, so a client closing its end does not hang up the master, and
+    // the bus (boards, counters, linkage) carries on from one host to the next.
+    let result = serve_pty_with(&mut bus, &mut master, stop, |bus| outside.each(bus));
     drop(slave);
+    let written = outside.write_pose(&bus);
     if let Some(path) = link {
         release_link(path, &port);
     }
     result.context("the simulated device's port failed")?;
-    Ok(())
+    written
+}
+
+/// How often the pose file is rewritten: twice as often as promised (0.5 s).
+const POSE_EVERY: Duration = Duration::from_millis(250);
+
+/// The linkage's true pose, as the pose file holds it.
+#[derive(Serialize)]
+struct TruePose {
+    theta1_deg: f64,
+    theta2_deg: f64,
+    x_mm: f64,
+    y_mm: f64,
+}
+
+/// What happens to the served robot from outside its bus: the signals, the operator's hand,
+/// and the pose file.
+struct Outside {
+    geometry: Geometry,
+    home: JointAngles,
+    rng: OperatorRng,
+    power_cut: Arc<AtomicBool>,
+    to_home_mark: Arc<AtomicBool>,
+    hand: Option<HandMove>,
+    pose_file: Option<PathBuf>,
+    pose_written: Option<Instant>,
+}
+
+impl Outside {
+    fn new(
+        geometry: Geometry,
+        home: JointAngles,
+        seed: u64,
+        pose_file: Option<PathBuf>,
+    ) -> anyhow::Result<Self> {
+        let power_cut = Arc::new(AtomicBool::new(false));
+        let to_home_mark = Arc::new(AtomicBool::new(false));
+        signal_hook::flag::register(signal_hook::consts::SIGUSR1, Arc::clone(&power_cut))
+            .context("cannot catch SIGUSR1")?;
+        signal_hook::flag::register(signal_hook::consts::SIGUSR2, Arc::clone(&to_home_mark))
+            .context("cannot catch SIGUSR2")?;
+        Ok(Self {
+            geometry,
+            home,
+            rng: OperatorRng::new(seed),
+            power_cut,
+            to_home_mark,
+            hand: None,
+            pose_file,
+            pose_written: None,
+        })
+    }
+
+    /// One turn of the serving loop.
+    fn each(&mut self, bus: &mut SimulatedBus) -> Result<(), EmulatorError> {
+        if self.power_cut.swap(false, Ordering::AcqRel) {
+            cut_logic_supply(bus);
+        }
+        if self.to_home_mark.swap(false, Ordering::AcqRel) {
+            let aim = near_home_mark(self.home, &mut self.rng);
+            // The home mark is always a pose the linkage takes; a refusal leaves the arm alone.
+            self.hand = HandMove::start(bus, &self.geometry, aim).ok();
+        }
+        if self.hand.is_some_and(|hand| hand.poll(bus)) {
+            self.hand = None;
+        }
+        if self
+            .pose_written
+            .is_none_or(|at| at.elapsed() >= POSE_EVERY)
+        {
+            self.write_pose(bus)
+                .map_err(|e| EmulatorError::Io(std::io::Error::other(format!("{e:#}"))))?;
+        }
+        Ok(())
+    }
+
+    /// Replaces the pose file (if asked for) with the linkage's pose now: written to a
+    /// temporary file beside it, then renamed over it, so a reader never sees half a file.
+    fn write_pose(&mut self, bus: &SimulatedBus) -> anyhow::Result<()> {
+        self.pose_written = Some(Instant::now());
+        let Some(path) = &self.pose_file else {
+            return Ok(());
+        };
+        let plant = bus.plant();
+        let q = plant.joint_angles();
+        let f = plant.f_mm();
+        let pose = TruePose {
+            theta1_deg: q.theta1_rad.to_degrees(),
+            theta2_deg: q.theta2_rad.to_degrees(),
+            x_mm: f.x_mm,
+            y_mm: f.y_mm,
+        };
+        let mut temp = path.clone().into_os_string();
+        temp.push(".tmp");
+        let temp = PathBuf::from(temp);
+        std::fs::write(&temp, serde_json::to_vec(&pose)?)
+            .and_then(|()| std::fs::rename(&temp, path))
+            .with_context(|| format!("--pose-file {}: cannot write it", path.display()))
+    }
 }
 
 /// Makes `link` a symbolic link to `port`, before anything is served: a stale link (to a port

@@ -31,6 +31,10 @@
 //!   on schedule ([`FaultPlan`], [`DeviceFault`]: a pulled cable, a mute or resetting board, a
 //!   lost motor supply, a blocked arm, an encoder jump). One path, top-down: driver ->
 //!   [`SimulatedDevice`] (noise, faults, monitor) -> bus and boards -> [`Plant`].
+//! - Outside the bus ([`cut_logic_supply`], [`HandMove`]): what the mains and an operator do to
+//!   the served robot (`nurse-ctl sim serve`): the boards restarted as at power-up with the
+//!   linkage where it is, and the arm moved by hand to the home alignment mark through the
+//!   physics, with the motors off, so that the encoders count the motion.
 //! - VARONE ([`varone`]): the passive wrist on its own, a serial gimbal integrated directly
 //!   from its Lagrangian model (no rapier), moved by a simulated hand against the
 //!   electromagnet brakes and read by a simulated IMU; it produces the IMU streams the
@@ -56,6 +60,7 @@ mod gearhead;
 mod guard;
 mod linkage;
 mod motor;
+mod operator;
 mod patient;
 mod plant;
 mod structure;
@@ -73,6 +78,7 @@ pub use gearhead::GearheadParams;
 pub use guard::{CommandGuard, CommandLimits, Violation, ViolationKind};
 pub use linkage::{ClosureGap, SolverParams};
 pub use motor::DcMotorParams;
+pub use operator::{HAND_ERROR_DEG, HandMove, OperatorRng, cut_logic_supply, near_home_mark};
 pub use patient::{ForceSample, Patient, RecordedForce, SpringDamperHand};
 pub use plant::{MAX_DT, PROTOTYPE_INDEX_SEED, Plant, PlantConfig, PlantReadout};
 pub use structure::{BarMass, BarSection};

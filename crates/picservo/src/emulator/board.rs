@@ -11,7 +11,7 @@
 mod execute;
 mod status;
 
-use nurse_controller::firmware::{Servo, TickInput};
+use nurse_controller::firmware::{Servo, StopCommand, StopMode, TickInput};
 
 use super::homing::{Homing, HomingInputs};
 use super::mechanism::{AxisDrive, BoardInputs};
@@ -168,6 +168,17 @@ impl Board {
     /// Hard Reset. For fault campaigns.
     pub fn power_cycle(&mut self) {
         self.reset();
+    }
+
+    /// Switches the motor off as a Stop Motor with motor off and the amplifier enable bit clear
+    /// does: servo off, PWM 0, ENABLE low, so the winding is open and the motor turns freely
+    /// (an operator who switches the amplifiers off to move the arm by hand). The encoder
+    /// goes on counting.
+    pub fn switch_motor_off(&mut self) {
+        self.servo.stop(StopCommand {
+            amplifier_enable: false,
+            mode: StopMode::MotorOff,
+        });
     }
 
     /// Connects or disconnects the motor supply. Without it the amplifier drives nothing

@@ -119,6 +119,15 @@ impl<M: Mechanism> Bus<M> {
         self.boards.get_mut(index)
     }
 
+    /// Cuts the boards' logic supply and restores it: every board restarts as at power-up
+    /// ([`Board::power_cycle`]: address 0, 19200 baud, servo off, default settings, its
+    /// position counter at 0 wherever its motor stands). The mechanism is not touched.
+    pub fn power_cycle_boards(&mut self) {
+        for board in &mut self.boards {
+            board.power_cycle();
+        }
+    }
+
     /// Kills or restores the transmitter of board `index` (out of range: nothing): a muted
     /// board still receives and obeys commands, but its replies never reach the status pair.
     pub fn set_board_muted(&mut self, index: usize, muted: bool) {

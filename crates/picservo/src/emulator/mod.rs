@@ -39,4 +39,4 @@ pub use error::EmulatorError;
 pub use ideal_plant::{IdealAxisParameters, IdealPlant};
 pub use mechanism::{AxisDrive, AxisInputs, BoardInputs, Mechanism};
 pub use monitor::CommandRecord;
-pub use pty::{POLL_INTERVAL, serve_pty};
+pub use pty::{POLL_INTERVAL, serve_pty, serve_pty_with};

@@ -36,6 +36,22 @@ pub fn serve_pty<M: Mechanism>(
     port: &mut TTYPort,
     stop: &AtomicBool,
 ) -> Result<(), EmulatorError> {
+    serve_pty_with(bus, port, stop, |_| Ok(()))
+}
+
+/// [`serve_pty`], calling `each` with the bus once per turn of the loop (at least every
+/// [`POLL_INTERVAL`] or so, between a read and the bus's advance to the wall clock): for what
+/// happens to the device from outside the bus (a power cut, a hand on the arm, a file that
+/// reports its pose). An error from `each` ends the serving.
+///
+/// # Errors
+/// Reading or writing the port failed, or `each` did.
+pub fn serve_pty_with<M: Mechanism>(
+    bus: &mut Bus<M>,
+    port: &mut TTYPort,
+    stop: &AtomicBool,
+    mut each: impl FnMut(&mut Bus<M>) -> Result<(), EmulatorError>,
+) -> Result<(), EmulatorError> {
     port.set_timeout(POLL_INTERVAL)
         .map_err(|e| EmulatorError::Io(e.into()))?;
     let wall_start = Instant::now();
@@ -62,6 +78,7 @@ pub fn serve_pty<M: Mechanism>(
             Err(e) if e.kind() == ErrorKind::Interrupted => {}
             Err(e) => return Err(e.into()),
         }
+        each(bus)?;
         bus.advance_to(bus_start + wall_start.elapsed());
         loop {
             let count = bus.take_received(&mut output);
