@@ -12,7 +12,7 @@ use std::process::Stdio;
 use std::time::{Duration, Instant};
 
 use common::{KillOnDrop, Scratch, one_real_time_run_at_a_time, signal, stop_server};
-use nurse_picservo::codec::{LoadTrajectory, SetGain, StatusItems};
+use nurse_picservo::codec::{LoadTrajectory, SetGain};
 use nurse_picservo::driver::{
     BusFound, Network, NetworkConfig, POWER_UP_BAUD, SerialTransport, Timing, Transport as _,
 };
@@ -31,14 +31,19 @@ const HAND_ERROR_DEG: f64 = 1.5;
 /// counter floors the shaft's angle, and the pose file is up to a quarter second old.
 const COUNT_TOLERANCE: f64 = 3.0;
 
+/// A served robot in a scratch folder of its own, its turn at the real-time machine held.
 struct Robot {
     server: KillOnDrop,
     link: PathBuf,
     pose_file: PathBuf,
+    _scratch: Scratch,
+    _turn: std::sync::MutexGuard<'static, ()>,
 }
 
 impl Robot {
-    fn serve(s: &Scratch) -> Self {
+    fn serve(name: &str) -> Self {
+        let turn = one_real_time_run_at_a_time();
+        let s = Scratch::new(name);
         let link = s.0.join("robot.pty");
         let pose_file = s.0.join("pose.json");
         let server = KillOnDrop(
@@ -66,6 +71,8 @@ impl Robot {
             server,
             link,
             pose_file,
+            _scratch: s,
+            _turn: turn,
         }
     }
 
@@ -76,12 +83,24 @@ impl Robot {
             .unwrap_or_else(|e| panic!("find: {e}"))
     }
 
+    /// A host finds the boards, moves both motors by `by` counts and closes the port; returns
+    /// the counters it left and the pose the arm came to rest in.
+    fn moved_by_a_host(&self, by: [i32; 2]) -> ([i32; 2], [f64; 4]) {
+        let (mut network, _) = self.host();
+        move_by(&mut network, by);
+        let counts = counters(&mut network);
+        drop(network.close().map_err(|(e, _)| e).unwrap());
+        (counts, settled_pose(self))
+    }
+
     /// The pose file: theta1, theta2 in deg, and F.
     fn pose(&self) -> [f64; 4] {
         pose_of(&self.pose_file)
     }
 
-    fn finish(self) {
+    /// The last host closes the port, then the server is stopped with Ctrl-C.
+    fn finish(self, network: Network<SerialTransport>) {
+        drop(network.close().map_err(|(e, _)| e).unwrap());
         stop_server(self.server, "INT");
         // Written at exit too, and still whole.
         let _ = pose_of(&self.pose_file);
@@ -98,16 +117,7 @@ fn pose_of(path: &Path) -> [f64; 4] {
 }
 
 fn counters(network: &mut Network<SerialTransport>) -> [i32; 2] {
-    [0, 1].map(|axis| {
-        network
-            .axis(axis)
-            .unwrap()
-            .read_status(StatusItems::POSITION)
-            .unwrap()
-            .position
-            .unwrap()
-            .get()
-    })
+    network.read_positions().unwrap().try_into().unwrap()
 }
 
 /// Servos on where the motors are, both moved by `by` counts, and the host waits it out.
@@ -143,9 +153,7 @@ fn settled_pose(robot: &Robot) -> [f64; 4] {
 
 #[test]
 fn a_second_host_finds_the_robot_as_the_first_left_it() {
-    let _turn = one_real_time_run_at_a_time();
-    let s = Scratch::new("robot-kept");
-    let robot = Robot::serve(&s);
+    let robot = Robot::serve("robot-kept");
     let born = robot.pose();
     assert!((born[0] - HOME_DEG[0]).abs() < 0.01 && (born[1] - HOME_DEG[1]).abs() < 0.01);
 
@@ -189,19 +197,13 @@ fn a_second_host_finds_the_robot_as_the_first_left_it() {
             "{now:?} against {left:?}"
         );
     }
-    drop(network.close().map_err(|(e, _)| e).unwrap());
-    robot.finish();
+    robot.finish(network);
 }
 
 #[test]
 fn sigusr1_restarts_the_boards_and_leaves_the_linkage() {
-    let _turn = one_real_time_run_at_a_time();
-    let s = Scratch::new("robot-power");
-    let robot = Robot::serve(&s);
-    let (mut network, _) = robot.host();
-    move_by(&mut network, [5_000, 5_000]);
-    drop(network.close().map_err(|(e, _)| e).unwrap());
-    let before = settled_pose(&robot);
+    let robot = Robot::serve("robot-power");
+    let (_, before) = robot.moved_by_a_host([5_000, 5_000]);
     signal(robot.server.id(), "USR1");
     std::thread::sleep(Duration::from_millis(300));
     let (mut network, found) = robot.host();
@@ -221,21 +223,14 @@ fn sigusr1_restarts_the_boards_and_leaves_the_linkage() {
         );
     }
     assert!((after[0] - HOME_DEG[0] - 5_000.0 / COUNTS_PER_DEG).abs() < 0.05);
-    drop(network.close().map_err(|(e, _)| e).unwrap());
-    robot.finish();
+    robot.finish(network);
 }
 
 #[test]
 fn sigusr2_moves_the_arm_to_the_home_mark_and_the_counters_count_it() {
-    let _turn = one_real_time_run_at_a_time();
-    let s = Scratch::new("robot-hand");
-    let robot = Robot::serve(&s);
-    let (mut network, _) = robot.host();
+    let robot = Robot::serve("robot-hand");
     // Well away from home: about 10 and 7 deg.
-    move_by(&mut network, [8_000, -5_500]);
-    let before_counts = counters(&mut network);
-    drop(network.close().map_err(|(e, _)| e).unwrap());
-    let before = settled_pose(&robot);
+    let (before_counts, before) = robot.moved_by_a_host([8_000, -5_500]);
     assert!((before[0] - HOME_DEG[0]).abs() > 5.0, "{before:?}");
 
     signal(robot.server.id(), "USR2");
@@ -262,6 +257,5 @@ fn sigusr2_moves_the_arm_to_the_home_mark_and_the_counters_count_it() {
             axis + 1
         );
     }
-    drop(network.close().map_err(|(e, _)| e).unwrap());
-    robot.finish();
+    robot.finish(network);
 }

@@ -8,9 +8,7 @@ mod driver_support;
 use std::time::Duration;
 
 use driver_support::ready;
-use nurse_picservo::codec::{
-    Address, AuxStatus, BaudRate, LoadTrajectory, Request, SetBaud, StatusItems,
-};
+use nurse_picservo::codec::{Address, AuxStatus, BaudRate, LoadTrajectory, Request, SetBaud};
 use nurse_picservo::driver::{
     BusFound, Clock, DriverError, FaultInjector, Faults, Network, NetworkConfig, Timing, Transport,
 };
@@ -34,16 +32,7 @@ fn moved_to<T: Transport + Clock>(transport: T, goals: [i32; 2]) -> Network<T> {
 }
 
 fn positions<T: Transport>(network: &mut Network<T>) -> [i32; 2] {
-    [0, 1].map(|axis| {
-        network
-            .axis(axis)
-            .unwrap()
-            .read_status(StatusItems::POSITION)
-            .unwrap()
-            .position
-            .unwrap()
-            .get()
-    })
+    network.read_positions().unwrap().try_into().unwrap()
 }
 
 fn find<T: Transport>(transport: T) -> (Network<T>, BusFound) {

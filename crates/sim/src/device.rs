@@ -20,14 +20,7 @@ use crate::wiring::{SimulatedBus, simulated_bus};
 
 /// The obstacle of [`DeviceFault::ArmBlocked`]: far stiffer than the motors are strong (they
 /// push F with a few newtons), and strong enough never to give way.
-const OBSTACLE: SpringDamperHand = SpringDamperHand {
-    centre_mm: Point::ORIGIN,
-    amplitude_mm: Point::ORIGIN,
-    frequency_hz: [0.0, 0.0],
-    stiffness_n_per_mm: 20.0,
-    damping_n_s_per_mm: 0.2,
-    max_force_n: 400.0,
-};
+const OBSTACLE: SpringDamperHand = SpringDamperHand::holding(Point::ORIGIN, 20.0, 0.2, 400.0);
 
 /// Below this joint speed the linkage counts as at rest, rad/s (0.57 deg/s): above the
 /// count-by-count hunting of a servo holding its goal, far below any motion.

@@ -26,14 +26,9 @@ const AIM_SHARE: f64 = 0.8;
 /// The operator's hand on F: a stiff grip (it leaves F a fraction of a millimetre short of its
 /// aim against the wheels' friction), damped near critically, pushing with at most what a hand
 /// pushes with.
-const HAND: SpringDamperHand = SpringDamperHand {
-    centre_mm: Point::ORIGIN,
-    amplitude_mm: Point::ORIGIN,
-    frequency_hz: [0.0, 0.0],
-    stiffness_n_per_mm: 20.0,
-    damping_n_s_per_mm: 0.2,
-    max_force_n: 40.0,
-};
+const HAND_STIFFNESS_N_PER_MM: f64 = 20.0;
+const HAND_DAMPING_N_S_PER_MM: f64 = 0.2;
+const HAND_MAX_FORCE_N: f64 = 40.0;
 
 /// The hand lets go once F is this close to its aim, mm...
 const LET_GO_WITHIN_MM: f64 = 1.0;
@@ -104,10 +99,12 @@ impl HandMove {
             }
         }
         bus.plant_mut()
-            .set_patient(Patient::SpringDamper(SpringDamperHand {
-                centre_mm: aim_f_mm,
-                ..HAND
-            }));
+            .set_patient(Patient::SpringDamper(SpringDamperHand::holding(
+                aim_f_mm,
+                HAND_STIFFNESS_N_PER_MM,
+                HAND_DAMPING_N_S_PER_MM,
+                HAND_MAX_FORCE_N,
+            )));
         Ok(Self {
             aim,
             aim_f_mm,

@@ -28,6 +28,25 @@ pub struct SpringDamperHand {
 }
 
 impl SpringDamperHand {
+    /// A hand that holds F towards the fixed point `centre_mm` (no wander): an obstacle, or an
+    /// operator's grip moving the arm to a place.
+    #[must_use]
+    pub const fn holding(
+        centre_mm: Point,
+        stiffness_n_per_mm: f64,
+        damping_n_s_per_mm: f64,
+        max_force_n: f64,
+    ) -> Self {
+        Self {
+            centre_mm,
+            amplitude_mm: Point::ORIGIN,
+            frequency_hz: [0.0, 0.0],
+            stiffness_n_per_mm,
+            damping_n_s_per_mm,
+            max_force_n,
+        }
+    }
+
     /// The target at time `t_s`, mm.
     #[must_use]
     pub fn target_mm(&self, t_s: f64) -> Point {

@@ -79,16 +79,7 @@ fn counter_keeping_bring_up_survives_the_same_line_twice() {
         enable(&mut network);
         // A second process on the same line after this one died with the servos on.
         network.transport_mut().delay(Duration::from_millis(200));
-        let held = [0, 1].map(|axis| {
-            network
-                .axis(axis)
-                .unwrap()
-                .read_status(StatusItems::POSITION)
-                .unwrap()
-                .position
-                .unwrap()
-                .get()
-        });
+        let held = network.read_positions().unwrap();
         let device = network.into_transport();
         let (_network, found) = Network::find(device, &config, Timing::default())
             .unwrap_or_else(|e| panic!("seed {seed}, second process: {e}"));

@@ -72,16 +72,7 @@ fn search(direction: i32) {
             .unwrap();
         assert!(reply.status.contains(StatusFlags::HOME_IN_PROGRESS));
     }
-    let start = [0, 1].map(|axis| {
-        network
-            .axis(axis)
-            .unwrap()
-            .read_status(StatusItems::POSITION)
-            .unwrap()
-            .position
-            .unwrap()
-            .get()
-    });
+    let start: [i32; 2] = network.read_positions().unwrap().try_into().unwrap();
     // A little more than one motor turn: the index is crossed exactly once.
     let goals = start.map(|s| s + direction * (COUNTS_PER_TURN + 200));
     let loads =

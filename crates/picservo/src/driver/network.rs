@@ -400,6 +400,20 @@ impl<T: Transport> Network<T> {
         first_error.map_or(Ok(()), Err)
     }
 
+    /// The position counter of every board, axis 0 first (Read Status, whatever items the
+    /// network defines).
+    ///
+    /// # Errors
+    /// A failed exchange.
+    pub fn read_positions(&mut self) -> Result<Vec<i32>, DriverError> {
+        (0..self.boards.len())
+            .map(|axis| {
+                let reply = self.axis(axis)?.read_status(StatusItems::POSITION)?;
+                Ok(reply.position.map_or(0, |p| p.get()))
+            })
+            .collect()
+    }
+
     /// Clears the latched status bits of every board.
     ///
     /// # Errors
