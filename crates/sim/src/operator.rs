@@ -48,7 +48,7 @@ pub fn cut_logic_supply(bus: &mut SimulatedBus) {
 
 /// Where an operator lines the arm up when asked to put it at the home alignment mark `home`:
 /// within a human's error of it, each motor off by up to [`HAND_ERROR_DEG`] times
-/// [`AIM_SHARE`], drawn from `rng`.
+/// 0.8 (the rest is room for where the hand lets go), drawn from `rng`.
 pub fn near_home_mark(home: JointAngles, rng: &mut OperatorRng) -> JointAngles {
     let mut off = || {
         let unit = (rng.0.next_u64() >> 11) as f64 / (1u64 << 53) as f64;

@@ -6,9 +6,15 @@
 use std::time::Duration;
 
 use nurse_kinematics::JointAngles;
+use nurse_picservo::codec::{AdcReading, AuxStatus};
 use nurse_picservo::codec::{HomingFlags, LoadTrajectory, SetGain, StatusFlags, StatusItems};
-use nurse_picservo::driver::{Network, NetworkConfig, Timing, Transport as _};
-use nurse_sim::{Axis, BOARD_AXES, PlantConfig, SimulatedBus, simulated_bus};
+use nurse_picservo::driver::{
+    IndexSearch, IndexSearchError, Network, NetworkConfig, Timing, Transport as _,
+};
+use nurse_sim::{
+    Axis, BOARD_AXES, CommandLimits, DeviceFault, FaultPlan, PlantConfig, ScheduledFault,
+    SimulatedBus, SimulatedDevice, simulated_bus,
+};
 
 /// The index is high for one count interval.
 const INDEX_WIDTH_COUNTS: i32 = 1;
@@ -25,8 +31,13 @@ fn home() -> JointAngles {
 }
 
 fn up() -> Network<SimulatedBus> {
-    let bus = simulated_bus(PlantConfig::default(), home()).unwrap();
-    let (mut network, _) = Network::find(bus, &NetworkConfig::NURSE, Timing::default()).unwrap();
+    ready(simulated_bus(PlantConfig::default(), home()).unwrap())
+}
+
+/// The bus found on `transport`, gains set, both servos on.
+fn ready<T: nurse_picservo::driver::Transport>(transport: T) -> Network<T> {
+    let (mut network, _) =
+        Network::find(transport, &NetworkConfig::NURSE, Timing::default()).unwrap();
     for axis in 0..2 {
         let mut a = network.axis(axis).unwrap();
         a.set_gains(SetGain::NURSE).unwrap();
@@ -136,4 +147,80 @@ fn each_motor_has_its_own_phase_fixed_by_the_robot_seed() {
     assert_ne!(phases(&a)[0], phases(&a)[1]);
     assert_eq!(phases(&a), phases(&plant(24)));
     assert_ne!(phases(&a), phases(&plant(25)));
+}
+
+/// One motor turn at a third of the capture's speed limit, the current capped at 3 A (39
+/// readings an amp).
+fn slow_search(span_counts: i32) -> IndexSearch {
+    IndexSearch {
+        span_counts,
+        counts_per_turn: 4000,
+        speed_counts_per_s: SEARCH_SPEED_COUNTS_PER_S,
+        acceleration_counts_per_s2: 20_000.0,
+        max_current: AdcReading::new(117),
+        timeout: Duration::from_secs(10),
+    }
+}
+
+#[test]
+fn the_driver_s_index_search_finds_each_motor_s_index_either_way() {
+    let mut network = up();
+    for direction in [1, -1] {
+        for (driver_axis, axis) in [Axis::M1, Axis::M2].into_iter().enumerate() {
+            let expected = next_index_board_counts(&network, axis, direction);
+            let found = network
+                .search_index(driver_axis, slow_search(direction * COUNTS_PER_TURN))
+                .unwrap_or_else(|e| panic!("{axis:?} {direction:+}: {e}"));
+            let offset = found.index_counts - expected;
+            assert!(
+                (0..INDEX_WIDTH_COUNTS).contains(&offset),
+                "{axis:?} {direction:+}: {found:?}, index at {expected}"
+            );
+            // The board stopped itself smoothly just past the capture, and holds there.
+            let past = (found.stopped_at_counts - found.index_counts) * direction;
+            assert!((0..400).contains(&past), "{found:?}");
+            let reply = network.axis(driver_axis).unwrap().status().unwrap();
+            assert!(reply.aux.unwrap().contains(AuxStatus::SERVO_ON));
+        }
+    }
+    // More than a turn is refused before anything moves.
+    let err = network.search_index(0, slow_search(4001)).unwrap_err();
+    assert!(matches!(err, IndexSearchError::BadSearch { .. }), "{err}");
+}
+
+#[test]
+fn a_search_against_a_blocked_arm_stops_with_the_reason_and_the_motor_off() {
+    let limits = CommandLimits {
+        joint_min_rad: 0.0,
+        joint_max_rad: std::f64::consts::PI,
+        max_rate_rad_s: 120f64.to_radians(),
+        max_accel_rad_s2: 360f64.to_radians(),
+    };
+    let plan = FaultPlan {
+        faults: vec![ScheduledFault {
+            at: Duration::from_secs(2),
+            fault: DeviceFault::ArmBlocked,
+        }],
+        ..FaultPlan::none()
+    };
+    let device = SimulatedDevice::new(PlantConfig::default(), home(), limits, &plan).unwrap();
+    let mut network = ready(device);
+    network.transport_mut().delay(Duration::from_secs(2));
+    let err = network
+        .search_index(0, slow_search(COUNTS_PER_TURN))
+        .unwrap_err();
+    assert!(
+        matches!(
+            err,
+            IndexSearchError::Overcurrent { .. } | IndexSearchError::FollowingError { .. }
+        ),
+        "{err}"
+    );
+    assert!(err.to_string().contains("something holds the arm"), "{err}");
+    let reply = network.axis(0).unwrap().status().unwrap();
+    assert!(
+        !reply.aux.unwrap().contains(AuxStatus::SERVO_ON),
+        "{reply:?}"
+    );
+    assert!(!reply.status.contains(StatusFlags::HOME_IN_PROGRESS));
 }

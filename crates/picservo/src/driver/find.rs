@@ -200,7 +200,7 @@ impl<T: Transport> Network<T> {
     /// 2. A board at address 0 gets the lowest address still missing, once no board answers
     ///    at that address at any rate: Define Status first (so that the Set Address reply's
     ///    length is known), then Set Address, confirmed by reading the new address back when
-    ///    its reply is lost ([`assign_address`]). Its ADDR_OUT falls and the next board
+    ///    its reply is lost (never sent again blindly). Its ADDR_OUT falls and the next board
     ///    starts to listen; the search goes on from its rate.
     /// 3. Every board, at its rate: Define Status to `config`'s items, and Set Address to its
     ///    own address with group 0xFF and no leader (both safe to repeat), so that a group

@@ -11,12 +11,14 @@
 //! - [`Network`]: start-up and addressing down the daisy chain, the bus speed, the group for
 //!   coordinated starts, and a [`BoardHandle`] per motor. [`Network::find`] finds the boards
 //!   as a previous process left them and keeps their position counters ([`BusFound`]);
-//!   [`Network::init`] resets them (for homing only).
+//!   [`Network::init`] resets them (for homing only). [`Network::search_index`] finds a
+//!   motor's encoder index with the board's own capture ([`IndexSearch`]).
 
 mod axis;
 mod error;
 mod fault;
 mod find;
+mod index_search;
 mod link;
 mod network;
 mod scripted;
@@ -28,6 +30,7 @@ pub use axis::BoardHandle;
 pub use error::DriverError;
 pub use fault::{FaultInjector, Faults, LineNoise};
 pub use find::{BusFound, FoundBoard};
+pub use index_search::{IndexFound, IndexSearch, IndexSearchError};
 pub use link::{Link, LinkStats, is_idempotent, is_repeatable};
 pub use network::{BoardInfo, MAX_BOARDS, Network, NetworkConfig, POWER_UP_BAUD, Sampled};
 pub use scripted::ScriptedTransport;
