@@ -27,6 +27,16 @@ const HOME_DEG: [f64; 2] = [135.0, 45.0];
 /// How far an operator may leave a motor from the home mark, deg.
 const HAND_ERROR_DEG: f64 = 1.5;
 
+/// The hosts' timing: three times the default reply slack, because the served robot runs in
+/// real time on a machine other builds load, and a late reply is not what these tests are
+/// about.
+fn timing() -> Timing {
+    Timing {
+        reply_slack: Duration::from_millis(60),
+        ..Timing::default()
+    }
+}
+
 /// A count or two of play between what the physics says and what a counter counted: the
 /// counter floors the shaft's angle, and the pose file is up to a quarter second old.
 const COUNT_TOLERANCE: f64 = 3.0;
@@ -79,8 +89,7 @@ impl Robot {
     /// A host opens the port and finds the boards as they are.
     fn host(&self) -> (Network<SerialTransport>, BusFound) {
         let port = SerialTransport::open(self.link.to_str().unwrap(), POWER_UP_BAUD).unwrap();
-        Network::find(port, &NetworkConfig::NURSE, Timing::default())
-            .unwrap_or_else(|e| panic!("find: {e}"))
+        Network::find(port, &NetworkConfig::NURSE, timing()).unwrap_or_else(|e| panic!("find: {e}"))
     }
 
     /// A host finds the boards, moves both motors by `by` counts and closes the port; returns

@@ -71,7 +71,7 @@ fn main() {
         ),
         (
             "`find`",
-            "a host killed mid-move (115200, grouped, servos on)",
+            "a host killed mid-move (115200, grouped, servos on; stopped smoothly)",
             timed(killed(), find),
         ),
         (

@@ -91,7 +91,7 @@ fn rate_order(configured: BaudRate) -> Vec<BaudRate> {
 
 /// Read Status of `items` at `address`, past damage on the line: a damaged or rejected reply is
 /// asked again after a resynchronisation, and only silence twice in a row counts as nobody
-/// there (a corrupted header makes a present board silent once, twice in a row only by a
+/// there (a corrupted header makes a present board silent once, never twice in a row but by a
 /// second fault). Read Status changes nothing on the board, so it is safe to repeat.
 ///
 /// # Errors
@@ -109,9 +109,9 @@ pub(super) fn probe_board<T: Transport>(
     for _ in 0..attempts {
         match link.probe(&request, items) {
             Ok(Some(reply)) => return Ok(Some(reply)),
-            // No resynchronisation after silence: a board left inside a packet by a damaged
-            // one takes the next probe as its data and answers it with a checksum error,
-            // which the damage branch below resynchronises.
+            // Silence too is followed by a resynchronisation: its flush throws away a reply
+            // that was only late (a loaded host, a USB adapter), which would otherwise be
+            // taken for the answer to the next probe.
             Ok(None) => {
                 silences += 1;
                 if silences >= 2 {
@@ -122,9 +122,9 @@ pub(super) fn probe_board<T: Transport>(
             Err(e) => {
                 silences = 0;
                 last = Some(e);
-                link.resync(code, address.get())?;
             }
         }
+        link.resync(code, address.get())?;
     }
     last.map_or(Ok(None), Err)
 }
