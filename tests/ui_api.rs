@@ -130,12 +130,16 @@ async fn every_endpoint_answers_and_bad_input_is_a_400_that_moves_nothing() {
         )
         .await;
     refused(status, &doc, "unknown field");
+    let bearer = format!("Bearer {}", s.token.as_deref().unwrap());
     let (status, doc) = s
         .call_with(
             "POST",
             "/api/patients",
             None,
-            &[("content-type", "application/json")],
+            &[
+                ("content-type", "application/json"),
+                ("authorization", &bearer),
+            ],
         )
         .await;
     refused(status, &doc, "not the JSON");
@@ -272,7 +276,7 @@ async fn every_endpoint_answers_and_bad_input_is_a_400_that_moves_nothing() {
     );
 
     // The device: both boards with the motor supply on, nothing moved.
-    let (status, device) = s.call("GET", "/api/device", None).await;
+    let (status, device) = s.call("POST", "/api/device/read", None).await;
     assert_eq!(status, 200, "{device}");
     let boards = device["status"]["boards"].as_array().unwrap();
     assert_eq!(boards.len(), 2);
@@ -321,20 +325,18 @@ async fn every_endpoint_answers_and_bad_input_is_a_400_that_moves_nothing() {
 #[tokio::test(flavor = "multi_thread", worker_threads = 2)]
 async fn off_loopback_every_request_needs_the_printed_token_and_the_stop_none() {
     let s = UiServer::start("token", "0.0.0.0:0");
-    let token = s.token.clone().expect("a token is printed off loopback");
+    let token = s.token.clone().expect("a token is printed");
     assert_eq!(token.len(), 32);
-    // The printed address carries it in its fragment, which a browser never sends.
-    assert!(
-        s.printed.ends_with(&format!("/#token={token}")),
-        "{}",
-        s.printed
-    );
+    // The printed addresses carry one-time codes, never the token.
+    assert!(s.printed.contains("/login?code="), "{}", s.printed);
+    assert!(!s.printed.contains(&token), "{}", s.printed);
     // Without the token, or with a wrong one: 401, nothing read, nothing moved.
     for (method, path, body) in [
         ("GET", "/api/patients", None),
         ("POST", "/api/patients", Some(json!({ "id": "P-001" }))),
         ("POST", "/api/runs", Some(json!({ "exercise": "circle" }))),
         ("GET", "/api/device", None),
+        ("POST", "/api/device/read", None),
     ] {
         let (status, doc) = s.call_with(method, path, body.as_ref(), &[]).await;
         assert_eq!(status, 401, "{method} {path}: {doc}");
@@ -357,32 +359,22 @@ async fn off_loopback_every_request_needs_the_printed_token_and_the_stop_none() 
         assert_eq!(status, 401, "{doc}");
         assert!(doc["error"].as_str().unwrap().contains("never in the URL"));
     }
-    // Another server's cookie is not this one's.
+    // The token is no cookie: only a session a code was spent for is.
     let (status, _) = s
         .call_with(
             "GET",
             "/api/patients",
             None,
-            &[("cookie", &format!("nurse_token_1={token}"))],
+            &[("cookie", &format!("nurse_session_{}={token}", s.port()))],
         )
         .await;
     assert_eq!(status, 401);
     assert_eq!(log_files(&s), 0, "nothing moved");
-    // With it (header or cookie): as on loopback.
+    // With it in the header: as before.
     let (status, _) = s
         .call("POST", "/api/patients", Some(&json!({ "id": "P-001" })))
         .await;
     assert_eq!(status, 201);
-    let cookie = s.token_cookie().unwrap();
-    let (status, list) = s
-        .call_with("GET", "/api/patients", None, &[("cookie", &cookie)])
-        .await;
-    assert_eq!((status, list.as_array().map(Vec::len)), (200, Some(1)));
-    // The live channel takes the cookie, as a browser sends it with the WebSocket.
-    let mut live = s.live().await;
-    let hello = live.next(Duration::from_secs(5)).await.expect("the state");
-    assert_eq!(hello["type"], "state");
-    live.close().await;
     // The emergency stop needs none: anyone who reaches the server may stop the arm.
     let (status, doc) = s.call_with("POST", "/api/stop", None, &[]).await;
     assert_eq!(
@@ -394,10 +386,94 @@ async fn off_loopback_every_request_needs_the_printed_token_and_the_stop_none() 
     assert_eq!(s.get_bytes("/").await.0, 200);
 }
 
+/// `nurse-ctl ui` before this fix admitted every request on loopback: any account on the
+/// computer (`runuser -u nobody -- curl .../api/patients`, then `POST /api/runs`) read every
+/// patient's name and moved the arm, while the data folder (0700) refused that account.
+#[tokio::test(flavor = "multi_thread", worker_threads = 2)]
+async fn another_local_account_is_refused_on_loopback_and_the_owner_served() {
+    let s = UiServer::start("other-account", LOOPBACK);
+    s.call(
+        "POST",
+        "/api/patients",
+        Some(&json!({ "id": "P-001", "name": "Ann Example" })),
+    )
+    .await;
+    // As the tester did: another account on the same computer, at the same loopback address.
+    let as_nobody = |args: &[&str]| {
+        let out = std::process::Command::new("runuser")
+            .args(["-u", "nobody", "--", "curl", "-s", "-w", "\\n%{http_code}"])
+            .args(args)
+            .output()
+            .expect("runuser and curl run (the tests run as root)");
+        let text = String::from_utf8(out.stdout).unwrap();
+        let (body, code) = text.rsplit_once('\n').unwrap();
+        (code.to_owned(), body.to_owned())
+    };
+    let (code, body) = as_nobody(&[&format!("{}/api/patients", s.base)]);
+    assert_eq!(code, "401", "{body}");
+    assert!(!body.contains("Ann Example"), "{body}");
+    let (code, body) = as_nobody(&[
+        "-X",
+        "POST",
+        "-H",
+        "content-type: application/json",
+        "-d",
+        r#"{"exercise":"circle"}"#,
+        &format!("{}/api/runs", s.base),
+    ]);
+    assert_eq!(code, "401", "{body}");
+    assert_eq!(log_files(&s), 0, "nothing moved");
+    // The stop stays open to anyone who can reach the server.
+    let (code, _) = as_nobody(&["-X", "POST", &format!("{}/api/stop", s.base)]);
+    assert_eq!(code, "200");
+
+    // The owner: the printed address's one-time code, spent once for an HttpOnly,
+    // SameSite=Strict session cookie with a lifetime, and a redirect to the page.
+    let (status, location, cookie) = s.open_printed(&s.printed).await;
+    assert_eq!((status, location.as_str()), (303, "/"));
+    let cookie = cookie.expect("a session cookie");
+    for attribute in ["HttpOnly", "SameSite=Strict", "Path=/", "Max-Age=43200"] {
+        assert!(cookie.contains(attribute), "{attribute} in {cookie}");
+    }
+    let session = cookie.split(';').next().unwrap().to_owned();
+    assert!(!session.contains(s.token.as_deref().unwrap()), "{session}");
+    let (status, again, none) = s.open_printed(&s.printed).await;
+    assert_eq!((status, again.as_str(), none), (303, "/", None), "spent");
+    let patient_view = s.printed_patient.clone().unwrap();
+    let (_, location, other) = s.open_printed(&patient_view).await;
+    assert_eq!(location, "/patient.html");
+    assert!(
+        other.is_some(),
+        "the patient view's address has a code of its own"
+    );
+    let (status, list) = s
+        .call_with("GET", "/api/patients", None, &[("cookie", &session)])
+        .await;
+    assert_eq!(status, 200);
+    assert_eq!(list[0]["name"], "Ann Example");
+    // The live channel takes the cookie (what a browser sends with it), and refuses none.
+    let request = s.live_request(&[("cookie", &session)]);
+    let (mut socket, _) = tokio_tungstenite::connect_async(request).await.unwrap();
+    use futures_util::StreamExt as _;
+    assert!(socket.next().await.unwrap().unwrap().is_text());
+    let refused = tokio_tungstenite::connect_async(s.live_request(&[])).await;
+    assert!(refused.is_err(), "the live channel without credentials");
+    // A browser without a session signs in with the token once.
+    let (status, headers, _) = s
+        .call_headers("POST", "/api/login", Some(&json!({ "token": "0123" })), &[])
+        .await;
+    assert_eq!((status, headers.get("set-cookie")), (401, None));
+    let token = s.token.clone().unwrap();
+    let (status, headers, _) = s
+        .call_headers("POST", "/api/login", Some(&json!({ "token": token })), &[])
+        .await;
+    assert_eq!(status, 204);
+    assert!(headers["set-cookie"].to_str().unwrap().contains("HttpOnly"));
+}
+
 #[tokio::test(flavor = "multi_thread", worker_threads = 2)]
 async fn on_loopback_other_sites_and_other_host_names_are_refused() {
     let s = UiServer::start("origin", LOOPBACK);
-    assert!(s.token.is_none());
     let host = s.base.trim_start_matches("http://").to_owned();
     let (status, doc) = s
         .call_with("GET", "/api/patients", None, &[("host", "evil.example")])
@@ -413,8 +489,14 @@ async fn on_loopback_other_sites_and_other_host_names_are_refused() {
         .await;
     assert_eq!(status, 403, "a page from another site");
     let own = format!("http://{host}");
+    let bearer = format!("Bearer {}", s.token.as_deref().unwrap());
     let (status, _) = s
-        .call_with("GET", "/api/patients", None, &[("origin", own.as_str())])
+        .call_with(
+            "GET",
+            "/api/patients",
+            None,
+            &[("origin", own.as_str()), ("authorization", &bearer)],
+        )
         .await;
     assert_eq!(status, 200, "the interface's own pages");
     assert_eq!(log_files(&s), 0, "nothing moved");
@@ -641,4 +723,349 @@ async fn a_run_stops_when_no_page_has_been_connected_for_two_seconds() {
         state["last"]["stopped_by"],
         "dead man: no interface heard from for 2 s"
     );
+}
+
+/// A run of three figure eights (long enough for what a test does to it) for `P-001`, with a
+/// page that answers; returns its session once it is in its exercise.
+async fn run_under_way(s: &UiServer, page: &mut ui_common::Live) -> i64 {
+    if s.call("GET", "/api/patients/P-001", None).await.0 != 200 {
+        s.call("POST", "/api/patients", Some(&json!({ "id": "P-001" })))
+            .await;
+    }
+    let (status, started) = s
+        .call(
+            "POST",
+            "/api/runs",
+            Some(&json!({ "exercise": "figure-eight", "patient": "P-001", "repeat": 3 })),
+        )
+        .await;
+    assert_eq!(status, 202, "{started}");
+    loop {
+        let e = page.next(Duration::from_secs(20)).await.expect("samples");
+        if e["type"] == "sample" && e["phase"] == "exercise" {
+            return started["session"].as_i64().unwrap();
+        }
+    }
+}
+
+/// Before this fix about 1100 idle TCP connections (no token, never a byte) left `POST
+/// /api/stop` unanswered for 10.6 s while the run went on: the server had no header timeout and
+/// no cap, and once out of file descriptors accepted nothing. Here the server may hold 256
+/// descriptors and 400 idle connections are held open.
+#[tokio::test(flavor = "multi_thread", worker_threads = 2)]
+async fn the_stop_is_answered_and_the_run_stops_under_hundreds_of_idle_connections() {
+    const IDLE: usize = 400;
+    let s = UiServer::start_wrapped(
+        "idle-flood",
+        LOOPBACK,
+        &[],
+        &[],
+        &["prlimit", "--nofile=256"],
+    );
+    let mut page = s.live().await;
+    let session = run_under_way(&s, &mut page).await;
+    let address = s.base.trim_start_matches("http://").to_owned();
+    let idle: Vec<std::net::TcpStream> = (0..IDLE)
+        .map(|_| std::net::TcpStream::connect(&address).expect("loopback connects"))
+        .collect();
+    let _ = page.until("sample", Duration::from_millis(300)).await;
+    // A new connection's stop is answered, and the run stops.
+    let pressed = Instant::now();
+    let stop = tokio::time::timeout(
+        Duration::from_secs(2),
+        s.call_with("POST", "/api/stop", None, &[]),
+    )
+    .await
+    .expect("the stop is answered within 2 s");
+    assert_eq!(stop.0, 200, "{}", stop.1);
+    let (_, ended) = page.until("ended", Duration::from_secs(5)).await;
+    assert_eq!(ended.expect("the run ends")["result"]["stopped"], "estop");
+    assert!(
+        pressed.elapsed() < Duration::from_secs(2),
+        "{:?}",
+        pressed.elapsed()
+    );
+    assert_eq!(
+        s.session_ended(session, Duration::from_secs(2)).await["stopped"],
+        "estop"
+    );
+    // The stop over the live channel the page holds needs no new connection at all.
+    let session = run_under_way(&s, &mut page).await;
+    let more: Vec<std::net::TcpStream> = (0..IDLE)
+        .map(|_| std::net::TcpStream::connect(&address).expect("loopback connects"))
+        .collect();
+    page.say(r#"{"type":"stop"}"#).await;
+    let (_, answer) = page.until("stop_answer", Duration::from_secs(2)).await;
+    let answer = answer.expect("the stop is answered on the live channel");
+    assert_eq!(answer["answer"]["pressed"], true, "{answer}");
+    assert_eq!(answer["answer"]["run_under_way"], true, "{answer}");
+    let (_, ended) = page.until("ended", Duration::from_secs(5)).await;
+    assert_eq!(ended.expect("the run ends")["result"]["stopped"], "estop");
+    assert_eq!(
+        s.session_ended(session, Duration::from_secs(2)).await["stopped"],
+        "estop"
+    );
+    drop((idle, more));
+}
+
+/// Before this fix a new `/api/live` connection counted as a page answering: a client that
+/// only reconnected every 1.9 s kept an unattended run going to its end.
+#[tokio::test(flavor = "multi_thread", worker_threads = 2)]
+async fn a_client_that_only_reconnects_does_not_keep_a_run_going() {
+    let s = UiServer::start("reconnects", LOOPBACK);
+    let mut page = s.live().await;
+    let session = run_under_way(&s, &mut page).await;
+    page.close().await;
+    let since = Instant::now();
+    let mut reconnects = 0;
+    let row = loop {
+        let (_, row) = s
+            .call("GET", &format!("/api/sessions/{session}"), None)
+            .await;
+        if row["stopped"] != "running" {
+            break row;
+        }
+        assert!(
+            since.elapsed() < Duration::from_secs(8),
+            "still running after {reconnects} reconnects: {row}"
+        );
+        // Connects, says nothing, goes; again 1.9 s later.
+        let silent = s.live().await;
+        tokio::time::sleep(Duration::from_millis(1900)).await;
+        silent.close().await;
+        reconnects += 1;
+    };
+    assert_eq!(row["stopped"], "estop");
+    assert!(
+        since.elapsed() < Duration::from_secs(5),
+        "{:?}",
+        since.elapsed()
+    );
+    let (_, state) = s.call("GET", "/api/run", None).await;
+    assert_eq!(
+        state["last"]["stopped_by"],
+        "dead man: no interface heard from for 2 s"
+    );
+}
+
+/// Before this fix a live-channel client could make the server buffer 64 MiB per connection
+/// (tungstenite's default) with an unfinished fragmented message.
+#[tokio::test(flavor = "multi_thread", worker_threads = 2)]
+async fn a_live_message_longer_than_the_channel_needs_closes_it() {
+    use futures_util::{SinkExt as _, StreamExt as _};
+    use tokio_tungstenite::tungstenite::Message;
+    use tokio_tungstenite::tungstenite::protocol::frame::Frame;
+    use tokio_tungstenite::tungstenite::protocol::frame::coding::{Data, OpCode};
+    let s = UiServer::start("frames", LOOPBACK);
+    // Fragments each within the frame bound, a message beyond it, never finished.
+    let mut fragmented = s.live().await;
+    let socket = fragmented.socket();
+    assert!(socket.next().await.unwrap().unwrap().is_text(), "the state");
+    let chunk = vec![b'a'; 512];
+    socket
+        .send(Message::Frame(Frame::message(
+            chunk.clone(),
+            OpCode::Data(Data::Text),
+            false,
+        )))
+        .await
+        .unwrap();
+    for _ in 0..16 {
+        if socket
+            .send(Message::Frame(Frame::message(
+                chunk.clone(),
+                OpCode::Data(Data::Continue),
+                false,
+            )))
+            .await
+            .is_err()
+        {
+            break;
+        }
+    }
+    // One frame beyond the bound, on another connection.
+    let mut large = s.live().await;
+    let big = large.socket();
+    assert!(big.next().await.unwrap().unwrap().is_text(), "the state");
+    let _ = big.send(Message::Text("x".repeat(4096).into())).await;
+    for socket in [fragmented.socket(), large.socket()] {
+        let closed = tokio::time::timeout(Duration::from_secs(3), async {
+            loop {
+                match socket.next().await {
+                    None | Some(Err(_)) | Some(Ok(Message::Close(_))) => return,
+                    Some(Ok(_)) => {}
+                }
+            }
+        })
+        .await;
+        assert!(
+            closed.is_ok(),
+            "the server closes a connection that sends more than 1 KiB at once"
+        );
+    }
+    // A page's own messages still pass.
+    let mut page = s.live().await;
+    assert_eq!(
+        page.next(Duration::from_secs(5)).await.unwrap()["type"],
+        "state"
+    );
+    page.say(r#"{"type":"alive"}"#).await;
+    let (status, state) = s.call("GET", "/api/run", None).await;
+    assert_eq!(
+        (status, state["clients"].as_u64()),
+        (200, Some(1)),
+        "{state}"
+    );
+}
+
+/// Before this fix the API's answers carried no `Cache-Control: no-store` (after `patient
+/// delete` the browser's cache still held the name), and the router's own errors were plain
+/// text or empty (a 405), where docs/ui.md promises `{"error", "limit"}` everywhere.
+#[tokio::test(flavor = "multi_thread", worker_threads = 2)]
+async fn every_api_answer_is_no_store_and_every_error_json() {
+    let s = UiServer::start("no-store", LOOPBACK);
+    let bearer = format!("Bearer {}", s.token.as_deref().unwrap());
+    let auth = [("authorization", bearer.as_str())];
+    s.call(
+        "POST",
+        "/api/patients",
+        Some(&json!({ "id": "P-001", "name": "Ann" })),
+    )
+    .await;
+    for (method, path, headers, expected) in [
+        ("GET", "/api/patients", &auth[..], 200),
+        ("GET", "/api/patients/P-001", &auth[..], 200),
+        ("GET", "/api/run", &auth[..], 200),
+        ("GET", "/api/patients", &[][..], 401),
+        ("GET", "/api/patients", &[("host", "evil.example")][..], 403),
+        ("GET", "/api/nothing-here", &auth[..], 404),
+        ("DELETE", "/api/patients", &auth[..], 405),
+        ("GET", "/api/sessions/not-a-number", &auth[..], 400),
+        ("GET", "/api/live", &auth[..], 400),
+        ("POST", "/api/stop", &[][..], 200),
+    ] {
+        let (status, answer, doc) = s.call_headers(method, path, None, headers).await;
+        assert_eq!(status, expected, "{method} {path}: {doc}");
+        assert_eq!(
+            answer.get("cache-control").map(|v| v.to_str().unwrap()),
+            Some("no-store"),
+            "{method} {path}"
+        );
+        if status >= 400 {
+            let line = doc["error"]
+                .as_str()
+                .unwrap_or_else(|| panic!("{method} {path}: JSON error, got {doc}"));
+            assert!(
+                !line.is_empty() && !line.contains('\n'),
+                "{method} {path}: {line}"
+            );
+            assert!(doc.get("limit").is_some(), "{method} {path}: {doc}");
+        }
+    }
+}
+
+/// Before this fix `GET /api/device` brought the bus up and reset the boards (the status
+/// read): any web page could make a browser send one with an `<img>`, and a loop of them made
+/// every start answer 409. Here the device is a port that does not exist: a read would fail.
+#[tokio::test(flavor = "multi_thread", worker_threads = 2)]
+async fn a_get_of_the_device_never_touches_it() {
+    let port = std::env::temp_dir().join("nurse-ui-no-such-port");
+    let s = UiServer::start_args(
+        "device-get",
+        LOOPBACK,
+        &[],
+        &["--port".as_ref(), port.as_os_str()],
+    );
+    for _ in 0..20 {
+        let (status, doc) = s.call("GET", "/api/device", None).await;
+        assert_eq!(status, 200, "{doc}");
+        assert_eq!(
+            (doc["status"].is_null(), doc["run_under_way"].as_bool()),
+            (true, Some(false)),
+            "{doc}"
+        );
+    }
+    // Reading the boards is a POST, behind the origin and token checks.
+    let (status, doc) = s.call("POST", "/api/device/read", None).await;
+    assert!(status == 400 || status == 500, "{status} {doc}");
+    assert!(
+        doc["error"]
+            .as_str()
+            .unwrap()
+            .contains("nurse-ui-no-such-port"),
+        "{doc}"
+    );
+    let (status, _) = s
+        .call_with(
+            "POST",
+            "/api/device/read",
+            None,
+            &[("origin", "http://evil.example")],
+        )
+        .await;
+    assert_eq!(status, 403);
+    // On the simulated device the read answers the boards, and the GET then shows that read.
+    let sim = UiServer::start("device-read", LOOPBACK);
+    let (status, read) = sim.call("POST", "/api/device/read", None).await;
+    assert_eq!(status, 200, "{read}");
+    assert_eq!(
+        read["status"]["boards"].as_array().map(Vec::len),
+        Some(2),
+        "{read}"
+    );
+    let (_, shown) = sim.call("GET", "/api/device", None).await;
+    assert_eq!(shown["status"], read["status"]);
+    assert!(
+        shown["read_at"].as_u64().unwrap() > 1_600_000_000_000,
+        "{shown}"
+    );
+}
+
+/// Before this fix the interface's stop answered 500 and the run went on when a run from the
+/// command line held the data folder and the emergency-stop file could not be written (a full
+/// disk); `nurse-ctl estop` then signals the run lock's holder, and now the interface does the
+/// same. Here the server may write no byte (`ulimit -f 0`), the run is on a served device.
+#[tokio::test(flavor = "multi_thread", worker_threads = 2)]
+async fn the_stop_stops_a_command_line_run_when_the_stop_file_cannot_be_written() {
+    let scratch = common::Scratch::new("ui-estop-unwritable");
+    let _turn = common::one_real_time_run_at_a_time();
+    let link = scratch.0.join("nurse.pty");
+    let device = common::serve_on(&scratch, &link);
+    let run = common::spawn_exercise(&scratch, &link, "circle");
+    let data = scratch.0.to_str().unwrap();
+    let s = UiServer::start_wrapped(
+        "estop-unwritable",
+        LOOPBACK,
+        &[("NURSE_DATA_DIR", data)],
+        &[],
+        &["sh", "-c", "ulimit -f 0; exec \"$0\" \"$@\""],
+    );
+    // The run holds the folder: the second interface says so, and refuses a start with 409.
+    let deadline = Instant::now() + Duration::from_secs(10);
+    let state = loop {
+        let (_, state) = s.call("GET", "/api/run", None).await;
+        if state["state"] == "elsewhere" || Instant::now() > deadline {
+            break state;
+        }
+        tokio::time::sleep(Duration::from_millis(50)).await;
+    };
+    assert_eq!(state["state"], "elsewhere", "{state}");
+    assert_eq!(state["elsewhere_pid"], run.id());
+    let (status, doc) = s
+        .call("POST", "/api/runs", Some(&json!({ "exercise": "circle" })))
+        .await;
+    assert_eq!(status, 409, "{doc}");
+    let (status, doc) = s.call_with("POST", "/api/stop", None, &[]).await;
+    assert_eq!(status, 200, "{doc}");
+    assert_eq!(doc["signalled"], run.id(), "{doc}");
+    let out = run.wait_with_output().unwrap();
+    assert_eq!(
+        out.status.code(),
+        Some(1),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let result: Value = serde_json::from_slice(&out.stdout).unwrap();
+    assert_eq!(result["stopped"], "estop", "{result}");
+    common::stop_server(device, "INT");
 }

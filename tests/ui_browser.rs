@@ -184,9 +184,12 @@ async fn a_therapist_runs_a_figure_eight_while_the_patient_watches() {
     let patient = driver.browser(&profiles.join("patient")).await;
     let base = &server.base;
 
-    // The device view, idle: both boards, the motor supply on.
-    therapist.goto(&format!("{base}/")).await.unwrap();
+    // The device view, idle: both boards, the motor supply on. The printed address's one-time
+    // code signs the browser in (a session cookie) and leaves it at the page.
+    therapist.goto(&server.printed).await.unwrap();
+    assert_eq!(therapist.current_url().await.unwrap().path(), "/");
     click(&therapist, "button[data-view=device]").await;
+    click(&therapist, "#device-refresh").await;
     wait_text(&therapist, "#boards tbody", Duration::from_secs(10), |t| {
         t.contains("M2")
     })
@@ -241,7 +244,10 @@ async fn a_therapist_runs_a_figure_eight_while_the_patient_watches() {
     screenshot(&therapist, "exercises").await;
 
     // The patient view on the second screen, then start the run.
-    patient.goto(&format!("{base}/patient.html")).await.unwrap();
+    patient
+        .goto(server.printed_patient.as_deref().unwrap())
+        .await
+        .unwrap();
     wait_text(&patient, "#message", Duration::from_secs(5), |t| {
         t.contains("Waiting")
     })
@@ -512,7 +518,7 @@ async fn the_clinic_page_shows_two_devices_patients_and_prescribes() {
     );
     let driver = Driver::start();
     let c = driver.browser(&shots().join("profile-clinic")).await;
-    c.goto(&format!("{}/", server.base)).await.unwrap();
+    c.goto(&server.printed).await.unwrap();
     // Both devices' patients, with their sessions per week.
     let list = wait_text(&c, "#clinic-patients tbody", Duration::from_secs(10), |t| {
         t.contains("home-a") && t.contains("home-b")
@@ -568,4 +574,110 @@ async fn the_clinic_page_shows_two_devices_patients_and_prescribes() {
     assert_eq!(seen, [("circle".to_owned(), 0.8, 4)]);
     c.close().await.unwrap();
     drop((cluster, name));
+}
+
+/// Before this fix the therapist's EMERGENCY STOP left the screen (gone at 800 px wide, cut at
+/// 1024 px, pushed off at 1400 px by a 60-character name without spaces) and the patient
+/// view's STOP was cut at 800 px and gone at 600 px. At every width here, scrolled to the top
+/// and to the bottom, the button must lie whole inside the window and be what a press at its
+/// centre reaches; a press at the narrowest must be answered. Then, with the server frozen, the
+/// page must say loudly that its stop was not confirmed.
+#[tokio::test(flavor = "multi_thread", worker_threads = 2)]
+#[ignore = "needs Debian's chromium and chromium-driver: scripts/test installs them and runs it"]
+async fn the_emergency_stop_stays_on_screen_at_every_width_and_with_any_name() {
+    const WIDTHS: [u32; 7] = [320, 375, 600, 800, 1024, 1400, 1920];
+    let server = UiServer::start("browser-widths", "127.0.0.1:0");
+    let name = "W".repeat(60);
+    let (status, _) = server
+        .call(
+            "POST",
+            "/api/patients",
+            Some(&json!({ "id": "P-001", "name": name })),
+        )
+        .await;
+    assert_eq!(status, 201);
+    let driver = Driver::start();
+    let profiles = PathBuf::from(env!("CARGO_TARGET_TMPDIR")).join("ui-browser-profiles");
+    let c = driver.browser(&profiles.join("widths")).await;
+    c.goto(&server.printed).await.unwrap();
+    click(&c, "#patient-list tr[data-id='P-001']").await;
+    wait_text(&c, "#who", Duration::from_secs(5), |t| t.contains(&name)).await;
+    let check = r#"
+        const [css, bottom] = arguments;
+        window.scrollTo(0, bottom ? document.documentElement.scrollHeight : 0);
+        const b = document.querySelector(css);
+        const r = b.getBoundingClientRect();
+        const w = document.documentElement.clientWidth, h = document.documentElement.clientHeight;
+        const hit = document.elementFromPoint(r.left + r.width / 2, r.top + r.height / 2);
+        return { inside: r.width > 0 && r.left >= 0 && r.top >= 0 && r.right <= w && r.bottom <= h,
+                 reached: hit !== null && b.contains(hit), left: r.left, right: r.right,
+                 top: r.top, bottom: r.bottom, width: w, height: h };
+    "#;
+    for (page, css) in [("therapist", "#estop"), ("patient", "#stop")] {
+        if page == "patient" {
+            c.goto(&format!("{}/patient.html", server.base))
+                .await
+                .unwrap();
+            wait_text(&c, "#message", Duration::from_secs(5), |t| {
+                t.contains("Waiting")
+            })
+            .await;
+        }
+        for width in WIDTHS {
+            c.set_window_size(width, 700).await.unwrap();
+            tokio::time::sleep(Duration::from_millis(150)).await;
+            for bottom in [false, true] {
+                let seen = c
+                    .execute(check, vec![json!(css), json!(bottom)])
+                    .await
+                    .unwrap();
+                assert!(
+                    seen["inside"] == true && seen["reached"] == true,
+                    "{page} at {width} px (scrolled to the {}): {seen}",
+                    if bottom { "bottom" } else { "top" }
+                );
+            }
+            screenshot(&c, &format!("stop-{page}-{width}px")).await;
+        }
+        // Pressable: at the narrowest, a press is answered.
+        c.set_window_size(WIDTHS[0], 700).await.unwrap();
+        tokio::time::sleep(Duration::from_millis(150)).await;
+        c.execute("window.nurseStopAnswered = null;", vec![])
+            .await
+            .unwrap();
+        click(&c, css).await;
+        let deadline = Instant::now() + Duration::from_secs(5);
+        while c
+            .execute("return window.nurseStopAnswered;", vec![])
+            .await
+            .unwrap()
+            .is_null()
+        {
+            assert!(
+                Instant::now() < deadline,
+                "{page}: the press at {} px is not answered",
+                WIDTHS[0]
+            );
+            tokio::time::sleep(Duration::from_millis(20)).await;
+        }
+    }
+    // A server that answers nothing (frozen): the page says so over everything within 1.5 s.
+    common::signal(server.pid(), "STOP");
+    let pressed = Instant::now();
+    click(&c, "#stop").await;
+    let alarm = wait_text(&c, "#stop-alarm", Duration::from_secs(3), |t| {
+        t.contains("NOT CONFIRMED")
+    })
+    .await;
+    let after = pressed.elapsed();
+    let seen = c
+        .execute(check, vec![json!("#stop-alarm"), json!(false)])
+        .await
+        .unwrap();
+    screenshot(&c, "stop-not-confirmed").await;
+    common::signal(server.pid(), "CONT");
+    assert!(alarm.contains("HARDWARE EMERGENCY STOP"), "{alarm}");
+    assert!(after < Duration::from_millis(1500), "{after:?}");
+    assert_eq!(seen["inside"], true, "{seen}");
+    c.close().await.unwrap();
 }

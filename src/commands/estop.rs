@@ -58,6 +58,59 @@ pub fn press_file(dir: &Path) -> std::io::Result<Option<String>> {
     Ok(moved_aside)
 }
 
+/// What [`signal_run_holder`] did.
+#[derive(Debug)]
+pub enum HolderSignal {
+    /// The run holding the lock (this pid) was sent SIGTERM, which it takes as an emergency
+    /// stop.
+    Sent(u32),
+    /// It could not be signalled.
+    Failed(u32, nix::Error),
+    /// This process holds the lock itself (the interface's own run): it was not signalled.
+    Ours,
+    /// No run holds the data folder's run lock.
+    NoRun,
+}
+
+impl std::fmt::Display for HolderSignal {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        match self {
+            Self::Sent(pid) => write!(
+                f,
+                "the run under way (pid {pid}) was sent SIGTERM and stops"
+            ),
+            Self::Failed(pid, e) => write!(
+                f,
+                "the run under way (pid {pid}) could not be signalled either ({e}): stop it with Ctrl-C or the hardware emergency stop"
+            ),
+            Self::Ours | Self::NoRun => {
+                f.write_str("no other run is under way on this data folder")
+            }
+        }
+    }
+}
+
+/// The fallback when the emergency-stop file cannot be written (a full disk, no inodes left):
+/// the process holding the data folder's run lock is sent SIGTERM. `estop` and the
+/// interface's stop both fall back to it.
+#[must_use]
+pub fn signal_run_holder(dir: &Path) -> HolderSignal {
+    let Some(pid) = crate::lock::run_under_way(dir) else {
+        return HolderSignal::NoRun;
+    };
+    if pid == std::process::id() {
+        return HolderSignal::Ours;
+    }
+    let sent = nix::sys::signal::kill(
+        nix::unistd::Pid::from_raw(i32::try_from(pid).unwrap_or(0)),
+        nix::sys::signal::Signal::SIGTERM,
+    );
+    match sent {
+        Ok(()) => HolderSignal::Sent(pid),
+        Err(e) => HolderSignal::Failed(pid, e),
+    }
+}
+
 /// Runs `estop`.
 pub fn run(global: &GlobalOptions) -> anyhow::Result<()> {
     let dir = data_dir(global);
@@ -77,27 +130,10 @@ pub fn run(global: &GlobalOptions) -> anyhow::Result<()> {
                 ),
             },
         ),
-        Err(e) => {
-            let signalled = crate::lock::run_under_way(&dir).map(|pid| {
-                let sent = nix::sys::signal::kill(
-                    nix::unistd::Pid::from_raw(i32::try_from(pid).unwrap_or(0)),
-                    nix::sys::signal::Signal::SIGTERM,
-                );
-                (pid, sent)
-            });
-            let what = match signalled {
-                Some((pid, Ok(()))) => {
-                    format!("the run under way (pid {pid}) was sent SIGTERM and stops")
-                }
-                Some((pid, Err(e))) => format!(
-                    "the run under way (pid {pid}) could not be signalled either ({e}): stop it with Ctrl-C or the hardware emergency stop"
-                ),
-                None => "no run is under way on this data folder".to_owned(),
-            };
-            Err(anyhow::anyhow!(
-                "the emergency-stop file {} cannot be written ({e}); {what}",
-                path.display()
-            ))
-        }
+        Err(e) => Err(anyhow::anyhow!(
+            "the emergency-stop file {} cannot be written ({e}); {}",
+            path.display(),
+            signal_run_holder(&dir)
+        )),
     }
 }

@@ -30,6 +30,12 @@ impl ApiError {
     pub fn bad_request(message: impl Into<String>) -> Self {
         Self::status(StatusCode::BAD_REQUEST, message)
     }
+
+    /// Its one line.
+    #[must_use]
+    pub fn message(&self) -> &str {
+        &self.message
+    }
 }
 
 impl From<anyhow::Error> for ApiError {

@@ -1,7 +1,10 @@
 //! `nurse-ctl ui`: the therapist's and the patient's interface, a local web application served
 //! from the binary (pages embedded, nothing fetched from elsewhere, usable offline).
 //!
-//! - [`access`]: who may use the API: loopback only, or a token printed at start.
+//! - [`access`]: who may use the API: its owner, with the token printed at start (a one-time
+//!   code in the printed addresses, exchanged for a session cookie).
+//! - [`connections`]: the accept loop: header timeouts and the cap on connections not yet
+//!   proven to be the owner's.
 //! - [`api`]: the JSON API; each handler calls the library functions the command line calls.
 //! - [`runs`]: one run at a time on a thread of its own, the live channel, the emergency stop
 //!   and the dead man.
@@ -20,6 +23,7 @@ pub mod access;
 pub mod api;
 pub mod assets;
 pub mod clinic;
+pub mod connections;
 pub mod error;
 pub mod history;
 pub mod runs;
@@ -91,6 +95,8 @@ pub fn router(state: AppState) -> Router {
         .route("/run", get(api::run_state))
         .route("/stop", post(api::stop))
         .route("/device", get(api::device))
+        .route("/device/read", post(api::read_device))
+        .route("/login", post(access::sign_in))
         .route("/live", get(live))
         .fallback(no_endpoint)
         .layer(axum::middleware::from_fn_with_state(
@@ -99,6 +105,7 @@ pub fn router(state: AppState) -> Router {
         ));
     Router::new()
         .nest("/api", api)
+        .route("/login", get(access::login))
         .fallback(assets::page)
         .with_state(state)
 }
@@ -108,6 +115,7 @@ pub fn router(state: AppState) -> Router {
 fn clinic_router(state: AppState) -> Router {
     let api = Router::new()
         .route("/exercises", get(api::exercises))
+        .route("/login", post(access::sign_in))
         .route("/clinic/status", get(clinic::status))
         .route("/clinic/patients", get(clinic::patients))
         .route("/clinic/patients/{id}", get(clinic::patient))
@@ -127,6 +135,7 @@ fn clinic_router(state: AppState) -> Router {
         ));
     Router::new()
         .nest("/api", api)
+        .route("/login", get(access::login))
         .fallback(assets::clinic_page)
         .with_state(state)
 }
@@ -143,6 +152,7 @@ const DEVICE_ENDPOINTS: &[&str] = &[
     "/run",
     "/stop",
     "/device",
+    "/device/read",
     "/live",
 ];
 
@@ -153,12 +163,26 @@ async fn no_endpoint() -> error::ApiError {
     )
 }
 
+/// The longest message a page may send on the live channel: its answers and its stop are a
+/// few dozen bytes. A longer message, or a frame of one (fragments included), closes the
+/// connection rather than be buffered (tungstenite's default is 64 MiB per connection).
+pub const LIVE_MESSAGE_MAX_BYTES: usize = 1024;
+
 /// `GET /api/live`: the WebSocket every page keeps open: the state when it connects, then
 /// `started`, `sample` (one per control cycle), `stop_pressed` and `ended` events as JSON text.
-/// Pages answer with `{"type": "alive"}` (any text message counts) a few times a second while
-/// samples come: the dead man's proof that someone is watching.
+/// Pages answer with `{"type": "alive"}` a few times a second while samples come: the dead
+/// man's proof that someone is watching (connecting is no answer). `{"type": "stop"}` presses
+/// the emergency stop over the connection the page already holds, answered `stop_answer`.
 async fn live(State(state): State<AppState>, upgrade: WebSocketUpgrade) -> Response {
-    upgrade.on_upgrade(move |socket| follow(state, socket))
+    upgrade
+        .max_message_size(LIVE_MESSAGE_MAX_BYTES)
+        .max_frame_size(LIVE_MESSAGE_MAX_BYTES)
+        .on_upgrade(move |socket| follow(state, socket))
+}
+
+/// What a page says on the live channel.
+fn is_stop(text: &str) -> bool {
+    serde_json::from_str::<Value>(text).is_ok_and(|doc| doc["type"] == "stop")
 }
 
 async fn follow(state: AppState, mut socket: WebSocket) {
@@ -182,6 +206,16 @@ async fn follow(state: AppState, mut socket: WebSocket) {
                 },
                 incoming = socket.recv() => match incoming {
                     Some(Ok(Message::Close(_)) | Err(_)) | None => break,
+                    Some(Ok(Message::Text(text))) if is_stop(&text) => {
+                        let answer = api::press_stop(&runs, "button").await;
+                        let answer = match answer {
+                            Ok(doc) => serde_json::json!({ "type": "stop_answer", "answer": doc }),
+                            Err(e) => serde_json::json!({ "type": "stop_answer", "error": e.message() }),
+                        };
+                        if socket.send(Message::Text(answer.to_string().into())).await.is_err() {
+                            break;
+                        }
+                    }
                     // The page's answers to the samples: what keeps the dead man off.
                     Some(Ok(Message::Text(_))) => runs.heard(),
                     Some(Ok(_)) => {}
@@ -240,18 +274,17 @@ pub fn serve(
             workspace: OnceLock::new(),
             clinic,
         });
-        announce(bound, &state);
+        announce(bound, &state)?;
         if state.clinic.is_none() {
             tokio::spawn(state.runs.clone().watch_dead_man());
         }
         let runs = state.runs.clone();
-        axum::serve(listener, router(state))
-            .with_graceful_shutdown(async {
-                while !crate::stop::signalled() {
-                    tokio::time::sleep(SIGNAL_POLL).await;
-                }
-            })
-            .await?;
+        connections::serve(listener, router(state), async {
+            while !crate::stop::signalled() {
+                tokio::time::sleep(SIGNAL_POLL).await;
+            }
+        })
+        .await;
         // The signal pressed the run's stop too; wait for its smooth stop and its session row.
         while runs.under_way() {
             tokio::time::sleep(SIGNAL_POLL).await;
@@ -260,10 +293,14 @@ pub fn serve(
     })
 }
 
-/// Prints where to open the pages (on stdout, one line each, so a script can read them). The
-/// token, off loopback, is in the address's fragment (`#token=`), which a browser never sends
-/// to a server: it stays out of request logs, and the page drops it from its address at once.
-fn announce(bound: SocketAddr, state: &Ui) {
+/// Prints where to open the pages (on stdout, one line each, so a script can read them): each
+/// address carries a one-time code of its own, spent by the browser that opens it for a session
+/// cookie (so a patient view on another screen or a kiosk opens its own), then the token, for
+/// scripts (`Authorization: Bearer`) and for a browser whose session ended.
+///
+/// # Errors
+/// The system's random source cannot be read.
+fn announce(bound: SocketAddr, state: &Ui) -> std::io::Result<()> {
     let host = if bound.ip().is_unspecified() {
         "THIS-COMPUTER".to_owned()
     } else {
@@ -273,25 +310,23 @@ fn announce(bound: SocketAddr, state: &Ui) {
         }
     };
     let base = format!("http://{host}:{}", bound.port());
-    let fragment = state
-        .access
-        .token
-        .as_ref()
-        .map_or(String::new(), |t| format!("#token={t}"));
-    println!("therapist: {base}/{fragment}");
+    let access = &state.access;
+    println!("therapist: {base}/login?code={}", access.new_code()?);
     if state.clinic.is_none() {
-        println!("patient:   {base}/patient.html{fragment}");
+        println!(
+            "patient:   {base}/login?code={}&page=patient",
+            access.new_code()?
+        );
     }
-    if let Some(token) = &state.access.token {
-        println!("token:     {token}");
-    }
+    println!("token:     {}", access.token);
     match &state.clinic {
         Some(db) => eprintln!(
-            "nurse-ctl ui: serving the clinic's view as role {} (no device here); Ctrl-C ends it",
+            "nurse-ctl ui: serving the clinic's view as role {} (no device here); each address opens once; Ctrl-C ends it",
             db.therapist.role
         ),
-        None => {
-            eprintln!("nurse-ctl ui: serving; Ctrl-C ends it (and stops a run under way smoothly)")
-        }
+        None => eprintln!(
+            "nurse-ctl ui: serving; each address opens once; Ctrl-C ends it (and stops a run under way smoothly)"
+        ),
     }
+    Ok(())
 }

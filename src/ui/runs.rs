@@ -19,6 +19,7 @@ use serde_json::{Value, json};
 use tokio::sync::{broadcast, oneshot};
 
 use crate::cli::GlobalOptions;
+use crate::commands::estop::HolderSignal;
 use crate::config::Config;
 use crate::data::data_dir;
 use crate::run::exercise::{ExerciseRequest, play_checked_live, prepare};
@@ -63,6 +64,8 @@ pub struct Runs {
     last: Mutex<Option<Value>>,
     /// The last sample of the run under way (the device panel's positions).
     last_sample: Mutex<Option<LiveSample>>,
+    /// The last read of the boards (`status --json`) and when, ms since the Unix epoch.
+    last_read: Mutex<Option<(Value, u128)>>,
     /// Pages with the live channel open.
     clients: AtomicUsize,
     /// When a page was last heard from (or a run last started).
@@ -90,6 +93,7 @@ impl Runs {
             slot: Mutex::new(Slot::Idle),
             last: Mutex::new(None),
             last_sample: Mutex::new(None),
+            last_read: Mutex::new(None),
             clients: AtomicUsize::new(0),
             last_heard: Mutex::new(Instant::now()),
             dead_man_pressed: AtomicBool::new(false),
@@ -106,11 +110,22 @@ impl Runs {
         let _ = self.events.send(Arc::from(event.to_string()));
     }
 
-    /// The state a page is sent when it connects, and `GET /api/run` answers.
+    /// The process that holds the data folder's run lock, if it is not this server: a run
+    /// from the command line, or another `nurse-ctl ui`, on the same folder.
+    fn run_elsewhere(&self) -> Option<u32> {
+        crate::lock::run_under_way(&data_dir(&self.global)).filter(|pid| *pid != std::process::id())
+    }
+
+    /// The state a page is sent when it connects, and `GET /api/run` answers: `elsewhere` (and
+    /// its `pid`) while another process runs on this data folder.
     #[must_use]
     pub fn state(&self) -> Value {
         let slot = lock(&self.slot).clone();
+        let elsewhere = matches!(slot, Slot::Idle | Slot::Reading)
+            .then(|| self.run_elsewhere())
+            .flatten();
         let (state, run) = match slot {
+            Slot::Idle | Slot::Reading if elsewhere.is_some() => ("elsewhere", None),
             Slot::Idle | Slot::Reading => ("idle", None),
             Slot::Starting => ("starting", None),
             Slot::Running(run) => ("running", Some(run)),
@@ -118,6 +133,7 @@ impl Runs {
         json!({
             "type": "state",
             "state": state,
+            "elsewhere_pid": elsewhere,
             "run": run,
             "last": *lock(&self.last),
             "sample": *lock(&self.last_sample),
@@ -129,6 +145,12 @@ impl Runs {
     #[must_use]
     pub fn under_way(&self) -> bool {
         matches!(*lock(&self.slot), Slot::Starting | Slot::Running(_))
+    }
+
+    /// The last read of the boards and when (ms since the Unix epoch), if any.
+    #[must_use]
+    pub fn last_read(&self) -> Option<(Value, u128)> {
+        lock(&self.last_read).clone()
     }
 
     /// The last sample of the run under way, if any.
@@ -154,10 +176,10 @@ impl Runs {
         self.events.subscribe()
     }
 
-    /// A page opened the live channel.
+    /// A page opened the live channel. Opening it is no answer: a client that only reconnects
+    /// does not keep the dead man off.
     pub fn connected(&self) {
         self.clients.fetch_add(1, Ordering::SeqCst);
-        self.heard();
     }
 
     /// A page said something on the live channel: it is alive.
@@ -170,26 +192,42 @@ impl Runs {
         self.clients.fetch_sub(1, Ordering::SeqCst);
     }
 
-    /// Presses the emergency stop, as `nurse-ctl estop` does.
+    /// Presses the emergency stop, as `nurse-ctl estop` does: this server's run in memory, the
+    /// data folder's file, and when the file cannot be written (a full disk), the fallback
+    /// `estop` has too: the run lock's holder is sent SIGTERM.
     ///
     /// # Errors
-    /// The emergency-stop file cannot be written.
-    pub fn press_stop(&self, why: &str) -> std::io::Result<()> {
+    /// Nothing could be pressed: no run of this server's, the file cannot be written and no
+    /// other run could be signalled.
+    pub fn press_stop(&self, why: &str) -> std::io::Result<Pressed> {
         // This server's run first, in memory: it stops even if the file cannot be written.
         let run_stopped = lock(&self.stop)
             .as_ref()
             .map(EmergencyStop::press)
             .is_some();
-        let filed = crate::commands::estop::press_file(&data_dir(&self.global));
+        let dir = data_dir(&self.global);
+        let filed = crate::commands::estop::press_file(&dir);
         self.send(&json!({ "type": "stop_pressed", "by": why }));
-        match filed {
-            Err(e) if run_stopped => {
+        let Err(e) = filed else {
+            return Ok(Pressed { signalled: None });
+        };
+        match crate::commands::estop::signal_run_holder(&dir) {
+            HolderSignal::Sent(pid) => {
+                eprintln!(
+                    "nurse-ctl ui: the emergency-stop file cannot be written ({e}); the run under way (pid {pid}) was sent SIGTERM and stops"
+                );
+                Ok(Pressed {
+                    signalled: Some(pid),
+                })
+            }
+            // This server's own run holds the lock: pressed in memory above.
+            HolderSignal::Ours | HolderSignal::NoRun if run_stopped => {
                 eprintln!(
                     "nurse-ctl ui: the run is stopping; the emergency-stop file could not be written for other runs on this data folder: {e}"
                 );
-                Ok(())
+                Ok(Pressed { signalled: None })
             }
-            other => other.map(|_| ()),
+            other => Err(std::io::Error::new(e.kind(), format!("{e}; {other}"))),
         }
     }
 
@@ -211,6 +249,11 @@ impl Runs {
         {
             let mut slot = lock(&self.slot);
             match &*slot {
+                Slot::Idle if let Some(pid) = self.run_elsewhere() => {
+                    return Err(StartError::Busy(format!(
+                        "a run from another process (pid {pid}) holds this data folder's device: wait for it to end or press the emergency stop"
+                    )));
+                }
                 Slot::Idle => {
                     // A press from the interface from here on stops the run, in memory.
                     *lock(&self.stop) = Some(EmergencyStop::new());
@@ -372,8 +415,25 @@ impl Drop for FreeOnDrop {
     }
 }
 
+/// What a press of the emergency stop did beyond this server's own run.
+#[derive(Debug, Clone, Copy)]
+pub struct Pressed {
+    /// The run from another process that was sent SIGTERM (the file could not be written).
+    pub signalled: Option<u32>,
+}
+
 /// Gives the device back after a status read.
 pub struct ReadingGuard(Arc<Runs>);
+
+impl ReadingGuard {
+    /// Keeps `status`, the boards as just read, for `GET /api/device`.
+    pub fn read(&self, status: Value) {
+        let at_ms = std::time::SystemTime::now()
+            .duration_since(std::time::UNIX_EPOCH)
+            .map_or(0, |d| d.as_millis());
+        *lock(&self.0.last_read) = Some((status, at_ms));
+    }
+}
 
 impl Drop for ReadingGuard {
     fn drop(&mut self) {

@@ -23,10 +23,12 @@ pub(crate) struct UiServer {
     child: Child,
     /// `http://127.0.0.1:PORT`.
     pub(crate) base: String,
-    /// The printed token, off loopback.
+    /// The printed token (every server prints one).
     pub(crate) token: Option<String>,
-    /// The therapist's address as printed.
+    /// The therapist's address as printed (with its one-time code).
     pub(crate) printed: String,
+    /// The patient's address as printed (with a code of its own), on a device's server.
+    pub(crate) printed_patient: Option<String>,
     /// The data folder.
     pub(crate) data: PathBuf,
     client: Client<HttpConnector, Full<Bytes>>,
@@ -51,10 +53,31 @@ impl UiServer {
         env: &[(&str, &str)],
         global: &[&std::ffi::OsStr],
     ) -> Self {
+        Self::start_wrapped(name, listen, env, global, &[])
+    }
+
+    /// As [`start_args`](Self::start_args), started through `wrapper` (a command that ends in
+    /// `exec` of the rest, such as `prlimit --nofile=256`), so that its pid is the server's.
+    pub(crate) fn start_wrapped(
+        name: &str,
+        listen: &str,
+        env: &[(&str, &str)],
+        global: &[&std::ffi::OsStr],
+        wrapper: &[&str],
+    ) -> Self {
         let data = std::env::temp_dir().join(format!("nurse-ui-{name}-{}", std::process::id()));
         let _ = std::fs::remove_dir_all(&data);
         std::fs::create_dir_all(&data).unwrap();
-        let mut child = Command::new(env!("CARGO_BIN_EXE_nurse-ctl"))
+        let binary = env!("CARGO_BIN_EXE_nurse-ctl");
+        let mut command = match wrapper.split_first() {
+            Some((program, args)) => {
+                let mut c = Command::new(program);
+                c.args(args).arg(binary);
+                c
+            }
+            None => Command::new(binary),
+        };
+        let mut child = command
             .args(global)
             .args(["ui", "--listen", listen])
             .env("NURSE_DATA_DIR", &data)
@@ -71,9 +94,12 @@ impl UiServer {
         let mut base = None;
         let mut token = None;
         let mut printed = String::new();
-        let off_loopback = !listen.starts_with("127.");
-        while base.is_none() || (off_loopback && token.is_none()) {
+        let mut printed_patient = None;
+        while base.is_none() || token.is_none() {
             let line = lines.next().expect("the addresses are printed").unwrap();
+            if let Some(url) = line.strip_prefix("patient:") {
+                printed_patient = Some(url.trim().to_owned());
+            }
             if let Some(url) = line.strip_prefix("therapist: ") {
                 url.clone_into(&mut printed);
                 let port = url
@@ -98,6 +124,7 @@ impl UiServer {
             base: base.unwrap(),
             token,
             printed,
+            printed_patient,
             data,
             client: Client::builder(TokioExecutor::new()).build_http(),
         }
@@ -116,6 +143,18 @@ impl UiServer {
         body: Option<&Value>,
         headers: &[(&str, &str)],
     ) -> (u16, Value) {
+        let (status, _, doc) = self.call_headers(method, path, body, headers).await;
+        (status, doc)
+    }
+
+    /// As [`call_with`](Self::call_with), with the answer's headers.
+    pub(crate) async fn call_headers(
+        &self,
+        method: &str,
+        path: &str,
+        body: Option<&Value>,
+        headers: &[(&str, &str)],
+    ) -> (u16, axum::http::HeaderMap, Value) {
         let mut request = Request::builder()
             .method(method)
             .uri(format!("{}{path}", self.base));
@@ -129,9 +168,10 @@ impl UiServer {
             .await
             .expect("the server answers");
         let status = response.status().as_u16();
+        let answer_headers = response.headers().clone();
         let bytes = response.into_body().collect().await.unwrap().to_bytes();
         let doc = serde_json::from_slice(&bytes).unwrap_or(Value::Null);
-        (status, doc)
+        (status, answer_headers, doc)
     }
 
     /// As [`call_with`](Self::call_with), with the token if the server printed one.
@@ -165,16 +205,15 @@ impl UiServer {
         }
     }
 
-    /// The raw bytes of `GET path` and the status.
+    /// The raw bytes of `GET path` (with the token) and the status.
     pub(crate) async fn get_bytes(&self, path: &str) -> (u16, Vec<u8>) {
+        let mut request = Request::builder().uri(format!("{}{path}", self.base));
+        if let Some(token) = &self.token {
+            request = request.header("authorization", format!("Bearer {token}"));
+        }
         let response = self
             .client
-            .request(
-                Request::builder()
-                    .uri(format!("{}{path}", self.base))
-                    .body(Full::new(Bytes::new()))
-                    .unwrap(),
-            )
+            .request(request.body(Full::new(Bytes::new())).unwrap())
             .await
             .unwrap();
         let status = response.status().as_u16();
@@ -187,23 +226,54 @@ impl UiServer {
         self.base.rsplit(':').next().unwrap()
     }
 
-    /// The cookie that carries the token (`nurse_token_PORT=TOKEN`), as a page sets it.
-    pub(crate) fn token_cookie(&self) -> Option<String> {
-        self.token
-            .as_ref()
-            .map(|t| format!("nurse_token_{}={t}", self.port()))
+    /// `GET` of a printed address (`/login?code=...`) as a browser opens it: the status, the
+    /// redirect's `Location` and its `Set-Cookie`, if any.
+    pub(crate) async fn open_printed(&self, printed: &str) -> (u16, String, Option<String>) {
+        let path = &printed[printed.find("/login").expect("a sign-in address")..];
+        let response = self
+            .client
+            .request(
+                Request::builder()
+                    .uri(format!("{}{path}", self.base))
+                    .body(Full::new(Bytes::new()))
+                    .unwrap(),
+            )
+            .await
+            .unwrap();
+        let header = |name: &str| {
+            response
+                .headers()
+                .get(name)
+                .map(|v| v.to_str().unwrap().to_owned())
+        };
+        (
+            response.status().as_u16(),
+            header("location").unwrap_or_default(),
+            header("set-cookie"),
+        )
     }
 
-    /// Opens the live channel, with the token in its cookie as a browser sends it.
-    pub(crate) async fn live(&self) -> Live {
+    /// The request that opens the live channel, with `headers`.
+    pub(crate) fn live_request(
+        &self,
+        headers: &[(&str, &str)],
+    ) -> tokio_tungstenite::tungstenite::handshake::client::Request {
         use tokio_tungstenite::tungstenite::client::IntoClientRequest as _;
         let url = format!("{}/api/live", self.base.replacen("http", "ws", 1));
         let mut request = url.into_client_request().unwrap();
-        if let Some(cookie) = self.token_cookie() {
-            request
-                .headers_mut()
-                .insert("cookie", cookie.parse().unwrap());
+        for (name, value) in headers {
+            request.headers_mut().insert(
+                axum::http::HeaderName::from_bytes(name.as_bytes()).unwrap(),
+                value.parse().unwrap(),
+            );
         }
+        request
+    }
+
+    /// Opens the live channel with the token, as a script does.
+    pub(crate) async fn live(&self) -> Live {
+        let bearer = format!("Bearer {}", self.token.as_ref().unwrap());
+        let request = self.live_request(&[("authorization", &bearer)]);
         let (socket, _) = tokio_tungstenite::connect_async(request)
             .await
             .expect("the live channel opens");
@@ -282,6 +352,23 @@ impl Live {
             }
         }
         (before, None)
+    }
+
+    /// Sends `text` as a page would, without reading anything.
+    pub(crate) async fn say(&mut self, text: &str) {
+        self.socket
+            .send(Message::Text(text.into()))
+            .await
+            .expect("the live channel takes it");
+    }
+
+    /// The raw socket, for tests that send frames no page sends.
+    pub(crate) fn socket(
+        &mut self,
+    ) -> &mut tokio_tungstenite::WebSocketStream<
+        tokio_tungstenite::MaybeTlsStream<tokio::net::TcpStream>,
+    > {
+        &mut self.socket
     }
 
     /// Closes the channel, as a page that is closed.

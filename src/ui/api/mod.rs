@@ -168,48 +168,83 @@ pub async fn run_state(State(state): State<AppState>) -> Json<Value> {
     Json(state.runs.state())
 }
 
-/// `POST /api/stop`: the emergency stop, as `nurse-ctl estop`.
-pub async fn stop(State(state): State<AppState>) -> ApiResult<Json<Value>> {
-    let runs = state.runs.clone();
+/// The emergency stop, pressed from a page (`POST /api/stop`, or a stop message on the live
+/// channel): `pressed`, `run_under_way`, and `signalled` (the pid of a run from the command line
+/// that was sent SIGTERM because the emergency-stop file could not be written).
+///
+/// # Errors
+/// Nothing could stop the run (a 500 that says to use the hardware emergency stop).
+pub(crate) async fn press_stop(
+    runs: &std::sync::Arc<super::runs::Runs>,
+    by: &'static str,
+) -> ApiResult<Value> {
+    let runs = runs.clone();
     let under_way = runs.under_way();
-    blocking(move || {
-        runs.press_stop("button").map_err(|e| {
+    let pressed = blocking(move || {
+        runs.press_stop(by).map_err(|e| {
             anyhow::anyhow!(
                 "the emergency stop cannot be pressed: {e}; use the hardware emergency stop"
             )
         })
     })
     .await?;
-    Ok(Json(json!({ "pressed": true, "run_under_way": under_way })))
+    Ok(json!({
+        "pressed": true,
+        "run_under_way": under_way || pressed.signalled.is_some(),
+        "signalled": pressed.signalled,
+    }))
 }
 
-/// `GET /api/device`: the boards (read now when no run holds the device, else the run's last
-/// sample), and the last fault in the history.
+/// `POST /api/stop`: the emergency stop, as `nurse-ctl estop`.
+pub async fn stop(State(state): State<AppState>) -> ApiResult<Json<Value>> {
+    press_stop(&state.runs, "button").await.map(Json)
+}
+
+/// `GET /api/device`: what is known without the bus: the last boards' read (`status`, with
+/// `read_at`), the run's last sample while one holds the device, and the last fault in the
+/// history. A GET never touches the device: any page can make a browser send one (an image
+/// sends no `Origin`), so reading the boards is `POST /api/device/read`.
 pub async fn device(State(state): State<AppState>) -> ApiResult<Json<Value>> {
-    let (config, global) = (state.config.clone(), state.global.clone());
-    let guard = state.runs.reading();
-    let live = state.runs.last_sample();
+    let global = state.global.clone();
+    let runs = state.runs.clone();
     blocking(move || {
-        let status = match &guard {
-            Some(_) => Some(crate::commands::status::read(&config, &global)?),
-            None => None,
-        };
-        drop(guard);
         let last_fault = open_store(&global)?
             .sessions(None)
             .map_err(refuse_user_errors)?
             .into_iter()
             .rev()
             .find(|s| s.stopped == "fault");
+        let (status, read_at) = runs.last_read().unzip();
         Ok(Json(json!({
             "device": global.port.clone().unwrap_or_else(|| "simulated".into()),
-            "run_under_way": status.is_none(),
+            "run_under_way": runs.under_way(),
             "status": status,
-            "sample": live,
+            "read_at": read_at,
+            "sample": runs.last_sample(),
             "last_fault": last_fault.map(|s| json!({
                 "session": s.id, "stopped": s.stopped, "reason": s.reason, "at": s.ended_at,
             })),
         })))
     })
     .await
+}
+
+/// `POST /api/device/read`: brings the bus up and reads each board (as `status --json`),
+/// without moving anything; 409 while a run holds the device. Then answers as `GET
+/// /api/device`.
+pub async fn read_device(State(state): State<AppState>) -> ApiResult<Json<Value>> {
+    let (config, global) = (state.config.clone(), state.global.clone());
+    let Some(guard) = state.runs.reading() else {
+        return Err(ApiError::status(
+            StatusCode::CONFLICT,
+            "a run holds the device: its panel shows the run's last position; read the boards after it ends",
+        ));
+    };
+    blocking(move || {
+        let status = crate::commands::status::read(&config, &global)?;
+        guard.read(serde_json::to_value(status)?);
+        Ok(())
+    })
+    .await?;
+    device(State(state)).await
 }

@@ -411,6 +411,7 @@
       if (e.type === "state") {
         if (e.state === "running" && e.run) onStarted(e.run);
         if (e.last && e.state !== "running") onEnded(e.last);
+        if (e.state === "elsewhere") notice("A run from another process (pid " + e.elsewhere_pid + ") holds this data folder's device.", "bad");
       } else if (e.type === "started") onStarted(e);
       else if (e.type === "sample") onSample(e);
       else if (e.type === "stop_pressed") notice(e.by === "dead_man" ? "No interface connected for 2 s: the run is stopping." : "Emergency stop pressed: the arm stops smoothly, motors off.", "bad");
@@ -428,15 +429,20 @@
   Nurse.wireStop($("estop"), { set textContent(t) { notice(t, "bad"); } });
 
   // ---- device ----
-  async function loadDevice() {
+  // Showing the panel reads only what the server knows (a GET never touches the device);
+  // "Read the boards" brings the bus up (a POST, which the origin and token checks guard).
+  async function loadDevice(read) {
     try {
-      const d = await api("GET", "/device");
+      const d = read === true ? await api("POST", "/device/read") : await api("GET", "/device");
       const pairs = [["Device", d.device]];
       if (d.run_under_way) {
         pairs.push(["Boards", "in use by the run under way"]);
         if (d.sample) pairs.push(["Hand F", d.sample.measured_mm.map((v) => fixed(v, 1)).join(", ") + " mm"]);
       } else if (d.status) {
         pairs.push(["Bus", d.status.baud + " baud"], ["Boards found", d.status.boards.length]);
+        pairs.push(["Read at", new Date(d.read_at).toLocaleTimeString()]);
+      } else {
+        pairs.push(["Boards", "not read yet: Read the boards"]);
       }
       pairs.push(["Last fault", d.last_fault ? "session " + d.last_fault.session + ": " + d.last_fault.reason : "none"]);
       facts($("device-facts"), pairs);
@@ -455,7 +461,7 @@
       notice(err.message, "bad");
     }
   }
-  $("device-refresh").addEventListener("click", loadDevice);
+  $("device-refresh").addEventListener("click", () => loadDevice(true));
 
   // ---- history ----
   async function loadHistory() {

@@ -1,22 +1,12 @@
-// What both pages share: the API with its token, the live channel, the emergency stop on
+// What both pages share: the API (its session cookie), the live channel, the emergency stop on
 // screen and on the keyboard, and the colours (Okabe-Ito: told apart with every common
 // colour-vision deficiency).
 "use strict";
 
 const Nurse = (() => {
-  // Off loopback the printed address carries the token in its fragment (#token=...), which
-  // the browser never sends to a server. It is kept for this tab, sent as a header with every
-  // request, and as a cookie where a page cannot set a header (the live channel, a log's
-  // download link); the server never takes it from a URL. The fragment is dropped from the
-  // address at once, so the token stays out of the history.
-  const fragment = new URLSearchParams(location.hash.replace(/^#/, ""));
-  const token = fragment.get("token") || sessionStorage.getItem("nurse-token") || "";
-  if (fragment.has("token")) history.replaceState(null, "", location.pathname + location.search);
-  if (token) {
-    sessionStorage.setItem("nurse-token", token);
-    const port = location.port || (location.protocol === "https:" ? "443" : "80");
-    document.cookie = "nurse_token_" + port + "=" + encodeURIComponent(token) + "; path=/; SameSite=Strict";
-  }
+  // The page holds no token: the address `nurse-ctl ui` printed carried a one-time code, which
+  // the server exchanged for an HttpOnly session cookie (no script reads it) before it sent the
+  // browser here. Every request and the live channel carry that cookie by themselves.
 
   const colours = {
     target: "#F0E442", // yellow
@@ -31,7 +21,6 @@ const Nurse = (() => {
   /** A request to the API; resolves to the parsed JSON, rejects with the one-line reason. */
   async function api(method, path, body) {
     const headers = {};
-    if (token) headers["Authorization"] = "Bearer " + token;
     if (body !== undefined) headers["Content-Type"] = "application/json";
     const response = await fetch("/api" + path, {
       method,
@@ -46,6 +35,7 @@ const Nurse = (() => {
       doc = { error: text };
     }
     if (!response.ok) {
+      if (response.status === 401 && path !== "/login") signIn();
       const error = new Error((doc && doc.error) || response.statusText);
       error.status = response.status;
       error.limit = doc && doc.limit;
@@ -54,10 +44,43 @@ const Nurse = (() => {
     return doc;
   }
 
-  /** A link to another page of the interface (the token in the fragment, for a new window). */
-  function link(page) {
-    return token && page.endsWith(".html") ? page + "#token=" + encodeURIComponent(token) : page;
+  /** Asks for the token once this browser's session has ended (or it never had one). */
+  function signIn() {
+    if (document.getElementById("sign-in")) return;
+    const form = document.createElement("form");
+    form.id = "sign-in";
+    form.className = "sign-in";
+    const label = document.createElement("label");
+    label.textContent = "Signed out. Open an address nurse-ctl ui printed, or paste its token: ";
+    const input = document.createElement("input");
+    input.type = "password";
+    input.autocomplete = "off";
+    label.appendChild(input);
+    const button = document.createElement("button");
+    button.type = "submit";
+    button.textContent = "Sign in";
+    form.append(label, button);
+    form.addEventListener("submit", async (e) => {
+      e.preventDefault();
+      try {
+        await api("POST", "/login", { token: input.value.trim() });
+        location.reload();
+      } catch (err) {
+        label.firstChild.textContent = err.message + " ";
+      }
+    });
+    document.body.prepend(form);
   }
+
+  /** A link to another page of the interface (the session cookie goes with it). */
+  function link(page) {
+    return page;
+  }
+
+  // The live channel the page holds: the emergency stop goes over it too (no new connection).
+  let liveSocket = null;
+  // Who waits for the server's answer to a stop sent over it.
+  let stopAnswered = [];
 
   /**
    * The live channel: calls onEvent(event) for each JSON event and onConnection(bool) when it
@@ -67,8 +90,8 @@ const Nurse = (() => {
     let socket = null;
     function open() {
       const scheme = location.protocol === "https:" ? "wss:" : "ws:";
-      // The token goes in the cookie: a WebSocket's handshake takes no header from a page.
       socket = new WebSocket(scheme + "//" + location.host + "/api/live");
+      liveSocket = socket;
       socket.onopen = () => onConnection(true);
       let answered_ms = 0;
       socket.onmessage = (m) => {
@@ -85,6 +108,12 @@ const Nurse = (() => {
           return;
         }
         event.received_ms = received_ms;
+        if (event.type === "stop_answer") {
+          const waiting = stopAnswered;
+          stopAnswered = [];
+          for (const done of waiting) done(event);
+          return;
+        }
         onEvent(event);
       };
       socket.onclose = () => {
@@ -100,17 +129,63 @@ const Nurse = (() => {
   // How often a page tells the server it is alive while samples come, ms.
   const ALIVE_EVERY_MS = 250;
 
-  /** Presses the emergency stop; says so in `status` (an element) if given. */
+  // How long a stop may go unconfirmed before the page says so loudly, ms.
+  const STOP_CONFIRM_MS = 1000;
+
+  /** The banner that says the stop was not confirmed (`text`), or none (null). */
+  function stopAlarm(text) {
+    let alarm = document.getElementById("stop-alarm");
+    if (text === null) {
+      if (alarm) alarm.remove();
+      return;
+    }
+    if (!alarm) {
+      alarm = document.createElement("div");
+      alarm.id = "stop-alarm";
+      alarm.className = "stop-alarm";
+      alarm.setAttribute("role", "alert");
+      document.body.appendChild(alarm);
+    }
+    alarm.textContent = text;
+  }
+
+  /**
+   * Presses the emergency stop over both ways to the server at once: the live channel the page
+   * holds (no new connection to wait for) and a request of its own. Says in `status` (an
+   * element) when the server confirmed it, and loudly when neither did within STOP_CONFIRM_MS.
+   */
   async function emergencyStop(status) {
     // When it was pressed (the browser test measures the stop from here).
     window.nurseStopPressed = Date.now();
+    let confirmed = false;
+    const failures = [];
+    const confirm = () => {
+      if (confirmed) return;
+      confirmed = true;
+      window.nurseStopAnswered = Date.now();
+      stopAlarm(null);
+      if (status) status.textContent = "Emergency stop pressed: the arm stops smoothly, motors off.";
+    };
+    const failed = (why) => {
+      failures.push(why);
+      if (!confirmed && status) status.textContent = "EMERGENCY STOP FAILED: " + why + " Use the hardware stop.";
+    };
+    if (liveSocket && liveSocket.readyState === WebSocket.OPEN) {
+      stopAnswered.push((e) => (e.answer ? confirm() : failed(e.error)));
+      liveSocket.send('{"type":"stop"}');
+    }
+    const timer = setTimeout(() => {
+      if (confirmed) return;
+      const why = failures.length ? failures.join("; ") : "no answer from the server";
+      stopAlarm("EMERGENCY STOP NOT CONFIRMED within " + STOP_CONFIRM_MS / 1000 + " s (" + why + "): USE THE HARDWARE EMERGENCY STOP");
+    }, STOP_CONFIRM_MS);
     try {
       await api("POST", "/stop");
-      window.nurseStopAnswered = Date.now();
-      if (status) status.textContent = "Emergency stop pressed: the arm stops smoothly, motors off.";
+      confirm();
     } catch (e) {
-      if (status) status.textContent = "EMERGENCY STOP FAILED: " + e.message + " Use the hardware stop.";
+      failed(e.message);
     }
+    if (confirmed) clearTimeout(timer);
   }
 
   /**
