@@ -20,6 +20,22 @@ fn short_eight(patient: &str) -> Value {
 }
 
 /// The line `nurse-ctl exercise run ARGS` refuses with, in the same data folder.
+/// The line `nurse-ctl exercise run ARGS` refuses with, in the same data folder, with the
+/// options it names as the API's fields (`--scale` is `scale` there).
+fn api_refusal(server: &UiServer, args: &[&str]) -> String {
+    let mut line = cli_refusal(server, args);
+    for (option, field) in [
+        ("--repeat", "repeat"),
+        ("--scale", "scale"),
+        ("--center", "center_mm"),
+        ("--duration", "duration_s"),
+        ("--patient", "patient"),
+    ] {
+        line = line.replace(option, field);
+    }
+    line
+}
+
 fn cli_refusal(server: &UiServer, args: &[&str]) -> String {
     let out = std::process::Command::new(env!("CARGO_BIN_EXE_nurse-ctl"))
         .args(["exercise", "run"])
@@ -203,7 +219,7 @@ async fn every_endpoint_answers_and_bad_input_is_a_400_that_moves_nothing() {
             Some(&json!({ "exercise": "figure-eight", "scale": 5.0 })),
         )
         .await;
-    let cli = cli_refusal(&s, &["figure-eight", "--patient", "P-001", "--scale", "5"]);
+    let cli = api_refusal(&s, &["figure-eight", "--patient", "P-001", "--scale", "5"]);
     refused(status, &doc, "leaves the workspace");
     assert_eq!(doc["error"], cli, "the same refusal as the command line");
     assert_eq!(doc["limit"], "pantograph_reach");
@@ -252,7 +268,7 @@ async fn every_endpoint_answers_and_bad_input_is_a_400_that_moves_nothing() {
         .await;
     assert_eq!(
         doc["error"],
-        cli_refusal(&s, &["figure-eight", "--duration", "0.5"])
+        api_refusal(&s, &["figure-eight", "--duration", "0.5"])
     );
     refused(status, &doc, "limit");
     let (status, doc) = s
@@ -698,21 +714,10 @@ async fn a_run_stops_when_a_page_stays_connected_but_silent_for_two_seconds() {
 #[tokio::test(flavor = "multi_thread", worker_threads = 2)]
 async fn a_run_stops_when_no_page_has_been_connected_for_two_seconds() {
     let s = UiServer::start("dead-man", LOOPBACK);
-    s.call("POST", "/api/patients", Some(&json!({ "id": "P-001" })))
-        .await;
     let mut page = s.live().await;
-    let (status, started) = s
-        .call(
-            "POST",
-            "/api/runs",
-            Some(&json!({ "exercise": "figure-eight", "patient": "P-001", "repeat": 3 })),
-        )
-        .await;
-    assert_eq!(status, 202, "{started}");
-    let _ = page.until("sample", Duration::from_secs(10)).await;
+    let session = run_under_way(&s, &mut page).await;
     page.close().await;
     let closed = Instant::now();
-    let session = started["session"].as_i64().unwrap();
     let row = s.session_ended(session, Duration::from_secs(10)).await;
     let after = closed.elapsed();
     assert!(after >= Duration::from_secs(2), "not before 2 s: {after:?}");
@@ -1026,6 +1031,9 @@ async fn a_get_of_the_device_never_touches_it() {
 /// disk); `nurse-ctl estop` then signals the run lock's holder, and now the interface does the
 /// same. Here the server may write no byte (`ulimit -f 0`), the run is on a served device.
 #[tokio::test(flavor = "multi_thread", worker_threads = 2)]
+// The turn is held for the whole test on purpose: it only keeps the real-time runs of this
+// binary's tests apart, and each test has a runtime of its own.
+#[allow(clippy::await_holding_lock)]
 async fn the_stop_stops_a_command_line_run_when_the_stop_file_cannot_be_written() {
     let scratch = common::Scratch::new("ui-estop-unwritable");
     let _turn = common::one_real_time_run_at_a_time();

@@ -182,7 +182,6 @@ async fn a_therapist_runs_a_figure_eight_while_the_patient_watches() {
     let profiles = PathBuf::from(env!("CARGO_TARGET_TMPDIR")).join("ui-browser-profiles");
     let therapist = driver.browser(&profiles.join("therapist")).await;
     let patient = driver.browser(&profiles.join("patient")).await;
-    let base = &server.base;
 
     // The device view, idle: both boards, the motor supply on. The printed address's one-time
     // code signs the browser in (a session cookie) and leaves it at the page.

@@ -38,13 +38,47 @@ impl ApiError {
     }
 }
 
+/// The command line's options of a customisation, as the API's fields name them.
+const FIELDS: &[(&str, &str)] = &[
+    ("--repeat", "repeat"),
+    ("--scale", "scale"),
+    ("--center", "center_mm"),
+    ("--duration", "duration_s"),
+    ("--patient", "patient"),
+];
+
+/// A library refusal's line as the API says it: the options of `exercise run` it names are the
+/// body's fields here (`--duration 0.1` is `duration_s 0.1`); nothing else changes.
+fn in_api_words(line: &str) -> String {
+    let mut out = String::with_capacity(line.len());
+    let mut rest = line;
+    'scan: while let Some(at) = rest.find("--") {
+        out.push_str(&rest[..at]);
+        let tail = &rest[at..];
+        for (option, field) in FIELDS {
+            let ends = tail
+                .strip_prefix(option)
+                .is_some_and(|after| !after.starts_with(|c: char| c.is_alphanumeric() || c == '-'));
+            if ends {
+                out.push_str(field);
+                rest = &tail[option.len()..];
+                continue 'scan;
+            }
+        }
+        out.push_str("--");
+        rest = &tail[2..];
+    }
+    out.push_str(rest);
+    out
+}
+
 impl From<anyhow::Error> for ApiError {
     fn from(err: anyhow::Error) -> Self {
         let message = crate::failure::one_line(&format!("{err:#}"));
         match err.downcast_ref::<Refusal>() {
             Some(refusal) => Self {
                 status: StatusCode::BAD_REQUEST,
-                message,
+                message: in_api_words(&message),
                 limit: refusal.limit,
             },
             None => Self::status(StatusCode::INTERNAL_SERVER_ERROR, message),
@@ -67,3 +101,23 @@ impl IntoResponse for ApiError {
 
 /// What a handler answers.
 pub type ApiResult<T> = Result<T, ApiError>;
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn a_refusal_names_the_bodys_fields_not_the_command_lines_options() {
+        assert_eq!(
+            in_api_words(
+                "exercise circle: --duration 0.1 s is shorter; fewer repetitions (--repeat) or a larger --scale"
+            ),
+            "exercise circle: duration_s 0.1 s is shorter; fewer repetitions (repeat) or a larger scale"
+        );
+        // Other options, and words that only begin like one, are left alone.
+        assert_eq!(
+            in_api_words("choose another folder with --data-dir; --scaled --patients -- x"),
+            "choose another folder with --data-dir; --scaled --patients -- x"
+        );
+    }
+}
