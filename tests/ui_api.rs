@@ -230,7 +230,7 @@ async fn every_endpoint_answers_and_bad_input_is_a_400_that_moves_nothing() {
             Some(&json!({ "exercise": "figure-eight", "repeat": 0 })),
         )
         .await;
-    refused(status, &doc, "--repeat 0");
+    refused(status, &doc, "repeat 0 is outside");
     let (status, doc) = s
         .call(
             "POST",
@@ -716,6 +716,8 @@ async fn a_run_stops_when_no_page_has_been_connected_for_two_seconds() {
     let s = UiServer::start("dead-man", LOOPBACK);
     let mut page = s.live().await;
     let session = run_under_way(&s, &mut page).await;
+    // Its last answer as it closes: the 2 s count from here.
+    page.say(r#"{"type":"alive"}"#).await;
     page.close().await;
     let closed = Instant::now();
     let row = s.session_ended(session, Duration::from_secs(10)).await;
