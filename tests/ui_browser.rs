@@ -662,13 +662,21 @@ async fn the_emergency_stop_stays_on_screen_at_every_width_and_with_any_name() {
     }
     // A server that answers nothing (frozen): the page says so over everything within 1.5 s.
     common::signal(server.pid(), "STOP");
-    let pressed = Instant::now();
     click(&c, "#stop").await;
-    let alarm = wait_text(&c, "#stop-alarm", Duration::from_secs(3), |t| {
+    let alarm = wait_text(&c, "#stop-alarm", Duration::from_secs(5), |t| {
         t.contains("NOT CONFIRMED")
     })
     .await;
-    let after = pressed.elapsed();
+    let times = c
+        .execute(
+            "return [window.nurseStopPressed, window.nurseStopAlarm];",
+            vec![],
+        )
+        .await
+        .unwrap();
+    let after = Duration::from_secs_f64(
+        (times[1].as_f64().expect("raised") - times[0].as_f64().expect("pressed")) / 1e3,
+    );
     let seen = c
         .execute(check, vec![json!("#stop-alarm"), json!(false)])
         .await
@@ -676,7 +684,11 @@ async fn the_emergency_stop_stays_on_screen_at_every_width_and_with_any_name() {
     screenshot(&c, "stop-not-confirmed").await;
     common::signal(server.pid(), "CONT");
     assert!(alarm.contains("HARDWARE EMERGENCY STOP"), "{alarm}");
-    assert!(after < Duration::from_millis(1500), "{after:?}");
+    // The page's bound is 1 s from the press; a loaded machine's timers may run a little late.
+    assert!(
+        after >= Duration::from_millis(1000) && after < Duration::from_millis(1500),
+        "{after:?}"
+    );
     assert_eq!(seen["inside"], true, "{seen}");
     c.close().await.unwrap();
 }

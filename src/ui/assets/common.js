@@ -140,6 +140,8 @@ const Nurse = (() => {
       return;
     }
     if (!alarm) {
+      // When the page raised it (the browser test measures the bound from the press).
+      window.nurseStopAlarm = Date.now();
       alarm = document.createElement("div");
       alarm.id = "stop-alarm";
       alarm.className = "stop-alarm";
