@@ -816,3 +816,42 @@ fn a_sync_behind_a_held_lock_stops_within_its_lock_timeout() {
     device.synced();
     in_step(&device);
 }
+
+/// Issue 29 review: from PostgreSQL 16 on, the administrator that ran `CREATE ROLE
+/// nurse_device` is a member of it (WITH ADMIN OPTION, neither inherit nor set), and it owns
+/// every table: the security check took it for a device that may write and refused every
+/// sync. This cluster is 15, so the membership is made as 16 makes it, but for the 16-only
+/// INHERIT FALSE, SET FALSE (a plain membership: it exercises the owner being left out, not
+/// the 16 inherit/set options). A role of the group that is not the owner is still refused.
+#[test]
+fn the_administrators_membership_of_the_devices_group_does_not_refuse_a_sync() {
+    let _use = shared_use();
+    let device = Device::new("admin_member");
+    device.fill(&["P-001"], 1, 64);
+    let mut admin = device.admin();
+    admin
+        .batch_execute(&format!(
+            "GRANT nurse_device TO {} WITH ADMIN OPTION",
+            cluster::ADMIN
+        ))
+        .unwrap();
+    let out = device.sync();
+    admin
+        .batch_execute(&format!("REVOKE nurse_device FROM {}", cluster::ADMIN))
+        .unwrap();
+    common::json_of(&["sync"], &out);
+    in_step(&device);
+    // A device's own role given a write privilege is still refused.
+    let role = device.role.clone();
+    admin
+        .batch_execute(&format!("GRANT UPDATE ON clinic.sessions TO {role}"))
+        .unwrap();
+    let out = device.sync();
+    admin
+        .batch_execute(&format!("REVOKE UPDATE ON clinic.sessions FROM {role}"))
+        .unwrap();
+    common::refused(
+        &out,
+        &format!("the device role {role} may write clinic.sessions directly"),
+    );
+}

@@ -285,9 +285,24 @@ pub fn check(client: &mut Client) -> Result<(), ClinicError> {
         return unsafe_(format!("the function clinic.{name} is missing"));
     }
     // The devices' group, each device's role and PUBLIC: no write privilege on any table.
+    // The members of the group are the devices' roles, but for the schema's owner (the
+    // administrator, who owns every table): from PostgreSQL 16 on, a CREATEROLE role is made a
+    // member of each role it creates, so of nurse_device too. And from 16 on a membership
+    // that neither inherits nor may SET ROLE gives none of the group's rights (the creator's
+    // automatic one, by default); before 16 every membership may SET ROLE.
+    let version: i32 = tx
+        .query_one("SELECT current_setting('server_version_num')::int", &[])
+        .map_err(fail)?
+        .get(0);
+    let gives_rights = if version >= 160_000 {
+        "AND (m.inherit_option OR m.set_option)"
+    } else {
+        ""
+    };
     let writer: Option<(String, String)> = tx
         .query_opt(
-            "SELECT CASE WHEN g.oid = 0 THEN 'PUBLIC' ELSE g.rolname::text END, c.relname::text
+            &format!(
+                "SELECT CASE WHEN g.oid = 0 THEN 'PUBLIC' ELSE g.rolname::text END, c.relname::text
              FROM pg_class c JOIN pg_namespace n ON n.oid = c.relnamespace
              CROSS JOIN (
                  SELECT oid, rolname FROM pg_roles WHERE rolname = $2
@@ -295,6 +310,8 @@ pub fn check(client: &mut Client) -> Result<(), ClinicError> {
                  SELECT r.oid, r.rolname FROM pg_auth_members m
                      JOIN pg_roles r ON r.oid = m.member
                      JOIN pg_roles grp ON grp.oid = m.roleid AND grp.rolname = $2
+                 WHERE r.oid <> (SELECT nspowner FROM pg_namespace WHERE nspname = $1)
+                     {gives_rights}
                  UNION ALL SELECT 0, 'PUBLIC'
              ) g
              WHERE n.nspname = $1 AND c.relkind IN ('r', 'p')
@@ -304,7 +321,8 @@ pub fn check(client: &mut Client) -> Result<(), ClinicError> {
                                   AND a.privilege_type IN ('INSERT', 'UPDATE', 'DELETE', 'TRUNCATE'))
                    ELSE has_table_privilege(g.oid, c.oid, 'INSERT, UPDATE, DELETE, TRUNCATE')
                END
-             LIMIT 1",
+             LIMIT 1"
+            ),
             &[&super::SCHEMA, &DEVICE_GROUP],
         )
         .map_err(fail)?
