@@ -34,6 +34,14 @@ pub const LOCK_TIMEOUT_MS: u32 = 3_000;
 /// The longest one statement of a sync may run (a session's 64 MiB log among them), ms.
 pub const STATEMENT_TIMEOUT_MS: u32 = 60_000;
 
+/// A sync's connection silent this long, s, is probed by the server (TCP keepalive)...
+pub const KEEPALIVE_IDLE_S: u32 = 30;
+/// ... every this many seconds ...
+pub const KEEPALIVE_INTERVAL_S: u32 = 10;
+/// ... and ended after this many unanswered probes: a dead link (and the transaction it left
+/// open, with its row locks) is ended within about a minute.
+pub const KEEPALIVE_COUNT: u32 = 3;
+
 /// How a sync runs.
 #[derive(Debug, Clone, Copy)]
 pub struct SyncOptions {
@@ -108,11 +116,21 @@ pub fn sync(
     // asynchronous commit loses it, and the device would not send it again). And a sync never
     // waits long on another session: a lock it cannot have within LOCK_TIMEOUT_MS stops it
     // (exit 1, the rest queued) instead of hanging the device.
+    // The idle-in-transaction timeout is off for the sync's own connection: while the server
+    // reads one large message (a session's log, sent as one Bind over a slow home link) it
+    // counts the session as idle in its transaction, and a timeout would end the connection
+    // under every upload of that log, at every sync. The role's timeout is for a client that
+    // forgets an open transaction; the sync's transactions are its own, a session each. A
+    // link that dies mid-transaction is found by TCP keepalives instead (KEEPALIVE_*): the
+    // device's kernel answers them however slowly the upload goes.
     client
         .batch_execute(&format!(
             "SET synchronous_commit = on; SET lock_timeout = {LOCK_TIMEOUT_MS};
              SET statement_timeout = {STATEMENT_TIMEOUT_MS};
-             SET idle_in_transaction_session_timeout = {STATEMENT_TIMEOUT_MS}"
+             SET idle_in_transaction_session_timeout = 0;
+             SET tcp_keepalives_idle = {KEEPALIVE_IDLE_S};
+             SET tcp_keepalives_interval = {KEEPALIVE_INTERVAL_S};
+             SET tcp_keepalives_count = {KEEPALIVE_COUNT}"
         ))
         .map_err(|e| ClinicError::database("setting up the sync", &e))?;
     let mut report = SyncReport::default();
