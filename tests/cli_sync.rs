@@ -855,3 +855,63 @@ fn the_administrators_membership_of_the_devices_group_does_not_refuse_a_sync() {
         &format!("the device role {role} may write clinic.sessions directly"),
     );
 }
+
+/// Issue 29 review: the security check compared the functions' text and SECURITY DEFINER only,
+/// and saw no view and no device with a therapist's rights. Now a function's pinned search
+/// path, its owner and who may run it are the migrations', no view is in the schema, and no
+/// device role has nurse_therapist's rights. (MAINTAIN, a table privilege from PostgreSQL 17
+/// on, cannot be granted on this 15 cluster.) Roles are the cluster's: it takes the cluster
+/// for itself while a device has a therapist's rights.
+#[test]
+fn a_clinic_whose_functions_views_or_device_roles_were_changed_is_refused_before_a_sync() {
+    let _use = CLUSTER_USE
+        .write()
+        .unwrap_or_else(std::sync::PoisonError::into_inner);
+    let device = Device::new("functions_changed");
+    device.fill(&["P-001"], 1, 64);
+    let mut admin = device.admin();
+    let role = device.role.clone();
+    for (break_it, mend_it, needle) in [
+        (
+            "ALTER FUNCTION clinic.push_log(uuid, uuid, bytea) RESET search_path".to_owned(),
+            "ALTER FUNCTION clinic.push_log(uuid, uuid, bytea)
+                 SET search_path = pg_catalog, pg_temp"
+                .to_owned(),
+            "the function clinic.push_log was changed".to_owned(),
+        ),
+        (
+            "GRANT EXECUTE ON FUNCTION clinic.calling_device() TO PUBLIC".to_owned(),
+            "REVOKE EXECUTE ON FUNCTION clinic.calling_device() FROM PUBLIC".to_owned(),
+            "who may run the function clinic.calling_device was changed".to_owned(),
+        ),
+        (
+            "REVOKE EXECUTE ON FUNCTION clinic.push_log(uuid, uuid, bytea) FROM nurse_device"
+                .to_owned(),
+            "GRANT EXECUTE ON FUNCTION clinic.push_log(uuid, uuid, bytea) TO nurse_device"
+                .to_owned(),
+            "who may run the function clinic.push_log was changed".to_owned(),
+        ),
+        (
+            "CREATE VIEW clinic.every_session AS SELECT * FROM clinic.sessions".to_owned(),
+            "DROP VIEW clinic.every_session".to_owned(),
+            "the view clinic.every_session is not the schema's".to_owned(),
+        ),
+        (
+            format!("GRANT nurse_therapist TO {role}"),
+            format!("REVOKE nurse_therapist FROM {role}"),
+            format!("the device role {role} has the rights of nurse_therapist"),
+        ),
+    ] {
+        admin.batch_execute(&break_it).unwrap();
+        let out = device.sync();
+        admin.batch_execute(&mend_it).unwrap();
+        common::refused(&out, &needle);
+        assert_eq!(
+            scalar(&mut admin, "SELECT count(*) FROM clinic.sessions"),
+            0,
+            "{needle}"
+        );
+    }
+    device.synced();
+    in_step(&device);
+}

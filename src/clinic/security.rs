@@ -13,7 +13,7 @@
 use postgres::Client;
 
 use super::ClinicError;
-use super::devices::DEVICE_GROUP;
+use super::devices::{DEVICE_GROUP, THERAPIST_GROUP};
 
 /// The clinic tables under row-level security (every table but the migrations' history).
 pub const TABLES: [&str; 6] = [
@@ -122,10 +122,22 @@ const POLICIES: [Policy; 9] = [
     ),
 ];
 
-/// The schema's functions as its migrations define them: name, body (between the `$$`), and
-/// whether it runs as its owner (SECURITY DEFINER). A later definition replaces an earlier one.
-fn functions() -> Vec<(String, String, bool)> {
-    let mut found: Vec<(String, String, bool)> = Vec::new();
+/// One of the schema's functions as its migrations define it.
+#[derive(Debug, Clone, PartialEq, Eq)]
+struct Function {
+    name: String,
+    /// Between the `$$`.
+    body: String,
+    /// Runs as its owner (SECURITY DEFINER).
+    definer: bool,
+    /// Its settings as `pg_proc.proconfig` shows them (`search_path=...`), if any.
+    config: Option<Vec<String>>,
+}
+
+/// The schema's functions as its migrations define them. A later definition replaces an
+/// earlier one.
+fn functions() -> Vec<Function> {
+    let mut found: Vec<Function> = Vec::new();
     for sql in super::schema::migrations_sql() {
         for part in sql.split("CREATE FUNCTION clinic.").skip(1) {
             let (Some(name), Some((header, rest))) =
@@ -136,12 +148,30 @@ fn functions() -> Vec<(String, String, bool)> {
             let Some((body, _)) = rest.split_once("$$") else {
                 continue;
             };
-            let definer = header.contains("SECURITY DEFINER");
-            found.retain(|(n, _, _)| n != name);
-            found.push((name.to_owned(), body.to_owned(), definer));
+            let config = header.split_once("SET search_path = ").map(|(_, path)| {
+                let path = path.split("AS").next().unwrap_or_default();
+                vec![format!("search_path={}", collapse(path))]
+            });
+            found.retain(|f| f.name != name);
+            found.push(Function {
+                name: name.to_owned(),
+                body: body.to_owned(),
+                definer: header.contains("SECURITY DEFINER"),
+                config,
+            });
         }
     }
     found
+}
+
+/// Who but the owner may run function `name` (migration V4's `REVOKE ... FROM PUBLIC` and
+/// `GRANT EXECUTE ... TO nurse_device`; V1's functions keep PostgreSQL's default, `PUBLIC`).
+fn executors(name: &str) -> &'static [&'static str] {
+    match name {
+        "calling_device" | "require_own" => &[],
+        n if n.starts_with("push_") => &[DEVICE_GROUP],
+        _ => &["PUBLIC"],
+    }
 }
 
 /// Every table's policy letting a therapist read all its rows.
@@ -254,10 +284,18 @@ pub fn check(client: &mut Client) -> Result<(), ClinicError> {
         ));
     }
     // The functions the policies are keyed on and the devices write through, as the
-    // migrations made them, and no other (one running as the owner could read any row).
+    // migrations made them (text, SECURITY DEFINER, pinned search path, owned by the schema's
+    // owner, run by whom they say), and no other (one running as the owner could read any
+    // row; one whose search path is not pinned runs what a caller's schema puts first).
     let installed = tx
         .query(
-            "SELECT p.proname::text, p.prosrc, p.prosecdef
+            "SELECT p.proname::text, p.prosrc, p.prosecdef, p.proconfig,
+                    p.proowner = n.nspowner,
+                    ARRAY(SELECT CASE WHEN a.grantee = 0 THEN 'PUBLIC'
+                                      ELSE pg_get_userbyid(a.grantee)::text END
+                          FROM aclexplode(coalesce(p.proacl, acldefault('f', p.proowner))) a
+                          WHERE a.privilege_type = 'EXECUTE' AND a.grantee <> p.proowner
+                          ORDER BY 1)
              FROM pg_proc p JOIN pg_namespace n ON n.oid = p.pronamespace
              WHERE n.nspname = $1 ORDER BY 1",
             &[&super::SCHEMA],
@@ -265,24 +303,51 @@ pub fn check(client: &mut Client) -> Result<(), ClinicError> {
         .map_err(fail)?;
     let known = functions();
     for r in &installed {
-        let (name, body, definer): (String, String, bool) = (r.get(0), r.get(1), r.get(2));
-        match known.iter().find(|(n, _, _)| *n == name) {
-            None => {
-                return unsafe_(format!("the function clinic.{name} is not the schema's"));
-            }
-            Some((_, b, d)) if collapse(b) != collapse(&body) || *d != definer => {
-                return unsafe_(format!(
-                    "the function clinic.{name} was changed (it is not the schema's)"
-                ));
-            }
-            Some(_) => {}
+        let name: String = r.get(0);
+        let Some(f) = known.iter().find(|f| f.name == name) else {
+            return unsafe_(format!("the function clinic.{name} is not the schema's"));
+        };
+        let config: Option<Vec<String>> = r.get(3);
+        if collapse(&f.body) != collapse(&r.get::<_, String>(1))
+            || f.definer != r.get::<_, bool>(2)
+            || config.map(|c| c.iter().map(|s| collapse(s)).collect()) != f.config
+        {
+            return unsafe_(format!(
+                "the function clinic.{name} was changed (it is not the schema's)"
+            ));
+        }
+        if !r.get::<_, bool>(4) {
+            return unsafe_(format!(
+                "the function clinic.{name} is not owned by the schema's owner"
+            ));
+        }
+        if r.get::<_, Vec<String>>(5) != executors(&name) {
+            return unsafe_(format!(
+                "who may run the function clinic.{name} was changed (it is not the schema's: {})",
+                executors(&name).join(", ")
+            ));
         }
     }
-    if let Some((name, _, _)) = known
+    if let Some(f) = known
         .iter()
-        .find(|(n, _, _)| !installed.iter().any(|r| r.get::<_, String>(0) == *n))
+        .find(|f| !installed.iter().any(|r| r.get::<_, String>(0) == f.name))
     {
-        return unsafe_(format!("the function clinic.{name} is missing"));
+        return unsafe_(format!("the function clinic.{} is missing", f.name));
+    }
+    // The migrations make no view: one (running as its owner, the administrator, unless
+    // security_invoker) would show any row to whoever may read it.
+    if let Some(view) = tx
+        .query_opt(
+            "SELECT c.relname::text FROM pg_class c JOIN pg_namespace n ON n.oid = c.relnamespace
+             WHERE n.nspname = $1 AND c.relkind IN ('v', 'm') ORDER BY 1 LIMIT 1",
+            &[&super::SCHEMA],
+        )
+        .map_err(fail)?
+    {
+        return unsafe_(format!(
+            "the view clinic.{} is not the schema's",
+            view.get::<_, String>(0)
+        ));
     }
     // The devices' group, each device's role and PUBLIC: no write privilege on any table.
     // The members of the group are the devices' roles, but for the schema's owner (the
@@ -299,27 +364,62 @@ pub fn check(client: &mut Client) -> Result<(), ClinicError> {
     } else {
         ""
     };
+    // From 17 on, MAINTAIN (VACUUM, ANALYZE, ... and LOCK TABLE) is a table privilege too.
+    let (writes, public_writes) = if version >= 170_000 {
+        (
+            "INSERT, UPDATE, DELETE, TRUNCATE, MAINTAIN",
+            "'INSERT', 'UPDATE', 'DELETE', 'TRUNCATE', 'MAINTAIN'",
+        )
+    } else {
+        (
+            "INSERT, UPDATE, DELETE, TRUNCATE",
+            "'INSERT', 'UPDATE', 'DELETE', 'TRUNCATE'",
+        )
+    };
+    let devices = format!(
+        "SELECT oid, rolname FROM pg_roles WHERE rolname = $2
+         UNION ALL
+         SELECT r.oid, r.rolname FROM pg_auth_members m
+             JOIN pg_roles r ON r.oid = m.member
+             JOIN pg_roles grp ON grp.oid = m.roleid AND grp.rolname = $2
+         WHERE r.oid <> (SELECT nspowner FROM pg_namespace WHERE nspname = $1)
+             {gives_rights}"
+    );
+    // No device has a therapist's rights (it would read every device's rows).
+    if let Some(r) = tx
+        .query_opt(
+            &format!(
+                "SELECT d.rolname::text FROM ({devices}) d
+                 WHERE EXISTS (SELECT 1 FROM pg_roles WHERE rolname = $3)
+                   AND pg_has_role(d.oid, $3, 'USAGE')
+                 LIMIT 1"
+            ),
+            &[&super::SCHEMA, &DEVICE_GROUP, &THERAPIST_GROUP],
+        )
+        .map_err(fail)?
+    {
+        let role: String = r.get(0);
+        let who = if role == DEVICE_GROUP {
+            role
+        } else {
+            format!("the device role {role}")
+        };
+        return unsafe_(format!(
+            "{who} has the rights of {THERAPIST_GROUP} (it would read every device's rows)"
+        ));
+    }
     let writer: Option<(String, String)> = tx
         .query_opt(
             &format!(
                 "SELECT CASE WHEN g.oid = 0 THEN 'PUBLIC' ELSE g.rolname::text END, c.relname::text
              FROM pg_class c JOIN pg_namespace n ON n.oid = c.relnamespace
-             CROSS JOIN (
-                 SELECT oid, rolname FROM pg_roles WHERE rolname = $2
-                 UNION ALL
-                 SELECT r.oid, r.rolname FROM pg_auth_members m
-                     JOIN pg_roles r ON r.oid = m.member
-                     JOIN pg_roles grp ON grp.oid = m.roleid AND grp.rolname = $2
-                 WHERE r.oid <> (SELECT nspowner FROM pg_namespace WHERE nspname = $1)
-                     {gives_rights}
-                 UNION ALL SELECT 0, 'PUBLIC'
-             ) g
+             CROSS JOIN ({devices} UNION ALL SELECT 0, 'PUBLIC') g
              WHERE n.nspname = $1 AND c.relkind IN ('r', 'p')
                AND CASE WHEN g.oid = 0
                    THEN EXISTS (SELECT 1 FROM aclexplode(coalesce(c.relacl, acldefault('r', c.relowner))) a
                                 WHERE a.grantee = 0
-                                  AND a.privilege_type IN ('INSERT', 'UPDATE', 'DELETE', 'TRUNCATE'))
-                   ELSE has_table_privilege(g.oid, c.oid, 'INSERT, UPDATE, DELETE, TRUNCATE')
+                                  AND a.privilege_type IN ({public_writes}))
+                   ELSE has_table_privilege(g.oid, c.oid, '{writes}')
                END
              LIMIT 1"
             ),
@@ -349,7 +449,7 @@ mod tests {
     #[test]
     fn the_migrations_functions_are_read_from_their_text() {
         let found = functions();
-        let names: Vec<&str> = found.iter().map(|(n, _, _)| n.as_str()).collect();
+        let names: Vec<&str> = found.iter().map(|f| f.name.as_str()).collect();
         for name in [
             "current_device",
             "finite",
@@ -362,15 +462,16 @@ mod tests {
         ] {
             assert!(names.contains(&name), "{name} in {names:?}");
         }
-        let definer = |name: &str| found.iter().find(|(n, _, _)| n == name).unwrap().2;
-        assert!(definer("push_session") && definer("calling_device"));
-        assert!(!definer("current_device") && !definer("finite"));
-        let (_, body, _) = found
-            .iter()
-            .find(|(n, _, _)| n == "current_device")
-            .unwrap();
+        let function = |name: &str| found.iter().find(|f| f.name == name).unwrap();
+        assert!(function("push_session").definer && function("calling_device").definer);
+        assert!(!function("current_device").definer && !function("finite").definer);
         assert_eq!(
-            collapse(body),
+            function("push_log").config,
+            Some(vec!["search_path=pg_catalog, pg_temp".to_owned()])
+        );
+        assert_eq!(function("current_device").config, None);
+        assert_eq!(
+            collapse(&function("current_device").body),
             "SELECT id FROM clinic.devices WHERE role_name = current_user AND revoked_at IS NULL"
         );
     }
