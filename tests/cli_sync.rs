@@ -915,3 +915,75 @@ fn a_clinic_whose_functions_views_or_device_roles_were_changed_is_refused_before
     device.synced();
     in_step(&device);
 }
+
+/// Issue 29 review: a session's fault reason longer than the clinic's 1000 characters was
+/// rejected at every sync. The device now sends it cut to the clinic's limit, on a character
+/// boundary (here two-byte characters).
+#[test]
+fn a_reason_longer_than_the_clinics_limit_is_cut_and_synced() {
+    let _use = shared_use();
+    let device = Device::new("long_reason");
+    device.fill(&["P-001"], 1, 64);
+    let long = "é".repeat(nurse::clinic::push::MAX_REASON_CHARS + 500);
+    rusqlite::Connection::open(device.database())
+        .unwrap()
+        .execute(
+            "UPDATE sessions SET stopped = 'fault', reason = ?1 WHERE id = 1",
+            [&long],
+        )
+        .unwrap();
+    let report = device.synced();
+    assert_eq!(report["pushed_sessions"], 1, "{report}");
+    let reason: String = device
+        .admin()
+        .query_one("SELECT reason FROM clinic.sessions", &[])
+        .unwrap()
+        .get(0);
+    assert_eq!(
+        reason.chars().count(),
+        nurse::clinic::push::MAX_REASON_CHARS
+    );
+    assert!(long.starts_with(&reason));
+    in_step(&device);
+}
+
+/// Issue 29 review: behind one older record the clinic rejects, every after-session sync said
+/// "the session is kept for the clinic, its sync did not complete ... run nurse-ctl sync
+/// later" though the new session had synced. It now says the session synced and names the
+/// older record refused.
+#[test]
+fn after_a_session_an_older_refused_record_does_not_say_the_session_was_kept() {
+    let _use = shared_use();
+    let device = Device::new("older_refused");
+    device.fill(&["P1"], 1, 64);
+    let store = rusqlite::Connection::open(device.database()).unwrap();
+    store
+        .execute("UPDATE sessions SET rms_error_mm = 9e999 WHERE id = 1", [])
+        .unwrap();
+    let uuid: String = store
+        .query_row("SELECT uuid FROM sessions WHERE id = 1", [], |r| r.get(0))
+        .unwrap();
+    let config = device.scratch.0.join("device.toml");
+    std::fs::write(&config, format!("[clinic]\nurl = \"{}\"\n", device.url())).unwrap();
+    let out = device
+        .scratch
+        .command(&["--json", "exercise", "run", "circle", "--patient", "P1"])
+        .args(["--duration", "2", "--config"])
+        .arg(&config)
+        .output()
+        .unwrap();
+    let result = common::json_of(&["exercise", "run"], &out);
+    assert_eq!(result["stopped"], "completed");
+    let stderr = String::from_utf8_lossy(&out.stderr);
+    assert!(!stderr.contains("its sync did not complete"), "{stderr}");
+    assert!(
+        stderr.contains("notice: the session was synced with the clinic; 1 older record(s)")
+            && stderr.contains(&format!("session {uuid} refused by the clinic")),
+        "{stderr}"
+    );
+    assert_eq!(
+        scalar(&mut device.admin(), "SELECT count(*) FROM clinic.sessions"),
+        1
+    );
+    assert_eq!(device.store().outbox().unwrap().len(), 1);
+}

@@ -17,6 +17,20 @@ use uuid::Uuid;
 
 use super::ClinicError;
 
+/// The longest reason of a session's stop the clinic keeps, in characters (migration V4's
+/// `sessions_reason_length` check); the device cuts a longer one to it before sending.
+pub const MAX_REASON_CHARS: usize = 1000;
+
+/// `reason` cut to [`MAX_REASON_CHARS`] characters (on a character boundary, as the clinic's
+/// `length` counts them).
+#[must_use]
+pub fn clinic_reason(reason: &str) -> &str {
+    reason
+        .char_indices()
+        .nth(MAX_REASON_CHARS)
+        .map_or(reason, |(end, _)| &reason[..end])
+}
+
 /// A patient as the device sends it: the pseudonym and the arm's figures, nothing else.
 #[derive(Debug, Clone, PartialEq)]
 pub struct PatientRecord {
@@ -229,4 +243,31 @@ pub fn push_session(
         log_written,
         log_over_limit,
     })
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn the_reason_limit_is_the_clinics_check() {
+        let v4 = super::super::schema::migrations_sql()
+            .into_iter()
+            .find(|sql| sql.contains("sessions_reason_length"))
+            .expect("migration V4");
+        assert!(
+            v4.contains(&format!("CHECK (length(reason) <= {MAX_REASON_CHARS})")),
+            "V4's check is not MAX_REASON_CHARS"
+        );
+    }
+
+    #[test]
+    fn a_long_reason_is_cut_on_a_character_boundary() {
+        let long = "é".repeat(MAX_REASON_CHARS + 5);
+        let cut = clinic_reason(&long);
+        assert_eq!(cut.chars().count(), MAX_REASON_CHARS);
+        assert_eq!(cut.len(), 2 * MAX_REASON_CHARS);
+        let short = "x".repeat(MAX_REASON_CHARS);
+        assert_eq!(clinic_reason(&short), short);
+    }
 }

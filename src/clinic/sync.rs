@@ -332,7 +332,11 @@ fn session_record(
         started_at: session.started_at.clone(),
         ended_at: session.ended_at.clone(),
         stopped: session.stopped.clone(),
-        reason: session.reason.clone(),
+        // A reason longer than the clinic keeps would be rejected at every sync.
+        reason: session
+            .reason
+            .as_deref()
+            .map(|r| push::clinic_reason(r).to_owned()),
         duration_s: figure("duration_s"),
         planned_s: figure("planned_s"),
         samples: summary.as_ref().and_then(|v| v.get("samples")?.as_i64()),

@@ -76,6 +76,16 @@ pub fn after_session(config: &Config, global: &GlobalOptions) {
     let outcome = run_sync("[clinic] url", url, config, global, false);
     let line = match outcome {
         Ok(report) if report.refused.is_empty() => return,
+        // An older record the clinic refuses (it stays refused until mended) says so, not
+        // that this session's sync did not complete.
+        Ok(report) if session_synced(global) => {
+            eprintln!(
+                "notice: the session was synced with the clinic; {} older record(s) are refused                  by the clinic and kept on the device ({}): see nurse-ctl sync",
+                report.refused.len(),
+                report.refused[0]
+            );
+            return;
+        }
         Ok(report) => format!(
             "{} record(s) refused by the clinic ({})",
             report.refused.len(),
@@ -87,6 +97,23 @@ pub fn after_session(config: &Config, global: &GlobalOptions) {
         "notice: the session is kept for the clinic, its sync did not complete: {line}; run \
          nurse-ctl sync later"
     );
+}
+
+/// Whether the device's newest session (the one just ended) has left the outbox.
+fn session_synced(global: &GlobalOptions) -> bool {
+    let Ok(store) = crate::data::open_store(global) else {
+        return false;
+    };
+    let newest = store
+        .sessions(None)
+        .ok()
+        .and_then(|all| all.iter().map(|s| s.id).max());
+    match (newest, store.outbox()) {
+        (Some(id), Ok(outbox)) => !outbox
+            .iter()
+            .any(|e| e.item == crate::store::OutboxItem::Session(id)),
+        _ => false,
+    }
 }
 
 fn run_sync(
