@@ -69,7 +69,9 @@ fn main() {
                 barrier.wait();
                 let start = Instant::now();
                 let mut client = nurse::clinic::connect("--clinic", &url).expect("a login");
-                let report = sync(&store, &mut client, &SyncOptions::default()).expect("a sync");
+                let checked = nurse::clinic::sync::check(&mut client).expect("a fit clinic");
+                let report =
+                    sync(&store, &mut client, checked, &SyncOptions::default()).expect("a sync");
                 let took = start.elapsed();
                 assert_eq!(report.pushed_sessions, n_sessions);
                 assert_eq!(report.outbox_left, 0);

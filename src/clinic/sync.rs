@@ -97,20 +97,36 @@ pub enum SyncError {
     Store(#[from] StoreError),
 }
 
-/// Pushes the outbox of `store` and pulls the prescriptions, as the device connected on
-/// `client`. The clinic schema must be this build's.
+/// A clinic database found fit for a sync by [`check`]: [`sync`] takes one, so that a sync
+/// runs after the checks, and they run once per sync.
+#[derive(Debug)]
+pub struct Checked(());
+
+/// Refuses a clinic database whose schema is not this build's version
+/// ([`super::schema::require_current`]) or whose rules are not the schema's
+/// ([`super::security::check`]), before anything is read or written.
 ///
 /// # Errors
-/// [`ClinicError::Refused`] for a schema too old or too new (nothing written); a database
-/// error that stopped the sync (what was acknowledged stays acknowledged, the rest queued);
-/// a store error.
+/// [`ClinicError::Refused`] for a schema too old or too new; [`ClinicError::Unsafe`]; a
+/// database error.
+pub fn check(client: &mut Client) -> Result<Checked, ClinicError> {
+    super::schema::require_current(client)?;
+    super::security::check(client)?;
+    Ok(Checked(()))
+}
+
+/// Pushes the outbox of `store` and pulls the prescriptions, as the device connected on
+/// `client`, once [`check`] has found the clinic fit.
+///
+/// # Errors
+/// A database error that stopped the sync (what was acknowledged stays acknowledged, the rest
+/// queued); a store error.
 pub fn sync(
     store: &Store,
     client: &mut Client,
+    _checked: Checked,
     options: &SyncOptions,
 ) -> Result<SyncReport, SyncError> {
-    super::schema::require_current(client)?;
-    super::security::check(client)?;
     // A record leaves the outbox when its commit returns: the commit must then be durable,
     // whatever the server's default (a server that crashes after acknowledging an
     // asynchronous commit loses it, and the device would not send it again). And a sync never

@@ -129,14 +129,13 @@ fn run_sync(
         ClinicError::Connect(reason) => refusal(&connect_hint(&reason)),
         other => into_anyhow(other),
     })?;
-    clinic::schema::require_current(&mut client).map_err(into_anyhow)?;
-    clinic::security::check(&mut client).map_err(into_anyhow)?;
+    let checked = clinic::sync::check(&mut client).map_err(into_anyhow)?;
     let store = crate::data::open_store(global)?;
     let options = SyncOptions {
         log_limit_bytes: u64::from(config.clinic.log_limit_mib) * crate::input::MIB,
         progress,
     };
-    sync(&store, &mut client, &options).map_err(|e| match e {
+    sync(&store, &mut client, checked, &options).map_err(|e| match e {
         SyncError::Clinic(e) => into_anyhow(e),
         SyncError::Store(e) => anyhow::Error::new(e).context("the device's store"),
     })

@@ -13,8 +13,8 @@
 //! be reached every request answers 503 with the reason, within [`ANSWER_WITHIN`] at the most.
 //! So does a request that waits on a lock another session holds (after
 //! [`view::LOCK_TIMEOUT_MS`]) or runs over [`view::STATEMENT_TIMEOUT_MS`], and every request
-//! while the database's row-level security is not the schema's (checked before each one:
-//! [`crate::clinic::security::check`]).
+//! while the database's row-level security is not the schema's (checked once before each
+//! one, [`crate::clinic::security::check`]: not cached).
 
 use std::collections::HashMap;
 use std::sync::{Arc, Mutex, PoisonError};
@@ -89,11 +89,17 @@ impl ClinicDb {
             .lock()
             .unwrap_or_else(PoisonError::into_inner)
             .pop();
-        let mut client = match pooled {
-            Some(client) if !client.is_closed() => client,
-            _ => Self::connect(&self.url).map_err(unreachable)?.0,
+        // The security check once per request: a new connection had it in `connect`
+        // (`require_therapist`), a pooled one has it now.
+        let (mut client, checked) = match pooled {
+            Some(client) if !client.is_closed() => (client, false),
+            _ => (Self::connect(&self.url).map_err(unreachable)?.0, true),
         };
-        let result = crate::clinic::security::check(&mut client).and_then(|()| f(&mut client));
+        let result = if checked {
+            f(&mut client)
+        } else {
+            crate::clinic::security::check(&mut client).and_then(|()| f(&mut client))
+        };
         if client.is_closed() {
             // Lost under the query: the next request connects again.
             return Err(match result {
