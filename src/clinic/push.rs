@@ -204,10 +204,20 @@ pub fn push_session(
         .map_err(fail)?;
     let (device_seq, session_written): (i64, bool) = (row.get(0), row.get(1));
     let mut repetitions_written = 0;
-    for rep in &session.repetitions {
+    // Prepared once for the session's repetitions (a statement given as text is prepared at
+    // each call: two round trips a repetition instead of one).
+    let statement = if session.repetitions.is_empty() {
+        None
+    } else {
+        Some(
+            tx.prepare("SELECT clinic.push_repetition($1, $2, $3, $4, $5, $6)")
+                .map_err(fail)?,
+        )
+    };
+    for (rep, statement) in session.repetitions.iter().zip(statement.iter().cycle()) {
         let written: bool = tx
             .query_one(
-                "SELECT clinic.push_repetition($1, $2, $3, $4, $5, $6)",
+                statement,
                 &[
                     &rep.id,
                     &session.id,
