@@ -856,10 +856,15 @@ fn role_names_say_nothing_of_the_device() {
                  IN ROLE nurse_device;
              GRANT \"nurse_device_rossi-home\" TO CURRENT_USER;
              INSERT INTO clinic.devices (name, role_name)
-                 VALUES ('rossi-home', 'nurse_device_rossi-home');",
+                 VALUES ('rossi-home', 'nurse_device_rossi-home');
+             CREATE ROLE \"nurse_device_verdi-home\" NOLOGIN IN ROLE nurse_device;
+             GRANT \"nurse_device_verdi-home\" TO CURRENT_USER;
+             INSERT INTO clinic.devices (name, role_name, revoked_at)
+                 VALUES ('verdi-home', 'nurse_device_verdi-home', now());",
         )
         .unwrap();
     let report = clinic.init();
+    // The revoked device is not one whose URL is to change (issue 29 review: it was listed).
     let renamed = report["renamed_roles"].as_array().unwrap();
     assert_eq!(renamed.len(), 1, "{report}");
     assert_eq!(renamed[0]["device"], "rossi-home");

@@ -29,7 +29,8 @@ pub struct InitReport {
     /// The migrations applied now, by name (none when it was up to date).
     pub applied: Vec<String>,
     /// Device roles renamed now (migration V4: a role name no longer says whose device it
-    /// is). Each device's URL must name its new role; its password is unchanged.
+    /// is), but for revoked devices'. Each device's URL must name its new role; its password
+    /// is unchanged.
     pub renamed_roles: Vec<RenamedRole>,
 }
 
@@ -209,7 +210,8 @@ fn check_history(client: &mut Client) -> Result<(), ClinicError> {
     Ok(())
 }
 
-/// The devices' names and role names, when the schema has its `devices` table.
+/// The names and role names of the devices not revoked (whose URLs a rename changes), when
+/// the schema has its `devices` table.
 fn device_roles(client: &mut Client) -> Result<Vec<(String, String)>, ClinicError> {
     let exists: bool = client
         .query_one("SELECT to_regclass('clinic.devices') IS NOT NULL", &[])
@@ -220,7 +222,8 @@ fn device_roles(client: &mut Client) -> Result<Vec<(String, String)>, ClinicErro
     }
     Ok(client
         .query(
-            "SELECT name, role_name::text FROM clinic.devices ORDER BY name",
+            "SELECT name, role_name::text FROM clinic.devices WHERE revoked_at IS NULL
+             ORDER BY name",
             &[],
         )
         .map_err(|e| ClinicError::database("reading the devices", &e))?
