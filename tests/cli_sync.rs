@@ -111,6 +111,24 @@ impl Device {
         self.cluster.admin(&self.db)
     }
 
+    /// Session `id` made one the clinic's rules reject (its RMS error infinite: SQLite keeps
+    /// 9e999 as +Infinity): the store's connection and the session's UUID.
+    fn rejected_session(&self, id: i64) -> (rusqlite::Connection, String) {
+        let store = rusqlite::Connection::open(self.database()).unwrap();
+        store
+            .execute(
+                "UPDATE sessions SET rms_error_mm = 9e999 WHERE id = ?1",
+                [id],
+            )
+            .unwrap();
+        let uuid: String = store
+            .query_row("SELECT uuid FROM sessions WHERE id = ?1", [id], |r| {
+                r.get(0)
+            })
+            .unwrap();
+        (store, uuid)
+    }
+
     /// Patients and `n` ended sessions of two repetitions each, with a log of `log_bytes`.
     fn fill(&self, patients: &[&str], n: usize, log_bytes: usize) {
         let store = self.store();
@@ -669,14 +687,7 @@ fn a_session_the_clinic_rejects_is_named_and_the_rest_synced() {
     let _use = shared_use();
     let device = Device::new("rejected");
     device.fill(&["P-001"], 4, 64);
-    // The second session's RMS error infinite (SQLite keeps 9e999 as +Infinity).
-    let store = rusqlite::Connection::open(device.database()).unwrap();
-    store
-        .execute("UPDATE sessions SET rms_error_mm = 9e999 WHERE id = 2", [])
-        .unwrap();
-    let uuid: String = store
-        .query_row("SELECT uuid FROM sessions WHERE id = 2", [], |r| r.get(0))
-        .unwrap();
+    let (store, uuid) = device.rejected_session(2);
     for _ in 0..2 {
         let out = device.sync();
         common::refused(
@@ -956,13 +967,7 @@ fn after_a_session_an_older_refused_record_does_not_say_the_session_was_kept() {
     let _use = shared_use();
     let device = Device::new("older_refused");
     device.fill(&["P1"], 1, 64);
-    let store = rusqlite::Connection::open(device.database()).unwrap();
-    store
-        .execute("UPDATE sessions SET rms_error_mm = 9e999 WHERE id = 1", [])
-        .unwrap();
-    let uuid: String = store
-        .query_row("SELECT uuid FROM sessions WHERE id = 1", [], |r| r.get(0))
-        .unwrap();
+    let (_store, uuid) = device.rejected_session(1);
     let config = device.scratch.0.join("device.toml");
     std::fs::write(&config, format!("[clinic]\nurl = \"{}\"\n", device.url())).unwrap();
     let out = device
