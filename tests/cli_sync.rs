@@ -992,3 +992,32 @@ fn after_a_session_an_older_refused_record_does_not_say_the_session_was_kept() {
     );
     assert_eq!(device.store().outbox().unwrap().len(), 1);
 }
+
+/// Issue 29 review: `nurse-ctl sync` ran the security check twice (before opening the store,
+/// and again in the sync). Counted in the server's log of the device's statements: once.
+#[test]
+fn a_sync_runs_the_security_check_once() {
+    let _use = shared_use();
+    let device = Device::new("checked_once");
+    device.fill(&["P-001"], 1, 64);
+    device
+        .cluster
+        .superuser(&device.db)
+        .batch_execute(&format!(
+            "ALTER ROLE {} SET log_statement = 'all'",
+            device.role
+        ))
+        .unwrap();
+    // The security check's read of the policies (one statement per check).
+    let checks = || {
+        device
+            .cluster
+            .server_log()
+            .matches("FROM pg_policies WHERE schemaname")
+            .count()
+    };
+    let before = checks();
+    device.synced();
+    assert_eq!(checks() - before, 1);
+    in_step(&device);
+}

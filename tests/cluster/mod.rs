@@ -353,6 +353,17 @@ impl Cluster {
     pub(crate) fn admin(&self, database: &str) -> postgres::Client {
         self.connect(ADMIN, ADMIN_PASSWORD, database)
     }
+
+    /// A client logged in as the cluster's superuser: for what the administrator may not set
+    /// (a role's `log_statement`, to see what a client sends).
+    pub(crate) fn superuser(&self, database: &str) -> postgres::Client {
+        self.connect(SUPERUSER, SUPERUSER_PASSWORD, database)
+    }
+
+    /// The server's log so far.
+    pub(crate) fn server_log(&self) -> String {
+        std::fs::read_to_string(self.log()).unwrap_or_default()
+    }
 }
 
 impl Drop for Cluster {
