@@ -29,7 +29,8 @@ const ROLE_RANDOM_BYTES: usize = 8;
 /// renames): a device's session cannot wait on a lock, run a statement or sit in an open
 /// transaction for longer. A misbehaving client may lower or raise them for itself; it still
 /// holds no lock another device or the view waits on, since a device writes through the
-/// schema's functions only.
+/// schema's functions only. nurse-ctl's own sync sets the idle one off for its session (a
+/// slow log upload counts as idle: [`super::sync::sync`]).
 pub const ROLE_SETTINGS: [(&str, &str); 3] = [
     ("lock_timeout", "5s"),
     ("statement_timeout", "60s"),
