@@ -111,6 +111,24 @@ impl Device {
         self.cluster.admin(&self.db)
     }
 
+    /// Session `id` made one the clinic's rules reject (its RMS error infinite: SQLite keeps
+    /// 9e999 as +Infinity): the store's connection and the session's UUID.
+    fn rejected_session(&self, id: i64) -> (rusqlite::Connection, String) {
+        let store = rusqlite::Connection::open(self.database()).unwrap();
+        store
+            .execute(
+                "UPDATE sessions SET rms_error_mm = 9e999 WHERE id = ?1",
+                [id],
+            )
+            .unwrap();
+        let uuid: String = store
+            .query_row("SELECT uuid FROM sessions WHERE id = ?1", [id], |r| {
+                r.get(0)
+            })
+            .unwrap();
+        (store, uuid)
+    }
+
     /// Patients and `n` ended sessions of two repetitions each, with a log of `log_bytes`.
     fn fill(&self, patients: &[&str], n: usize, log_bytes: usize) {
         let store = self.store();
@@ -669,14 +687,7 @@ fn a_session_the_clinic_rejects_is_named_and_the_rest_synced() {
     let _use = shared_use();
     let device = Device::new("rejected");
     device.fill(&["P-001"], 4, 64);
-    // The second session's RMS error infinite (SQLite keeps 9e999 as +Infinity).
-    let store = rusqlite::Connection::open(device.database()).unwrap();
-    store
-        .execute("UPDATE sessions SET rms_error_mm = 9e999 WHERE id = 2", [])
-        .unwrap();
-    let uuid: String = store
-        .query_row("SELECT uuid FROM sessions WHERE id = 2", [], |r| r.get(0))
-        .unwrap();
+    let (store, uuid) = device.rejected_session(2);
     for _ in 0..2 {
         let out = device.sync();
         common::refused(
@@ -814,5 +825,199 @@ fn a_sync_behind_a_held_lock_stops_within_its_lock_timeout() {
     assert!(took < bound, "the sync took {took:?} behind the lock");
     tx.rollback().unwrap();
     device.synced();
+    in_step(&device);
+}
+
+/// Issue 29 review: from PostgreSQL 16 on, the administrator that ran `CREATE ROLE
+/// nurse_device` is a member of it (WITH ADMIN OPTION, neither inherit nor set), and it owns
+/// every table: the security check took it for a device that may write and refused every
+/// sync. This cluster is 15, so the membership is made as 16 makes it, but for the 16-only
+/// INHERIT FALSE, SET FALSE (a plain membership: it exercises the owner being left out, not
+/// the 16 inherit/set options). A role of the group that is not the owner is still refused.
+#[test]
+fn the_administrators_membership_of_the_devices_group_does_not_refuse_a_sync() {
+    let _use = shared_use();
+    let device = Device::new("admin_member");
+    device.fill(&["P-001"], 1, 64);
+    let mut admin = device.admin();
+    admin
+        .batch_execute(&format!(
+            "GRANT nurse_device TO {} WITH ADMIN OPTION",
+            cluster::ADMIN
+        ))
+        .unwrap();
+    let out = device.sync();
+    admin
+        .batch_execute(&format!("REVOKE nurse_device FROM {}", cluster::ADMIN))
+        .unwrap();
+    common::json_of(&["sync"], &out);
+    in_step(&device);
+    // A device's own role given a write privilege is still refused.
+    let role = device.role.clone();
+    admin
+        .batch_execute(&format!("GRANT UPDATE ON clinic.sessions TO {role}"))
+        .unwrap();
+    let out = device.sync();
+    admin
+        .batch_execute(&format!("REVOKE UPDATE ON clinic.sessions FROM {role}"))
+        .unwrap();
+    common::refused(
+        &out,
+        &format!("the device role {role} may write clinic.sessions directly"),
+    );
+}
+
+/// Issue 29 review: the security check compared the functions' text and SECURITY DEFINER only,
+/// and saw no view and no device with a therapist's rights. Now a function's pinned search
+/// path, its owner and who may run it are the migrations', no view is in the schema, and no
+/// device role has nurse_therapist's rights. (MAINTAIN, a table privilege from PostgreSQL 17
+/// on, cannot be granted on this 15 cluster.) Roles are the cluster's: it takes the cluster
+/// for itself while a device has a therapist's rights.
+#[test]
+fn a_clinic_whose_functions_views_or_device_roles_were_changed_is_refused_before_a_sync() {
+    let _use = CLUSTER_USE
+        .write()
+        .unwrap_or_else(std::sync::PoisonError::into_inner);
+    let device = Device::new("functions_changed");
+    device.fill(&["P-001"], 1, 64);
+    let mut admin = device.admin();
+    let role = device.role.clone();
+    for (break_it, mend_it, needle) in [
+        (
+            "ALTER FUNCTION clinic.push_log(uuid, uuid, bytea) RESET search_path".to_owned(),
+            "ALTER FUNCTION clinic.push_log(uuid, uuid, bytea)
+                 SET search_path = pg_catalog, pg_temp"
+                .to_owned(),
+            "the function clinic.push_log was changed".to_owned(),
+        ),
+        (
+            "GRANT EXECUTE ON FUNCTION clinic.calling_device() TO PUBLIC".to_owned(),
+            "REVOKE EXECUTE ON FUNCTION clinic.calling_device() FROM PUBLIC".to_owned(),
+            "who may run the function clinic.calling_device was changed".to_owned(),
+        ),
+        (
+            "REVOKE EXECUTE ON FUNCTION clinic.push_log(uuid, uuid, bytea) FROM nurse_device"
+                .to_owned(),
+            "GRANT EXECUTE ON FUNCTION clinic.push_log(uuid, uuid, bytea) TO nurse_device"
+                .to_owned(),
+            "who may run the function clinic.push_log was changed".to_owned(),
+        ),
+        (
+            "CREATE VIEW clinic.every_session AS SELECT * FROM clinic.sessions".to_owned(),
+            "DROP VIEW clinic.every_session".to_owned(),
+            "the view clinic.every_session is not the schema's".to_owned(),
+        ),
+        (
+            format!("GRANT nurse_therapist TO {role}"),
+            format!("REVOKE nurse_therapist FROM {role}"),
+            format!("the device role {role} has the rights of nurse_therapist"),
+        ),
+    ] {
+        admin.batch_execute(&break_it).unwrap();
+        let out = device.sync();
+        admin.batch_execute(&mend_it).unwrap();
+        common::refused(&out, &needle);
+        assert_eq!(
+            scalar(&mut admin, "SELECT count(*) FROM clinic.sessions"),
+            0,
+            "{needle}"
+        );
+    }
+    device.synced();
+    in_step(&device);
+}
+
+/// Issue 29 review: a session's fault reason longer than the clinic's 1000 characters was
+/// rejected at every sync. The device now sends it cut to the clinic's limit, on a character
+/// boundary (here two-byte characters).
+#[test]
+fn a_reason_longer_than_the_clinics_limit_is_cut_and_synced() {
+    let _use = shared_use();
+    let device = Device::new("long_reason");
+    device.fill(&["P-001"], 1, 64);
+    let long = "é".repeat(nurse::clinic::push::MAX_REASON_CHARS + 500);
+    rusqlite::Connection::open(device.database())
+        .unwrap()
+        .execute(
+            "UPDATE sessions SET stopped = 'fault', reason = ?1 WHERE id = 1",
+            [&long],
+        )
+        .unwrap();
+    let report = device.synced();
+    assert_eq!(report["pushed_sessions"], 1, "{report}");
+    let reason: String = device
+        .admin()
+        .query_one("SELECT reason FROM clinic.sessions", &[])
+        .unwrap()
+        .get(0);
+    assert_eq!(
+        reason.chars().count(),
+        nurse::clinic::push::MAX_REASON_CHARS
+    );
+    assert!(long.starts_with(&reason));
+    in_step(&device);
+}
+
+/// Issue 29 review: behind one older record the clinic rejects, every after-session sync said
+/// "the session is kept for the clinic, its sync did not complete ... run nurse-ctl sync
+/// later" though the new session had synced. It now says the session synced and names the
+/// older record refused.
+#[test]
+fn after_a_session_an_older_refused_record_does_not_say_the_session_was_kept() {
+    let _use = shared_use();
+    let device = Device::new("older_refused");
+    device.fill(&["P1"], 1, 64);
+    let (_store, uuid) = device.rejected_session(1);
+    let config = device.scratch.0.join("device.toml");
+    std::fs::write(&config, format!("[clinic]\nurl = \"{}\"\n", device.url())).unwrap();
+    let out = device
+        .scratch
+        .command(&["--json", "exercise", "run", "circle", "--patient", "P1"])
+        .args(["--duration", "2", "--config"])
+        .arg(&config)
+        .output()
+        .unwrap();
+    let result = common::json_of(&["exercise", "run"], &out);
+    assert_eq!(result["stopped"], "completed");
+    let stderr = String::from_utf8_lossy(&out.stderr);
+    assert!(!stderr.contains("its sync did not complete"), "{stderr}");
+    assert!(
+        stderr.contains("notice: the session was synced with the clinic; 1 older record(s)")
+            && stderr.contains(&format!("session {uuid} refused by the clinic")),
+        "{stderr}"
+    );
+    assert_eq!(
+        scalar(&mut device.admin(), "SELECT count(*) FROM clinic.sessions"),
+        1
+    );
+    assert_eq!(device.store().outbox().unwrap().len(), 1);
+}
+
+/// Issue 29 review: `nurse-ctl sync` ran the security check twice (before opening the store,
+/// and again in the sync). Counted in the server's log of the device's statements: once.
+#[test]
+fn a_sync_runs_the_security_check_once() {
+    let _use = shared_use();
+    let device = Device::new("checked_once");
+    device.fill(&["P-001"], 1, 64);
+    device
+        .cluster
+        .superuser(&device.db)
+        .batch_execute(&format!(
+            "ALTER ROLE {} SET log_statement = 'all'",
+            device.role
+        ))
+        .unwrap();
+    // The security check's read of the policies (one statement per check).
+    let checks = || {
+        device
+            .cluster
+            .server_log()
+            .matches("FROM pg_policies WHERE schemaname")
+            .count()
+    };
+    let before = checks();
+    device.synced();
+    assert_eq!(checks() - before, 1);
     in_step(&device);
 }

@@ -34,6 +34,14 @@ pub const LOCK_TIMEOUT_MS: u32 = 3_000;
 /// The longest one statement of a sync may run (a session's 64 MiB log among them), ms.
 pub const STATEMENT_TIMEOUT_MS: u32 = 60_000;
 
+/// A sync's connection silent this long, s, is probed by the server (TCP keepalive)...
+pub const KEEPALIVE_IDLE_S: u32 = 30;
+/// ... every this many seconds ...
+pub const KEEPALIVE_INTERVAL_S: u32 = 10;
+/// ... and ended after this many unanswered probes: a dead link (and the transaction it left
+/// open, with its row locks) is ended within about a minute.
+pub const KEEPALIVE_COUNT: u32 = 3;
+
 /// How a sync runs.
 #[derive(Debug, Clone, Copy)]
 pub struct SyncOptions {
@@ -89,19 +97,37 @@ pub enum SyncError {
     Store(#[from] StoreError),
 }
 
-/// Pushes the outbox of `store` and pulls the prescriptions, as the device connected on
-/// `client`. The clinic schema must be this build's.
+/// A clinic database found fit for a sync by [`check`]: [`sync`] takes one, so that a sync
+/// runs after the checks, and they run once per sync.
+#[derive(Debug)]
+pub struct Checked(());
+
+/// Refuses a clinic database whose schema is not this build's version
+/// ([`super::schema::require_current`]) or whose rules are not the schema's
+/// ([`super::security::check`]), before anything is read or written.
 ///
 /// # Errors
-/// [`ClinicError::Refused`] for a schema too old or too new (nothing written); a database
-/// error that stopped the sync (what was acknowledged stays acknowledged, the rest queued);
-/// a store error.
+/// [`ClinicError::Refused`] for a schema too old or too new; [`ClinicError::Unsafe`]; a
+/// database error.
+pub fn check(client: &mut Client) -> Result<Checked, ClinicError> {
+    super::schema::require_current(client)?;
+    super::security::check(client)?;
+    Ok(Checked(()))
+}
+
+/// Pushes the outbox of `store` and pulls the prescriptions, as the device connected on
+/// `client`, once [`check`] has found the clinic fit.
+///
+/// # Errors
+/// A database error that stopped the sync (what was acknowledged stays acknowledged, the rest
+/// queued); a store error.
 pub fn sync(
     store: &Store,
     client: &mut Client,
+    checked: Checked,
     options: &SyncOptions,
 ) -> Result<SyncReport, SyncError> {
-    sync_checked(store, client, options, &|_| true)
+    sync_checked(store, client, checked, options, &|_| true)
 }
 
 /// [`sync`], keeping only the pulled prescriptions `playable` accepts (the device's dose
@@ -112,21 +138,30 @@ pub fn sync(
 pub fn sync_checked(
     store: &Store,
     client: &mut Client,
+    _checked: Checked,
     options: &SyncOptions,
     playable: &dyn Fn(&crate::store::Prescription) -> bool,
 ) -> Result<SyncReport, SyncError> {
-    super::schema::require_current(client)?;
-    super::security::check(client)?;
     // A record leaves the outbox when its commit returns: the commit must then be durable,
     // whatever the server's default (a server that crashes after acknowledging an
     // asynchronous commit loses it, and the device would not send it again). And a sync never
     // waits long on another session: a lock it cannot have within LOCK_TIMEOUT_MS stops it
     // (exit 1, the rest queued) instead of hanging the device.
+    // The idle-in-transaction timeout is off for the sync's own connection: while the server
+    // reads one large message (a session's log, sent as one Bind over a slow home link) it
+    // counts the session as idle in its transaction, and a timeout would end the connection
+    // under every upload of that log, at every sync. The role's timeout is for a client that
+    // forgets an open transaction; the sync's transactions are its own, a session each. A
+    // link that dies mid-transaction is found by TCP keepalives instead (KEEPALIVE_*): the
+    // device's kernel answers them however slowly the upload goes.
     client
         .batch_execute(&format!(
             "SET synchronous_commit = on; SET lock_timeout = {LOCK_TIMEOUT_MS};
              SET statement_timeout = {STATEMENT_TIMEOUT_MS};
-             SET idle_in_transaction_session_timeout = {STATEMENT_TIMEOUT_MS}"
+             SET idle_in_transaction_session_timeout = 0;
+             SET tcp_keepalives_idle = {KEEPALIVE_IDLE_S};
+             SET tcp_keepalives_interval = {KEEPALIVE_INTERVAL_S};
+             SET tcp_keepalives_count = {KEEPALIVE_COUNT}"
         ))
         .map_err(|e| ClinicError::database("setting up the sync", &e))?;
     let mut report = SyncReport::default();
@@ -328,7 +363,11 @@ fn session_record(
         started_at: session.started_at.clone(),
         ended_at: session.ended_at.clone(),
         stopped: session.stopped.clone(),
-        reason: session.reason.clone(),
+        // A reason longer than the clinic keeps would be rejected at every sync.
+        reason: session
+            .reason
+            .as_deref()
+            .map(|r| push::clinic_reason(r).to_owned()),
         duration_s: figure("duration_s"),
         planned_s: figure("planned_s"),
         samples: summary.as_ref().and_then(|v| v.get("samples")?.as_i64()),
