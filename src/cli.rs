@@ -102,8 +102,14 @@ pub enum Command {
     Learn(crate::commands::learn::LearnCommand),
     /// ISO 9283 accuracy and repeatability at the five critical positions.
     Repeatability(crate::commands::repeatability::RepeatabilityArgs),
-    /// The boards found on the bus, their status bits and positions (moves nothing).
+    /// The boards found on the bus, their status bits and positions, and whether the device
+    /// is homed (moves nothing, resets nothing).
     Status,
+    /// Homes the device: with the arm at the home alignment mark and the motors off, resets
+    /// the boards, zeroes the counters and refines each zero to its encoder's index pulse. The
+    /// only command that resets the counters; every command that moves refuses (exit 2) until
+    /// the device is homed.
+    Home(crate::commands::home::HomeArgs),
     /// The simulated device, for clients that want a serial port.
     #[command(subcommand)]
     Sim(crate::commands::sim::SimCommand),

@@ -66,6 +66,7 @@ pub fn run(cli: &Cli) -> anyhow::Result<()> {
         Command::Learn(cmd) => commands::learn::run(cmd, &config, global),
         Command::Repeatability(args) => commands::repeatability::run(args, &config, global),
         Command::Status => commands::status::run(&config, global),
+        Command::Home(args) => commands::home::run(args, &config, global),
         Command::Sim(cmd) => commands::sim::run(cmd, &config, global),
         Command::Patient(cmd) => commands::patient::run(cmd, &config, global),
         Command::Session(cmd) => commands::session::run(cmd, global),

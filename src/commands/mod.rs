@@ -6,6 +6,7 @@ pub mod estop;
 pub mod exercise;
 pub mod goto;
 pub mod handgrip;
+pub mod home;
 pub mod joint;
 pub mod kin;
 pub mod learn;

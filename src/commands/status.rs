@@ -1,14 +1,17 @@
-//! `status`: the boards on the bus, their status bits and positions. Brings the bus up (which
-//! resets the boards, as every run does) but moves nothing.
+//! `status`: the boards on the bus, their status bits and positions, and whether the device
+//! is homed. Finds the boards as they are (no reset, the counters kept) and moves nothing.
 
+use nurse_kinematics::JointAngles;
 use nurse_picservo::codec::{StatusFlags, StatusItems};
-use nurse_picservo::driver::{Network, NetworkConfig, Timing};
+use nurse_picservo::driver::{Network, NetworkConfig};
 use nurse_sim::PlantConfig;
 use serde::Serialize;
 
 use crate::cli::GlobalOptions;
 use crate::config::Config;
+use crate::data::data_dir;
 use crate::output::emit;
+use crate::run::homing::{self, BusSeen, NotHomed, RecordPlace};
 
 /// One board on the bus.
 #[derive(Debug, Serialize)]
@@ -36,6 +39,31 @@ pub struct StatusResult {
     pub baud: u32,
     /// The boards found.
     pub boards: Vec<Board>,
+    /// Whether the host trusts the counters (`docs/device.md`, "Home"): only then may the arm
+    /// move.
+    pub homed: bool,
+    /// Why not, as the refusal of a command that moves would say it.
+    pub not_homed: Option<String>,
+    /// When it was homed, seconds since the Unix epoch (none for the in-process simulated
+    /// device, which is born homed).
+    pub homed_at_unix_s: Option<u64>,
+    /// The boards answered as at power-up (their counters then mean nothing).
+    pub fresh: bool,
+    /// Where the host believes the arm is, from the counters, when homed.
+    pub believed: Option<Believed>,
+}
+
+/// Where the counters put the arm.
+#[derive(Debug, Serialize)]
+pub struct Believed {
+    /// Motor M1, degrees.
+    pub theta1_deg: f64,
+    /// Motor M2, degrees.
+    pub theta2_deg: f64,
+    /// F, mm.
+    pub x_mm: f64,
+    /// F, mm.
+    pub y_mm: f64,
 }
 
 const FLAG_NAMES: [(StatusFlags, &str); 8] = [
@@ -59,6 +87,14 @@ pub fn run(config: &Config, global: &GlobalOptions) -> anyhow::Result<()> {
             r.baud,
             r.boards.len()
         );
+        match (&r.not_homed, &r.believed) {
+            (Some(why), _) => text.push_str(&format!("\nnot homed: {why}")),
+            (None, Some(b)) => text.push_str(&format!(
+                "\nhomed: motors at {:.3}, {:.3} deg, F at ({:.3}, {:.3}) mm",
+                b.theta1_deg, b.theta2_deg, b.x_mm, b.y_mm
+            )),
+            (None, None) => text.push_str("\nhomed"),
+        }
         for b in &r.boards {
             text.push_str(&format!(
                 "\n  address {}: type {} version {}, status {:#04x} [{}], position {} counts",
@@ -74,8 +110,11 @@ pub fn run(config: &Config, global: &GlobalOptions) -> anyhow::Result<()> {
     })
 }
 
-/// Brings the bus up, reads every board's status and closes the bus again (moves nothing):
-/// `status` and the interface's device panel.
+/// Finds the boards as they are, reads every board's status, judges the counters against the
+/// homing record, and closes the bus again (moves nothing, resets nothing): `status`.
+///
+/// A device found not homed loses its record (see [`homing::check`]), as any bring-up that
+/// finds it so.
 ///
 /// # Errors
 /// The device does not come up or does not answer.
@@ -85,21 +124,87 @@ pub fn read(config: &Config, global: &GlobalOptions) -> anyhow::Result<StatusRes
         ..PlantConfig::default()
     };
     let link = crate::link::open_link(global, config, plant)?;
+    let simulated = link.simulated().is_some();
     let net_config = NetworkConfig {
         bits_per_second: global.baud,
         ..NetworkConfig::NURSE
     };
-    let mut network = Network::init(link, &net_config, Timing::default())
-        .map_err(|e| anyhow::anyhow!("the device did not come up: {e}"))?;
+    let place = global
+        .port
+        .as_ref()
+        .filter(|_| !simulated)
+        .map(|port| RecordPlace::new(&data_dir(global), port));
+    let (mut network, fresh) = match homing::find_bus(link, &net_config) {
+        Ok(up) => up,
+        Err(e) => {
+            let Some(place) = &place else {
+                return Err(anyhow::anyhow!("the device did not come up: {e}"));
+            };
+            let why = NotHomed::BoardMissing(e.to_string());
+            let why = homing::forget_for(place, &why).err().unwrap_or(why);
+            return Ok(StatusResult {
+                device: place.port().to_owned(),
+                baud: 0,
+                boards: Vec::new(),
+                homed: false,
+                not_homed: Some(why.refusal_line()),
+                homed_at_unix_s: None,
+                fresh: false,
+                believed: None,
+            });
+        }
+    };
     // Whatever the reading gives, the bus is closed (boards back at their power-up speed).
     let read = read_boards(&mut network);
+    let recorded = homing::procedure::recorded_boards(&network);
     let baud = network.bits_per_second();
     let _ = network.close();
     let boards = read?;
+    let counts = [0, 1].map(|axis| boards.get(axis).map_or(0, |b| b.position_counts));
+    let params = config.geometry.params();
+    let judged = match &place {
+        None => Ok(None),
+        Some(place) => {
+            let range = homing::range_counts(
+                &config.run.encoders(),
+                params.joint_min_rad,
+                params.joint_max_rad,
+            )
+            .map_err(|e| anyhow::anyhow!("joint limits: {e}"))?;
+            let seen = BusSeen {
+                fresh,
+                boards: recorded,
+                counts,
+            };
+            homing::check(place, &seen, range).map(|h| Some(h.record.homed_at_unix_s))
+        }
+    };
+    let believed = judged.is_ok().then(|| believed(config, counts)).flatten();
     Ok(StatusResult {
         device: global.port.clone().unwrap_or_else(|| "simulated".into()),
         baud,
         boards,
+        homed: judged.is_ok(),
+        not_homed: judged.as_ref().err().map(NotHomed::refusal_line),
+        homed_at_unix_s: judged.ok().flatten(),
+        fresh,
+        believed,
+    })
+}
+
+/// Where `counts` put the arm.
+fn believed(config: &Config, counts: [i32; 2]) -> Option<Believed> {
+    let encoders = config.run.encoders();
+    let angles = JointAngles::new(
+        encoders[0].rad_from_counts(counts[0]),
+        encoders[1].rad_from_counts(counts[1]),
+    );
+    let f = config.geometry.forward_f(angles).ok()?;
+    Some(Believed {
+        theta1_deg: angles.theta1_rad.to_degrees(),
+        theta2_deg: angles.theta2_rad.to_degrees(),
+        x_mm: f.x_mm,
+        y_mm: f.y_mm,
     })
 }
 

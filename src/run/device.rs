@@ -9,9 +9,10 @@ use nurse_picservo::codec::{
     CommandCode, Counts, IoFlags, LoadTrajectory, StatusItems, StatusReply, StopFlags, StopMotor,
 };
 use nurse_picservo::driver::{
-    Clock, DriverError, LinkStats, Network, NetworkConfig, Sampled, Timing, Transport,
+    Clock, DriverError, LinkStats, Network, NetworkConfig, Sampled, Transport,
 };
 
+use super::homing::{self, BusSeen, Keeper, NotHomed, RecordError, Trust};
 use super::settings::{Motion, RunSettings};
 
 mod path;
@@ -73,6 +74,25 @@ pub struct Device<T: Transport + Clock> {
     /// The path being loaded or played (path mode), from [`Device::begin_path`] to the next
     /// stop.
     path: Option<PathLoad>,
+    /// The homing record this process holds (a device on a port), written at rest on close.
+    keeper: Option<Keeper>,
+}
+
+/// Why [`Device::connect`] did not give a device.
+#[derive(Debug, thiserror::Error)]
+pub enum ConnectError {
+    /// The bus failed.
+    #[error("{0}")]
+    Driver(#[from] DriverError),
+    /// The device is not homed: nothing was energised.
+    #[error("{}", .0.refusal_line())]
+    NotHomed(NotHomed),
+    /// The homing record could not be marked as held: nothing was energised.
+    #[error("{0}; free the data folder's disk or fix its permissions, then try again")]
+    Record(RecordError),
+    /// The joint limits do not fit the counters.
+    #[error("joint limits: {0}")]
+    Range(EncoderError),
 }
 
 /// The last two goals sent, for telling where each board's command position should be at the
@@ -88,14 +108,22 @@ struct GoalHistory {
 }
 
 impl<T: Transport + Clock> Device<T> {
-    /// Brings up the bus on `transport`, sets the gains, resets both counters to zero (the
-    /// linkage is at [`RunSettings::home`]) and switches the servos on where the motors are.
+    /// Brings up the bus on `transport` as a previous process left it (`Network::find`: no
+    /// Hard Reset, the counters kept), judges the counters by `trust` before anything is
+    /// energised, then sets the gains and switches the servos on where the motors are.
     ///
     /// # Errors
-    /// A bus that does not come up, or a board that does not take its gains.
+    /// A bus that does not come up, a board that does not take its gains, or (with
+    /// [`Trust::Record`]) a device that is not homed or whose record cannot be written: then
+    /// nothing was energised and the boards are left with their motors off.
     /// If a step fails after the bus came up, the boards are left as [`Device::close`] leaves
     /// them (motors off, power-up speed), not half set up.
-    pub fn connect(transport: T, baud: u32, settings: RunSettings) -> Result<Self, DriverError> {
+    pub fn connect(
+        transport: T,
+        baud: u32,
+        settings: RunSettings,
+        trust: Trust,
+    ) -> Result<Self, ConnectError> {
         let mut config = NetworkConfig {
             bits_per_second: baud,
             ..NetworkConfig::NURSE
@@ -104,7 +132,10 @@ impl<T: Transport + Clock> Device<T> {
             // The host keeps the path buffers topped up from this item of every reply.
             config.status_items |= StatusItems::PATH_POINTS_LEFT;
         }
-        let network = Network::init(transport, &config, Timing::default())?;
+        let (network, fresh) = match homing::find_bus(transport, &config) {
+            Ok(up) => up,
+            Err(e) => return Err(homing::refuse_missing_board(&trust, e)),
+        };
         let mut device = Self {
             network: Some(network),
             energised: false,
@@ -113,7 +144,32 @@ impl<T: Transport + Clock> Device<T> {
             last_goal_counts: None,
             goal_range_counts: [(i32::MIN, i32::MAX); 2],
             path: None,
+            keeper: None,
         };
+        if let Trust::Record {
+            place,
+            joint_min_rad,
+            joint_max_rad,
+        } = trust
+        {
+            let counts = device.read()?.counts;
+            let range = homing::range_counts(&device.encoders, joint_min_rad, joint_max_rad)
+                .map_err(ConnectError::Range)?;
+            let seen = BusSeen {
+                fresh,
+                boards: homing::procedure::recorded_boards(device.net_ref()),
+                counts,
+            };
+            let homed = homing::check(&place, &seen, range).map_err(ConnectError::NotHomed)?;
+            if let Some(pid) = homed.run_not_closed {
+                eprintln!(
+                    "notice: the last run on {} (pid {pid}) did not close the bus; the boards \
+                     stayed powered and kept their counters, so the arm's position stands",
+                    place.port()
+                );
+            }
+            device.keeper = Some(Keeper::hold(place, homed, counts).map_err(ConnectError::Record)?);
+        }
         let fast_path = device.fast_path();
         for axis in 0..2 {
             let gains = device.settings.gains;
@@ -122,7 +178,6 @@ impl<T: Transport + Clock> Device<T> {
                 a.io_control(IoFlags::FAST_PATH)?;
             }
             a.set_gains(gains)?;
-            a.reset_position()?;
             a.clear_bits()?;
         }
         device.enable()?;
@@ -150,12 +205,7 @@ impl<T: Transport + Clock> Device<T> {
     /// # Errors
     /// A limit whose count does not fit the boards' position register.
     pub fn with_joint_range(mut self, min_rad: f64, max_rad: f64) -> Result<Self, EncoderError> {
-        for (range, encoder) in self.goal_range_counts.iter_mut().zip(&self.encoders) {
-            *range = (
-                encoder.counts_from_rad(min_rad)?,
-                encoder.counts_from_rad(max_rad)?,
-            );
-        }
+        self.goal_range_counts = homing::range_counts(&self.encoders, min_rad, max_rad)?;
         Ok(self)
     }
 
@@ -384,12 +434,28 @@ impl<T: Transport + Clock> Device<T> {
     ///
     /// # Errors
     /// The motors could not be turned off.
+    ///
+    /// A device on a port then has its homing record written with the counts read after the
+    /// motors went off and the arm settled: what the next process compares its counters with.
+    /// If that cannot be done, the record still says a process held the device, which the next
+    /// one judges as after a killed run.
     pub fn close(mut self) -> Result<T, (DriverError, T)> {
         self.energised = false;
-        self.network
-            .take()
-            .expect("a device is open until closed")
-            .close()
+        let keeper = self.keeper.take();
+        let mut network = self.network.take().expect("a device is open until closed");
+        let at_rest = keeper.map(|keeper| {
+            let off = network.all_motors_off();
+            network.transport_mut().delay(homing::SETTLE);
+            let counts = homing::procedure::read_counts(&mut network);
+            (keeper, off.and(counts))
+        });
+        let closed = network.close();
+        if let (Some((keeper, Ok(counts))), Ok(_)) = (at_rest, &closed)
+            && let Err(e) = keeper.at_rest(counts)
+        {
+            eprintln!("warning: {e}; the next run judges the counters as after a killed run");
+        }
+        closed
     }
 
     fn readout(&self, sampled: [Sampled; 2]) -> Readout {

@@ -16,6 +16,8 @@ use crate::data::data_dir;
 use crate::failure::Refusal;
 use crate::link::DeviceLink;
 use crate::lock::RunLock;
+use crate::run::device::ConnectError;
+use crate::run::homing::{RecordPlace, Trust};
 use crate::run::{CycleRecord, Device, Player, Stopped};
 use crate::runlog::messages::{ModeChange, SafetyEvent};
 use crate::runlog::{LogPlace, RunLog, Topic};
@@ -40,6 +42,17 @@ pub struct DeviceRun {
     planned: Option<(Point, f64)>,
     _watch: Watch,
     _lock: RunLock,
+}
+
+/// A device that did not connect: not homed (or its record not writable) is refused input,
+/// exit 2, nothing energised; the bus failing is a fault.
+#[must_use]
+pub fn connect_error(e: ConnectError) -> anyhow::Error {
+    match e {
+        ConnectError::NotHomed(_) | ConnectError::Record(_) => Refusal::new(e.to_string()).into(),
+        ConnectError::Driver(e) => anyhow::anyhow!("the device did not come up: {e}"),
+        ConnectError::Range(_) => anyhow::anyhow!("{e}"),
+    }
 }
 
 impl DeviceRun {
@@ -154,8 +167,16 @@ impl DeviceRun {
         let log = RunLog::create_with_topics(&place, &metadata, topics)?;
         let watch = estop_file.watch(stop.clone());
         let params = geometry.params();
-        let device = Device::connect(link, global.baud, settings.clone())
-            .map_err(|e| anyhow::anyhow!("the device did not come up: {e}"))
+        let trust = match &global.port {
+            Some(port) if !simulated => Trust::Record {
+                place: RecordPlace::new(&folder, port),
+                joint_min_rad: params.joint_min_rad,
+                joint_max_rad: params.joint_max_rad,
+            },
+            _ => Trust::BornHomed,
+        };
+        let device = Device::connect(link, global.baud, settings.clone(), trust)
+            .map_err(connect_error)
             .and_then(|d| {
                 d.with_joint_range(params.joint_min_rad, params.joint_max_rad)
                     .map_err(|e| anyhow::anyhow!("joint limits: {e}"))

@@ -9,6 +9,7 @@
 //! - [`device_run`]: one run on the device: lock, emergency stop, log, motions, close.
 //! - [`exercise`]: an exercise played as a session of a patient's history.
 //! - [`fivedof`]: the 5-DoF session, VARONE riding on F with the wrist stepped in the loop.
+//! - [`homing`]: whether the boards' counters are trusted, and `nurse-ctl home`.
 //! - [`path_feed`]: path mode's points: which are due, what each stands for, the path
 //!   played at any instant.
 //! - [`live`]: the run as it happens, for a live view (the interface's patient view).
@@ -19,6 +20,7 @@ pub mod device;
 pub mod device_run;
 pub mod exercise;
 pub mod fivedof;
+pub mod homing;
 pub mod live;
 pub mod path_feed;
 pub mod player;

@@ -186,6 +186,33 @@ pub fn create_private_folder(dir: &Path) -> std::io::Result<()> {
     }
 }
 
+/// Replaces (or creates) the file `name` in the folder `dir` with `bytes`, so that a crash or
+/// a power cut at any moment leaves either the old file or the new one whole, never a torn
+/// one: a new private file (0600) beside it written and synced, renamed over the old one, and
+/// the folder synced so that the rename itself reaches the disk. `dir` is created (0700) if it
+/// is missing.
+///
+/// # Errors
+/// The file cannot be written or renamed into place (the temporary file is then removed).
+pub fn replace_file_durably(dir: &Path, name: &str, bytes: &[u8]) -> std::io::Result<()> {
+    use std::io::Write as _;
+    create_private_folder(dir)?;
+    let stamp = std::time::SystemTime::now()
+        .duration_since(std::time::UNIX_EPOCH)
+        .map_or(0, |d| d.as_nanos());
+    let temp = dir.join(format!(".{name}.{}.{stamp}", std::process::id()));
+    let written = crate::output::create_private(&temp).and_then(|mut file| {
+        file.write_all(bytes)?;
+        file.sync_all()
+    });
+    let renamed = written.and_then(|()| std::fs::rename(&temp, dir.join(name)));
+    if let Err(e) = renamed {
+        let _ = std::fs::remove_file(&temp);
+        return Err(e);
+    }
+    std::fs::File::open(dir)?.sync_all()
+}
+
 fn set_mode(path: &Path, mode: u32) -> std::io::Result<()> {
     std::fs::set_permissions(path, std::fs::Permissions::from_mode(mode))
 }

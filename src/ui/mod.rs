@@ -91,6 +91,7 @@ pub fn router(state: AppState) -> Router {
         .route("/run", get(api::run_state))
         .route("/stop", post(api::stop))
         .route("/device", get(api::device))
+        .route("/home", post(api::homing::home))
         .route("/live", get(live))
         .fallback(no_endpoint)
         .layer(axum::middleware::from_fn_with_state(
@@ -143,6 +144,7 @@ const DEVICE_ENDPOINTS: &[&str] = &[
     "/run",
     "/stop",
     "/device",
+    "/home",
     "/live",
 ];
 

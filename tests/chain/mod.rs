@@ -11,6 +11,7 @@
 
 use std::time::Duration;
 
+use nurse::run::homing::Trust;
 use nurse::run::{Device, Motion, Player, RunSettings, Stopped};
 use nurse::stop::EmergencyStop;
 use nurse_controller::exercise::{
@@ -231,7 +232,8 @@ pub fn play<T: Transport + Clock>(
         ..RunSettings::prototype()
     };
     let params = geometry.params();
-    let mut device = Device::connect(transport, BAUD, settings.clone())
+    // The simulated device is built at `start` with its counters at zero: born homed.
+    let mut device = Device::connect(transport, BAUD, settings.clone(), Trust::BornHomed)
         .expect("the device comes up")
         .with_joint_range(params.joint_min_rad, params.joint_max_rad)
         .expect("joint range");

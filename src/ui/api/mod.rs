@@ -5,6 +5,7 @@
 //! Here the exercise library, the preview, runs and the device; [`patients`] for profiles,
 //! prescriptions and progress, [`sessions`] for the history and its logs.
 
+pub mod homing;
 pub mod patients;
 pub mod sessions;
 
@@ -203,6 +204,7 @@ pub async fn device(State(state): State<AppState>) -> ApiResult<Json<Value>> {
             .find(|s| s.stopped == "fault");
         Ok(Json(json!({
             "device": global.port.clone().unwrap_or_else(|| "simulated".into()),
+            "homing": homing::panel_state(&global),
             "run_under_way": status.is_none(),
             "status": status,
             "sample": live,

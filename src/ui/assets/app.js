@@ -440,6 +440,7 @@
       }
       pairs.push(["Last fault", d.last_fault ? "session " + d.last_fault.session + ": " + d.last_fault.reason : "none"]);
       facts($("device-facts"), pairs);
+      showHoming(d.homing);
       const body = $("boards").tBodies[0];
       body.replaceChildren();
       for (const b of (d.status && d.status.boards) || []) {
@@ -456,6 +457,40 @@
     }
   }
   $("device-refresh").addEventListener("click", loadDevice);
+
+  // ---- homing (docs/device.md "Home") ----
+  function showHoming(h) {
+    const line = $("homing-state");
+    if (!h) return;
+    if (h.born_homed) {
+      line.textContent = "Homed: the simulated device starts at home for every run.";
+    } else if (h.homed) {
+      line.textContent = "Homed " + new Date(h.homed_at_unix_s * 1000).toLocaleString() + ".";
+    } else {
+      line.textContent = "Not homed: " + h.not_homed;
+    }
+    line.className = h.homed ? "good" : "bad";
+    $("homing-steps").hidden = h.born_homed;
+    $("home-button").hidden = h.born_homed;
+  }
+  $("home-button").addEventListener("click", async () => {
+    const ok = window.confirm(
+      "Is the arm at the home alignment mark, with the motors off and hands clear? " +
+        "Each motor will turn slowly by less than 6 degrees.",
+    );
+    if (!ok) return;
+    $("home-button").disabled = true;
+    try {
+      const r = await api("POST", "/home", { at_mark: true });
+      const m = r.homed.axes.map((a) => "M" + a.motor + " corrected by " + fixed(a.correction_deg, 3) + " deg");
+      notice("Homed: " + m.join(", ") + ".", "good");
+    } catch (err) {
+      notice(err.message, "bad");
+    } finally {
+      $("home-button").disabled = false;
+      loadDevice();
+    }
+  });
 
   // ---- history ----
   async function loadHistory() {

@@ -1,8 +1,9 @@
 //! One motor's board: gains, enabling, trajectories, stops and status.
 
 use crate::codec::{
-    AddPathPoints, Address, ClearBits, IoControl, IoFlags, LoadTrajectory, NoOp, PathPoints,
-    ReadStatus, Request, ResetPosition, SetGain, StatusItems, StatusReply, StopFlags, StopMotor,
+    AddPathPoints, Address, ClearBits, Counts, HomingFlags, IoControl, IoFlags, LoadTrajectory,
+    NoOp, PathPoints, ReadStatus, Request, ResetPosition, SetGain, SetHoming, StatusItems,
+    StatusReply, StopFlags, StopMotor,
 };
 
 use super::error::DriverError;
@@ -117,6 +118,24 @@ impl<'n, T: Transport> BoardHandle<'n, T> {
     /// A failed exchange.
     pub fn reset_position(&mut self) -> Result<StatusReply, DriverError> {
         self.send(ResetPosition::ToZero)
+    }
+
+    /// Loads the position counter with `position` (Reset Position, set to a value). Send it
+    /// with the motor off: the command position is not moved with it.
+    ///
+    /// # Errors
+    /// A failed exchange.
+    pub fn set_position(&mut self, position: Counts) -> Result<StatusReply, DriverError> {
+        self.send(ResetPosition::To(position))
+    }
+
+    /// Set Homing: arms the home-position capture on `flags` (the empty set cancels it). The
+    /// board moves nothing by itself: start a move towards the trigger after it.
+    ///
+    /// # Errors
+    /// A failed exchange.
+    pub fn set_homing(&mut self, flags: HomingFlags) -> Result<StatusReply, DriverError> {
+        self.send(SetHoming { flags })
     }
 
     /// Clears the latched status bits.
