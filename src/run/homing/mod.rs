@@ -20,11 +20,8 @@ pub mod trust;
 pub use record::{Commissioning, HomedBy, HomingRecord, RecordError, RecordPlace, RecordedBoard};
 pub use trust::{BusSeen, Homed, NotHomed, TOLERANCE_COUNTS};
 
-/// Brings the bus up on `transport` as a previous process left it, keeping the counters, and
-/// says whether the boards answered as at power-up (`fresh`).
-///
-/// Until the driver's `Network::find` is in, this resets the boards (`Network::init`) and
-/// calls them fresh, so that a device on a port is refused until homed, never trusted.
+/// Brings the bus up on `transport` as a previous process left it, keeping the counters
+/// (`Network::find`), and says whether the boards answered as at power-up (`fresh`).
 ///
 /// # Errors
 /// The bus does not come up, or not with the configured number of boards.
@@ -32,12 +29,12 @@ pub fn find_bus<T: nurse_picservo::driver::Transport>(
     transport: T,
     config: &nurse_picservo::driver::NetworkConfig,
 ) -> Result<(nurse_picservo::driver::Network<T>, bool), nurse_picservo::driver::DriverError> {
-    nurse_picservo::driver::Network::init(
+    nurse_picservo::driver::Network::find(
         transport,
         config,
         nurse_picservo::driver::Timing::default(),
     )
-    .map(|network| (network, true))
+    .map(|(network, found)| (network, found.fresh))
 }
 
 /// How long the arm is left to settle with the motors off before its counts are read for

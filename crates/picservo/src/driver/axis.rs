@@ -129,15 +129,6 @@ impl<'n, T: Transport> BoardHandle<'n, T> {
         self.send(ResetPosition::To(position))
     }
 
-    /// Set Homing: arms the home-position capture on `flags` (the empty set cancels it). The
-    /// board moves nothing by itself: start a move towards the trigger after it.
-    ///
-    /// # Errors
-    /// A failed exchange.
-    pub fn set_homing(&mut self, flags: HomingFlags) -> Result<StatusReply, DriverError> {
-        self.send(SetHoming { flags })
-    }
-
     /// Clears the latched status bits.
     ///
     /// # Errors
@@ -152,6 +143,17 @@ impl<'n, T: Transport> BoardHandle<'n, T> {
     /// A failed exchange.
     pub fn status(&mut self) -> Result<StatusReply, DriverError> {
         self.send(NoOp)
+    }
+
+    /// Set Homing: arms the capture of the position into the Home register on the first of
+    /// `flags`' conditions (a change of a limit or index pin, a position error, current
+    /// limiting), with the stop it asks for; HOME_IN_PROG is set until it fires. The empty set
+    /// cancels. It moves nothing: a motion towards the trigger must follow.
+    ///
+    /// # Errors
+    /// A failed exchange.
+    pub fn set_homing(&mut self, flags: HomingFlags) -> Result<StatusReply, DriverError> {
+        self.send(SetHoming { flags })
     }
 
     /// Read Status: `items` once, whatever the defined set is.
