@@ -132,9 +132,28 @@ impl Drop for KillOnDrop {
     }
 }
 
-/// `sim serve --link LINK` with the scratch folder, once its link is there: the simulated
-/// device paced to the wall clock, so a run on it lasts as long as on the robot.
+/// `sim serve --link LINK` with the scratch folder, once its link is there and the served robot
+/// is commissioned and homed (`home --commission --yes`: it starts at the home mark): the
+/// simulated device paced to the wall clock, so a run on it lasts as long as on the robot.
 pub(crate) fn serve_on(s: &Scratch, link: &Path) -> KillOnDrop {
+    let server = serve_unhomed(s, link);
+    let homed = s.run(&[
+        "--port",
+        link.to_str().unwrap(),
+        "home",
+        "--commission",
+        "--yes",
+    ]);
+    assert!(
+        homed.status.success(),
+        "home: {}",
+        String::from_utf8_lossy(&homed.stderr)
+    );
+    server
+}
+
+/// `sim serve --link LINK` once its link is there, the robot not yet homed.
+pub(crate) fn serve_unhomed(s: &Scratch, link: &Path) -> KillOnDrop {
     let server = s
         .command(&["sim", "serve", "--link", link.to_str().unwrap()])
         .stdout(Stdio::null())
