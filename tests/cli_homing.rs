@@ -228,7 +228,7 @@ fn a_working_day_keeps_the_arm_where_the_host_believes_it() {
     let v = on(
         &s,
         &robot,
-        &["repeatability", "--cycles", "1", "--speed", "60"],
+        &["repeatability", "--cycles", "2"],
     );
     assert_eq!(v["stopped"], "completed", "{v}");
     believed_is_true(&s, &robot, "repeatability");

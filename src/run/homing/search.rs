@@ -21,9 +21,11 @@ use nurse_picservo::driver::{Clock, DriverError, Network, Transport};
 /// pulse per motor turn, `counts_per_rev / 71` counts apart at the joint.
 pub const GEARHEAD_RATIO: u32 = 71;
 
-/// Speed of the capture pass, counts per second: 0.51 counts per servo tick at 1953 Hz, under
-/// the one count per tick at which the capture is exact.
-pub const SEARCH_COUNTS_S: f64 = 1000.0;
+/// Speed of the capture pass, counts per second: 0.26 counts per servo tick at 1953 Hz, well
+/// under the one count per tick at which the capture is exact. (At 1000 counts/s the simulated
+/// device's 1 ms physics step moved the shaft a count per step, and a step that the servo's
+/// overshoot made two counts long jumped the one-count index pulse.)
+pub const SEARCH_COUNTS_S: f64 = 500.0;
 
 /// Speed of the moves to the start of the pass and back to home, counts per second (2.5 deg/s
 /// at the joint).
