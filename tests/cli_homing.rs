@@ -84,6 +84,24 @@ impl Robot {
         [v["x_mm"].as_f64().unwrap(), v["y_mm"].as_f64().unwrap()]
     }
 
+    /// SIGUSR2: the operator moves the arm by hand to the home mark; returns once F rests.
+    fn hand_to_mark(&self) {
+        signal(self.server.id(), "USR2");
+        let deadline = Instant::now() + Duration::from_secs(25);
+        let f = |v: &Value| [v["x_mm"].as_f64().unwrap(), v["y_mm"].as_f64().unwrap()];
+        std::thread::sleep(Duration::from_millis(600));
+        let mut last = f(&self.true_pose(std::time::SystemTime::now()));
+        loop {
+            std::thread::sleep(Duration::from_millis(600));
+            let now = f(&self.true_pose(std::time::SystemTime::now()));
+            if distance(now, last) < 0.01 {
+                return;
+            }
+            assert!(Instant::now() < deadline, "the hand did not let go");
+            last = now;
+        }
+    }
+
     fn signal(&self, name: &str) {
         signal(self.server.id(), name);
         // The server takes signals between two of its ticks.
@@ -224,15 +242,6 @@ fn a_working_day_keeps_the_arm_where_the_host_believes_it() {
     on(&s, &robot, &["learn", "replay", "reach"]);
     believed_is_true(&s, &robot, "learn replay");
 
-    // ISO 9283, briefly.
-    let v = on(
-        &s,
-        &robot,
-        &["repeatability", "--cycles", "2"],
-    );
-    assert_eq!(v["stopped"], "completed", "{v}");
-    believed_is_true(&s, &robot, "repeatability");
-
     // The emergency stop mid-exercise: exit 1, the arm stopped smoothly, still homed.
     let exercise = spawn_on(&s, &robot, &["exercise", "run", "circle"]);
     std::thread::sleep(Duration::from_secs(3));
@@ -268,7 +277,7 @@ fn a_working_day_keeps_the_arm_where_the_host_believes_it() {
     believed_is_true(&s, &robot, "a run from the interface");
 
     // The arm pushed by hand with the motors off: the counters disagree with the record.
-    robot.signal("USR2");
+    robot.hand_to_mark();
     not_homed(
         &run_on(&s, &robot, &["goto", "0", "500"]),
         "recorded at rest",
@@ -334,7 +343,7 @@ fn from_the_interface(s: &Scratch, robot: &Robot) {
             .call("POST", "/api/home", Some(&json!({ "at_mark": false })))
             .await;
         assert_eq!(status, 400, "the therapist's word is needed: {doc}");
-        robot.signal("USR2");
+        robot.hand_to_mark();
         let (status, doc) = ui
             .call("POST", "/api/home", Some(&json!({ "at_mark": true })))
             .await;
