@@ -4,7 +4,6 @@
 //! does to it.
 
 mod common;
-#[allow(dead_code)]
 mod ui_common;
 
 use std::path::PathBuf;

@@ -203,7 +203,7 @@ fn search_and_correct<T: Transport + Clock>(
     if correction != [0; 2] {
         network.all_motors_off().map_err(driver(0))?;
         network.transport_mut().delay(super::SETTLE);
-        for axis in 0..2 {
+        for (axis, shift) in correction.into_iter().enumerate() {
             network
                 .axis(axis)
                 .and_then(|mut a| {
@@ -211,7 +211,7 @@ fn search_and_correct<T: Transport + Clock>(
                         .read_status(StatusItems::POSITION)?
                         .position
                         .map_or(0, Counts::get);
-                    a.set_position(Counts::new(here - correction[axis]))?;
+                    a.set_position(Counts::new(here - shift))?;
                     a.enable()
                 })
                 .map_err(driver(axis))?;

@@ -154,10 +154,8 @@ pub fn judge(
         return Err(NotHomed::BoardsChanged);
     }
     let run_not_closed = record.under_way_pid;
-    for axis in 0..2 {
-        let found = seen.counts[axis];
+    for (axis, (found, (low, high))) in seen.counts.into_iter().zip(range_counts).enumerate() {
         if run_not_closed.is_some() {
-            let (low, high) = range_counts[axis];
             if !(low..=high).contains(&found) {
                 return Err(NotHomed::OutOfRange { axis, found });
             }
