@@ -27,25 +27,12 @@ impl Robot {
     fn serve(s: &Scratch) -> Self {
         let link = s.0.join("nurse.pty");
         let pose_file = s.0.join("pose.json");
-        let server = KillOnDrop(
-            s.command(&[
-                "sim",
-                "serve",
-                "--link",
-                link.to_str().unwrap(),
-                "--pose-file",
-                pose_file.to_str().unwrap(),
-            ])
-            .stdout(Stdio::null())
-            .stderr(Stdio::null())
-            .spawn()
-            .unwrap(),
+        let server = common::serve_with(
+            s,
+            &link,
+            &["--pose-file", pose_file.to_str().unwrap()],
+            Some(&pose_file),
         );
-        let deadline = Instant::now() + Duration::from_secs(10);
-        while !(link.exists() && pose_file.exists()) {
-            assert!(Instant::now() < deadline, "no link or pose file appeared");
-            std::thread::sleep(Duration::from_millis(20));
-        }
         Self {
             server,
             link,

@@ -154,15 +154,28 @@ pub(crate) fn serve_on(s: &Scratch, link: &Path) -> KillOnDrop {
 
 /// `sim serve --link LINK` once its link is there, the robot not yet homed.
 pub(crate) fn serve_unhomed(s: &Scratch, link: &Path) -> KillOnDrop {
+    serve_with(s, link, &[], None)
+}
+
+/// `sim serve --link LINK MORE...`, once the link (and `also`, a file it writes, if given) is
+/// there.
+pub(crate) fn serve_with(
+    s: &Scratch,
+    link: &Path,
+    more: &[&str],
+    also: Option<&Path>,
+) -> KillOnDrop {
+    let mut args = vec!["sim", "serve", "--link", link.to_str().unwrap()];
+    args.extend_from_slice(more);
     let server = s
-        .command(&["sim", "serve", "--link", link.to_str().unwrap()])
+        .command(&args)
         .stdout(Stdio::null())
         .stderr(Stdio::null())
         .spawn()
         .unwrap();
     let server = KillOnDrop(server);
     let deadline = Instant::now() + Duration::from_secs(10);
-    while !link.exists() {
+    while !(link.exists() && also.is_none_or(Path::exists)) {
         assert!(Instant::now() < deadline, "no link appeared");
         std::thread::sleep(Duration::from_millis(20));
     }

@@ -121,7 +121,19 @@ struct Mover<'n, T: Transport + Clock> {
     stopped: &'n dyn Fn() -> bool,
 }
 
-impl<T: Transport + Clock> Mover<'_, T> {
+impl<'n, T: Transport + Clock> Mover<'n, T> {
+    fn new(
+        network: &'n mut Network<T>,
+        settings: SearchSettings,
+        stopped: &'n dyn Fn() -> bool,
+    ) -> Self {
+        Self {
+            network,
+            settings,
+            stopped,
+        }
+    }
+
     fn driver(axis: usize) -> impl Fn(DriverError) -> SearchError {
         move |source| SearchError::Driver {
             motor: axis + 1,
@@ -246,11 +258,7 @@ pub fn find_index<T: Transport + Clock>(
 ) -> Result<IndexFound, SearchError> {
     let half = settings.index_spacing_counts / 2;
     let (from, to) = (expected_counts - half, expected_counts + half);
-    let mut mover = Mover {
-        network,
-        settings,
-        stopped,
-    };
+    let mut mover = Mover::new(network, settings, stopped);
     mover.follow(axis, from, TRAVEL_COUNTS_S, |_| false)?;
     let driver = Mover::<T>::driver(axis);
     mover
@@ -301,11 +309,7 @@ pub fn travel<T: Transport + Clock>(
     settings: SearchSettings,
     stopped: &dyn Fn() -> bool,
 ) -> Result<(), SearchError> {
-    let mut mover = Mover {
-        network,
-        settings,
-        stopped,
-    };
+    let mut mover = Mover::new(network, settings, stopped);
     mover
         .follow(axis, goal, TRAVEL_COUNTS_S, |_| false)
         .map(drop)
