@@ -169,13 +169,15 @@ fn after_a_full_disk_the_served_boards_are_off_and_found_again() {
     let link = s.0.join("nurse.pty");
     let server = serve_on(&s, &link);
     // The store is made first, so that the run's log is what fills the disk: 500 KiB leaves it
-    // room for about a quarter of the figure eight.
+    // room for about a quarter of the figure eight. That data folder homes the robot for itself
+    // (homing records live in the data folder).
     let out = in_small_tmpfs(
         &s,
         "500k",
         &format!(
             r#"
             "$BIN" patient list > /dev/null
+            "$BIN" --port {link} home --commission --yes > /dev/null
             "$BIN" --json --port {link} exercise run figure-eight > "$OUT/result.json" 2> "$OUT/stderr"
             echo $? > "$OUT/status"
             "#,
