@@ -9,7 +9,7 @@ use nurse_picservo::codec::{
     CommandCode, Counts, IoFlags, LoadTrajectory, StatusItems, StatusReply, StopFlags, StopMotor,
 };
 use nurse_picservo::driver::{
-    Clock, DriverError, LinkStats, Network, NetworkConfig, Sampled, Transport,
+    Clock, DriverError, LinkStats, Network, NetworkConfig, Sampled, Timing, Transport,
 };
 
 use super::homing::{self, BusSeen, Keeper, NotHomed, RecordError, Trust};
@@ -132,7 +132,17 @@ impl<T: Transport + Clock> Device<T> {
             // The host keeps the path buffers topped up from this item of every reply.
             config.status_items |= StatusItems::PATH_POINTS_LEFT;
         }
-        let (network, fresh) = match homing::find_bus(transport, &config) {
+        // The in-process simulated device is built for this run at home, and is born homed:
+        // brought up and zeroed exactly as every simulated run and golden figure was measured
+        // (Network::init, then each counter zeroed below). A device on a port is found as it
+        // is, its counters kept, and judged by its record.
+        let born_homed = matches!(trust, Trust::BornHomed);
+        let up = if born_homed {
+            Network::init(transport, &config, Timing::default()).map(|network| (network, true))
+        } else {
+            homing::find_bus(transport, &config)
+        };
+        let (network, fresh) = match up {
             Ok(up) => up,
             Err(e) => return Err(homing::refuse_missing_board(&trust, e)),
         };
@@ -178,6 +188,9 @@ impl<T: Transport + Clock> Device<T> {
                 a.io_control(IoFlags::FAST_PATH)?;
             }
             a.set_gains(gains)?;
+            if born_homed {
+                a.reset_position()?;
+            }
             a.clear_bits()?;
         }
         device.enable()?;

@@ -9,8 +9,9 @@
 //! Only `nurse-ctl home` zeroes a counter or sends Hard Reset. Every other process finds the
 //! boards as they are, judges them with [`trust::judge`] before anything is energised, marks
 //! the record as held while it drives them ([`Keeper`]), and writes the counts at rest when it
-//! closes the bus. The in-process simulated device (no `--port`) is built at home with its
-//! counters at zero for every run: it is born homed and keeps no record.
+//! closes the bus. The in-process simulated device (no `--port`) is built at home for every
+//! run: it is born homed, brought up and zeroed at connection as it always was (a device that
+//! exists for one run), and keeps no record.
 
 pub mod procedure;
 pub mod record;
