@@ -220,7 +220,7 @@ fn search_and_correct<T: Transport + Clock>(
             search::travel(network, axis, 0, search, stopped)?;
         }
     }
-    let rad_per_count = std::f64::consts::TAU / f64::from(settings.counts_per_rev);
+    let encoders = settings.encoders();
     Ok([0, 1].map(|axis| AxisHomed {
         motor: axis + 1,
         index_found_counts: found[axis],
@@ -230,6 +230,6 @@ fn search_and_correct<T: Transport + Clock>(
             found[axis]
         },
         correction_counts: correction[axis],
-        correction_deg: (f64::from(correction[axis]) * rad_per_count).to_degrees(),
+        correction_deg: (f64::from(correction[axis]) * encoders[axis].rad_per_count()).to_degrees(),
     }))
 }
