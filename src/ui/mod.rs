@@ -97,6 +97,7 @@ pub fn router(state: AppState) -> Router {
         .route("/device", get(api::device))
         .route("/device/read", post(api::read_device))
         .route("/login", post(access::sign_in))
+        .route("/home", post(api::homing::home))
         .route("/live", get(live))
         .fallback(no_endpoint)
         .layer(axum::middleware::from_fn_with_state(
@@ -153,6 +154,7 @@ const DEVICE_ENDPOINTS: &[&str] = &[
     "/stop",
     "/device",
     "/device/read",
+    "/home",
     "/live",
 ];
 

@@ -5,6 +5,7 @@
 //! Here the exercise library, the preview, runs and the device; [`patients`] for profiles,
 //! prescriptions and progress, [`sessions`] for the history and its logs.
 
+pub mod homing;
 pub mod patients;
 pub mod sessions;
 
@@ -217,6 +218,7 @@ pub async fn device(State(state): State<AppState>) -> ApiResult<Json<Value>> {
         let (status, read_at) = runs.last_read().unzip();
         Ok(Json(json!({
             "device": global.port.clone().unwrap_or_else(|| "simulated".into()),
+            "homing": homing::panel_state(&global),
             "run_under_way": runs.under_way(),
             "status": status,
             "read_at": read_at,

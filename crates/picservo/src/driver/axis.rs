@@ -1,9 +1,9 @@
 //! One motor's board: gains, enabling, trajectories, stops and status.
 
 use crate::codec::{
-    AddPathPoints, Address, ClearBits, HomingFlags, IoControl, IoFlags, LoadTrajectory, NoOp,
-    PathPoints, ReadStatus, Request, ResetPosition, SetGain, SetHoming, StatusItems, StatusReply,
-    StopFlags, StopMotor,
+    AddPathPoints, Address, ClearBits, Counts, HomingFlags, IoControl, IoFlags, LoadTrajectory,
+    NoOp, PathPoints, ReadStatus, Request, ResetPosition, SetGain, SetHoming, StatusItems,
+    StatusReply, StopFlags, StopMotor,
 };
 
 use super::error::DriverError;
@@ -118,6 +118,15 @@ impl<'n, T: Transport> BoardHandle<'n, T> {
     /// A failed exchange.
     pub fn reset_position(&mut self) -> Result<StatusReply, DriverError> {
         self.send(ResetPosition::ToZero)
+    }
+
+    /// Loads the position counter with `position` (Reset Position, set to a value). Send it
+    /// with the motor off: the command position is not moved with it.
+    ///
+    /// # Errors
+    /// A failed exchange.
+    pub fn set_position(&mut self, position: Counts) -> Result<StatusReply, DriverError> {
+        self.send(ResetPosition::To(position))
     }
 
     /// Clears the latched status bits.
