@@ -973,7 +973,7 @@ fn after_a_session_an_older_refused_record_does_not_say_the_session_was_kept() {
     let out = device
         .scratch
         .command(&["--json", "exercise", "run", "circle", "--patient", "P1"])
-        .args(["--duration", "2", "--config"])
+        .args(["--duration", "3", "--config"])
         .arg(&config)
         .output()
         .unwrap();
