@@ -156,10 +156,21 @@ pub fn read(config: &Config, global: &GlobalOptions) -> anyhow::Result<StatusRes
     };
     // Whatever the reading gives, the bus is closed (boards back at their power-up speed).
     let read = read_boards(&mut network);
+    let home_positions = homing::procedure::read_home_positions(&mut network);
     let recorded = homing::procedure::recorded_boards(&network);
     let baud = network.bits_per_second();
     let _ = network.close();
-    let boards = read?;
+    let read = read.and_then(|boards| Ok((boards, home_positions?)));
+    let (boards, home_positions) = match read {
+        Ok(read) => read,
+        Err(e) => {
+            // A bring-up that fails here may have addressed boards that had restarted.
+            if let Some(place) = &place {
+                place.forget()?;
+            }
+            return Err(e);
+        }
+    };
     let counts = [0, 1].map(|axis| boards.get(axis).map_or(0, |b| b.position_counts));
     let params = config.geometry.params();
     let judged = match &place {
@@ -175,6 +186,7 @@ pub fn read(config: &Config, global: &GlobalOptions) -> anyhow::Result<StatusRes
                 fresh,
                 boards: recorded,
                 counts,
+                home_positions,
             };
             homing::check(place, &seen, range).map(|h| Some(h.record.homed_at_unix_s))
         }

@@ -144,7 +144,7 @@ impl<T: Transport + Clock> Device<T> {
         };
         let (network, fresh) = match up {
             Ok(up) => up,
-            Err(e) => return Err(homing::refuse_missing_board(&trust, e)),
+            Err(e) => return Err(homing::refuse_failed_bring_up(&trust, e)),
         };
         let mut device = Self {
             network: Some(network),
@@ -162,13 +162,28 @@ impl<T: Transport + Clock> Device<T> {
             joint_max_rad,
         } = trust
         {
-            let counts = device.read()?.counts;
+            let read = device.read().map(|r| r.counts).and_then(|counts| {
+                let home = homing::procedure::read_home_positions(device.net())?;
+                Ok((counts, home))
+            });
+            let (counts, home_positions) = match read {
+                Ok(read) => read,
+                Err(e) => {
+                    let trust = Trust::Record {
+                        place,
+                        joint_min_rad,
+                        joint_max_rad,
+                    };
+                    return Err(homing::refuse_failed_bring_up(&trust, e));
+                }
+            };
             let range = homing::range_counts(&device.encoders, joint_min_rad, joint_max_rad)
                 .map_err(ConnectError::Range)?;
             let seen = BusSeen {
                 fresh,
                 boards: homing::procedure::recorded_boards(device.net_ref()),
                 counts,
+                home_positions,
             };
             let homed = homing::check(&place, &seen, range).map_err(ConnectError::NotHomed)?;
             if let Some(pid) = homed.run_not_closed {

@@ -59,21 +59,27 @@ pub enum Trust {
     },
 }
 
-/// A bring-up that failed: with [`Trust::Record`], a board that does not answer makes the
-/// device not homed (and loses its record: that board may have lost its supply); anything else
-/// is the bus's failure.
+/// A bring-up that failed: with [`Trust::Record`] the device is not homed and loses its
+/// record, whatever failed (a board that does not answer may have lost its supply, and a
+/// bring-up that failed after addressing fresh boards leaves them looking addressed), as
+/// `status` does; the in-process simulated device's failure is the bus's.
 #[must_use]
-pub fn refuse_missing_board(
+pub fn refuse_failed_bring_up(
     trust: &Trust,
     e: nurse_picservo::driver::DriverError,
 ) -> crate::run::device::ConnectError {
     use crate::run::device::ConnectError;
-    match (trust, &e) {
-        (Trust::Record { place, .. }, nurse_picservo::driver::DriverError::BoardCount { .. }) => {
-            let why = NotHomed::BoardMissing(e.to_string());
+    match trust {
+        Trust::Record { place, .. } => {
+            let why = match e {
+                nurse_picservo::driver::DriverError::BoardCount { .. } => {
+                    NotHomed::BoardMissing(e.to_string())
+                }
+                _ => NotHomed::BringUpFailed(e.to_string()),
+            };
             ConnectError::NotHomed(forget_for(place, &why).err().unwrap_or(why))
         }
-        _ => ConnectError::Driver(e),
+        Trust::BornHomed => ConnectError::Driver(e),
     }
 }
 
@@ -162,6 +168,7 @@ impl Keeper {
         homed_by: HomedBy,
         boards: Vec<RecordedBoard>,
         counts: [i32; 2],
+        home_positions: [i32; 2],
     ) -> Result<Self, RecordError> {
         let now = record::unix_now_s();
         let record = HomingRecord {
@@ -174,6 +181,7 @@ impl Keeper {
             recorded_at_unix_s: now,
             under_way_pid: Some(std::process::id()),
             homing_under_way: false,
+            home_positions,
         };
         place.save(&record)?;
         Ok(Self { place, record })

@@ -66,6 +66,57 @@ pub enum HomeError {
     /// The record could not be written.
     #[error("{0}")]
     Record(#[from] RecordError),
+    /// The index found lies too far from the commissioned one to be the same pulse.
+    #[error(
+        "M{motor}: the index was found {correction_deg:.2} deg from where commissioning put it, \
+         beyond the {MAX_CORRECTION_DEG} deg a hand's error at the mark can explain (it may be \
+         the neighbouring index): put the arm at the home alignment mark again, with care, and \
+         home again"
+    )]
+    CorrectionTooLarge {
+        /// 1 or 2.
+        motor: usize,
+        /// The correction it would have needed, degrees at the joint.
+        correction_deg: f64,
+    },
+    /// A capture latched exactly count 0, which a power-up leaves in the register too, so it
+    /// cannot tell the boards' restart from their homing.
+    #[error(
+        "M{motor}: the index capture latched count 0, which cannot vouch for the boards \
+         (a power-up clears the home register to 0): move the arm slightly off the mark and \
+         home again"
+    )]
+    CaptureAtZero {
+        /// 1 or 2.
+        motor: usize,
+    },
+}
+
+/// The largest correction `home` applies to the hand-set zero, degrees at the joint. The index
+/// comes every 360/71 = 5.07 deg; commissioning and each homing are set at the mark by hand
+/// within 1.5 deg each, so the right index lies within 3.0 deg of the commissioned count and a
+/// wrong one at least 5.07 - 3.0 = 2.07 deg from it. A correction beyond 2.0 deg is refused
+/// (the operator puts the arm at the mark again) rather than trusted.
+pub const MAX_CORRECTION_DEG: f64 = 2.0;
+
+/// Refuses a `correction_counts` of `motor` (1 or 2) larger than [`MAX_CORRECTION_DEG`] at
+/// `rad_per_count`, else gives it in degrees.
+///
+/// # Errors
+/// [`HomeError::CorrectionTooLarge`].
+pub fn checked_correction_deg(
+    motor: usize,
+    correction_counts: i32,
+    rad_per_count: f64,
+) -> Result<f64, HomeError> {
+    let correction_deg = (f64::from(correction_counts) * rad_per_count).to_degrees();
+    if correction_deg.abs() > MAX_CORRECTION_DEG {
+        return Err(HomeError::CorrectionTooLarge {
+            motor,
+            correction_deg,
+        });
+    }
+    Ok(correction_deg)
 }
 
 /// Runs the procedure on `transport` for `place`'s port. `commissioning` is `None` when
@@ -92,6 +143,7 @@ pub fn home<T: Transport + Clock>(
         recorded_at_unix_s: unix_now_s(),
         under_way_pid: Some(std::process::id()),
         homing_under_way: true,
+        home_positions: [0; 2],
     })?;
     let config = NetworkConfig {
         bits_per_second: baud,
@@ -106,6 +158,7 @@ pub fn home<T: Transport + Clock>(
     let closing = network.all_motors_off();
     network.transport_mut().delay(super::SETTLE);
     let counts = read_counts(&mut network);
+    let home_positions = read_home_positions(&mut network);
     let boards = recorded_boards(&network);
     let closed = network.close().map(drop).map_err(|(e, _)| e);
     let axes = result?;
@@ -114,6 +167,15 @@ pub fn home<T: Transport + Clock>(
         motor: 0,
         source: e,
     })?;
+    let home_positions = home_positions.map_err(|e| SearchError::Driver {
+        motor: 0,
+        source: e,
+    })?;
+    // The registers hold the captured index counts (the counter's frame before any shift):
+    // the token every later bring-up compares with the record.
+    if let Some(axis) = home_positions.iter().position(|&h| h == 0) {
+        return Err(HomeError::CaptureAtZero { motor: axis + 1 });
+    }
     let commissioned = commissioning.is_none();
     if commissioned {
         place.save_commissioning(&Commissioning {
@@ -127,7 +189,7 @@ pub fn home<T: Transport + Clock>(
     } else {
         HomedBy::IndexPulse
     };
-    Keeper::homed(place.clone(), homed_by, boards, counts)?.at_rest(counts)?;
+    Keeper::homed(place.clone(), homed_by, boards, counts, home_positions)?.at_rest(counts)?;
     Ok(HomeReport {
         port: place.port().to_owned(),
         commissioned,
@@ -148,6 +210,21 @@ pub fn recorded_boards<T: Transport>(network: &Network<T>) -> Vec<RecordedBoard>
             version: b.device.version,
         })
         .collect()
+}
+
+/// Both boards' Home Position registers (the token of [`HomingRecord::home_positions`]).
+///
+/// # Errors
+/// A failed exchange.
+pub fn read_home_positions<T: Transport>(
+    network: &mut Network<T>,
+) -> Result<[i32; 2], DriverError> {
+    let mut home = [0; 2];
+    for (axis, h) in home.iter_mut().enumerate() {
+        let reply = network.axis(axis)?.read_status(StatusItems::HOME)?;
+        *h = reply.home.map_or(0, Counts::get);
+    }
+    Ok(home)
 }
 
 /// Both boards' encoder counts.
@@ -189,10 +266,19 @@ fn search_and_correct<T: Transport + Clock>(
     }
     let search = SearchSettings::new(settings.counts_per_rev, settings.amps_per_adc_count);
     let expected = commissioning.map_or([0; 2], |c| c.index_counts);
+    let encoders = settings.encoders();
     let mut found = [0; 2];
+    let mut correction_deg = [0.0; 2];
     for axis in 0..2 {
         found[axis] =
             search::find_index(network, axis, expected[axis], search, stopped)?.index_counts;
+        if commissioning.is_some() {
+            correction_deg[axis] = checked_correction_deg(
+                axis + 1,
+                found[axis] - expected[axis],
+                encoders[axis].rad_per_count(),
+            )?;
+        }
         // Back to the mark before the other motor moves: the linkage keeps its square.
         search::travel(network, axis, 0, search, stopped)?;
     }
@@ -220,7 +306,6 @@ fn search_and_correct<T: Transport + Clock>(
             search::travel(network, axis, 0, search, stopped)?;
         }
     }
-    let encoders = settings.encoders();
     Ok([0, 1].map(|axis| AxisHomed {
         motor: axis + 1,
         index_found_counts: found[axis],
@@ -230,6 +315,6 @@ fn search_and_correct<T: Transport + Clock>(
             found[axis]
         },
         correction_counts: correction[axis],
-        correction_deg: (f64::from(correction[axis]) * encoders[axis].rad_per_count()).to_degrees(),
+        correction_deg: correction_deg[axis],
     }))
 }

@@ -15,8 +15,9 @@ use crate::store::folder;
 /// The folder of homing records in the data folder.
 pub const HOMING_FOLDER: &str = "homing";
 
-/// The version of the record's format; a record of another one is not trusted.
-pub const RECORD_FORMAT: u32 = 1;
+/// The version of the record's format; a record of another one is not trusted (format 1 had
+/// no [`HomingRecord::home_positions`], so its device must be homed again).
+pub const RECORD_FORMAT: u32 = 2;
 
 /// How a device was last homed.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
@@ -44,7 +45,7 @@ pub struct RecordedBoard {
 pub struct HomingRecord {
     /// [`RECORD_FORMAT`].
     pub format: u32,
-    /// The serial port, as given.
+    /// The serial port, its canonical path (see [`RecordPlace::new`]).
     pub port: String,
     /// When it was homed, seconds since the Unix epoch.
     pub homed_at_unix_s: u64,
@@ -61,6 +62,11 @@ pub struct HomingRecord {
     pub under_way_pid: Option<u32>,
     /// Whether that process is homing (its counters are then not yet known).
     pub homing_under_way: bool,
+    /// Each board's Home Position register as `home` left it: the index count its capture
+    /// latched, in the counter's frame of that moment. The register is cleared at power-up and
+    /// written only by a Set Homing capture, which nothing but `home` arms, so boards that
+    /// still hold these two values have not restarted since (`docs/device.md`, "Home").
+    pub home_positions: [i32; 2],
 }
 
 /// The encoder index of each motor, measured once per device by `home --commission`: where it
@@ -135,12 +141,19 @@ pub enum RecordError {
 }
 
 impl RecordPlace {
-    /// `port`'s records in the data folder `data_dir`.
+    /// `port`'s records in the data folder `data_dir`, keyed by the port's canonical path
+    /// (`std::fs::canonicalize`: links such as `/dev/serial/by-id/...` resolved), so that every
+    /// spelling of one port names one robot's record; a port that cannot be resolved is kept as
+    /// given.
     #[must_use]
     pub fn new(data_dir: &Path, port: &str) -> Self {
+        let port = std::fs::canonicalize(port)
+            .ok()
+            .and_then(|p| p.to_str().map(str::to_owned))
+            .unwrap_or_else(|| port.to_owned());
         Self {
             folder: data_dir.join(HOMING_FOLDER),
-            port: port.to_owned(),
+            port,
         }
     }
 
@@ -293,7 +306,26 @@ mod tests {
             recorded_at_unix_s: 1_700_000_100,
             under_way_pid: None,
             homing_under_way: false,
+            home_positions: [1234, -987],
         }
+    }
+
+    #[test]
+    fn every_spelling_of_a_port_names_one_record() {
+        let dir = scratch("spelling");
+        let _ = std::fs::create_dir_all(&dir);
+        let device = dir.join("ttyUSB7");
+        std::fs::write(&device, b"").unwrap();
+        let link = dir.join("usb-FTDI_by-id");
+        std::os::unix::fs::symlink(&device, &link).unwrap();
+        let by_link = RecordPlace::new(&dir, link.to_str().unwrap());
+        let by_name = RecordPlace::new(&dir, device.to_str().unwrap());
+        let dotted = RecordPlace::new(&dir, dir.join(".").join("ttyUSB7").to_str().unwrap());
+        assert_eq!(by_link.record_path(), by_name.record_path());
+        assert_eq!(dotted.record_path(), by_name.record_path());
+        by_link.save(&record(by_link.port())).unwrap();
+        assert_eq!(by_name.load().unwrap(), Some(record(by_name.port())));
+        let _ = std::fs::remove_dir_all(&dir);
     }
 
     #[test]

@@ -21,6 +21,8 @@ pub struct BusSeen {
     pub boards: Vec<RecordedBoard>,
     /// Their encoder counts, M1 and M2.
     pub counts: [i32; 2],
+    /// Their Home Position registers, M1 and M2 (Read Status with the home item).
+    pub home_positions: [i32; 2],
 }
 
 /// Why the host does not trust the counters: the arm must be homed.
@@ -41,6 +43,18 @@ pub enum NotHomed {
     BoardMissing(String),
     /// Other boards than the ones homed answer on the port.
     BoardsChanged,
+    /// Bring-up failed (after it may have addressed boards that had restarted).
+    BringUpFailed(String),
+    /// A board's Home Position register no longer holds the index count `home` latched in
+    /// it: the board restarted (its supply was cut) since homing, whoever addressed it since.
+    HomeTokenLost {
+        /// 0 for M1, 1 for M2.
+        axis: usize,
+        /// The register as `home` left it.
+        recorded: i32,
+        /// The register now.
+        found: i32,
+    },
     /// A counter lies too far from the count recorded when the motors were last at rest.
     CountsDisagree {
         /// 0 for M1, 1 for M2.
@@ -71,9 +85,21 @@ impl std::fmt::Display for NotHomed {
                  counters no longer know where the arm is",
             ),
             Self::BoardMissing(why) => write!(f, "a board does not answer ({why})"),
+            Self::BringUpFailed(why) => write!(f, "the device did not come up ({why})"),
             Self::BoardsChanged => {
                 f.write_str("other boards answer on the port than the ones homed")
             }
+            Self::HomeTokenLost {
+                axis,
+                recorded,
+                found,
+            } => write!(
+                f,
+                "M{}'s board holds home position {found} where homing left {recorded}: it has \
+                 restarted (its supply was cut) since homing, so its counter no longer knows \
+                 where the arm is",
+                axis + 1
+            ),
             Self::CountsDisagree {
                 axis,
                 recorded,
@@ -122,6 +148,10 @@ pub struct Homed {
 /// - No record, a record that cannot be read, or a homing that did not finish: not homed.
 /// - Boards that answer as at power-up: not homed, whatever the record says.
 /// - Other boards (addresses, types, versions): not homed.
+/// - A Home Position register that differs from the record's: not homed, whichever kind of
+///   record (at rest, or left by a run that did not close the bus). Only `home` arms the
+///   capture that writes it and a power-up clears it, so this catches a power cycle even after
+///   another process (another data folder, a bring-up that failed) addressed the fresh boards.
 /// - A record written at rest: each counter within [`TOLERANCE_COUNTS`] of the recorded one.
 /// - A record left by a run that did not close the bus (the process killed, the computer
 ///   restarted): the boards, still powered, stopped on their own and kept counting, so their
@@ -152,6 +182,20 @@ pub fn judge(
     }
     if record.boards != seen.boards {
         return Err(NotHomed::BoardsChanged);
+    }
+    for (axis, (found, recorded)) in seen
+        .home_positions
+        .into_iter()
+        .zip(record.home_positions)
+        .enumerate()
+    {
+        if found != recorded {
+            return Err(NotHomed::HomeTokenLost {
+                axis,
+                recorded,
+                found,
+            });
+        }
     }
     let run_not_closed = record.under_way_pid;
     for (axis, (found, (low, high))) in seen.counts.into_iter().zip(range_counts).enumerate() {
@@ -206,14 +250,19 @@ mod tests {
             recorded_at_unix_s: 2,
             under_way_pid,
             homing_under_way: false,
+            home_positions: HOME,
         }
     }
+
+    /// The index counts `home` latched (in the tests' records).
+    const HOME: [i32; 2] = [1234, -987];
 
     fn seen(fresh: bool, counts: [i32; 2]) -> BusSeen {
         BusSeen {
             fresh,
             boards: BOARDS.to_vec(),
             counts,
+            home_positions: HOME,
         }
     }
 
@@ -278,6 +327,38 @@ mod tests {
             judged(record([0, 0], None), &other),
             Err(NotHomed::BoardsChanged)
         );
+    }
+
+    /// Boards power-cycled and then addressed by another process no longer look fresh, and
+    /// at home their counters read what the record says: only the cleared Home Position
+    /// register tells, for a record at rest and for one left by a killed run alike.
+    #[test]
+    fn boards_addressed_since_a_power_cycle_are_refused_by_their_cleared_home_register() {
+        let mut cycled = seen(false, [0, 0]);
+        cycled.home_positions = [0, 0];
+        for under_way in [None, Some(4242)] {
+            assert_eq!(
+                judged(record([0, 0], under_way), &cycled),
+                Err(NotHomed::HomeTokenLost {
+                    axis: 0,
+                    recorded: 1234,
+                    found: 0
+                })
+            );
+        }
+        let mut one = seen(false, [0, 0]);
+        one.home_positions[1] = 0;
+        assert!(matches!(
+            judged(record([0, 0], Some(4242)), &one),
+            Err(NotHomed::HomeTokenLost { axis: 1, .. })
+        ));
+        let line = NotHomed::HomeTokenLost {
+            axis: 1,
+            recorded: -987,
+            found: 0,
+        }
+        .refusal_line();
+        assert!(line.contains("M2's board holds home position 0"), "{line}");
     }
 
     #[test]
