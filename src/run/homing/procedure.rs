@@ -318,3 +318,142 @@ fn search_and_correct<T: Transport + Clock>(
         correction_deg: correction_deg[axis],
     }))
 }
+
+#[cfg(test)]
+mod tests {
+    use nurse_picservo::codec::{Gains, SetGain};
+    use nurse_picservo::emulator::{Bus, IdealAxisParameters, IdealPlant};
+
+    use super::*;
+
+    /// Counts at the joint per degree (284,000 counts a turn).
+    const COUNTS_PER_DEG: f64 = 284_000.0 / 360.0;
+
+    /// Where the home alignment mark lies on the ideal plant's encoder, counts: its index
+    /// pulses come every 4000 counts (one motor turn), at 0, so 700 counts below the mark.
+    const MARK_COUNTS: f64 = 700.0;
+
+    fn counts(deg: f64) -> i32 {
+        (deg * COUNTS_PER_DEG).round() as i32
+    }
+
+    fn settings() -> RunSettings {
+        let mut settings = RunSettings::prototype();
+        settings.gains = SetGain {
+            gains: Gains {
+                ki: 0,
+                integration_limit: 0,
+                ..Gains::EXAMPLE
+            },
+            step_multiplier: Some(1),
+        };
+        settings.amps_per_adc_count = 1.0 / 39.0;
+        settings
+    }
+
+    /// `home` on an ideal plant whose arm the operator left `homing_deg` off the mark, the
+    /// index commissioned with the arm `commissioning_deg` off it.
+    fn home_with(
+        name: &str,
+        commissioning_deg: f64,
+        homing_deg: f64,
+    ) -> Result<HomeReport, HomeError> {
+        let params = IdealAxisParameters {
+            index_period_counts: 4000,
+            ..IdealAxisParameters::DEFAULT
+        };
+        let mut plant = IdealPlant::with_parameters(vec![params; 2]);
+        for axis in 0..2 {
+            plant.place(axis, MARK_COUNTS + f64::from(counts(homing_deg)));
+        }
+        let bus = Bus::new(plant, 2).unwrap();
+        let dir = std::env::temp_dir().join(format!(
+            "nurse-homing-procedure-{name}-{}",
+            std::process::id()
+        ));
+        let _ = std::fs::remove_dir_all(&dir);
+        let place = RecordPlace::new(&dir, "/dev/ttyIDEAL");
+        // The index as commissioning saw it, counts from its hand-set zero.
+        let commissioned = -(MARK_COUNTS as i32 + counts(commissioning_deg));
+        let commissioning = Commissioning {
+            format: RECORD_FORMAT,
+            index_counts: [commissioned; 2],
+            commissioned_at_unix_s: 1,
+        };
+        let settings = settings();
+        let result = home(
+            bus,
+            NetworkConfig::NURSE.bits_per_second,
+            &settings,
+            &place,
+            Some(commissioning),
+            &|| false,
+        );
+        let record = place.load();
+        let _ = std::fs::remove_dir_all(&dir);
+        if let Ok(report) = &result {
+            let record = record.unwrap().unwrap();
+            assert!(!record.homing_under_way);
+            // The token: each board's capture, in the frame of its hand-set zero.
+            assert_eq!(
+                record.home_positions,
+                report.axes.map(|a| a.index_found_counts)
+            );
+        } else {
+            // A refused homing leaves the device not homed.
+            assert!(record.unwrap().unwrap().homing_under_way);
+        }
+        result
+    }
+
+    #[test]
+    fn hand_errors_a_correction_within_the_limit_apart_find_the_right_index() {
+        // +1.0 deg at commissioning, -0.9 deg now: 1.9 deg apart.
+        let report = home_with("right", 1.0, -0.9).unwrap();
+        let expected = counts(1.0) - counts(-0.9);
+        for axis in report.axes {
+            assert!(
+                (axis.correction_counts - expected).abs() <= 2,
+                "M{}: corrected by {} counts, the hands were {expected} apart",
+                axis.motor,
+                axis.correction_counts
+            );
+            assert!((axis.correction_deg - 1.9).abs() < 0.01, "{axis:?}");
+        }
+    }
+
+    /// The bug: the pass of one turn centred on the commissioned index found the neighbouring
+    /// index when the two hand-set zeros lay more than half a turn (2.53 deg) apart, and the
+    /// counter was shifted by it, a whole turn (5.07 deg) off.
+    #[test]
+    fn hand_errors_beyond_half_a_turn_apart_never_lock_onto_the_neighbouring_index() {
+        for (name, commissioning_deg, homing_deg) in [
+            ("wide", 1.4, -1.4),
+            ("widest", 1.5, -1.53),
+            ("wide-up", -1.5, 1.53),
+        ] {
+            let err = home_with(name, commissioning_deg, homing_deg).unwrap_err();
+            let HomeError::CorrectionTooLarge {
+                motor,
+                correction_deg,
+            } = err
+            else {
+                panic!("{name}: {err}");
+            };
+            assert_eq!(motor, 1, "{name}");
+            // The neighbour's correction: the hands' difference less a whole turn.
+            let turn_deg = 360.0 / 71.0;
+            let neighbour = commissioning_deg - homing_deg;
+            let neighbour = neighbour - turn_deg * neighbour.signum();
+            assert!(
+                (correction_deg - neighbour).abs() < 0.01,
+                "{name}: {correction_deg} deg, the neighbour at {neighbour}"
+            );
+            let line = err.to_string();
+            assert!(
+                line.contains("put the arm at the home alignment mark again"),
+                "{line}"
+            );
+        }
+    }
+}
