@@ -33,7 +33,11 @@ fn power_cycle_then_status_elsewhere(s: &Scratch, server_pid: u32, link: &Path) 
     std::thread::sleep(Duration::from_millis(300));
     let other = s.0.join("other-data");
     let out = on(s, link, &other, &["status"]);
-    assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
     let v: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
     assert_eq!(v["fresh"], true, "{v}");
     assert_eq!(v["homed"], false, "{v}");
