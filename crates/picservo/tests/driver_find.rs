@@ -207,3 +207,74 @@ fn find_survives_a_corrupting_line_whatever_the_boards_were_left_as() {
         );
     }
 }
+
+/// The bus with every reply lost, from the first Set Address to the power-up address 0 on,
+/// for `lose` reads: a Set Address the board took, its reply lost, then reads at the new
+/// address lost too.
+struct LostAfterSetAddress {
+    bus: Bus<IdealPlant>,
+    lose: u32,
+    armed: bool,
+}
+
+impl Transport for LostAfterSetAddress {
+    fn write_all(&mut self, bytes: &[u8]) -> Result<(), nurse_picservo::driver::TransportError> {
+        // Header 0xAA, address 0, Set Address (command 0x1, two data bytes).
+        if !self.armed && bytes.len() >= 3 && bytes[..3] == [0xAA, 0x00, 0x21] {
+            self.armed = true;
+        }
+        self.bus.write_all(bytes)
+    }
+
+    fn read(
+        &mut self,
+        buf: &mut [u8],
+        timeout: Duration,
+    ) -> Result<usize, nurse_picservo::driver::TransportError> {
+        if self.armed && self.lose > 0 {
+            self.lose -= 1;
+            while self.bus.read(buf, timeout)? > 0 {}
+            return Ok(0);
+        }
+        self.bus.read(buf, timeout)
+    }
+
+    fn set_baud(
+        &mut self,
+        bits_per_second: u32,
+    ) -> Result<(), nurse_picservo::driver::TransportError> {
+        self.bus.set_baud(bits_per_second)
+    }
+
+    fn clear_input(&mut self) -> Result<(), nurse_picservo::driver::TransportError> {
+        self.bus.clear_input()
+    }
+
+    fn delay(&mut self, duration: Duration) {
+        self.bus.delay(duration);
+    }
+}
+
+/// The bug: a Set Address that was taken, its reply and the two reads at the new address lost,
+/// was sent again, and the next board in the chain (listening at 0 since the first left it)
+/// took the same address.
+#[test]
+fn a_taken_set_address_whose_read_back_is_lost_twice_is_not_sent_again() {
+    let transport = LostAfterSetAddress {
+        bus: bus(),
+        lose: 3,
+        armed: false,
+    };
+    let (network, found) = Network::find(transport, &NetworkConfig::NURSE, Timing::default())
+        .unwrap_or_else(|e| panic!("find: {e}"));
+    assert_eq!(found.boards_found, 2);
+    let mut addresses: Vec<u8> = network
+        .transport()
+        .bus
+        .boards()
+        .iter()
+        .map(|b| b.address().get())
+        .collect();
+    addresses.sort_unstable();
+    assert_eq!(addresses, [1, 2], "each board its own address");
+}

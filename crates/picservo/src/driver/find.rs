@@ -135,8 +135,10 @@ pub(super) fn probe_board<T: Transport>(
 /// Set Address cannot be repeated blindly: the board that takes it leaves address 0 and lowers
 /// its ADDR_OUT, which enables the next board in the chain at address 0 (datasheet, 4.1
 /// Addressing), so a second copy would give the next board the same address. After a damaged
-/// or lost reply the new address is read back instead: a board answering there took it; if
-/// none does, the board is still at 0 and the command is sent again.
+/// or lost reply the new address is read back instead, in [`READ_BACK_ROUNDS`] rounds with
+/// growing waits: a board answering there took it, and Set Address is never sent again; only
+/// when none answers in every round is the board taken to be still at 0 and the command sent
+/// again.
 ///
 /// `silence_is_absence`: a first attempt met with silence means nobody listens at 0 (the end of
 /// the chain, as [`Network::init`] probes it); otherwise the caller knows a board is there and
@@ -169,7 +171,7 @@ pub(super) fn assign_address<T: Transport>(
             Err(_) => {}
         }
         link.resync(code, Address::POWER_UP.get())?;
-        if probe_board(link, address, StatusItems::DEVICE_ID)?.is_some() {
+        if taken_at(link, address)? {
             return Ok(true);
         }
     }
@@ -177,6 +179,28 @@ pub(super) fn assign_address<T: Transport>(
         address: address.get(),
         attempts,
     })
+}
+
+/// How many times [`assign_address`] looks for a board at the new address after a Set
+/// Address whose reply was lost, before it concludes that none took it and sends Set Address
+/// again: a resend that a board had taken gives the next board in the chain the same address,
+/// so the read-back must be far more certain than one lost reply.
+const READ_BACK_ROUNDS: u32 = 4;
+
+/// The wait before each read-back round, times the round's number (20, 40, 60, 80 ms): a
+/// board still busy, or a reply held up in a USB adapter, gets time to answer.
+const READ_BACK_WAIT: Duration = Duration::from_millis(20);
+
+/// Whether a board answers at `address`: [`READ_BACK_ROUNDS`] rounds of [`probe_board`] (each
+/// up to two silences), with growing waits between them.
+fn taken_at<T: Transport>(link: &mut Link<T>, address: Address) -> Result<bool, DriverError> {
+    for round in 1..=READ_BACK_ROUNDS {
+        link.transport_mut().delay(READ_BACK_WAIT * round);
+        if probe_board(link, address, StatusItems::DEVICE_ID)?.is_some() {
+            return Ok(true);
+        }
+    }
+    Ok(false)
 }
 
 /// A board located during the search: where it answers now, and what it said.
