@@ -8,8 +8,8 @@
 
 mod common;
 
-use std::path::Path;
-use std::process::{Output, Stdio};
+use std::path::{Path, PathBuf};
+use std::process::Output;
 use std::time::Duration;
 
 use common::{Scratch, one_real_time_run_at_a_time, refused, signal};
@@ -49,12 +49,19 @@ fn refused_as_restarted(out: &Output) {
     assert!(stderr.contains("has restarted"), "{stderr}");
 }
 
+/// A served robot, commissioned and homed with the scratch folder (the robot's own data
+/// folder), and the link to its port.
+fn homed_robot(name: &str) -> (Scratch, PathBuf, common::KillOnDrop) {
+    let s = Scratch::new(name);
+    let link = s.0.join("nurse.pty");
+    let server = common::serve_on(&s, &link);
+    (s, link, server)
+}
+
 #[test]
 fn a_power_cycle_after_a_run_at_rest_is_refused_after_another_folders_status() {
     let _turn = one_real_time_run_at_a_time();
-    let s = Scratch::new("power-cycle-at-rest");
-    let link = s.0.join("nurse.pty");
-    let server = common::serve_on(&s, &link);
+    let (s, link, server) = homed_robot("power-cycle-at-rest");
     let home_dir = s.0.clone();
     // The record at rest at home: counters about 0, as they are again after the power cycle.
     let v = on(&s, &link, &home_dir, &["status"]);
@@ -72,23 +79,10 @@ fn a_power_cycle_after_a_run_at_rest_is_refused_after_another_folders_status() {
 #[test]
 fn a_power_cycle_after_a_killed_run_is_refused_after_another_folders_status() {
     let _turn = one_real_time_run_at_a_time();
-    let s = Scratch::new("power-cycle-held");
-    let link = s.0.join("nurse.pty");
-    let server = common::serve_on(&s, &link);
+    let (s, link, server) = homed_robot("power-cycle-held");
     let home_dir = s.0.clone();
     // A run killed mid-exercise leaves the record "held": only the joint limits were checked.
-    let mut killed = s
-        .command(&[
-            "--port",
-            link.to_str().unwrap(),
-            "exercise",
-            "run",
-            "circle",
-        ])
-        .stdout(Stdio::null())
-        .stderr(Stdio::null())
-        .spawn()
-        .unwrap();
+    let mut killed = common::spawn_exercise(&s, &link, "circle");
     std::thread::sleep(Duration::from_secs(3));
     killed.kill().unwrap();
     killed.wait().unwrap();
