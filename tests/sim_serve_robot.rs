@@ -8,10 +8,9 @@
 mod common;
 
 use std::path::{Path, PathBuf};
-use std::process::Stdio;
 use std::time::{Duration, Instant};
 
-use common::{KillOnDrop, Scratch, one_real_time_run_at_a_time, signal, stop_server};
+use common::{KillOnDrop, Scratch, one_real_time_run_at_a_time, serve_with, signal, stop_server};
 use nurse_picservo::codec::{LoadTrajectory, SetGain};
 use nurse_picservo::driver::{
     BusFound, Network, NetworkConfig, POWER_UP_BAUD, SerialTransport, Timing, Transport as _,
@@ -56,27 +55,12 @@ impl Robot {
         let s = Scratch::new(name);
         let link = s.0.join("robot.pty");
         let pose_file = s.0.join("pose.json");
-        let server = KillOnDrop(
-            s.command(&[
-                "sim",
-                "serve",
-                "--link",
-                link.to_str().unwrap(),
-                "--pose-file",
-                pose_file.to_str().unwrap(),
-                "--seed",
-                "7",
-            ])
-            .stdout(Stdio::null())
-            .stderr(Stdio::null())
-            .spawn()
-            .unwrap(),
+        let server = serve_with(
+            &s,
+            &link,
+            &["--pose-file", pose_file.to_str().unwrap(), "--seed", "7"],
+            Some(&pose_file),
         );
-        let deadline = Instant::now() + Duration::from_secs(10);
-        while !(link.exists() && pose_file.exists()) {
-            assert!(Instant::now() < deadline, "no link or pose file appeared");
-            std::thread::sleep(Duration::from_millis(20));
-        }
         Self {
             server,
             link,

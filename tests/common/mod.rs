@@ -137,19 +137,7 @@ impl Drop for KillOnDrop {
 pub(crate) fn handgrip_on(s: &Scratch, link: &Path, extra: &[&str]) -> KillOnDrop {
     let mut args = vec!["sim", "handgrip", "--link", link.to_str().unwrap()];
     args.extend_from_slice(extra);
-    let child = KillOnDrop(
-        s.command(&args)
-            .stdout(Stdio::null())
-            .stderr(Stdio::null())
-            .spawn()
-            .unwrap(),
-    );
-    let deadline = Instant::now() + Duration::from_secs(30);
-    while !link.exists() {
-        assert!(Instant::now() < deadline, "no link appeared");
-        std::thread::sleep(Duration::from_millis(20));
-    }
-    child
+    spawn_until_there(s, &args, &[link], Duration::from_secs(30))
 }
 
 /// `sim serve --link LINK` with the scratch folder, once its link is there and the served robot
@@ -187,19 +175,31 @@ pub(crate) fn serve_with(
 ) -> KillOnDrop {
     let mut args = vec!["sim", "serve", "--link", link.to_str().unwrap()];
     args.extend_from_slice(more);
-    let server = s
-        .command(&args)
-        .stdout(Stdio::null())
-        .stderr(Stdio::null())
-        .spawn()
-        .unwrap();
-    let server = KillOnDrop(server);
-    let deadline = Instant::now() + Duration::from_secs(10);
-    while !(link.exists() && also.is_none_or(Path::exists)) {
-        assert!(Instant::now() < deadline, "no link appeared");
+    let files: Vec<&Path> = std::iter::once(link).chain(also).collect();
+    spawn_until_there(s, &args, &files, Duration::from_secs(10))
+}
+
+/// `nurse-ctl ARGS` with the scratch folder, its output thrown away, once every one of `files`
+/// is there (a server's link, the files it writes): within `patience`, or the test fails.
+fn spawn_until_there(
+    s: &Scratch,
+    args: &[&str],
+    files: &[&Path],
+    patience: Duration,
+) -> KillOnDrop {
+    let child = KillOnDrop(
+        s.command(args)
+            .stdout(Stdio::null())
+            .stderr(Stdio::null())
+            .spawn()
+            .unwrap(),
+    );
+    let deadline = Instant::now() + patience;
+    while !files.iter().all(|f| f.exists()) {
+        assert!(Instant::now() < deadline, "{args:?}: no {files:?} appeared");
         std::thread::sleep(Duration::from_millis(20));
     }
-    server
+    child
 }
 
 /// Ends a `sim serve` with `signal_name` (`INT` or `TERM`), which it must take as a clean end.
