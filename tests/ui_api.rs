@@ -755,6 +755,29 @@ async fn run_under_way(s: &UiServer, page: &mut ui_common::Live) -> i64 {
     }
 }
 
+/// Opens `count` connections to `address` that never send a byte, while `page` goes on
+/// answering as a page would: on a loaded machine the connecting can take longer than the dead
+/// man's bound, and a page that fell silent meanwhile would end the run for its own reason.
+/// Panics if the run ends while they are opened.
+async fn hold_idle_connections(
+    address: &str,
+    count: usize,
+    page: &mut ui_common::Live,
+) -> Vec<std::net::TcpStream> {
+    let address = address.to_owned();
+    let opening = std::thread::spawn(move || {
+        (0..count)
+            .map(|_| std::net::TcpStream::connect(&address).expect("loopback connects"))
+            .collect::<Vec<_>>()
+    });
+    while !opening.is_finished() {
+        if let Some(e) = page.next(Duration::from_millis(100)).await {
+            assert_ne!(e["type"], "ended", "the run ended while connections were opened: {e}");
+        }
+    }
+    opening.join().expect("the connecting thread")
+}
+
 /// Before this fix about 1100 idle TCP connections (no token, never a byte) left `POST
 /// /api/stop` unanswered for 10.6 s while the run went on: the server had no header timeout and
 /// no cap, and once out of file descriptors accepted nothing. Here the server may hold 256
@@ -772,9 +795,7 @@ async fn the_stop_is_answered_and_the_run_stops_under_hundreds_of_idle_connectio
     let mut page = s.live().await;
     let session = run_under_way(&s, &mut page).await;
     let address = s.base.trim_start_matches("http://").to_owned();
-    let idle: Vec<std::net::TcpStream> = (0..IDLE)
-        .map(|_| std::net::TcpStream::connect(&address).expect("loopback connects"))
-        .collect();
+    let idle = hold_idle_connections(&address, IDLE, &mut page).await;
     let _ = page.until("sample", Duration::from_millis(300)).await;
     // A new connection's stop is answered, and the run stops.
     let pressed = Instant::now();
@@ -798,9 +819,7 @@ async fn the_stop_is_answered_and_the_run_stops_under_hundreds_of_idle_connectio
     );
     // The stop over the live channel the page holds needs no new connection at all.
     let session = run_under_way(&s, &mut page).await;
-    let more: Vec<std::net::TcpStream> = (0..IDLE)
-        .map(|_| std::net::TcpStream::connect(&address).expect("loopback connects"))
-        .collect();
+    let more = hold_idle_connections(&address, IDLE, &mut page).await;
     page.say(r#"{"type":"stop"}"#).await;
     let (_, answer) = page.until("stop_answer", Duration::from_secs(2)).await;
     let answer = answer.expect("the stop is answered on the live channel");
