@@ -68,7 +68,7 @@ fn main() {
                 let store = Store::open(&dir.join("nurse.sqlite3")).expect("the device's store");
                 barrier.wait();
                 let start = Instant::now();
-                let mut client = nurse::clinic::connect("--clinic", &url).expect("a login");
+                let mut client = nurse::clinic::connect("--clinic", &url, None).expect("a login");
                 let checked = nurse::clinic::sync::check(&mut client).expect("a fit clinic");
                 let report =
                     sync(&store, &mut client, checked, &SyncOptions::default()).expect("a sync");

@@ -74,7 +74,7 @@ pub fn run(cli: &Cli) -> anyhow::Result<()> {
         Command::Restore(args) => commands::restore::run(args, global),
         Command::Ui(args) => commands::ui::run(args, &config, global),
         Command::Varone(cmd) => commands::varone::run(cmd, &config, global),
-        Command::Clinic(cmd) => commands::clinic::run(cmd, global),
+        Command::Clinic(cmd) => commands::clinic::run(cmd, &config, global),
         Command::Sync(args) => commands::sync::run(args, &config, global),
     }
 }

@@ -498,6 +498,61 @@ fn tls_is_used_and_the_certificate_verified() {
     );
 }
 
+/// The clinic's own authority named in `[clinic] ca_file` is trusted besides the system's
+/// store (no `SSL_CERT_FILE`), the name still verified; a file that holds no certificate is
+/// refused naming it, with nothing written.
+#[test]
+fn the_clinic_authority_of_the_configuration_is_trusted() {
+    let clinic = Clinic::new("ca_file");
+    let url = |host: &str| {
+        clinic
+            .cluster
+            .tcp_url(
+                cluster::ADMIN,
+                cluster::ADMIN_PASSWORD,
+                &clinic.db,
+                "require",
+            )
+            .replace("localhost", host)
+    };
+    let config = |ca: &std::path::Path| {
+        let path = clinic
+            .scratch
+            .0
+            .join(format!("ca-{}.toml", ca.file_name().unwrap().display()));
+        let text = format!("[clinic]\nca_file = {:?}\n", ca.display().to_string());
+        std::fs::write(&path, text).unwrap();
+        path
+    };
+    let trusted = config(&clinic.cluster.ca_file());
+    let run = |config: &std::path::Path, url: &str| {
+        clinic
+            .scratch
+            .command(&[
+                "--config",
+                config.to_str().unwrap(),
+                "--json",
+                "clinic",
+                "init",
+            ])
+            .env("NURSE_CLINIC_DB", url)
+            .env_remove("SSL_CERT_FILE")
+            .output()
+            .unwrap()
+    };
+    // The certificate is for `localhost`: the loopback address by number is another name.
+    refused(
+        &run(&trusted, &url("127.0.0.1")),
+        "certificate verify failed",
+    );
+    let junk = clinic.scratch.0.join("junk.pem");
+    std::fs::write(&junk, "not a certificate\n").unwrap();
+    refused(&run(&config(&junk), &url("localhost")), "junk.pem");
+    let out = run(&trusted, &url("localhost"));
+    let report = common::json_of(&["clinic", "init"], &out);
+    assert_eq!(report["from_version"], 0);
+}
+
 /// The clinic's half of a sync: the same push twice writes once, a later state replaces an
 /// earlier one but an ended session is not set back to running, a log over the limit is left
 /// out, and another device's record id is refused rather than overwritten.

@@ -21,7 +21,8 @@
 //! schema's functions (migration V4), which write only that device's rows.
 //!
 //! The client is the synchronous `postgres` crate (it runs its small runtime internally), with
-//! TLS through the system's OpenSSL (`postgres-native-tls`). A connection is described by a
+//! TLS through rustls ([`tls`]: the system's trust store and the clinic's own authority). A
+//! connection is described by a
 //! libpq-style URL or key-value string; [`connect`] refuses a malformed one and a failed login
 //! with one line that never repeats the password.
 
@@ -31,13 +32,14 @@ pub mod push;
 pub mod schema;
 pub mod security;
 pub mod sync;
+pub mod tls;
 pub mod view;
 
+use std::path::Path;
 use std::str::FromStr as _;
 use std::time::Duration;
 
 use postgres::{Client, Config};
-use postgres_native_tls::MakeTlsConnector;
 
 /// How long a connection attempt may take when the URL does not say (`connect_timeout`).
 pub const CONNECT_TIMEOUT: Duration = Duration::from_secs(10);
@@ -201,21 +203,20 @@ pub fn parse_url(what: &str, url: &str) -> Result<Config, ClinicError> {
 /// Connects to the database at `url` (given as `what`).
 ///
 /// Over TCP the connection must be encrypted (`sslmode=require` unless the URL names another
-/// mode); the server's certificate is always verified
-/// against the system's trust store (stricter than libpq's `require`), and a certificate that
-/// fails is a refused connection, never a fallback to plain text. A unix socket has no TLS.
+/// mode); the server's certificate and name are always verified against the system's trust
+/// store and `ca_file` (the `[clinic]` section's; stricter than libpq's `require`), and a
+/// certificate that fails is a refused connection, never a fallback to plain text. A unix
+/// socket has no TLS.
 ///
 /// # Errors
 /// [`ClinicError::BadUrl`] or [`ClinicError::Connect`] with the server's or the TLS layer's
 /// reason (a wrong password, an unknown database, no server there, an untrusted
 /// certificate).
-pub fn connect(what: &str, url: &str) -> Result<Client, ClinicError> {
+pub fn connect(what: &str, url: &str, ca_file: Option<&Path>) -> Result<Client, ClinicError> {
     let config = parse_url(what, url)?;
-    let tls = native_tls::TlsConnector::new()
-        .map_err(|e| ClinicError::Connect(format!("cannot set up TLS: {e}")))?;
     config
-        .connect(MakeTlsConnector::new(tls))
-        .map_err(|e| ClinicError::Connect(describe(&e)))
+        .connect(tls::connector(ca_file)?)
+        .map_err(|e| ClinicError::Connect(tls::name_verify_failure(describe(&e))))
 }
 
 /// `name` quoted as an SQL identifier.

@@ -2,10 +2,13 @@
 //! that owns the database and may create roles): create or upgrade the schema, register and
 //! revoke devices. See `docs/clinic.md`.
 
+use std::path::Path;
+
 use clap::{Args, Subcommand};
 
 use crate::cli::GlobalOptions;
 use crate::clinic::{self, ClinicError, devices, schema};
+use crate::config::Config;
 use crate::failure::Refusal;
 use crate::output::emit;
 
@@ -53,10 +56,11 @@ pub struct DbArgs {
 }
 
 /// Runs a `clinic` subcommand.
-pub fn run(cmd: &ClinicCommand, global: &GlobalOptions) -> anyhow::Result<()> {
+pub fn run(cmd: &ClinicCommand, config: &Config, global: &GlobalOptions) -> anyhow::Result<()> {
+    let ca_file = config.clinic.ca_file.as_deref();
     match cmd {
         ClinicCommand::Init(db) => {
-            let mut client = connect(db)?;
+            let mut client = connect(db, ca_file)?;
             let report = schema::init(&mut client).map_err(into_anyhow)?;
             emit(global.json, &report, |r| {
                 let mut text = if r.applied.is_empty() {
@@ -81,7 +85,7 @@ pub fn run(cmd: &ClinicCommand, global: &GlobalOptions) -> anyhow::Result<()> {
         }
         ClinicCommand::AddDevice { name, db } => {
             devices::check_name(name).map_err(into_anyhow)?;
-            let mut client = connect(db)?;
+            let mut client = connect(db, ca_file)?;
             let credential = devices::add(&mut client, name).map_err(into_anyhow)?;
             emit(global.json, &credential, |c| {
                 format!(
@@ -93,7 +97,7 @@ pub fn run(cmd: &ClinicCommand, global: &GlobalOptions) -> anyhow::Result<()> {
         }
         ClinicCommand::RevokeDevice { name, db } => {
             devices::check_name(name).map_err(into_anyhow)?;
-            let mut client = connect(db)?;
+            let mut client = connect(db, ca_file)?;
             let revocation = devices::revoke(&mut client, name).map_err(into_anyhow)?;
             emit(global.json, &revocation, |r| {
                 format!(
@@ -105,9 +109,9 @@ pub fn run(cmd: &ClinicCommand, global: &GlobalOptions) -> anyhow::Result<()> {
     }
 }
 
-fn connect(db: &DbArgs) -> anyhow::Result<postgres::Client> {
+fn connect(db: &DbArgs, ca_file: Option<&Path>) -> anyhow::Result<postgres::Client> {
     let what = crate::cli::url_source(&db.db, "--db", DB_ENV)?;
-    clinic::connect(what, &db.db).map_err(into_anyhow)
+    clinic::connect(what, &db.db, ca_file).map_err(into_anyhow)
 }
 
 /// A refusal (exit 2) for what was refused with nothing written, a fault (exit 1) otherwise.

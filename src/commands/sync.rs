@@ -128,10 +128,11 @@ fn run_sync(
 ) -> anyhow::Result<SyncReport> {
     // The URL, the login and the schema are checked before the store is opened: bad input
     // writes nothing, here or at the clinic.
-    let mut client = clinic::connect(what, url).map_err(|e| match e {
-        ClinicError::Connect(reason) => refusal(&connect_hint(&reason)),
-        other => into_anyhow(other),
-    })?;
+    let mut client =
+        clinic::connect(what, url, config.clinic.ca_file.as_deref()).map_err(|e| match e {
+            ClinicError::Connect(reason) => refusal(&connect_hint(&reason)),
+            other => into_anyhow(other),
+        })?;
     let checked = clinic::sync::check(&mut client).map_err(into_anyhow)?;
     let store = crate::data::open_store(global)?;
     let options = SyncOptions {

@@ -549,5 +549,6 @@ pub(super) fn clinic_of(section: ClinicSection) -> Result<ClinicSettings, String
         url: section.url,
         log_limit_mib,
         auto_sync: section.auto_sync.unwrap_or(defaults.auto_sync),
+        ca_file: section.ca_file,
     })
 }

@@ -48,6 +48,7 @@ pub(super) struct ClinicSection {
     pub(super) url: Option<String>,
     pub(super) log_limit_mib: Option<u32>,
     pub(super) auto_sync: Option<bool>,
+    pub(super) ca_file: Option<std::path::PathBuf>,
 }
 
 #[derive(Debug, Default, Deserialize, Serialize)]
@@ -196,6 +197,7 @@ impl ConfigFile {
                 url: None,
                 log_limit_mib: Some(config.clinic.log_limit_mib),
                 auto_sync: Some(config.clinic.auto_sync),
+                ca_file: config.clinic.ca_file.clone(),
             },
         }
     }

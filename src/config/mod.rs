@@ -65,6 +65,8 @@
 //! url = "postgresql://nurse_device_5f0c2a9e7b13d846:PASSWORD@clinic.example:5432/clinic?sslmode=require"
 //! log_limit_mib = 16     # a session's MCAP log larger than this is not sent; 0 to 64
 //! auto_sync = true       # sync after each session (when url is set)
+//! ca_file = "/etc/nurse/clinic-ca.pem"  # the clinic's own certificate authority (PEM),
+//!                        # trusted besides the system's store; leave out for a public one
 //! ```
 //!
 //! The `[clinic]` url holds the device's credential: it is never written back (not in a run
@@ -133,6 +135,8 @@ pub struct ClinicSettings {
     pub log_limit_mib: u32,
     /// Sync after each session when `url` is set.
     pub auto_sync: bool,
+    /// The clinic's own certificate authority (PEM), trusted besides the system's store.
+    pub ca_file: Option<std::path::PathBuf>,
 }
 
 impl Default for ClinicSettings {
@@ -141,6 +145,7 @@ impl Default for ClinicSettings {
             url: None,
             log_limit_mib: crate::clinic::sync::DEFAULT_LOG_LIMIT_MIB,
             auto_sync: true,
+            ca_file: None,
         }
     }
 }
@@ -152,6 +157,7 @@ impl std::fmt::Debug for ClinicSettings {
             .field("url", &self.url.as_ref().map(|_| "(set, not shown)"))
             .field("log_limit_mib", &self.log_limit_mib)
             .field("auto_sync", &self.auto_sync)
+            .field("ca_file", &self.ca_file)
             .finish()
     }
 }

@@ -117,6 +117,10 @@ fn the_documented_example_names_every_key() {
     }
     let config = Config {
         port: Some("/dev/ttyUSB0".into()),
+        clinic: super::ClinicSettings {
+            ca_file: Some("/etc/nurse/clinic-ca.pem".into()),
+            ..super::ClinicSettings::default()
+        },
         ..Config::default()
     };
     let mut keys: std::collections::BTreeSet<_> = ConfigFile::of(&config)

@@ -17,6 +17,7 @@
 //! one, [`crate::clinic::security::check`]: not cached).
 
 use std::collections::HashMap;
+use std::path::PathBuf;
 use std::sync::{Arc, Mutex, PoisonError};
 use std::time::Duration;
 
@@ -53,6 +54,8 @@ const IDLE_CONNECTIONS: usize = 4;
 /// The clinic database of a clinic server.
 pub struct ClinicDb {
     url: String,
+    /// The clinic's own authority (`[clinic] ca_file`), for each new connection.
+    ca_file: Option<PathBuf>,
     idle: Mutex<Vec<Client>>,
     /// The role the view runs as, checked at start.
     pub therapist: Therapist,
@@ -65,17 +68,21 @@ impl ClinicDb {
     /// # Errors
     /// [`ClinicError`]: a malformed URL, no server, a failed login, a schema of another
     /// version, a role that is not a therapist's.
-    pub fn open(url: &str) -> Result<Self, ClinicError> {
-        let (client, therapist) = Self::connect(url)?;
+    pub fn open(url: &str, ca_file: Option<PathBuf>) -> Result<Self, ClinicError> {
+        let (client, therapist) = Self::connect(url, ca_file.as_deref())?;
         Ok(Self {
             url: url.to_owned(),
+            ca_file,
             idle: Mutex::new(vec![client]),
             therapist,
         })
     }
 
-    fn connect(url: &str) -> Result<(Client, Therapist), ClinicError> {
-        let mut client = crate::clinic::connect("--clinic", url)?;
+    fn connect(
+        url: &str,
+        ca_file: Option<&std::path::Path>,
+    ) -> Result<(Client, Therapist), ClinicError> {
+        let mut client = crate::clinic::connect("--clinic", url, ca_file)?;
         view::set_up(&mut client)?;
         let therapist = view::require_therapist(&mut client)?;
         Ok((client, therapist))
@@ -93,7 +100,12 @@ impl ClinicDb {
         // (`require_therapist`), a pooled one has it now.
         let (mut client, checked) = match pooled {
             Some(client) if !client.is_closed() => (client, false),
-            _ => (Self::connect(&self.url).map_err(unreachable)?.0, true),
+            _ => (
+                Self::connect(&self.url, self.ca_file.as_deref())
+                    .map_err(unreachable)?
+                    .0,
+                true,
+            ),
         };
         let result = if checked {
             f(&mut client)

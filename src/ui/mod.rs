@@ -246,7 +246,7 @@ pub fn serve(
     // and ends (exit 2), rather than serve pages that can show nothing.
     let clinic = clinic
         .map(|url| {
-            clinic::ClinicDb::open(url)
+            clinic::ClinicDb::open(url, config.clinic.ca_file.clone())
                 .map(Arc::new)
                 .map_err(crate::commands::clinic::into_anyhow)
         })

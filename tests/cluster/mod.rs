@@ -202,6 +202,8 @@ impl Cluster {
 
     /// A self-signed certificate for `localhost`, the server's (in its data folder, the key
     /// readable by the server's user only) and a copy the clients may trust ([`Self::ca_file`]).
+    /// It is an end entity's (`CA:FALSE`), as a server's must be for rustls: openssl's default
+    /// `CA:TRUE` is refused as "CA used as end entity".
     fn make_certificate(&self) {
         let (crt, key) = (
             self.data().join("server.crt"),
@@ -216,6 +218,8 @@ impl Cluster {
                 "/CN=localhost",
                 "-addext",
                 "subjectAltName=DNS:localhost",
+                "-addext",
+                "basicConstraints=critical,CA:FALSE",
             ])
             .arg("-keyout")
             .arg(&key)
