@@ -27,6 +27,7 @@ pub mod connections;
 pub mod error;
 pub mod history;
 pub mod runs;
+pub mod watchdog;
 
 use std::net::SocketAddr;
 use std::sync::{Arc, OnceLock};
@@ -279,7 +280,17 @@ pub fn serve(
         announce(bound, &state)?;
         if state.clinic.is_none() {
             tokio::spawn(state.runs.clone().watch_dead_man());
+        } else {
+            // No run to watch: the pings say the server's runtime still turns.
+            tokio::spawn(async {
+                let mut dog = watchdog::Watchdog::from_env();
+                while dog.enabled() {
+                    dog.beat(None);
+                    tokio::time::sleep(SIGNAL_POLL).await;
+                }
+            });
         }
+        watchdog::ready();
         let runs = state.runs.clone();
         connections::serve(listener, router(state), async {
             while !crate::stop::signalled() {
@@ -287,6 +298,7 @@ pub fn serve(
             }
         })
         .await;
+        watchdog::stopping();
         // The signal pressed the run's stop too; wait for its smooth stop and its session row.
         while runs.under_way() {
             tokio::time::sleep(SIGNAL_POLL).await;

@@ -72,6 +72,8 @@ pub struct Runs {
     last_heard: Mutex<Instant>,
     /// Whether the dead man pressed the stop for the run under way.
     dead_man_pressed: AtomicBool,
+    /// When the run under way last cycled (or started), for systemd's watchdog.
+    last_cycle: Mutex<Instant>,
     /// The emergency stop of the run under way, pressed in memory by every stop from the
     /// interface before the data folder's file is.
     stop: Mutex<Option<EmergencyStop>>,
@@ -97,6 +99,7 @@ impl Runs {
             clients: AtomicUsize::new(0),
             last_heard: Mutex::new(Instant::now()),
             dead_man_pressed: AtomicBool::new(false),
+            last_cycle: Mutex::new(Instant::now()),
             stop: Mutex::new(None),
             events,
             config,
@@ -375,8 +378,11 @@ impl Runs {
     /// for [`DEAD_MAN`]. Runs until the server ends.
     pub async fn watch_dead_man(self: Arc<Self>) {
         let mut tick = tokio::time::interval(DEAD_MAN_POLL);
+        let mut watchdog = super::watchdog::Watchdog::from_env();
         loop {
             tick.tick().await;
+            let running = matches!(*lock(&self.slot), Slot::Running(_));
+            watchdog.beat(running.then(|| lock(&self.last_cycle).elapsed()));
             let silent_for = lock(&self.last_heard).elapsed();
             // Only once the run has started: nothing moves before, and a slow bring-up (the
             // device, the approach's plan) is not a page gone.
@@ -462,6 +468,7 @@ impl LiveSink for Broadcast {
     fn started(&self, run: &RunStarted) {
         // The dead man counts from here, where the arm is about to move.
         self.runs.heard();
+        *lock(&self.runs.last_cycle) = Instant::now();
         *lock(&self.runs.slot) = Slot::Running(Box::new(run.clone()));
         if let Some(answer) = lock(&self.answer).take() {
             let _ = answer.send(Ok(run.clone()));
@@ -476,6 +483,9 @@ impl LiveSink for Broadcast {
     }
 
     fn sample(&self, sample: &LiveSample) {
+        if let Ok(mut at) = self.runs.last_cycle.try_lock() {
+            *at = Instant::now();
+        }
         // Never wait for the device panel: skip the copy if it is being read.
         if let Ok(mut last) = self.runs.last_sample.try_lock() {
             *last = Some(*sample);
