@@ -3,7 +3,7 @@
 
 use nurse_kinematics::JointAngles;
 use nurse_picservo::codec::{StatusFlags, StatusItems};
-use nurse_picservo::driver::{Network, NetworkConfig};
+use nurse_picservo::driver::{Network, NetworkConfig, ReplyLatency};
 use nurse_sim::PlantConfig;
 use serde::Serialize;
 
@@ -51,6 +51,11 @@ pub struct StatusResult {
     pub fresh: bool,
     /// Where the host believes the arm is, from the counters, when homed.
     pub believed: Option<Believed>,
+    /// The link's reply latency beyond the wire, the worst of a few reads, ms (mostly the USB
+    /// adapter's: `docs/install.md`, "The adapter").
+    pub link_latency_ms: Option<f64>,
+    /// Set when that latency is high enough to make the streamed mode's cycles late.
+    pub link_latency_warning: Option<String>,
 }
 
 /// Where the counters put the arm.
@@ -94,6 +99,12 @@ pub fn run(config: &Config, global: &GlobalOptions) -> anyhow::Result<()> {
                 b.theta1_deg, b.theta2_deg, b.x_mm, b.y_mm
             )),
             (None, None) => text.push_str("\nhomed"),
+        }
+        if let Some(ms) = r.link_latency_ms {
+            text.push_str(&format!("\nlink: replies {ms:.1} ms beyond the wire"));
+        }
+        if let Some(warning) = &r.link_latency_warning {
+            text.push_str(&format!("\nwarning: {warning}"));
         }
         for b in &r.boards {
             text.push_str(&format!(
@@ -151,6 +162,8 @@ pub fn read(config: &Config, global: &GlobalOptions) -> anyhow::Result<StatusRes
                 homed_at_unix_s: None,
                 fresh: false,
                 believed: None,
+                link_latency_ms: None,
+                link_latency_warning: None,
             });
         }
     };
@@ -158,6 +171,7 @@ pub fn read(config: &Config, global: &GlobalOptions) -> anyhow::Result<StatusRes
     let read = read_boards(&mut network);
     let home_positions = homing::procedure::read_home_positions(&mut network);
     let recorded = homing::procedure::recorded_boards(&network);
+    let latency = network.reply_latency(LATENCY_ROUNDS).ok();
     let baud = network.bits_per_second();
     let _ = network.close();
     let read = read.and_then(|boards| Ok((boards, home_positions?)));
@@ -201,6 +215,28 @@ pub fn read(config: &Config, global: &GlobalOptions) -> anyhow::Result<StatusRes
         homed_at_unix_s: judged.ok().flatten(),
         fresh,
         believed,
+        link_latency_ms: latency.map(|l| l.worst.as_secs_f64() * 1e3),
+        link_latency_warning: latency.and_then(|l| latency_warning(&l, config)),
+    })
+}
+
+/// Read Status rounds timed for the link's latency (each reads every board).
+const LATENCY_ROUNDS: u32 = 4;
+
+/// The warning for a reply latency that would make the streamed mode's cycles late: a Load
+/// Trajectory per motor and a Start Motion wait for it each cycle.
+fn latency_warning(latency: &ReplyLatency, config: &Config) -> Option<String> {
+    let exchanges = NetworkConfig::NURSE.axes as u32 + 1;
+    let cycle = config.run.cycle;
+    latency.too_high_for(exchanges, cycle).then(|| {
+        format!(
+            "the link answers {:.1} ms late (the boards take at most {:.1} ms): {exchanges} \
+             exchanges per {:.0} ms cycle of the streamed mode would run late; set the USB \
+             adapter's latency timer to 1 ms (docs/install.md, \"The adapter\")",
+            latency.worst.as_secs_f64() * 1e3,
+            ReplyLatency::BOARDS.as_secs_f64() * 1e3,
+            cycle.as_secs_f64() * 1e3
+        )
     })
 }
 

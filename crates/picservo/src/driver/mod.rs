@@ -13,12 +13,15 @@
 //!   as a previous process left them and keeps their position counters ([`BusFound`]);
 //!   [`Network::init`] resets them (for homing only). [`Network::search_index`] finds a
 //!   motor's encoder index with the board's own capture ([`IndexSearch`]).
+//!   [`Network::reply_latency`] times the link beyond the wire ([`ReplyLatency`]: the USB
+//!   adapter's share).
 
 mod axis;
 mod error;
 mod fault;
 mod find;
 mod index_search;
+mod latency;
 mod link;
 mod network;
 mod scripted;
@@ -31,6 +34,7 @@ pub use error::DriverError;
 pub use fault::{FaultInjector, Faults, LineNoise};
 pub use find::{BusFound, FoundBoard};
 pub use index_search::{IndexFound, IndexSearch, IndexSearchError};
+pub use latency::ReplyLatency;
 pub use link::{Link, LinkStats, is_idempotent, is_repeatable};
 pub use network::{BoardInfo, MAX_BOARDS, Network, NetworkConfig, POWER_UP_BAUD, Sampled};
 pub use scripted::ScriptedTransport;
