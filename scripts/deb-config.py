@@ -12,7 +12,7 @@ HEADER = """\
 # it, then `systemctl restart nurse`; an unknown key or a value out of its range stops the
 # service with one line naming it (`journalctl -u nurse`). The file is readable by the service's
 # group only: [clinic] url holds the device's password. An upgrade keeps your changes.
-# Every key: /usr/share/doc/nurse/cli.md ("The configuration file") and clinic.md.
+# Every key: /usr/share/doc/nurse/docs/cli.md ("The configuration file") and clinic.md.
 #
 # The port is given by the service (--port /dev/nurse-bus, the udev rule's name for the
 # adapter); [device] port is for commands run by hand without --port.
