@@ -30,7 +30,7 @@ pub fn stopping() {
     let _ = sd_notify::notify(&[NotifyState::Stopping]);
 }
 
-/// The watchdog's pings, at most [`PINGS_PER_INTERVAL`] per interval systemd asked for.
+/// The watchdog's pings, at most four per interval systemd asked for.
 #[derive(Debug)]
 pub struct Watchdog {
     /// `WATCHDOG_USEC`, when systemd watches this process.
