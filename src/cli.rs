@@ -50,7 +50,7 @@ pub struct GlobalOptions {
     /// NAME@SECONDS on the device's clock for cable, supply[:m1|m2], block, mute:m1|m2, reset:m1|m2,
     /// jump:m1|m2:COUNTS, lostreply (the next Add Path Points reply lost) (e.g. cable@3,
     /// jump@2.5:m1:3000); NAME=VALUE for noise per byte,
-    /// drop=P, corrupt=P, duplicate=P, delay=MS, seed=N; hand=N for a patient pulling F with
+    /// drop=P, corrupt=P, duplicate=P, delay=MS, jitter=MS, seed=N; hand=N for a patient pulling F with
     /// up to N newtons; monitor=F for a bus monitor whose speed limit is F (0 to 1) times the
     /// configuration's.
     #[arg(long, global = true, value_name = "FAULT")]

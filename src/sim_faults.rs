@@ -8,7 +8,7 @@
 //!   the arm), `jump@T:m1:COUNTS` (the encoder of motor 1 jumps), `lostreply@T` (the reply
 //!   to the next Add Path Points a board takes is lost on its way back);
 //! - `NAME=VALUE`, noise on the wire, per byte and both ways: `drop=P`, `corrupt=P` (one bit
-//!   flipped), `duplicate=P`, `delay=MS` (every read waits longer), `seed=N`;
+//!   flipped), `duplicate=P`, `delay=MS` (every read waits longer), `jitter=MS` (each read up to MS longer, drawn anew), `seed=N`;
 //! - `hand=N`, a patient's hand that pulls F with up to N newtons towards a target wandering
 //!   over a 160 x 80 mm patch about the exercise centre (the servos hold the path against it);
 //! - `monitor=F`, the bus monitor's speed limit scaled by F (0 < F <= 1): a monitor stricter
@@ -156,9 +156,15 @@ fn apply_noise(name: &str, number: &str, plan: &mut FaultPlan) -> Result<(), Str
             }
             plan.noise.delay = Duration::from_secs_f64(value / 1000.0);
         }
+        "jitter" => {
+            if !(value.is_finite() && (0.0..=1000.0).contains(&value)) {
+                return Err(format!("jitter is in ms, between 0 and 1000, not {value}"));
+            }
+            plan.noise.jitter = Duration::from_secs_f64(value / 1000.0);
+        }
         _ => {
             return Err(format!(
-                "unknown setting '{name}': use drop, corrupt, duplicate, delay, seed, hand or monitor"
+                "unknown setting '{name}': use drop, corrupt, duplicate, delay, jitter, seed, hand or monitor"
             ));
         }
     }
@@ -323,6 +329,8 @@ mod tests {
             "drop=2",
             "drop=NaN",
             "delay=-1",
+            "jitter=-1",
+            "jitter=NaN",
             "hum=0.1",
             "hand=-1",
             "hand=1e9",

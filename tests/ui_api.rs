@@ -772,7 +772,10 @@ async fn hold_idle_connections(
     });
     while !opening.is_finished() {
         if let Some(e) = page.next(Duration::from_millis(100)).await {
-            assert_ne!(e["type"], "ended", "the run ended while connections were opened: {e}");
+            assert_ne!(
+                e["type"], "ended",
+                "the run ended while connections were opened: {e}"
+            );
         }
     }
     opening.join().expect("the connecting thread")

@@ -268,7 +268,7 @@ impl Transport for SimulatedDevice {
     }
 
     fn read(&mut self, buf: &mut [u8], timeout: Duration) -> Result<usize, TransportError> {
-        let delay = self.noise.faults().delay;
+        let delay = self.noise.read_delay();
         if !delay.is_zero() {
             self.wait(delay);
         }
@@ -307,10 +307,10 @@ impl Clock for SimulatedDevice {
         self.bus.now()
     }
 
-    /// Exact in virtual time, unless `delay=` holds every read back: then a reply's arrival
-    /// is late, as on a USB adapter.
+    /// Exact in virtual time, unless `delay=` or `jitter=` holds reads back: then a reply's
+    /// arrival is late, as on a USB adapter.
     fn timing_exact(&self) -> bool {
-        self.noise.faults().delay.is_zero()
+        !self.noise.delays_reads()
     }
 }
 

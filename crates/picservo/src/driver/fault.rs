@@ -20,6 +20,9 @@ pub struct Faults {
     pub duplicate: f64,
     /// A read waits this much longer before it returns what arrived.
     pub delay: Duration,
+    /// And up to this much more, drawn anew for every read: a USB adapter's latency, which
+    /// varies from one transfer to the next.
+    pub jitter: Duration,
     /// From this time on (the link's clock), nothing gets through either way: a pulled cable.
     pub silent_after: Option<Duration>,
 }
@@ -31,6 +34,7 @@ impl Faults {
         corrupt: 0.0,
         duplicate: 0.0,
         delay: Duration::ZERO,
+        jitter: Duration::ZERO,
         silent_after: None,
     };
 }
@@ -80,6 +84,25 @@ impl LineNoise {
     #[must_use]
     pub fn silent_at(&self, now: Duration) -> bool {
         self.faults.silent_after.is_some_and(|t| now >= t)
+    }
+
+    /// How much longer the next read waits: [`Faults::delay`], plus a draw of up to
+    /// [`Faults::jitter`] (drawn only where there is jitter, so that the damage of a seed
+    /// without it stays as it was).
+    pub fn read_delay(&mut self) -> Duration {
+        let jitter = self.faults.jitter;
+        if jitter.is_zero() {
+            self.faults.delay
+        } else {
+            self.faults.delay + jitter.mul_f64(self.next_unit())
+        }
+    }
+
+    /// Whether reads return their bytes late: then a reply's arrival no longer tells when
+    /// its board sampled it.
+    #[must_use]
+    pub fn delays_reads(&self) -> bool {
+        !(self.faults.delay.is_zero() && self.faults.jitter.is_zero())
     }
 
     /// Uniform in [0, 1): the generator's top 53 bits as a fraction.
@@ -167,7 +190,7 @@ impl<T: Transport + Clock> Transport for FaultInjector<T> {
     }
 
     fn read(&mut self, buf: &mut [u8], timeout: Duration) -> Result<usize, TransportError> {
-        let delay = self.noise.faults().delay;
+        let delay = self.noise.read_delay();
         if !delay.is_zero() {
             self.inner.delay(delay);
         }
@@ -198,6 +221,54 @@ impl<T: Transport + Clock> Clock for FaultInjector<T> {
 
     /// A delayed read returns its bytes late: the arrival no longer tells the sample instant.
     fn timing_exact(&self) -> bool {
-        self.inner.timing_exact() && self.noise.faults().delay.is_zero()
+        self.inner.timing_exact() && !self.noise.delays_reads()
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn jitter_draws_each_read_delay_within_its_bound_and_repeats_by_seed() {
+        let faults = Faults {
+            delay: Duration::from_millis(1),
+            jitter: Duration::from_millis(2),
+            ..Faults::NONE
+        };
+        let draws = |seed| {
+            let mut noise = LineNoise::new(faults, seed);
+            (0..1000).map(|_| noise.read_delay()).collect::<Vec<_>>()
+        };
+        let delays = draws(7);
+        assert_eq!(delays, draws(7));
+        assert_ne!(delays, draws(8));
+        for d in &delays {
+            assert!(
+                (Duration::from_millis(1)..Duration::from_millis(3)).contains(d),
+                "{d:?}"
+            );
+        }
+        let spread = delays
+            .iter()
+            .max()
+            .unwrap()
+            .saturating_sub(*delays.iter().min().unwrap());
+        assert!(spread > Duration::from_micros(1900), "{spread:?}");
+    }
+
+    #[test]
+    fn without_jitter_a_read_delay_draws_nothing_so_a_seed_damages_as_before() {
+        let faults = Faults {
+            corrupt: 0.5,
+            delay: Duration::from_millis(3),
+            ..Faults::NONE
+        };
+        let mut with_reads = LineNoise::new(faults, 11);
+        let mut without = LineNoise::new(faults, 11);
+        assert_eq!(with_reads.read_delay(), Duration::from_millis(3));
+        assert_eq!(with_reads.damage(&[0u8; 64]), without.damage(&[0u8; 64]));
+        assert!(with_reads.delays_reads());
+        assert!(!LineNoise::new(Faults::NONE, 1).delays_reads());
     }
 }
