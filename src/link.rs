@@ -157,6 +157,15 @@ impl Clock for DeviceLink {
     }
 }
 
+/// Whether the link [`open_link`] opens for `global` tells exactly when each board sampled its
+/// reply: the in-process simulated device, unless `--sim-fault delay=` or `jitter=` holds its
+/// reads back. Behind a port the replies arrive a varying while late (a USB adapter's latency).
+pub fn timing_exact(global: &GlobalOptions) -> bool {
+    global.port.is_none()
+        && crate::sim_faults::parse_plan(&global.sim_fault)
+            .is_ok_and(|plan| plan.noise.delay.is_zero() && plan.noise.jitter.is_zero())
+}
+
 /// Opens `--port` (or the configuration's port), or builds the simulated device (with the
 /// `--sim-fault` plan, and its bus monitor set to the configuration's limits). A port that
 /// cannot be opened (a path that does not exist, a device that is not a serial port, one

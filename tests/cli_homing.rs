@@ -218,6 +218,17 @@ fn a_working_day_keeps_the_arm_where_the_host_believes_it() {
         believed_is_true(&s, &robot, exercise);
     }
 
+    // ISO 9283 at the five critical positions: joint moves and holds, measured by the
+    // encoders (the served robot has no outside instrument).
+    let v = on(&s, &robot, &["repeatability", "--cycles", "2"]);
+    assert_eq!(v["stopped"], "completed", "{v}");
+    assert_eq!(v["measured_by"], "encoders", "{v}");
+    for p in v["positions"].as_array().unwrap() {
+        assert!(p["accuracy_mm"].as_f64().unwrap() < 0.5, "{p}");
+        assert!(p["repeatability_mm"].as_f64().unwrap() < 0.5, "{p}");
+    }
+    believed_is_true(&s, &robot, "ISO 9283");
+
     // Learning mode: the servos are off while the arm is recorded; the boards keep counting.
     on(
         &s,

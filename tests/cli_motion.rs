@@ -74,6 +74,29 @@ fn repeatability_reports_the_five_critical_positions() {
     refused(&s.run(&["repeatability", "--cycles", "1"]), "1");
 }
 
+/// Before this fix every joint move was streamed, one trapezoid a cycle. Behind a serial port
+/// the replies arrive a varying while late (a USB adapter's latency), the velocity steps no
+/// longer come at a regular phase of the cycle, and they rang the servos up to the current
+/// limit: ISO 9283 through `sim serve` tripped at 3.1 A, and so did this in-process run with a
+/// read held back by up to 2 ms (at t = 3.8 s). Behind such a link a joint move now goes as a
+/// path, which the boards play on their own clock.
+#[test]
+fn joint_moves_behind_a_link_whose_latency_varies_reach_their_poses_without_a_trip() {
+    let s = Scratch::new("iso-jitter");
+    let v = s.json(&["--sim-fault", "jitter=2", "repeatability", "--cycles", "2"]);
+    assert_eq!(v["stopped"], "completed", "{v}");
+    for p in v["positions"].as_array().unwrap() {
+        assert!(p["accuracy_mm"].as_f64().unwrap() < 0.5, "{p}");
+        assert!(p["repeatability_mm"].as_f64().unwrap() < 0.5, "{p}");
+    }
+    let v = s.json(&["--sim-fault", "jitter=2", "joint", "120", "60"]);
+    assert_eq!(v["stopped"], "completed", "{v}");
+    for (key, target) in [("theta1_deg", 120.0), ("theta2_deg", 60.0)] {
+        let reached = v[key].as_f64().unwrap();
+        assert!((reached - target).abs() < 0.05, "{key} {reached}: {v}");
+    }
+}
+
 #[test]
 fn learning_records_by_hand_and_replays_the_same_path() {
     let s = Scratch::new("learn");

@@ -92,8 +92,7 @@ fn check(args: &JointArgs, config: &Config) -> Result<JointAngles, Refusal> {
 /// Runs `joint`.
 pub fn run(args: &JointArgs, config: &Config, global: &GlobalOptions) -> anyhow::Result<()> {
     let target = check(args, config)?;
-    // A joint move is streamed whatever `[device] motion` says (`Player::play`).
-    let config = &config.streamed();
+    let config = &config.for_joint_moves(crate::link::timing_exact(global));
     let mut motion = DeviceRun::open(global, config, "joint")?;
     let mut stopped = motion.move_joints(target, args.speed.to_radians(), |_| {})?;
     if stopped == crate::run::Stopped::Completed {

@@ -233,9 +233,7 @@ pub fn measure(
     for drive in &mut plant.drives {
         drive.gearhead.backlash_rad = args.backlash_deg.to_radians();
     }
-    // Joint moves and holds only, which are streamed whatever `[device] motion` says: the
-    // boards are brought up for the streamed mode, their replies without the path item.
-    let config = &config.streamed();
+    let config = &config.for_joint_moves(crate::link::timing_exact(global));
     let mut motion = DeviceRun::open_with(global, config, "repeatability", plant)?;
     let mut attained: Vec<Vec<Point>> = vec![Vec::new(); CRITICAL_POSITIONS.len()];
     let mut stopped = Stopped::Completed;

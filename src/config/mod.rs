@@ -182,6 +182,21 @@ impl Config {
         config
     }
 
+    /// The configuration for a command of joint moves and holds, on a link whose timing is
+    /// exact or not ([`crate::link::timing_exact`]): streamed where it is, since the streamed
+    /// trapezoid settles on a pose better (BENCHMARKS.md, ISO 9283); as configured where it is
+    /// not, so that in path mode the joint moves go as paths (`Player::play`: streamed velocity
+    /// steps that arrive at a varying phase of the cycle ring the servos up to the current
+    /// limit).
+    #[must_use]
+    pub fn for_joint_moves(&self, timing_exact: bool) -> Self {
+        if timing_exact {
+            self.streamed()
+        } else {
+            self.clone()
+        }
+    }
+
     /// The prototype's configuration, or the one in `path`.
     ///
     /// # Errors

@@ -223,14 +223,22 @@ impl<T: Transport + Clock> Player<T> {
         let mut previous_counts = readout.counts;
         let mut previous_sample_s = self.sample_time_s(&readout);
         // Path mode for a continuous motion: an exercise (a learning replay is one) or a line
-        // of F (`goto`, the approach to an exercise). A joint move, a hold and learning mode
-        // go cycle by cycle: a joint move ends at rest on a pose the servo then holds, where
-        // the streamed trapezoid settles better (with a loaded arm and gearhead backlash, the
+        // of F (`goto`, the approach to an exercise). A hold and learning mode go cycle by
+        // cycle. So does a joint move where the link's timing is exact (the in-process
+        // simulated device): it ends at rest on a pose the servo then holds, where the
+        // streamed trapezoid settles better (with a loaded arm and gearhead backlash, the
         // ISO 9283 run's point-to-point moves ended in a held position error whose integral
-        // tripped the current limit in path mode; BENCHMARKS.md).
+        // tripped the current limit in path mode; BENCHMARKS.md). Behind a serial port the
+        // replies arrive a varying while late, and the streamed velocity steps, no longer at a
+        // regular phase of the cycle, ring the servos up to the current limit within seconds
+        // (RELIABILITY.md, `--sim-fault jitter=1`): there a joint move is played as a path,
+        // whose segments the boards run on their own clock.
+        let joint_behind_a_port =
+            mode.mode() == ModeName::Joint && !self.device.transport().timing_exact();
         let path = self.device.settings().motion == Motion::Path
             && deadline_s.is_none()
-            && matches!(mode.mode(), ModeName::Cartesian | ModeName::Exercise);
+            && (matches!(mode.mode(), ModeName::Cartesian | ModeName::Exercise)
+                || joint_behind_a_port);
         let mut sent: Option<Sent> = None;
         let mut feed: Option<PathFeed> = None;
         let smoothing = cycle_s / (CURRENT_FILTER_S + cycle_s);
