@@ -80,6 +80,42 @@ impl Jacobian {
     pub fn force_for_torques(&self, torques_nmm: [f64; 2]) -> Result<Point, Singular> {
         Ok(self.inverse()?.tr_mul(&Vector2::from(torques_nmm)).into())
     }
+
+    /// What the drives can push at F when each motor may give at most `torque_limits_nmm`
+    /// (N mm) in either direction.
+    ///
+    /// The forces they can hold form a parallelogram, |(J^T f)_k| <= tau_k: motor k's limit
+    /// is the pair of lines at tau_k / |column k| from the origin (each column has length
+    /// k H, so the force every direction gets is the same over the whole workspace), and its
+    /// corners, J^-T (+-tau_1, +-tau_2), are the most the two motors give together, in the
+    /// best direction. At a singular pose the corners are at infinity (the linkage holds a
+    /// force along its singular direction by itself); they are reported as such.
+    #[must_use]
+    pub fn force_capacity(&self, torque_limits_nmm: [f64; 2]) -> ForceCapacity {
+        let columns = [self.m.column(0).norm(), self.m.column(1).norm()];
+        let every_direction_n =
+            (torque_limits_nmm[0] / columns[0]).min(torque_limits_nmm[1] / columns[1]);
+        let [t1, t2] = torque_limits_nmm;
+        let best_direction_n = [[t1, t2], [t1, -t2]]
+            .into_iter()
+            .map(|corner| self.force_for_torques(corner).map_or(f64::INFINITY, |f| f.norm()))
+            .fold(0.0, f64::max);
+        ForceCapacity {
+            every_direction_n,
+            best_direction_n,
+        }
+    }
+}
+
+/// The force at F the drives can give at one pose ([`Jacobian::force_capacity`]), N.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct ForceCapacity {
+    /// The largest force they give in every direction: the inscribed circle of the
+    /// parallelogram of holdable forces.
+    pub every_direction_n: f64,
+    /// The largest they give in the best direction: its farthest corner (infinite at a
+    /// singular pose).
+    pub best_direction_n: f64,
 }
 
 impl Geometry {
@@ -155,6 +191,45 @@ mod tests {
         let lhs = tau[0] * w[0] + tau[1] * w[1];
         let rhs = force.x_mm * v.x_mm + force.y_mm * v.y_mm;
         assert!((lhs - rhs).abs() < 1e-9 * rhs.abs().max(1.0));
+    }
+
+    /// Hand-computed at the home pose (the square five-bar): the columns are k H = 720 mm long
+    /// and at right angles, so the nominal 1657 N mm per motor gives 1657 / 720 = 2.301 N in
+    /// every direction, and sqrt(2) times that (3.254 N) along a diagonal, where both motors
+    /// share the load.
+    #[test]
+    fn force_capacity_at_home_is_the_square_of_two_motors() {
+        let g = Geometry::prototype();
+        let j = g.jacobian(JointAngles::from_degrees(135.0, 45.0));
+        let cap = j.force_capacity([1657.0, 1657.0]);
+        assert!((cap.every_direction_n - 1657.0 / 720.0).abs() < 1e-9, "{cap:?}");
+        assert!(
+            (cap.best_direction_n - 1657.0 / 720.0 * core::f64::consts::SQRT_2).abs() < 1e-9,
+            "{cap:?}"
+        );
+        // Any force inside the circle needs at most the limit on each motor.
+        for k in 0..36 {
+            let a = f64::from(k) * core::f64::consts::TAU / 36.0;
+            let f = Point::new(libm::cos(a), libm::sin(a)) * cap.every_direction_n;
+            let tau = j.torques_for_force(f);
+            assert!(tau.iter().all(|t| t.abs() <= 1657.0 + 1e-9), "{tau:?}");
+        }
+    }
+
+    /// Away from the square the parallelogram stretches: the every-direction force stays k H's,
+    /// the best direction grows as 1 / cos of half the angle between the links' normals.
+    #[test]
+    fn force_capacity_stretches_towards_a_singularity() {
+        let g = Geometry::prototype();
+        let j = g.jacobian(JointAngles::from_degrees(120.0, 60.0));
+        let cap = j.force_capacity([1000.0, 1000.0]);
+        assert!((cap.every_direction_n - 1000.0 / 720.0).abs() < 1e-9);
+        // Columns 60 degrees apart: the corners lie at (1000 / 720) / cos(30 deg) and
+        // (1000 / 720) / sin(30 deg).
+        let expected = 1000.0 / 720.0 / libm::sin(30f64.to_radians());
+        assert!((cap.best_direction_n - expected).abs() < 1e-9, "{cap:?}");
+        let singular = g.jacobian(JointAngles::from_degrees(90.0, 90.0));
+        assert!(singular.force_capacity([1000.0, 1000.0]).best_direction_n.is_infinite());
     }
 
     #[test]

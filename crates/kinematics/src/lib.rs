@@ -56,6 +56,6 @@ pub use error::{EncoderError, GeometryError, GridError, Joint, Link, Singular, U
 pub use forward::Pose;
 pub use geometry::{Geometry, GeometryParams, Side};
 pub use grid::{GridSample, Reachable, Window, WorkspaceGrid, WorkspaceStats};
-pub use jacobian::{Jacobian, SINGULAR_TI};
+pub use jacobian::{ForceCapacity, Jacobian, SINGULAR_TI};
 pub use joints::JointAngles;
 pub use point::Point;
