@@ -26,6 +26,10 @@
 //!   run after a trip.
 //! - [`analysis`]: ISO 9283 accuracy and repeatability, tracking error, path length ratio,
 //!   speed, SPARC, range of motion.
+//! - [`assist`]: assist as needed: the patient's force at F estimated from the motor
+//!   currents, and the admittance law that lets the patient lead while the robot helps along
+//!   the path, keeps F in a channel and stops smoothly with a named reason; the assist level
+//!   and its progression between sessions.
 //! - [`varone`]: the VARONE wrist's electromagnet resistance and per-patient levels, its
 //!   prescribed motion, and the assessment of a recorded IMU stream (angles through the
 //!   inverse kinematics, zero-phase Butterworth filter, RMS, range of motion, SPARC).
@@ -82,6 +86,7 @@ pub mod firmware;
 extern crate alloc;
 
 pub mod analysis;
+pub mod assist;
 pub mod dynamics;
 pub mod exercise;
 pub mod mode;

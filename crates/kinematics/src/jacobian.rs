@@ -98,7 +98,10 @@ impl Jacobian {
         let [t1, t2] = torque_limits_nmm;
         let best_direction_n = [[t1, t2], [t1, -t2]]
             .into_iter()
-            .map(|corner| self.force_for_torques(corner).map_or(f64::INFINITY, |f| f.norm()))
+            .map(|corner| {
+                self.force_for_torques(corner)
+                    .map_or(f64::INFINITY, |f| f.norm())
+            })
             .fold(0.0, f64::max);
         ForceCapacity {
             every_direction_n,
@@ -202,7 +205,10 @@ mod tests {
         let g = Geometry::prototype();
         let j = g.jacobian(JointAngles::from_degrees(135.0, 45.0));
         let cap = j.force_capacity([1657.0, 1657.0]);
-        assert!((cap.every_direction_n - 1657.0 / 720.0).abs() < 1e-9, "{cap:?}");
+        assert!(
+            (cap.every_direction_n - 1657.0 / 720.0).abs() < 1e-9,
+            "{cap:?}"
+        );
         assert!(
             (cap.best_direction_n - 1657.0 / 720.0 * core::f64::consts::SQRT_2).abs() < 1e-9,
             "{cap:?}"
@@ -229,7 +235,12 @@ mod tests {
         let expected = 1000.0 / 720.0 / libm::sin(30f64.to_radians());
         assert!((cap.best_direction_n - expected).abs() < 1e-9, "{cap:?}");
         let singular = g.jacobian(JointAngles::from_degrees(90.0, 90.0));
-        assert!(singular.force_capacity([1000.0, 1000.0]).best_direction_n.is_infinite());
+        assert!(
+            singular
+                .force_capacity([1000.0, 1000.0])
+                .best_direction_n
+                .is_infinite()
+        );
     }
 
     #[test]

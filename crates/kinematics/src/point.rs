@@ -40,6 +40,13 @@ impl Point {
         crate::math::sqrt(self.x_mm * self.x_mm + self.y_mm * self.y_mm)
     }
 
+    /// The dot product with `other` (mm^2 for two points; a force dotted with a velocity is a
+    /// power in N mm/s).
+    #[must_use]
+    pub fn dot(self, other: Point) -> f64 {
+        self.x_mm * other.x_mm + self.y_mm * other.y_mm
+    }
+
     /// Distance to `other`, mm.
     #[must_use]
     pub fn distance(self, other: Point) -> f64 {

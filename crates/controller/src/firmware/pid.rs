@@ -57,6 +57,18 @@ impl Gains {
         deadband: 0,
     };
 
+    /// NURSE's gains while the patient leads (assist levels below 100): [`Gains::NURSE`]
+    /// without the integral term. The host then knows which way the current flows from the
+    /// position error alone (the current sense reports only its magnitude), and an integral
+    /// that winds up while a patient holds the arm back cannot kick it when they let go. The
+    /// steady error that remains under a load is the proportional term's: about one count per
+    /// PWM unit, 0.5 mm at F under 3 N.
+    pub const ASSIST: Self = Self {
+        ki: 0,
+        integration_limit: 0,
+        ..Self::NURSE
+    };
+
     /// The datasheet's example gains (Kp 100, Kd 1000, Ki 50, IL 200, OL 255, EL 4000), with
     /// the current limit off: they hold the emulator's ideal plant stiffly, and the tests and
     /// benchmarks of the firmware and the driver start from them.
