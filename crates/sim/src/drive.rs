@@ -102,6 +102,22 @@ impl DriveParams {
         self.motor.no_load_speed_rad_s(duty * self.supply_v) / self.gearhead.ratio
     }
 
+    /// The drive as the host's force estimator models it
+    /// (`nurse_controller::assist::DriveModel`): these catalogue figures, nothing of a
+    /// simulation's state.
+    #[must_use]
+    pub fn model(&self) -> nurse_controller::assist::DriveModel {
+        nurse_controller::assist::DriveModel {
+            torque_constant_nm_per_a: self.motor.torque_constant_nm_per_a,
+            terminal_resistance_ohm: self.motor.terminal_resistance_ohm,
+            supply_v: self.supply_v,
+            ratio: self.gearhead.ratio,
+            efficiency: self.gearhead.efficiency,
+            friction_torque_nm: self.motor.friction_torque_nm(),
+            smoothing_rad_s: self.motor.friction_smoothing_rad_s,
+        }
+    }
+
     /// Rotor inertia reflected to the output, kg m^2.
     #[must_use]
     pub fn reflected_inertia_kg_m2(&self) -> f64 {

@@ -21,7 +21,8 @@
 //! - Table contact ([`ContactParams`]): rolling resistance of the ball wheels under E and F by
 //!   default, the design paper's stick-slip law as the worst case, the 37 N arm load on F.
 //! - Patient ([`Patient`]): a hand on F, as a spring-damper to a wandering target or a
-//!   recorded force series.
+//!   recorded force series (disturbances), or a patient who tries ([`TryingPatient`],
+//!   [`PatientSpec`]): following the target shown, late, within their strength.
 //! - Wiring ([`simulated_bus`]): the plant is the `Mechanism` of two emulated PIC-SERVO SC
 //!   boards on one bus ([`SimulatedBus`]), which is the driver's `Transport` and `Clock` in
 //!   virtual time. This is the only way the rest of the project reaches the simulated device.
@@ -64,6 +65,7 @@ mod operator;
 mod patient;
 mod plant;
 mod structure;
+mod trying_patient;
 pub mod varone;
 mod wiring;
 
@@ -82,4 +84,5 @@ pub use operator::{HAND_ERROR_DEG, HandMove, OperatorRng, cut_logic_supply, near
 pub use patient::{ForceSample, Patient, RecordedForce, SpringDamperHand};
 pub use plant::{MAX_DT, PROTOTYPE_INDEX_SEED, Plant, PlantConfig, PlantReadout};
 pub use structure::{BarMass, BarSection};
+pub use trying_patient::{PatientSpec, PatientSpecError, TryingPatient};
 pub use wiring::{BOARD_AXES, SimulatedBus, simulated_bus};

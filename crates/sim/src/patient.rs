@@ -6,6 +6,7 @@ use core::f64::consts::TAU;
 use nurse_kinematics::Point;
 
 use crate::error::SimError;
+use crate::trying_patient::TryingPatient;
 
 /// A hand on F that pulls it towards a target moving on a slow Lissajous curve, through a
 /// spring and a damper, with a force limit. Used to test disturbance rejection (motors
@@ -139,6 +140,8 @@ pub enum Patient {
     SpringDamper(SpringDamperHand),
     /// A recorded force series.
     Recorded(RecordedForce),
+    /// A patient who tries to follow the target they are shown ([`TryingPatient`]).
+    Trying(Box<TryingPatient>),
 }
 
 impl Patient {
@@ -150,6 +153,16 @@ impl Patient {
             Patient::Constant(f) => *f,
             Patient::SpringDamper(hand) => hand.force_n(t_s, f_mm, v_mm_s),
             Patient::Recorded(series) => series.force_n(t_s),
+            Patient::Trying(patient) => patient.last_force_n(),
+        }
+    }
+
+    /// The hand's force for the physics step at `t_s`, advancing a patient who has a state
+    /// (the others are [`Patient::force_n`]).
+    pub fn step_force_n(&mut self, t_s: f64, f_mm: Point, v_mm_s: Point) -> Point {
+        match self {
+            Patient::Trying(patient) => patient.force_n(t_s, f_mm, v_mm_s),
+            other => other.force_n(t_s, f_mm, v_mm_s),
         }
     }
 }

@@ -251,6 +251,11 @@ impl Plant {
         self.patient = patient;
     }
 
+    /// The patient's hand, to show a [`crate::TryingPatient`] the target.
+    pub fn patient_mut(&mut self) -> &mut Patient {
+        &mut self.patient
+    }
+
     /// The physics step.
     #[must_use]
     pub const fn dt(&self) -> Duration {
@@ -282,7 +287,7 @@ impl Plant {
         let t_s = self.now_s();
         let f = self.linkage.position_mm(TablePoint::F);
         let v = self.linkage.velocity_mm_s(TablePoint::F);
-        self.patient_force_n = self.patient.force_n(t_s, f, v);
+        self.patient_force_n = self.patient.step_force_n(t_s, f, v);
         self.linkage.add_force(TablePoint::F, self.patient_force_n);
         self.linkage.step();
         self.now += self.dt;
