@@ -60,6 +60,7 @@ mod faults;
 mod gearhead;
 mod guard;
 mod linkage;
+mod model;
 mod motor;
 mod operator;
 mod patient;

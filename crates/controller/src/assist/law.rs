@@ -152,8 +152,9 @@ impl AssistSummary {
     /// The patient's share of the positive work done on F, 0 to 1 (0 when nobody did any).
     #[must_use]
     pub fn patient_work_share(&self) -> f64 {
+        // Under a millijoule nobody moved F (tremor and noise do about that much).
         let total = self.patient_work_j + self.robot_work_j;
-        if total > 0.0 {
+        if total > 1e-3 {
             self.patient_work_j / total
         } else {
             0.0

@@ -48,8 +48,8 @@ pub struct AssistParams {
     /// The longest a repetition may take, in prescribed durations: then it has stalled.
     pub time_allowance: f64,
     /// How near the path's end F must come, once the virtual point has reached it, for the
-    /// repetition to be complete, mm (the channel's free half-width: the virtual arm coasts
-    /// a little past the end).
+    /// repetition to be complete, mm: the virtual arm coasts past the end (3 kg at 150 mm/s
+    /// against 10 N s/m runs 45 mm), and the walls bring it back to about 10 mm.
     pub end_tolerance_mm: f64,
 }
 
@@ -71,11 +71,11 @@ impl AssistParams {
         max_speed_mm_s: 400.0,
         max_accel_mm_s2: 2000.0,
         stop_decel_mm_s2: 500.0,
-        spasm_rate_n_per_s: 60.0,
+        spasm_rate_n_per_s: 80.0,
         spasm_force_n: 6.0,
-        spasm_cycles: 3,
+        spasm_cycles: 5,
         time_allowance: 2.0,
-        end_tolerance_mm: 10.0,
+        end_tolerance_mm: 15.0,
     };
 
     /// Checks that every value is usable.

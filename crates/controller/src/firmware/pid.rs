@@ -57,15 +57,25 @@ impl Gains {
         deadband: 0,
     };
 
-    /// NURSE's gains while the patient leads (assist levels below 100): [`Gains::NURSE`]
-    /// without the integral term. The host then knows which way the current flows from the
-    /// position error alone (the current sense reports only its magnitude), and an integral
-    /// that winds up while a patient holds the arm back cannot kick it when they let go. The
-    /// steady error that remains under a load is the proportional term's: about one count per
-    /// PWM unit, 0.5 mm at F under 3 N.
+    /// NURSE's gains while the patient leads (assist levels below 100): a soft servo, Kp 16
+    /// (about 0.3 N/mm at F at the home pose, against 4.7 N/mm with [`Gains::NURSE`]), Kd 200,
+    /// no integral term, the output limited to 64 (3 A into a stalled motor, the supervisor's
+    /// current limit).
+    ///
+    /// Why soft: the boards' servo is then a spring between the streamed set-point and the
+    /// linkage, so the motor current follows the interaction force rather than the stiff
+    /// servo's corrections of every count (one current sample per cycle caught those as
+    /// +-2 N of noise, and the assist law's admittance loop rang on them); the estimate along
+    /// the figure eight improves from 0.71 to 0.24 N RMS (`docs/assist.md`). Why no integral:
+    /// the host then knows which way the current flows from the position error alone (the
+    /// current sense reports only its magnitude), and an integral wound up while a patient
+    /// holds the arm cannot kick it when they let go.
     pub const ASSIST: Self = Self {
+        kp: 16,
+        kd: 200,
         ki: 0,
         integration_limit: 0,
+        output_limit: 64,
         ..Self::NURSE
     };
 

@@ -35,6 +35,13 @@ impl SetGain {
         gains: Gains::NURSE,
         step_multiplier: Some(1),
     };
+
+    /// NURSE's boards while the patient leads (assist levels below 100): [`Gains::ASSIST`],
+    /// the project's gains without the integral term.
+    pub const ASSIST: Self = Self {
+        gains: Gains::ASSIST,
+        step_multiplier: Some(1),
+    };
 }
 
 impl CommandData for SetGain {

@@ -1,0 +1,161 @@
+//! The assist law in closed loop with the simulated device and a simulated patient who tries:
+//! the host streams the law's set-points at 50 Hz to the emulated boards (assist gains), the
+//! law is fed the force estimated from what the boards report, and the patient is shown the
+//! law's target every cycle. Figures for BENCHMARKS.md ("Assist as needed") come from the
+//! printed lines (`cargo test -p nurse-sim --test assist_loop -- --nocapture`).
+
+mod assist_host;
+
+use assist_host::{Host, rms};
+use nurse_controller::assist::{
+    AssistInput, AssistLaw, AssistLevel, AssistParams, AssistState, Outcome,
+};
+use nurse_controller::path::{FigureEight, Line, MinimumJerk, SmoothLoop, Timed, Trajectory};
+use nurse_kinematics::Point;
+use nurse_sim::{Patient, PatientSpec, TryingPatient};
+
+/// What one repetition gave.
+#[derive(Debug)]
+struct Repetition {
+    outcome: Option<Outcome>,
+    duration_s: f64,
+    share: f64,
+    true_share: f64,
+    peak_robot_n: f64,
+    peak_current_a: f64,
+    estimate_rms_n: f64,
+    rms_off_path_mm: f64,
+}
+
+fn repetition(strength_n: f64, level: i32) -> Repetition {
+    let spec = PatientSpec {
+        seed: 7,
+        ..PatientSpec::with_strength(strength_n)
+    };
+    let mut host = Host::new(Patient::Trying(Box::new(TryingPatient::new(spec))));
+    let eight = Timed::new(
+        FigureEight::device_default(),
+        SmoothLoop::new(8.0, 1).unwrap(),
+    );
+    let home_f = host.geometry().forward_f(assist_host::home()).unwrap();
+    let approach = Timed::new(
+        Line::new(home_f, eight.position(0.0)).unwrap(),
+        MinimumJerk::new(2.0).unwrap(),
+    );
+    let mut m = host.cycle(home_f);
+    for k in 1..=110 {
+        m = host.cycle(approach.position(f64::from(k) * 0.02));
+    }
+    let level = AssistLevel::new(level).unwrap();
+    let mut law = AssistLaw::new(eight, level, AssistParams::PROTOTYPE).unwrap();
+    let (mut outcome, mut peak_current_a, mut started) = (None, 0.0f64, None);
+    let (mut errors, mut off_path) = (Vec::new(), Vec::new());
+    let (mut true_patient_j, mut true_help_j) = (0.0, 0.0);
+    for _ in 0..1500 {
+        let out = law.step(&AssistInput {
+            t_s: m.t_s,
+            measured_f_mm: m.f_mm,
+            measured_v_mm_s: m.v_mm_s,
+            patient_force_n: m.estimate.force_n,
+            force_resolved: m.estimate.resolved,
+        });
+        started.get_or_insert(m.t_s);
+        let plant = host.plant();
+        let now_s = plant.now_s();
+        if let Patient::Trying(p) = plant.patient_mut() {
+            p.show_target(now_s, out.target_mm);
+        }
+        if let AssistState::Finished(o) = out.state {
+            outcome = Some(o);
+            break;
+        }
+        m = host.cycle(out.setpoint.position);
+        errors.push(m.estimate.force_n - m.true_hand_n);
+        let nearest = (0..=400)
+            .map(|i| eight.position(f64::from(i) * 0.02).distance(m.f_mm))
+            .fold(f64::INFINITY, f64::min);
+        off_path.push(Point::new(nearest, 0.0));
+        peak_current_a = peak_current_a
+            .max(m.true_current_a[0].abs())
+            .max(m.true_current_a[1].abs());
+        true_patient_j += m.true_hand_n.dot(m.v_mm_s).max(0.0) * 1e-3 * 0.02;
+        true_help_j += out.help_force_n.dot(m.v_mm_s).max(0.0) * 1e-3 * 0.02;
+    }
+    let summary = law.summary();
+    Repetition {
+        outcome,
+        duration_s: summary.elapsed_s,
+        share: summary.patient_work_share(),
+        true_share: if true_patient_j + true_help_j > 1e-3 {
+            true_patient_j / (true_patient_j + true_help_j)
+        } else {
+            0.0
+        },
+        peak_robot_n: summary.peak_robot_force_n,
+        peak_current_a,
+        estimate_rms_n: rms(&errors),
+        rms_off_path_mm: rms(&off_path),
+    }
+}
+
+fn line(level: i32, strength: f64, r: &Repetition) {
+    println!(
+        "level {level:>3}, strength {strength:>4} N: {:?} in {:.2} s, patient share {:.3} (from the plant's truth {:.3}), peak robot force {:.2} N, peak current {:.2} A, estimate error {:.2} N RMS, {:.1} mm RMS from the path",
+        r.outcome,
+        r.duration_s,
+        r.share,
+        r.true_share,
+        r.peak_robot_n,
+        r.peak_current_a,
+        r.estimate_rms_n,
+        r.rms_off_path_mm
+    );
+}
+
+/// Patients of 0, 1, 3 and 10 N at level 80 all complete the figure eight; the share of the
+/// work that is theirs rises with strength; the robot's force stays within `assist_force_n`
+/// and no motor comes near the 3 A trip, the 10 N patient included (in passive mode a 5 N
+/// pull trips the current limit).
+#[test]
+fn patients_of_every_strength_complete_and_their_share_rises() {
+    let mut shares = Vec::new();
+    for strength in [0.0, 1.0, 3.0, 10.0] {
+        let r = repetition(strength, 80);
+        line(80, strength, &r);
+        assert_eq!(
+            r.outcome,
+            Some(Outcome::Completed),
+            "strength {strength}: {r:?}"
+        );
+        assert!(r.peak_robot_n <= 2.3 + 1e-9, "{r:?}");
+        assert!(r.peak_current_a < 2.5, "{r:?}");
+        shares.push(r.true_share);
+    }
+    assert!(shares.windows(2).all(|w| w[1] >= w[0] - 0.01), "{shares:?}");
+    assert!(shares[0] < 0.2 && shares[3] > 0.8, "{shares:?}");
+}
+
+/// Less help, less carried: at level 50 a patient who does nothing is brought round, but
+/// more slowly than the progression rule counts as their own success (1.25 prescribed
+/// durations); at level 0 they stall, and only those who can move the arm themselves
+/// complete.
+#[test]
+fn less_help_leaves_the_weakest_behind() {
+    for (level, strength, completes) in [
+        (50, 0.0, true),
+        (50, 1.0, true),
+        (50, 10.0, true),
+        (0, 0.0, false),
+        (0, 3.0, true),
+        (0, 10.0, true),
+    ] {
+        let r = repetition(strength, level);
+        line(level, strength, &r);
+        assert_eq!(r.outcome == Some(Outcome::Completed), completes, "{r:?}");
+        if strength == 0.0 && completes {
+            assert!(r.duration_s > 1.25 * 8.0, "{r:?}");
+        }
+        assert!(r.peak_robot_n <= 2.3 + 1e-9, "{r:?}");
+        assert!(r.peak_current_a < 2.5, "{r:?}");
+    }
+}
