@@ -10,7 +10,7 @@ use assist_host::{Host, rms};
 use nurse_controller::assist::{
     AssistInput, AssistLaw, AssistLevel, AssistParams, AssistState, Outcome,
 };
-use nurse_controller::path::{FigureEight, Line, MinimumJerk, SmoothLoop, Timed, Trajectory};
+use nurse_controller::path::{FigureEight, SmoothLoop, Timed, Trajectory};
 use nurse_kinematics::Point;
 use nurse_sim::{Patient, PatientSpec, TryingPatient};
 
@@ -37,15 +37,7 @@ fn repetition(strength_n: f64, level: i32) -> Repetition {
         FigureEight::device_default(),
         SmoothLoop::new(8.0, 1).unwrap(),
     );
-    let home_f = host.geometry().forward_f(assist_host::home()).unwrap();
-    let approach = Timed::new(
-        Line::new(home_f, eight.position(0.0)).unwrap(),
-        MinimumJerk::new(2.0).unwrap(),
-    );
-    let mut m = host.cycle(home_f);
-    for k in 1..=110 {
-        m = host.cycle(approach.position(f64::from(k) * 0.02));
-    }
+    let mut m = host.approach(eight.position(0.0));
     let level = AssistLevel::new(level).unwrap();
     let mut law = AssistLaw::new(eight, level, AssistParams::PROTOTYPE).unwrap();
     let (mut outcome, mut peak_current_a, mut started) = (None, 0.0f64, None);

@@ -6,7 +6,7 @@
 mod assist_host;
 
 use assist_host::{Host, rms};
-use nurse_controller::path::{FigureEight, Line, MinimumJerk, SmoothLoop, Timed, Trajectory};
+use nurse_controller::path::{FigureEight, SmoothLoop, Timed, Trajectory};
 use nurse_kinematics::Point;
 use nurse_sim::{Patient, SpringDamperHand};
 
@@ -60,14 +60,7 @@ fn in_motion_the_estimate_follows_the_hand() {
         FigureEight::device_default(),
         SmoothLoop::new(8.0, 2).unwrap(),
     );
-    let home_f = host.geometry().forward_f(assist_host::home()).unwrap();
-    let approach = Timed::new(
-        Line::new(home_f, eight.position(0.0)).unwrap(),
-        MinimumJerk::new(2.0).unwrap(),
-    );
-    for k in 1..=100 {
-        host.cycle(approach.position(f64::from(k) * 0.02));
-    }
+    host.approach(eight.position(0.0));
     let mut errors = Vec::new();
     let mut truth = Vec::new();
     for k in 1..=800 {

@@ -99,20 +99,24 @@ impl DriveModel {
     }
 }
 
+/// The simulated prototype's figures (maxon 438494 as `nurse_sim::DriveParams::PROTOTYPE`), for
+/// the module tests: this crate cannot see the simulator's.
+#[cfg(test)]
+pub(super) const TEST_PROTOTYPE: DriveModel = DriveModel {
+    torque_constant_nm_per_a: 0.023_573,
+    terminal_resistance_ohm: 2.0,
+    supply_v: 24.0,
+    ratio: 71.0,
+    efficiency: 0.7,
+    friction_torque_nm: 0.023_573 * 0.040,
+    smoothing_rad_s: 10.0,
+};
+
 #[cfg(test)]
 mod tests {
     use super::*;
 
-    /// The simulated prototype's figures (maxon 438494 as `nurse_sim::DriveParams::PROTOTYPE`).
-    const PROTOTYPE: DriveModel = DriveModel {
-        torque_constant_nm_per_a: 0.023_573,
-        terminal_resistance_ohm: 2.0,
-        supply_v: 24.0,
-        ratio: 71.0,
-        efficiency: 0.7,
-        friction_torque_nm: 0.023_573 * 0.040,
-        smoothing_rad_s: 10.0,
-    };
+    const PROTOTYPE: DriveModel = TEST_PROTOTYPE;
 
     /// By hand: 1 A at rest gives 23.573 mN m x 71 x 0.7 = 1171.6 N mm; moving forward the
     /// friction (0.943 mN m at the shaft) comes off first; back-driven (current against the

@@ -147,15 +147,7 @@ mod tests {
     use super::*;
     use crate::dynamics::{BarSpec, TableLoads};
 
-    const DRIVE: DriveModel = DriveModel {
-        torque_constant_nm_per_a: 0.023_573,
-        terminal_resistance_ohm: 2.0,
-        supply_v: 24.0,
-        ratio: 71.0,
-        efficiency: 0.7,
-        friction_torque_nm: 0.023_573 * 0.040,
-        smoothing_rad_s: 10.0,
-    };
+    const DRIVE: DriveModel = crate::assist::drive::TEST_PROTOTYPE;
 
     fn estimator(bar_kg_per_m: f64, rolling: f64) -> ForceEstimator {
         let dynamics = LinkageDynamics::new(

@@ -11,6 +11,7 @@ use std::time::Duration;
 
 use nurse_controller::assist::{DriveModel, EstimatorInput, ForceEstimate, ForceEstimator};
 use nurse_controller::firmware::Gains;
+use nurse_controller::path::{Line, MinimumJerk, Timed, Trajectory};
 use nurse_kinematics::{Encoder, Geometry, JointAngles, Point};
 use nurse_picservo::codec::{LoadTrajectory, SetGain, StatusReply};
 use nurse_picservo::driver::{Network, NetworkConfig, Timing, Transport};
@@ -105,6 +106,21 @@ impl Host {
             start,
             k: 0,
         }
+    }
+
+    /// Brings F from home to `to` on a straight line in 2 s (then holds 0.2 s), as the run
+    /// loop's approach to an exercise's start; the last cycle's measurement.
+    pub fn approach(&mut self, to: Point) -> Measured {
+        let home_f = self.geometry.forward_f(home()).expect("home assembles");
+        let line = Timed::new(
+            Line::new(home_f, to).expect("a line"),
+            MinimumJerk::new(2.0).expect("a duration"),
+        );
+        let mut m = self.cycle(home_f);
+        for k in 1..=110 {
+            m = self.cycle(line.position(f64::from(k) * CYCLE_S));
+        }
+        m
     }
 
     pub fn plant(&mut self) -> &mut Plant {
