@@ -357,6 +357,35 @@ mod tests {
         ));
     }
 
+    /// The host's drive model (`DriveParams::model`, the force estimator's) gives the torque
+    /// the simulated drive puts out for its current, driving, braking and back-driven alike.
+    #[test]
+    fn the_estimators_drive_model_gives_the_drives_torque() {
+        let params = DriveParams::PROTOTYPE;
+        let model = params.model();
+        for (duty, rate_rad_s) in [
+            (0.3, 0.0),
+            (0.3, 0.5),
+            (-0.2, 0.5),
+            (0.05, -1.0),
+            (0.0, 0.3),
+            (0.02, 0.08),
+        ] {
+            let mut drive = Drive::new(params, 0.0);
+            drive.set_duty(duty);
+            let mut torque_nm = 0.0;
+            for _ in 0..20 {
+                torque_nm = drive.step(rate_rad_s, 1e-3);
+            }
+            let modelled_nmm = model.output_torque_nmm(drive.current_a(), rate_rad_s);
+            assert!(
+                (modelled_nmm - torque_nm * 1e3).abs() < 1e-9,
+                "duty {duty}, {rate_rad_s} rad/s: {modelled_nmm} N mm against {} N mm",
+                torque_nm * 1e3
+            );
+        }
+    }
+
     #[test]
     fn stalled_drive_at_full_duty_gives_its_stall_torque() {
         let mut d = Drive::new(DriveParams::PROTOTYPE, 0.0);

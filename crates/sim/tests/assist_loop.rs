@@ -10,7 +10,9 @@ use assist_host::{Host, rms};
 use nurse_controller::assist::{
     AssistInput, AssistLaw, AssistLevel, AssistParams, AssistState, Outcome,
 };
+use nurse_controller::exercise::JointSetpoint;
 use nurse_controller::path::{FigureEight, SmoothLoop, Timed, Trajectory};
+use nurse_controller::safety::{Cycle, Measured, SafetyLimits, Supervisor, Trip};
 use nurse_kinematics::Point;
 use nurse_sim::{Patient, PatientSpec, TryingPatient};
 
@@ -25,6 +27,8 @@ struct Repetition {
     peak_current_a: f64,
     estimate_rms_n: f64,
     rms_off_path_mm: f64,
+    /// The supervisor's first trip, if any (it judges every cycle as the run loop's does).
+    trip: Option<Trip>,
 }
 
 fn repetition(strength_n: f64, level: i32) -> Repetition {
@@ -40,6 +44,9 @@ fn repetition(strength_n: f64, level: i32) -> Repetition {
     let mut m = host.approach(eight.position(0.0));
     let level = AssistLevel::new(level).unwrap();
     let mut law = AssistLaw::new(eight, level, AssistParams::PROTOTYPE).unwrap();
+    let geometry = *host.geometry();
+    let mut supervisor = Supervisor::new(&geometry, SafetyLimits::PROTOTYPE).unwrap();
+    let mut trip = None;
     let (mut outcome, mut peak_current_a, mut started) = (None, 0.0f64, None);
     let (mut errors, mut off_path) = (Vec::new(), Vec::new());
     let (mut true_patient_j, mut true_help_j) = (0.0, 0.0);
@@ -62,6 +69,29 @@ fn repetition(strength_n: f64, level: i32) -> Repetition {
             break;
         }
         m = host.cycle(out.setpoint.position);
+        let angles = geometry.inverse(out.setpoint.position).unwrap();
+        let commanded = JointSetpoint {
+            f: out.setpoint.position,
+            angles,
+            rates_rad_s: geometry
+                .jacobian(angles)
+                .joint_rates(out.setpoint.velocity_mm_s)
+                .unwrap(),
+        };
+        let judged = supervisor.check(&Cycle {
+            t_s: m.t_s,
+            commanded,
+            measured: Measured {
+                angles: m.angles,
+                rates_rad_s: m.rates_rad_s,
+                current_a: m.current_a,
+                status_t_s: m.t_s,
+            },
+            emergency_stop: false,
+        });
+        if let Err(t) = judged {
+            trip.get_or_insert(t);
+        }
         errors.push(m.estimate.force_n - m.true_hand_n);
         let nearest = (0..=400)
             .map(|i| eight.position(f64::from(i) * 0.02).distance(m.f_mm))
@@ -87,6 +117,7 @@ fn repetition(strength_n: f64, level: i32) -> Repetition {
         peak_current_a,
         estimate_rms_n: rms(&errors),
         rms_off_path_mm: rms(&off_path),
+        trip,
     }
 }
 
@@ -107,7 +138,7 @@ fn line(level: i32, strength: f64, r: &Repetition) {
 /// Patients of 0, 1, 3 and 10 N at level 80 all complete the figure eight; the share of the
 /// work that is theirs rises with strength; the robot's force stays within `assist_force_n`
 /// and no motor comes near the 3 A trip, the 10 N patient included (in passive mode a 5 N
-/// pull trips the current limit).
+/// pull trips the current limit); the supervisor, judging every cycle, never trips.
 #[test]
 fn patients_of_every_strength_complete_and_their_share_rises() {
     let mut shares = Vec::new();
@@ -121,6 +152,7 @@ fn patients_of_every_strength_complete_and_their_share_rises() {
         );
         assert!(r.peak_robot_n <= 2.3 + 1e-9, "{r:?}");
         assert!(r.peak_current_a < 2.5, "{r:?}");
+        assert_eq!(r.trip, None, "{r:?}");
         shares.push(r.true_share);
     }
     assert!(shares.windows(2).all(|w| w[1] >= w[0] - 0.01), "{shares:?}");
@@ -149,5 +181,6 @@ fn less_help_leaves_the_weakest_behind() {
         }
         assert!(r.peak_robot_n <= 2.3 + 1e-9, "{r:?}");
         assert!(r.peak_current_a < 2.5, "{r:?}");
+        assert_eq!(r.trip, None, "{r:?}");
     }
 }
