@@ -8,7 +8,8 @@ mod assist_host;
 
 use assist_host::{Host, rms};
 use nurse_controller::assist::{
-    AssistInput, AssistLaw, AssistLevel, AssistParams, AssistState, Outcome,
+    AssistInput, AssistLaw, AssistLevel, AssistParams, AssistState, Outcome, Progression,
+    RepetitionResult, StopReason,
 };
 use nurse_controller::exercise::JointSetpoint;
 use nurse_controller::path::{FigureEight, SmoothLoop, Timed, Trajectory};
@@ -182,5 +183,47 @@ fn less_help_leaves_the_weakest_behind() {
         assert!(r.peak_robot_n <= 2.3 + 1e-9, "{r:?}");
         assert!(r.peak_current_a < 2.5, "{r:?}");
         assert_eq!(r.trip, None, "{r:?}");
+    }
+}
+
+/// Ten sessions of two repetitions each, the level set after each session by the progression
+/// rule from the law's own figures (outcome, time, the estimated work share): for a patient
+/// whose strength grows from 0.5 to 10 N the level falls, for one whose strength falls from
+/// 10 to 0.5 N it rises, and no session moves it by more than one step.
+#[test]
+fn ten_sessions_of_progression_follow_the_patients_strength() {
+    let rule = Progression::DEFAULT;
+    for (from_n, to_n, start) in [(0.5, 10.0, 90), (10.0, 0.5, 0)] {
+        let mut level = AssistLevel::new(start).unwrap();
+        let mut levels = vec![level.percent()];
+        for session in 0..10 {
+            let strength = from_n + (to_n - from_n) * f64::from(session) / 9.0;
+            let results: Vec<RepetitionResult> = (0..2)
+                .map(|_| {
+                    let r = repetition(strength, i32::from(level.percent()));
+                    RepetitionResult {
+                        outcome: r.outcome.unwrap_or(Outcome::Stopped(StopReason::Stalled {
+                            elapsed_s: r.duration_s,
+                        })),
+                        time_ratio: r.duration_s / 8.0,
+                        patient_work_share: r.share,
+                    }
+                })
+                .collect();
+            let next = rule.next_level(level, &results);
+            assert!(
+                (i16::from(next.percent()) - i16::from(level.percent())).abs()
+                    <= i16::from(rule.step),
+                "{level} -> {next}"
+            );
+            level = next;
+            levels.push(level.percent());
+        }
+        println!("strength {from_n} -> {to_n} N over ten sessions: levels {levels:?}");
+        if from_n < to_n {
+            assert!(level.percent() < start as i8, "{levels:?}");
+        } else {
+            assert!(level.percent() > start as i8, "{levels:?}");
+        }
     }
 }
