@@ -7,6 +7,7 @@
 mod assist_host;
 
 use assist_host::{Host, rms};
+use nurse_controller::analysis::{SparcParams, TrackingError, sparc, speed_profile};
 use nurse_controller::assist::{
     AssistInput, AssistLaw, AssistLevel, AssistParams, AssistState, Outcome, Progression,
     RepetitionResult, StopReason,
@@ -28,6 +29,10 @@ struct Repetition {
     peak_current_a: f64,
     estimate_rms_n: f64,
     rms_off_path_mm: f64,
+    /// SPARC of F's measured speed (closer to 0 is smoother).
+    sparc: f64,
+    /// F against the set-point streamed a cycle before, mm RMS.
+    tracking_rms_mm: f64,
     /// The supervisor's first trip, if any (it judges every cycle as the run loop's does).
     trip: Option<Trip>,
 }
@@ -51,6 +56,7 @@ fn repetition(strength_n: f64, level: i32) -> Repetition {
     let (mut outcome, mut peak_current_a, mut started) = (None, 0.0f64, None);
     let (mut errors, mut off_path) = (Vec::new(), Vec::new());
     let (mut true_patient_j, mut true_help_j) = (0.0, 0.0);
+    let (mut measured_f, mut streamed) = (Vec::new(), Vec::new());
     for _ in 0..1500 {
         let out = law.step(&AssistInput {
             t_s: m.t_s,
@@ -69,7 +75,9 @@ fn repetition(strength_n: f64, level: i32) -> Repetition {
             outcome = Some(o);
             break;
         }
+        streamed.push(out.setpoint.position);
         m = host.cycle(out.setpoint.position);
+        measured_f.push(m.f_mm);
         let angles = geometry.inverse(out.setpoint.position).unwrap();
         let commanded = JointSetpoint {
             f: out.setpoint.position,
@@ -118,13 +126,30 @@ fn repetition(strength_n: f64, level: i32) -> Repetition {
         peak_current_a,
         estimate_rms_n: rms(&errors),
         rms_off_path_mm: rms(&off_path),
+        sparc: smoothness(&measured_f),
+        tracking_rms_mm: tracking(&streamed, &measured_f),
         trip,
     }
 }
 
+/// SPARC of F's speed sampled every cycle (NaN for an arm that did not move).
+fn smoothness(f: &[Point]) -> f64 {
+    let speed = speed_profile(f, 50.0).unwrap();
+    sparc(&speed, 50.0, &SparcParams::STANDARD).map_or(f64::NAN, |s| s.value)
+}
+
+/// F measured a cycle after each set-point was streamed (when the boards should have reached
+/// it) against it, mm RMS.
+fn tracking(streamed: &[Point], measured: &[Point]) -> f64 {
+    let n = streamed.len().min(measured.len()).saturating_sub(1);
+    TrackingError::new(&streamed[..n], &measured[1..=n])
+        .unwrap()
+        .rms_mm
+}
+
 fn line(level: i32, strength: f64, r: &Repetition) {
     println!(
-        "level {level:>3}, strength {strength:>4} N: {:?} in {:.2} s, patient share {:.3} (from the plant's truth {:.3}), peak robot force {:.2} N, peak current {:.2} A, estimate error {:.2} N RMS, {:.1} mm RMS from the path",
+        "level {level:>3}, strength {strength:>4} N: {:?} in {:.2} s, patient share {:.3} (from the plant's truth {:.3}), peak robot force {:.2} N, peak current {:.2} A, estimate error {:.2} N RMS, {:.1} mm RMS from the path, tracking {:.2} mm RMS, SPARC {:.2}",
         r.outcome,
         r.duration_s,
         r.share,
@@ -132,7 +157,9 @@ fn line(level: i32, strength: f64, r: &Repetition) {
         r.peak_robot_n,
         r.peak_current_a,
         r.estimate_rms_n,
-        r.rms_off_path_mm
+        r.rms_off_path_mm,
+        r.tracking_rms_mm,
+        r.sparc
     );
 }
 
@@ -224,6 +251,63 @@ fn ten_sessions_of_progression_follow_the_patients_strength() {
             assert!(level.percent() < start as i8, "{levels:?}");
         } else {
             assert!(level.percent() > start as i8, "{levels:?}");
+        }
+    }
+}
+
+/// Passive guidance (level 100, the project's gains) in the same host, for comparison: the
+/// figure eight streamed by the clock, the same patients shown the path's point as their
+/// target. Passive mode is not the law's: this prints what `BENCHMARKS.md` sets beside the
+/// assisted runs. A strong patient who lags the target by their reaction delay pulls against
+/// the stiff guidance: the 10 N patient takes a motor past the supervisor's 3 A (in the run
+/// loop, a trip), while with assistance the same patient stays under 1.5 A.
+#[test]
+fn passive_guidance_beside_assistance() {
+    use nurse_picservo::codec::SetGain;
+    for strength in [0.0, 1.0, 3.0, 10.0] {
+        let spec = PatientSpec {
+            seed: 7,
+            ..PatientSpec::with_strength(strength)
+        };
+        let patient = Patient::Trying(Box::new(TryingPatient::new(spec)));
+        let mut host = Host::with_gains(patient, SetGain::NURSE);
+        let eight = Timed::new(
+            FigureEight::device_default(),
+            SmoothLoop::new(8.0, 1).unwrap(),
+        );
+        host.approach(eight.position(0.0));
+        let (mut measured_f, mut streamed, mut off_path) = (Vec::new(), Vec::new(), Vec::new());
+        let mut peak_current_a = 0.0f64;
+        for k in 0..=400 {
+            let t_s = f64::from(k) * 0.02;
+            let plant = host.plant();
+            let now_s = plant.now_s();
+            if let Patient::Trying(p) = plant.patient_mut() {
+                p.show_target(now_s, eight.position(t_s));
+            }
+            let sp = eight.position(t_s + 0.02);
+            streamed.push(sp);
+            let m = host.cycle(sp);
+            measured_f.push(m.f_mm);
+            let nearest = (0..=400)
+                .map(|i| eight.position(f64::from(i) * 0.02).distance(m.f_mm))
+                .fold(f64::INFINITY, f64::min);
+            off_path.push(Point::new(nearest, 0.0));
+            peak_current_a = peak_current_a
+                .max(m.true_current_a[0].abs())
+                .max(m.true_current_a[1].abs());
+        }
+        println!(
+            "level 100, strength {strength:>4} N: peak current {peak_current_a:.2} A, {:.1} mm RMS from the path, tracking {:.2} mm RMS, SPARC {:.2}",
+            rms(&off_path),
+            tracking(&streamed, &measured_f),
+            smoothness(&measured_f)
+        );
+        if strength == 10.0 {
+            assert!(
+                peak_current_a > 3.0,
+                "strength {strength}: {peak_current_a} A"
+            );
         }
     }
 }

@@ -75,13 +75,18 @@ impl Host {
     /// there, then `patient` puts their hand on F (a hand on the free arm during bring-up
     /// would move it before the counters are zeroed).
     pub fn new(patient: Patient) -> Self {
+        Self::with_gains(patient, SetGain::ASSIST)
+    }
+
+    /// [`Host::new`] with other gains (`SetGain::NURSE` for passive guidance).
+    pub fn with_gains(patient: Patient, set_gain: SetGain) -> Self {
         let bus = simulated_bus(PlantConfig::default(), home()).expect("device");
         let mut network =
             Network::init(bus, &NetworkConfig::NURSE, Timing::default()).expect("bus");
-        let gains = Gains::ASSIST;
+        let gains = set_gain.gains;
         for axis in 0..2 {
             let mut a = network.axis(axis).expect("axis");
-            a.set_gains(SetGain::ASSIST).expect("gains");
+            a.set_gains(set_gain).expect("gains");
             a.reset_position().expect("reset");
             a.enable().expect("enable");
         }
