@@ -66,6 +66,8 @@ impl fmt::Display for EstimateError {
     }
 }
 
+impl core::error::Error for EstimateError {}
+
 /// The estimator: the device's model, nothing measured.
 #[derive(Debug, Clone)]
 pub struct ForceEstimator {

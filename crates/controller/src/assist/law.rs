@@ -206,6 +206,8 @@ impl fmt::Display for LawError {
     }
 }
 
+impl core::error::Error for LawError {}
+
 fn unit(v: Point) -> Option<Point> {
     let n = v.norm();
     (n > 1e-9).then(|| v * (1.0 / n))

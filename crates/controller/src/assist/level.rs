@@ -35,6 +35,8 @@ impl fmt::Display for LevelError {
     }
 }
 
+impl core::error::Error for LevelError {}
+
 impl AssistLevel {
     /// 100: the robot carries the arm (path mode, unchanged).
     pub const PASSIVE: Self = Self(100);

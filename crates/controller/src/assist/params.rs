@@ -178,3 +178,5 @@ impl fmt::Display for ParamError {
         )
     }
 }
+
+impl core::error::Error for ParamError {}
