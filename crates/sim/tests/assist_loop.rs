@@ -29,6 +29,8 @@ struct Repetition {
     peak_current_a: f64,
     estimate_rms_n: f64,
     rms_off_path_mm: f64,
+    /// The largest force between the patient's hand and F, N (the plant's truth).
+    peak_hand_n: f64,
     /// SPARC of F's measured speed (closer to 0 is smoother).
     sparc: f64,
     /// F against the set-point streamed a cycle before, mm RMS.
@@ -57,6 +59,7 @@ fn repetition(strength_n: f64, level: i32) -> Repetition {
     let (mut errors, mut off_path) = (Vec::new(), Vec::new());
     let (mut true_patient_j, mut true_help_j) = (0.0, 0.0);
     let (mut measured_f, mut streamed) = (Vec::new(), Vec::new());
+    let mut peak_hand_n = 0.0f64;
     for _ in 0..1500 {
         let out = law.step(&AssistInput {
             t_s: m.t_s,
@@ -78,6 +81,7 @@ fn repetition(strength_n: f64, level: i32) -> Repetition {
         streamed.push(out.setpoint.position);
         m = host.cycle(out.setpoint.position);
         measured_f.push(m.f_mm);
+        peak_hand_n = peak_hand_n.max(m.true_hand_n.norm());
         let angles = geometry.inverse(out.setpoint.position).unwrap();
         let commanded = JointSetpoint {
             f: out.setpoint.position,
@@ -126,6 +130,7 @@ fn repetition(strength_n: f64, level: i32) -> Repetition {
         peak_current_a,
         estimate_rms_n: rms(&errors),
         rms_off_path_mm: rms(&off_path),
+        peak_hand_n,
         sparc: smoothness(&measured_f),
         tracking_rms_mm: tracking(&streamed, &measured_f),
         trip,
@@ -149,12 +154,13 @@ fn tracking(streamed: &[Point], measured: &[Point]) -> f64 {
 
 fn line(level: i32, strength: f64, r: &Repetition) {
     println!(
-        "level {level:>3}, strength {strength:>4} N: {:?} in {:.2} s, patient share {:.3} (from the plant's truth {:.3}), peak robot force {:.2} N, peak current {:.2} A, estimate error {:.2} N RMS, {:.1} mm RMS from the path, tracking {:.2} mm RMS, SPARC {:.2}",
+        "level {level:>3}, strength {strength:>4} N: {:?} in {:.2} s, patient share {:.3} (from the plant's truth {:.3}), peak robot force {:.2} N, peak hand force {:.2} N, peak current {:.2} A, estimate error {:.2} N RMS, {:.1} mm RMS from the path, tracking {:.2} mm RMS, SPARC {:.2}",
         r.outcome,
         r.duration_s,
         r.share,
         r.true_share,
         r.peak_robot_n,
+        r.peak_hand_n,
         r.peak_current_a,
         r.estimate_rms_n,
         r.rms_off_path_mm,
