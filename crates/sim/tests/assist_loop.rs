@@ -69,11 +69,7 @@ fn repetition(strength_n: f64, level: i32) -> Repetition {
             force_resolved: m.estimate.resolved,
         });
         started.get_or_insert(m.t_s);
-        let plant = host.plant();
-        let now_s = plant.now_s();
-        if let Patient::Trying(p) = plant.patient_mut() {
-            p.show_target(now_s, out.target_mm);
-        }
+        host.show_patient(out.target_mm);
         if let AssistState::Finished(o) = out.state {
             outcome = Some(o);
             break;
@@ -106,13 +102,8 @@ fn repetition(strength_n: f64, level: i32) -> Repetition {
             trip.get_or_insert(t);
         }
         errors.push(m.estimate.force_n - m.true_hand_n);
-        let nearest = (0..=400)
-            .map(|i| eight.position(f64::from(i) * 0.02).distance(m.f_mm))
-            .fold(f64::INFINITY, f64::min);
-        off_path.push(Point::new(nearest, 0.0));
-        peak_current_a = peak_current_a
-            .max(m.true_current_a[0].abs())
-            .max(m.true_current_a[1].abs());
+        off_path.push(Point::new(distance_from(&eight, m.f_mm), 0.0));
+        peak_current_a = peak_current_a.max(m.peak_current_a());
         true_patient_j += m.true_hand_n.dot(m.v_mm_s).max(0.0) * 1e-3 * 0.02;
         true_help_j += out.help_force_n.dot(m.v_mm_s).max(0.0) * 1e-3 * 0.02;
     }
@@ -135,6 +126,14 @@ fn repetition(strength_n: f64, level: i32) -> Repetition {
         tracking_rms_mm: tracking(&streamed, &measured_f),
         trip,
     }
+}
+
+/// How far `f` lies from the path (sampled every 20 ms of its pace), mm.
+fn distance_from(path: &impl Trajectory, f: Point) -> f64 {
+    let samples = (path.duration_s() / 0.02).round() as u32;
+    (0..=samples)
+        .map(|i| path.position(f64::from(i) * 0.02).distance(f))
+        .fold(f64::INFINITY, f64::min)
 }
 
 /// SPARC of F's speed sampled every cycle (NaN for an arm that did not move).
@@ -286,22 +285,13 @@ fn passive_guidance_beside_assistance() {
         let mut peak_current_a = 0.0f64;
         for k in 0..=400 {
             let t_s = f64::from(k) * 0.02;
-            let plant = host.plant();
-            let now_s = plant.now_s();
-            if let Patient::Trying(p) = plant.patient_mut() {
-                p.show_target(now_s, eight.position(t_s));
-            }
+            host.show_patient(eight.position(t_s));
             let sp = eight.position(t_s + 0.02);
             streamed.push(sp);
             let m = host.cycle(sp);
             measured_f.push(m.f_mm);
-            let nearest = (0..=400)
-                .map(|i| eight.position(f64::from(i) * 0.02).distance(m.f_mm))
-                .fold(f64::INFINITY, f64::min);
-            off_path.push(Point::new(nearest, 0.0));
-            peak_current_a = peak_current_a
-                .max(m.true_current_a[0].abs())
-                .max(m.true_current_a[1].abs());
+            off_path.push(Point::new(distance_from(&eight, m.f_mm), 0.0));
+            peak_current_a = peak_current_a.max(m.peak_current_a());
         }
         println!(
             "level 100, strength {strength:>4} N: peak current {peak_current_a:.2} A, {:.1} mm RMS from the path, tracking {:.2} mm RMS, SPARC {:.2}",

@@ -55,6 +55,15 @@ pub struct Measured {
     pub true_current_a: [f64; 2],
 }
 
+impl Measured {
+    /// The larger motor current, A (the plant's truth).
+    pub fn peak_current_a(&self) -> f64 {
+        self.true_current_a[0]
+            .abs()
+            .max(self.true_current_a[1].abs())
+    }
+}
+
 pub struct Host {
     pub network: Network<SimulatedBus>,
     geometry: Geometry,
@@ -126,6 +135,15 @@ impl Host {
             m = self.cycle(line.position(f64::from(k) * CYCLE_S));
         }
         m
+    }
+
+    /// Shows a patient who tries the target now (what the screen shows).
+    pub fn show_patient(&mut self, target_mm: Point) {
+        let plant = self.plant();
+        let now_s = plant.now_s();
+        if let Patient::Trying(p) = plant.patient_mut() {
+            p.show_target(now_s, target_mm);
+        }
     }
 
     pub fn plant(&mut self) -> &mut Plant {
