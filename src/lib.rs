@@ -27,7 +27,6 @@ pub mod commands;
 pub mod config;
 pub mod data;
 pub mod failure;
-pub mod handgrip;
 pub mod input;
 pub mod link;
 pub mod lock;

@@ -1,4 +1,4 @@
-//! `sim handgrip`: the emulated VARONE handgrip on a pseudo-terminal (`crate::handgrip`).
+//! `sim handgrip`: the emulated VARONE handgrip on a pseudo-terminal (`nurse_handgrip`).
 
 use std::path::PathBuf;
 use std::time::Duration;
@@ -13,7 +13,7 @@ use serialport::SerialPort as _;
 use super::varone::{MotionArg, refused};
 use crate::cli::{GlobalOptions, finite_number, positive_number};
 use crate::failure::Refusal;
-use crate::handgrip::emulator::{Injections, Served, serve};
+use nurse_handgrip::emulator::{Injections, Served, serve};
 
 /// How a pulled link shows.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, ValueEnum)]

@@ -1,5 +1,5 @@
 //! `varone live`: the handgrip's IMU stream read from its serial port in real time
-//! (`crate::handgrip::frame`), assessed as it comes (the RMS against the prescribed motion,
+//! (`nurse_handgrip::frame`), assessed as it comes (the RMS against the prescribed motion,
 //! so far and over the last seconds, and the range of motion so far, from the paper's
 //! assessment in `nurse_controller::varone`), logged to `/varone/imu`, and the stream's health
 //! counted: bad frames, gaps, reordered and duplicated frames, a silent sensor or a closed
@@ -24,8 +24,8 @@ use super::live_figures::LiveFigures;
 use super::{MotionArg, stream};
 use crate::cli::{GlobalOptions, positive_number};
 use crate::failure::{Fault, Refusal};
-use crate::handgrip::frame::{FrameReader, Piece, START};
-use crate::handgrip::sequence::{Arrival, SequenceCounts, SequenceTracker};
+use nurse_handgrip::frame::{FrameReader, Piece, START};
+use nurse_handgrip::sequence::{Arrival, SequenceCounts, SequenceTracker};
 use crate::output::emit;
 use crate::runlog::{LogPlace, RunLog, Topic};
 

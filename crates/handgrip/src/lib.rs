@@ -9,6 +9,8 @@
 //! `docs/handgrip.md` documents the format; `nurse-ctl varone live`
 //! reads it, `nurse-ctl sim handgrip` serves it.
 
+#![forbid(unsafe_code)]
+
 pub mod emulator;
 pub mod frame;
 pub mod sequence;
