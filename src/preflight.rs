@@ -4,6 +4,7 @@
 //! them for the person at the command line, the interface and the Python package alike.
 
 use nurse_controller::dynamics::{BarSpec, LinkageDynamics, TableLoads};
+use nurse_controller::exercise::dose::{MAX_EXERCISE_S, MAX_REPETITIONS, MIN_PERIOD_S, MIN_SCALE};
 use nurse_controller::exercise::{
     CheckedExercise, Exercise, ExerciseKind, ExerciseParams, PaceLimit, PeakTorque, WorkspaceCheck,
 };
@@ -237,21 +238,6 @@ fn largest_passing(low: f64, high: f64, passes: impl Fn(f64) -> bool) -> Option<
     }
     Some(lo)
 }
-
-/// The longest exercise one run plays, s (four hours). The workspace and pace checks sample
-/// the whole exercise before it starts, so a duration typed as 1e308 would hang them rather
-/// than run.
-pub const MAX_EXERCISE_S: f64 = 4.0 * 3600.0;
-
-/// The shortest repetition, s. The pace check samples an exercise every 5 ms, so one of a few
-/// microseconds would slip between its samples and "play" in a single cycle.
-pub const MIN_PERIOD_S: f64 = 0.1;
-
-/// The smallest size factor: below it F would move a few millimetres, which is no exercise.
-pub const MIN_SCALE: f64 = 0.05;
-
-/// The most repetitions one run or prescription may ask for.
-pub const MAX_REPETITIONS: u32 = 1000;
 
 /// Refuses an exercise of `repetitions` of `period_s` that lasts longer than
 /// [`MAX_EXERCISE_S`].

@@ -28,7 +28,7 @@ pub struct RunArgs {
     /// Exercise name (see `exercise list`).
     pub name: String,
     /// Repetitions [default: the patient's prescription, else 1].
-    #[arg(long, value_parser = clap::value_parser!(u32).range(1..=i64::from(crate::preflight::MAX_REPETITIONS)))]
+    #[arg(long, value_parser = clap::value_parser!(u32).range(1..=i64::from(nurse_controller::exercise::dose::MAX_REPETITIONS)))]
     pub repeat: Option<u32>,
     /// Size factor [default: the prescription's, else 1].
     #[arg(long, value_parser = positive_number)]

@@ -53,7 +53,7 @@ pub struct ReplayArgs {
     /// The recording's name.
     pub name: String,
     /// How many times to play it (alternately forwards and backwards).
-    #[arg(long, default_value_t = 1, value_parser = clap::value_parser!(u32).range(1..=i64::from(crate::preflight::MAX_REPETITIONS)))]
+    #[arg(long, default_value_t = 1, value_parser = clap::value_parser!(u32).range(1..=i64::from(nurse_controller::exercise::dose::MAX_REPETITIONS)))]
     pub repeat: u32,
     /// The patient, for the session history.
     #[arg(long)]

@@ -104,7 +104,7 @@ pub struct PrescribeArgs {
     #[arg(long, value_parser = positive_number)]
     pub duration: Option<f64>,
     /// Repetitions per session.
-    #[arg(long, default_value_t = 1, value_parser = clap::value_parser!(u32).range(1..=i64::from(crate::preflight::MAX_REPETITIONS)))]
+    #[arg(long, default_value_t = 1, value_parser = clap::value_parser!(u32).range(1..=i64::from(nurse_controller::exercise::dose::MAX_REPETITIONS)))]
     pub repeat: u32,
     /// Also sets the patient's VARONE resistance levels, pronosupination,deviation,flexion
     /// (0 coils off .. 10 full current each, e.g. 2,4,6), which their wrist sessions use.

@@ -114,7 +114,7 @@ fn with_arm((mut patient, arm): (Patient, String)) -> Result<Patient, StoreError
     Ok(patient)
 }
 
-use crate::preflight::MAX_REPETITIONS;
+use nurse_controller::exercise::dose::MAX_REPETITIONS;
 
 /// A stored prescription whose numbers the command line would have refused (a hand-edited
 /// row: a scale of 0 or 1e999, a centre at infinity, a million repetitions) is damaged: played,

@@ -14,6 +14,7 @@
 
 mod arm;
 mod check;
+pub mod dose;
 mod error;
 mod library;
 #[cfg(feature = "alloc")]
