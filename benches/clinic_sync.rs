@@ -20,7 +20,7 @@ use std::time::{Duration, Instant};
 
 use nurse::clinic::sync::{SyncOptions, sync};
 use nurse::clinic::{devices, schema};
-use nurse::store::{Arm, Patient, RepetitionFigures, SessionEnd, SessionStart, Store};
+use nurse_store::{Arm, Patient, RepetitionFigures, SessionEnd, SessionStart, Store};
 
 const PATIENTS: usize = 5;
 const LOG_BYTES: usize = 32 * 1024;

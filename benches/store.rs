@@ -7,7 +7,7 @@
 use std::path::{Path, PathBuf};
 
 use divan::Bencher;
-use nurse::store::{Arm, Patient, SessionEnd, SessionStart, Store};
+use nurse_store::{Arm, Patient, SessionEnd, SessionStart, Store};
 
 fn main() {
     divan::main();

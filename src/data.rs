@@ -4,10 +4,10 @@ use std::path::{Path, PathBuf};
 
 use crate::cli::{GlobalOptions, env_is_blank};
 use crate::failure::Refusal;
-use crate::store::folder::{self, FolderError};
+use nurse_store::folder::{self, FolderError};
 use serde::Serialize;
 
-use crate::store::{BackupCopy, Erased, Exported, Restored, Store, StoreError, backup};
+use nurse_store::{BackupCopy, Erased, Exported, Restored, Store, StoreError, backup};
 
 /// File name of the database inside the data folder.
 pub const DATABASE_FILE: &str = "nurse.sqlite3";
@@ -370,7 +370,7 @@ fn copy_logs(from: &Path, to: &Path) -> std::io::Result<()> {
         if !entry.file_type().is_ok_and(|t| t.is_file()) {
             continue;
         }
-        let mut out = crate::output::create_private(&to.join(entry.file_name()))?;
+        let mut out = nurse_store::folder::create_private(&to.join(entry.file_name()))?;
         std::io::copy(&mut std::fs::File::open(entry.path())?, &mut out)?;
         out.sync_all()?;
     }

@@ -17,8 +17,6 @@
 //! - [`runlog`]: the MCAP log of each run.
 //! - [`sim_faults`]: `--sim-fault`, faults and noise for the simulated device.
 //! - [`stop`]: the emergency stop: signals and the data folder's emergency-stop file.
-//! - [`store`]: patients, prescriptions, recordings and sessions in SQLite; private at rest,
-//!   checked at open, backed up and restored, exported and erased.
 //! - [`ui`]: `nurse-ctl ui`, the interface in the browser and its JSON API.
 
 pub mod cli;
@@ -36,7 +34,6 @@ pub mod run;
 pub mod runlog;
 pub mod sim_faults;
 pub mod stop;
-pub mod store;
 pub mod ui;
 
 use crate::cli::{Cli, Command};

@@ -68,7 +68,7 @@ impl RunLock {
         if std::fs::symlink_metadata(&reserve).is_ok_and(|m| !m.is_dir()) {
             let _ = std::fs::remove_file(&reserve);
         }
-        crate::output::create_private(&reserve)
+        nurse_store::folder::create_private(&reserve)
             .and_then(|mut f| {
                 f.write_all(&vec![0u8; RESERVE_BYTES])?;
                 f.sync_all()

@@ -1,25 +1,11 @@
 //! Printing a command's result: one JSON document with `--json`, readable lines otherwise.
 
-use std::fs::{File, OpenOptions};
-use std::os::unix::fs::OpenOptionsExt as _;
+use std::fs::File;
 use std::path::Path;
 
 use serde::Serialize;
 
 use crate::failure::Refusal;
-
-/// Creates `path`, which must not exist (not even as a link), readable and writable by its
-/// owner only: every file nurse-ctl writes of a run is health data or sits beside it.
-///
-/// # Errors
-/// The file exists, or cannot be created.
-pub fn create_private(path: &Path) -> std::io::Result<File> {
-    OpenOptions::new()
-        .write(true)
-        .create_new(true)
-        .mode(0o600)
-        .open(path)
-}
 
 /// Creates the output file `path` that the user named with `option` (`--log`, `--csv`), new,
 /// readable by its owner only: a result of a run is health data. A path that exists, whatever
@@ -50,7 +36,7 @@ pub fn create_new_file(path: &Path, option: &str) -> Result<File, Refusal> {
             ))
         })?;
     }
-    create_private(path).map_err(|e| {
+    nurse_store::folder::create_private(path).map_err(|e| {
         Refusal::new(format!(
             "{option} {}: cannot create it: {e}; choose another {option}",
             path.display()

@@ -231,7 +231,7 @@ impl EstopFile {
             Seen::Absent => {
                 // A file there at the start and gone now was changed: that is a press too.
                 let removed = self.at_start != Seen::Absent;
-                match crate::output::create_private(&self.path) {
+                match nurse_store::folder::create_private(&self.path) {
                     Ok(created) => {
                         // Created by this run: from now on any change is a press. If an
                         // `estop` replaced it before it could be looked at, that is one.

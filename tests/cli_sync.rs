@@ -16,7 +16,7 @@ use std::time::{Duration, Instant};
 
 use cluster::Cluster;
 use common::{Scratch, refused};
-use nurse::store::{Arm, Patient, RepetitionFigures, SessionEnd, SessionStart, Store};
+use nurse_store::{Arm, Patient, RepetitionFigures, SessionEnd, SessionStart, Store};
 use postgres::Client;
 use serde_json::Value;
 

@@ -331,7 +331,10 @@ mod tests {
     /// The clinic holds a session's repetitions to the device's own bound (migration V4).
     #[test]
     fn the_clinics_repetition_bound_is_the_devices() {
-        let bound = format!("repetition <= {}", nurse_controller::exercise::dose::MAX_REPETITIONS);
+        let bound = format!(
+            "repetition <= {}",
+            nurse_controller::exercise::dose::MAX_REPETITIONS
+        );
         assert!(
             migrations_sql().iter().any(|sql| sql.contains(&bound)),
             "{bound}"

@@ -19,7 +19,7 @@ use uuid::Uuid;
 use super::ClinicError;
 use super::pull;
 use super::push::{self, PatientRecord, RepetitionRecord, SessionRecord};
-use crate::store::{
+use nurse_store::{
     OutboxEntry, OutboxItem, Pulled, PulledPrescription, SessionToSync, Store, StoreError,
 };
 
@@ -140,7 +140,7 @@ pub fn sync_checked(
     client: &mut Client,
     _checked: Checked,
     options: &SyncOptions,
-    playable: &dyn Fn(&crate::store::Prescription) -> bool,
+    playable: &dyn Fn(&nurse_store::Prescription) -> bool,
 ) -> Result<SyncReport, SyncError> {
     // A record leaves the outbox when its commit returns: the commit must then be durable,
     // whatever the server's default (a server that crashes after acknowledging an
@@ -382,7 +382,7 @@ fn session_record(
 fn pull_prescriptions(
     store: &Store,
     client: &mut Client,
-    playable: &dyn Fn(&crate::store::Prescription) -> bool,
+    playable: &dyn Fn(&nurse_store::Prescription) -> bool,
 ) -> Result<Pulled, SyncError> {
     let records = pull::prescriptions(client)?;
     let pulled: Vec<PulledPrescription> = records

@@ -32,13 +32,13 @@ struct Pressed {
 /// # Errors
 /// The file cannot be written.
 pub fn press_file(dir: &Path) -> std::io::Result<Option<String>> {
-    crate::store::folder::create_private_folder(dir)?;
+    nurse_store::folder::create_private_folder(dir)?;
     let path = dir.join(ESTOP_FILE);
     let stamp = std::time::SystemTime::now()
         .duration_since(std::time::UNIX_EPOCH)
         .map_or(0, |d| d.as_nanos());
     let fresh = dir.join(format!(".{ESTOP_FILE}.{}.{stamp}", std::process::id()));
-    let mut file = crate::output::create_private(&fresh)?;
+    let mut file = nurse_store::folder::create_private(&fresh)?;
     let written = writeln!(file, "{stamp}").and_then(|()| file.sync_all());
     if let Err(e) = written {
         let _ = std::fs::remove_file(&fresh);

@@ -21,7 +21,7 @@ use crate::output::emit;
 use crate::preflight::refuse_pace;
 use crate::run::DeviceRun;
 use crate::run::exercise::{ExerciseResult, play_checked};
-use crate::store::{Recording, RecordingSample, StoreError};
+use nurse_store::{Recording, RecordingSample, StoreError};
 
 /// `learn` subcommands.
 #[derive(Debug, Subcommand)]

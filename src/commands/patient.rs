@@ -10,7 +10,7 @@ use crate::data::open_store;
 use crate::data::refuse_user_errors;
 use crate::failure::Refusal;
 use crate::output::{emit, field};
-use crate::store::{Arm, Patient, Prescription};
+use nurse_store::{Arm, Patient, Prescription};
 
 /// The exercise library's default arm: the design paper's mean shoulder-to-mid-hand length
 /// (667.5 mm) split into upper arm and forearm.
@@ -264,7 +264,7 @@ pub fn run(cmd: &PatientCommand, config: &Config, global: &GlobalOptions) -> any
     }
 }
 
-fn erased_text(e: &crate::store::Erased) -> String {
+fn erased_text(e: &nurse_store::Erased) -> String {
     let mut text = format!(
         "erased patient {}: {} sessions, {} prescriptions, {} recordings, {} logs",
         field(&e.patient),

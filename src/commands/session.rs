@@ -7,7 +7,7 @@ use crate::cli::GlobalOptions;
 use crate::data::open_store;
 use crate::data::refuse_user_errors;
 use crate::output::{emit, field};
-use crate::store::Session;
+use nurse_store::Session;
 
 /// `session` subcommands.
 #[derive(Debug, Subcommand)]

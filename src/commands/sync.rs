@@ -114,7 +114,7 @@ fn session_synced(global: &GlobalOptions) -> bool {
     match (newest, store.outbox()) {
         (Some(id), Ok(outbox)) => !outbox
             .iter()
-            .any(|e| e.item == crate::store::OutboxItem::Session(id)),
+            .any(|e| e.item == nurse_store::OutboxItem::Session(id)),
         _ => false,
     }
 }
@@ -140,7 +140,7 @@ fn run_sync(
     };
     // A prescription the device could not play is refused as it is pulled, with the checks
     // of `patient prescribe` (the dose's workspace, pace and current for that patient).
-    let playable = |rx: &crate::store::Prescription| {
+    let playable = |rx: &nurse_store::Prescription| {
         crate::run::exercise::check_prescription(rx, config, global).is_ok()
     };
     sync_checked(&store, &mut client, checked, &options, &playable).map_err(|e| match e {

@@ -19,7 +19,7 @@ use crate::data::{open_store, refuse_user_errors};
 use crate::failure::{Fault, Refusal};
 use crate::runlog::Topic;
 use crate::stop::EmergencyStop;
-use crate::store::{Arm, SessionEnd, SessionStart, VaroneFigures};
+use nurse_store::{Arm, SessionEnd, SessionStart, VaroneFigures};
 
 /// An exercise to play, customised; what is left out comes from the patient's prescription,
 /// else from the exercise's defaults.
@@ -231,7 +231,7 @@ pub fn prepare(
 /// # Errors
 /// A [`Refusal`] naming what is wrong.
 pub fn check_prescription(
-    rx: &crate::store::Prescription,
+    rx: &nurse_store::Prescription,
     config: &Config,
     global: &GlobalOptions,
 ) -> anyhow::Result<()> {
@@ -425,7 +425,7 @@ fn play_repeated(
             log_path: motion.log_path().map(|p| p.display().to_string()),
         })
         .map_err(|e| {
-            if matches!(e, crate::store::StoreError::NotFound { .. }) {
+            if matches!(e, nurse_store::StoreError::NotFound { .. }) {
                 motion.discard_log_unmoved();
             }
             crate::data::refuse_user_errors(e)

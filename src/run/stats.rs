@@ -203,13 +203,13 @@ impl RepetitionStats {
 
     /// The figures of each repetition that has samples, in order.
     #[must_use]
-    pub fn figures(&self) -> Vec<crate::store::RepetitionFigures> {
+    pub fn figures(&self) -> Vec<nurse_store::RepetitionFigures> {
         self.reps
             .iter()
             .enumerate()
             .filter(|(_, r)| r.2 > 0)
             .map(
-                |(i, &(first, last, n, sum_sq, max))| crate::store::RepetitionFigures {
+                |(i, &(first, last, n, sum_sq, max))| nurse_store::RepetitionFigures {
                     repetition: i as u32 + 1,
                     duration_s: last - first + self.cycle_s,
                     rms_error_mm: (sum_sq / n as f64).sqrt(),

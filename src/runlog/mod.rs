@@ -90,7 +90,7 @@ impl LogPlace {
                     ))
                 };
                 // Private (0700) whatever the umask, as the whole data folder is.
-                crate::store::folder::create_private_folder(folder)
+                nurse_store::folder::create_private_folder(folder)
                     .map_err(|e| refuse("cannot create it".into(), e))?;
                 let stamp = SystemTime::now()
                     .duration_since(UNIX_EPOCH)
@@ -103,7 +103,7 @@ impl LogPlace {
                         format!("{stem}-{attempt}.mcap")
                     };
                     let path = folder.join(name);
-                    match crate::output::create_private(&path) {
+                    match nurse_store::folder::create_private(&path) {
                         Ok(file) => return Ok((file, path)),
                         Err(e) if e.kind() == std::io::ErrorKind::AlreadyExists => {}
                         Err(e) => {

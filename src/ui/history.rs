@@ -12,7 +12,7 @@ use serde::Serialize;
 use crate::failure::Refusal;
 use crate::runlog::Topic;
 use crate::runlog::messages::{EndEffector, Joints};
-use crate::store::Session;
+use nurse_store::Session;
 
 /// At most this many points of a session's tracking are sent to a chart.
 pub const TRACKING_POINTS: usize = 3000;

@@ -24,10 +24,10 @@ use super::live_figures::LiveFigures;
 use super::{MotionArg, stream};
 use crate::cli::{GlobalOptions, positive_number};
 use crate::failure::{Fault, Refusal};
-use nurse_handgrip::frame::{FrameReader, Piece, START};
-use nurse_handgrip::sequence::{Arrival, SequenceCounts, SequenceTracker};
 use crate::output::emit;
 use crate::runlog::{LogPlace, RunLog, Topic};
+use nurse_handgrip::frame::{FrameReader, Piece, START};
+use nurse_handgrip::sequence::{Arrival, SequenceCounts, SequenceTracker};
 
 /// How often progress is printed.
 const PROGRESS_EVERY: Duration = Duration::from_secs(1);

@@ -18,7 +18,7 @@ use crate::failure::Refusal;
 use crate::output::emit;
 use crate::runlog::messages::VaroneJoints;
 use crate::runlog::{RunLog, Topic};
-use crate::store::{SessionEnd, SessionStart, VaroneFigures};
+use nurse_store::{SessionEnd, SessionStart, VaroneFigures};
 
 /// Arguments of `varone simulate`.
 #[derive(Debug, Args)]
@@ -225,7 +225,7 @@ pub fn run(args: &SimulateArgs, config: &Config, global: &GlobalOptions) -> anyh
                 log_path: Some(result.log.clone()),
             })
             .map_err(|e| {
-                if matches!(e, crate::store::StoreError::NotFound { .. }) {
+                if matches!(e, nurse_store::StoreError::NotFound { .. }) {
                     let _ = std::fs::remove_file(&log);
                 }
                 crate::data::refuse_user_errors(e)

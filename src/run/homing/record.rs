@@ -10,7 +10,7 @@ use std::path::{Path, PathBuf};
 
 use serde::{Deserialize, Serialize};
 
-use crate::store::folder;
+use nurse_store::folder;
 
 /// The folder of homing records in the data folder.
 pub const HOMING_FOLDER: &str = "homing";

@@ -13,10 +13,10 @@ use super::{blocking, body};
 use crate::commands::patient::{AddArgs, ArmArg, PrescribeArgs};
 use crate::data::{open_store, refuse_user_errors};
 use crate::failure::Refusal;
-use crate::store::{Arm, Patient};
 use crate::ui::AppState;
 use crate::ui::error::{ApiError, ApiResult};
 use crate::ui::history;
+use nurse_store::{Arm, Patient};
 
 /// A patient profile as the API takes it: `POST /api/patients` (with `id`), where what is
 /// left out takes `patient add`'s default, and `PUT /api/patients/{id}`, where what is left

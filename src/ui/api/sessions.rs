@@ -69,7 +69,7 @@ fn log_of(global: &crate::cli::GlobalOptions, id: i64) -> anyhow::Result<std::pa
         .ok_or_else(|| crate::failure::Refusal::new(format!("session {id} has no log")))?;
     // Only an MCAP log inside the data folder is served: a session row (from a restored
     // backup, say) could name any file the user can read.
-    crate::store::folder::session_log(&crate::data::data_dir(global), &path).map_err(|_| {
+    nurse_store::folder::session_log(&crate::data::data_dir(global), &path).map_err(|_| {
         crate::failure::Refusal::new(format!(
             "the log of session {id} is not an MCAP file in the data folder: open it where it is"
         ))

@@ -387,7 +387,7 @@ fn missing_uuid(table: &'static str, id: impl ToString) -> StoreError {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::store::{Arm, Patient, SessionEnd, SessionStart};
+    use crate::{Arm, Patient, SessionEnd, SessionStart};
 
     fn patient(id: &str) -> Patient {
         Patient {

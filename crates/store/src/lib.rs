@@ -15,8 +15,10 @@
 //! - [`export`] and `erase`: a patient's data in open formats, and erased without a byte left
 //!   in the database file or its `-wal`.
 //!
-//! The data folder's commands call these through `crate::data`, which turns their errors into
-//! refusals with what to do.
+//! The data folder's commands call these through `nurse-ctl`'s `data` module, which turns their
+//! errors into refusals with what to do. The crate depends on nothing of the run loop: the
+//! dose's limits a stored prescription is checked against are the exercises' own
+//! (`nurse_controller::exercise::dose`).
 
 pub mod backup;
 mod check;
@@ -239,7 +241,7 @@ impl Store {
         })?;
         // A new database is made by nurse-ctl, owner-only, whatever the umask: SQLite would
         // make it (and its `-wal` and `-shm`, which take its mode) as the umask has it.
-        if let Err(e) = crate::output::create_private(path)
+        if let Err(e) = crate::folder::create_private(path)
             && e.kind() != std::io::ErrorKind::AlreadyExists
         {
             return Err(writable::explain(path, e.into()));

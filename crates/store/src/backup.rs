@@ -75,7 +75,7 @@ pub struct Restored {
 /// rollback-journal database, checks it and syncs it. `temp` is removed on failure.
 fn copy_into(from: &Connection, temp: &Path) -> Result<(), StoreError> {
     let result = (|| {
-        crate::output::create_private(temp)?;
+        crate::folder::create_private(temp)?;
         let mut to = Connection::open(temp)?;
         {
             let backup = Backup::new(from, &mut to)?;
@@ -446,7 +446,7 @@ fn fold_in_wal(db: &Path) -> Result<(), StoreError> {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::store::migrations::CURRENT_VERSION;
+    use crate::migrations::CURRENT_VERSION;
 
     fn scratch(name: &str) -> PathBuf {
         let dir =

@@ -73,7 +73,7 @@ impl Store {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::store::{Arm, Patient, SessionStart, VaroneFigures};
+    use crate::{Arm, Patient, SessionStart, VaroneFigures};
 
     fn store_with_patient() -> Store {
         let store = Store::in_memory().unwrap();

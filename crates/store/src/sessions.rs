@@ -286,7 +286,7 @@ impl Store {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::store::{Arm, Patient};
+    use crate::{Arm, Patient};
 
     #[test]
     fn a_session_is_written_at_start_and_completed_at_end() {

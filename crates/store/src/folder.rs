@@ -2,12 +2,15 @@
 //! so are the database, its `-wal` and `-shm`, the run logs and the backup journal (0600),
 //! whatever the umask of the process that made them.
 //!
-//! New files are made with those modes (`output::create_private`, and SQLite gives its `-wal`
+//! New files are made with those modes ([`create_private`], and SQLite gives its `-wal`
 //! and `-shm` the mode of the database file). A folder or files left wider by an earlier
 //! nurse-ctl or by hand are tightened, and the caller says so in one line. A folder owned by
 //! another account is refused: its owner could read everything written into it.
 
-use std::os::unix::fs::{DirBuilderExt as _, MetadataExt as _, PermissionsExt as _};
+use std::fs::{File, OpenOptions};
+use std::os::unix::fs::{
+    DirBuilderExt as _, MetadataExt as _, OpenOptionsExt as _, PermissionsExt as _,
+};
 use std::path::{Path, PathBuf};
 
 use thiserror::Error;
@@ -240,6 +243,19 @@ pub fn create_private_folder(dir: &Path) -> std::io::Result<()> {
     }
 }
 
+/// Creates `path`, which must not exist (not even as a link), readable and writable by its
+/// owner only: every file nurse-ctl writes of a run is health data or sits beside it.
+///
+/// # Errors
+/// The file exists, or cannot be created.
+pub fn create_private(path: &Path) -> std::io::Result<File> {
+    OpenOptions::new()
+        .write(true)
+        .create_new(true)
+        .mode(0o600)
+        .open(path)
+}
+
 /// Replaces (or creates) the file `name` in the folder `dir` with `bytes`, so that a crash or
 /// a power cut at any moment leaves either the old file or the new one whole, never a torn
 /// one: a new private file (0600) beside it written and synced, renamed over the old one, and
@@ -255,7 +271,7 @@ pub fn replace_file_durably(dir: &Path, name: &str, bytes: &[u8]) -> std::io::Re
         .duration_since(std::time::UNIX_EPOCH)
         .map_or(0, |d| d.as_nanos());
     let temp = dir.join(format!(".{name}.{}.{stamp}", std::process::id()));
-    let written = crate::output::create_private(&temp).and_then(|mut file| {
+    let written = create_private(&temp).and_then(|mut file| {
         file.write_all(bytes)?;
         file.sync_all()
     });

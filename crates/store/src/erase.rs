@@ -165,7 +165,7 @@ impl Store {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::store::{Arm, Patient, Prescription, SessionStart};
+    use crate::{Arm, Patient, Prescription, SessionStart};
 
     fn patient(id: &str, name: &str) -> Patient {
         Patient {

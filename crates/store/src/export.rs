@@ -161,7 +161,7 @@ impl Store {
                         }
                         let name = format!("session-{}.mcap", session.id);
                         let dest = logs.join(&name);
-                        let mut to = crate::output::create_private(&dest)?;
+                        let mut to = crate::folder::create_private(&dest)?;
                         std::io::copy(&mut std::fs::File::open(&log)?, &mut to)?;
                         to.sync_all()?;
                         files.push(dest);
@@ -196,13 +196,13 @@ impl Store {
                 recordings: &recordings,
                 sessions: &records,
             };
-            let mut file = crate::output::create_private(&json)?;
+            let mut file = crate::folder::create_private(&json)?;
             serde_json::to_writer_pretty(&mut file, &record).map_err(std::io::Error::other)?;
             file.sync_all()?;
             files.push(json);
 
             let csv_path = out.join(SESSIONS_CSV);
-            let mut csv = csv::Writer::from_writer(crate::output::create_private(&csv_path)?);
+            let mut csv = csv::Writer::from_writer(crate::folder::create_private(&csv_path)?);
             for r in &records {
                 let s = &r.session;
                 csv.serialize(SessionRow {
@@ -222,7 +222,7 @@ impl Store {
             files.push(csv_path);
 
             let csv_path = out.join(PRESCRIPTIONS_CSV);
-            let mut csv = csv::Writer::from_writer(crate::output::create_private(&csv_path)?);
+            let mut csv = csv::Writer::from_writer(crate::folder::create_private(&csv_path)?);
             for rx in &prescriptions {
                 csv.serialize(PrescriptionRow {
                     id: rx.id,
