@@ -5,7 +5,7 @@
 //! Each device is a store of its own (5 patients, 100 ended sessions of two repetitions, each
 //! with its run summary and a 32 KiB log of incompressible bytes), on /dev/shm where there is one so that making them
 //! measures nothing of the disk; each syncs on its own thread with its own login, as
-//! `nurse-ctl sync` does (`nurse::clinic::sync::sync`), over the cluster's unix socket.
+//! `nurse-ctl sync` does (`nurse_clinic::sync::sync`), over the cluster's unix socket.
 //!
 //! Run with `cargo bench -p nurse --bench clinic_sync` (the full size; `DEVICES` and `SESSIONS`
 //! in the environment change it). Without `--bench` (as `cargo test --benches` runs it) it
@@ -18,8 +18,8 @@ use std::path::{Path, PathBuf};
 use std::sync::{Arc, Barrier};
 use std::time::{Duration, Instant};
 
-use nurse::clinic::sync::{SyncOptions, sync};
-use nurse::clinic::{devices, schema};
+use nurse_clinic::sync::{SyncOptions, sync};
+use nurse_clinic::{devices, schema};
 use nurse_store::{Arm, Patient, RepetitionFigures, SessionEnd, SessionStart, Store};
 
 const PATIENTS: usize = 5;
@@ -68,8 +68,8 @@ fn main() {
                 let store = Store::open(&dir.join("nurse.sqlite3")).expect("the device's store");
                 barrier.wait();
                 let start = Instant::now();
-                let mut client = nurse::clinic::connect("--clinic", &url).expect("a login");
-                let checked = nurse::clinic::sync::check(&mut client).expect("a fit clinic");
+                let mut client = nurse_clinic::connect("--clinic", &url).expect("a login");
+                let checked = nurse_clinic::sync::check(&mut client).expect("a fit clinic");
                 let report =
                     sync(&store, &mut client, checked, &SyncOptions::default()).expect("a sync");
                 let took = start.elapsed();

@@ -19,7 +19,7 @@ mod cluster;
 
 use std::time::{Duration, Instant};
 
-use nurse::clinic::view;
+use nurse_clinic::view;
 
 const PATIENTS_PER_DEVICE: i32 = 5;
 const WEEKS_OF_HISTORY: i32 = 26;
@@ -38,7 +38,7 @@ fn main() {
     let fill = Instant::now();
     let mut admin = cluster.admin(&db);
     for d in 0..devices_made {
-        nurse::clinic::devices::add(&mut admin, &format!("bench-{d:03}")).expect("add-device");
+        nurse_clinic::devices::add(&mut admin, &format!("bench-{d:03}")).expect("add-device");
     }
     admin
         .batch_execute(&format!(

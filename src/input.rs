@@ -13,9 +13,6 @@ use std::path::Path;
 
 use crate::failure::Refusal;
 
-/// One mebibyte, for writing bounds.
-pub const MIB: u64 = 1024 * 1024;
-
 /// The contents of the regular file `path`, at most `limit_bytes` long. `what` names the file
 /// in a refusal ("configuration", "IMU stream").
 ///
@@ -99,6 +96,7 @@ fn kind_name(kind: FileType) -> &'static str {
 #[cfg(test)]
 mod tests {
     use super::*;
+    use nurse_store::folder::MIB;
 
     fn scratch(name: &str) -> std::path::PathBuf {
         let dir = std::env::temp_dir().join(format!("nurse-input-{name}-{}", std::process::id()));

@@ -3,7 +3,6 @@
 //! end-to-end tests under `tests/` and later front ends reuse the same code.
 //!
 //! - [`cli`]: the command line of `docs/cli.md`, whose doc comments are `--help`.
-//! - [`clinic`]: the clinic's PostgreSQL database: schema, migrations, device roles.
 //! - [`commands`]: one module per subcommand, each with a `run()`.
 //! - [`config`]: the TOML device configuration, validated with the key and the reason.
 //! - [`data`]: where the database and the logs live.
@@ -20,7 +19,6 @@
 //! - [`ui`]: `nurse-ctl ui`, the interface in the browser and its JSON API.
 
 pub mod cli;
-pub mod clinic;
 pub mod commands;
 pub mod config;
 pub mod data;

@@ -189,7 +189,7 @@ fn init_creates_the_schema_once_and_again_changes_nothing() {
 fn init_upgrades_an_older_schema() {
     let clinic = Clinic::new("upgrade");
     let mut admin = clinic.admin();
-    let old = nurse::clinic::schema::init_up_to(&mut admin, 1).unwrap();
+    let old = nurse_clinic::schema::init_up_to(&mut admin, 1).unwrap();
     assert_eq!((old.from_version, old.version), (0, 1));
     admin
         .execute(
@@ -503,7 +503,7 @@ fn tls_is_used_and_the_certificate_verified() {
 /// out, and another device's record id is refused rather than overwritten.
 #[test]
 fn a_push_is_idempotent_and_never_takes_another_devices_record() {
-    use nurse::clinic::push::{
+    use nurse_clinic::push::{
         PatientRecord, RepetitionRecord, SessionRecord, push_patient, push_session,
     };
     let clinic = Clinic::new("push");
@@ -608,7 +608,7 @@ fn a_push_is_idempotent_and_never_takes_another_devices_record() {
 
     // Device B sends records with A's ids: refused (by the policy, or by the check after an
     // upsert that found nothing to change), A's rows unchanged.
-    let taken = |err: nurse::clinic::ClinicError| {
+    let taken = |err: nurse_clinic::ClinicError| {
         let text = err.to_string();
         assert!(
             text.contains("another device's record") || text.contains("row-level security"),
@@ -653,7 +653,7 @@ fn a_device_cannot_lock_the_clinics_tables() {
     let (a_cred, mut a) = clinic.device("lock-a");
     let (_, mut b) = clinic.device("lock-b");
     let a_patient = add_patient(&mut a, "P-A");
-    for table in nurse::clinic::security::TABLES {
+    for table in nurse_clinic::security::TABLES {
         for mode in [
             "ACCESS EXCLUSIVE",
             "EXCLUSIVE",
@@ -704,7 +704,7 @@ fn a_device_cannot_lock_the_clinics_tables() {
         )
         .unwrap()
         .get(0);
-    for (key, value) in nurse::clinic::devices::ROLE_SETTINGS {
+    for (key, value) in nurse_clinic::devices::ROLE_SETTINGS {
         assert!(settings.contains(&format!("{key}={value}")), "{settings:?}");
     }
     let shown: String = a.query_one("SHOW lock_timeout", &[]).unwrap().get(0);
@@ -716,14 +716,14 @@ fn a_device_cannot_lock_the_clinics_tables() {
 /// bound of 1000 repetitions; a refusal names the record and the rule.
 #[test]
 fn nan_infinity_and_more_repetitions_than_a_device_plays_are_refused() {
-    use nurse::clinic::ClinicError;
-    use nurse::clinic::push::{PatientRecord, RepetitionRecord, SessionRecord};
+    use nurse_clinic::ClinicError;
+    use nurse_clinic::push::{PatientRecord, RepetitionRecord, SessionRecord};
     let clinic = Clinic::new("finite");
     clinic.init();
     let (_, mut a) = clinic.device("finite-a");
     let patient = add_patient(&mut a, "P-A");
     for bad in [f64::NAN, f64::INFINITY] {
-        let err = nurse::clinic::push::push_patient(
+        let err = nurse_clinic::push::push_patient(
             &mut a,
             &PatientRecord {
                 id: Uuid::new_v4(),
@@ -785,7 +785,7 @@ fn nan_infinity_and_more_repetitions_than_a_device_plays_are_refused() {
             .collect(),
         log: None,
     };
-    let err = nurse::clinic::push::push_session(&mut a, &session, 0).unwrap_err();
+    let err = nurse_clinic::push::push_session(&mut a, &session, 0).unwrap_err();
     let text = err.to_string();
     assert!(matches!(err, ClinicError::Rejected(_)), "{text}");
     assert!(
@@ -798,13 +798,13 @@ fn nan_infinity_and_more_repetitions_than_a_device_plays_are_refused() {
     assert_eq!(count(&mut clinic.admin(), "sessions"), 0, "all or nothing");
     let mut fine = session.clone();
     fine.repetitions.truncate(1000);
-    nurse::clinic::push::push_session(&mut a, &fine, 0).unwrap();
+    nurse_clinic::push::push_session(&mut a, &fine, 0).unwrap();
     // A summary larger than 1 MiB.
     let mut huge = session.clone();
     huge.id = Uuid::new_v4();
     huge.repetitions.clear();
     huge.summary_json = Some(format!("{{\"pad\": \"{}\"}}", "x".repeat(1 << 20)));
-    let err = nurse::clinic::push::push_session(&mut a, &huge, 0).unwrap_err();
+    let err = nurse_clinic::push::push_session(&mut a, &huge, 0).unwrap_err();
     assert!(err.to_string().contains("sessions_summary_size"), "{err}");
     // A therapist's prescription: finite too.
     let mut therapist = clinic.therapist("finite_therapist");
@@ -848,7 +848,7 @@ fn nan_infinity_and_more_repetitions_than_a_device_plays_are_refused() {
 fn role_names_say_nothing_of_the_device() {
     let clinic = Clinic::new("role_names");
     let mut admin = clinic.admin();
-    nurse::clinic::schema::init_up_to(&mut admin, 3).unwrap();
+    nurse_clinic::schema::init_up_to(&mut admin, 3).unwrap();
     // A device registered by an older nurse-ctl: its role named after it.
     admin
         .batch_execute(
@@ -882,7 +882,7 @@ fn role_names_say_nothing_of_the_device() {
         )
         .unwrap()
         .get(0);
-    for (key, value) in nurse::clinic::devices::ROLE_SETTINGS {
+    for (key, value) in nurse_clinic::devices::ROLE_SETTINGS {
         assert!(settings.contains(&format!("{key}={value}")), "{settings:?}");
     }
     // The password survives the rename; the old name no longer logs in.
@@ -982,10 +982,10 @@ fn a_damaged_migration_history_is_refused_in_one_line() {
 fn init_and_add_device_wait_at_most_their_lock_timeout() {
     let clinic = Clinic::new("init_lock");
     let mut admin = clinic.admin();
-    nurse::clinic::schema::init_up_to(&mut admin, 3).unwrap();
+    nurse_clinic::schema::init_up_to(&mut admin, 3).unwrap();
     let mut holder = clinic.admin();
     let bound =
-        std::time::Duration::from_secs(u64::from(nurse::clinic::schema::INIT_LOCK_TIMEOUT_S) + 5);
+        std::time::Duration::from_secs(u64::from(nurse_clinic::schema::INIT_LOCK_TIMEOUT_S) + 5);
     for (lock, args) in [
         (
             "LOCK TABLE clinic.sessions IN ACCESS SHARE MODE",
@@ -1011,7 +1011,7 @@ fn init_and_add_device_wait_at_most_their_lock_timeout() {
         assert!(took < bound, "{args:?} took {took:?}");
         tx.rollback().unwrap();
         if args[0] == "init" {
-            let version = nurse::clinic::schema::installed_version(&mut admin).unwrap();
+            let version = nurse_clinic::schema::installed_version(&mut admin).unwrap();
             assert_eq!(version, 3, "the refused init changed nothing");
         }
     }

@@ -464,9 +464,9 @@ fn a_device_reaching_for_another_devices_patient_is_refused() {
         .cluster
         .connect(&other_role, &other_password, &device.db);
     let theirs = uuid::Uuid::new_v4();
-    nurse::clinic::push::push_patient(
+    nurse_clinic::push::push_patient(
         &mut other,
-        &nurse::clinic::push::PatientRecord {
+        &nurse_clinic::push::PatientRecord {
             id: theirs,
             pseudonym: "N1".into(),
             arm: "left".into(),
@@ -553,7 +553,7 @@ fn bad_input_is_refused_in_one_line_with_nothing_written() {
         0
     );
     // A clinic schema newer than this nurse-ctl, then one older.
-    let ours = nurse::clinic::schema::version();
+    let ours = nurse_clinic::schema::version();
     admin
         .execute(
             "INSERT INTO clinic.schema_history (version, name, applied_on, checksum)
@@ -820,7 +820,7 @@ fn a_sync_behind_a_held_lock_stops_within_its_lock_timeout() {
         line.contains("run nurse-ctl sync again") && line.contains("lock timeout"),
         "{line}"
     );
-    let bound = Duration::from_millis(u64::from(nurse::clinic::sync::LOCK_TIMEOUT_MS))
+    let bound = Duration::from_millis(u64::from(nurse_clinic::sync::LOCK_TIMEOUT_MS))
         + Duration::from_secs(3);
     assert!(took < bound, "the sync took {took:?} behind the lock");
     tx.rollback().unwrap();
@@ -935,7 +935,7 @@ fn a_reason_longer_than_the_clinics_limit_is_cut_and_synced() {
     let _use = shared_use();
     let device = Device::new("long_reason");
     device.fill(&["P-001"], 1, 64);
-    let long = "é".repeat(nurse::clinic::push::MAX_REASON_CHARS + 500);
+    let long = "é".repeat(nurse_clinic::push::MAX_REASON_CHARS + 500);
     rusqlite::Connection::open(device.database())
         .unwrap()
         .execute(
@@ -950,10 +950,7 @@ fn a_reason_longer_than_the_clinics_limit_is_cut_and_synced() {
         .query_one("SELECT reason FROM clinic.sessions", &[])
         .unwrap()
         .get(0);
-    assert_eq!(
-        reason.chars().count(),
-        nurse::clinic::push::MAX_REASON_CHARS
-    );
+    assert_eq!(reason.chars().count(), nurse_clinic::push::MAX_REASON_CHARS);
     assert!(long.starts_with(&reason));
     in_step(&device);
 }

@@ -1,5 +1,5 @@
 //! `nurse-ctl ui --clinic URL`: the clinic's view over a throwaway PostgreSQL cluster (see
-//! `tests/cluster`), filled as devices fill it (`nurse::clinic::push`, as each device's role).
+//! `tests/cluster`), filled as devices fill it (`nurse_clinic::push`, as each device's role).
 //! The view's figures against what was pushed, prescriptions written under the therapist's own
 //! name only (migration V3), the device's endpoints refused, only a therapist's login served,
 //! and a database that goes away answered with a 503, not a hang.
@@ -492,7 +492,7 @@ fn ui_refused(url: &str, needle: &str) {
 fn only_a_therapists_login_serves_the_view() {
     let (cluster, db) = clinic("roles");
     let credential =
-        nurse::clinic::devices::add(&mut cluster.admin(&db), "roles-a").expect("add-device");
+        nurse_clinic::devices::add(&mut cluster.admin(&db), "roles-a").expect("add-device");
     let mut a = cluster.connect(&credential.role, &credential.password, &db);
     let mut b = clinic_fill::device(&cluster, &db, "roles-b");
     let own = clinic_fill::patient(&mut a, "P-001", "right");
@@ -506,13 +506,13 @@ fn only_a_therapists_login_serves_the_view() {
         .map(|r| r.get(0))
         .collect();
     assert_eq!(ids, [own]);
-    let err = nurse::clinic::view::dashboard(&mut a, 4).unwrap_err();
+    let err = nurse_clinic::view::dashboard(&mut a, 4).unwrap_err();
     assert!(
         err.to_string()
             .contains("permission denied for table devices"),
         "{err}"
     );
-    assert!(nurse::clinic::view::require_therapist(&mut a).is_err());
+    assert!(nurse_clinic::view::require_therapist(&mut a).is_err());
     // And the interface refuses to serve it.
     ui_refused(
         &cluster.url(&credential.role, &credential.password, &db),
@@ -548,7 +548,7 @@ fn only_a_therapists_login_serves_the_view() {
     );
     // A schema of an older nurse-ctl.
     let old = cluster.new_database("view_roles_old");
-    nurse::clinic::schema::init_up_to(&mut cluster.admin(&old), 2).unwrap();
+    nurse_clinic::schema::init_up_to(&mut cluster.admin(&old), 2).unwrap();
     ui_refused(
         &cluster.url("roles_therapist", clinic_fill::THERAPIST_PASSWORD, &old),
         "run nurse-ctl clinic init first",
@@ -610,7 +610,7 @@ async fn a_run_from_the_device_interface_reaches_the_clinic_after_it_ends() {
     // interface is synced on its own, with no `nurse-ctl sync`.
     let (cluster, db) = self::db(|| clinic("ui_auto_sync"));
     let credential = self::db(|| {
-        nurse::clinic::devices::add(&mut cluster.admin(&db), "ui-auto").expect("add-device")
+        nurse_clinic::devices::add(&mut cluster.admin(&db), "ui-auto").expect("add-device")
     });
     let config =
         std::env::temp_dir().join(format!("nurse-ui-auto-sync-{}.toml", std::process::id()));
@@ -689,7 +689,7 @@ async fn a_held_lock_is_a_503_within_the_lock_timeout() {
         line.contains("lock timeout") && !line.contains('\n'),
         "{line}"
     );
-    let bound = Duration::from_millis(u64::from(nurse::clinic::view::LOCK_TIMEOUT_MS))
+    let bound = Duration::from_millis(u64::from(nurse_clinic::view::LOCK_TIMEOUT_MS))
         + Duration::from_secs(3);
     assert!(took < bound, "answered after {took:?}");
     self::db(|| admin.batch_execute("ROLLBACK").unwrap());
@@ -772,7 +772,7 @@ async fn the_latest_session_is_answered_a_page_of_repetitions_at_a_time() {
     let reps = doc["repetitions"].as_array().unwrap();
     assert_eq!(
         reps.len(),
-        nurse::clinic::view::DEFAULT_REPETITIONS_PAGE as usize
+        nurse_clinic::view::DEFAULT_REPETITIONS_PAGE as usize
     );
     assert_eq!(reps[0]["repetition"], 1);
     let (status, doc) = s

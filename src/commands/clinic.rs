@@ -5,9 +5,9 @@
 use clap::{Args, Subcommand};
 
 use crate::cli::GlobalOptions;
-use crate::clinic::{self, ClinicError, devices, schema};
 use crate::failure::Refusal;
 use crate::output::emit;
+use nurse_clinic::{self as clinic, ClinicError, devices, schema};
 
 /// The environment variable that may hold `--db` (keeps the password out of the process list).
 pub const DB_ENV: &str = "NURSE_CLINIC_DB";

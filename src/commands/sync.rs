@@ -5,11 +5,11 @@
 use clap::Args;
 
 use crate::cli::GlobalOptions;
-use crate::clinic::sync::{SyncError, SyncOptions, SyncReport, sync_checked};
-use crate::clinic::{self, ClinicError};
 use crate::config::Config;
 use crate::failure::Refusal;
 use crate::output::emit;
+use nurse_clinic::sync::{SyncError, SyncOptions, SyncReport, sync_checked};
+use nurse_clinic::{self as clinic, ClinicError};
 
 /// The environment variable that may hold `--clinic` (keeps the password out of the process
 /// list).
@@ -135,8 +135,8 @@ fn run_sync(
     let checked = clinic::sync::check(&mut client).map_err(into_anyhow)?;
     let store = crate::data::open_store(global)?;
     let options = SyncOptions {
-        log_limit_bytes: u64::from(config.clinic.log_limit_mib) * crate::input::MIB,
-        progress,
+        log_limit_bytes: u64::from(config.clinic.log_limit_mib) * nurse_store::folder::MIB,
+        progress: progress.then_some(crate::output::progress as fn(u64, &str) -> _),
     };
     // A prescription the device could not play is refused as it is pulled, with the checks
     // of `patient prescribe` (the dose's workspace, pace and current for that patient).

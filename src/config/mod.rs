@@ -77,8 +77,9 @@ use nurse_controller::varone::{AssessmentParams, LevelScale, PatientResistance};
 use nurse_kinematics::Geometry;
 
 use crate::failure::Refusal;
-use crate::input::{MIB, read_user_file};
+use crate::input::read_user_file;
 use crate::run::RunSettings;
+use nurse_store::folder::MIB;
 
 mod bounds;
 mod file;
@@ -139,7 +140,7 @@ impl Default for ClinicSettings {
     fn default() -> Self {
         Self {
             url: None,
-            log_limit_mib: crate::clinic::sync::DEFAULT_LOG_LIMIT_MIB,
+            log_limit_mib: nurse_clinic::sync::DEFAULT_LOG_LIMIT_MIB,
             auto_sync: true,
         }
     }

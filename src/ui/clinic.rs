@@ -1,7 +1,7 @@
 //! `nurse-ctl ui --clinic URL`: the interface pointed at the clinic's database instead of a
 //! device. The therapist's page shows every patient across devices (sessions per week, the
 //! trends, the latest session) and prescribes for the next session at home; the queries are
-//! [`crate::clinic::view`]'s, run as the therapist's login under row-level security.
+//! [`nurse_clinic::view`]'s, run as the therapist's login under row-level security.
 //!
 //! A clinic server has no robot: no run, no emergency stop, no device panel, no patient view
 //! and no local store. Those endpoints answer 403 with [`NO_DEVICE`], and nothing of the device's
@@ -14,7 +14,7 @@
 //! So does a request that waits on a lock another session holds (after
 //! [`view::LOCK_TIMEOUT_MS`]) or runs over [`view::STATEMENT_TIMEOUT_MS`], and every request
 //! while the database's row-level security is not the schema's (checked once before each
-//! one, [`crate::clinic::security::check`]: not cached).
+//! one, [`nurse_clinic::security::check`]: not cached).
 
 use std::collections::HashMap;
 use std::sync::{Arc, Mutex, PoisonError};
@@ -35,9 +35,9 @@ use super::AppState;
 use super::api::body;
 use super::api::patients::PrescriptionBody;
 use super::error::{ApiError, ApiResult};
-use crate::clinic::view::{self, NewPrescription, Therapist};
-use crate::clinic::{ClinicError, describe};
 use crate::config::Config;
+use nurse_clinic::view::{self, NewPrescription, Therapist};
+use nurse_clinic::{ClinicError, describe};
 
 /// What the endpoints of the device answer on a clinic server.
 pub const NO_DEVICE: &str = "this is the clinic's interface (nurse-ctl ui --clinic): it has no \
@@ -75,7 +75,7 @@ impl ClinicDb {
     }
 
     fn connect(url: &str) -> Result<(Client, Therapist), ClinicError> {
-        let mut client = crate::clinic::connect("--clinic", url)?;
+        let mut client = nurse_clinic::connect("--clinic", url)?;
         view::set_up(&mut client)?;
         let therapist = view::require_therapist(&mut client)?;
         Ok((client, therapist))
@@ -98,7 +98,7 @@ impl ClinicDb {
         let result = if checked {
             f(&mut client)
         } else {
-            crate::clinic::security::check(&mut client).and_then(|()| f(&mut client))
+            nurse_clinic::security::check(&mut client).and_then(|()| f(&mut client))
         };
         if client.is_closed() {
             // Lost under the query: the next request connects again.

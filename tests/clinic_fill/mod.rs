@@ -1,11 +1,11 @@
 //! A clinic database filled as the devices fill it: devices registered with
-//! `nurse::clinic::devices::add`, their patients and sessions written with
-//! `nurse::clinic::push` as the devices' own roles (what `nurse-ctl sync` calls), and therapists'
+//! `nurse_clinic::devices::add`, their patients and sessions written with
+//! `nurse_clinic::push` as the devices' own roles (what `nurse-ctl sync` calls), and therapists'
 //! logins. Shared by the clinic view's tests, its browser test and its benchmark.
 
 #![allow(dead_code)] // each user takes its own part of this
 
-use nurse::clinic::push::{
+use nurse_clinic::push::{
     PatientRecord, RepetitionRecord, SessionRecord, push_patient, push_session,
 };
 use postgres::Client;
@@ -16,12 +16,12 @@ use super::cluster::Cluster;
 
 /// The clinic's database `db` of `cluster`, at this build's schema.
 pub(crate) fn init(cluster: &Cluster, db: &str) {
-    nurse::clinic::schema::init(&mut cluster.admin(db)).expect("clinic init");
+    nurse_clinic::schema::init(&mut cluster.admin(db)).expect("clinic init");
 }
 
 /// A device registered (`clinic add-device NAME`) and logged in as its role.
 pub(crate) fn device(cluster: &Cluster, db: &str, name: &str) -> Client {
-    let credential = nurse::clinic::devices::add(&mut cluster.admin(db), name).expect("add-device");
+    let credential = nurse_clinic::devices::add(&mut cluster.admin(db), name).expect("add-device");
     cluster.connect(&credential.role, &credential.password, db)
 }
 

@@ -243,6 +243,9 @@ pub fn create_private_folder(dir: &Path) -> std::io::Result<()> {
     }
 }
 
+/// One mebibyte, for writing bounds (the files a user names, the logs a sync sends).
+pub const MIB: u64 = 1024 * 1024;
+
 /// Creates `path`, which must not exist (not even as a link), readable and writable by its
 /// owner only: every file nurse-ctl writes of a run is health data or sits beside it.
 ///

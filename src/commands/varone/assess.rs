@@ -13,8 +13,9 @@ use super::{MotionArg, refused, stream};
 use crate::cli::{GlobalOptions, finite_number, positive_number};
 use crate::config::Config;
 use crate::failure::Refusal;
-use crate::input::{MIB, read_user_file};
+use crate::input::read_user_file;
 use crate::output::emit;
+use nurse_store::folder::MIB;
 
 /// The largest stream file read, bytes: twice the run log of the longest run `nurse-ctl`
 /// allows (4 h at about 16 kB/s is about 230 MB); the whole file is read into memory.

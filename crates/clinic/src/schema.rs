@@ -1,4 +1,4 @@
-//! The clinic schema's migrations: SQL files in `src/clinic/migrations/`, `V<n>__<what>.sql`,
+//! The clinic schema's migrations: SQL files in `crates/clinic/src/migrations/`, `V<n>__<what>.sql`,
 //! embedded at build time and applied by refinery, whose history table is
 //! [`HISTORY_TABLE`]. Append new files; never edit one that has shipped (refinery refuses a
 //! database whose applied migrations differ from the files).
@@ -9,7 +9,7 @@ use serde::Serialize;
 use super::{ClinicError, SCHEMA};
 
 mod embedded {
-    refinery::embed_migrations!("src/clinic/migrations");
+    refinery::embed_migrations!("src/migrations");
 }
 
 /// The migrations' history table (refinery's), inside the clinic schema.

@@ -47,15 +47,16 @@ pub const KEEPALIVE_COUNT: u32 = 3;
 pub struct SyncOptions {
     /// A session's MCAP log larger than this is not sent (the session is).
     pub log_limit_bytes: u64,
-    /// Show a progress bar on stderr (when it is a terminal).
-    pub progress: bool,
+    /// The progress bar to show, made by the caller from the number of records and what they
+    /// are (`nurse-ctl`'s on stderr when it is a terminal); none without it.
+    pub progress: Option<fn(u64, &str) -> indicatif::ProgressBar>,
 }
 
 impl Default for SyncOptions {
     fn default() -> Self {
         Self {
-            log_limit_bytes: u64::from(DEFAULT_LOG_LIMIT_MIB) * crate::input::MIB,
-            progress: false,
+            log_limit_bytes: u64::from(DEFAULT_LOG_LIMIT_MIB) * nurse_store::folder::MIB,
+            progress: None,
         }
     }
 }
@@ -166,11 +167,11 @@ pub fn sync_checked(
         .map_err(|e| ClinicError::database("setting up the sync", &e))?;
     let mut report = SyncReport::default();
     let outbox = store.outbox()?;
-    let bar = if options.progress {
-        crate::output::progress(outbox.len() as u64, "sync")
-    } else {
-        indicatif::ProgressBar::hidden()
-    };
+    let bar = options
+        .progress
+        .map_or_else(indicatif::ProgressBar::hidden, |progress| {
+            progress(outbox.len() as u64, "sync")
+        });
     // Patients refused this time: their sessions wait with them. Behind another device's
     // record, so does every later session (the clinic numbers sessions in the order they
     // arrive, which must be the device's, and the administrator can give the record back).

@@ -1,7 +1,7 @@
 //! The clinic database: one PostgreSQL store that many devices feed and the clinic's
 //! therapists read (`docs/clinic.md` is the reference: schema, roles, who owns what, deployment).
 //!
-//! - [`schema`]: the migrations kept in `src/clinic/migrations/` (refinery), applied by
+//! - [`schema`]: the migrations kept in `src/migrations/` (refinery), applied by
 //!   [`schema::init`] under an advisory lock; a schema newer than this build is refused untouched.
 //! - [`devices`]: registering a device (a login role of its own, member of `nurse_device`) and
 //!   revoking it.
