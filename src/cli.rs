@@ -4,6 +4,7 @@
 use std::path::PathBuf;
 
 use clap::{Args, Parser, Subcommand};
+use nurse_app::Context;
 
 /// Controller and simulator front end for NURSE, the two-motor arm-rehabilitation robot.
 ///
@@ -55,18 +56,6 @@ pub struct GlobalOptions {
     /// configuration's.
     #[arg(long, global = true, value_name = "FAULT")]
     pub sim_fault: Vec<String>,
-    /// Whether the simulated device keeps to the wall clock (the interface's runs, which a
-    /// person watches); commands run it as fast as it computes.
-    #[arg(skip)]
-    pub sim_wall_clock: bool,
-}
-
-/// Whether the environment variable `name` is set but holds nothing but white space: a value
-/// no one means (a folder named " ", a URL of one space), refused by the commands that read it
-/// rather than taken as given or as unset.
-#[must_use]
-pub fn env_is_blank(name: &str) -> bool {
-    std::env::var_os(name).is_some_and(|v| v.to_string_lossy().trim().is_empty())
 }
 
 /// The name of where a clinic URL came from, `option` or its environment variable `env`, for
@@ -79,12 +68,12 @@ pub fn url_source(
     url: &str,
     option: &'static str,
     env: &'static str,
-) -> Result<&'static str, crate::failure::Refusal> {
+) -> Result<&'static str, nurse_app::failure::Refusal> {
     let from_env = std::env::var(env).is_ok_and(|v| v == url);
     if !url.trim().is_empty() {
         return Ok(if from_env { env } else { option });
     }
-    Err(crate::failure::Refusal::new(if from_env {
+    Err(nurse_app::failure::Refusal::new(if from_env {
         format!("{env} is set but empty; put the URL in it (or give {option} URL), or unset it")
     } else {
         format!("{option} is empty; give the URL")
@@ -92,19 +81,18 @@ pub fn url_source(
 }
 
 impl GlobalOptions {
-    /// The options of a run on the simulated device at 115200 baud, with a new log under
-    /// `data_dir` and `config` (or the prototype's settings): what a caller of the library (the
-    /// Python bindings, the interface) gives where the command line would give flags.
+    /// The context the commands below the command line are given: these options, the port
+    /// the configuration names if `--port` names none.
     #[must_use]
-    pub fn simulated(data_dir: PathBuf, config: Option<PathBuf>) -> Self {
-        Self {
-            port: None,
-            baud: 115_200,
-            log: None,
-            json: true,
-            config,
-            data_dir: Some(data_dir),
-            sim_fault: Vec::new(),
+    pub fn context(&self, config_port: Option<&str>) -> Context {
+        Context {
+            port: self.port.clone().or_else(|| config_port.map(str::to_owned)),
+            baud: self.baud,
+            log: self.log.clone(),
+            json: self.json,
+            config: self.config.clone(),
+            data_dir: self.data_dir.clone(),
+            sim_fault: self.sim_fault.clone(),
             sim_wall_clock: false,
         }
     }

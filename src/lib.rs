@@ -1,55 +1,37 @@
-//! The `nurse-ctl` application: its command line, commands, configuration and the way it
-//! fails. `main.rs` only parses and dispatches; everything here is a library so that the
-//! end-to-end tests under `tests/` and later front ends reuse the same code.
+//! The `nurse-ctl` command line: clap's parsing and one thin module per command (parse, call
+//! `nurse_app`, print). `main.rs` only parses and dispatches; the commands are a library so that
+//! the end-to-end tests under `tests/` reuse the same code.
 //!
 //! - [`cli`]: the command line of `docs/cli.md`, whose doc comments are `--help`.
 //! - [`commands`]: one module per subcommand, each with a `run()`.
-//! - [`config`]: the TOML device configuration, validated with the key and the reason.
-//! - [`data`]: where the database and the logs live.
-//! - [`failure`]: one-line errors and the exit statuses (1 fault, 2 refused).
-//! - [`input`]: files the user names, read only when regular and never beyond a bound.
-//! - [`link`]: the serial port or the simulated device.
-//! - [`lock`]: one device, one run: the run lock and the serial port's lock.
-//! - [`output`]: JSON or human-readable results, and new output files.
-//! - [`preflight`]: the refusals before anything moves.
-//! - [`run`](mod@run): the run loop, generic over the transport and its clock.
-//! - [`runlog`]: the MCAP log of each run.
-//! - [`sim_faults`]: `--sim-fault`, faults and noise for the simulated device.
-//! - [`stop`]: the emergency stop: signals and the data folder's emergency-stop file.
 //! - [`ui`]: `nurse-ctl ui`, the interface in the browser and its JSON API.
+//! - [`usage`]: a bad command line as one line, exit status 2.
+//!
+//! The application below it (run loop, configuration, store, clinic) is `nurse_app` and the
+//! crates under it; none of them knows clap.
 
 pub mod cli;
 pub mod commands;
-pub mod config;
-pub mod data;
-pub mod failure;
-pub mod input;
-pub mod link;
-pub mod lock;
-pub mod output;
-pub mod preflight;
-pub mod run;
-pub mod runlog;
-pub mod sim_faults;
-pub mod stop;
 pub mod ui;
+pub mod usage;
+
+use nurse_app::{config, data, stop};
 
 use crate::cli::{Cli, Command};
 
 /// Runs a parsed command line.
 ///
 /// # Errors
-/// A [`failure::Refusal`] for input that cannot be carried out (exit status 2), any other error
-/// for a fault (exit status 1).
+/// A [`nurse_app::failure::Refusal`] for input that cannot be carried out (exit status 2), any
+/// other error for a fault (exit status 1).
 pub fn run(cli: &Cli) -> anyhow::Result<()> {
     // An emergency stop pressed from now on stops this command's run, whatever it does first.
-    stop::EstopFile::note_command_start(data::data_dir(&cli.global).join(stop::ESTOP_FILE));
+    stop::EstopFile::note_command_start(
+        data::data_dir(&cli.global.context(None)).join(stop::ESTOP_FILE),
+    );
     let config = config::Config::load(cli.global.config.as_deref())?;
     // The configuration file may name the serial port; `--port` wins over it.
-    let global = &cli::GlobalOptions {
-        port: cli.global.port.clone().or_else(|| config.port.clone()),
-        ..cli.global.clone()
-    };
+    let global = &cli.global.context(config.port.as_deref());
     match &cli.command {
         Command::Kin(kin) => commands::kin::run(kin, &config, global),
         Command::Workspace(args) => commands::workspace::run(args, &config, global),

@@ -1,7 +1,7 @@
 //! Golden figures of the whole chain along the default figure eight, physics included.
 //!
 //! A seeded run (the patient's spring-damper hand drawn from [`SEED`]) goes through everything
-//! the rest of the project relies on: the product's run loop (`nurse::run::Player`, the
+//! the rest of the project relies on: the product's run loop (`nurse_app::run::Player`, the
 //! supervisor, the mode machine, the streaming of set-points), the host driver's bytes, the emulated RS-485 bus and its
 //! timing, both emulated PIC-SERVO SC boards (firmware PID, trajectory generator, group start),
 //! the drive trains (motor, gearhead, encoder), the rapier2d linkage, the table contact and the

@@ -4,9 +4,9 @@ use std::path::PathBuf;
 
 use clap::Args;
 
-use crate::cli::GlobalOptions;
-use crate::data::{BackupReport, backup_store};
-use crate::output::emit;
+use nurse_app::Context;
+use nurse_app::data::{BackupReport, backup_store};
+use nurse_app::output::emit;
 
 /// Options of `backup`.
 #[derive(Debug, Args)]
@@ -23,7 +23,7 @@ pub struct BackupArgs {
 ///
 /// # Errors
 /// A refusal for a file that exists or cannot be written, or a store that cannot be opened.
-pub fn run(args: &BackupArgs, global: &GlobalOptions) -> anyhow::Result<()> {
+pub fn run(args: &BackupArgs, global: &Context) -> anyhow::Result<()> {
     let report = backup_store(global, &args.file, args.with_logs)?;
     if !report.copy.owner_only {
         eprintln!(

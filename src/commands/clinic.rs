@@ -4,9 +4,9 @@
 
 use clap::{Args, Subcommand};
 
-use crate::cli::GlobalOptions;
-use crate::failure::Refusal;
-use crate::output::emit;
+use nurse_app::Context;
+use nurse_app::failure::Refusal;
+use nurse_app::output::emit;
 use nurse_clinic::{self as clinic, ClinicError, devices, schema};
 
 /// The environment variable that may hold `--db` (keeps the password out of the process list).
@@ -53,7 +53,7 @@ pub struct DbArgs {
 }
 
 /// Runs a `clinic` subcommand.
-pub fn run(cmd: &ClinicCommand, global: &GlobalOptions) -> anyhow::Result<()> {
+pub fn run(cmd: &ClinicCommand, global: &Context) -> anyhow::Result<()> {
     match cmd {
         ClinicCommand::Init(db) => {
             let mut client = connect(db)?;

@@ -14,10 +14,10 @@ use std::path::Path;
 
 use serde::Serialize;
 
-use crate::cli::GlobalOptions;
-use crate::data::data_dir;
-use crate::output::emit;
-use crate::stop::ESTOP_FILE;
+use nurse_app::Context;
+use nurse_app::data::data_dir;
+use nurse_app::output::emit;
+use nurse_app::stop::ESTOP_FILE;
 
 #[derive(Serialize)]
 struct Pressed {
@@ -95,7 +95,7 @@ impl std::fmt::Display for HolderSignal {
 /// interface's stop both fall back to it.
 #[must_use]
 pub fn signal_run_holder(dir: &Path) -> HolderSignal {
-    let Some(pid) = crate::lock::run_under_way(dir) else {
+    let Some(pid) = nurse_app::lock::run_under_way(dir) else {
         return HolderSignal::NoRun;
     };
     if pid == std::process::id() {
@@ -112,7 +112,7 @@ pub fn signal_run_holder(dir: &Path) -> HolderSignal {
 }
 
 /// Runs `estop`.
-pub fn run(global: &GlobalOptions) -> anyhow::Result<()> {
+pub fn run(global: &Context) -> anyhow::Result<()> {
     let dir = data_dir(global);
     let path = dir.join(ESTOP_FILE);
     match press_file(&dir) {

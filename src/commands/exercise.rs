@@ -4,13 +4,14 @@ use clap::{Args, Subcommand};
 use nurse_controller::exercise::ExerciseKind;
 use serde::Serialize;
 
-use crate::cli::{GlobalOptions, parse_point, positive_number};
+use crate::cli::{parse_point, positive_number};
 use crate::commands::varone::MotionArg;
-use crate::config::Config;
-use crate::data::{open_store, refuse_user_errors};
-use crate::output::emit;
-use crate::run::exercise::{ExerciseRequest, ExerciseResult, run_exercise_riding};
-use crate::run::fivedof::VaroneRide;
+use nurse_app::Context;
+use nurse_app::config::Config;
+use nurse_app::data::{open_store, refuse_user_errors};
+use nurse_app::output::emit;
+use nurse_app::run::exercise::{ExerciseRequest, ExerciseResult, run_exercise_riding};
+use nurse_app::run::fivedof::VaroneRide;
 
 /// `exercise` subcommands.
 #[derive(Debug, Subcommand)]
@@ -63,7 +64,7 @@ struct LibraryEntry {
 }
 
 /// Runs an `exercise` subcommand.
-pub fn run(cmd: &ExerciseCommand, config: &Config, global: &GlobalOptions) -> anyhow::Result<()> {
+pub fn run(cmd: &ExerciseCommand, config: &Config, global: &Context) -> anyhow::Result<()> {
     match cmd {
         ExerciseCommand::List => {
             let entries: Vec<LibraryEntry> = ExerciseKind::ALL
@@ -98,8 +99,8 @@ pub fn run(cmd: &ExerciseCommand, config: &Config, global: &GlobalOptions) -> an
 /// Prints an exercise's result and turns a stop into exit status 1.
 ///
 /// # Errors
-/// The [`Fault`](crate::failure::Fault) of a run that did not complete.
-pub fn report(result: &ExerciseResult, global: &GlobalOptions) -> anyhow::Result<()> {
+/// The [`Fault`](nurse_app::failure::Fault) of a run that did not complete.
+pub fn report(result: &ExerciseResult, global: &Context) -> anyhow::Result<()> {
     emit(global.json, result, ExerciseResult::text)?;
     result.into_result()
 }
@@ -110,11 +111,7 @@ impl RunArgs {
     ///
     /// # Errors
     /// An unknown patient, or a store that cannot be read.
-    pub fn ride(
-        &self,
-        config: &Config,
-        global: &GlobalOptions,
-    ) -> anyhow::Result<Option<VaroneRide>> {
+    pub fn ride(&self, config: &Config, global: &Context) -> anyhow::Result<Option<VaroneRide>> {
         if self.varone_levels.is_none() && self.varone_motion.is_none() {
             return Ok(None);
         }

@@ -4,11 +4,12 @@ use clap::Args;
 use nurse_kinematics::Point;
 use serde::Serialize;
 
-use crate::cli::{GlobalOptions, finite_number, positive_number};
-use crate::config::Config;
-use crate::output::emit;
-use crate::preflight::refuse_unreachable;
-use crate::run::DeviceRun;
+use crate::cli::{finite_number, positive_number};
+use nurse_app::Context;
+use nurse_app::config::Config;
+use nurse_app::output::emit;
+use nurse_app::preflight::refuse_unreachable;
+use nurse_app::run::DeviceRun;
 
 /// Options of `goto`.
 #[derive(Debug, Args)]
@@ -50,10 +51,10 @@ pub const MAX_SPEED_MM_S: f64 = 10_000.0;
 const SETTLE_S: f64 = 0.3;
 
 /// Runs `goto`.
-pub fn run(args: &GotoArgs, config: &Config, global: &GlobalOptions) -> anyhow::Result<()> {
+pub fn run(args: &GotoArgs, config: &Config, global: &Context) -> anyhow::Result<()> {
     let target = Point::new(args.x_mm, args.y_mm);
     if !(MIN_SPEED_MM_S..=MAX_SPEED_MM_S).contains(&args.speed) {
-        return Err(crate::failure::Refusal::new(format!(
+        return Err(nurse_app::failure::Refusal::new(format!(
             "--speed {} mm/s is outside {MIN_SPEED_MM_S} to {MAX_SPEED_MM_S} mm/s",
             args.speed
         ))
@@ -62,7 +63,7 @@ pub fn run(args: &GotoArgs, config: &Config, global: &GlobalOptions) -> anyhow::
     refuse_unreachable(config, target)?;
     let mut motion = DeviceRun::open(global, config, "goto")?;
     let mut stopped = motion.move_to(target, args.speed, |_| {})?;
-    if stopped == crate::run::Stopped::Completed {
+    if stopped == nurse_app::run::Stopped::Completed {
         stopped = motion.hold(SETTLE_S)?;
     }
     let (reached, measured_by) = motion.true_f()?;

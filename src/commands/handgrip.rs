@@ -11,8 +11,9 @@ use serde::Serialize;
 use serialport::SerialPort as _;
 
 use super::varone::{MotionArg, refused};
-use crate::cli::{GlobalOptions, finite_number, positive_number};
-use crate::failure::Refusal;
+use crate::cli::{finite_number, positive_number};
+use nurse_app::Context;
+use nurse_app::failure::Refusal;
 use nurse_handgrip::emulator::{Injections, Served, serve};
 
 /// How a pulled link shows.
@@ -85,7 +86,7 @@ struct Serving {
 }
 
 /// Runs `sim handgrip`.
-pub fn run(args: &HandgripArgs, global: &GlobalOptions) -> anyhow::Result<()> {
+pub fn run(args: &HandgripArgs, global: &Context) -> anyhow::Result<()> {
     let joint = args.motion.joint();
     let patient = PatientResistance {
         scale: LevelScale::DEFAULT,
@@ -144,7 +145,7 @@ pub fn run(args: &HandgripArgs, global: &GlobalOptions) -> anyhow::Result<()> {
         );
         eprintln!("read it with: nurse-ctl varone live --imu-port {port}; stop with Ctrl-C");
     }
-    let stop = crate::stop::signal_flag();
+    let stop = nurse_app::stop::signal_flag();
     let period = Duration::from_secs_f64(1.0 / args.rate_hz);
     let served = serve(&mut master, &samples, period, &injections, stop);
     drop(master);

@@ -7,15 +7,15 @@ use std::io::{BufRead as _, IsTerminal as _, Write as _};
 
 use clap::Args;
 
-use crate::cli::GlobalOptions;
-use crate::config::Config;
-use crate::data::{data_dir, prepare_folder};
-use crate::failure::{Fault, Refusal};
-use crate::lock::RunLock;
-use crate::output::emit;
-use crate::run::homing::procedure::{self, HomeError, HomeReport};
-use crate::run::homing::{Commissioning, RecordPlace};
-use crate::stop::{ESTOP_FILE, EmergencyStop, EstopFile};
+use nurse_app::Context;
+use nurse_app::config::Config;
+use nurse_app::data::{data_dir, prepare_folder};
+use nurse_app::failure::{Fault, Refusal};
+use nurse_app::lock::RunLock;
+use nurse_app::output::emit;
+use nurse_app::run::homing::procedure::{self, HomeError, HomeReport};
+use nurse_app::run::homing::{Commissioning, RecordPlace};
+use nurse_app::stop::{ESTOP_FILE, EmergencyStop, EstopFile};
 
 /// Options of `home`.
 #[derive(Debug, Args)]
@@ -37,7 +37,7 @@ const QUESTION: &str = "Put the arm at the home alignment mark (the five-bar squ
     then turn slowly, less than 6 degrees each. Type yes to home: ";
 
 /// Runs `home`.
-pub fn run(args: &HomeArgs, config: &Config, global: &GlobalOptions) -> anyhow::Result<()> {
+pub fn run(args: &HomeArgs, config: &Config, global: &Context) -> anyhow::Result<()> {
     let plan = plan(args.commission, global)?;
     if !args.yes {
         confirm()?;
@@ -59,7 +59,7 @@ pub struct HomingPlan {
 /// # Errors
 /// A [`Refusal`]: no port (the in-process simulated device is born homed), a data folder that
 /// cannot be used, no commissioning.
-pub fn plan(commission: bool, global: &GlobalOptions) -> anyhow::Result<HomingPlan> {
+pub fn plan(commission: bool, global: &Context) -> anyhow::Result<HomingPlan> {
     let Some(port) = global.port.as_deref() else {
         return Err(Refusal::new(
             "the in-process simulated device is born homed at every run: there is nothing to \
@@ -93,11 +93,7 @@ pub fn plan(commission: bool, global: &GlobalOptions) -> anyhow::Result<HomingPl
 /// A [`Refusal`] before anything moved (a run under way, the emergency stop or the port
 /// unusable); a [`Fault`] when homing stopped (the motors are then off and the device not
 /// homed).
-pub fn home(
-    plan: HomingPlan,
-    config: &Config,
-    global: &GlobalOptions,
-) -> anyhow::Result<HomeReport> {
+pub fn home(plan: HomingPlan, config: &Config, global: &Context) -> anyhow::Result<HomeReport> {
     let HomingPlan {
         place,
         commissioning,
@@ -112,7 +108,7 @@ pub fn home(
         geometry: config.geometry,
         ..nurse_sim::PlantConfig::default()
     };
-    let link = crate::link::open_link(global, config, plant)?;
+    let link = nurse_app::link::open_link(global, config, plant)?;
     let homed = procedure::home(
         link,
         global.baud,

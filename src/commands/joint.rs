@@ -4,11 +4,12 @@ use clap::Args;
 use nurse_kinematics::JointAngles;
 use serde::Serialize;
 
-use crate::cli::{GlobalOptions, finite_number, positive_number};
-use crate::config::Config;
-use crate::failure::Refusal;
-use crate::output::emit;
-use crate::run::DeviceRun;
+use crate::cli::{finite_number, positive_number};
+use nurse_app::Context;
+use nurse_app::config::Config;
+use nurse_app::failure::Refusal;
+use nurse_app::output::emit;
+use nurse_app::run::DeviceRun;
 
 /// Options of `joint`.
 #[derive(Debug, Args)]
@@ -35,7 +36,7 @@ struct JointResult {
     log: String,
 }
 
-use crate::preflight::MIN_JOINT_SPEED_DEG_S as MIN_SPEED_DEG_S;
+use nurse_app::preflight::MIN_JOINT_SPEED_DEG_S as MIN_SPEED_DEG_S;
 
 /// Refuses targets outside the joint limits less the safety margin, poses the linkage cannot
 /// take, and speeds above the supervisor's rate limit.
@@ -90,13 +91,13 @@ fn check(args: &JointArgs, config: &Config) -> Result<JointAngles, Refusal> {
 }
 
 /// Runs `joint`.
-pub fn run(args: &JointArgs, config: &Config, global: &GlobalOptions) -> anyhow::Result<()> {
+pub fn run(args: &JointArgs, config: &Config, global: &Context) -> anyhow::Result<()> {
     let target = check(args, config)?;
     // A joint move is streamed whatever `[device] motion` says (`Player::play`).
     let config = &config.streamed();
     let mut motion = DeviceRun::open(global, config, "joint")?;
     let mut stopped = motion.move_joints(target, args.speed.to_radians(), |_| {})?;
-    if stopped == crate::run::Stopped::Completed {
+    if stopped == nurse_app::run::Stopped::Completed {
         stopped = motion.hold(0.3)?;
     }
     let reached = motion.measured()?;

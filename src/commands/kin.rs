@@ -5,11 +5,12 @@ use std::collections::BTreeMap;
 use nurse_kinematics::{Encoder, JointAngles, Point};
 use serde::Serialize;
 
-use crate::cli::{GlobalOptions, KinCommand};
-use crate::config::Config;
-use crate::failure::Refusal;
-use crate::output::emit;
-use crate::preflight::unreachable_point;
+use crate::cli::KinCommand;
+use nurse_app::Context;
+use nurse_app::config::Config;
+use nurse_app::failure::Refusal;
+use nurse_app::output::emit;
+use nurse_app::preflight::unreachable_point;
 
 #[derive(Serialize)]
 struct IkResult {
@@ -36,7 +37,7 @@ struct FkResult {
 }
 
 /// Runs `kin ik` or `kin fk` and prints the result.
-pub fn run(cmd: &KinCommand, config: &Config, global: &GlobalOptions) -> anyhow::Result<()> {
+pub fn run(cmd: &KinCommand, config: &Config, global: &Context) -> anyhow::Result<()> {
     let g = &config.geometry;
     match *cmd {
         KinCommand::Ik { x_mm, y_mm } => {

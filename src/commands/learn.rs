@@ -12,15 +12,16 @@ use nurse_kinematics::{JointAngles, Point};
 use nurse_sim::{Patient, PlantConfig, SpringDamperHand};
 use serde::Serialize;
 
-use crate::cli::{GlobalOptions, positive_number};
-use crate::config::Config;
-use crate::data::open_store;
-use crate::data::refuse_user_errors;
-use crate::failure::Refusal;
-use crate::output::emit;
-use crate::preflight::refuse_pace;
-use crate::run::DeviceRun;
-use crate::run::exercise::{ExerciseResult, play_checked};
+use crate::cli::positive_number;
+use nurse_app::Context;
+use nurse_app::config::Config;
+use nurse_app::data::open_store;
+use nurse_app::data::refuse_user_errors;
+use nurse_app::failure::Refusal;
+use nurse_app::output::emit;
+use nurse_app::preflight::refuse_pace;
+use nurse_app::run::DeviceRun;
+use nurse_app::run::exercise::{ExerciseResult, play_checked};
 use nurse_store::{Recording, RecordingSample, StoreError};
 
 /// `learn` subcommands.
@@ -93,15 +94,15 @@ fn simulated_therapist(centre: Point) -> Patient {
 }
 
 /// Runs a `learn` subcommand.
-pub fn run(cmd: &LearnCommand, config: &Config, global: &GlobalOptions) -> anyhow::Result<()> {
+pub fn run(cmd: &LearnCommand, config: &Config, global: &Context) -> anyhow::Result<()> {
     match cmd {
         LearnCommand::Record(args) => record(args, config, global),
         LearnCommand::Replay(args) => replay(args, config, global),
     }
 }
 
-fn record(args: &RecordArgs, config: &Config, global: &GlobalOptions) -> anyhow::Result<()> {
-    crate::preflight::check_key("recording name", &args.name, 64)?;
+fn record(args: &RecordArgs, config: &Config, global: &Context) -> anyhow::Result<()> {
+    nurse_app::preflight::check_key("recording name", &args.name, 64)?;
     if !(MIN_RECORDING_S..=MAX_RECORDING_S).contains(&args.duration) {
         return Err(Refusal::new(format!(
             "--duration {} s: a recording lasts {MIN_RECORDING_S} to {MAX_RECORDING_S} s",
@@ -165,7 +166,7 @@ fn record(args: &RecordArgs, config: &Config, global: &GlobalOptions) -> anyhow:
         samples,
         created_at: String::new(),
     };
-    if stopped == crate::run::Stopped::Completed {
+    if stopped == nurse_app::run::Stopped::Completed {
         store.save_recording(&recording)?;
     }
     let result = RecordResult {
@@ -199,7 +200,7 @@ fn to_samples(recorder: &Recorder) -> Vec<RecordingSample> {
         .collect()
 }
 
-fn replay(args: &ReplayArgs, config: &Config, global: &GlobalOptions) -> anyhow::Result<()> {
+fn replay(args: &ReplayArgs, config: &Config, global: &Context) -> anyhow::Result<()> {
     let store = open_store(global)?;
     let recording = store.recording(&args.name).map_err(refuse_user_errors)?;
     if let Some(id) = &args.patient {
@@ -215,7 +216,7 @@ fn replay(args: &ReplayArgs, config: &Config, global: &GlobalOptions) -> anyhow:
         ))
         .into());
     }
-    crate::preflight::refuse_too_long(
+    nurse_app::preflight::refuse_too_long(
         &format!("replay-{}", args.name),
         recording.duration_s(),
         args.repeat,

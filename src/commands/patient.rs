@@ -4,12 +4,13 @@ use clap::{Args, Subcommand, ValueEnum};
 use nurse_controller::exercise::ArmModel;
 use serde::Serialize;
 
-use crate::cli::{GlobalOptions, parse_point, positive_number};
-use crate::config::Config;
-use crate::data::open_store;
-use crate::data::refuse_user_errors;
-use crate::failure::Refusal;
-use crate::output::{emit, field};
+use crate::cli::{parse_point, positive_number};
+use nurse_app::Context;
+use nurse_app::config::Config;
+use nurse_app::data::open_store;
+use nurse_app::data::refuse_user_errors;
+use nurse_app::failure::Refusal;
+use nurse_app::output::{emit, field};
 use nurse_store::{Arm, Patient, Prescription};
 
 /// The exercise library's default arm: the design paper's mean shoulder-to-mid-hand length
@@ -135,7 +136,7 @@ struct Prescribed {
 }
 
 /// Runs a `patient` subcommand.
-pub fn run(cmd: &PatientCommand, config: &Config, global: &GlobalOptions) -> anyhow::Result<()> {
+pub fn run(cmd: &PatientCommand, config: &Config, global: &Context) -> anyhow::Result<()> {
     match cmd {
         PatientCommand::Add(args) => {
             let patient = add(args, global)?;
@@ -226,11 +227,11 @@ pub fn run(cmd: &PatientCommand, config: &Config, global: &GlobalOptions) -> any
             })
         }
         PatientCommand::Export { id, out } => {
-            crate::preflight::check_key("patient id", id, 32)?;
+            nurse_app::preflight::check_key("patient id", id, 32)?;
             let out = out
                 .clone()
                 .unwrap_or_else(|| std::path::PathBuf::from(format!("patient-{id}")));
-            let exported = crate::data::export_patient(global, id, &out)?;
+            let exported = nurse_app::data::export_patient(global, id, &out)?;
             emit(global.json, &exported, |e| {
                 let mut text = format!(
                     "exported patient {id}: {} sessions, {} logs, into {}",
@@ -258,7 +259,7 @@ pub fn run(cmd: &PatientCommand, config: &Config, global: &GlobalOptions) -> any
                 ))
                 .into());
             }
-            let erased = crate::data::erase_patient(global, id)?;
+            let erased = nurse_app::data::erase_patient(global, id)?;
             emit(global.json, &erased, erased_text)
         }
     }
@@ -334,7 +335,7 @@ fn refuse_implausible_segments(upper_arm_mm: f64, forearm_mm: f64) -> Result<(),
 /// # Errors
 /// A [`Refusal`] naming the value at fault.
 pub fn profile(args: &AddArgs) -> Result<Patient, Refusal> {
-    crate::preflight::check_key("patient id", &args.id, 32)?;
+    nurse_app::preflight::check_key("patient id", &args.id, 32)?;
     refuse_implausible_segments(args.upper_arm_mm, args.forearm_mm)?;
     Ok(Patient {
         id: args.id.clone(),
@@ -354,7 +355,7 @@ pub fn profile(args: &AddArgs) -> Result<Patient, Refusal> {
 ///
 /// # Errors
 /// A [`Refusal`] for a bad value or an id that is taken; a database failure.
-pub fn add(args: &AddArgs, global: &GlobalOptions) -> anyhow::Result<Patient> {
+pub fn add(args: &AddArgs, global: &Context) -> anyhow::Result<Patient> {
     let patient = profile(args)?;
     let store = open_store(global)?;
     store.add_patient(&patient).map_err(refuse_user_errors)
@@ -365,7 +366,7 @@ pub fn add(args: &AddArgs, global: &GlobalOptions) -> anyhow::Result<Patient> {
 ///
 /// # Errors
 /// A [`Refusal`] for a bad value or an unknown patient; a database failure.
-pub fn edit(args: &AddArgs, global: &GlobalOptions) -> anyhow::Result<Patient> {
+pub fn edit(args: &AddArgs, global: &Context) -> anyhow::Result<Patient> {
     let patient = profile(args)?;
     let store = open_store(global)?;
     store.update_patient(&patient).map_err(refuse_user_errors)
@@ -382,7 +383,7 @@ pub fn edit(args: &AddArgs, global: &GlobalOptions) -> anyhow::Result<Patient> {
 pub fn prescribe(
     args: &PrescribeArgs,
     config: &Config,
-    global: &GlobalOptions,
+    global: &Context,
 ) -> anyhow::Result<Prescription> {
     // A prescription of an exercise the library does not have could never be played.
     if nurse_controller::exercise::ExerciseKind::from_name(&args.exercise).is_none() {
@@ -406,7 +407,7 @@ pub fn prescribe(
         duration_s: args.duration,
         repetitions: args.repeat,
     };
-    crate::run::exercise::check_prescription(&rx, config, global)?;
+    nurse_app::run::exercise::check_prescription(&rx, config, global)?;
     let store = open_store(global)?;
     store
         .prescribe(&rx)

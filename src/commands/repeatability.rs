@@ -8,13 +8,14 @@ use nurse_controller::analysis::PoseStats;
 use nurse_kinematics::Point;
 use serde::Serialize;
 
-use crate::cli::{GlobalOptions, positive_number};
-use crate::config::Config;
-use crate::failure::Refusal;
-use crate::output::emit;
-use crate::preflight::refuse_unreachable;
-use crate::run::DeviceRun;
-use crate::run::Stopped;
+use crate::cli::positive_number;
+use nurse_app::Context;
+use nurse_app::config::Config;
+use nurse_app::failure::Refusal;
+use nurse_app::output::emit;
+use nurse_app::preflight::refuse_unreachable;
+use nurse_app::run::DeviceRun;
+use nurse_app::run::Stopped;
 
 /// The five critical positions of the design paper: corners and centre of a rectangle.
 pub const CRITICAL_POSITIONS: [(&str, Point); 5] = [
@@ -133,11 +134,7 @@ pub struct RepeatabilityRun {
 }
 
 /// Runs `repeatability`.
-pub fn run(
-    args: &RepeatabilityArgs,
-    config: &Config,
-    global: &GlobalOptions,
-) -> anyhow::Result<()> {
+pub fn run(args: &RepeatabilityArgs, config: &Config, global: &Context) -> anyhow::Result<()> {
     let run = measure(args, config, global)?;
     emit(global.json, &run.result, |r| {
         let mut text = format!(
@@ -162,7 +159,7 @@ pub fn run(
 pub fn measure(
     args: &RepeatabilityArgs,
     config: &Config,
-    global: &GlobalOptions,
+    global: &Context,
 ) -> anyhow::Result<RepeatabilityRun> {
     let mut config = config.clone();
     let margin = &mut config.run.limits.joint_margin_rad;
@@ -192,11 +189,11 @@ pub fn measure(
         )
         .into());
     }
-    if args.speed < crate::preflight::MIN_JOINT_SPEED_DEG_S {
+    if args.speed < nurse_app::preflight::MIN_JOINT_SPEED_DEG_S {
         return Err(Refusal::new(format!(
             "--speed {} deg/s is below the slowest move, {} deg/s",
             args.speed,
-            crate::preflight::MIN_JOINT_SPEED_DEG_S
+            nurse_app::preflight::MIN_JOINT_SPEED_DEG_S
         ))
         .into());
     }
@@ -240,7 +237,7 @@ pub fn measure(
     let mut attained: Vec<Vec<Point>> = vec![Vec::new(); CRITICAL_POSITIONS.len()];
     let mut stopped = Stopped::Completed;
     let mut measured_by = "encoders";
-    let progress = crate::output::progress(
+    let progress = nurse_app::output::progress(
         u64::from(args.cycles) * CRITICAL_POSITIONS.len() as u64,
         "repeatability",
     );

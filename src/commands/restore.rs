@@ -4,9 +4,9 @@ use std::path::PathBuf;
 
 use clap::Args;
 
-use crate::cli::GlobalOptions;
-use crate::data::restore_store;
-use crate::output::emit;
+use nurse_app::Context;
+use nurse_app::data::restore_store;
+use nurse_app::output::emit;
 
 /// Options of `restore`.
 #[derive(Debug, Args)]
@@ -20,7 +20,7 @@ pub struct RestoreArgs {
 /// # Errors
 /// A refusal for a file that is not a backup of this store's schema, a run under way, or a
 /// store in use.
-pub fn run(args: &RestoreArgs, global: &GlobalOptions) -> anyhow::Result<()> {
+pub fn run(args: &RestoreArgs, global: &Context) -> anyhow::Result<()> {
     let restored = restore_store(global, &args.file)?;
     emit(global.json, &restored, |r| {
         let mut text = format!(

@@ -3,10 +3,10 @@
 use clap::Subcommand;
 use serde::Serialize;
 
-use crate::cli::GlobalOptions;
-use crate::data::open_store;
-use crate::data::refuse_user_errors;
-use crate::output::{emit, field};
+use nurse_app::Context;
+use nurse_app::data::open_store;
+use nurse_app::data::refuse_user_errors;
+use nurse_app::output::{emit, field};
 use nurse_store::Session;
 
 /// `session` subcommands.
@@ -85,7 +85,7 @@ fn describe(s: &Session) -> String {
 }
 
 /// Runs a `session` subcommand.
-pub fn run(cmd: &SessionCommand, global: &GlobalOptions) -> anyhow::Result<()> {
+pub fn run(cmd: &SessionCommand, global: &Context) -> anyhow::Result<()> {
     let store = open_store(global)?;
     match cmd {
         SessionCommand::List { patient } => {

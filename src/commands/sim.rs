@@ -24,9 +24,9 @@ use nurse_sim::{
 use serde::Serialize;
 use serialport::SerialPort as _;
 
-use crate::cli::GlobalOptions;
-use crate::config::Config;
-use crate::failure::Refusal;
+use nurse_app::Context;
+use nurse_app::config::Config;
+use nurse_app::failure::Refusal;
 
 /// `sim` subcommands.
 #[derive(Debug, Subcommand)]
@@ -68,7 +68,7 @@ struct Serving {
 }
 
 /// Runs a `sim` subcommand.
-pub fn run(cmd: &SimCommand, config: &Config, global: &GlobalOptions) -> anyhow::Result<()> {
+pub fn run(cmd: &SimCommand, config: &Config, global: &Context) -> anyhow::Result<()> {
     let (link, pose_file, seed) = match cmd {
         SimCommand::Serve {
             link,
@@ -103,8 +103,8 @@ pub fn run(cmd: &SimCommand, config: &Config, global: &GlobalOptions) -> anyhow:
         );
         eprintln!("drive it with: nurse-ctl --port {port} ...; stop with Ctrl-C");
     }
-    // Ctrl-C, SIGTERM and SIGHUP end the serving (see `crate::stop`).
-    let stop = crate::stop::signal_flag();
+    // Ctrl-C, SIGTERM and SIGHUP end the serving (see `nurse_app::stop`).
+    let stop = nurse_app::stop::signal_flag();
     let mut outside = Outside::new(config.geometry, config.run.home, seed, pose_file.clone())?;
     outside.write_pose(&bus)?;
     // The slave stays open here, so a client closing its end does not hang up the master, and

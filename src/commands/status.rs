@@ -7,11 +7,11 @@ use nurse_picservo::driver::{Network, NetworkConfig};
 use nurse_sim::PlantConfig;
 use serde::Serialize;
 
-use crate::cli::GlobalOptions;
-use crate::config::Config;
-use crate::data::data_dir;
-use crate::output::emit;
-use crate::run::homing::{self, BusSeen, NotHomed, RecordPlace};
+use nurse_app::Context;
+use nurse_app::config::Config;
+use nurse_app::data::data_dir;
+use nurse_app::output::emit;
+use nurse_app::run::homing::{self, BusSeen, NotHomed, RecordPlace};
 
 /// One board on the bus.
 #[derive(Debug, Serialize)]
@@ -78,7 +78,7 @@ const FLAG_NAMES: [(StatusFlags, &str); 8] = [
 ];
 
 /// Runs `status`.
-pub fn run(config: &Config, global: &GlobalOptions) -> anyhow::Result<()> {
+pub fn run(config: &Config, global: &Context) -> anyhow::Result<()> {
     let result = read(config, global)?;
     emit(global.json, &result, |r| {
         let mut text = format!(
@@ -118,12 +118,12 @@ pub fn run(config: &Config, global: &GlobalOptions) -> anyhow::Result<()> {
 ///
 /// # Errors
 /// The device does not come up or does not answer.
-pub fn read(config: &Config, global: &GlobalOptions) -> anyhow::Result<StatusResult> {
+pub fn read(config: &Config, global: &Context) -> anyhow::Result<StatusResult> {
     let plant = PlantConfig {
         geometry: config.geometry,
         ..PlantConfig::default()
     };
-    let link = crate::link::open_link(global, config, plant)?;
+    let link = nurse_app::link::open_link(global, config, plant)?;
     let simulated = link.simulated().is_some();
     let net_config = NetworkConfig {
         bits_per_second: global.baud,

@@ -4,10 +4,10 @@
 
 use clap::Args;
 
-use crate::cli::GlobalOptions;
-use crate::config::Config;
-use crate::failure::Refusal;
-use crate::output::emit;
+use nurse_app::Context;
+use nurse_app::config::Config;
+use nurse_app::failure::Refusal;
+use nurse_app::output::emit;
 use nurse_clinic::sync::{SyncError, SyncOptions, SyncReport, sync_checked};
 use nurse_clinic::{self as clinic, ClinicError};
 
@@ -35,7 +35,7 @@ pub struct SyncArgs {
 /// the schema's, a record of another device's or one the clinic's rules reject; a
 /// fault (exit 1) when the clinic fails during the sync (what was acknowledged stays so, the
 /// rest stays queued for the next sync).
-pub fn run(args: &SyncArgs, config: &Config, global: &GlobalOptions) -> anyhow::Result<()> {
+pub fn run(args: &SyncArgs, config: &Config, global: &Context) -> anyhow::Result<()> {
     let (what, url) = match (&args.clinic, &config.clinic.url) {
         (Some(url), _) => (
             crate::cli::url_source(url, "--clinic", CLINIC_ENV)?,
@@ -67,7 +67,7 @@ pub fn run(args: &SyncArgs, config: &Config, global: &GlobalOptions) -> anyhow::
 /// After a session: syncs when the configuration names a clinic and `auto_sync` is on. A sync
 /// that fails never fails the session: it says so in one `notice:` line on stderr, and the
 /// session waits in the outbox for the next sync.
-pub fn after_session(config: &Config, global: &GlobalOptions) {
+pub fn after_session(config: &Config, global: &Context) {
     let Some(url) = config
         .clinic
         .url
@@ -94,7 +94,7 @@ pub fn after_session(config: &Config, global: &GlobalOptions) {
             report.refused.len(),
             report.refused[0]
         ),
-        Err(e) => crate::failure::one_line(&format!("{e:#}")),
+        Err(e) => nurse_app::failure::one_line(&format!("{e:#}")),
     };
     eprintln!(
         "notice: the session is kept for the clinic, its sync did not complete: {line}; run \
@@ -103,8 +103,8 @@ pub fn after_session(config: &Config, global: &GlobalOptions) {
 }
 
 /// Whether the device's newest session (the one just ended) has left the outbox.
-fn session_synced(global: &GlobalOptions) -> bool {
-    let Ok(store) = crate::data::open_store(global) else {
+fn session_synced(global: &Context) -> bool {
+    let Ok(store) = nurse_app::data::open_store(global) else {
         return false;
     };
     let newest = store
@@ -123,7 +123,7 @@ fn run_sync(
     what: &str,
     url: &str,
     config: &Config,
-    global: &GlobalOptions,
+    global: &Context,
     progress: bool,
 ) -> anyhow::Result<SyncReport> {
     // The URL, the login and the schema are checked before the store is opened: bad input
@@ -133,15 +133,15 @@ fn run_sync(
         other => into_anyhow(other),
     })?;
     let checked = clinic::sync::check(&mut client).map_err(into_anyhow)?;
-    let store = crate::data::open_store(global)?;
+    let store = nurse_app::data::open_store(global)?;
     let options = SyncOptions {
         log_limit_bytes: u64::from(config.clinic.log_limit_mib) * nurse_store::folder::MIB,
-        progress: progress.then_some(crate::output::progress as fn(u64, &str) -> _),
+        progress: progress.then_some(nurse_app::output::progress as fn(u64, &str) -> _),
     };
     // A prescription the device could not play is refused as it is pulled, with the checks
     // of `patient prescribe` (the dose's workspace, pace and current for that patient).
     let playable = |rx: &nurse_store::Prescription| {
-        crate::run::exercise::check_prescription(rx, config, global).is_ok()
+        nurse_app::run::exercise::check_prescription(rx, config, global).is_ok()
     };
     sync_checked(&store, &mut client, checked, &options, &playable).map_err(|e| match e {
         SyncError::Clinic(e) => into_anyhow(e),

@@ -4,8 +4,8 @@ use std::net::SocketAddr;
 
 use clap::Args;
 
-use crate::cli::GlobalOptions;
-use crate::config::Config;
+use nurse_app::Context;
+use nurse_app::config::Config;
 
 /// The address `ui` listens on by default: this computer only.
 pub const DEFAULT_LISTEN: &str = "127.0.0.1:8080";
@@ -34,10 +34,10 @@ pub const CLINIC_ENV: &str = "NURSE_UI_CLINIC";
 ///
 /// # Errors
 /// The address cannot be listened on, or the server fails.
-pub fn run(args: &UiArgs, config: &Config, global: &GlobalOptions) -> anyhow::Result<()> {
+pub fn run(args: &UiArgs, config: &Config, global: &Context) -> anyhow::Result<()> {
     // One file cannot hold the logs of every run the interface starts.
     if let Some(log) = &global.log {
-        return Err(crate::failure::Refusal::new(format!(
+        return Err(nurse_app::failure::Refusal::new(format!(
             "--log {}: the interface writes a new log for each run under the data folder's logs/; leave out --log",
             log.display()
         ))

@@ -7,10 +7,11 @@ use anyhow::Context as _;
 use nurse_kinematics::{WorkspaceGrid, WorkspaceStats};
 use serde::Serialize;
 
-use crate::cli::{GlobalOptions, WorkspaceArgs};
-use crate::config::Config;
-use crate::failure::Refusal;
-use crate::output::emit;
+use crate::cli::WorkspaceArgs;
+use nurse_app::Context;
+use nurse_app::config::Config;
+use nurse_app::failure::Refusal;
+use nurse_app::output::emit;
 
 #[derive(Serialize)]
 struct WorkspaceResult {
@@ -33,7 +34,7 @@ struct WorkspaceResult {
 pub const MIN_STEP_MM: f64 = 0.5;
 
 /// Maps the workspace over the pantograph's reach window and prints its figures.
-pub fn run(args: &WorkspaceArgs, config: &Config, global: &GlobalOptions) -> anyhow::Result<()> {
+pub fn run(args: &WorkspaceArgs, config: &Config, global: &Context) -> anyhow::Result<()> {
     if args.step < MIN_STEP_MM {
         return Err(Refusal::new(format!(
             "--step {} mm is finer than the {MIN_STEP_MM} mm the map is computed at (the points grow as 1 / step^2)",
@@ -84,7 +85,7 @@ pub fn run(args: &WorkspaceArgs, config: &Config, global: &GlobalOptions) -> any
 /// One row per grid point: coordinates, whether reachable, the limit if not, angles and TI if so.
 fn write_csv(path: &Path, grid: WorkspaceGrid<'_>) -> anyhow::Result<()> {
     // A path that cannot be created is the user's to fix: refused, like any other input.
-    let file = crate::output::create_new_file(path, "--csv")?;
+    let file = nurse_app::output::create_new_file(path, "--csv")?;
     let cannot = || format!("cannot write {}", path.display());
     let mut out = csv::Writer::from_writer(BufWriter::new(file));
     out.write_record([

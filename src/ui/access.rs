@@ -219,7 +219,7 @@ async fn json_errors(answer: Response) -> Response {
             .canonical_reason()
             .unwrap_or("refused")
             .to_lowercase(),
-        (_, false) => crate::failure::one_line(&text),
+        (_, false) => nurse_app::failure::one_line(&text),
     };
     ApiError::status(status, line).into_response()
 }

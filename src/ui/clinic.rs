@@ -35,7 +35,7 @@ use super::AppState;
 use super::api::body;
 use super::api::patients::PrescriptionBody;
 use super::error::{ApiError, ApiResult};
-use crate::config::Config;
+use nurse_app::config::Config;
 use nurse_clinic::view::{self, NewPrescription, Therapist};
 use nurse_clinic::{ClinicError, describe};
 
@@ -323,7 +323,7 @@ fn checked(
     config: &Config,
 ) -> Result<NewPrescription, ClinicError> {
     let refuse =
-        |e: anyhow::Error| ClinicError::Refused(crate::failure::one_line(&format!("{e:#}")));
+        |e: anyhow::Error| ClinicError::Refused(nurse_app::failure::one_line(&format!("{e:#}")));
     let kind = ExerciseKind::from_name(&rx.exercise).ok_or_else(|| {
         let names: Vec<_> = ExerciseKind::ALL.iter().map(|k| k.name()).collect();
         ClinicError::Refused(format!(
@@ -353,7 +353,7 @@ fn checked(
     if let Some(d) = rx.duration_s {
         params.period_s = d;
     }
-    crate::run::exercise::check_params(kind, &params, config).map_err(refuse)?;
+    nurse_app::run::exercise::check_params(kind, &params, config).map_err(refuse)?;
     Ok(NewPrescription {
         exercise: kind.name().to_owned(),
         scale,

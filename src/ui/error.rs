@@ -5,7 +5,7 @@ use axum::Json;
 use axum::http::StatusCode;
 use axum::response::{IntoResponse, Response};
 
-use crate::failure::Refusal;
+use nurse_app::failure::Refusal;
 
 /// An error answer: a status and one line.
 #[derive(Debug)]
@@ -74,7 +74,7 @@ fn in_api_words(line: &str) -> String {
 
 impl From<anyhow::Error> for ApiError {
     fn from(err: anyhow::Error) -> Self {
-        let message = crate::failure::one_line(&format!("{err:#}"));
+        let message = nurse_app::failure::one_line(&format!("{err:#}"));
         match err.downcast_ref::<Refusal>() {
             Some(refusal) => Self {
                 status: StatusCode::BAD_REQUEST,

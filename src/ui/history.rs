@@ -9,9 +9,9 @@ use nurse_controller::analysis::{SparcParams, SpeedStats, range_of_motion, sparc
 use nurse_kinematics::{JointAngles, Point};
 use serde::Serialize;
 
-use crate::failure::Refusal;
-use crate::runlog::Topic;
-use crate::runlog::messages::{EndEffector, Joints};
+use nurse_app::failure::Refusal;
+use nurse_app::runlog::Topic;
+use nurse_app::runlog::messages::{EndEffector, Joints};
 use nurse_store::Session;
 
 /// At most this many points of a session's tracking are sent to a chart.

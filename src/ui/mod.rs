@@ -40,15 +40,15 @@ use axum::routing::{any, get, post};
 use serde_json::Value;
 use tokio::sync::broadcast::error::RecvError;
 
-use crate::cli::GlobalOptions;
-use crate::config::Config;
+use nurse_app::Context;
+use nurse_app::config::Config;
 
 /// Everything a handler reaches.
 pub struct Ui {
     /// The device configuration.
     pub config: Config,
     /// The global options the server was started with (`--port`, `--data-dir`, ...).
-    pub global: GlobalOptions,
+    pub global: Context,
     /// The access rule.
     pub access: access::Access,
     /// The runs and the live channel.
@@ -239,7 +239,7 @@ async fn follow(state: AppState, mut socket: WebSocket) {
 pub fn serve(
     listen: SocketAddr,
     config: &Config,
-    global: &GlobalOptions,
+    global: &Context,
     clinic: Option<&str>,
 ) -> anyhow::Result<()> {
     // Checked before anything listens: a clinic server that cannot reach its database says so
@@ -256,13 +256,13 @@ pub fn serve(
         .enable_all()
         .build()?;
     // A person watches these runs: the simulated device keeps to the wall clock.
-    let global = &GlobalOptions {
+    let global = &Context {
         sim_wall_clock: true,
         ..global.clone()
     };
     runtime.block_on(async {
         let listener = tokio::net::TcpListener::bind(listen).await.map_err(|e| {
-            crate::failure::Refusal::new(format!(
+            nurse_app::failure::Refusal::new(format!(
                 "cannot listen on {listen}: {e}; choose another address with --listen"
             ))
         })?;
@@ -282,7 +282,7 @@ pub fn serve(
         }
         let runs = state.runs.clone();
         connections::serve(listener, router(state), async {
-            while !crate::stop::signalled() {
+            while !nurse_app::stop::signalled() {
                 tokio::time::sleep(SIGNAL_POLL).await;
             }
         })

@@ -18,13 +18,13 @@ use serde::Serialize;
 use serde_json::{Value, json};
 use tokio::sync::{broadcast, oneshot};
 
-use crate::cli::GlobalOptions;
 use crate::commands::estop::HolderSignal;
-use crate::config::Config;
-use crate::data::data_dir;
-use crate::run::exercise::{ExerciseRequest, play_checked_live, prepare};
-use crate::run::live::{LiveRun, LiveSample, LiveSink, RunStarted};
-use crate::stop::{ESTOP_FILE, EmergencyStop, EstopFile};
+use nurse_app::Context;
+use nurse_app::config::Config;
+use nurse_app::data::data_dir;
+use nurse_app::run::exercise::{ExerciseRequest, play_checked_live, prepare};
+use nurse_app::run::live::{LiveRun, LiveSample, LiveSink, RunStarted};
+use nurse_app::stop::{ESTOP_FILE, EmergencyStop, EstopFile};
 
 /// A run started from the interface stops when no page has been heard from this long.
 pub const DEAD_MAN: Duration = Duration::from_secs(2);
@@ -77,7 +77,7 @@ pub struct Runs {
     stop: Mutex<Option<EmergencyStop>>,
     events: broadcast::Sender<Arc<str>>,
     config: Config,
-    global: GlobalOptions,
+    global: Context,
 }
 
 fn lock<T>(m: &Mutex<T>) -> std::sync::MutexGuard<'_, T> {
@@ -87,7 +87,7 @@ fn lock<T>(m: &Mutex<T>) -> std::sync::MutexGuard<'_, T> {
 impl Runs {
     /// No run yet.
     #[must_use]
-    pub fn new(config: Config, global: GlobalOptions) -> Arc<Self> {
+    pub fn new(config: Config, global: Context) -> Arc<Self> {
         let (events, _) = broadcast::channel(LIVE_BUFFER);
         Arc::new(Self {
             slot: Mutex::new(Slot::Idle),
@@ -113,7 +113,8 @@ impl Runs {
     /// The process that holds the data folder's run lock, if it is not this server: a run
     /// from the command line, or another `nurse-ctl ui`, on the same folder.
     fn run_elsewhere(&self) -> Option<u32> {
-        crate::lock::run_under_way(&data_dir(&self.global)).filter(|pid| *pid != std::process::id())
+        nurse_app::lock::run_under_way(&data_dir(&self.global))
+            .filter(|pid| *pid != std::process::id())
     }
 
     /// The state a page is sent when it connects, and `GET /api/run` answers: `elsewhere` (and
@@ -347,8 +348,8 @@ impl Runs {
                 result
             }
             Err(e) => {
-                let line = crate::failure::one_line(&format!("{e:#}"));
-                let refused = e.downcast_ref::<crate::failure::Refusal>().is_some();
+                let line = nurse_app::failure::one_line(&format!("{e:#}"));
+                let refused = e.downcast_ref::<nurse_app::failure::Refusal>().is_some();
                 match lock(&sink.answer).take() {
                     // It never moved: the request's answer says why.
                     Some(answer) => {

@@ -1,19 +1,19 @@
-//! The product's own run loop (`nurse::run::{Device, Player}`) playing the default figure eight
+//! The product's own run loop (`nurse_app::run::{Device, Player}`) playing the default figure eight
 //! on the simulated device, with a tap that records the physics after every step: for the
 //! tests that look past the run's figures into the physics (the golden chain, the paper's
 //! tables, the inverse-dynamics check).
 //!
 //! - [`Tap`]: the plant as the simulated device wires it, plus a record of every physics step.
 //! - [`play_figure_eight`]: the default figure eight from its start pose through
-//!   [`nurse::run::Player::play`] in the streamed mode, and what it recorded.
+//!   [`nurse_app::run::Player::play`] in the streamed mode, and what it recorded.
 //! - [`seeded_hand`]: a spring-damper hand drawn from a seed.
 #![allow(dead_code, unreachable_pub)]
 
 use std::time::Duration;
 
-use nurse::run::homing::Trust;
-use nurse::run::{Device, Motion, Player, RunSettings, Stopped};
-use nurse::stop::EmergencyStop;
+use nurse_app::run::homing::Trust;
+use nurse_app::run::{Device, Motion, Player, RunSettings, Stopped};
+use nurse_app::stop::EmergencyStop;
 use nurse_controller::exercise::{
     CheckedExercise, Exercise, ExerciseKind, ExerciseParams, WorkspaceCheck,
 };

@@ -215,7 +215,7 @@ pub(crate) fn exercise(message: String) -> PyErr {
 /// whether it was refused before anything moved (`refused`, nurse-ctl's exit status 2), and
 /// the limit when the refusal names one.
 pub(crate) fn simulation(py: Python<'_>, error: &anyhow::Error) -> PyErr {
-    let refusal = error.downcast_ref::<nurse::failure::Refusal>();
+    let refusal = error.downcast_ref::<nurse_app::failure::Refusal>();
     let attributes = (|| {
         Ok(vec![
             (

@@ -99,7 +99,12 @@ impl PyExercise {
         };
         let geometry = geometry.map_or_else(nurse_kinematics::Geometry::prototype, |g| g.inner);
         let margin_rad = joint_margin_deg.map_or_else(
-            || nurse::config::Config::default().run.limits.joint_margin_rad,
+            || {
+                nurse_app::config::Config::default()
+                    .run
+                    .limits
+                    .joint_margin_rad
+            },
             f64::to_radians,
         );
         let exercise = Exercise::new(kind, &params)

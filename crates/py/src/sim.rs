@@ -6,10 +6,10 @@
 
 use std::path::PathBuf;
 
-use nurse::cli::GlobalOptions;
 use nurse::commands::repeatability::{CRITICAL_POSITIONS, RepeatabilityArgs};
-use nurse::config::Config;
-use nurse::run::exercise::ExerciseRequest;
+use nurse_app::Context;
+use nurse_app::config::Config;
+use nurse_app::run::exercise::ExerciseRequest;
 use pyo3::prelude::*;
 use pyo3::types::PyDict;
 
@@ -49,10 +49,10 @@ pub(crate) fn run_exercise<'py>(
         duration_s: period_s,
         patient,
     };
-    let global = GlobalOptions::simulated(data_dir, config);
+    let global = Context::simulated(data_dir, config);
     let result = py.detach(|| {
         let config = Config::load(global.config.as_deref())?;
-        nurse::run::exercise::run_exercise(&request, &config, &global)
+        nurse_app::run::exercise::run_exercise(&request, &config, &global)
     });
     let result = result.map_err(|e| errors::simulation(py, &e))?;
     to_python(py, &result)
@@ -79,7 +79,7 @@ pub(crate) fn run_repeatability<'py>(
         load_kg,
         backlash_deg,
     };
-    let global = GlobalOptions::simulated(data_dir, config);
+    let global = Context::simulated(data_dir, config);
     let run = py.detach(|| {
         let config = Config::load(global.config.as_deref())?;
         nurse::commands::repeatability::measure(&args, &config, &global)

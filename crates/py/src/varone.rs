@@ -533,7 +533,7 @@ pub(crate) fn varone_simulate<'py>(
     let run = py.detach(|| simulate_wrist(&config)).map_err(|e| {
         errors::simulation(
             py,
-            &anyhow::Error::new(nurse::failure::Refusal::new(e.to_string())),
+            &anyhow::Error::new(nurse_app::failure::Refusal::new(e.to_string())),
         )
     })?;
     let n = run.records.len();

@@ -9,12 +9,14 @@ use nurse_controller::varone::{
 use nurse_kinematics::varone::VaroneGeometry;
 use serde::Serialize;
 
-use super::{MotionArg, refused, stream};
-use crate::cli::{GlobalOptions, finite_number, positive_number};
-use crate::config::Config;
-use crate::failure::Refusal;
-use crate::input::read_user_file;
-use crate::output::emit;
+use super::{MotionArg, refused};
+use crate::cli::{finite_number, positive_number};
+use nurse_app::Context;
+use nurse_app::config::Config;
+use nurse_app::failure::Refusal;
+use nurse_app::input::read_user_file;
+use nurse_app::output::emit;
+use nurse_app::varone_stream as stream;
 use nurse_store::folder::MIB;
 
 /// The largest stream file read, bytes: twice the run log of the longest run `nurse-ctl`
@@ -97,7 +99,7 @@ struct AssessResult {
 }
 
 /// Runs `varone assess`.
-pub fn run(args: &AssessArgs, config: &Config, global: &GlobalOptions) -> anyhow::Result<()> {
+pub fn run(args: &AssessArgs, config: &Config, global: &Context) -> anyhow::Result<()> {
     let name = args.file.display().to_string();
     let bytes = read_user_file(&args.file, "IMU stream", MAX_STREAM_BYTES)?;
     let is_mcap = args

@@ -5,8 +5,9 @@ use clap::Args;
 use nurse_kinematics::varone::{AnatomicalAngles, VaroneGeometry, quaternion};
 use serde::Serialize;
 
-use crate::cli::{GlobalOptions, finite_number};
-use crate::output::emit;
+use crate::cli::finite_number;
+use nurse_app::Context;
+use nurse_app::output::emit;
 
 /// Arguments of `varone fk`.
 #[derive(Debug, Args)]
@@ -38,7 +39,7 @@ struct FkResult {
 }
 
 /// Runs `varone fk` on the prototype's estimated dimensions.
-pub fn run(args: &FkArgs, global: &GlobalOptions) -> anyhow::Result<()> {
+pub fn run(args: &FkArgs, global: &Context) -> anyhow::Result<()> {
     let g = VaroneGeometry::PROTOTYPE;
     let q = AnatomicalAngles::from_degrees(
         args.pronosupination_deg,

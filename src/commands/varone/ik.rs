@@ -4,9 +4,10 @@ use clap::Args;
 use nurse_kinematics::varone::{VaroneGeometry, quaternion};
 use serde::Serialize;
 
-use crate::cli::{GlobalOptions, finite_number};
-use crate::failure::Refusal;
-use crate::output::emit;
+use crate::cli::finite_number;
+use nurse_app::Context;
+use nurse_app::failure::Refusal;
+use nurse_app::output::emit;
 
 /// Arguments of `varone ik`.
 #[derive(Debug, Args)]
@@ -38,7 +39,7 @@ struct IkResult {
 }
 
 /// Runs `varone ik` on the prototype's estimated dimensions.
-pub fn run(args: &IkArgs, global: &GlobalOptions) -> anyhow::Result<()> {
+pub fn run(args: &IkArgs, global: &Context) -> anyhow::Result<()> {
     let q = quaternion::from_wxyz(args.qw, args.qx, args.qy, args.qz)
         .map_err(|e| Refusal::new(e.to_string()))?;
     let angles = VaroneGeometry::PROTOTYPE

@@ -19,13 +19,15 @@ use nurse_kinematics::varone::VaroneGeometry;
 use serde::Serialize;
 use std::sync::mpsc;
 
+use super::MotionArg;
 use super::assess::JointResult;
 use super::live_figures::LiveFigures;
-use super::{MotionArg, stream};
-use crate::cli::{GlobalOptions, positive_number};
-use crate::failure::{Fault, Refusal};
-use crate::output::emit;
-use crate::runlog::{LogPlace, RunLog, Topic};
+use crate::cli::positive_number;
+use nurse_app::Context;
+use nurse_app::failure::{Fault, Refusal};
+use nurse_app::output::emit;
+use nurse_app::runlog::{LogPlace, RunLog, Topic};
+use nurse_app::varone_stream as stream;
 use nurse_handgrip::frame::{FrameReader, Piece, START};
 use nurse_handgrip::sequence::{Arrival, SequenceCounts, SequenceTracker};
 
@@ -183,14 +185,14 @@ fn open_port(path: &str, baud: u32) -> Result<Box<dyn serialport::SerialPort>, R
 }
 
 /// Runs `varone live`.
-pub fn run(args: &LiveArgs, global: &GlobalOptions) -> anyhow::Result<()> {
+pub fn run(args: &LiveArgs, global: &Context) -> anyhow::Result<()> {
     let joint = args.motion.joint();
     let motion = PrescribedMotion::paper(joint);
     let mut port = open_port(&args.imu_port, args.baud)?;
     let place = match &global.log {
         Some(path) => LogPlace::Given(path.clone()),
         None => LogPlace::InFolder {
-            folder: crate::data::data_dir(global).join("logs"),
+            folder: nurse_app::data::data_dir(global).join("logs"),
             run_name: format!("varone-live-{}", joint.name()),
         },
     };
@@ -224,7 +226,7 @@ pub fn run(args: &LiveArgs, global: &GlobalOptions) -> anyhow::Result<()> {
     let progress_thread = std::thread::spawn(move || progress(&progress_feed, motion));
     let mut buf = [0u8; 512];
     let end = 'read: loop {
-        if crate::stop::signalled() {
+        if nurse_app::stop::signalled() {
             break End::Stopped;
         }
         let n = match port.read(&mut buf) {

@@ -8,14 +8,13 @@ pub mod ik;
 pub mod live;
 pub mod live_figures;
 pub mod simulate;
-pub mod stream;
 
 use clap::{Subcommand, ValueEnum};
 use nurse_controller::varone::{LevelScale, WristJoint};
 
-use crate::cli::GlobalOptions;
-use crate::config::Config;
-use crate::failure::Refusal;
+use nurse_app::Context;
+use nurse_app::config::Config;
+use nurse_app::failure::Refusal;
 
 /// `varone` subcommands.
 #[derive(Debug, Subcommand)]
@@ -64,7 +63,7 @@ impl MotionArg {
 }
 
 /// Runs a `varone` subcommand.
-pub fn run(cmd: &VaroneCommand, config: &Config, global: &GlobalOptions) -> anyhow::Result<()> {
+pub fn run(cmd: &VaroneCommand, config: &Config, global: &Context) -> anyhow::Result<()> {
     match cmd {
         VaroneCommand::Simulate(args) => simulate::run(args, config, global),
         VaroneCommand::Assess(args) => assess::run(args, config, global),

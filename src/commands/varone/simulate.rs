@@ -10,14 +10,16 @@ use nurse_controller::varone::{LevelScale, PatientResistance, PrescribedMotion, 
 use nurse_sim::varone::{ImuNoise, WristRunConfig, simulate_wrist};
 use serde::Serialize;
 
-use super::{MotionArg, parse_levels, refused, stream};
-use crate::cli::{GlobalOptions, finite_number, positive_number};
-use crate::config::Config;
-use crate::data::{open_store, refuse_user_errors};
-use crate::failure::Refusal;
-use crate::output::emit;
-use crate::runlog::messages::VaroneJoints;
-use crate::runlog::{RunLog, Topic};
+use super::{MotionArg, parse_levels, refused};
+use crate::cli::{finite_number, positive_number};
+use nurse_app::Context;
+use nurse_app::config::Config;
+use nurse_app::data::{open_store, refuse_user_errors};
+use nurse_app::failure::Refusal;
+use nurse_app::output::emit;
+use nurse_app::runlog::messages::VaroneJoints;
+use nurse_app::runlog::{RunLog, Topic};
+use nurse_app::varone_stream as stream;
 use nurse_store::{SessionEnd, SessionStart, VaroneFigures};
 
 /// Arguments of `varone simulate`.
@@ -89,7 +91,7 @@ struct SimulateResult {
 }
 
 /// Runs `varone simulate`.
-pub fn run(args: &SimulateArgs, config: &Config, global: &GlobalOptions) -> anyhow::Result<()> {
+pub fn run(args: &SimulateArgs, config: &Config, global: &Context) -> anyhow::Result<()> {
     let joint = args.motion.joint();
     // The patient's store is opened (and the patient looked up) before anything is written.
     let store = match &args.patient {
@@ -131,12 +133,12 @@ pub fn run(args: &SimulateArgs, config: &Config, global: &GlobalOptions) -> anyh
     let csv = args
         .csv
         .as_ref()
-        .map(|path| crate::output::create_new_file(path, "--csv").map(|f| (f, path)))
+        .map(|path| nurse_app::output::create_new_file(path, "--csv").map(|f| (f, path)))
         .transpose()?;
     let place = match &global.log {
-        Some(path) => crate::runlog::LogPlace::Given(path.clone()),
-        None => crate::runlog::LogPlace::InFolder {
-            folder: crate::data::data_dir(global).join("logs"),
+        Some(path) => nurse_app::runlog::LogPlace::Given(path.clone()),
+        None => nurse_app::runlog::LogPlace::InFolder {
+            folder: nurse_app::data::data_dir(global).join("logs"),
             run_name: format!("varone-{}", joint.name()),
         },
     };
@@ -228,7 +230,7 @@ pub fn run(args: &SimulateArgs, config: &Config, global: &GlobalOptions) -> anyh
                 if matches!(e, nurse_store::StoreError::NotFound { .. }) {
                     let _ = std::fs::remove_file(&log);
                 }
-                crate::data::refuse_user_errors(e)
+                nurse_app::data::refuse_user_errors(e)
             })?;
         result.session = Some(session);
         store.record_varone(

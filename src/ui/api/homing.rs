@@ -10,10 +10,10 @@ use serde::Deserialize;
 use serde_json::{Value, json};
 
 use super::{blocking, body};
-use crate::cli::GlobalOptions;
-use crate::run::homing::{RecordedState, recorded_state};
 use crate::ui::AppState;
 use crate::ui::error::{ApiError, ApiResult};
+use nurse_app::Context;
+use nurse_app::run::homing::{RecordedState, recorded_state};
 
 /// The body of `POST /api/home`.
 #[derive(Debug, Deserialize)]
@@ -29,8 +29,8 @@ struct HomeRequest {
 
 /// The homing state for `GET /api/device`, from the record alone.
 #[must_use]
-pub fn panel_state(global: &GlobalOptions) -> RecordedState {
-    recorded_state(&crate::data::data_dir(global), global.port.as_deref())
+pub fn panel_state(global: &Context) -> RecordedState {
+    recorded_state(&nurse_app::data::data_dir(global), global.port.as_deref())
 }
 
 /// `POST /api/home`: homes the device (200 with `home`'s result), or why not (400 refused or

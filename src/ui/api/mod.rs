@@ -23,9 +23,9 @@ use serde_json::{Value, json};
 use super::AppState;
 use super::error::{ApiError, ApiResult};
 use super::runs::StartError;
-use crate::data::{open_store, refuse_user_errors};
-use crate::run::exercise::{ExerciseRequest, prepare};
-use crate::run::live::path_points;
+use nurse_app::data::{open_store, refuse_user_errors};
+use nurse_app::run::exercise::{ExerciseRequest, prepare};
+use nurse_app::run::live::path_points;
 
 /// Grid step of the workspace map the exercise preview is drawn over, mm.
 pub const WORKSPACE_STEP_MM: f64 = 10.0;

@@ -11,11 +11,11 @@ use serde_json::{Value, json};
 
 use super::{blocking, body};
 use crate::commands::patient::{AddArgs, ArmArg, PrescribeArgs};
-use crate::data::{open_store, refuse_user_errors};
-use crate::failure::Refusal;
 use crate::ui::AppState;
 use crate::ui::error::{ApiError, ApiResult};
 use crate::ui::history;
+use nurse_app::data::{open_store, refuse_user_errors};
+use nurse_app::failure::Refusal;
 use nurse_store::{Arm, Patient};
 
 /// A patient profile as the API takes it: `POST /api/patients` (with `id`), where what is

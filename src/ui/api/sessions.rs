@@ -8,10 +8,10 @@ use serde::Deserialize;
 use serde_json::Value;
 
 use super::blocking;
-use crate::data::{open_store, refuse_user_errors};
 use crate::ui::AppState;
 use crate::ui::error::ApiResult;
 use crate::ui::history;
+use nurse_app::data::{open_store, refuse_user_errors};
 
 /// The query of `GET /api/sessions`.
 #[derive(Debug, Deserialize)]
@@ -58,7 +58,7 @@ pub async fn session(State(state): State<AppState>, Path(id): Path<i64>) -> ApiR
 }
 
 /// The log file of session `id`, refused if it has none.
-fn log_of(global: &crate::cli::GlobalOptions, id: i64) -> anyhow::Result<std::path::PathBuf> {
+fn log_of(global: &nurse_app::Context, id: i64) -> anyhow::Result<std::path::PathBuf> {
     let session = open_store(global)?
         .session(id)
         .map_err(refuse_user_errors)?;
@@ -66,11 +66,11 @@ fn log_of(global: &crate::cli::GlobalOptions, id: i64) -> anyhow::Result<std::pa
         .log_path
         .filter(|p| !p.is_empty())
         .map(std::path::PathBuf::from)
-        .ok_or_else(|| crate::failure::Refusal::new(format!("session {id} has no log")))?;
+        .ok_or_else(|| nurse_app::failure::Refusal::new(format!("session {id} has no log")))?;
     // Only an MCAP log inside the data folder is served: a session row (from a restored
     // backup, say) could name any file the user can read.
-    nurse_store::folder::session_log(&crate::data::data_dir(global), &path).map_err(|_| {
-        crate::failure::Refusal::new(format!(
+    nurse_store::folder::session_log(&nurse_app::data::data_dir(global), &path).map_err(|_| {
+        nurse_app::failure::Refusal::new(format!(
             "the log of session {id} is not an MCAP file in the data folder: open it where it is"
         ))
         .into()
@@ -96,7 +96,10 @@ pub async fn log(State(state): State<AppState>, Path(id): Path<i64>) -> ApiResul
     let (name, bytes) = blocking(move || {
         let path = log_of(&global, id)?;
         let bytes = std::fs::read(&path).map_err(|e| {
-            crate::failure::Refusal::new(format!("the log {} of session {id}: {e}", path.display()))
+            nurse_app::failure::Refusal::new(format!(
+                "the log {} of session {id}: {e}",
+                path.display()
+            ))
         })?;
         Ok((format!("session-{id}.mcap"), bytes))
     })

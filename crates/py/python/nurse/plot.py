@@ -37,7 +37,7 @@ PathLike = Union[str, "os.PathLike[str]"]
 MEAN_ADULT_SHOULDER_MM = (0.0, 874.0)
 MEAN_ADULT_REACH_MM = 667.5
 
-#: The database file inside a data folder (``nurse::data::DATABASE_FILE``).
+#: The database file inside a data folder (``nurse_app::data::DATABASE_FILE``).
 DATABASE_FILE = "nurse.sqlite3"
 
 

@@ -9,7 +9,7 @@ use nurse_kinematics::JointAngles;
 use nurse_picservo::driver::{Clock, POWER_UP_BAUD, SerialTransport, Transport, TransportError};
 use nurse_sim::{CommandLimits, FaultPlan, PlantConfig, SimulatedDevice};
 
-use crate::cli::GlobalOptions;
+use crate::Context;
 use crate::config::Config;
 use crate::failure::Refusal;
 
@@ -165,7 +165,7 @@ impl Clock for DeviceLink {
 /// # Errors
 /// A [`Refusal`] for a port that cannot be opened; a failure to build the simulated device.
 pub fn open_link(
-    global: &GlobalOptions,
+    global: &Context,
     config: &Config,
     plant: PlantConfig,
 ) -> anyhow::Result<DeviceLink> {

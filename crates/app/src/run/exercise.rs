@@ -13,7 +13,7 @@ use serde::Serialize;
 use super::fivedof::{RideFigures, RideHandle, VaroneRide};
 use super::live::{LiveRun, LiveSample, Phase, RunStarted, repetition_at, wall_ms};
 use super::{CycleRecord, DeviceRun, JointFigures, RunStats, Stopped};
-use crate::cli::GlobalOptions;
+use crate::Context;
 use crate::config::Config;
 use crate::data::{open_store, refuse_user_errors};
 use crate::failure::{Fault, Refusal};
@@ -170,7 +170,7 @@ impl ExerciseResult {
 pub fn prepare(
     args: &ExerciseRequest,
     config: &Config,
-    global: &GlobalOptions,
+    global: &Context,
 ) -> anyhow::Result<(CheckedExercise, ExerciseParams)> {
     let kind = ExerciseKind::from_name(&args.name).ok_or_else(|| {
         let names: Vec<_> = ExerciseKind::ALL.iter().map(|k| k.name()).collect();
@@ -233,7 +233,7 @@ pub fn prepare(
 pub fn check_prescription(
     rx: &nurse_store::Prescription,
     config: &Config,
-    global: &GlobalOptions,
+    global: &Context,
 ) -> anyhow::Result<()> {
     crate::preflight::refuse_odd_dose(&rx.exercise, rx.scale, rx.duration_s, rx.repetitions)?;
     let kind = ExerciseKind::from_name(&rx.exercise);
@@ -300,7 +300,7 @@ pub fn check_params(
 pub fn run_exercise(
     args: &ExerciseRequest,
     config: &Config,
-    global: &GlobalOptions,
+    global: &Context,
 ) -> anyhow::Result<ExerciseResult> {
     run_exercise_riding(args, None, config, global)
 }
@@ -313,7 +313,7 @@ pub fn run_exercise_riding(
     args: &ExerciseRequest,
     ride: Option<VaroneRide>,
     config: &Config,
-    global: &GlobalOptions,
+    global: &Context,
 ) -> anyhow::Result<ExerciseResult> {
     let (play, params) = prepare(args, config, global)?;
     let name = play.exercise().name().to_owned();
@@ -352,7 +352,7 @@ pub fn play_checked(
     name: &str,
     patient: Option<&str>,
     config: &Config,
-    global: &GlobalOptions,
+    global: &Context,
 ) -> anyhow::Result<ExerciseResult> {
     play_checked_live(play, name, patient, config, global, None)
 }
@@ -367,7 +367,7 @@ pub fn play_checked_live(
     name: &str,
     patient: Option<&str>,
     config: &Config,
-    global: &GlobalOptions,
+    global: &Context,
     live: Option<LiveRun<'_>>,
 ) -> anyhow::Result<ExerciseResult> {
     let repetitions = live.map_or(1, |l| l.repetitions);
@@ -382,7 +382,7 @@ fn play_repeated(
     name: &str,
     patient: Option<&str>,
     config: &Config,
-    global: &GlobalOptions,
+    global: &Context,
     live: Option<LiveRun<'_>>,
     repetitions: u32,
     ride: Option<VaroneRide>,

@@ -10,7 +10,7 @@ use nurse_controller::safety::{SafetyLimits, Supervisor};
 use nurse_kinematics::{Geometry, JointAngles, Point};
 use nurse_sim::PlantConfig;
 
-use crate::cli::GlobalOptions;
+use crate::Context;
 use crate::config::Config;
 use crate::data::data_dir;
 use crate::failure::Refusal;
@@ -66,7 +66,7 @@ impl DeviceRun {
     ///
     /// # Errors
     /// A [`Refusal`] as above; a device that does not come up.
-    pub fn open(global: &GlobalOptions, config: &Config, run_name: &str) -> anyhow::Result<Self> {
+    pub fn open(global: &Context, config: &Config, run_name: &str) -> anyhow::Result<Self> {
         Self::open_stopped_by(global, config, run_name, EmergencyStop::new())
     }
 
@@ -75,7 +75,7 @@ impl DeviceRun {
     /// # Errors
     /// As [`DeviceRun::open`].
     pub fn open_with(
-        global: &GlobalOptions,
+        global: &Context,
         config: &Config,
         run_name: &str,
         plant: PlantConfig,
@@ -97,7 +97,7 @@ impl DeviceRun {
     /// # Errors
     /// As [`DeviceRun::open`].
     pub fn open_with_topics(
-        global: &GlobalOptions,
+        global: &Context,
         config: &Config,
         run_name: &str,
         plant: PlantConfig,
@@ -115,7 +115,7 @@ impl DeviceRun {
     /// # Errors
     /// As [`DeviceRun::open`].
     pub fn open_stopped_by(
-        global: &GlobalOptions,
+        global: &Context,
         config: &Config,
         run_name: &str,
         stop: EmergencyStop,
@@ -128,7 +128,7 @@ impl DeviceRun {
     }
 
     fn open_inner(
-        global: &GlobalOptions,
+        global: &Context,
         config: &Config,
         run_name: &str,
         plant: PlantConfig,

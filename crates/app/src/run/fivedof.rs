@@ -187,7 +187,7 @@ impl Riding {
         for r in due {
             let t_s = start_s + r.imu.t_s;
             let t = Duration::from_secs_f64(t_s);
-            let mut imu = crate::commands::varone::stream::to_message(&r.imu);
+            let mut imu = crate::varone_stream::to_message(&r.imu);
             imu.t_s = t_s;
             log.write(Topic::VaroneImu, t, &imu)?;
             log.write(Topic::VaroneJoints, t, &VaroneJoints::of(&r, t_s))?;

@@ -2,7 +2,8 @@
 
 use std::path::{Path, PathBuf};
 
-use crate::cli::{GlobalOptions, env_is_blank};
+use crate::Context;
+use crate::context::env_is_blank;
 use crate::failure::Refusal;
 use nurse_store::folder::{self, FolderError};
 use serde::Serialize;
@@ -17,7 +18,7 @@ pub const DATABASE_FILE: &str = "nurse.sqlite3";
 /// `XDG_DATA_HOME` is ignored, as the XDG Base Directory specification says: it would put the
 /// patients' data under whatever folder the command happened to be started in.
 #[must_use]
-pub fn data_dir(global: &GlobalOptions) -> PathBuf {
+pub fn data_dir(global: &Context) -> PathBuf {
     if let Some(dir) = &global.data_dir {
         return dir.clone();
     }
@@ -42,7 +43,7 @@ pub const DATA_DIR_ENV: &str = "NURSE_DATA_DIR";
 /// given would make a folder named " "; the command line parser would call an empty variable
 /// a missing `--data-dir` value, which the user did not type.
 #[must_use]
-pub fn empty_data_dir_env(global: &GlobalOptions) -> Option<Refusal> {
+pub fn empty_data_dir_env(global: &Context) -> Option<Refusal> {
     match &global.data_dir {
         Some(dir) if dir.as_os_str().to_string_lossy().trim().is_empty() => {
             Some(Refusal::new(format!(
@@ -70,7 +71,7 @@ pub fn empty_data_dir_env(global: &GlobalOptions) -> Option<Refusal> {
 ///
 /// # Errors
 /// A [`Refusal`]: the folder cannot be created or the database cannot be opened.
-pub fn open_store(global: &GlobalOptions) -> anyhow::Result<Store> {
+pub fn open_store(global: &Context) -> anyhow::Result<Store> {
     let dir = data_dir(global);
     let mut tightened = prepare_folder(&dir)?;
     let path = dir.join(DATABASE_FILE);
@@ -231,7 +232,7 @@ pub fn is_inside(dir: &Path, path: &Path) -> bool {
 /// # Errors
 /// The [`Refusal`], naming the path and the folder.
 pub fn refuse_output_in_data_folder(
-    global: &GlobalOptions,
+    global: &Context,
     path: &Path,
     option: &str,
 ) -> Result<(), Refusal> {
@@ -295,7 +296,7 @@ fn refuse_restore_of_own_file(dir: &Path, from: &Path) -> Result<(), Refusal> {
 /// A [`Refusal`] for a `dest` (or logs folder) that exists or cannot be written; the store's
 /// refusals.
 pub fn backup_store(
-    global: &GlobalOptions,
+    global: &Context,
     dest: &Path,
     with_logs: bool,
 ) -> anyhow::Result<BackupReport> {
@@ -383,7 +384,7 @@ fn copy_logs(from: &Path, to: &Path) -> std::io::Result<()> {
 /// # Errors
 /// A [`Refusal`] for a file that is not a backup of this store's schema (or a newer one), a
 /// store in use, a run under way; the old store is then left as it was.
-pub fn restore_store(global: &GlobalOptions, from: &Path) -> anyhow::Result<Restored> {
+pub fn restore_store(global: &Context, from: &Path) -> anyhow::Result<Restored> {
     let dir = data_dir(global);
     refuse_restore_of_own_file(&dir, from)?;
     prepare_folder(&dir)?;
@@ -406,7 +407,7 @@ pub fn restore_store(global: &GlobalOptions, from: &Path) -> anyhow::Result<Rest
 ///
 /// # Errors
 /// A [`Refusal`] for an unknown patient or a run under way; the store's refusals.
-pub fn erase_patient(global: &GlobalOptions, id: &str) -> anyhow::Result<Erased> {
+pub fn erase_patient(global: &Context, id: &str) -> anyhow::Result<Erased> {
     let store = open_store(global)?;
     let _lock = crate::lock::RunLock::acquire(&data_dir(global))?;
     store.erase_patient(id).map_err(refuse_user_errors)
@@ -416,7 +417,7 @@ pub fn erase_patient(global: &GlobalOptions, id: &str) -> anyhow::Result<Erased>
 ///
 /// # Errors
 /// A [`Refusal`] for an unknown patient or an `out` that exists; the store's refusals.
-pub fn export_patient(global: &GlobalOptions, id: &str, out: &Path) -> anyhow::Result<Exported> {
+pub fn export_patient(global: &Context, id: &str, out: &Path) -> anyhow::Result<Exported> {
     refuse_output_in_data_folder(global, out, "--out")?;
     let store = open_store(global)?;
     store.export_patient(id, out).map_err(|e| match e {
