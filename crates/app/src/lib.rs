@@ -13,6 +13,7 @@
 //! - [`lock`]: one device, one run: the run lock and the serial port's lock.
 //! - [`output`]: JSON or human-readable results, and new output files.
 //! - [`preflight`]: the refusals before anything moves.
+//! - [`repeatability`]: the ISO 9283 pose test at the five critical positions.
 //! - [`run`](mod@run): the run loop, generic over the transport and its clock.
 //! - [`runlog`]: the MCAP log of each run.
 //! - [`sim_faults`]: `--sim-fault`, faults and noise for the simulated device.
@@ -30,6 +31,7 @@ pub mod link;
 pub mod lock;
 pub mod output;
 pub mod preflight;
+pub mod repeatability;
 pub mod run;
 pub mod runlog;
 pub mod sim_faults;

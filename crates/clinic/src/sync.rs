@@ -19,14 +19,10 @@ use uuid::Uuid;
 use super::ClinicError;
 use super::pull;
 use super::push::{self, PatientRecord, RepetitionRecord, SessionRecord};
+use nurse_store::folder::{DEFAULT_LOG_LIMIT_MIB, MIB};
 use nurse_store::{
     OutboxEntry, OutboxItem, Pulled, PulledPrescription, SessionToSync, Store, StoreError,
 };
-
-/// The most a log may be at the clinic (`session_logs`' check), MiB.
-pub const MAX_LOG_LIMIT_MIB: u32 = 64;
-/// The log size limit when the configuration sets none, MiB.
-pub const DEFAULT_LOG_LIMIT_MIB: u32 = 16;
 
 /// The longest a sync's statement waits for a lock another session holds, ms.
 pub const LOCK_TIMEOUT_MS: u32 = 3_000;
@@ -55,7 +51,7 @@ pub struct SyncOptions {
 impl Default for SyncOptions {
     fn default() -> Self {
         Self {
-            log_limit_bytes: u64::from(DEFAULT_LOG_LIMIT_MIB) * nurse_store::folder::MIB,
+            log_limit_bytes: u64::from(DEFAULT_LOG_LIMIT_MIB) * MIB,
             progress: None,
         }
     }

@@ -6,9 +6,9 @@
 
 use std::path::PathBuf;
 
-use nurse::commands::repeatability::{CRITICAL_POSITIONS, RepeatabilityArgs};
 use nurse_app::Context;
 use nurse_app::config::Config;
+use nurse_app::repeatability::{CRITICAL_POSITIONS, RepeatabilityRequest};
 use nurse_app::run::exercise::ExerciseRequest;
 use pyo3::prelude::*;
 use pyo3::types::PyDict;
@@ -73,7 +73,7 @@ pub(crate) fn run_repeatability<'py>(
     backlash_deg: f64,
     config: Option<PathBuf>,
 ) -> PyResult<Bound<'py, PyDict>> {
-    let args = RepeatabilityArgs {
+    let args = RepeatabilityRequest {
         cycles,
         speed: speed_deg_s,
         load_kg,
@@ -82,7 +82,7 @@ pub(crate) fn run_repeatability<'py>(
     let global = Context::simulated(data_dir, config);
     let run = py.detach(|| {
         let config = Config::load(global.config.as_deref())?;
-        nurse::commands::repeatability::measure(&args, &config, &global)
+        nurse_app::repeatability::measure(&args, &config, &global)
     });
     let run = run.map_err(|e| errors::simulation(py, &e))?;
     let n = cycles as usize;

@@ -246,6 +246,13 @@ pub fn create_private_folder(dir: &Path) -> std::io::Result<()> {
 /// One mebibyte, for writing bounds (the files a user names, the logs a sync sends).
 pub const MIB: u64 = 1024 * 1024;
 
+/// The most a session's log may be at the clinic (its `session_logs` check), MiB: the
+/// configuration's `[clinic] log_limit_mib` is held to it, and a sync sends no larger log. Here,
+/// below both the configuration and the clinic, so that neither depends on the other for it.
+pub const MAX_LOG_LIMIT_MIB: u32 = 64;
+/// The log size limit when the configuration sets none, MiB.
+pub const DEFAULT_LOG_LIMIT_MIB: u32 = 16;
+
 /// Creates `path`, which must not exist (not even as a link), readable and writable by its
 /// owner only: every file nurse-ctl writes of a run is health data or sits beside it.
 ///

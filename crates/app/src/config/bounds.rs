@@ -533,7 +533,7 @@ pub(super) fn varone_of(s: &VaroneSection) -> Result<VaroneSettings, String> {
 /// The `[clinic]` section checked: a URL that parses (the message never repeats it), a log
 /// limit the clinic's schema can hold.
 pub(super) fn clinic_of(section: ClinicSection) -> Result<ClinicSettings, String> {
-    use nurse_clinic::sync::MAX_LOG_LIMIT_MIB;
+    use nurse_store::folder::MAX_LOG_LIMIT_MIB;
     let defaults = ClinicSettings::default();
     let log_limit_mib = section.log_limit_mib.unwrap_or(defaults.log_limit_mib);
     if log_limit_mib > MAX_LOG_LIMIT_MIB {
@@ -542,6 +542,9 @@ pub(super) fn clinic_of(section: ClinicSection) -> Result<ClinicSettings, String
              MiB a log may be: set 0 to {MAX_LOG_LIMIT_MIB}"
         ));
     }
+    // The URL is PostgreSQL's to read: checked where the clinic's client is built in (the
+    // command line and the interface), not in a build without it (the Python bindings).
+    #[cfg(feature = "clinic")]
     if let Some(url) = &section.url {
         nurse_clinic::parse_url("[clinic] url", url).map_err(|e| e.to_string())?;
     }

@@ -140,7 +140,7 @@ impl Default for ClinicSettings {
     fn default() -> Self {
         Self {
             url: None,
-            log_limit_mib: nurse_clinic::sync::DEFAULT_LOG_LIMIT_MIB,
+            log_limit_mib: nurse_store::folder::DEFAULT_LOG_LIMIT_MIB,
             auto_sync: true,
         }
     }
