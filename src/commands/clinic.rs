@@ -6,11 +6,11 @@ use std::path::Path;
 
 use clap::{Args, Subcommand};
 
-use crate::cli::GlobalOptions;
-use crate::clinic::{self, ClinicError, devices, schema};
-use crate::config::Config;
-use crate::failure::Refusal;
-use crate::output::emit;
+use nurse_app::Context;
+use nurse_app::config::Config;
+use nurse_app::failure::Refusal;
+use nurse_app::output::emit;
+use nurse_clinic::{self as clinic, ClinicError, devices, schema};
 
 /// The environment variable that may hold `--db` (keeps the password out of the process list).
 pub const DB_ENV: &str = "NURSE_CLINIC_DB";
@@ -56,7 +56,7 @@ pub struct DbArgs {
 }
 
 /// Runs a `clinic` subcommand.
-pub fn run(cmd: &ClinicCommand, config: &Config, global: &GlobalOptions) -> anyhow::Result<()> {
+pub fn run(cmd: &ClinicCommand, config: &Config, global: &Context) -> anyhow::Result<()> {
     let ca_file = config.clinic.ca_file.as_deref();
     match cmd {
         ClinicCommand::Init(db) => {

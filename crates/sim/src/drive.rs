@@ -102,6 +102,22 @@ impl DriveParams {
         self.motor.no_load_speed_rad_s(duty * self.supply_v) / self.gearhead.ratio
     }
 
+    /// The drive as the host's force estimator models it
+    /// (`nurse_controller::assist::DriveModel`): these catalogue figures, nothing of a
+    /// simulation's state.
+    #[must_use]
+    pub fn model(&self) -> nurse_controller::assist::DriveModel {
+        nurse_controller::assist::DriveModel {
+            torque_constant_nm_per_a: self.motor.torque_constant_nm_per_a,
+            terminal_resistance_ohm: self.motor.terminal_resistance_ohm,
+            supply_v: self.supply_v,
+            ratio: self.gearhead.ratio,
+            efficiency: self.gearhead.efficiency,
+            friction_torque_nm: self.motor.friction_torque_nm(),
+            smoothing_rad_s: self.motor.friction_smoothing_rad_s,
+        }
+    }
+
     /// Rotor inertia reflected to the output, kg m^2.
     #[must_use]
     pub fn reflected_inertia_kg_m2(&self) -> f64 {
@@ -339,6 +355,35 @@ mod tests {
                 ..
             })
         ));
+    }
+
+    /// The host's drive model (`DriveParams::model`, the force estimator's) gives the torque
+    /// the simulated drive puts out for its current, driving, braking and back-driven alike.
+    #[test]
+    fn the_estimators_drive_model_gives_the_drives_torque() {
+        let params = DriveParams::PROTOTYPE;
+        let model = params.model();
+        for (duty, rate_rad_s) in [
+            (0.3, 0.0),
+            (0.3, 0.5),
+            (-0.2, 0.5),
+            (0.05, -1.0),
+            (0.0, 0.3),
+            (0.02, 0.08),
+        ] {
+            let mut drive = Drive::new(params, 0.0);
+            drive.set_duty(duty);
+            let mut torque_nm = 0.0;
+            for _ in 0..20 {
+                torque_nm = drive.step(rate_rad_s, 1e-3);
+            }
+            let modelled_nmm = model.output_torque_nmm(drive.current_a(), rate_rad_s);
+            assert!(
+                (modelled_nmm - torque_nm * 1e3).abs() < 1e-9,
+                "duty {duty}, {rate_rad_s} rad/s: {modelled_nmm} N mm against {} N mm",
+                torque_nm * 1e3
+            );
+        }
     }
 
     #[test]

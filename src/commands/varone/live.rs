@@ -1,5 +1,5 @@
 //! `varone live`: the handgrip's IMU stream read from its serial port in real time
-//! (`crate::handgrip::frame`), assessed as it comes (the RMS against the prescribed motion,
+//! (`nurse_handgrip::frame`), assessed as it comes (the RMS against the prescribed motion,
 //! so far and over the last seconds, and the range of motion so far, from the paper's
 //! assessment in `nurse_controller::varone`), logged to `/varone/imu`, and the stream's health
 //! counted: bad frames, gaps, reordered and duplicated frames, a silent sensor or a closed
@@ -19,15 +19,17 @@ use nurse_kinematics::varone::VaroneGeometry;
 use serde::Serialize;
 use std::sync::mpsc;
 
+use super::MotionArg;
 use super::assess::JointResult;
 use super::live_figures::LiveFigures;
-use super::{MotionArg, stream};
-use crate::cli::{GlobalOptions, positive_number};
-use crate::failure::{Fault, Refusal};
-use crate::handgrip::frame::{FrameReader, Piece, START};
-use crate::handgrip::sequence::{Arrival, SequenceCounts, SequenceTracker};
-use crate::output::emit;
-use crate::runlog::{LogPlace, RunLog, Topic};
+use crate::cli::positive_number;
+use nurse_app::Context;
+use nurse_app::failure::{Fault, Refusal};
+use nurse_app::output::emit;
+use nurse_app::runlog::{LogPlace, RunLog, Topic};
+use nurse_app::varone_stream as stream;
+use nurse_handgrip::frame::{FrameReader, Piece, START};
+use nurse_handgrip::sequence::{Arrival, SequenceCounts, SequenceTracker};
 
 /// How often progress is printed.
 const PROGRESS_EVERY: Duration = Duration::from_secs(1);
@@ -183,14 +185,14 @@ fn open_port(path: &str, baud: u32) -> Result<Box<dyn serialport::SerialPort>, R
 }
 
 /// Runs `varone live`.
-pub fn run(args: &LiveArgs, global: &GlobalOptions) -> anyhow::Result<()> {
+pub fn run(args: &LiveArgs, global: &Context) -> anyhow::Result<()> {
     let joint = args.motion.joint();
     let motion = PrescribedMotion::paper(joint);
     let mut port = open_port(&args.imu_port, args.baud)?;
     let place = match &global.log {
         Some(path) => LogPlace::Given(path.clone()),
         None => LogPlace::InFolder {
-            folder: crate::data::data_dir(global).join("logs"),
+            folder: nurse_app::data::data_dir(global).join("logs"),
             run_name: format!("varone-live-{}", joint.name()),
         },
     };
@@ -224,7 +226,7 @@ pub fn run(args: &LiveArgs, global: &GlobalOptions) -> anyhow::Result<()> {
     let progress_thread = std::thread::spawn(move || progress(&progress_feed, motion));
     let mut buf = [0u8; 512];
     let end = 'read: loop {
-        if crate::stop::signalled() {
+        if nurse_app::stop::signalled() {
             break End::Stopped;
         }
         let n = match port.read(&mut buf) {
