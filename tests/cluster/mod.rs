@@ -372,6 +372,12 @@ impl Cluster {
 
 impl Drop for Cluster {
     fn drop(&mut self) {
+        // Under the slot's lock, so that a test asking for the cluster while the last holder's
+        // server is still stopping waits for the stop, instead of starting a second server on
+        // the same files and port ("another server might be running").
+        let _slot = SHARED
+            .lock()
+            .unwrap_or_else(std::sync::PoisonError::into_inner);
         let out = self
             .command("pg_ctl")
             .arg("-D")
