@@ -32,3 +32,17 @@ fn status_reports_the_link_latency_and_warns_when_it_is_high() {
     let warning = doc["link_latency_warning"].as_str().expect("a warning");
     assert!(warning.contains("latency timer to 1 ms"), "{warning}");
 }
+
+/// `sim serve` holds its replies back by `delay=` and `jitter=` only; the faults that act on
+/// the in-process device are refused there, before anything is served.
+#[test]
+fn sim_serve_takes_only_the_adapters_latency_faults() {
+    let s = Scratch::new("serve-faults");
+    for fault in ["corrupt=0.01", "cable@1", "monitor=0.5"] {
+        let out = s.run(&["--sim-fault", fault, "sim", "serve"]);
+        common::refused(
+            &out,
+            "sim serve takes --sim-fault delay=MS, jitter=MS and seed=N only",
+        );
+    }
+}

@@ -16,6 +16,7 @@ use std::time::{Duration, Instant};
 use anyhow::Context as _;
 use clap::Subcommand;
 use nurse_kinematics::{Geometry, JointAngles};
+use nurse_picservo::driver::{Faults, LineNoise};
 use nurse_picservo::emulator::{EmulatorError, serve_pty_with};
 use nurse_sim::{
     HandMove, OperatorRng, PlantConfig, SimulatedBus, cut_logic_supply, near_home_mark,
@@ -77,6 +78,7 @@ pub fn run(cmd: &SimCommand, config: &Config, global: &Context) -> anyhow::Resul
         } => (link, pose_file, *seed),
         SimCommand::Handgrip(args) => return super::handgrip::run(args, global),
     };
+    let latency = served_latency(global)?;
     let plant = PlantConfig {
         geometry: config.geometry,
         ..PlantConfig::default()
@@ -109,7 +111,9 @@ pub fn run(cmd: &SimCommand, config: &Config, global: &Context) -> anyhow::Resul
     outside.write_pose(&bus)?;
     // The slave stays open here, so a client closing its end does not hang up the master, and
     // the bus (boards, counters, linkage) carries on from one host to the next.
-    let result = serve_pty_with(&mut bus, &mut master, stop, |bus| outside.each(bus));
+    let result = serve_pty_with(&mut bus, &mut master, stop, latency, |bus| {
+        outside.each(bus)
+    });
     drop(slave);
     let written = outside.write_pose(&bus);
     if let Some(path) = link {
@@ -117,6 +121,28 @@ pub fn run(cmd: &SimCommand, config: &Config, global: &Context) -> anyhow::Resul
     }
     result.context("the simulated device's port failed")?;
     written
+}
+
+/// The link's latency the served robot's replies are held back by (`--sim-fault delay=` and
+/// `jitter=`, the faults of a USB adapter, with `--sim-fault seed=`), if any. The other faults
+/// act on the in-process simulated device alone and are refused here.
+fn served_latency(global: &Context) -> Result<Option<LineNoise>, Refusal> {
+    let plan = nurse_app::sim_faults::parse_plan(&global.sim_fault)?;
+    let latency = Faults {
+        delay: plan.noise.delay,
+        jitter: plan.noise.jitter,
+        ..Faults::NONE
+    };
+    if plan.noise != latency
+        || !plan.faults.is_empty()
+        || plan.patient.is_some()
+        || nurse_app::sim_faults::monitor_scale(&global.sim_fault) < 1.0
+    {
+        return Err(Refusal::new(
+            "sim serve takes --sim-fault delay=MS, jitter=MS and seed=N only (the adapter's latency); the other faults act on the in-process simulated device: leave out --port there instead of serving",
+        ));
+    }
+    Ok((latency != Faults::NONE).then(|| LineNoise::new(latency, plan.seed)))
 }
 
 /// How often the pose file is rewritten: twice as often as promised (0.5 s).

@@ -2,6 +2,7 @@
 //! that any serial client (the driver over its serial transport, Kerr's tools, a terminal) can
 //! talk to emulated boards.
 
+use std::collections::VecDeque;
 use std::io::{ErrorKind, Read as _, Write as _};
 use std::sync::atomic::{AtomicBool, Ordering};
 use std::time::{Duration, Instant};
@@ -11,6 +12,7 @@ use serialport::{SerialPort as _, TTYPort};
 use super::bus::Bus;
 use super::error::EmulatorError;
 use super::mechanism::Mechanism;
+use crate::driver::LineNoise;
 
 /// How long one wait for host bytes may block: the pacing granularity of real-time mode.
 pub const POLL_INTERVAL: Duration = Duration::from_millis(1);
@@ -36,7 +38,7 @@ pub fn serve_pty<M: Mechanism>(
     port: &mut TTYPort,
     stop: &AtomicBool,
 ) -> Result<(), EmulatorError> {
-    serve_pty_with(bus, port, stop, |_| Ok(()))
+    serve_pty_with(bus, port, stop, None, |_| Ok(()))
 }
 
 /// [`serve_pty`], calling `each` with the bus once per turn of the loop (at least every
@@ -44,12 +46,17 @@ pub fn serve_pty<M: Mechanism>(
 /// happens to the device from outside the bus (a power cut, a hand on the arm, a file that
 /// reports its pose). An error from `each` ends the serving.
 ///
+/// With `latency`, every reply reaches the host that much later ([`LineNoise::read_delay`]:
+/// its `delay`, plus a fresh draw of up to its `jitter`), in order, as behind a USB adapter
+/// that holds the bytes it received for a while before it hands them on.
+///
 /// # Errors
 /// Reading or writing the port failed, or `each` did.
 pub fn serve_pty_with<M: Mechanism>(
     bus: &mut Bus<M>,
     port: &mut TTYPort,
     stop: &AtomicBool,
+    mut latency: Option<LineNoise>,
     mut each: impl FnMut(&mut Bus<M>) -> Result<(), EmulatorError>,
 ) -> Result<(), EmulatorError> {
     port.set_timeout(POLL_INTERVAL)
@@ -59,6 +66,8 @@ pub fn serve_pty_with<M: Mechanism>(
     let mut input = [0u8; 256];
     let mut output = [0u8; 256];
     let mut port_rate = port.baud_rate().ok();
+    // Reply bytes held back by `latency`, each with the wall time it may go.
+    let mut held: VecDeque<(Instant, Vec<u8>)> = VecDeque::new();
     while !stop.load(Ordering::Acquire) {
         follow_host_rate(bus, port, &mut port_rate);
         match port.read(&mut input) {
@@ -85,7 +94,25 @@ pub fn serve_pty_with<M: Mechanism>(
             if count == 0 {
                 break;
             }
-            port.write_all(&output[..count])?;
+            match &mut latency {
+                None => port.write_all(&output[..count])?,
+                Some(noise) => {
+                    // Never before the bytes held already: a link keeps its order.
+                    let due = held
+                        .back()
+                        .map_or(Instant::now(), |(at, _)| *at)
+                        .max(Instant::now() + noise.read_delay());
+                    held.push_back((due, output[..count].to_vec()));
+                }
+            }
+        }
+        while let Some((due, _)) = held.front() {
+            if *due > Instant::now() {
+                break;
+            }
+            if let Some((_, bytes)) = held.pop_front() {
+                port.write_all(&bytes)?;
+            }
         }
         port.flush()?;
     }
