@@ -8,9 +8,9 @@ use clap::{Args, Subcommand};
 
 use nurse_app::Context;
 use nurse_app::config::Config;
-use nurse_app::failure::Refusal;
+use nurse_app::failure::from_clinic as into_anyhow;
 use nurse_app::output::emit;
-use nurse_clinic::{self as clinic, ClinicError, devices, schema};
+use nurse_clinic::{self as clinic, devices, schema};
 
 /// The environment variable that may hold `--db` (keeps the password out of the process list).
 pub const DB_ENV: &str = "NURSE_CLINIC_DB";
@@ -112,13 +112,4 @@ pub fn run(cmd: &ClinicCommand, config: &Config, global: &Context) -> anyhow::Re
 fn connect(db: &DbArgs, ca_file: Option<&Path>) -> anyhow::Result<postgres::Client> {
     let what = crate::cli::url_source(&db.db, "--db", DB_ENV)?;
     clinic::connect(what, &db.db, ca_file).map_err(into_anyhow)
-}
-
-/// A refusal (exit 2) for what was refused with nothing written, a fault (exit 1) otherwise.
-pub(crate) fn into_anyhow(err: ClinicError) -> anyhow::Error {
-    if err.is_refusal() {
-        Refusal::new(err.to_string()).into()
-    } else {
-        err.into()
-    }
 }

@@ -89,7 +89,7 @@ pub fn run(cmd: &ExerciseCommand, config: &Config, global: &Context) -> anyhow::
             // The session is stored whatever its end: it goes to the clinic, and a failed
             // sync changes neither the result nor the exit status.
             if result.session.is_some() {
-                super::sync::after_session(config, global);
+                nurse_app::sync::after_session(config, global);
             }
             reported
         }

@@ -246,6 +246,6 @@ fn replay(args: &ReplayArgs, config: &Config, global: &Context) -> anyhow::Resul
     let result = play_checked(play, &name, args.patient.as_deref(), config, global)?;
     emit(global.json, &result, ExerciseResult::text)?;
     // As after `exercise run`: the session goes to the clinic, a failed sync fails nothing.
-    super::sync::after_session(config, global);
+    nurse_app::sync::after_session(config, global);
     result.into_result()
 }

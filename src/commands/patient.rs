@@ -11,6 +11,7 @@ use nurse_app::data::open_store;
 use nurse_app::data::refuse_user_errors;
 use nurse_app::failure::Refusal;
 use nurse_app::output::{emit, field};
+use nurse_app::patients::{self, PrescribeRequest, Profile};
 use nurse_store::{Arm, Patient, Prescription};
 
 /// The exercise library's default arm: the design paper's mean shoulder-to-mid-hand length
@@ -113,9 +114,6 @@ pub struct PrescribeArgs {
     pub varone_levels: Option<[u8; 3]>,
 }
 
-/// Human arm segments outside this range are almost certainly typing errors (cm for mm).
-const PLAUSIBLE_SEGMENT_MM: std::ops::RangeInclusive<f64> = 150.0..=600.0;
-
 #[derive(Serialize)]
 struct PatientDetails {
     #[serde(flatten)]
@@ -139,7 +137,7 @@ struct Prescribed {
 pub fn run(cmd: &PatientCommand, config: &Config, global: &Context) -> anyhow::Result<()> {
     match cmd {
         PatientCommand::Add(args) => {
-            let patient = add(args, global)?;
+            let patient = patients::add(&args.into(), global)?;
             emit(global.json, &patient, |p| {
                 format!("added patient {} ({} arm)", field(&p.id), p.arm.as_str())
             })
@@ -209,7 +207,7 @@ pub fn run(cmd: &PatientCommand, config: &Config, global: &Context) -> anyhow::R
             })
         }
         PatientCommand::Prescribe(args) => {
-            let prescription = prescribe(args, config, global)?;
+            let prescription = patients::prescribe(&args.into(), config, global)?;
             let rx = Prescribed {
                 prescription,
                 varone_levels: args.varone_levels,
@@ -313,115 +311,38 @@ another nurse-ctl is reading the database: its write-ahead log is emptied when \
     text
 }
 
-/// Refuses a segment length outside [`PLAUSIBLE_SEGMENT_MM`], naming the option.
-fn refuse_implausible_segments(upper_arm_mm: f64, forearm_mm: f64) -> Result<(), Refusal> {
-    for (name, value) in [
-        ("--upper-arm-mm", upper_arm_mm),
-        ("--forearm-mm", forearm_mm),
-    ] {
-        if !PLAUSIBLE_SEGMENT_MM.contains(&value) {
-            return Err(Refusal::new(format!(
-                "{name} {value} is outside the plausible {}..{} mm of an adult arm segment",
-                PLAUSIBLE_SEGMENT_MM.start(),
-                PLAUSIBLE_SEGMENT_MM.end()
-            )));
-        }
-    }
-    Ok(())
-}
-
-/// The patient profile `args` describes, checked (the id as a key, plausible segment lengths).
-///
-/// # Errors
-/// A [`Refusal`] naming the value at fault.
-pub fn profile(args: &AddArgs) -> Result<Patient, Refusal> {
-    nurse_app::preflight::check_key("patient id", &args.id, 32)?;
-    refuse_implausible_segments(args.upper_arm_mm, args.forearm_mm)?;
-    Ok(Patient {
-        id: args.id.clone(),
-        name: args.name.clone(),
-        arm: match args.arm {
+impl From<ArmArg> for Arm {
+    fn from(arm: ArmArg) -> Self {
+        match arm {
             ArmArg::Left => Arm::Left,
             ArmArg::Right => Arm::Right,
-        },
-        upper_arm_mm: args.upper_arm_mm,
-        forearm_mm: args.forearm_mm,
-        notes: args.notes.clone(),
-        created_at: String::new(),
-    })
-}
-
-/// `patient add`: stores a new patient (the command line and the interface).
-///
-/// # Errors
-/// A [`Refusal`] for a bad value or an id that is taken; a database failure.
-pub fn add(args: &AddArgs, global: &Context) -> anyhow::Result<Patient> {
-    let patient = profile(args)?;
-    let store = open_store(global)?;
-    store.add_patient(&patient).map_err(refuse_user_errors)
-}
-
-/// Changes a stored patient's profile (name, arm, segment lengths, notes) to `args`, with the
-/// checks of [`add`]; the id stays.
-///
-/// # Errors
-/// A [`Refusal`] for a bad value or an unknown patient; a database failure.
-pub fn edit(args: &AddArgs, global: &Context) -> anyhow::Result<Patient> {
-    let patient = profile(args)?;
-    let store = open_store(global)?;
-    store.update_patient(&patient).map_err(refuse_user_errors)
-}
-
-/// `patient prescribe`: a new prescription, which from now on gives the exercise's defaults
-/// for the patient (the command line and the interface). It is checked as `exercise run`
-/// checks it, on this patient's arm (the workspace and the pace), so a prescription that is
-/// stored can be played.
-///
-/// # Errors
-/// A [`Refusal`] for an unknown exercise or patient, an odd dose or an exercise the device
-/// cannot play; a database failure.
-pub fn prescribe(
-    args: &PrescribeArgs,
-    config: &Config,
-    global: &Context,
-) -> anyhow::Result<Prescription> {
-    // A prescription of an exercise the library does not have could never be played.
-    if nurse_controller::exercise::ExerciseKind::from_name(&args.exercise).is_none() {
-        let names: Vec<_> = nurse_controller::exercise::ExerciseKind::ALL
-            .iter()
-            .map(|k| k.name())
-            .collect();
-        return Err(Refusal::new(format!(
-            "unknown exercise '{}': the library has {}",
-            args.exercise,
-            names.join(", ")
-        ))
-        .into());
+        }
     }
-    let rx = Prescription {
-        id: 0,
-        patient_id: args.id.clone(),
-        exercise: args.exercise.clone(),
-        scale: args.scale,
-        center_mm: args.center,
-        duration_s: args.duration,
-        repetitions: args.repeat,
-    };
-    nurse_app::run::exercise::check_prescription(&rx, config, global)?;
-    let store = open_store(global)?;
-    store
-        .prescribe(&rx)
-        .and_then(|rx| {
-            if let Some(levels) = args.varone_levels {
-                store.set_varone_levels(
-                    &args.id,
-                    &nurse_controller::varone::PatientResistance {
-                        scale: nurse_controller::varone::LevelScale::DEFAULT,
-                        levels,
-                    },
-                )?;
-            }
-            Ok(rx)
-        })
-        .map_err(refuse_user_errors)
+}
+
+impl From<&AddArgs> for Profile {
+    fn from(args: &AddArgs) -> Self {
+        Profile {
+            id: args.id.clone(),
+            name: args.name.clone(),
+            arm: args.arm.into(),
+            upper_arm_mm: args.upper_arm_mm,
+            forearm_mm: args.forearm_mm,
+            notes: args.notes.clone(),
+        }
+    }
+}
+
+impl From<&PrescribeArgs> for PrescribeRequest {
+    fn from(args: &PrescribeArgs) -> Self {
+        PrescribeRequest {
+            id: args.id.clone(),
+            exercise: args.exercise.clone(),
+            scale: args.scale,
+            center: args.center,
+            duration: args.duration,
+            repeat: args.repeat,
+            varone_levels: args.varone_levels,
+        }
+    }
 }

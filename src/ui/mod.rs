@@ -249,7 +249,7 @@ pub fn serve(
         .map(|url| {
             clinic::ClinicDb::open(url, config.clinic.ca_file.clone())
                 .map(Arc::new)
-                .map_err(crate::commands::clinic::into_anyhow)
+                .map_err(nurse_app::failure::from_clinic)
         })
         .transpose()?;
     let runtime = tokio::runtime::Builder::new_multi_thread()

@@ -18,7 +18,7 @@ use serde::Serialize;
 use serde_json::{Value, json};
 use tokio::sync::{broadcast, oneshot};
 
-use crate::commands::estop::HolderSignal;
+use nurse_app::stop::HolderSignal;
 use nurse_app::Context;
 use nurse_app::config::Config;
 use nurse_app::data::data_dir;
@@ -210,12 +210,12 @@ impl Runs {
             .map(EmergencyStop::press)
             .is_some();
         let dir = data_dir(&self.global);
-        let filed = crate::commands::estop::press_file(&dir);
+        let filed = nurse_app::stop::press_file(&dir);
         self.send(&json!({ "type": "stop_pressed", "by": why }));
         let Err(e) = filed else {
             return Ok(Pressed { signalled: None });
         };
-        match crate::commands::estop::signal_run_holder(&dir) {
+        match nurse_app::stop::signal_run_holder(&dir) {
             HolderSignal::Sent(pid) => {
                 eprintln!(
                     "nurse-ctl ui: the emergency-stop file cannot be written ({e}); the run under way (pid {pid}) was sent SIGTERM and stops"
@@ -371,7 +371,7 @@ impl Runs {
         // As after `exercise run`: a stored session goes to the clinic the configuration names,
         // on this thread, after the pages have the end; a failed sync is one notice line.
         if stored {
-            crate::commands::sync::after_session(&self.config, &self.global);
+            nurse_app::sync::after_session(&self.config, &self.global);
         }
     }
 

@@ -52,6 +52,17 @@ impl std::fmt::Display for Fault {
 
 impl std::error::Error for Fault {}
 
+/// A clinic error as the exit statuses see it: a refusal (exit 2) for what was refused with
+/// nothing written, a fault (exit 1) otherwise (`clinic ...`, the interface's clinic view).
+#[cfg(feature = "clinic")]
+pub fn from_clinic(err: nurse_clinic::ClinicError) -> anyhow::Error {
+    if err.is_refusal() {
+        Refusal::new(err.to_string()).into()
+    } else {
+        err.into()
+    }
+}
+
 /// The exit status of input refused before anything moved.
 pub const REFUSED: u8 = 2;
 /// The exit status of a run stopped on a fault.

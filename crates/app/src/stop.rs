@@ -9,6 +9,9 @@
 //!   presses the stop as soon as anything about it changes (rewritten, removed, replaced by a
 //!   folder or a link): a change that cannot be a press is still a reason to stop.
 //!
+//! [`press_file`] presses it from any process (`nurse-ctl estop`, the interface's stop button),
+//! and [`signal_run_holder`] is the fallback when the file cannot be written.
+//!
 //! The run loop polls [`EmergencyStop::pressed`] every cycle; once pressed, a run's stop stays
 //! pressed, and a stop signal stays caught for the rest of the process.
 //!
@@ -292,6 +295,92 @@ impl Drop for Watch {
     }
 }
 
+/// Writes the press into `dir/ESTOP`, replacing whatever is there (a folder is moved aside);
+/// returns where a folder in the way went. `estop` and the interface's stop button press this.
+///
+/// # Errors
+/// The file cannot be written.
+pub fn press_file(dir: &Path) -> std::io::Result<Option<String>> {
+    use std::io::Write as _;
+    nurse_store::folder::create_private_folder(dir)?;
+    let path = dir.join(ESTOP_FILE);
+    let stamp = std::time::SystemTime::now()
+        .duration_since(std::time::UNIX_EPOCH)
+        .map_or(0, |d| d.as_nanos());
+    let fresh = dir.join(format!(".{ESTOP_FILE}.{}.{stamp}", std::process::id()));
+    let mut file = nurse_store::folder::create_private(&fresh)?;
+    let written = writeln!(file, "{stamp}").and_then(|()| file.sync_all());
+    if let Err(e) = written {
+        let _ = std::fs::remove_file(&fresh);
+        return Err(e);
+    }
+    let mut moved_aside = None;
+    if std::fs::symlink_metadata(&path).is_ok_and(|m| m.is_dir()) {
+        let aside = dir.join(format!("{ESTOP_FILE}.moved-aside-{stamp}"));
+        std::fs::rename(&path, &aside)?;
+        moved_aside = Some(aside.display().to_string());
+    }
+    let renamed = std::fs::rename(&fresh, &path);
+    if let Err(e) = renamed {
+        let _ = std::fs::remove_file(&fresh);
+        return Err(e);
+    }
+    Ok(moved_aside)
+}
+
+/// What [`signal_run_holder`] did.
+#[derive(Debug)]
+pub enum HolderSignal {
+    /// The run holding the lock (this pid) was sent SIGTERM, which it takes as an emergency
+    /// stop.
+    Sent(u32),
+    /// It could not be signalled.
+    Failed(u32, nix::Error),
+    /// This process holds the lock itself (the interface's own run): it was not signalled.
+    Ours,
+    /// No run holds the data folder's run lock.
+    NoRun,
+}
+
+impl std::fmt::Display for HolderSignal {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        match self {
+            Self::Sent(pid) => write!(
+                f,
+                "the run under way (pid {pid}) was sent SIGTERM and stops"
+            ),
+            Self::Failed(pid, e) => write!(
+                f,
+                "the run under way (pid {pid}) could not be signalled either ({e}): stop it with Ctrl-C or the hardware emergency stop"
+            ),
+            Self::Ours | Self::NoRun => {
+                f.write_str("no other run is under way on this data folder")
+            }
+        }
+    }
+}
+
+/// The fallback when the emergency-stop file cannot be written (a full disk, no inodes left):
+/// the process holding the data folder's run lock is sent SIGTERM. `estop` and the
+/// interface's stop both fall back to it.
+#[must_use]
+pub fn signal_run_holder(dir: &Path) -> HolderSignal {
+    let Some(pid) = crate::lock::run_under_way(dir) else {
+        return HolderSignal::NoRun;
+    };
+    if pid == std::process::id() {
+        return HolderSignal::Ours;
+    }
+    let sent = nix::sys::signal::kill(
+        nix::unistd::Pid::from_raw(i32::try_from(pid).unwrap_or(0)),
+        nix::sys::signal::Signal::SIGTERM,
+    );
+    match sent {
+        Ok(()) => HolderSignal::Sent(pid),
+        Err(e) => HolderSignal::Failed(pid, e),
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -301,6 +390,27 @@ mod tests {
         let _ = std::fs::remove_dir_all(&dir);
         std::fs::create_dir_all(&dir).unwrap();
         dir
+    }
+
+    #[test]
+    fn a_press_replaces_the_file_and_moves_a_folder_in_its_way_aside() {
+        let dir = scratch("press");
+        let path = dir.join(ESTOP_FILE);
+        assert_eq!(press_file(&dir).unwrap(), None);
+        let first = std::fs::read_to_string(&path).unwrap();
+        assert!(first.trim().parse::<u128>().is_ok(), "{first:?}");
+        std::fs::remove_file(&path).unwrap();
+        std::fs::create_dir(&path).unwrap();
+        let aside = press_file(&dir).unwrap().expect("the folder was moved aside");
+        assert!(Path::new(&aside).is_dir(), "{aside}");
+        assert!(path.is_file());
+        let left: Vec<_> = std::fs::read_dir(&dir)
+            .unwrap()
+            .map(|e| e.unwrap().file_name().to_string_lossy().into_owned())
+            .filter(|name| name.starts_with('.'))
+            .collect();
+        assert!(left.is_empty(), "no temporary file is left behind: {left:?}");
+        std::fs::remove_dir_all(dir).unwrap();
     }
 
     #[test]

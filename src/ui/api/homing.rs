@@ -13,6 +13,7 @@ use super::{blocking, body};
 use crate::ui::AppState;
 use crate::ui::error::{ApiError, ApiResult};
 use nurse_app::Context;
+use nurse_app::run::homing::plan::HomingPlan;
 use nurse_app::run::homing::{RecordedState, recorded_state};
 
 /// The body of `POST /api/home`.
@@ -51,8 +52,8 @@ pub async fn home(State(state): State<AppState>, bytes: Bytes) -> ApiResult<Json
     })?;
     let (config, global) = (state.config.clone(), state.global.clone());
     blocking(move || {
-        let plan = crate::commands::home::plan(request.commission, &global)?;
-        let report = crate::commands::home::home(plan, &config, &global);
+        let plan = HomingPlan::check(request.commission, &global)?;
+        let report = plan.home(&config, &global);
         drop(guard);
         Ok(Json(json!({ "homed": report? })))
     })

@@ -243,7 +243,7 @@ pub async fn read_device(State(state): State<AppState>) -> ApiResult<Json<Value>
         ));
     };
     blocking(move || {
-        let status = crate::commands::status::read(&config, &global)?;
+        let status = nurse_app::status::read(&config, &global)?;
         guard.read(serde_json::to_value(status)?);
         Ok(())
     })

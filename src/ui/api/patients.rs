@@ -10,12 +10,12 @@ use serde::Deserialize;
 use serde_json::{Value, json};
 
 use super::{blocking, body};
-use crate::commands::patient::{AddArgs, ArmArg, PrescribeArgs};
 use crate::ui::AppState;
 use crate::ui::error::{ApiError, ApiResult};
 use crate::ui::history;
 use nurse_app::data::{open_store, refuse_user_errors};
 use nurse_app::failure::Refusal;
+use nurse_app::patients::{self, PrescribeRequest, Profile};
 use nurse_store::{Arm, Patient};
 
 /// A patient profile as the API takes it: `POST /api/patients` (with `id`), where what is
@@ -41,22 +41,19 @@ pub struct ProfileBody {
 impl ProfileBody {
     /// The profile for `id`, what is left out taken from `stored` (an edit) or from
     /// `patient add`'s defaults (a new patient).
-    fn args(self, id: String, stored: Option<&Patient>) -> Result<AddArgs, Refusal> {
+    fn profile(self, id: String, stored: Option<&Patient>) -> Result<Profile, Refusal> {
         let defaults = nurse_controller::exercise::ArmModel::MEAN_ADULT;
         let arm = match self.arm.as_deref() {
-            None => match stored.map(|p| p.arm) {
-                Some(Arm::Left) => ArmArg::Left,
-                Some(Arm::Right) | None => ArmArg::Right,
-            },
-            Some("right") => ArmArg::Right,
-            Some("left") => ArmArg::Left,
+            None => stored.map_or(Arm::Right, |p| p.arm),
+            Some("right") => Arm::Right,
+            Some("left") => Arm::Left,
             Some(other) => {
                 return Err(Refusal::new(format!(
                     "arm '{other}' is neither left nor right"
                 )));
             }
         };
-        Ok(AddArgs {
+        Ok(Profile {
             id,
             name: self
                 .name
@@ -98,11 +95,11 @@ pub async fn add_patient(State(state): State<AppState>, bytes: Bytes) -> ApiResu
         .id
         .take()
         .ok_or_else(|| ApiError::bad_request("a new patient needs an id"))?;
-    let args = profile
-        .args(id, None)
+    let profile = profile
+        .profile(id, None)
         .map_err(|r| ApiError::bad_request(r.message))?;
     let global = state.global.clone();
-    let patient = blocking(move || crate::commands::patient::add(&args, &global)).await?;
+    let patient = blocking(move || patients::add(&profile, &global)).await?;
     Ok((StatusCode::CREATED, Json(patient)).into_response())
 }
 
@@ -123,8 +120,8 @@ pub async fn edit_patient(
         let stored = open_store(&global)?
             .patient(&id)
             .map_err(refuse_user_errors)?;
-        let args = profile.args(id, Some(&stored))?;
-        let patient = crate::commands::patient::edit(&args, &global)?;
+        let profile = profile.profile(id, Some(&stored))?;
+        let patient = patients::edit(&profile, &global)?;
         Ok(Json(serde_json::to_value(patient)?))
     })
     .await
@@ -176,7 +173,7 @@ pub async fn prescribe(
     let rx: PrescriptionBody = body(&bytes)?;
     let (config, global) = (state.config.clone(), state.global.clone());
     let rx = blocking(move || {
-        let args = PrescribeArgs {
+        let request = PrescribeRequest {
             id: id.clone(),
             exercise: rx.exercise.clone(),
             scale: rx.scale.unwrap_or(1.0),
@@ -185,7 +182,7 @@ pub async fn prescribe(
             repeat: rx.repeat.unwrap_or(1),
             varone_levels: None,
         };
-        crate::commands::patient::prescribe(&args, &config, &global)
+        patients::prescribe(&request, &config, &global)
     })
     .await?;
     Ok((StatusCode::CREATED, Json(rx)).into_response())

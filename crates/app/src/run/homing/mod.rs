@@ -5,6 +5,9 @@
 //!   durably.
 //! - [`trust`]: the rules that turn what bring-up found and the record into homed or not.
 //! - [`search`]: `nurse-ctl home`'s refinement of each zero to its encoder's index pulse.
+//! - [`procedure`]: the homing itself, on a transport.
+//! - [`plan`]: a homing checked, then carried out under the run lock and the emergency stop
+//!   (`nurse-ctl home` and the interface's device panel).
 //!
 //! Only `nurse-ctl home` zeroes a counter or sends Hard Reset. Every other process finds the
 //! boards as they are, judges them with [`trust::judge`] before anything is energised, marks
@@ -13,6 +16,7 @@
 //! run: it is born homed, brought up and zeroed at connection as it always was (a device that
 //! exists for one run), and keeps no record.
 
+pub mod plan;
 pub mod procedure;
 pub mod record;
 pub mod search;
