@@ -4,15 +4,13 @@
 //!
 //! - [`cli`]: the command line of `docs/cli.md`, whose doc comments are `--help`.
 //! - [`commands`]: one module per subcommand, each with a `run()`.
-//! - [`ui`]: `nurse-ctl ui`, the interface in the browser and its JSON API.
 //! - [`usage`]: a bad command line as one line, exit status 2.
 //!
 //! The application below it (run loop, configuration, store, clinic) is `nurse_app` and the
-//! crates under it; none of them knows clap.
+//! crates under it, and `nurse-ctl ui` serves `nurse_ui`; none of them knows clap.
 
 pub mod cli;
 pub mod commands;
-pub mod ui;
 pub mod usage;
 
 use nurse_app::{config, data, stop};

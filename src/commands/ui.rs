@@ -46,5 +46,5 @@ pub fn run(args: &UiArgs, config: &Config, global: &Context) -> anyhow::Result<(
     if let Some(url) = &args.clinic {
         crate::cli::url_source(url, "--clinic", CLINIC_ENV)?;
     }
-    crate::ui::serve(args.listen, config, global, args.clinic.as_deref())
+    nurse_ui::serve(args.listen, config, global, args.clinic.as_deref())
 }

@@ -10,8 +10,8 @@ use serde::Deserialize;
 use serde_json::{Value, json};
 
 use super::{blocking, body};
-use crate::ui::AppState;
-use crate::ui::error::{ApiError, ApiResult};
+use crate::AppState;
+use crate::error::{ApiError, ApiResult};
 use nurse_app::Context;
 use nurse_app::run::homing::plan::HomingPlan;
 use nurse_app::run::homing::{RecordedState, recorded_state};

@@ -8,9 +8,9 @@ use serde::Deserialize;
 use serde_json::Value;
 
 use super::blocking;
-use crate::ui::AppState;
-use crate::ui::error::ApiResult;
-use crate::ui::history;
+use crate::AppState;
+use crate::error::ApiResult;
+use crate::history;
 use nurse_app::data::{open_store, refuse_user_errors};
 
 /// The query of `GET /api/sessions`.

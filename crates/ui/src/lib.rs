@@ -1,15 +1,17 @@
 //! `nurse-ctl ui`: the therapist's and the patient's interface, a local web application served
-//! from the binary (pages embedded, nothing fetched from elsewhere, usable offline).
+//! from the binary (pages embedded, nothing fetched from elsewhere, usable offline). It sits
+//! beside the command line over `nurse_app`, not on it: `nurse-ctl ui` calls [`serve`].
 //!
 //! - [`access`]: who may use the API: its owner, with the token printed at start (a one-time
 //!   code in the printed addresses, exchanged for a session cookie).
 //! - [`connections`]: the accept loop: header timeouts and the cap on connections not yet
 //!   proven to be the owner's.
-//! - [`api`]: the JSON API; each handler calls the library functions the command line calls.
+//! - [`api`]: the JSON API; each handler calls the `nurse_app` functions the command line
+//!   calls.
 //! - [`runs`]: one run at a time on a thread of its own, the live channel, the emergency stop
 //!   and the dead man.
 //! - [`history`]: a session's tracking and the progress figures, from the logs.
-//! - [`assets`]: the pages (`src/ui/assets/`), compiled in.
+//! - [`assets`]: the pages (`crates/ui/assets/`), compiled in.
 //! - [`clinic`]: the clinic mode (`--clinic URL`): the view across devices, from the clinic's
 //!   database, with no device behind it.
 //!

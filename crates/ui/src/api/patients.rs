@@ -10,9 +10,9 @@ use serde::Deserialize;
 use serde_json::{Value, json};
 
 use super::{blocking, body};
-use crate::ui::AppState;
-use crate::ui::error::{ApiError, ApiResult};
-use crate::ui::history;
+use crate::AppState;
+use crate::error::{ApiError, ApiResult};
+use crate::history;
 use nurse_app::data::{open_store, refuse_user_errors};
 use nurse_app::failure::Refusal;
 use nurse_app::patients::{self, PrescribeRequest, Profile};

@@ -1,13 +1,14 @@
-//! The pages, compiled into the binary from `src/ui/assets/` (plain HTML, CSS and JavaScript,
+//! The pages, compiled into the binary from `crates/ui/assets/` (plain HTML, CSS and JavaScript,
 //! no build step, nothing fetched from elsewhere).
 
 use axum::http::{StatusCode, Uri, header};
 use axum::response::{IntoResponse, Response};
 use rust_embed::Embed;
 
-/// The files under `src/ui/assets/`.
+/// The files under `crates/ui/assets/` (rust-embed reads the folder relative to this crate's
+/// manifest).
 #[derive(Embed)]
-#[folder = "src/ui/assets/"]
+#[folder = "assets/"]
 struct Assets;
 
 /// The content type of a file, by its extension.
