@@ -8,7 +8,7 @@ use crate::cli::{parse_point, positive_number};
 use crate::commands::varone::MotionArg;
 use nurse_app::Context;
 use nurse_app::config::Config;
-use nurse_app::data::{open_store, refuse_user_errors};
+use nurse_app::data::{CommandStore, refuse_user_errors};
 use nurse_app::output::emit;
 use nurse_app::run::exercise::{ExerciseRequest, ExerciseResult, run_exercise_riding};
 use nurse_app::run::fivedof::VaroneRide;
@@ -83,13 +83,16 @@ pub fn run(cmd: &ExerciseCommand, config: &Config, global: &Context) -> anyhow::
             })
         }
         ExerciseCommand::Run(args) => {
-            let ride = args.ride(config, global)?;
-            let result = run_exercise_riding(&args.request(), ride, config, global)?;
+            // One store for the whole command: the patient's levels, the prescription, the
+            // session and the sync after it.
+            let store = CommandStore::new(global);
+            let ride = args.ride(config, &store)?;
+            let result = run_exercise_riding(&args.request(), ride, config, global, &store)?;
             let reported = report(&result, global);
             // The session is stored whatever its end: it goes to the clinic, and a failed
             // sync changes neither the result nor the exit status.
             if result.session.is_some() {
-                nurse_app::sync::after_session(config, global);
+                nurse_app::sync::after_session(config, &store);
             }
             reported
         }
@@ -111,13 +114,17 @@ impl RunArgs {
     ///
     /// # Errors
     /// An unknown patient, or a store that cannot be read.
-    pub fn ride(&self, config: &Config, global: &Context) -> anyhow::Result<Option<VaroneRide>> {
+    pub fn ride(
+        &self,
+        config: &Config,
+        store: &CommandStore<'_>,
+    ) -> anyhow::Result<Option<VaroneRide>> {
         if self.varone_levels.is_none() && self.varone_motion.is_none() {
             return Ok(None);
         }
         let stored = match (&self.varone_levels, &self.patient) {
             (None, Some(id)) => {
-                let store = open_store(global)?;
+                let store = store.get()?;
                 store.patient(id).map_err(refuse_user_errors)?;
                 store.varone_levels(id).map_err(refuse_user_errors)?
             }

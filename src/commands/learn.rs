@@ -15,8 +15,8 @@ use serde::Serialize;
 use crate::cli::positive_number;
 use nurse_app::Context;
 use nurse_app::config::Config;
-use nurse_app::data::open_store;
 use nurse_app::data::refuse_user_errors;
+use nurse_app::data::{CommandStore, open_store};
 use nurse_app::failure::Refusal;
 use nurse_app::output::emit;
 use nurse_app::preflight::refuse_pace;
@@ -201,7 +201,9 @@ fn to_samples(recorder: &Recorder) -> Vec<RecordingSample> {
 }
 
 fn replay(args: &ReplayArgs, config: &Config, global: &Context) -> anyhow::Result<()> {
-    let store = open_store(global)?;
+    // One store for the whole command: the recording, the session and the sync after it.
+    let command_store = CommandStore::new(global);
+    let store = command_store.get()?;
     let recording = store.recording(&args.name).map_err(refuse_user_errors)?;
     if let Some(id) = &args.patient {
         store.patient(id).map_err(refuse_user_errors)?;
@@ -243,9 +245,16 @@ fn replay(args: &ReplayArgs, config: &Config, global: &Context) -> anyhow::Resul
             other => Refusal::new(format!("recording '{}': {other}", args.name)),
         })?;
     refuse_pace(&play, &config.run.limits)?;
-    let result = play_checked(play, &name, args.patient.as_deref(), config, global)?;
+    let result = play_checked(
+        play,
+        &name,
+        args.patient.as_deref(),
+        config,
+        global,
+        &command_store,
+    )?;
     emit(global.json, &result, ExerciseResult::text)?;
     // As after `exercise run`: the session goes to the clinic, a failed sync fails nothing.
-    nurse_app::sync::after_session(config, global);
+    nurse_app::sync::after_session(config, &command_store);
     result.into_result()
 }

@@ -6,6 +6,7 @@ use clap::Args;
 
 use nurse_app::Context;
 use nurse_app::config::Config;
+use nurse_app::data::CommandStore;
 use nurse_app::failure::Refusal;
 use nurse_app::output::emit;
 use nurse_clinic::sync::SyncReport;
@@ -49,7 +50,8 @@ pub fn run(args: &SyncArgs, config: &Config, global: &Context) -> anyhow::Result
             .into());
         }
     };
-    let report = nurse_app::sync::sync(what, url, config, global, true)?;
+    let store = CommandStore::new(global);
+    let report = nurse_app::sync::sync(what, url, config, &store, true)?;
     // A refusal is the one line (and with --json the one document) the command ends with.
     if let Some(first) = report.refused.first() {
         return Err(Refusal::new(format!(

@@ -83,6 +83,40 @@ pub fn open_store(global: &Context) -> anyhow::Result<Store> {
     Ok(store)
 }
 
+/// The store of one command, opened (and checked) at its first use and kept from then on: a
+/// command whose steps each read or write it (`exercise run --patient` with VARONE and a
+/// clinic: the patient's levels, the prescription, the session, the sync after it) opens it
+/// once, and each step opens it where it did before, so a store that is wrong is refused at
+/// the same point as ever.
+pub struct CommandStore<'a> {
+    ctx: &'a Context,
+    store: std::cell::OnceCell<Store>,
+}
+
+impl<'a> CommandStore<'a> {
+    /// The store of `ctx`'s data folder, not opened yet.
+    #[must_use]
+    pub fn new(ctx: &'a Context) -> Self {
+        Self {
+            ctx,
+            store: std::cell::OnceCell::new(),
+        }
+    }
+
+    /// The store, opened with [`open_store`] the first time.
+    ///
+    /// # Errors
+    /// As [`open_store`] (and again at the next call: a store that could not be opened is not
+    /// kept).
+    pub fn get(&self) -> anyhow::Result<&Store> {
+        if let Some(store) = self.store.get() {
+            return Ok(store);
+        }
+        let store = open_store(self.ctx)?;
+        Ok(self.store.get_or_init(|| store))
+    }
+}
+
 /// The refusal of a database that cannot be opened: why, and what to do. For a damaged one,
 /// the newest backup it could be restored from.
 fn refuse_store(dir: &Path, path: &Path, e: &StoreError) -> anyhow::Error {

@@ -6,7 +6,7 @@ use nurse_store::{Arm, Patient, Prescription};
 
 use crate::Context;
 use crate::config::Config;
-use crate::data::{open_store, refuse_user_errors};
+use crate::data::{CommandStore, open_store, refuse_user_errors};
 use crate::failure::Refusal;
 
 /// Human arm segments outside this range are almost certainly typing errors (cm for mm).
@@ -143,8 +143,9 @@ pub fn prescribe(
         duration_s: request.duration,
         repetitions: request.repeat,
     };
-    crate::run::exercise::check_prescription(&rx, config, ctx)?;
-    let store = open_store(ctx)?;
+    let store = CommandStore::new(ctx);
+    crate::run::exercise::check_prescription(&rx, config, &store)?;
+    let store = store.get()?;
     store
         .prescribe(&rx)
         .and_then(|rx| {

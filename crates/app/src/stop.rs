@@ -401,7 +401,9 @@ mod tests {
         assert!(first.trim().parse::<u128>().is_ok(), "{first:?}");
         std::fs::remove_file(&path).unwrap();
         std::fs::create_dir(&path).unwrap();
-        let aside = press_file(&dir).unwrap().expect("the folder was moved aside");
+        let aside = press_file(&dir)
+            .unwrap()
+            .expect("the folder was moved aside");
         assert!(Path::new(&aside).is_dir(), "{aside}");
         assert!(path.is_file());
         let left: Vec<_> = std::fs::read_dir(&dir)
@@ -409,7 +411,10 @@ mod tests {
             .map(|e| e.unwrap().file_name().to_string_lossy().into_owned())
             .filter(|name| name.starts_with('.'))
             .collect();
-        assert!(left.is_empty(), "no temporary file is left behind: {left:?}");
+        assert!(
+            left.is_empty(),
+            "no temporary file is left behind: {left:?}"
+        );
         std::fs::remove_dir_all(dir).unwrap();
     }
 

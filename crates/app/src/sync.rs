@@ -6,14 +6,14 @@
 use nurse_clinic::sync::{SyncError, SyncOptions, SyncReport, sync_checked};
 use nurse_clinic::{self as clinic, ClinicError};
 
-use crate::Context;
 use crate::config::Config;
+use crate::data::CommandStore;
 use crate::failure::Refusal;
 
 /// After a session: syncs when the configuration names a clinic and `auto_sync` is on. A sync
 /// that fails never fails the session: it says so in one `notice:` line on stderr, and the
 /// session waits in the outbox for the next sync.
-pub fn after_session(config: &Config, ctx: &Context) {
+pub fn after_session(config: &Config, store: &CommandStore<'_>) {
     let Some(url) = config
         .clinic
         .url
@@ -22,12 +22,12 @@ pub fn after_session(config: &Config, ctx: &Context) {
     else {
         return;
     };
-    let outcome = sync("[clinic] url", url, config, ctx, false);
+    let outcome = sync("[clinic] url", url, config, store, false);
     let line = match outcome {
         Ok(report) if report.refused.is_empty() => return,
         // An older record the clinic refuses (it stays refused until mended) says so, not
         // that this session's sync did not complete.
-        Ok(report) if session_synced(ctx) => {
+        Ok(report) if session_synced(store) => {
             eprintln!(
                 "notice: the session was synced with the clinic; {} older record(s) are refused                  by the clinic and kept on the device ({}): see nurse-ctl sync",
                 report.refused.len(),
@@ -49,8 +49,8 @@ pub fn after_session(config: &Config, ctx: &Context) {
 }
 
 /// Whether the device's newest session (the one just ended) has left the outbox.
-fn session_synced(ctx: &Context) -> bool {
-    let Ok(store) = crate::data::open_store(ctx) else {
+fn session_synced(store: &CommandStore<'_>) -> bool {
+    let Ok(store) = store.get() else {
         return false;
     };
     let newest = store
@@ -65,7 +65,7 @@ fn session_synced(ctx: &Context) -> bool {
     }
 }
 
-/// Syncs the store of `ctx`'s data folder with the clinic at `url` (`what` names where the URL
+/// Syncs the command's `store` with the clinic at `url` (`what` names where the URL
 /// came from, for the messages), with a progress bar on stderr if `progress`: `nurse-ctl sync`,
 /// and [`after_session`] without the bar. A prescription pulled that the device could not play
 /// for its patient is refused, with the checks of `patient prescribe`.
@@ -77,7 +77,7 @@ pub fn sync(
     what: &str,
     url: &str,
     config: &Config,
-    ctx: &Context,
+    store: &CommandStore<'_>,
     progress: bool,
 ) -> anyhow::Result<SyncReport> {
     // The URL, the login and the schema are checked before the store is opened: bad input
@@ -88,7 +88,7 @@ pub fn sync(
             other => into_anyhow(other),
         })?;
     let checked = clinic::sync::check(&mut client).map_err(into_anyhow)?;
-    let store = crate::data::open_store(ctx)?;
+    let opened = store.get()?;
     let options = SyncOptions {
         log_limit_bytes: u64::from(config.clinic.log_limit_mib) * nurse_store::folder::MIB,
         progress: progress.then_some(crate::output::progress as fn(u64, &str) -> _),
@@ -96,9 +96,9 @@ pub fn sync(
     // A prescription the device could not play is refused as it is pulled, with the checks
     // of `patient prescribe` (the dose's workspace, pace and current for that patient).
     let playable = |rx: &nurse_store::Prescription| {
-        crate::run::exercise::check_prescription(rx, config, ctx).is_ok()
+        crate::run::exercise::check_prescription(rx, config, store).is_ok()
     };
-    sync_checked(&store, &mut client, checked, &options, &playable).map_err(|e| match e {
+    sync_checked(opened, &mut client, checked, &options, &playable).map_err(|e| match e {
         SyncError::Clinic(e) => into_anyhow(e),
         SyncError::Store(e) => anyhow::Error::new(e).context("the device's store"),
     })

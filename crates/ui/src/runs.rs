@@ -18,13 +18,12 @@ use serde::Serialize;
 use serde_json::{Value, json};
 use tokio::sync::{broadcast, oneshot};
 
-use nurse_app::stop::HolderSignal;
 use nurse_app::Context;
 use nurse_app::config::Config;
-use nurse_app::data::data_dir;
+use nurse_app::data::{CommandStore, data_dir};
 use nurse_app::run::exercise::{ExerciseRequest, play_checked_live, prepare};
 use nurse_app::run::live::{LiveRun, LiveSample, LiveSink, RunStarted};
-use nurse_app::stop::{ESTOP_FILE, EmergencyStop, EstopFile};
+use nurse_app::stop::{ESTOP_FILE, EmergencyStop, EstopFile, HolderSignal};
 
 /// A run started from the interface stops when no page has been heard from this long.
 pub const DEAD_MAN: Duration = Duration::from_secs(2);
@@ -322,7 +321,9 @@ impl Runs {
             runs: Arc::clone(self),
             answer: Mutex::new(Some(answer)),
         };
-        let outcome = prepare(request, &self.config, &self.global).and_then(|(play, params)| {
+        // One store for the run: the patient's prescription, the session and the sync after it.
+        let store = CommandStore::new(&self.global);
+        let outcome = prepare(request, &self.config, &store).and_then(|(play, params)| {
             let name = play.exercise().name().to_owned();
             play_checked_live(
                 play,
@@ -330,6 +331,7 @@ impl Runs {
                 request.patient.as_deref(),
                 &self.config,
                 &self.global,
+                &store,
                 Some(LiveRun {
                     sink: &sink,
                     repetitions: params.repetitions,
@@ -371,7 +373,7 @@ impl Runs {
         // As after `exercise run`: a stored session goes to the clinic the configuration names,
         // on this thread, after the pages have the end; a failed sync is one notice line.
         if stored {
-            nurse_app::sync::after_session(&self.config, &self.global);
+            nurse_app::sync::after_session(&self.config, &store);
         }
     }
 

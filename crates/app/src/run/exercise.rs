@@ -15,7 +15,7 @@ use super::live::{LiveRun, LiveSample, Phase, RunStarted, repetition_at, wall_ms
 use super::{CycleRecord, DeviceRun, JointFigures, RunStats, Stopped};
 use crate::Context;
 use crate::config::Config;
-use crate::data::{open_store, refuse_user_errors};
+use crate::data::{CommandStore, refuse_user_errors};
 use crate::failure::{Fault, Refusal};
 use crate::runlog::Topic;
 use crate::stop::EmergencyStop;
@@ -170,7 +170,7 @@ impl ExerciseResult {
 pub fn prepare(
     args: &ExerciseRequest,
     config: &Config,
-    global: &Context,
+    store: &CommandStore<'_>,
 ) -> anyhow::Result<(CheckedExercise, ExerciseParams)> {
     let kind = ExerciseKind::from_name(&args.name).ok_or_else(|| {
         let names: Vec<_> = ExerciseKind::ALL.iter().map(|k| k.name()).collect();
@@ -182,7 +182,7 @@ pub fn prepare(
     })?;
     let mut params = ExerciseParams::defaults(kind);
     if let Some(id) = &args.patient {
-        let store = open_store(global)?;
+        let store = store.get()?;
         let patient = store.patient(id).map_err(refuse_user_errors)?;
         params.side = match patient.arm {
             Arm::Left => ArmSide::Left,
@@ -233,7 +233,7 @@ pub fn prepare(
 pub fn check_prescription(
     rx: &nurse_store::Prescription,
     config: &Config,
-    global: &Context,
+    store: &CommandStore<'_>,
 ) -> anyhow::Result<()> {
     crate::preflight::refuse_odd_dose(&rx.exercise, rx.scale, rx.duration_s, rx.repetitions)?;
     let kind = ExerciseKind::from_name(&rx.exercise);
@@ -249,7 +249,7 @@ pub fn check_prescription(
         duration_s: rx.duration_s.or(defaults.map(|d| d.period_s)),
         patient: Some(rx.patient_id.clone()),
     };
-    prepare(&request, config, global).map(drop)
+    prepare(&request, config, store).map(drop)
 }
 
 /// The checks of [`prepare`] on the parameters of an exercise already put together (the
@@ -302,10 +302,11 @@ pub fn run_exercise(
     config: &Config,
     global: &Context,
 ) -> anyhow::Result<ExerciseResult> {
-    run_exercise_riding(args, None, config, global)
+    run_exercise_riding(args, None, config, global, &CommandStore::new(global))
 }
 
-/// [`run_exercise`], with VARONE riding on F if `ride` says so: the 5-DoF session.
+/// [`run_exercise`], with VARONE riding on F if `ride` says so: the 5-DoF session, on the
+/// command's `store`.
 ///
 /// # Errors
 /// As [`run_exercise`].
@@ -314,8 +315,9 @@ pub fn run_exercise_riding(
     ride: Option<VaroneRide>,
     config: &Config,
     global: &Context,
+    store: &CommandStore<'_>,
 ) -> anyhow::Result<ExerciseResult> {
-    let (play, params) = prepare(args, config, global)?;
+    let (play, params) = prepare(args, config, store)?;
     let name = play.exercise().name().to_owned();
     play_repeated(
         play,
@@ -323,6 +325,7 @@ pub fn run_exercise_riding(
         args.patient.as_deref(),
         config,
         global,
+        store,
         None,
         params.repetitions,
         ride,
@@ -353,8 +356,9 @@ pub fn play_checked(
     patient: Option<&str>,
     config: &Config,
     global: &Context,
+    store: &CommandStore<'_>,
 ) -> anyhow::Result<ExerciseResult> {
-    play_checked_live(play, name, patient, config, global, None)
+    play_checked_live(play, name, patient, config, global, store, None)
 }
 
 /// [`play_checked`], with every cycle of the approach and the exercise handed to a live view
@@ -368,10 +372,21 @@ pub fn play_checked_live(
     patient: Option<&str>,
     config: &Config,
     global: &Context,
+    store: &CommandStore<'_>,
     live: Option<LiveRun<'_>>,
 ) -> anyhow::Result<ExerciseResult> {
     let repetitions = live.map_or(1, |l| l.repetitions);
-    play_repeated(play, name, patient, config, global, live, repetitions, None)
+    play_repeated(
+        play,
+        name,
+        patient,
+        config,
+        global,
+        store,
+        live,
+        repetitions,
+        None,
+    )
 }
 
 /// [`play_checked_live`] of an exercise of `repetitions`, which divide its figures per
@@ -383,6 +398,7 @@ fn play_repeated(
     patient: Option<&str>,
     config: &Config,
     global: &Context,
+    store: &CommandStore<'_>,
     live: Option<LiveRun<'_>>,
     repetitions: u32,
     ride: Option<VaroneRide>,
@@ -396,7 +412,7 @@ fn play_repeated(
         .f;
     // The store first: a data folder or database that is wrong is refused before the device
     // is brought up or a log is started.
-    let store = open_store(global)?;
+    let store = store.get()?;
     let riding = ride
         .map(|r| RideHandle::new(r, config.geometry, duration_s))
         .transpose()?;

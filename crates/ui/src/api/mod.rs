@@ -23,7 +23,7 @@ use serde_json::{Value, json};
 use super::AppState;
 use super::error::{ApiError, ApiResult};
 use super::runs::StartError;
-use nurse_app::data::{open_store, refuse_user_errors};
+use nurse_app::data::{CommandStore, open_store, refuse_user_errors};
 use nurse_app::run::exercise::{ExerciseRequest, prepare};
 use nurse_app::run::live::path_points;
 
@@ -112,7 +112,7 @@ pub async fn preview(State(state): State<AppState>, bytes: Bytes) -> ApiResult<J
     let custom: Customisation = body(&bytes)?;
     let (config, global) = (state.config.clone(), state.global.clone());
     blocking(move || {
-        let (play, params) = prepare(&custom.request(), &config, &global)?;
+        let (play, params) = prepare(&custom.request(), &config, &CommandStore::new(&global))?;
         Ok(Json(json!({
             "exercise": play.exercise().name(),
             "duration_s": play.duration_s(),

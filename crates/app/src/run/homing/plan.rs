@@ -76,14 +76,9 @@ impl HomingPlan {
             ..nurse_sim::PlantConfig::default()
         };
         let link = crate::link::open_link(ctx, config, plant)?;
-        let homed = procedure::home(
-            link,
-            ctx.baud,
-            &config.run,
-            &place,
-            commissioning,
-            &|| stop.pressed(),
-        );
+        let homed = procedure::home(link, ctx.baud, &config.run, &place, commissioning, &|| {
+            stop.pressed()
+        });
         drop(lock);
         homed.map_err(|e| match e {
             HomeError::Record(e) => anyhow::Error::from(Fault(format!(
