@@ -23,6 +23,8 @@ pub struct SyncArgs {
     /// clinic add-device printed)
     /// [default: the configuration's [clinic] url]. Better given in NURSE_CLINIC_URL or the
     /// configuration file than on the command line.
+    // The section name is `--help` text, not a link.
+    #[allow(rustdoc::broken_intra_doc_links)]
     #[arg(long, value_name = "URL", env = CLINIC_ENV, hide_env_values = true)]
     pub clinic: Option<String>,
 }
