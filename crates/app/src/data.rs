@@ -468,3 +468,25 @@ pub fn export_patient(global: &Context, id: &str, out: &Path) -> anyhow::Result<
         other => refuse_user_errors(other),
     })
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn a_command_store_opens_once_and_keeps_no_store_that_failed() {
+        let dir = std::env::temp_dir().join(format!("nurse-command-store-{}", std::process::id()));
+        let _ = std::fs::remove_dir_all(&dir);
+        // A file where the data folder should be: refused, and refused again at the next use.
+        std::fs::write(&dir, "not a folder").unwrap();
+        let ctx = Context::simulated(dir.clone(), None);
+        let store = CommandStore::new(&ctx);
+        assert!(store.get().is_err());
+        std::fs::remove_file(&dir).unwrap();
+        // Mended, the next use opens it; every use after that is the same connection.
+        let first: *const Store = store.get().unwrap();
+        let second: *const Store = store.get().unwrap();
+        assert_eq!(first, second);
+        std::fs::remove_dir_all(&dir).unwrap();
+    }
+}
