@@ -6,7 +6,8 @@
 //! - [`context`]: what a command needs besides its arguments (data folder, configuration,
 //!   port, simulated faults, output mode).
 //! - [`config`]: the TOML device configuration, validated with the key and the reason.
-//! - [`data`]: where the database and the logs live.
+//! - [`data`]: where the database and the logs live, and the one store of a command
+//!   ([`data::CommandStore`]).
 //! - [`failure`]: one-line errors and the exit statuses (1 fault, 2 refused).
 //! - [`input`]: files the user names, read only when regular and never beyond a bound.
 //! - [`link`]: the serial port or the simulated device.
