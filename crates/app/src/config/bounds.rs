@@ -230,6 +230,21 @@ pub(super) fn apply_limits(s: &LimitsSection, run: &mut RunSettings) -> Result<(
     Ok(())
 }
 
+/// `[limits] assist_force_n`, after the device's keys (it depends on the torque constant):
+/// given, a positive number; left out, what the drives give at F continuously, or the largest
+/// the device allows if a lowered current limit allows less.
+pub(super) fn apply_assist_force(
+    s: &LimitsSection,
+    geometry: &Geometry,
+    run: &mut RunSettings,
+) -> Result<(), String> {
+    let default = run
+        .continuous_force_n(geometry)
+        .min(run.largest_assist_force_n(geometry));
+    run.assist_force_n = positive("limits", "assist_force_n", s.assist_force_n, default)?;
+    Ok(())
+}
+
 pub(super) fn apply_device(
     s: &DeviceSection,
     geometry: &Geometry,
@@ -449,6 +464,23 @@ pub(super) fn check_encoder(run: &RunSettings) -> Result<(), String> {
 }
 
 /// EL at least the supervisor's following-error limit and at most its ceiling, in counts.
+/// The robot's force on the patient in assist as needed stays within what the drives give at F
+/// in every direction at the preflight's share of the current limit: beyond it the force the
+/// law asks for could trip the supervisor's current limit, and the estimate would no longer
+/// resolve the patient's.
+pub(super) fn check_assist_force(geometry: &Geometry, run: &RunSettings) -> Result<(), String> {
+    let largest = run.largest_assist_force_n(geometry);
+    if run.assist_force_n > largest * (1.0 + 1e-9) {
+        return Err(format!(
+            "[limits] assist_force_n = {} N is more than this device allows: at most {largest:.2} N, what the drives give at F in every direction at {:.0} % of max_current_a ({} A)",
+            run.assist_force_n,
+            crate::preflight::CURRENT_MARGIN * 100.0,
+            run.limits.max_current_a
+        ));
+    }
+    Ok(())
+}
+
 pub(super) fn check_position_error_limit(run: &RunSettings) -> Result<(), String> {
     let counts_per_deg = f64::from(run.counts_per_rev) / 360.0;
     let following_deg = run.limits.max_following_error_rad.to_degrees();

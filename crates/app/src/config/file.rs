@@ -88,6 +88,7 @@ pub(super) struct LimitsSection {
     pub(super) max_following_error_deg: Option<f64>,
     pub(super) max_current_a: Option<f64>,
     pub(super) status_timeout_ms: Option<f64>,
+    pub(super) assist_force_n: Option<f64>,
 }
 
 #[derive(Debug, Default, Deserialize, Serialize)]
@@ -162,6 +163,7 @@ impl ConfigFile {
                 max_following_error_deg: Some(l.max_following_error_rad.to_degrees()),
                 max_current_a: Some(l.max_current_a),
                 status_timeout_ms: Some(l.status_timeout_s * 1e3),
+                assist_force_n: Some(r.assist_force_n),
             },
             device: DeviceSection {
                 port: config.port.clone(),

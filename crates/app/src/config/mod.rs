@@ -40,6 +40,9 @@
 //! max_following_error_deg = 3.0    # up to 30, and at most el's 32767 counts
 //! max_current_a = 3.0              # up to the current sense's 255 counts (6.5 A)
 //! status_timeout_ms = 50.0         # up to 1000
+//! assist_force_n = 2.3             # N at F, assist as needed (docs/assist.md): at most what
+//!                                  # the drives give in every direction at 80 % of
+//!                                  # max_current_a (3.68 N); default their continuous 2.30 N
 //!
 //! [device]
 //! port = "/dev/ttyUSB0"  # the RS-485 adapter; leave out for the simulated device
@@ -87,7 +90,9 @@ mod redact;
 #[cfg(test)]
 mod tests;
 
-use bounds::{apply_device, apply_gains, apply_limits, clinic_of, geometry_of, varone_of};
+use bounds::{
+    apply_assist_force, apply_device, apply_gains, apply_limits, clinic_of, geometry_of, varone_of,
+};
 use file::ConfigFile;
 
 /// The validated configuration every command works with.
@@ -231,6 +236,7 @@ impl Config {
         apply_gains(&file.gains, &mut run)?;
         apply_limits(&file.limits, &mut run)?;
         apply_device(&file.device, &geometry, &mut run)?;
+        apply_assist_force(&file.limits, &geometry, &mut run)?;
         let port = match file.device.port {
             Some(p) if p.trim().is_empty() => {
                 return Err(
@@ -265,7 +271,8 @@ impl Config {
         bounds::check_links(self.geometry.params())?;
         bounds::check_gains(&self.run)?;
         bounds::check_encoder(&self.run)?;
-        bounds::check_position_error_limit(&self.run)
+        bounds::check_position_error_limit(&self.run)?;
+        bounds::check_assist_force(&self.geometry, &self.run)
     }
 
     /// Every setting as `section.key = value`, for a run log's metadata: the file that

@@ -364,3 +364,41 @@ fn the_clinic_section_is_checked_and_its_url_never_shown() {
     assert!(err.contains("0 to 64"), "{err}");
     assert!(Config::default().clinic.auto_sync);
 }
+
+/// `[limits] assist_force_n`: by default what the drives give at F continuously in every
+/// direction (1657 N mm through k H = 720 mm: 2.30 N); at most what they give at 80 % of the
+/// supervisor's 3 A (0.8 x 3 x 1104.7 / 720 = 3.68 N), the refusal naming that value and the
+/// key; a lowered current limit lowers both the ceiling and, below it, the default.
+#[test]
+fn the_assist_force_defaults_to_the_drives_continuous_force_and_is_capped() {
+    let c = Config::parse("").unwrap();
+    assert!(
+        (c.run.assist_force_n - 1657.0 / 720.0).abs() < 1e-9,
+        "{}",
+        c.run.assist_force_n
+    );
+    let largest = c.run.largest_assist_force_n(&c.geometry);
+    assert!(
+        (largest - 0.8 * 3.0 * 1657.0 / 1.5 / 720.0).abs() < 1e-9,
+        "{largest}"
+    );
+    assert!((largest - 3.68).abs() < 0.005, "{largest}");
+    let given = Config::parse("[limits]\nassist_force_n = 1.5\n").unwrap();
+    assert_eq!(given.run.assist_force_n, 1.5);
+    assert_eq!(given.metadata()["limits.assist_force_n"], "1.5");
+    let refused = Config::parse("[limits]\nassist_force_n = 4\n").unwrap_err();
+    assert!(
+        refused.contains("[limits] assist_force_n = 4") && refused.contains("at most 3.68 N"),
+        "{refused}"
+    );
+    assert!(Config::parse("[limits]\nassist_force_n = 3.68\n").is_ok());
+    let negative = Config::parse("[limits]\nassist_force_n = -1\n").unwrap_err();
+    assert!(negative.contains("assist_force_n = -1"), "{negative}");
+    let weak = Config::parse("[limits]\nmax_current_a = 1.5\n").unwrap();
+    let weak_largest = 0.8 * 1.5 * 1657.0 / 1.5 / 720.0;
+    assert!(
+        (weak.run.assist_force_n - weak_largest).abs() < 1e-9,
+        "{}",
+        weak.run.assist_force_n
+    );
+}
