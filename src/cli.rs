@@ -56,6 +56,20 @@ pub struct GlobalOptions {
     /// configuration's.
     #[arg(long, global = true, value_name = "FAULT")]
     pub sim_fault: Vec<String>,
+    /// A simulated patient who tries, on the simulated device: their hand on F follows the
+    /// target the run shows them (the set-point in passive guidance, the assist law's target
+    /// with --assist) late by their reaction delay, within their strength, with smooth
+    /// corrections and a seeded tremor: strength=N (0 to 50 N)[,delay=S (0 to 1, default
+    /// 0.15)][,seed=K][,weak=DEG][,weak_share=F (0 to 1)][,tremor=N (default 0.05)]. Unlike
+    /// --sim-fault hand=N, which only disturbs.
+    #[arg(long, global = true, value_name = "SPEC", value_parser = parse_sim_patient)]
+    pub sim_patient: Option<nurse_sim::PatientSpec>,
+}
+
+/// A `--sim-patient` spec, refused with the setting's name, value and range.
+fn parse_sim_patient(s: &str) -> Result<nurse_sim::PatientSpec, String> {
+    s.parse()
+        .map_err(|e: nurse_sim::PatientSpecError| e.to_string())
 }
 
 /// The name of where a clinic URL came from, `option` or its environment variable `env`, for
@@ -93,6 +107,7 @@ impl GlobalOptions {
             config: self.config.clone(),
             data_dir: self.data_dir.clone(),
             sim_fault: self.sim_fault.clone(),
+            sim_patient: self.sim_patient,
             sim_wall_clock: false,
         }
     }

@@ -1,6 +1,7 @@
 //! `exercise list` and `exercise run`: the library, and playing one exercise on the device.
 
 use clap::{Args, Subcommand};
+use nurse_controller::assist::AssistLevel;
 use nurse_controller::exercise::ExerciseKind;
 use serde::Serialize;
 
@@ -54,6 +55,18 @@ pub struct RunArgs {
     /// else the configuration's `[varone]` levels.
     #[arg(long, value_enum, value_name = "JOINT")]
     pub varone_motion: Option<MotionArg>,
+    /// How much the robot does, -100 to 100 (docs/assist.md): 100 passive guidance, the robot
+    /// carries the arm along the path at the prescribed pace; 1 to 99 the patient leads and
+    /// the robot helps along the path, with up to LEVEL % of [limits] assist_force_n, when
+    /// they fall behind; 0 active, no help, only the channel's walls; negative resistive, the
+    /// robot opposes the motion with up to -LEVEL % of it.
+    #[arg(long, value_name = "LEVEL", default_value = "100", value_parser = parse_assist_level, allow_negative_numbers = true)]
+    pub assist: AssistLevel,
+}
+
+/// An assist level, with the engine's own refusal (the range, what each end means).
+fn parse_assist_level(s: &str) -> Result<AssistLevel, String> {
+    s.parse::<AssistLevel>().map_err(|e| e.to_string())
 }
 
 #[derive(Serialize)]
@@ -143,6 +156,7 @@ impl RunArgs {
             center_mm: self.center,
             duration_s: self.duration,
             patient: self.patient.clone(),
+            assist: self.assist,
         }
     }
 }

@@ -77,6 +77,16 @@ pub fn run(cmd: &SimCommand, config: &Config, global: &Context) -> anyhow::Resul
         } => (link, pose_file, *seed),
         SimCommand::Handgrip(args) => return super::handgrip::run(args, global),
     };
+    if global.sim_patient.is_some() {
+        // A patient who tries follows the target the run shows them, every cycle; the host
+        // of a served device is on the other side of a serial line, which carries the boards'
+        // commands and no target. Following the boards' set-point instead would have the
+        // patient chase the admittance that follows them: no assisted run could progress.
+        return Err(Refusal::new(
+            "--sim-patient acts on the in-process simulated device only (exercise run without --port): the served device's patient cannot be shown the host's target over the serial line",
+        )
+        .into());
+    }
     let plant = PlantConfig {
         geometry: config.geometry,
         ..PlantConfig::default()

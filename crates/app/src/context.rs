@@ -22,6 +22,9 @@ pub struct Context {
     pub data_dir: Option<PathBuf>,
     /// What goes wrong with the simulated device (`--sim-fault`, `sim_faults`).
     pub sim_fault: Vec<String>,
+    /// A simulated patient who tries (`--sim-patient`): their hand on F follows the target the
+    /// run shows them (`nurse_sim::TryingPatient`); on the simulated device only.
+    pub sim_patient: Option<nurse_sim::PatientSpec>,
     /// Whether the simulated device keeps to the wall clock (the interface's runs, which a
     /// person watches); commands run it as fast as it computes.
     pub sim_wall_clock: bool,
@@ -41,6 +44,7 @@ impl Context {
             config,
             data_dir: Some(data_dir),
             sim_fault: Vec::new(),
+            sim_patient: None,
             sim_wall_clock: false,
         }
     }

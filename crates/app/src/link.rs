@@ -7,7 +7,7 @@ use std::time::{Duration, Instant};
 use anyhow::Context as _;
 use nurse_kinematics::JointAngles;
 use nurse_picservo::driver::{Clock, POWER_UP_BAUD, SerialTransport, Transport, TransportError};
-use nurse_sim::{CommandLimits, FaultPlan, PlantConfig, SimulatedDevice};
+use nurse_sim::{CommandLimits, FaultPlan, Patient, PlantConfig, SimulatedDevice, TryingPatient};
 
 use crate::Context;
 use crate::config::Config;
@@ -179,8 +179,23 @@ pub fn open_link(
     config: &Config,
     plant: PlantConfig,
 ) -> anyhow::Result<DeviceLink> {
-    let faults = crate::sim_faults::parse_plan(&global.sim_fault)?;
+    let mut faults = crate::sim_faults::parse_plan(&global.sim_fault)?;
     let monitor_scale = crate::sim_faults::monitor_scale(&global.sim_fault);
+    if let Some(spec) = global.sim_patient {
+        if global.port.is_some() {
+            return Err(Refusal::new(
+                "--sim-patient is a simulated patient on the simulated device only: leave out --port (and the configuration's [device] port)",
+            )
+            .into());
+        }
+        if faults.patient.is_some() {
+            return Err(Refusal::new(
+                "--sim-patient and --sim-fault hand=N both put a hand on F: give one of them",
+            )
+            .into());
+        }
+        faults.patient = Some(Patient::Trying(Box::new(TryingPatient::new(spec))));
+    }
     if global.port.is_some() && (!faults.is_empty() || monitor_scale < 1.0) {
         return Err(Refusal::new(
             "--sim-fault acts on the simulated device only: leave out --port (and the configuration's [device] port)",

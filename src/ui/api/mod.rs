@@ -82,6 +82,7 @@ impl Customisation {
             center_mm: self.center_mm,
             duration_s: self.duration_s,
             patient: self.patient.clone(),
+            assist: nurse_controller::assist::AssistLevel::PASSIVE,
         }
     }
 }

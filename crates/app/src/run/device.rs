@@ -6,7 +6,8 @@ use std::time::Duration;
 use nurse_controller::safety::Measured;
 use nurse_kinematics::{Encoder, EncoderError, JointAngles};
 use nurse_picservo::codec::{
-    CommandCode, Counts, IoFlags, LoadTrajectory, StatusItems, StatusReply, StopFlags, StopMotor,
+    CommandCode, Counts, IoFlags, LoadTrajectory, SetGain, StatusItems, StatusReply, StopFlags,
+    StopMotor,
 };
 use nurse_picservo::driver::{
     Clock, DriverError, LinkStats, Network, NetworkConfig, Sampled, Timing, Transport,
@@ -398,6 +399,18 @@ impl<T: Transport + Clock> Device<T> {
             issued_at,
         });
         Ok(self.readout([a, b]))
+    }
+
+    /// Sets both boards' gains (Set Gain) while they run: the soft assist gains for an
+    /// assisted exercise, the settings' gains after it.
+    ///
+    /// # Errors
+    /// The bus failed.
+    pub fn set_gains(&mut self, gains: SetGain) -> Result<(), DriverError> {
+        for axis in 0..2 {
+            self.net().axis(axis)?.set_gains(gains)?;
+        }
+        Ok(())
     }
 
     /// Decelerates both axes on the boards themselves (so it works even if the host stops

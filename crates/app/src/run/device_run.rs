@@ -4,11 +4,12 @@
 
 use std::path::PathBuf;
 
+use nurse_controller::assist::{AssistLevel, AssistParams, AssistSummary, ForceEstimator};
 use nurse_controller::exercise::{CheckError, CheckedExercise, Exercise, WorkspaceCheck};
 use nurse_controller::mode::{ModeMachine, Recorder};
 use nurse_controller::safety::{SafetyLimits, Supervisor};
 use nurse_kinematics::{Geometry, JointAngles, Point};
-use nurse_sim::PlantConfig;
+use nurse_sim::{Patient, PlantConfig};
 
 use crate::Context;
 use crate::config::Config;
@@ -16,6 +17,7 @@ use crate::data::data_dir;
 use crate::failure::Refusal;
 use crate::link::DeviceLink;
 use crate::lock::RunLock;
+use crate::run::assisted::Interaction;
 use crate::run::device::ConnectError;
 use crate::run::homing::{RecordPlace, Trust};
 use crate::run::{CycleRecord, Device, Player, Stopped};
@@ -42,6 +44,18 @@ pub struct DeviceRun {
     planned: Option<(Point, f64)>,
     _watch: Watch,
     _lock: RunLock,
+}
+
+/// Shows a simulated patient who tries (`--sim-patient`) the target, on the simulated
+/// device's clock; any other link, and any other patient, has nothing to be shown.
+fn show_simulated_patient(link: &mut DeviceLink, target_mm: Point) {
+    if let Some(device) = link.simulated_mut() {
+        let plant = device.bus_mut().plant_mut();
+        let now_s = plant.now_s();
+        if let Patient::Trying(patient) = plant.patient_mut() {
+            patient.show_target(now_s, target_mm);
+        }
+    }
 }
 
 /// A device that did not connect: not homed (or its record not writable) is refused input,
@@ -189,6 +203,7 @@ impl DeviceRun {
             }
         };
         let mut player = Player::new(device, geometry, supervisor, Some(log), stop);
+        player.set_patient_view(Some(show_simulated_patient));
         let here = player
             .device()
             .read()
@@ -397,6 +412,85 @@ impl DeviceRun {
             .start_exercise(now, play)
             .map_err(|e| anyhow::anyhow!("exercise {name}: {e}"))?;
         Ok(self.play_started("exercise", name, record))
+    }
+
+    /// Plays a checked exercise with the patient leading at `level` (assist as needed,
+    /// `docs/assist.md`), from where F is (the caller has moved it to the start): the boards
+    /// on the soft assist gains (`SetGain::ASSIST`) from its start, the assist law's set-point
+    /// streamed every cycle from the force `estimator` gives from the boards' replies, every
+    /// supervisor rule judging each cycle as in any motion; at its end (completed, or the law's
+    /// smooth stop with its reason) the motors go off for an instant and come back on where
+    /// the arm is on the configuration's gains, so that the stiff servo takes over without a
+    /// jump; after a trip, the estop or a bus failure (motors already off), the gains are set
+    /// back as far as the bus lets.
+    ///
+    /// # Errors
+    /// A law the mode machine refuses (its channel out of the workspace, a parameter out of
+    /// range), or a failure to write the log.
+    pub fn play_assisted(
+        &mut self,
+        play: CheckedExercise,
+        level: AssistLevel,
+        params: AssistParams,
+        estimator: ForceEstimator,
+        record: impl FnMut(&CycleRecord),
+    ) -> anyhow::Result<Stopped> {
+        let name = play.exercise().name();
+        let normal = self.player.device().settings().gains;
+        self.mode
+            .start_assisted(play, level, params)
+            .map_err(|e| anyhow::anyhow!("exercise {name}: {e}"))?;
+        if let Err(e) = self.player.device().set_gains(Interaction::GAINS) {
+            let _ = self.player.device().stop_smoothly();
+            let _ = self.player.device().set_gains(normal);
+            return Ok(Stopped::Fault(format!(
+                "device: setting the assist gains: {e}"
+            )));
+        }
+        self.player
+            .set_interaction(Some(Interaction::new(estimator)));
+        let stopped = self.play_started("assisted", name, record);
+        self.player.set_interaction(None);
+        let holding = stopped == Stopped::Completed;
+        let device = self.player.device();
+        let restored = if holding {
+            device
+                .motors_off()
+                .and_then(|()| device.set_gains(normal))
+                .and_then(|()| device.enable())
+                .and_then(|()| device.read())
+                .map(|r| Some(r.measured.angles))
+        } else {
+            device.set_gains(normal).map(|()| None)
+        };
+        match restored {
+            Ok(Some(here)) => {
+                self.mode
+                    .hold_at(here)
+                    .map_err(|e| anyhow::anyhow!("exercise {name}: {e}"))?;
+                Ok(stopped)
+            }
+            Ok(None) => Ok(stopped),
+            Err(e) if holding => {
+                let _ = self.player.device().motors_off();
+                Ok(Stopped::Fault(format!(
+                    "device: back to the configuration's gains after the assisted exercise: {e}"
+                )))
+            }
+            Err(_) => Ok(stopped),
+        }
+    }
+
+    /// How the last assisted exercise ended (the law's outcome) and its work, once it has.
+    #[must_use]
+    pub fn assisted(&self) -> Option<(nurse_controller::assist::Outcome, AssistSummary)> {
+        self.mode.assisted()
+    }
+
+    /// The work and peak force of the last assisted exercise (or of the one running).
+    #[must_use]
+    pub fn assist_summary(&self) -> Option<AssistSummary> {
+        self.mode.assist_summary()
     }
 
     /// Moves the joints to `target` with the faster motor peaking at `peak_rate_rad_s`.

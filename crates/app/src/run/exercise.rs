@@ -2,6 +2,7 @@
 //! (the exercise and its customisation, from the command line, the interface or Python), the
 //! checks, the approach to its start, the run and the stored session, and the figures.
 
+use nurse_controller::assist::{AssistLevel, Outcome};
 use nurse_controller::exercise::{
     ArmModel, ArmSide, CheckError, CheckedExercise, Exercise, ExerciseKind, ExerciseParams,
 };
@@ -37,6 +38,8 @@ pub struct ExerciseRequest {
     pub duration_s: Option<f64>,
     /// The patient: arm side and lengths, prescription, and the history the session joins.
     pub patient: Option<String>,
+    /// How much the robot does (`--assist`): 100, passive guidance, by default.
+    pub assist: AssistLevel,
 }
 
 /// The result of playing an exercise (`exercise run`, `learn replay`; `docs/cli.md`), plus
@@ -73,6 +76,32 @@ pub struct ExerciseResult {
     /// VARONE's figures, for a 5-DoF session (VARONE riding on F).
     #[serde(skip_serializing_if = "Option::is_none")]
     pub varone: Option<RideFigures>,
+    /// Assist as needed's figures, for an assisted exercise (`--assist` below 100).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub assist: Option<AssistFigures>,
+}
+
+/// What an assisted exercise gave (`exercise run --assist LEVEL`, `docs/assist.md`).
+#[derive(Debug, Clone, Serialize)]
+pub struct AssistFigures {
+    /// The level, percent: 1 to 99 active-assisted, 0 active, negative resistive.
+    pub level: i8,
+    /// `completed`, or the name of the law's smooth stop that ended the exercise early
+    /// (`left_channel`, `spasm_like_pull`, `force_beyond_estimate`, `stalled`).
+    pub outcome: &'static str,
+    /// Why the law stopped it, for a smooth stop.
+    pub stop_reason: Option<String>,
+    /// The patient's share of the positive work done on F along the path, 0 to 1 (their
+    /// estimated force times F's velocity, over that and the robot's help).
+    pub patient_work_share: f64,
+    /// The patient's positive work on F, J (from the estimate).
+    pub patient_work_j: f64,
+    /// The positive work of the robot's help, J.
+    pub robot_work_j: f64,
+    /// The largest force the robot put on the patient at F, N.
+    pub peak_robot_force_n: f64,
+    /// The limit on it, N (`[limits] assist_force_n`).
+    pub assist_force_n: f64,
 }
 
 /// What the exercise cost the bus: the traffic both ways while it played.
@@ -145,6 +174,21 @@ impl ExerciseResult {
             text.push_str(&format!(
                 "\n  VARONE on F ({:.3} kg): {} at levels {p},{d},{f}, {} samples, RMS {:.3} deg from the prescription",
                 v.carried_kg, v.motion, v.samples, v.rms_error_deg
+            ));
+        }
+        if let Some(a) = &self.assist {
+            let ended = a.stop_reason.as_ref().map_or_else(
+                || a.outcome.to_owned(),
+                |r| format!("stopped by the law: {r}"),
+            );
+            text.push_str(&format!(
+                "\n  assist at level {}: {ended}; the patient's share of the work {:.0} % ({:.3} J of {:.3} J), the robot's force on them at most {:.2} N (limit {:.2} N)",
+                a.level,
+                a.patient_work_share * 100.0,
+                a.patient_work_j,
+                a.patient_work_j + a.robot_work_j,
+                a.peak_robot_force_n,
+                a.assist_force_n
             ));
         }
         text.push_str(&format!("\n  log: {}", self.log));
@@ -220,7 +264,34 @@ pub fn prepare(
         params.period_s = d;
     }
     let play = check_params(kind, &params, config)?;
+    if !args.assist.is_passive() {
+        refuse_channel(&play, config)?;
+    }
     Ok((play, params))
+}
+
+/// Refuses an assisted exercise whose channel (the law's `channel_edge_mm` around the path,
+/// inside which its set-point stays) leaves the workspace: every set-point the law can give
+/// must be one the linkage reaches.
+///
+/// # Errors
+/// A [`Refusal`] naming the first point out of reach.
+fn refuse_channel(play: &CheckedExercise, config: &Config) -> anyhow::Result<()> {
+    let edge_mm = super::assisted::params(config).channel_edge_mm;
+    play.check_channel(edge_mm).map_err(|e| {
+        let name = play.exercise().name();
+        match e {
+            CheckError::Refused(r) => Refusal::limit(
+                format!(
+                    "exercise {name} with assistance: the channel of {edge_mm} mm around its path leaves the workspace near t = {:.3} s, at F = ({:.1}, {:.1}) mm: {}; make it smaller or move its centre",
+                    r.t_s, r.point.x_mm, r.point.y_mm, r.reason
+                ),
+                r.reason.limit_name(),
+            )
+            .into(),
+            other => anyhow::Error::from(Refusal::new(format!("exercise {name}: {other}"))),
+        }
+    })
 }
 
 /// The checks a prescription passes before it is kept: those of `exercise run --patient` on
@@ -248,6 +319,7 @@ pub fn check_prescription(
             .or(defaults.map(|d| [d.centre.x_mm, d.centre.y_mm])),
         duration_s: rx.duration_s.or(defaults.map(|d| d.period_s)),
         patient: Some(rx.patient_id.clone()),
+        assist: AssistLevel::PASSIVE,
     };
     prepare(&request, config, global).map(drop)
 }
@@ -315,6 +387,12 @@ pub fn run_exercise_riding(
     config: &Config,
     global: &Context,
 ) -> anyhow::Result<ExerciseResult> {
+    if ride.is_some() && !args.assist.is_passive() {
+        return Err(Refusal::new(
+            "--assist below 100 with VARONE riding on F is not built: the force estimate's model of the linkage does not carry the wrist; leave out --assist or the --varone options",
+        )
+        .into());
+    }
     let (play, params) = prepare(args, config, global)?;
     let name = play.exercise().name().to_owned();
     play_repeated(
@@ -325,8 +403,39 @@ pub fn run_exercise_riding(
         global,
         None,
         params.repetitions,
-        ride,
+        Movement {
+            ride,
+            assist: args.assist,
+        },
     )
+}
+
+/// The assist block of an assisted exercise's result: how the law ended it (if it did: a trip
+/// or the emergency stop leaves it without an outcome) and its work figures.
+fn assist_figures(
+    level: AssistLevel,
+    (ended, summary): (
+        Option<(Outcome, nurse_controller::assist::AssistSummary)>,
+        Option<nurse_controller::assist::AssistSummary>,
+    ),
+    config: &Config,
+) -> AssistFigures {
+    let summary = ended.map(|(_, s)| s).or(summary).unwrap_or_default();
+    let (outcome, stop_reason) = match ended {
+        Some((Outcome::Completed, _)) => ("completed", None),
+        Some((Outcome::Stopped(why), _)) => (why.name(), Some(why.to_string())),
+        None => ("interrupted", None),
+    };
+    AssistFigures {
+        level: level.percent(),
+        outcome,
+        stop_reason,
+        patient_work_share: summary.patient_work_share(),
+        patient_work_j: summary.patient_work_j,
+        robot_work_j: summary.robot_work_j,
+        peak_robot_force_n: summary.peak_robot_force_n,
+        assist_force_n: config.run.assist_force_n,
+    }
 }
 
 /// The `session` metadata record of a run's log: the session's row id and the patient's
@@ -371,7 +480,23 @@ pub fn play_checked_live(
     live: Option<LiveRun<'_>>,
 ) -> anyhow::Result<ExerciseResult> {
     let repetitions = live.map_or(1, |l| l.repetitions);
-    play_repeated(play, name, patient, config, global, live, repetitions, None)
+    play_repeated(
+        play,
+        name,
+        patient,
+        config,
+        global,
+        live,
+        repetitions,
+        Movement::default(),
+    )
+}
+
+/// How the exercise moves besides its path: VARONE riding on F, and the assistance.
+#[derive(Debug, Clone, Copy, Default)]
+struct Movement {
+    ride: Option<VaroneRide>,
+    assist: AssistLevel,
 }
 
 /// [`play_checked_live`] of an exercise of `repetitions`, which divide its figures per
@@ -385,8 +510,10 @@ fn play_repeated(
     global: &Context,
     live: Option<LiveRun<'_>>,
     repetitions: u32,
-    ride: Option<VaroneRide>,
+    movement: Movement,
 ) -> anyhow::Result<ExerciseResult> {
+    let Movement { ride, assist } = movement;
+    let assisted = !assist.is_passive();
     let name = name.to_owned();
     let path_mm = live.map(|_| super::live::path_points(&play));
     let duration_s = play.duration_s();
@@ -408,6 +535,14 @@ fn play_repeated(
             });
             let stop = live.map_or_else(EmergencyStop::new, |l| l.stop.clone());
             DeviceRun::open_with_topics(global, config, &name, plant, stop, &Topic::FIVE_DOF)?
+        }
+        (_, None) if assisted => {
+            let plant = PlantConfig {
+                geometry: config.geometry,
+                ..PlantConfig::default()
+            };
+            let stop = live.map_or_else(EmergencyStop::new, |l| l.stop.clone());
+            DeviceRun::open_with_topics(global, config, &name, plant, stop, &Topic::ASSIST)?
         }
         (Some(live), None) => DeviceRun::open_stopped_by(global, config, &name, live.stop.clone())?,
         (None, None) => DeviceRun::open(global, config, &name)?,
@@ -434,6 +569,19 @@ fn play_repeated(
     // notes: a log can be shared for analysis). A failed write fails the log, and the run's
     // next write ends it as a fault with the session row.
     let _ = motion.log_metadata("session", session_metadata(session, patient));
+    if assisted {
+        let _ = motion.log_metadata(
+            "assist",
+            std::collections::BTreeMap::from([
+                ("level".to_owned(), assist.to_string()),
+                (
+                    "assist_force_n".to_owned(),
+                    config.run.assist_force_n.to_string(),
+                ),
+                ("gains".to_owned(), "assist".to_owned()),
+            ]),
+        );
+    }
     if let Some(ride) = ride {
         let _ = motion.log_metadata(
             "varone",
@@ -492,42 +640,48 @@ fn play_repeated(
         let cycles = (duration_s / config.run.cycle.as_secs_f64()).ceil() as u64;
         let progress = crate::output::progress(cycles, &name);
         motion.set_companion(riding.as_ref().map(RideHandle::companion));
-        stopped = motion
-            .play(play, |rec| {
-                progress.inc(1);
-                played = Some(played.map_or((rec.t_s, rec.t_s), |(first, _)| (first, rec.t_s)));
-                show(
-                    rec,
-                    Phase::Exercise,
+        let on_cycle = |rec: &CycleRecord| {
+            progress.inc(1);
+            played = Some(played.map_or((rec.t_s, rec.t_s), |(first, _)| (first, rec.t_s)));
+            show(
+                rec,
+                Phase::Exercise,
+                played.map_or(0.0, |(first, t)| t - first),
+            );
+            per_repetition.push(
+                repetition_at(
                     played.map_or(0.0, |(first, t)| t - first),
-                );
-                per_repetition.push(
-                    repetition_at(
-                        played.map_or(0.0, |(first, t)| t - first),
-                        duration_s,
-                        repetitions,
-                    ),
-                    rec.t_s,
-                    rec.setpoint.f,
-                    rec.measured_f,
-                );
-                stats.push(
-                    rec.t_s,
-                    rec.setpoint.f,
-                    rec.measured_f,
-                    [
-                        rec.setpoint.angles.theta1_rad,
-                        rec.setpoint.angles.theta2_rad,
-                    ],
-                    [
-                        rec.readout.measured.angles.theta1_rad,
-                        rec.readout.measured.angles.theta2_rad,
-                    ],
-                    rec.readout.measured.rates_rad_s,
-                    rec.torque_nmm,
-                );
-            })
-            .unwrap_or_else(|e| Stopped::Fault(format!("{e:#}")));
+                    duration_s,
+                    repetitions,
+                ),
+                rec.t_s,
+                rec.setpoint.f,
+                rec.measured_f,
+            );
+            stats.push(
+                rec.t_s,
+                rec.setpoint.f,
+                rec.measured_f,
+                [
+                    rec.setpoint.angles.theta1_rad,
+                    rec.setpoint.angles.theta2_rad,
+                ],
+                [
+                    rec.readout.measured.angles.theta1_rad,
+                    rec.readout.measured.angles.theta2_rad,
+                ],
+                rec.readout.measured.rates_rad_s,
+                rec.torque_nmm,
+            );
+        };
+        let played_out = if assisted {
+            let params = super::assisted::params(config);
+            let estimator = super::assisted::estimator(config);
+            motion.play_assisted(play, assist, params, estimator, on_cycle)
+        } else {
+            motion.play(play, on_cycle)
+        };
+        stopped = played_out.unwrap_or_else(|e| Stopped::Fault(format!("{e:#}")));
         progress.finish_and_clear();
         motion.set_companion(None);
         let device = motion.device();
@@ -538,6 +692,7 @@ fn play_repeated(
             device.bits_per_second(),
         );
     }
+    let motion_assist = (motion.assisted(), motion.assist_summary());
     let log = motion.close(&mut stopped);
     let (rms_error_mm, max_error_mm) = stats.tracking_error_mm();
     let reason = match &stopped {
@@ -546,6 +701,8 @@ fn play_repeated(
         Stopped::Fault(r) => Some(r.clone()),
     };
     let played_s = match (&stopped, played) {
+        // The patient sets the pace of an assisted exercise: the time it took.
+        (Stopped::Completed, Some((first, last))) if assisted => last - first,
         (Stopped::Completed, _) => duration_s,
         (_, Some((first, last))) => (last - first).clamp(0.0, duration_s),
         (_, None) => 0.0,
@@ -565,6 +722,7 @@ fn play_repeated(
         session: Some(session),
         bus,
         varone: riding.as_ref().map(RideHandle::figures),
+        assist: assisted.then(|| assist_figures(assist, motion_assist, config)),
     };
     if let Some(v) = &result.varone {
         store.record_varone(

@@ -4,6 +4,7 @@
 //! exercise -> F(t) -> inverse kinematics -> joint set-points in counts -> coordinated move of
 //! both boards -> status replies -> forward kinematics -> supervisor and log -> next cycle.
 //!
+//! - [`assisted`]: the patient's force estimate an assisted exercise runs on.
 //! - [`settings`]: cycle rate, gains, limits, the home pose, the drive model.
 //! - [`device`]: the two boards as one device in radians and seconds.
 //! - [`device_run`]: one run on the device: lock, emergency stop, log, motions, close.
@@ -16,6 +17,7 @@
 //! - [`player`]: the cycle loop and the safe stop.
 //! - [`stats`]: the figures of a run.
 
+pub mod assisted;
 pub mod device;
 pub mod device_run;
 pub mod exercise;

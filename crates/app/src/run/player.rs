@@ -13,10 +13,13 @@ use nurse_kinematics::{Geometry, JointAngles, Point};
 use nurse_picservo::codec::{AuxStatus, StatusFlags};
 use nurse_picservo::driver::{Clock, Transport};
 
+use super::assisted::Interaction;
 use super::device::{Device, Readout};
 use super::path_feed::PathFeed;
 use super::settings::Motion;
-use crate::runlog::messages::{BoardStatus, EndEffector, FrameTransforms, Joints, SafetyEvent};
+use crate::runlog::messages::{
+    BoardStatus, EndEffector, Force, FrameTransforms, Joints, SafetyEvent,
+};
 use crate::runlog::{RunLog, Topic};
 use crate::stop::EmergencyStop;
 
@@ -123,7 +126,16 @@ pub struct Player<T: Transport + Clock> {
     cycles: u64,
     /// What else each recorded cycle writes into the log (the wrist riding on F).
     companion: Option<Companion>,
+    /// The force estimate of an assisted exercise ([`Interaction`]).
+    interaction: Option<Interaction>,
+    /// Shows the patient the target of each cycle (on the simulated device, a simulated
+    /// patient who tries follows it; elsewhere nothing).
+    patient_view: Option<PatientView<T>>,
 }
+
+/// Shows the patient on the other end of the link where to go, mm: what the screen shows them
+/// (the set-point in passive guidance, the law's target when assisted).
+pub type PatientView<T> = fn(&mut T, Point);
 
 /// A writer called with every recorded cycle and the run's log, after the cycle's own
 /// messages, on the run's clock: another device simulated inside the loop (the 5-DoF session's
@@ -149,6 +161,24 @@ impl<T: Transport + Clock> Player<T> {
             epoch,
             cycles: 0,
             companion: None,
+            interaction: None,
+            patient_view: None,
+        }
+    }
+
+    /// Sets (or removes) the force estimate the assisted exercises to come run with.
+    pub fn set_interaction(&mut self, interaction: Option<Interaction>) {
+        self.interaction = interaction;
+    }
+
+    /// Sets how the patient is shown each cycle's target.
+    pub fn set_patient_view(&mut self, view: Option<PatientView<T>>) {
+        self.patient_view = view;
+    }
+
+    fn show_patient(&mut self, target_mm: Point) {
+        if let Some(view) = self.patient_view {
+            view(self.device.transport_mut(), target_mm);
         }
     }
 
@@ -241,6 +271,9 @@ impl<T: Transport + Clock> Player<T> {
                 || joint_behind_a_port);
         let mut sent: Option<Sent> = None;
         let mut feed: Option<PathFeed> = None;
+        // An assisted exercise is streamed (path mode's horizon would put the patient's
+        // motion on the arm ten cycles late, `docs/assist.md`) and ends with the law's outcome.
+        let assisted = mode.mode() == ModeName::Assisted;
         let smoothing = cycle_s / (CURRENT_FILTER_S + cycle_s);
         let mut current_a = readout.measured.current_a.map(f64::abs);
         // Whether the motors were last released (`Some(true)`) or switched off (`Some(false)`).
@@ -342,6 +375,9 @@ impl<T: Transport + Clock> Player<T> {
                     return self.stop(Stopped::Fault(format!("{e:#}")), "log", t_s);
                 }
                 record(&rec);
+                if !assisted {
+                    self.show_patient(sp.f);
+                }
             } else if released == Some(true)
                 && let Err(e) = self.log_measured(sample_s, &readout)
             {
@@ -359,6 +395,20 @@ impl<T: Transport + Clock> Player<T> {
                 },
             };
             if done {
+                // The law's own smooth stop ended the exercise early: no supervisor rule
+                // tripped and the motion is complete, but the log says why it ended.
+                if assisted
+                    && let Some((nurse_controller::assist::Outcome::Stopped(why), _)) =
+                        mode.assisted()
+                    && let Err(e) = self.log_event(
+                        t_s,
+                        why.name(),
+                        &format!("{}: {why}", why.name()),
+                        "assist_smooth_stop",
+                    )
+                {
+                    return self.stop(Stopped::Fault(format!("{e:#}")), "log", t_s);
+                }
                 return Stopped::Completed;
             }
             if path {
@@ -401,7 +451,18 @@ impl<T: Transport + Clock> Player<T> {
                 self.device.wait_until(next);
                 continue;
             }
-            let command = match mode.tick(t_s + cycle_s, readout.measured.angles) {
+            let ticked = if assisted && mode.mode() == ModeName::Assisted {
+                match self.assisted_tick(mode, &readout, sample_s) {
+                    Ok(c) => Ok(c),
+                    Err(AssistedTickError::Log(e)) => {
+                        return self.stop(Stopped::Fault(format!("{e:#}")), "log", t_s);
+                    }
+                    Err(AssistedTickError::Unreachable(why)) => Err(why),
+                }
+            } else {
+                mode.tick(t_s + cycle_s, readout.measured.angles)
+            };
+            let command = match ticked {
                 Ok(c) => c,
                 Err(why) => {
                     return self.stop(
@@ -416,6 +477,9 @@ impl<T: Transport + Clock> Player<T> {
             let result = match command {
                 Command::Track(next) => match next.counts(self.device.encoders()) {
                     Ok(goal) => {
+                        if let Some(interaction) = self.interaction.as_mut() {
+                            interaction.sent(next.angles);
+                        }
                         sent = Some(Sent {
                             issued_s: t_s,
                             from: sent.map_or(next, |s| s.to),
@@ -455,6 +519,46 @@ impl<T: Transport + Clock> Player<T> {
             let next = self.epoch + cycle * u32::try_from(self.cycles).unwrap_or(u32::MAX);
             self.device.wait_until(next);
         }
+    }
+
+    /// One cycle of an assisted exercise: the patient's force estimated from `readout`, the
+    /// law stepped on it (the mode machine's), both forces logged, the patient shown the
+    /// law's target; the command for the next cycle. Without an [`Interaction`] the machine
+    /// holds.
+    fn assisted_tick(
+        &mut self,
+        mode: &mut ModeMachine,
+        readout: &Readout,
+        sample_s: f64,
+    ) -> Result<Command, AssistedTickError> {
+        let cycle_s = self.device.settings().cycle.as_secs_f64();
+        let Some(interaction) = self.interaction.as_ref() else {
+            return mode
+                .tick(sample_s + cycle_s, readout.measured.angles)
+                .map_err(AssistedTickError::Unreachable);
+        };
+        let (input, _) = interaction.input(sample_s, readout, &self.geometry, cycle_s);
+        let Some(tick) = mode
+            .tick_assisted(&input)
+            .map_err(AssistedTickError::Unreachable)?
+        else {
+            return mode
+                .tick(sample_s + cycle_s, readout.measured.angles)
+                .map_err(AssistedTickError::Unreachable);
+        };
+        if let Some(log) = self.log.as_mut() {
+            let t = Duration::from_secs_f64(sample_s);
+            let force = |f: Point| Force {
+                t_s: sample_s,
+                x_n: f.x_mm,
+                y_n: f.y_mm,
+            };
+            log.write(Topic::ForceHand, t, &force(input.patient_force_n))
+                .and_then(|()| log.write(Topic::ForceAssist, t, &force(tick.output.robot_force_n)))
+                .map_err(AssistedTickError::Log)?;
+        }
+        self.show_patient(tick.output.target_mm);
+        Ok(tick.command)
     }
 
     /// The set-point the path puts each board on at the instant that board sampled
@@ -724,6 +828,14 @@ impl<T: Transport + Clock> Player<T> {
         }
         Ok(())
     }
+}
+
+/// Why a cycle of an assisted exercise gave no command.
+enum AssistedTickError {
+    /// The law's set-point is out of reach.
+    Unreachable(nurse_kinematics::Unreachable),
+    /// The forces could not be logged.
+    Log(anyhow::Error),
 }
 
 /// A short name for a trip, for the log's `kind`.

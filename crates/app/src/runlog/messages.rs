@@ -79,6 +79,18 @@ pub struct BoardStatus {
     pub current_a: Option<f64>,
 }
 
+/// A force at F in the device frame (`/force/hand`: the patient's, estimated from the motor
+/// currents; `/force/assist`: the robot's on the patient), in assist as needed.
+#[derive(Debug, Clone, Copy, Serialize, JsonSchema)]
+pub struct Force {
+    /// Run time, s.
+    pub t_s: f64,
+    /// Along X, N.
+    pub x_n: f64,
+    /// Along Y, N.
+    pub y_n: f64,
+}
+
 /// A safety event (`/safety`): a trip, a stop, an emergency stop.
 #[derive(Debug, Clone, Serialize, JsonSchema)]
 pub struct SafetyEvent {

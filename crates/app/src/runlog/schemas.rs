@@ -6,7 +6,7 @@ use schemars::generate::SchemaSettings;
 use serde_json::Value;
 
 use super::messages::{
-    BoardStatus, EndEffector, FrameTransforms, Joints, ModeChange, SafetyEvent, VaroneGrip,
+    BoardStatus, EndEffector, Force, FrameTransforms, Joints, ModeChange, SafetyEvent, VaroneGrip,
     VaroneImu, VaroneJoints,
 };
 
@@ -33,6 +33,10 @@ pub enum Topic {
     VaroneJoints,
     /// The handgrip's pose in NURSE's frame ([`VaroneGrip`]); only in 5-DoF session logs.
     VaroneGrip,
+    /// The patient's force at F, estimated ([`Force`]); only in assisted runs' logs.
+    ForceHand,
+    /// The robot's force on the patient at F ([`Force`]); only in assisted runs' logs.
+    ForceAssist,
 }
 
 impl Topic {
@@ -54,6 +58,10 @@ impl Topic {
     /// VARONE's, and the handgrip in NURSE's frame.
     pub const FIVE_DOF: [Topic; 3] = [Topic::VaroneImu, Topic::VaroneJoints, Topic::VaroneGrip];
 
+    /// The topics an assisted exercise (`exercise run --assist LEVEL`, below 100) adds to
+    /// [`Topic::ALL`].
+    pub const ASSIST: [Topic; 2] = [Topic::ForceHand, Topic::ForceAssist];
+
     /// The channel's topic name.
     #[must_use]
     pub const fn name(self) -> &'static str {
@@ -68,6 +76,8 @@ impl Topic {
             Topic::VaroneImu => "/varone/imu",
             Topic::VaroneJoints => "/varone/joints",
             Topic::VaroneGrip => "/varone/grip",
+            Topic::ForceHand => "/force/hand",
+            Topic::ForceAssist => "/force/assist",
         }
     }
 
@@ -84,6 +94,7 @@ impl Topic {
             Topic::VaroneImu => "nurse.VaroneImu",
             Topic::VaroneJoints => "nurse.VaroneJoints",
             Topic::VaroneGrip => "nurse.VaroneGrip",
+            Topic::ForceHand | Topic::ForceAssist => "nurse.Force",
         }
     }
 
@@ -105,6 +116,7 @@ impl Topic {
             Topic::VaroneImu => generator.into_root_schema_for::<VaroneImu>(),
             Topic::VaroneJoints => generator.into_root_schema_for::<VaroneJoints>(),
             Topic::VaroneGrip => generator.into_root_schema_for::<VaroneGrip>(),
+            Topic::ForceHand | Topic::ForceAssist => generator.into_root_schema_for::<Force>(),
         };
         schema.to_value()
     }
@@ -116,7 +128,11 @@ mod tests {
 
     #[test]
     fn schemas_are_inline_and_name_their_unit_carrying_fields() {
-        for topic in Topic::ALL.into_iter().chain(Topic::FIVE_DOF) {
+        for topic in Topic::ALL
+            .into_iter()
+            .chain(Topic::FIVE_DOF)
+            .chain(Topic::ASSIST)
+        {
             let text = topic.schema().to_string();
             assert!(!text.contains("$ref"), "{topic:?} has a $ref: {text}");
         }

@@ -163,7 +163,7 @@ impl AssistSummary {
 }
 
 /// The law for one repetition of a path.
-#[derive(Debug, Clone)]
+#[derive(Debug, Clone, PartialEq)]
 pub struct AssistLaw<T> {
     path: T,
     params: AssistParams,

@@ -389,6 +389,41 @@ impl CheckedExercise {
         })
     }
 
+    /// Checks that the channel of assist as needed around the path is reachable too: every
+    /// point on circles of `width_mm` and half of it around each sample of the check (eight
+    /// directions each), within the narrowed joint limits. The assist law keeps its set-point
+    /// within the channel's edge of the path; this is what makes every such set-point one the
+    /// linkage can reach.
+    ///
+    /// # Errors
+    /// The first point out of reach, with the sample it lies around.
+    pub fn check_channel(&self, width_mm: f64) -> Result<(), CheckError> {
+        const DIRECTIONS: u32 = 8;
+        let narrowed = self.check.narrowed(&self.geometry)?;
+        let duration_s = self.duration_s();
+        let step_s = 1.0 / self.check.rate_hz;
+        let last = libm::ceil(duration_s * self.check.rate_hz) as usize;
+        for sample in 0..=last {
+            let t_s = (sample as f64 * step_s).min(duration_s);
+            let centre = self.exercise.position(t_s);
+            for radius_mm in [width_mm, 0.5 * width_mm] {
+                for k in 0..DIRECTIONS {
+                    let a = f64::from(k) * core::f64::consts::TAU / f64::from(DIRECTIONS);
+                    let point = centre + Point::new(libm::cos(a), libm::sin(a)) * radius_mm;
+                    if let Err(reason) = narrowed.inverse(point) {
+                        return Err(CheckError::Refused(OutOfReach {
+                            sample,
+                            t_s,
+                            point,
+                            reason,
+                        }));
+                    }
+                }
+            }
+        }
+        Ok(())
+    }
+
     fn difference_rates(&self, t_s: f64) -> Result<[f64; 2], Unreachable> {
         const H_S: f64 = 1e-3;
         let (t0, t1) = ((t_s - H_S).max(0.0), (t_s + H_S).min(self.duration_s()));

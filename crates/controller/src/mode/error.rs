@@ -4,6 +4,7 @@ use core::fmt;
 
 use nurse_kinematics::Unreachable;
 
+use crate::assist::LawError;
 use crate::exercise::{CheckError, ExerciseError};
 use crate::safety::SafetyError;
 
@@ -18,6 +19,8 @@ pub enum ModeName {
     Cartesian,
     /// Playing an exercise.
     Exercise,
+    /// Playing an exercise with the patient leading (assist as needed).
+    Assisted,
     /// Recording a path moved by hand, motors free.
     Learning,
     /// Decelerating to rest.
@@ -33,6 +36,7 @@ impl fmt::Display for ModeName {
             ModeName::Joint => "joint displacement",
             ModeName::Cartesian => "Cartesian displacement",
             ModeName::Exercise => "exercise",
+            ModeName::Assisted => "assisted exercise",
             ModeName::Learning => "learning",
             ModeName::Stopping => "stopping",
             ModeName::Fault => "fault",
@@ -58,6 +62,10 @@ pub enum ModeError {
     Exercise(ExerciseError),
     /// The Cartesian move leaves the workspace.
     Check(CheckError),
+    /// The assist law could not be set up (level 100, a parameter out of range).
+    Assist(LawError),
+    /// The channel of an assisted exercise leaves the workspace.
+    Channel(CheckError),
 }
 
 impl fmt::Display for ModeError {
@@ -70,6 +78,8 @@ impl fmt::Display for ModeError {
             ModeError::Safety(e) => write!(f, "{e}"),
             ModeError::Exercise(e) => write!(f, "Cartesian move: {e}"),
             ModeError::Check(e) => write!(f, "Cartesian move: {e}"),
+            ModeError::Assist(e) => write!(f, "assist: {e}"),
+            ModeError::Channel(e) => write!(f, "the assist channel around the path: {e}"),
         }
     }
 }

@@ -25,6 +25,10 @@ mod learning;
 
 use nurse_kinematics::{Geometry, JointAngles, Point, Unreachable};
 
+use crate::assist::{
+    AssistInput, AssistLaw, AssistLevel, AssistOutput, AssistParams, AssistState, AssistSummary,
+    Outcome,
+};
 use crate::exercise::{CheckedExercise, Exercise, JointSetpoint, WorkspaceCheck};
 use crate::safety::{JointState, SafetyError, StopPlan, Trip};
 pub use error::{ModeError, ModeName};
@@ -55,6 +59,13 @@ enum State {
         start_s: f64,
         play: CheckedExercise,
     },
+    /// The patient leads: the law's set-point each tick, through the narrowed geometry.
+    Assisted {
+        law: AssistLaw<Exercise>,
+        narrowed: Geometry,
+        /// The set-point of the last tick (held by [`ModeMachine::tick`]).
+        last: JointSetpoint,
+    },
     #[cfg(feature = "alloc")]
     Learning(Recorder),
     Stopping(StopPlan),
@@ -69,6 +80,17 @@ pub struct ModeMachine {
     state: State,
     /// Where Idle holds.
     hold: JointAngles,
+    /// How the last assisted exercise ended, and its work.
+    assisted: Option<(Outcome, AssistSummary)>,
+}
+
+/// One tick of an assisted exercise ([`ModeMachine::tick_assisted`]).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct AssistTick {
+    /// What the motors must do.
+    pub command: Command,
+    /// What the law gave: its set-point in F, the robot's force, the target shown.
+    pub output: AssistOutput,
 }
 
 impl ModeMachine {
@@ -84,6 +106,7 @@ impl ModeMachine {
             stop_decel_rad_s2,
             state: State::Idle,
             hold: current,
+            assisted: None,
         })
     }
 
@@ -95,6 +118,7 @@ impl ModeMachine {
             State::Joint(_) => ModeName::Joint,
             State::Cartesian { .. } => ModeName::Cartesian,
             State::Exercise { .. } => ModeName::Exercise,
+            State::Assisted { .. } => ModeName::Assisted,
             #[cfg(feature = "alloc")]
             State::Learning(_) => ModeName::Learning,
             State::Stopping(_) => ModeName::Stopping,
@@ -173,12 +197,126 @@ impl ModeMachine {
         Ok(())
     }
 
+    /// Plays a checked exercise with the patient leading (assist as needed, `docs/assist.md`):
+    /// from now on each tick's set-point is the assist law's, stepped on what was measured
+    /// ([`ModeMachine::tick_assisted`]), starting where the machine holds (the caller first
+    /// brings F to the exercise's start). Refused at level 100 (passive guidance is
+    /// [`ModeMachine::start_exercise`]), for parameters out of range, and for an exercise
+    /// whose channel (the law's `channel_edge_mm` around its path) leaves the workspace.
+    pub fn start_assisted(
+        &mut self,
+        play: CheckedExercise,
+        level: AssistLevel,
+        params: AssistParams,
+    ) -> Result<(), ModeError> {
+        self.require_idle(ModeName::Assisted)?;
+        params
+            .validate()
+            .map_err(|e| ModeError::Assist(crate::assist::LawError::Param(e)))?;
+        play.check_channel(params.channel_edge_mm)
+            .map_err(ModeError::Channel)?;
+        let narrowed = play
+            .check()
+            .narrowed(play.geometry())
+            .map_err(ModeError::Check)?;
+        let law =
+            AssistLaw::new(play.exercise().clone(), level, params).map_err(ModeError::Assist)?;
+        let last = self
+            .joint_setpoint(JointState {
+                angles: self.hold,
+                rates_rad_s: [0.0; 2],
+            })
+            .map_err(ModeError::Target)?;
+        self.assisted = None;
+        self.state = State::Assisted {
+            law,
+            narrowed,
+            last,
+        };
+        Ok(())
+    }
+
+    /// One tick of an assisted exercise: the law stepped on `input`, its set-point through
+    /// the narrowed geometry (inverse kinematics, rates through the Jacobian). When the law
+    /// has come to rest (completed, or stopped smoothly with a reason) the machine goes Idle,
+    /// holding its last set-point, and [`ModeMachine::assisted`] says how it ended. `None`
+    /// outside an assisted exercise.
+    ///
+    /// # Errors
+    /// A set-point the narrowed geometry cannot reach (the channel was checked, so this is
+    /// a set-point between its samples): the caller must stop.
+    pub fn tick_assisted(
+        &mut self,
+        input: &AssistInput,
+    ) -> Result<Option<AssistTick>, Unreachable> {
+        let State::Assisted {
+            law,
+            narrowed,
+            last,
+        } = &mut self.state
+        else {
+            return Ok(None);
+        };
+        let output = law.step(input);
+        let angles = narrowed.inverse(output.setpoint.position)?;
+        let dt = law.params().cycle_s;
+        let rates_rad_s = narrowed
+            .jacobian(angles)
+            .joint_rates(output.setpoint.velocity_mm_s)
+            .unwrap_or([
+                (angles.theta1_rad - last.angles.theta1_rad) / dt,
+                (angles.theta2_rad - last.angles.theta2_rad) / dt,
+            ]);
+        let sp = JointSetpoint {
+            f: output.setpoint.position,
+            angles,
+            rates_rad_s,
+        };
+        *last = sp;
+        if let AssistState::Finished(outcome) = output.state {
+            self.assisted = Some((outcome, *law.summary()));
+            self.state = State::Idle;
+            self.hold = angles;
+        }
+        Ok(Some(AssistTick {
+            command: Command::Track(sp),
+            output,
+        }))
+    }
+
+    /// How the last assisted exercise ended and its work (the law's summary), once it has.
+    #[must_use]
+    pub const fn assisted(&self) -> Option<(Outcome, AssistSummary)> {
+        self.assisted
+    }
+
+    /// The running assisted exercise's work so far, if one is running.
+    #[must_use]
+    pub fn assist_summary(&self) -> Option<AssistSummary> {
+        match &self.state {
+            State::Assisted { law, .. } => Some(*law.summary()),
+            _ => self.assisted.map(|(_, s)| s),
+        }
+    }
+
+    /// Holds `current` from now on, in Idle: after the servos were switched on again where
+    /// the arm is (after an assisted exercise, whose soft servo left the arm off its last
+    /// set-point).
+    pub fn hold_at(&mut self, current: JointAngles) -> Result<(), ModeError> {
+        self.require_idle(ModeName::Idle)?;
+        self.hold = current;
+        Ok(())
+    }
+
     /// Brings any motion to rest from `current` (the last commanded state). From Idle or
     /// Stopping this changes nothing; in Learning use `finish_learning`; in Fault it is refused.
     pub fn stop(&mut self, now_s: f64, current: JointState) -> Result<(), ModeError> {
         match self.state {
             State::Idle | State::Stopping(_) => Ok(()),
-            State::Joint(_) | State::Cartesian { .. } | State::Exercise { .. } => {
+            State::Joint(_)
+            | State::Cartesian { .. }
+            | State::Exercise { .. }
+            | State::Assisted { .. } => {
                 let plan = StopPlan::new(now_s, current, self.stop_decel_rad_s2)
                     .map_err(ModeError::Safety)?;
                 self.state = State::Stopping(plan);
@@ -234,6 +372,7 @@ impl ModeMachine {
                 let done = (t_s >= play.duration_s()).then_some(sp.angles);
                 (Command::Track(sp), done)
             }
+            State::Assisted { last, .. } => (Command::Track(*last), None),
             #[cfg(feature = "alloc")]
             State::Learning(recorder) => {
                 recorder.record(now_s, measured);
@@ -257,11 +396,15 @@ impl ModeMachine {
 
     /// A joint-space set-point with its F, by forward kinematics.
     fn track(&self, s: JointState) -> Result<Command, Unreachable> {
-        Ok(Command::Track(JointSetpoint {
+        self.joint_setpoint(s).map(Command::Track)
+    }
+
+    fn joint_setpoint(&self, s: JointState) -> Result<JointSetpoint, Unreachable> {
+        Ok(JointSetpoint {
             f: self.geometry.forward_f(s.angles)?,
             angles: s.angles,
             rates_rad_s: s.rates_rad_s,
-        }))
+        })
     }
 }
 
