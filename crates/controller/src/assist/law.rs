@@ -464,19 +464,42 @@ impl<T: Trajectory> AssistLaw<T> {
         let p = &self.params;
         let a = (patient_n + robot_n) * (1e3 / p.virtual_mass_kg);
         self.a_mm_s2 = clamp_norm(a, p.max_accel_mm_s2);
-        self.v_mm_s = clamp_norm(self.v_mm_s + self.a_mm_s2 * dt, p.max_speed_mm_s);
-        self.x_mm = self.x_mm + self.v_mm_s * dt;
-        // The set-point never leaves the channel: the exercise was checked with its width.
+        let v = clamp_norm(self.v_mm_s + self.a_mm_s2 * dt, p.max_speed_mm_s);
+        self.advance_within_channel(v, dt);
+    }
+
+    /// Moves the virtual point on at `v` for `dt`, never beyond the channel's edge: the
+    /// exercise was checked with the channel's width, so every set-point is one the linkage
+    /// reaches. The speed away from the path is held to what the smooth stop's deceleration
+    /// (`stop_decel_mm_s2`) brings to rest by the edge (173 mm/s on the path, 141 mm/s at the
+    /// free band's edge with the prototype's figures), so that the set-point comes to the edge
+    /// gently, its change of velocity in a cycle at most the patient's push plus that
+    /// deceleration (a speed cut at the edge in one cycle would be a jump of acceleration the
+    /// supervisor trips on). Along the path the speed is not held.
+    fn advance_within_channel(&mut self, v: Point, dt: f64) {
+        let p = self.params;
+        let mut v = v;
+        let path_point = self.path.position(self.nearest(self.progress_s, self.x_mm));
+        let off = self.x_mm - path_point;
+        if let Some(out) = unit(off) {
+            let room_mm = (p.channel_edge_mm - off.norm()).max(0.0);
+            let stoppable = libm::sqrt(2.0 * p.stop_decel_mm_s2 * room_mm);
+            let outward = v.dot(out);
+            if outward > stoppable {
+                v = v - out * (outward - stoppable);
+            }
+        }
+        if dt > 0.0 {
+            self.a_mm_s2 = (v - self.v_mm_s) * (1.0 / dt);
+        }
+        self.v_mm_s = v;
+        self.x_mm = self.x_mm + v * dt;
         let path_point = self.path.position(self.nearest(self.progress_s, self.x_mm));
         let off = self.x_mm - path_point;
         if off.norm() > p.channel_edge_mm
             && let Some(out) = unit(off)
         {
             self.x_mm = path_point + out * p.channel_edge_mm;
-            let outward = self.v_mm_s.dot(out);
-            if outward > 0.0 {
-                self.v_mm_s = self.v_mm_s - out * outward;
-            }
         }
     }
 
@@ -491,9 +514,7 @@ impl<T: Trajectory> AssistLaw<T> {
             return;
         }
         let dir = self.v_mm_s * (1.0 / speed);
-        self.a_mm_s2 = dir * -decel;
-        let new_v = self.v_mm_s + self.a_mm_s2 * dt;
-        self.x_mm = self.x_mm + (self.v_mm_s + new_v) * (0.5 * dt);
-        self.v_mm_s = new_v;
+        let new_v = self.v_mm_s - dir * (decel * dt);
+        self.advance_within_channel(new_v, dt);
     }
 }

@@ -82,6 +82,9 @@ pub struct ModeMachine {
     hold: JointAngles,
     /// How the last assisted exercise ended, and its work.
     assisted: Option<(Outcome, AssistSummary)>,
+    /// The work of the last assisted exercise when it was left, however it ended (a trip, a
+    /// stop, the law's own end).
+    assist_summary: Option<AssistSummary>,
 }
 
 /// One tick of an assisted exercise ([`ModeMachine::tick_assisted`]).
@@ -107,6 +110,7 @@ impl ModeMachine {
             state: State::Idle,
             hold: current,
             assisted: None,
+            assist_summary: None,
         })
     }
 
@@ -228,6 +232,7 @@ impl ModeMachine {
             })
             .map_err(ModeError::Target)?;
         self.assisted = None;
+        self.assist_summary = None;
         self.state = State::Assisted {
             law,
             narrowed,
@@ -275,6 +280,7 @@ impl ModeMachine {
         *last = sp;
         if let AssistState::Finished(outcome) = output.state {
             self.assisted = Some((outcome, *law.summary()));
+            self.assist_summary = Some(*law.summary());
             self.state = State::Idle;
             self.hold = angles;
         }
@@ -295,7 +301,13 @@ impl ModeMachine {
     pub fn assist_summary(&self) -> Option<AssistSummary> {
         match &self.state {
             State::Assisted { law, .. } => Some(*law.summary()),
-            _ => self.assisted.map(|(_, s)| s),
+            _ => self.assist_summary,
+        }
+    }
+
+    fn keep_assist_summary(&mut self) {
+        if let State::Assisted { law, .. } = &self.state {
+            self.assist_summary = Some(*law.summary());
         }
     }
 
@@ -319,6 +331,7 @@ impl ModeMachine {
             | State::Assisted { .. } => {
                 let plan = StopPlan::new(now_s, current, self.stop_decel_rad_s2)
                     .map_err(ModeError::Safety)?;
+                self.keep_assist_summary();
                 self.state = State::Stopping(plan);
                 Ok(())
             }
@@ -331,6 +344,7 @@ impl ModeMachine {
 
     /// A supervisor trip: motors off, whatever the state, until [`ModeMachine::reset`].
     pub fn trip(&mut self, trip: Trip) {
+        self.keep_assist_summary();
         self.state = State::Fault(trip);
     }
 

@@ -1,0 +1,213 @@
+//! Assist as needed through the command line (`exercise run --assist LEVEL`, `--sim-patient`,
+//! `[limits] assist_force_n`; `docs/assist.md`): the run loop plays the assist law on the
+//! simulated device, streamed, on the soft assist gains, with a simulated patient who tries;
+//! passive guidance stays as it was (the golden snapshots of `tests/golden_run.rs` pin it).
+
+mod common;
+
+use std::path::Path;
+
+use common::{Scratch, messages, refused};
+use serde_json::Value;
+
+/// The default `[limits] assist_force_n`: 1657 N mm nominal per motor through k H = 720 mm.
+const CONTINUOUS_FORCE_N: f64 = 1657.0 / 720.0;
+
+fn assisted(s: &Scratch, strength: &str, level: &str) -> Value {
+    s.json(&[
+        "--sim-patient",
+        &format!("strength={strength},seed=7"),
+        "exercise",
+        "run",
+        "figure-eight",
+        "--assist",
+        level,
+    ])
+}
+
+fn number(v: &Value, key: &str) -> f64 {
+    v[key]
+        .as_f64()
+        .unwrap_or_else(|| panic!("{key} is a number in {v}"))
+}
+
+/// Patients of 0, 1, 3 and 10 N at level 50 all complete the figure eight without a trip; the
+/// share of the work that is theirs lies between 0 and 1 and rises with strength (from the
+/// carried 0 N patient's few per cent to the 10 N patient's whole); the robot's force on them
+/// never passes `assist_force_n`; the run is streamed and its log carries both forces every
+/// cycle, within that limit for the robot's.
+#[test]
+fn assisted_patients_complete_and_their_share_rises_with_strength() {
+    let s = Scratch::new("assist-strengths");
+    let mut shares = Vec::new();
+    for strength in ["0", "1", "3", "10"] {
+        let v = assisted(&s, strength, "50");
+        assert_eq!(v["stopped"], "completed", "strength {strength}: {v}");
+        assert_eq!(v["reason"], Value::Null, "{v}");
+        let a = &v["assist"];
+        assert_eq!(a["level"], 50, "{v}");
+        assert_eq!(a["outcome"], "completed", "strength {strength}: {v}");
+        let share = number(a, "patient_work_share");
+        assert!((0.0..=1.0).contains(&share), "{a}");
+        let limit = number(a, "assist_force_n");
+        assert!((limit - CONTINUOUS_FORCE_N).abs() < 1e-9, "{a}");
+        let peak = number(a, "peak_robot_force_n");
+        assert!(peak > 0.1 && peak <= limit + 1e-9, "{a}");
+        // The patient sets the pace: the 0 N patient is carried round more slowly than the
+        // 8 s prescribed, but within the law's allowance of twice that.
+        let took = number(&v, "duration_s");
+        assert!(took > 7.0 && took < 16.0, "strength {strength}: {v}");
+        shares.push(share);
+
+        let log = v["log"].as_str().unwrap();
+        let hand = messages(Path::new(log), "/force/hand");
+        let robot = messages(Path::new(log), "/force/assist");
+        let samples = v["samples"].as_u64().unwrap() as usize;
+        assert!(
+            hand.len() + 2 >= samples && hand.len() <= samples + 2,
+            "{} hand forces for {samples} samples",
+            hand.len()
+        );
+        assert_eq!(hand.len(), robot.len());
+        for m in &robot {
+            let f = number(m, "x_n").hypot(number(m, "y_n"));
+            assert!(f <= limit + 1e-9, "{m}");
+        }
+        let safety = messages(Path::new(log), "/safety");
+        assert!(safety.is_empty(), "no trip, no stop: {safety:?}");
+    }
+    assert!(shares[0] < 0.1, "{shares:?}");
+    assert!(shares[1] > 0.2 && shares[1] < 0.8, "{shares:?}");
+    assert!(
+        shares.windows(2).all(|w| w[1] >= w[0] - 0.01),
+        "{shares:?}"
+    );
+    assert!(shares[3] > shares[1] + 0.3, "{shares:?}");
+}
+
+/// A patient stronger than the robot: in passive guidance a 5 N pull trips the current limit
+/// (the robot holds the path), while at level 50 the 10 N patient who tries moves the arm
+/// without a trip, the motors' current staying under it.
+#[test]
+fn a_strong_patient_moves_the_arm_with_assistance_and_trips_passive_guidance() {
+    let s = Scratch::new("assist-strong");
+    let v = assisted(&s, "10", "50");
+    assert_eq!(v["stopped"], "completed", "{v}");
+    assert_eq!(v["assist"]["outcome"], "completed", "{v}");
+    let log = v["log"].as_str().unwrap();
+    let peak_a = messages(Path::new(log), "/board/status")
+        .iter()
+        .filter_map(|m| m["current_a"].as_f64())
+        .fold(0.0, f64::max);
+    assert!(peak_a < 2.5, "{peak_a} A");
+
+    let out = s.run(&[
+        "--json",
+        "--sim-fault",
+        "hand=5",
+        "exercise",
+        "run",
+        "figure-eight",
+    ]);
+    assert_eq!(out.status.code(), Some(1), "{out:?}");
+    let passive: Value = serde_json::from_slice(&out.stdout).unwrap();
+    assert_eq!(passive["stopped"], "fault", "{passive}");
+    assert!(
+        passive["reason"].as_str().unwrap().contains("current"),
+        "{passive}"
+    );
+    assert!(passive.get("assist").is_none(), "{passive}");
+}
+
+/// `--assist 100` is the default, passive guidance: the same figures to the bit as without
+/// the option, and no assist block.
+#[test]
+fn assist_100_is_the_passive_default() {
+    let s = Scratch::new("assist-passive");
+    let plain = s.json(&["exercise", "run", "circle"]);
+    let hundred = s.json(&["exercise", "run", "circle", "--assist", "100"]);
+    assert!(plain.get("assist").is_none() && hundred.get("assist").is_none());
+    for key in ["duration_s", "samples", "rms_error_mm", "max_error_mm", "joints"] {
+        assert_eq!(plain[key], hundred[key], "{key}");
+    }
+    let log = hundred["log"].as_str().unwrap();
+    assert!(messages(Path::new(log), "/force/hand").is_empty());
+}
+
+/// Refused before anything moves, exit status 2 and one line naming what is wrong: a level
+/// outside the engine's range, an `assist_force_n` above what the device allows (the line
+/// names the largest value and the key), `--sim-patient` on a port or beside `hand=N` or
+/// badly given, and behind `sim serve`.
+#[test]
+fn refusals_name_what_is_wrong() {
+    let s = Scratch::new("assist-refused");
+    refused(
+        &s.run(&["exercise", "run", "figure-eight", "--assist", "101"]),
+        "-100 ..= 100",
+    );
+    refused(
+        &s.run(&["exercise", "run", "figure-eight", "--assist", "-150"]),
+        "assist level -150",
+    );
+    refused(
+        &s.run(&["exercise", "run", "figure-eight", "--assist", "fifty"]),
+        "whole number",
+    );
+    let config = s.0.join("strong.toml");
+    std::fs::write(&config, "[limits]\nassist_force_n = 5.0\n").unwrap();
+    refused(
+        &s.run(&[
+            "--config",
+            config.to_str().unwrap(),
+            "exercise",
+            "run",
+            "figure-eight",
+            "--assist",
+            "50",
+        ]),
+        "assist_force_n = 5 N is more than this device allows: at most 3.68 N",
+    );
+    refused(
+        &s.run(&[
+            "--sim-patient",
+            "strength=3",
+            "--port",
+            "/dev/null",
+            "exercise",
+            "run",
+            "figure-eight",
+            "--assist",
+            "50",
+        ]),
+        "--sim-patient is a simulated patient on the simulated device only: leave out --port",
+    );
+    refused(
+        &s.run(&[
+            "--sim-patient",
+            "strength=3",
+            "--sim-fault",
+            "hand=2",
+            "exercise",
+            "run",
+            "figure-eight",
+        ]),
+        "both put a hand on F",
+    );
+    refused(
+        &s.run(&[
+            "--sim-patient",
+            "strength=99",
+            "exercise",
+            "run",
+            "figure-eight",
+        ]),
+        "strength = '99' is outside 0 ..= 50 N",
+    );
+    refused(
+        &s.run(&["--sim-patient", "strength=3", "sim", "serve"]),
+        "--sim-patient acts on the in-process simulated device only",
+    );
+    let logs = s.0.join("logs");
+    let left = std::fs::read_dir(&logs).map_or(0, |d| d.count());
+    assert_eq!(left, 0, "a refused run leaves no log");
+}
