@@ -119,6 +119,33 @@ fn a_strong_patient_moves_the_arm_with_assistance_and_trips_passive_guidance() {
     assert!(passive.get("assist").is_none(), "{passive}");
 }
 
+/// The law's smooth stops end the exercise early with their names, no supervisor rule
+/// tripping: at level 0 a patient who does not move stalls (after twice the prescribed 8 s);
+/// a strong patient under resistance, pulling across a lobe of the figure eight towards the
+/// target ahead, leaves the channel. Each is a `/safety` event of its own kind.
+#[test]
+fn the_laws_smooth_stops_end_the_exercise_with_their_reasons() {
+    let s = Scratch::new("assist-stops");
+    for (level, strength, reason) in [("0", "0", "stalled"), ("-50", "10", "left_channel")] {
+        let v = assisted(&s, strength, level);
+        assert_eq!(v["stopped"], "completed", "{v}");
+        let a = &v["assist"];
+        assert_eq!(a["outcome"], reason, "{v}");
+        assert!(a["stop_reason"].is_string(), "{v}");
+        assert!(number(a, "peak_robot_force_n") <= number(a, "assist_force_n") + 1e-9);
+        let log = v["log"].as_str().unwrap();
+        let safety = messages(Path::new(log), "/safety");
+        assert_eq!(safety.len(), 1, "{safety:?}");
+        assert_eq!(safety[0]["kind"], reason, "{safety:?}");
+        assert_eq!(safety[0]["action"], "assist_smooth_stop", "{safety:?}");
+        if reason == "stalled" {
+            let took = number(&v, "duration_s");
+            assert!((took - 16.0).abs() < 0.5, "{v}");
+            assert!(number(a, "patient_work_share") < 0.05, "{v}");
+        }
+    }
+}
+
 /// `--assist 100` is the default, passive guidance: the same figures to the bit as without
 /// the option, and no assist block.
 #[test]
