@@ -78,10 +78,7 @@ fn assisted_patients_complete_and_their_share_rises_with_strength() {
     }
     assert!(shares[0] < 0.1, "{shares:?}");
     assert!(shares[1] > 0.2 && shares[1] < 0.8, "{shares:?}");
-    assert!(
-        shares.windows(2).all(|w| w[1] >= w[0] - 0.01),
-        "{shares:?}"
-    );
+    assert!(shares.windows(2).all(|w| w[1] >= w[0] - 0.01), "{shares:?}");
     assert!(shares[3] > shares[1] + 0.3, "{shares:?}");
 }
 
@@ -154,7 +151,13 @@ fn assist_100_is_the_passive_default() {
     let plain = s.json(&["exercise", "run", "circle"]);
     let hundred = s.json(&["exercise", "run", "circle", "--assist", "100"]);
     assert!(plain.get("assist").is_none() && hundred.get("assist").is_none());
-    for key in ["duration_s", "samples", "rms_error_mm", "max_error_mm", "joints"] {
+    for key in [
+        "duration_s",
+        "samples",
+        "rms_error_mm",
+        "max_error_mm",
+        "joints",
+    ] {
         assert_eq!(plain[key], hundred[key], "{key}");
     }
     let log = hundred["log"].as_str().unwrap();

@@ -330,3 +330,44 @@ proptest! {
         }
     }
 }
+
+/// A strong patient pulling straight across the path (10 N, far more than the walls' 2.3 N)
+/// under resistance: the set-point never goes beyond the channel's edge, and comes to it
+/// gently, its velocity changing in a cycle by at most the patient's push (the acceleration
+/// cap) plus the smooth stop's deceleration. Before, its outward speed was cut at the edge in
+/// one cycle: through the command line the commanded acceleration tripped the supervisor.
+#[test]
+fn a_set_point_pulled_off_the_path_comes_to_the_channels_edge_gently() {
+    let p = AssistParams::PROTOTYPE;
+    // Rising over a second (10 N/s): a step would be a spasm-like pull, which stops the law.
+    let r = start_run(&line(), -50, 3.0, |t, _, _, _| {
+        Point::new(0.0, 10.0 * t.min(1.0))
+    });
+    let mut before = Point::ORIGIN;
+    for (input, out) in &r.steps {
+        let off_mm = out.setpoint.position.y_mm - 420.0;
+        assert!(
+            off_mm <= p.channel_edge_mm + 1e-9,
+            "{off_mm} mm at {}",
+            input.t_s
+        );
+        let change = (out.setpoint.velocity_mm_s - before).norm() / CYCLE_S;
+        assert!(
+            change <= p.max_accel_mm_s2 + p.stop_decel_mm_s2 + 1e-6,
+            "{change} mm/s^2 at {}",
+            input.t_s
+        );
+        before = out.setpoint.velocity_mm_s;
+    }
+    // The set-point did reach the edge (the pull is far beyond the walls).
+    let farthest = r
+        .steps
+        .iter()
+        .map(|(_, o)| o.setpoint.position.y_mm - 420.0)
+        .fold(0.0, f64::max);
+    assert!(
+        farthest > 0.9 * p.channel_edge_mm,
+        "{farthest} mm, {:?}",
+        r.outcome
+    );
+}

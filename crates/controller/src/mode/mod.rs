@@ -47,6 +47,9 @@ pub enum Command {
     Off,
 }
 
+// The assisted state carries the law and its path by value: the crate builds without an
+// allocator (no `Box`), and there is one machine per run, so its size costs nothing.
+#[allow(clippy::large_enum_variant)]
 #[derive(Debug, Clone, PartialEq)]
 enum State {
     Idle,

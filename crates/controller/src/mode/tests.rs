@@ -205,3 +205,120 @@ fn learning_records_and_replays_a_smoothed_path() {
     assert!(exercise.check(&g, &WorkspaceCheck::DEFAULT).is_ok());
     assert!(m.finish_learning(centre_pose()).is_err());
 }
+
+fn figure_eight_play() -> CheckedExercise {
+    let kind = ExerciseKind::FigureEight;
+    Exercise::new(kind, &ExerciseParams::defaults(kind))
+        .unwrap()
+        .check(&Geometry::prototype(), &WorkspaceCheck::DEFAULT)
+        .unwrap()
+}
+
+/// An assisted exercise is one more mode: started from Idle only and not at level 100, it
+/// yields the law's set-point each tick through the geometry (angles for its F), and once the
+/// law has come to rest (a still patient carried round at level 60) the machine is Idle,
+/// holding where the law ended, with the law's outcome and work.
+#[test]
+fn an_assisted_exercise_runs_the_law_to_its_end_and_returns_to_idle() {
+    use crate::assist::{AssistInput, AssistLevel, AssistParams, Outcome};
+    let play = figure_eight_play();
+    let start = play.setpoint(0.0).unwrap().angles;
+    let mut m = ModeMachine::new(Geometry::prototype(), start, DECEL_RAD_S2).unwrap();
+    assert_eq!(
+        m.start_assisted(play.clone(), AssistLevel::PASSIVE, AssistParams::PROTOTYPE),
+        Err(ModeError::Assist(crate::assist::LawError::Passive))
+    );
+    let level = AssistLevel::new(60).unwrap();
+    m.start_assisted(play.clone(), level, AssistParams::PROTOTYPE)
+        .unwrap();
+    assert_eq!(m.mode(), ModeName::Assisted);
+    assert!(matches!(
+        m.start_exercise(0.0, play.clone()),
+        Err(ModeError::NotAllowed { .. })
+    ));
+    let g = Geometry::prototype();
+    let mut f = g.forward_f(start).unwrap();
+    let mut v = Point::ORIGIN;
+    let mut t_s = 0.0;
+    let mut last = None;
+    while m.mode() == ModeName::Assisted {
+        let tick = m
+            .tick_assisted(&AssistInput {
+                t_s,
+                measured_f_mm: f,
+                measured_v_mm_s: v,
+                patient_force_n: Point::ORIGIN,
+                force_resolved: true,
+            })
+            .unwrap()
+            .expect("an assisted tick");
+        let sp = setpoint(tick.command);
+        assert!(g.forward_f(sp.angles).unwrap().distance(sp.f) < 1e-6);
+        assert_eq!(sp.f, tick.output.setpoint.position);
+        f = sp.f;
+        v = tick.output.setpoint.velocity_mm_s;
+        last = Some(sp);
+        t_s += 0.02;
+        assert!(t_s < 20.0, "never finished");
+    }
+    let (outcome, summary) = m.assisted().expect("an outcome");
+    assert_eq!(outcome, Outcome::Completed);
+    assert!(summary.robot_work_j > 0.0 && summary.patient_work_share() == 0.0);
+    // Idle holds where the law ended; tick_assisted is no longer the machine's.
+    let held = setpoint(m.tick(t_s, start).unwrap());
+    assert_eq!(held.angles, last.unwrap().angles);
+    assert_eq!(
+        m.tick_assisted(&AssistInput {
+            t_s,
+            measured_f_mm: f,
+            measured_v_mm_s: Point::ORIGIN,
+            patient_force_n: Point::ORIGIN,
+            force_resolved: true,
+        }),
+        Ok(None)
+    );
+}
+
+/// The channel around an exercise is checked before the law is started: the figure eight
+/// scaled up to the edge of the workspace passes its own check but not with the 30 mm
+/// channel around it.
+#[test]
+fn an_assisted_exercise_whose_channel_leaves_the_workspace_is_refused() {
+    use crate::assist::{AssistLevel, AssistParams};
+    let kind = ExerciseKind::FigureEight;
+    let g = Geometry::prototype();
+    // The largest scale the workspace check passes, to a hundredth.
+    let mut scale = 1.0;
+    while Exercise::new(
+        kind,
+        &ExerciseParams {
+            scale: scale + 0.01,
+            ..ExerciseParams::defaults(kind)
+        },
+    )
+    .unwrap()
+    .check(&g, &WorkspaceCheck::DEFAULT)
+    .is_ok()
+    {
+        scale += 0.01;
+        assert!(scale < 10.0);
+    }
+    let play = Exercise::new(
+        kind,
+        &ExerciseParams {
+            scale,
+            ..ExerciseParams::defaults(kind)
+        },
+    )
+    .unwrap()
+    .check(&g, &WorkspaceCheck::DEFAULT)
+    .unwrap();
+    let mut m = machine();
+    let level = AssistLevel::new(50).unwrap();
+    assert!(matches!(
+        m.start_assisted(play, level, AssistParams::PROTOTYPE),
+        Err(ModeError::Channel(CheckError::Refused(_)))
+    ));
+    assert_eq!(m.mode(), ModeName::Idle);
+    assert!(figure_eight_play().check_channel(30.0).is_ok());
+}
