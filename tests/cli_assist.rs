@@ -241,3 +241,74 @@ fn refusals_name_what_is_wrong() {
     let left = std::fs::read_dir(&logs).map_or(0, |d| d.count());
     assert_eq!(left, 0, "a refused run leaves no log");
 }
+
+fn session(s: &Scratch, strength: f64, assist: Option<&str>) -> Value {
+    let spec = format!("strength={strength},seed=7");
+    let mut args = vec![
+        "--sim-patient",
+        &spec,
+        "exercise",
+        "run",
+        "figure-eight",
+        "--patient",
+        "P1",
+    ];
+    if let Some(level) = assist {
+        args.extend(["--assist", level]);
+    }
+    s.json(&args)
+}
+
+fn stored_level(s: &Scratch) -> Value {
+    s.json(&["patient", "show", "P1"])["assist_level"].clone()
+}
+
+/// The level is stored per patient and moves by the progression rule after each assisted
+/// session: a patient who completes on their own gets a step less help next time, one who
+/// stalls a step more, one who completes but slowly keeps theirs; a session without
+/// `--assist` plays the stored level; passive guidance and a patient with no stored level are
+/// left as they were. Over ten sessions of a patient whose strength grows from 0.5 to 10 N the
+/// level falls from 90, never more than one step a session.
+#[test]
+fn the_patients_level_is_stored_and_progresses_after_each_session() {
+    let s = Scratch::new("assist-progression");
+    s.json(&["patient", "add", "P1", "--arm", "right"]);
+    let first = session(&s, 0.0, None);
+    assert!(
+        first.get("assist").is_none(),
+        "no stored level: passive {first}"
+    );
+    assert_eq!(stored_level(&s), Value::Null);
+
+    let strong = session(&s, 3.0, Some("50"));
+    assert_eq!(strong["assist"]["level"], 50, "{strong}");
+    assert_eq!(strong["assist"]["next_level"], 40, "{strong}");
+    assert_eq!(stored_level(&s), 40);
+    let again = session(&s, 3.0, None);
+    assert_eq!(again["assist"]["level"], 40, "{again}");
+    assert_eq!(stored_level(&s), 30);
+    let still = session(&s, 0.0, None);
+    assert_eq!(still["assist"]["outcome"], "stalled", "{still}");
+    assert_eq!(stored_level(&s), 40);
+    let slow = session(&s, 0.0, None);
+    assert_eq!(slow["assist"]["outcome"], "completed", "{slow}");
+    assert!(number(&slow, "duration_s") > 1.25 * 8.0, "{slow}");
+    assert_eq!(stored_level(&s), 40, "a slow completion holds the level");
+    let passive = session(&s, 3.0, Some("100"));
+    assert!(passive.get("assist").is_none(), "{passive}");
+    assert_eq!(stored_level(&s), 40, "passive guidance leaves the level");
+
+    let mut levels = vec![90];
+    for k in 0..10 {
+        let strength = 0.5 + 9.5 * f64::from(k) / 9.0;
+        let level = levels.last().copied().unwrap();
+        let v = session(&s, strength, (k == 0).then_some("90"));
+        assert_eq!(v["assist"]["level"], level, "{v}");
+        let next = v["assist"]["next_level"].as_i64().unwrap();
+        assert!((next - level).abs() <= 10, "{level} -> {next}");
+        levels.push(next);
+    }
+    println!("strength 0.5 -> 10 N over ten sessions: levels {levels:?}");
+    assert!(levels[10] < 90, "{levels:?}");
+    assert!(levels.windows(2).all(|w| w[1] <= w[0]), "{levels:?}");
+}

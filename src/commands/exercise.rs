@@ -59,9 +59,10 @@ pub struct RunArgs {
     /// carries the arm along the path at the prescribed pace; 1 to 99 the patient leads and
     /// the robot helps along the path, with up to LEVEL % of [limits] assist_force_n, when
     /// they fall behind; 0 active, no help, only the channel's walls; negative resistive, the
-    /// robot opposes the motion with up to -LEVEL % of it.
-    #[arg(long, value_name = "LEVEL", default_value = "100", value_parser = parse_assist_level, allow_negative_numbers = true)]
-    pub assist: AssistLevel,
+    /// robot opposes the motion with up to -LEVEL % of it [default: the patient's stored level,
+    /// where the progression rule left it after their last assisted session, else 100].
+    #[arg(long, value_name = "LEVEL", value_parser = parse_assist_level, allow_negative_numbers = true)]
+    pub assist: Option<AssistLevel>,
 }
 
 /// An assist level, with the engine's own refusal (the range, what each end means).

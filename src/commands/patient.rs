@@ -123,6 +123,9 @@ struct PatientDetails {
     prescriptions: Vec<Prescription>,
     /// VARONE's resistance levels, `[pronosupination, deviation, flexion]`, if set.
     varone_levels: Option<[u8; 3]>,
+    /// The assist level of their next session without `--assist`, if an assisted session
+    /// stored one (`docs/assist.md`, progression).
+    assist_level: Option<i8>,
     sessions: usize,
 }
 
@@ -174,6 +177,10 @@ pub fn run(cmd: &PatientCommand, config: &Config, global: &Context) -> anyhow::R
                     .varone_levels(id)
                     .map_err(refuse_user_errors)?
                     .map(|r| r.levels),
+                assist_level: store
+                    .assist_level(id)
+                    .map_err(refuse_user_errors)?
+                    .map(nurse_controller::assist::AssistLevel::percent),
                 sessions: store.sessions(Some(id)).map_err(refuse_user_errors)?.len(),
                 patient,
             };
@@ -204,6 +211,9 @@ pub fn run(cmd: &PatientCommand, config: &Config, global: &Context) -> anyhow::R
                     text.push_str(&format!(
                         "\n  varone levels: pronosupination {p}, deviation {dv}, flexion {f}"
                     ));
+                }
+                if let Some(level) = d.assist_level {
+                    text.push_str(&format!("\n  assist level: {level}"));
                 }
                 text
             })

@@ -319,7 +319,7 @@ impl Runs {
             runs: Arc::clone(self),
             answer: Mutex::new(Some(answer)),
         };
-        let outcome = prepare(request, &self.config, &self.global).and_then(|(play, params)| {
+        let outcome = prepare(request, &self.config, &self.global).and_then(|(play, params, _)| {
             let name = play.exercise().name().to_owned();
             play_checked_live(
                 play,

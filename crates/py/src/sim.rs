@@ -48,7 +48,7 @@ pub(crate) fn run_exercise<'py>(
         center_mm: centre_mm.map(|(x, y)| [x, y]),
         duration_s: period_s,
         patient,
-        assist: nurse_controller::assist::AssistLevel::PASSIVE,
+        assist: Some(nurse_controller::assist::AssistLevel::PASSIVE),
     };
     let global = Context::simulated(data_dir, config);
     let result = py.detach(|| {

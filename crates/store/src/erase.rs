@@ -92,6 +92,7 @@ impl Store {
         let recordings = tx.execute("DELETE FROM recordings WHERE patient_id = ?1", [id])?;
         let prescriptions = tx.execute("DELETE FROM prescriptions WHERE patient_id = ?1", [id])?;
         tx.execute("DELETE FROM varone_levels WHERE patient_id = ?1", [id])?;
+        tx.execute("DELETE FROM assist_levels WHERE patient_id = ?1", [id])?;
         tx.execute("DELETE FROM patients WHERE id = ?1", [id])?;
         tx.commit()?;
         self.conn.execute_batch("VACUUM")?;

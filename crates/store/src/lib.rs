@@ -20,6 +20,7 @@
 //! dose's limits a stored prescription is checked against are the exercises' own
 //! (`nurse_controller::exercise::dose`).
 
+mod assist;
 pub mod backup;
 mod check;
 mod erase;

@@ -174,6 +174,13 @@ const MIGRATIONS: &[&str] = &[
     ALTER TABLE sessions ADD COLUMN varone_motion TEXT;
     ALTER TABLE sessions ADD COLUMN varone_levels TEXT;
     ALTER TABLE sessions ADD COLUMN varone_rms_error_deg REAL;",
+    // 4: assist as needed: a patient's assist level (-100 .. 100 percent, 100 passive), where
+    // the progression rule left it after their last assisted session.
+    "CREATE TABLE assist_levels (
+        patient_id TEXT PRIMARY KEY REFERENCES patients(id) ON DELETE CASCADE,
+        level INTEGER NOT NULL CHECK (level BETWEEN -100 AND 100),
+        updated_at TEXT NOT NULL DEFAULT (strftime('%Y-%m-%dT%H:%M:%SZ', 'now'))
+    );",
 ];
 
 /// The schema version this build writes.

@@ -82,7 +82,7 @@ impl Customisation {
             center_mm: self.center_mm,
             duration_s: self.duration_s,
             patient: self.patient.clone(),
-            assist: nurse_controller::assist::AssistLevel::PASSIVE,
+            assist: Some(nurse_controller::assist::AssistLevel::PASSIVE),
         }
     }
 }
@@ -113,7 +113,7 @@ pub async fn preview(State(state): State<AppState>, bytes: Bytes) -> ApiResult<J
     let custom: Customisation = body(&bytes)?;
     let (config, global) = (state.config.clone(), state.global.clone());
     blocking(move || {
-        let (play, params) = prepare(&custom.request(), &config, &global)?;
+        let (play, params, _) = prepare(&custom.request(), &config, &global)?;
         Ok(Json(json!({
             "exercise": play.exercise().name(),
             "duration_s": play.duration_s(),

@@ -2,7 +2,7 @@
 //! (the exercise and its customisation, from the command line, the interface or Python), the
 //! checks, the approach to its start, the run and the stored session, and the figures.
 
-use nurse_controller::assist::{AssistLevel, Outcome};
+use nurse_controller::assist::{AssistLevel, Outcome, Progression, RepetitionResult};
 use nurse_controller::exercise::{
     ArmModel, ArmSide, CheckError, CheckedExercise, Exercise, ExerciseKind, ExerciseParams,
 };
@@ -38,8 +38,10 @@ pub struct ExerciseRequest {
     pub duration_s: Option<f64>,
     /// The patient: arm side and lengths, prescription, and the history the session joins.
     pub patient: Option<String>,
-    /// How much the robot does (`--assist`): 100, passive guidance, by default.
-    pub assist: AssistLevel,
+    /// How much the robot does (`--assist`). Left out: the patient's stored level (where the
+    /// progression rule left it after their last assisted session), else 100, passive
+    /// guidance.
+    pub assist: Option<AssistLevel>,
 }
 
 /// The result of playing an exercise (`exercise run`, `learn replay`; `docs/cli.md`), plus
@@ -102,6 +104,11 @@ pub struct AssistFigures {
     pub peak_robot_force_n: f64,
     /// The limit on it, N (`[limits] assist_force_n`).
     pub assist_force_n: f64,
+    /// For a patient: the level the progression rule stores for their next session
+    /// (`Progression::DEFAULT`), when the law ended the exercise (completed or stopped) at a
+    /// level the rule moves (0 to 99; a resistive level is the therapist's to change).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub next_level: Option<i8>,
 }
 
 /// What the exercise cost the bus: the traffic both ways while it played.
@@ -190,6 +197,9 @@ impl ExerciseResult {
                 a.peak_robot_force_n,
                 a.assist_force_n
             ));
+            if let Some(next) = a.next_level {
+                text.push_str(&format!("; the next session at level {next}"));
+            }
         }
         text.push_str(&format!("\n  log: {}", self.log));
         text
@@ -215,7 +225,7 @@ pub fn prepare(
     args: &ExerciseRequest,
     config: &Config,
     global: &Context,
-) -> anyhow::Result<(CheckedExercise, ExerciseParams)> {
+) -> anyhow::Result<(CheckedExercise, ExerciseParams, AssistLevel)> {
     let kind = ExerciseKind::from_name(&args.name).ok_or_else(|| {
         let names: Vec<_> = ExerciseKind::ALL.iter().map(|k| k.name()).collect();
         Refusal::new(format!(
@@ -225,6 +235,7 @@ pub fn prepare(
         ))
     })?;
     let mut params = ExerciseParams::defaults(kind);
+    let mut assist = args.assist.unwrap_or_default();
     if let Some(id) = &args.patient {
         let store = open_store(global)?;
         let patient = store.patient(id).map_err(refuse_user_errors)?;
@@ -237,6 +248,11 @@ pub fn prepare(
             forearm_mm: patient.forearm_mm,
             ..ArmModel::MEAN_ADULT
         };
+        if args.assist.is_none()
+            && let Some(stored) = store.assist_level(id).map_err(refuse_user_errors)?
+        {
+            assist = stored;
+        }
         if let Some(rx) = store
             .latest_prescription(id, kind.name())
             .map_err(refuse_user_errors)?
@@ -264,10 +280,10 @@ pub fn prepare(
         params.period_s = d;
     }
     let play = check_params(kind, &params, config)?;
-    if !args.assist.is_passive() {
+    if !assist.is_passive() {
         refuse_channel(&play, config)?;
     }
-    Ok((play, params))
+    Ok((play, params, assist))
 }
 
 /// Refuses an assisted exercise whose channel (the law's `channel_edge_mm` around the path,
@@ -319,7 +335,7 @@ pub fn check_prescription(
             .or(defaults.map(|d| [d.centre.x_mm, d.centre.y_mm])),
         duration_s: rx.duration_s.or(defaults.map(|d| d.period_s)),
         patient: Some(rx.patient_id.clone()),
-        assist: AssistLevel::PASSIVE,
+        assist: Some(AssistLevel::PASSIVE),
     };
     prepare(&request, config, global).map(drop)
 }
@@ -387,13 +403,19 @@ pub fn run_exercise_riding(
     config: &Config,
     global: &Context,
 ) -> anyhow::Result<ExerciseResult> {
-    if ride.is_some() && !args.assist.is_passive() {
+    if ride.is_some() && args.assist.is_some_and(|l| !l.is_passive()) {
         return Err(Refusal::new(
             "--assist below 100 with VARONE riding on F is not built: the force estimate's model of the linkage does not carry the wrist; leave out --assist or the --varone options",
         )
         .into());
     }
-    let (play, params) = prepare(args, config, global)?;
+    let (play, params, assist) = prepare(args, config, global)?;
+    // A 5-DoF session is passive guidance, whatever level the patient has stored.
+    let assist = if ride.is_some() {
+        AssistLevel::PASSIVE
+    } else {
+        assist
+    };
     let name = play.exercise().name().to_owned();
     play_repeated(
         play,
@@ -403,11 +425,33 @@ pub fn run_exercise_riding(
         global,
         None,
         params.repetitions,
-        Movement {
-            ride,
-            assist: args.assist,
-        },
+        Movement { ride, assist },
     )
+}
+
+/// The level after a session at `level` that the law ended with `outcome`, by the progression
+/// rule (`Progression::DEFAULT`, one result for the exercise), or `None` for a level the rule
+/// does not move: a resistive one (the therapist's choice; the rule's floor is 0).
+fn progressed(
+    level: AssistLevel,
+    outcome: Outcome,
+    summary: &nurse_controller::assist::AssistSummary,
+    planned_s: f64,
+) -> Option<AssistLevel> {
+    let rule = Progression::DEFAULT;
+    if level < rule.floor || level.is_passive() {
+        return None;
+    }
+    let result = RepetitionResult {
+        outcome,
+        time_ratio: if planned_s > 0.0 {
+            summary.elapsed_s / planned_s
+        } else {
+            f64::INFINITY
+        },
+        patient_work_share: summary.patient_work_share(),
+    };
+    Some(rule.next_level(level, &[result]))
 }
 
 /// The assist block of an assisted exercise's result: how the law ended it (if it did: a trip
@@ -435,6 +479,7 @@ fn assist_figures(
         robot_work_j: summary.robot_work_j,
         peak_robot_force_n: summary.peak_robot_force_n,
         assist_force_n: config.run.assist_force_n,
+        next_level: None,
     }
 }
 
@@ -707,7 +752,7 @@ fn play_repeated(
         (_, Some((first, last))) => (last - first).clamp(0.0, duration_s),
         (_, None) => 0.0,
     };
-    let result = ExerciseResult {
+    let mut result = ExerciseResult {
         exercise: name,
         duration_s: played_s,
         planned_s: duration_s,
@@ -724,6 +769,20 @@ fn play_repeated(
         varone: riding.as_ref().map(RideHandle::figures),
         assist: assisted.then(|| assist_figures(assist, motion_assist, config)),
     };
+    // The patient's level for their next session, by the progression rule on how the law
+    // ended this one (a trip or the emergency stop says nothing of their ability).
+    let next_level = match (patient, &motion_assist.0) {
+        (Some(id), Some((outcome, summary))) if assisted => {
+            progressed(assist, *outcome, summary, duration_s).map(|next| (id, next))
+        }
+        _ => None,
+    };
+    if let Some((id, next)) = next_level {
+        store.set_assist_level(id, next)?;
+        if let Some(a) = result.assist.as_mut() {
+            a.next_level = Some(next.percent());
+        }
+    }
     if let Some(v) = &result.varone {
         store.record_varone(
             session,
