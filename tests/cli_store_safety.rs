@@ -113,6 +113,7 @@ fn many_processes_opening_a_new_folder_at_once_all_succeed() {
         assert_eq!(
             tables,
             [
+                "assist_levels",
                 "outbox",
                 "patients",
                 "prescriptions",
