@@ -312,3 +312,44 @@ fn the_patients_level_is_stored_and_progresses_after_each_session() {
     assert!(levels[10] < 90, "{levels:?}");
     assert!(levels.windows(2).all(|w| w[1] <= w[0]), "{levels:?}");
 }
+
+/// The RMS distance between the estimated force (`/force/hand`) and the simulated patient's
+/// true one (`/sim/hand`), cycle by cycle, N.
+fn estimate_rms_error_n(log: &str) -> f64 {
+    let hand = messages(Path::new(log), "/force/hand");
+    let truth = messages(Path::new(log), "/sim/hand");
+    assert_eq!(hand.len(), truth.len());
+    assert!(!hand.is_empty());
+    let sum: f64 = hand
+        .iter()
+        .zip(&truth)
+        .map(|(h, t)| {
+            assert_eq!(h["t_s"], t["t_s"]);
+            (number(h, "x_n") - number(t, "x_n")).powi(2)
+                + (number(h, "y_n") - number(t, "y_n")).powi(2)
+        })
+        .sum();
+    (sum / hand.len() as f64).sqrt()
+}
+
+/// The force estimate through the run loop against the simulated patient's true force, both
+/// in the log: at rest (a still patient at level 0, whom the wheels' stiction holds), and in
+/// motion round the figure eight (carried at level 50, and patients of 1, 3 and 10 N). The
+/// estimate is never fed the truth: the truth is the physics', logged beside it on the
+/// simulated device only.
+#[test]
+fn the_force_estimate_is_judged_against_the_simulated_patients_true_force() {
+    let s = Scratch::new("assist-estimate");
+    for (level, strength, bound_n) in [
+        ("0", "0", 0.15),
+        ("50", "0", 0.4),
+        ("50", "1", 0.8),
+        ("50", "3", 1.0),
+        ("50", "10", 1.5),
+    ] {
+        let v = assisted(&s, strength, level);
+        let rms = estimate_rms_error_n(v["log"].as_str().unwrap());
+        println!("level {level}, strength {strength} N: estimate error {rms:.3} N RMS");
+        assert!(rms < bound_n, "level {level}, strength {strength}: {rms} N");
+    }
+}

@@ -58,6 +58,12 @@ fn show_simulated_patient(link: &mut DeviceLink, target_mm: Point) {
     }
 }
 
+/// The simulated patient's force on F from the physics; `None` on a real link.
+fn simulated_patient_force(link: &DeviceLink) -> Option<Point> {
+    link.simulated()
+        .map(|device| device.bus().plant().patient_force_n())
+}
+
 /// A device that did not connect: not homed (or its record not writable) is refused input,
 /// exit 2, nothing energised; the bus failing is a fault.
 #[must_use]
@@ -204,6 +210,7 @@ impl DeviceRun {
         };
         let mut player = Player::new(device, geometry, supervisor, Some(log), stop);
         player.set_patient_view(Some(show_simulated_patient));
+        player.set_patient_truth(Some(simulated_patient_force));
         let here = player
             .device()
             .read()

@@ -587,7 +587,12 @@ fn play_repeated(
                 ..PlantConfig::default()
             };
             let stop = live.map_or_else(EmergencyStop::new, |l| l.stop.clone());
-            DeviceRun::open_with_topics(global, config, &name, plant, stop, &Topic::ASSIST)?
+            let topics: &[Topic] = if global.port.is_none() {
+                &Topic::ASSIST_SIMULATED
+            } else {
+                &Topic::ASSIST
+            };
+            DeviceRun::open_with_topics(global, config, &name, plant, stop, topics)?
         }
         (Some(live), None) => DeviceRun::open_stopped_by(global, config, &name, live.stop.clone())?,
         (None, None) => DeviceRun::open(global, config, &name)?,

@@ -131,7 +131,13 @@ pub struct Player<T: Transport + Clock> {
     /// Shows the patient the target of each cycle (on the simulated device, a simulated
     /// patient who tries follows it; elsewhere nothing).
     patient_view: Option<PatientView<T>>,
+    /// The patient's true force on F, where the link knows it (the simulated device's
+    /// physics): logged beside the estimate of an assisted exercise, never fed to the law.
+    patient_truth: Option<PatientTruth<T>>,
 }
+
+/// The patient's true force on F, N, if the link can tell it.
+pub type PatientTruth<T> = fn(&T) -> Option<Point>;
 
 /// Shows the patient on the other end of the link where to go, mm: what the screen shows them
 /// (the set-point in passive guidance, the law's target when assisted).
@@ -163,7 +169,13 @@ impl<T: Transport + Clock> Player<T> {
             companion: None,
             interaction: None,
             patient_view: None,
+            patient_truth: None,
         }
+    }
+
+    /// Sets how the patient's true force is read, for the log (the simulated device).
+    pub fn set_patient_truth(&mut self, truth: Option<PatientTruth<T>>) {
+        self.patient_truth = truth;
     }
 
     /// Sets (or removes) the force estimate the assisted exercises to come run with.
@@ -546,7 +558,12 @@ impl<T: Transport + Clock> Player<T> {
                 .tick(sample_s + cycle_s, readout.measured.angles)
                 .map_err(AssistedTickError::Unreachable);
         };
-        if let Some(log) = self.log.as_mut() {
+        let truth = self
+            .patient_truth
+            .and_then(|truth| truth(self.device.transport()));
+        if let Some(log) = self.log.as_mut()
+            && log.has(Topic::ForceHand)
+        {
             let t = Duration::from_secs_f64(sample_s);
             let force = |f: Point| Force {
                 t_s: sample_s,
@@ -555,6 +572,10 @@ impl<T: Transport + Clock> Player<T> {
             };
             log.write(Topic::ForceHand, t, &force(input.patient_force_n))
                 .and_then(|()| log.write(Topic::ForceAssist, t, &force(tick.output.robot_force_n)))
+                .and_then(|()| match truth {
+                    Some(f) if log.has(Topic::SimHand) => log.write(Topic::SimHand, t, &force(f)),
+                    _ => Ok(()),
+                })
                 .map_err(AssistedTickError::Log)?;
         }
         self.show_patient(tick.output.target_mm);

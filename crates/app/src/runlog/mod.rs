@@ -191,6 +191,12 @@ impl RunLog {
         Ok(log)
     }
 
+    /// Whether the log has a channel for `topic` (it was created with it).
+    #[must_use]
+    pub fn has(&self, topic: Topic) -> bool {
+        self.channel_ids.contains_key(&topic)
+    }
+
     /// Where the log is being written.
     #[must_use]
     pub fn path(&self) -> &Path {

@@ -37,6 +37,9 @@ pub enum Topic {
     ForceHand,
     /// The robot's force on the patient at F ([`Force`]); only in assisted runs' logs.
     ForceAssist,
+    /// The simulated patient's true force on F, from the physics ([`Force`]); only in the
+    /// logs of assisted runs on the simulated device, to judge the estimate against.
+    SimHand,
 }
 
 impl Topic {
@@ -62,6 +65,10 @@ impl Topic {
     /// [`Topic::ALL`].
     pub const ASSIST: [Topic; 2] = [Topic::ForceHand, Topic::ForceAssist];
 
+    /// [`Topic::ASSIST`] on the simulated device, with the patient's true force beside the
+    /// estimate.
+    pub const ASSIST_SIMULATED: [Topic; 3] = [Topic::ForceHand, Topic::ForceAssist, Topic::SimHand];
+
     /// The channel's topic name.
     #[must_use]
     pub const fn name(self) -> &'static str {
@@ -78,6 +85,7 @@ impl Topic {
             Topic::VaroneGrip => "/varone/grip",
             Topic::ForceHand => "/force/hand",
             Topic::ForceAssist => "/force/assist",
+            Topic::SimHand => "/sim/hand",
         }
     }
 
@@ -94,7 +102,7 @@ impl Topic {
             Topic::VaroneImu => "nurse.VaroneImu",
             Topic::VaroneJoints => "nurse.VaroneJoints",
             Topic::VaroneGrip => "nurse.VaroneGrip",
-            Topic::ForceHand | Topic::ForceAssist => "nurse.Force",
+            Topic::ForceHand | Topic::ForceAssist | Topic::SimHand => "nurse.Force",
         }
     }
 
@@ -116,7 +124,9 @@ impl Topic {
             Topic::VaroneImu => generator.into_root_schema_for::<VaroneImu>(),
             Topic::VaroneJoints => generator.into_root_schema_for::<VaroneJoints>(),
             Topic::VaroneGrip => generator.into_root_schema_for::<VaroneGrip>(),
-            Topic::ForceHand | Topic::ForceAssist => generator.into_root_schema_for::<Force>(),
+            Topic::ForceHand | Topic::ForceAssist | Topic::SimHand => {
+                generator.into_root_schema_for::<Force>()
+            }
         };
         schema.to_value()
     }
@@ -131,7 +141,7 @@ mod tests {
         for topic in Topic::ALL
             .into_iter()
             .chain(Topic::FIVE_DOF)
-            .chain(Topic::ASSIST)
+            .chain(Topic::ASSIST_SIMULATED)
         {
             let text = topic.schema().to_string();
             assert!(!text.contains("$ref"), "{topic:?} has a $ref: {text}");
