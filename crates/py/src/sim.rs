@@ -23,12 +23,13 @@ fn to_python<'py, T: serde::Serialize>(py: Python<'py>, value: &T) -> PyResult<B
 }
 
 /// Plays library exercise `name` on the simulated device like `nurse-ctl --data-dir DATA_DIR
-/// exercise run NAME [--repeat N] [--scale S] [--center X,Y] [--duration D] [--patient ID]`
-/// and returns its result as a dict, the document of `--json` (with `log`, the MCAP file
-/// written). A run that stops on a fault still returns, with `stopped` and `reason` saying
-/// why; input it refuses raises `SimulationError`.
+/// [--sim-patient SPEC] exercise run NAME [--repeat N] [--scale S] [--center X,Y]
+/// [--duration D] [--patient ID] [--assist LEVEL]` and returns its result as a dict, the
+/// document of `--json` (with `log`, the MCAP file written). A run that stops on a fault still
+/// returns, with `stopped` and `reason` saying why; input it refuses (an assist level or a
+/// patient spec included) raises `SimulationError`.
 #[pyfunction]
-#[pyo3(signature = (name, *, data_dir, repetitions=None, scale=None, centre_mm=None, period_s=None, patient=None, config=None))]
+#[pyo3(signature = (name, *, data_dir, repetitions=None, scale=None, centre_mm=None, period_s=None, patient=None, assist=None, sim_patient=None, config=None))]
 #[allow(clippy::too_many_arguments)]
 pub(crate) fn run_exercise<'py>(
     py: Python<'py>,
@@ -39,8 +40,24 @@ pub(crate) fn run_exercise<'py>(
     centre_mm: Option<(f64, f64)>,
     period_s: Option<f64>,
     patient: Option<String>,
+    assist: Option<i32>,
+    sim_patient: Option<String>,
     config: Option<PathBuf>,
 ) -> PyResult<Bound<'py, PyAny>> {
+    let refused = |message: String| {
+        errors::simulation(
+            py,
+            &anyhow::Error::from(nurse_app::failure::Refusal::new(message)),
+        )
+    };
+    let assist = assist
+        .map(nurse_controller::assist::AssistLevel::new)
+        .transpose()
+        .map_err(|e| refused(e.to_string()))?;
+    let sim_patient = sim_patient
+        .map(|spec| spec.parse::<nurse_sim::PatientSpec>())
+        .transpose()
+        .map_err(|e| refused(e.to_string()))?;
     let request = ExerciseRequest {
         name,
         repeat: repetitions,
@@ -48,9 +65,12 @@ pub(crate) fn run_exercise<'py>(
         center_mm: centre_mm.map(|(x, y)| [x, y]),
         duration_s: period_s,
         patient,
-        assist: Some(nurse_controller::assist::AssistLevel::PASSIVE),
+        assist,
     };
-    let global = Context::simulated(data_dir, config);
+    let global = Context {
+        sim_patient,
+        ..Context::simulated(data_dir, config)
+    };
     let result = py.detach(|| {
         let config = Config::load(global.config.as_deref())?;
         nurse_app::run::exercise::run_exercise(&request, &config, &global)

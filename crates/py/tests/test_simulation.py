@@ -161,3 +161,39 @@ def test_path_mode_shakes_the_joints_less_than_the_issue_allows(tmp_path):
     assert (path_error <= 5.0).all(), path_error
     # The streamed figures as first stated, within 1 deg/s^2: the measure is the same.
     assert np.allclose(stream_error, [6.0, 16.0], atol=1.0), stream_error
+
+
+def test_an_assisted_run_has_its_forces_and_refuses_bad_levels(tmp_path):
+    run = nurse.simulate_exercise(
+        "figure-eight", data_dir=tmp_path / "assisted", assist=50, sim_patient="strength=3,seed=7"
+    )
+    r = run.result
+    assert r["stopped"] == "completed"
+    a = r["assist"]
+    assert a["level"] == 50 and a["outcome"] == "completed"
+    assert 0.9 < a["patient_work_share"] <= 1.0
+    assert a["peak_robot_force_n"] <= a["assist_force_n"] + 1e-9
+    s = run.series
+    n = len(s["t_s"])
+    window = s["exercise_window_s"]
+    assert window is not None
+    inside = (s["t_s"] > window[0] + 0.1) & (s["t_s"] < window[1] - 0.1)
+    assert inside.sum() > 300
+    for key in ("force_hand_n", "force_assist_n", "force_true_n"):
+        assert s[key].shape == (n, 2), key
+        assert np.all(np.isfinite(s[key][inside])), key
+    robot = np.hypot(*s["force_assist_n"][inside].T)
+    assert robot.max() <= a["assist_force_n"] + 1e-6
+    error = s["force_hand_n"][inside] - s["force_true_n"][inside]
+    assert np.sqrt(np.mean(np.sum(error**2, axis=1))) < 1.0
+    # Passive guidance has no forces at F in its log.
+    passive = nurse.simulate_exercise("circle", data_dir=tmp_path / "passive")
+    assert "assist" not in passive.result
+    assert np.all(np.isnan(passive.series["force_hand_n"]))
+    for bad, named in [
+        (dict(assist=150), "-100 ..= 100"),
+        (dict(sim_patient="strength=99"), "strength = '99' is outside 0 ..= 50 N"),
+    ]:
+        with pytest.raises(nurse.SimulationError, match=named) as e:
+            nurse.simulate_exercise("circle", data_dir=tmp_path / "refused", **bad)
+        assert e.value.refused

@@ -180,6 +180,8 @@ def run_exercise(
     centre_mm: Optional[Tuple[float, float]] = None,
     period_s: Optional[float] = None,
     patient: Optional[str] = None,
+    assist: Optional[int] = None,
+    sim_patient: Optional[str] = None,
     config: Optional[_PathLike] = None,
 ) -> dict[str, Any]:
     """``nurse-ctl exercise run``'s ``--json`` document as Python objects (use

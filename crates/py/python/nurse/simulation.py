@@ -75,6 +75,8 @@ def simulate_exercise(
     centre_mm: Optional[Tuple[float, float]] = None,
     period_s: Optional[float] = None,
     patient: Optional[str] = None,
+    assist: Optional[int] = None,
+    sim_patient: Optional[str] = None,
     config: Optional[PathLike] = None,
 ) -> Run:
     """Plays a library exercise on the simulated device, as ``nurse-ctl --data-dir DATA_DIR
@@ -82,9 +84,13 @@ def simulate_exercise(
     result and time series.
 
     ``data_dir`` defaults to a new temporary folder, kept so that the log stays readable.
-    Options left as None take the patient's prescription, else the library default. A run
-    that stops on a fault or an emergency stop still returns (``result["stopped"]`` and
-    ``result["reason"]`` say so); input that would be refused raises ``SimulationError``.
+    Options left as None take the patient's prescription, else the library default.
+    ``assist`` is ``--assist LEVEL`` (-100 to 100, ``docs/assist.md``; None: the patient's
+    stored level, else 100, passive guidance) and ``sim_patient`` is ``--sim-patient SPEC``, a
+    simulated patient who tries (``"strength=3,delay=0.15,seed=7"``); an assisted run's
+    result has an ``assist`` block and its series the forces at F. A run that stops on a fault
+    or an emergency stop still returns (``result["stopped"]`` and ``result["reason"]`` say
+    so); input that would be refused raises ``SimulationError``.
     """
     folder = _data_dir(data_dir)
     with _keep_sigint():
@@ -96,6 +102,8 @@ def simulate_exercise(
             centre_mm=centre_mm,
             period_s=period_s,
             patient=patient,
+            assist=assist,
+            sim_patient=sim_patient,
             config=None if config is None else Path(config),
         )
     log = Path(result["log"])
@@ -160,8 +168,12 @@ def log_series(log: Union[PathLike, dict]) -> dict:
     - ``torque_nmm`` (N, 2): output torque estimated from that current,
       current x ``device.torque_nmm_per_a`` of the run's configuration (the same estimate as
       ``peak_torque_nmm`` in the run's result): a magnitude as well.
+    - ``force_hand_n``, ``force_assist_n``, ``force_true_n`` (N, 2): in an assisted run
+      (``assist`` below 100) the patient's force at F estimated from the currents, the robot's
+      force on the patient, and (on the simulated device) the patient's true force from the
+      physics, N; NaN where the run has none (passive guidance, the approach).
     - ``modes``: list of (t_s, mode, reason) mode changes; ``exercise_window_s``: (start,
-      end) of the exercise mode, or None when the run never reached it.
+      end) of the exercise mode (passive or assisted), or None when the run never reached it.
     - ``configuration``: the run's settings (str -> str).
     """
     data = log if isinstance(log, dict) else _nurse.read_log(Path(log))
@@ -201,10 +213,21 @@ def log_series(log: Union[PathLike, dict]) -> dict:
         modes = list(zip(mode_channel["t_s"].tolist(), mode_channel["mode"], mode_channel["reason"]))
     window = None
     for i, (t0, mode, _) in enumerate(modes):
-        if mode == "exercise":
+        if mode in ("exercise", "assisted"):
             t1 = modes[i + 1][0] if i + 1 < len(modes) else float(t[-1]) if len(t) else t0
             window = (t0, t1)
             break
+    def force(topic: str) -> np.ndarray:
+        channel = channels.get(topic)
+        if channel is None or not len(channel["t_s"]):
+            return np.full((len(t), 2), np.nan)
+        ts = np.asarray(channel["t_s"], dtype=float)
+        # Only inside the channel's own span: before and after it there is no force.
+        inside = (t >= ts[0]) & (t <= ts[-1])
+        values = pair(channel, "x_n", "y_n")
+        values[~inside] = np.nan
+        return values
+
     return {
         "t_s": t,
         "theta_commanded_rad": theta_commanded,
@@ -217,6 +240,9 @@ def log_series(log: Union[PathLike, dict]) -> dict:
         "error_mm": _on(t, end_effector, "error_mm"),
         "current_a": current,
         "torque_nmm": current * torque_per_a,
+        "force_hand_n": force("/force/hand"),
+        "force_assist_n": force("/force/assist"),
+        "force_true_n": force("/sim/hand"),
         "modes": modes,
         "exercise_window_s": window,
         "configuration": dict(configuration),
