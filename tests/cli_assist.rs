@@ -353,3 +353,45 @@ fn the_force_estimate_is_judged_against_the_simulated_patients_true_force() {
         assert!(rms < bound_n, "level {level}, strength {strength}: {rms} N");
     }
 }
+
+/// The law plays one repetition at a time, each from the start (a line back to it after the
+/// one before), and the exercise goes on only after a completed repetition: a smooth stop
+/// leaves a patient who may still be pulling, whom a stiff line back to the start would fight
+/// (a 10 N patient under resistance tripped the current limit on it).
+#[test]
+fn repetitions_are_played_one_law_at_a_time() {
+    let s = Scratch::new("assist-repetitions");
+    let run = |strength: &str, level: &str, repeat: &str| {
+        s.json(&[
+            "--sim-patient",
+            &format!("strength={strength},seed=7"),
+            "exercise",
+            "run",
+            "figure-eight",
+            "--assist",
+            level,
+            "--repeat",
+            repeat,
+        ])
+    };
+    let three = run("3", "50", "3");
+    assert_eq!(three["stopped"], "completed", "{three}");
+    assert_eq!(three["assist"]["outcome"], "completed", "{three}");
+    let reps = three["assist"]["repetitions"].as_array().unwrap();
+    assert_eq!(reps.len(), 3, "{three}");
+    for r in reps {
+        assert_eq!(r["outcome"], "completed", "{r}");
+        let took = number(r, "duration_s");
+        assert!((took - 8.0).abs() < 1.0, "{r}");
+        assert!(number(r, "patient_work_share") > 0.9, "{r}");
+    }
+    assert!((number(&three, "planned_s") - 24.0).abs() < 1e-9, "{three}");
+    for (strength, level, reason) in [("0", "0", "stalled"), ("10", "-50", "left_channel")] {
+        let v = run(strength, level, "2");
+        assert_eq!(v["stopped"], "completed", "no trip: {v}");
+        assert_eq!(v["assist"]["outcome"], reason, "{v}");
+        let reps = v["assist"]["repetitions"].as_array().unwrap();
+        assert_eq!(reps.len(), 1, "the second is not played: {v}");
+        assert_eq!(reps[0]["outcome"], reason, "{v}");
+    }
+}

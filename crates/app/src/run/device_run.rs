@@ -425,11 +425,13 @@ impl DeviceRun {
     /// `docs/assist.md`), from where F is (the caller has moved it to the start): the boards
     /// on the soft assist gains (`SetGain::ASSIST`) from its start, the assist law's set-point
     /// streamed every cycle from the force `estimator` gives from the boards' replies, every
-    /// supervisor rule judging each cycle as in any motion; at its end (completed, or the law's
-    /// smooth stop with its reason) the motors go off for an instant and come back on where
-    /// the arm is on the configuration's gains, so that the stiff servo takes over without a
-    /// jump; after a trip, the estop or a bus failure (motors already off), the gains are set
-    /// back as far as the bus lets.
+    /// supervisor rule judging each cycle as in any motion. Completed, the motors go off for
+    /// an instant and come back on where the arm is on the configuration's gains, so that the
+    /// stiff servo takes over without a jump. Ended by the law's smooth stop (its reason in
+    /// [`DeviceRun::assisted`]), the set-point at rest, the motors go off and stay off, the
+    /// gains set back: a motion after it needs the servos on again (`Device::enable`). After a
+    /// trip, the estop or a bus failure (motors already off), the gains are set back as far as
+    /// the bus lets.
     ///
     /// # Errors
     /// A law the mode machine refuses (its channel out of the workspace, a parameter out of
@@ -458,7 +460,15 @@ impl DeviceRun {
             .set_interaction(Some(Interaction::new(estimator)));
         let stopped = self.play_started("assisted", name, record);
         self.player.set_interaction(None);
-        let holding = stopped == Stopped::Completed;
+        // Completed: the servos come back on, stiff, where the arm is. The law's smooth stop
+        // (the patient left the channel, pulled like a spasm, beyond the estimate, or
+        // stalled) ends like a trip's stop: the set-point has come to rest, and the motors stay
+        // off, so that a patient who may still be pulling is not held by the stiff servo.
+        let law_stopped = matches!(
+            self.mode.assisted(),
+            Some((nurse_controller::assist::Outcome::Stopped(_), _))
+        );
+        let holding = stopped == Stopped::Completed && !law_stopped;
         let device = self.player.device();
         let restored = if holding {
             device
@@ -467,6 +477,11 @@ impl DeviceRun {
                 .and_then(|()| device.enable())
                 .and_then(|()| device.read())
                 .map(|r| Some(r.measured.angles))
+        } else if stopped == Stopped::Completed {
+            device
+                .motors_off()
+                .and_then(|()| device.set_gains(normal))
+                .map(|()| None)
         } else {
             device.set_gains(normal).map(|()| None)
         };
@@ -478,7 +493,7 @@ impl DeviceRun {
                 Ok(stopped)
             }
             Ok(None) => Ok(stopped),
-            Err(e) if holding => {
+            Err(e) if stopped == Stopped::Completed => {
                 let _ = self.player.device().motors_off();
                 Ok(Stopped::Fault(format!(
                     "device: back to the configuration's gains after the assisted exercise: {e}"

@@ -109,6 +109,42 @@ pub struct AssistFigures {
     /// level the rule moves (0 to 99; a resistive level is the therapist's to change).
     #[serde(skip_serializing_if = "Option::is_none")]
     pub next_level: Option<i8>,
+    /// Each repetition played, in order: the law plays one repetition at a time.
+    pub repetitions: Vec<AssistRepetition>,
+}
+
+/// How one repetition of an assisted exercise went.
+#[derive(Debug, Clone, Serialize)]
+pub struct AssistRepetition {
+    /// `completed`, the name of the law's smooth stop, or `interrupted` (a trip, the
+    /// emergency stop).
+    pub outcome: &'static str,
+    /// Why the law stopped it, for a smooth stop.
+    pub stop_reason: Option<String>,
+    /// How long it took, s.
+    pub duration_s: f64,
+    /// The patient's share of its work, 0 to 1.
+    pub patient_work_share: f64,
+    /// The largest force the robot put on the patient in it, N.
+    pub peak_robot_force_n: f64,
+}
+
+/// How the law ended one repetition (`None`: it did not; a trip or the emergency stop
+/// interrupted it), and its work.
+#[derive(Debug, Clone, Copy)]
+struct RepetitionEnd {
+    ended: Option<Outcome>,
+    summary: nurse_controller::assist::AssistSummary,
+}
+
+impl RepetitionEnd {
+    fn outcome(&self) -> (&'static str, Option<String>) {
+        match self.ended {
+            Some(Outcome::Completed) => ("completed", None),
+            Some(Outcome::Stopped(why)) => (why.name(), Some(why.to_string())),
+            None => ("interrupted", None),
+        }
+    }
 }
 
 /// What the exercise cost the bus: the traffic both ways while it played.
@@ -417,6 +453,19 @@ pub fn run_exercise_riding(
         assist
     };
     let name = play.exercise().name().to_owned();
+    let single = if assist.is_passive() {
+        None
+    } else if params.repetitions == 1 {
+        Some(play.clone())
+    } else {
+        let kind = ExerciseKind::from_name(&name)
+            .ok_or_else(|| Refusal::new(format!("unknown exercise '{name}'")))?;
+        let one = ExerciseParams {
+            repetitions: 1,
+            ..params
+        };
+        Some(check_params(kind, &one, config)?)
+    };
     play_repeated(
         play,
         &name,
@@ -425,61 +474,152 @@ pub fn run_exercise_riding(
         global,
         None,
         params.repetitions,
-        Movement { ride, assist },
+        Movement {
+            ride,
+            assist,
+            single,
+        },
     )
 }
 
-/// The level after a session at `level` that the law ended with `outcome`, by the progression
-/// rule (`Progression::DEFAULT`, one result for the exercise), or `None` for a level the rule
-/// does not move: a resistive one (the therapist's choice; the rule's floor is 0).
+/// Plays `repetitions` of the assisted exercise `one` (one repetition), the law anew for each
+/// from where F is, after a line back to the start when the last one left F away from it (the
+/// law's end lies within `end_tolerance_mm` of the path's end, a smooth stop anywhere in the
+/// channel); notes each repetition's number as it starts and how it ended in `ends`. Stops
+/// after the first that does not complete: a trip, the emergency stop or a bus failure, and
+/// also the law's smooth stop, which leaves a patient who may still be pulling (away from the
+/// channel, in a spasm): the servo that takes over at rest is the stiff one, and a line back
+/// to the start against such a pull is passive guidance against a strong patient, which trips
+/// the current limit (a 10 N patient under resistance did, `tests/cli_assist.rs`).
+#[allow(clippy::too_many_arguments)]
+fn play_assisted_repetitions(
+    motion: &mut DeviceRun,
+    one: &CheckedExercise,
+    repetitions: u32,
+    level: AssistLevel,
+    config: &Config,
+    on_cycle: &mut impl FnMut(&CycleRecord),
+    starting: &mut impl FnMut(u32),
+    ends: &mut Vec<RepetitionEnd>,
+) -> anyhow::Result<Stopped> {
+    /// Closer than this to the start, a repetition starts where F is.
+    const AT_START_MM: f64 = 1.0;
+    let start = one
+        .setpoint(0.0)
+        .map_err(|e| anyhow::anyhow!("exercise {}: {e}", one.exercise().name()))?
+        .f;
+    let params = super::assisted::params(config);
+    let estimator = super::assisted::estimator(config);
+    let mut stopped = Stopped::Completed;
+    for k in 1..=repetitions.max(1) {
+        if k > 1 {
+            let here = motion.measured()?;
+            let from = config
+                .geometry
+                .forward_f(here)
+                .map_err(|e| anyhow::anyhow!("the encoders give no pose: {e}"))?;
+            if from.distance(start) > AT_START_MM {
+                stopped = motion.move_to(start, config.run.approach_speed_mm_s, |_| {})?;
+                if stopped != Stopped::Completed {
+                    break;
+                }
+            }
+        }
+        starting(k);
+        stopped = motion.play_assisted(
+            one.clone(),
+            level,
+            params,
+            estimator.clone(),
+            &mut *on_cycle,
+        )?;
+        let ended = motion
+            .assisted()
+            .map(|(outcome, _)| outcome)
+            .filter(|_| stopped == Stopped::Completed);
+        let summary = motion.assist_summary().unwrap_or_default();
+        ends.push(RepetitionEnd { ended, summary });
+        if ended != Some(Outcome::Completed) {
+            break;
+        }
+    }
+    Ok(stopped)
+}
+
+/// The level after a session at `level` whose repetitions ended as `ends` (each
+/// `repetition_s` prescribed), by the progression rule (`Progression::DEFAULT`), or `None`
+/// when nothing tells the patient's ability (every repetition interrupted by a trip or the
+/// emergency stop) or the rule does not move the level (a resistive one, the therapist's
+/// choice; the rule's floor is 0).
 fn progressed(
     level: AssistLevel,
-    outcome: Outcome,
-    summary: &nurse_controller::assist::AssistSummary,
-    planned_s: f64,
+    ends: &[RepetitionEnd],
+    repetition_s: f64,
 ) -> Option<AssistLevel> {
     let rule = Progression::DEFAULT;
     if level < rule.floor || level.is_passive() {
         return None;
     }
-    let result = RepetitionResult {
-        outcome,
-        time_ratio: if planned_s > 0.0 {
-            summary.elapsed_s / planned_s
-        } else {
-            f64::INFINITY
-        },
-        patient_work_share: summary.patient_work_share(),
-    };
-    Some(rule.next_level(level, &[result]))
+    let results: Vec<RepetitionResult> = ends
+        .iter()
+        .filter_map(|end| {
+            end.ended.map(|outcome| RepetitionResult {
+                outcome,
+                time_ratio: if repetition_s > 0.0 {
+                    end.summary.elapsed_s / repetition_s
+                } else {
+                    f64::INFINITY
+                },
+                patient_work_share: end.summary.patient_work_share(),
+            })
+        })
+        .collect();
+    (!results.is_empty()).then(|| rule.next_level(level, &results))
 }
 
-/// The assist block of an assisted exercise's result: how the law ended it (if it did: a trip
-/// or the emergency stop leaves it without an outcome) and its work figures.
-fn assist_figures(
-    level: AssistLevel,
-    (ended, summary): (
-        Option<(Outcome, nurse_controller::assist::AssistSummary)>,
-        Option<nurse_controller::assist::AssistSummary>,
-    ),
-    config: &Config,
-) -> AssistFigures {
-    let summary = ended.map(|(_, s)| s).or(summary).unwrap_or_default();
-    let (outcome, stop_reason) = match ended {
-        Some((Outcome::Completed, _)) => ("completed", None),
-        Some((Outcome::Stopped(why), _)) => (why.name(), Some(why.to_string())),
-        None => ("interrupted", None),
+/// The assist block of an assisted exercise's result from how its repetitions ended: the
+/// outcome `completed` when all of them were, else the first that was not; the work and the
+/// peak force over all of them.
+fn assist_figures(level: AssistLevel, ends: &[RepetitionEnd], config: &Config) -> AssistFigures {
+    let first_short = ends.iter().find(|e| e.ended != Some(Outcome::Completed));
+    let (outcome, stop_reason) = match (first_short, ends.is_empty()) {
+        (Some(end), _) => end.outcome(),
+        (None, true) => ("interrupted", None),
+        (None, false) => ("completed", None),
     };
+    let total = ends.iter().fold(
+        nurse_controller::assist::AssistSummary::default(),
+        |mut all, e| {
+            all.patient_work_j += e.summary.patient_work_j;
+            all.robot_work_j += e.summary.robot_work_j;
+            all.peak_robot_force_n = all.peak_robot_force_n.max(e.summary.peak_robot_force_n);
+            all.elapsed_s += e.summary.elapsed_s;
+            all
+        },
+    );
     AssistFigures {
         level: level.percent(),
         outcome,
         stop_reason,
-        patient_work_share: summary.patient_work_share(),
-        patient_work_j: summary.patient_work_j,
-        robot_work_j: summary.robot_work_j,
-        peak_robot_force_n: summary.peak_robot_force_n,
+        patient_work_share: total.patient_work_share(),
+        patient_work_j: total.patient_work_j,
+        robot_work_j: total.robot_work_j,
+        peak_robot_force_n: total.peak_robot_force_n,
         assist_force_n: config.run.assist_force_n,
         next_level: None,
+        repetitions: ends
+            .iter()
+            .map(|e| {
+                let (outcome, stop_reason) = e.outcome();
+                AssistRepetition {
+                    outcome,
+                    stop_reason,
+                    duration_s: e.summary.elapsed_s,
+                    patient_work_share: e.summary.patient_work_share(),
+                    peak_robot_force_n: e.summary.peak_robot_force_n,
+                }
+            })
+            .collect(),
     }
 }
 
@@ -538,10 +678,12 @@ pub fn play_checked_live(
 }
 
 /// How the exercise moves besides its path: VARONE riding on F, and the assistance.
-#[derive(Debug, Clone, Copy, Default)]
+#[derive(Debug, Clone, Default)]
 struct Movement {
     ride: Option<VaroneRide>,
     assist: AssistLevel,
+    /// One repetition of the exercise, for an assisted one: the law plays one at a time.
+    single: Option<CheckedExercise>,
 }
 
 /// [`play_checked_live`] of an exercise of `repetitions`, which divide its figures per
@@ -557,7 +699,11 @@ fn play_repeated(
     repetitions: u32,
     movement: Movement,
 ) -> anyhow::Result<ExerciseResult> {
-    let Movement { ride, assist } = movement;
+    let Movement {
+        ride,
+        assist,
+        single,
+    } = movement;
     let assisted = !assist.is_passive();
     let name = name.to_owned();
     let path_mm = live.map(|_| super::live::path_points(&play));
@@ -657,6 +803,16 @@ fn play_repeated(
             log: motion.log_path().map(|p| p.display().to_string()),
         });
     }
+    // The repetition an assisted exercise is playing (the law plays one at a time, at the
+    // patient's pace); a passive one's follows from the time.
+    let assisted_repetition = std::cell::Cell::new(1u32);
+    let repetition_of = |exercise_t_s: f64| {
+        if assisted {
+            assisted_repetition.get()
+        } else {
+            repetition_at(exercise_t_s, duration_s, repetitions)
+        }
+    };
     let show = |rec: &CycleRecord, phase: Phase, exercise_t_s: f64| {
         if let Some(live) = live {
             live.sink.sample(&LiveSample {
@@ -667,7 +823,7 @@ fn play_repeated(
                 measured_mm: [rec.measured_f.x_mm, rec.measured_f.y_mm],
                 repetition: match phase {
                     Phase::Approach => 0,
-                    Phase::Exercise => repetition_at(exercise_t_s, duration_s, repetitions),
+                    Phase::Exercise => repetition_of(exercise_t_s),
                 },
                 wall_ms: wall_ms(),
             });
@@ -680,6 +836,7 @@ fn play_repeated(
             show(rec, Phase::Approach, 0.0);
         })
         .unwrap_or_else(|e| Stopped::Fault(format!("{e:#}")));
+    let mut ends: Vec<RepetitionEnd> = Vec::new();
     let mut stats = RunStats::new(config.run.cycle.as_secs_f64());
     let mut per_repetition = super::RepetitionStats::new(config.run.cycle.as_secs_f64());
     let mut played = None::<(f64, f64)>;
@@ -690,7 +847,7 @@ fn play_repeated(
         let cycles = (duration_s / config.run.cycle.as_secs_f64()).ceil() as u64;
         let progress = crate::output::progress(cycles, &name);
         motion.set_companion(riding.as_ref().map(RideHandle::companion));
-        let on_cycle = |rec: &CycleRecord| {
+        let mut on_cycle = |rec: &CycleRecord| {
             progress.inc(1);
             played = Some(played.map_or((rec.t_s, rec.t_s), |(first, _)| (first, rec.t_s)));
             show(
@@ -699,11 +856,7 @@ fn play_repeated(
                 played.map_or(0.0, |(first, t)| t - first),
             );
             per_repetition.push(
-                repetition_at(
-                    played.map_or(0.0, |(first, t)| t - first),
-                    duration_s,
-                    repetitions,
-                ),
+                repetition_of(played.map_or(0.0, |(first, t)| t - first)),
                 rec.t_s,
                 rec.setpoint.f,
                 rec.measured_f,
@@ -724,12 +877,21 @@ fn play_repeated(
                 rec.torque_nmm,
             );
         };
-        let played_out = if assisted {
-            let params = super::assisted::params(config);
-            let estimator = super::assisted::estimator(config);
-            motion.play_assisted(play, assist, params, estimator, on_cycle)
-        } else {
-            motion.play(play, on_cycle)
+        let played_out = match &single {
+            Some(one) => {
+                let mut played_repetitions = |k: u32| assisted_repetition.set(k);
+                play_assisted_repetitions(
+                    &mut motion,
+                    one,
+                    repetitions,
+                    assist,
+                    config,
+                    &mut on_cycle,
+                    &mut played_repetitions,
+                    &mut ends,
+                )
+            }
+            None => motion.play(play, on_cycle),
         };
         stopped = played_out.unwrap_or_else(|e| Stopped::Fault(format!("{e:#}")));
         progress.finish_and_clear();
@@ -742,7 +904,6 @@ fn play_repeated(
             device.bits_per_second(),
         );
     }
-    let motion_assist = (motion.assisted(), motion.assist_summary());
     let log = motion.close(&mut stopped);
     let (rms_error_mm, max_error_mm) = stats.tracking_error_mm();
     let reason = match &stopped {
@@ -772,14 +933,13 @@ fn play_repeated(
         session: Some(session),
         bus,
         varone: riding.as_ref().map(RideHandle::figures),
-        assist: assisted.then(|| assist_figures(assist, motion_assist, config)),
+        assist: assisted.then(|| assist_figures(assist, &ends, config)),
     };
     // The patient's level for their next session, by the progression rule on how the law
     // ended this one (a trip or the emergency stop says nothing of their ability).
-    let next_level = match (patient, &motion_assist.0) {
-        (Some(id), Some((outcome, summary))) if assisted => {
-            progressed(assist, *outcome, summary, duration_s).map(|next| (id, next))
-        }
+    let repetition_s = duration_s / f64::from(repetitions.max(1));
+    let next_level = match patient {
+        Some(id) if assisted => progressed(assist, &ends, repetition_s).map(|next| (id, next)),
         _ => None,
     };
     if let Some((id, next)) = next_level {
