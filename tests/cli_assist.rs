@@ -237,7 +237,32 @@ fn refusals_name_what_is_wrong() {
         &s.run(&["--sim-patient", "strength=3", "sim", "serve"]),
         "--sim-patient acts on the in-process simulated device only",
     );
+    // A circle near the outer edge of the workspace plays in passive guidance, but its
+    // channel leaves the workspace; a little lower the channel is reachable, but near the
+    // singularity the law's acceleration at F would ask a joint for more than the supervisor
+    // allows (the run tripped on it before this check).
+    refused(
+        &s.run(&[
+            "exercise", "run", "circle", "--center", "0,780", "--assist", "50",
+        ]),
+        "the channel of 30 mm around its path leaves the workspace",
+    );
+    refused(
+        &s.run(&[
+            "exercise", "run", "circle", "--center", "0,760", "--assist", "50",
+        ]),
+        "above the 360 deg/s^2 limit (the linkage stretches towards a singularity there)",
+    );
+    let passive = s.json(&["exercise", "run", "circle", "--center", "0,780"]);
+    assert_eq!(passive["stopped"], "completed", "{passive}");
     let logs = s.0.join("logs");
+    std::fs::remove_dir_all(&logs).unwrap();
+    refused(
+        &s.run(&[
+            "exercise", "run", "circle", "--center", "0,760", "--assist", "50",
+        ]),
+        "deg/s^2",
+    );
     let left = std::fs::read_dir(&logs).map_or(0, |d| d.count());
     assert_eq!(left, 0, "a refused run leaves no log");
 }

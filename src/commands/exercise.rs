@@ -66,7 +66,7 @@ pub struct RunArgs {
 }
 
 /// An assist level, with the engine's own refusal (the range, what each end means).
-fn parse_assist_level(s: &str) -> Result<AssistLevel, String> {
+pub(crate) fn parse_assist_level(s: &str) -> Result<AssistLevel, String> {
     s.parse::<AssistLevel>().map_err(|e| e.to_string())
 }
 

@@ -111,6 +111,11 @@ pub struct PrescribeArgs {
     /// (0 coils off .. 10 full current each, e.g. 2,4,6), which their wrist sessions use.
     #[arg(long, value_name = "P,D,F", value_parser = crate::commands::varone::parse_levels)]
     pub varone_levels: Option<[u8; 3]>,
+    /// Also sets the patient's assist level (-100 to 100, docs/assist.md), which their next
+    /// `exercise run --patient ID` without --assist plays and the progression rule moves after
+    /// each assisted session; the exercise is checked at that level (its channel included).
+    #[arg(long, value_name = "LEVEL", value_parser = crate::commands::exercise::parse_assist_level, allow_negative_numbers = true)]
+    pub assist: Option<nurse_controller::assist::AssistLevel>,
 }
 
 /// Human arm segments outside this range are almost certainly typing errors (cm for mm).
@@ -136,6 +141,8 @@ struct Prescribed {
     prescription: Prescription,
     #[serde(skip_serializing_if = "Option::is_none")]
     varone_levels: Option<[u8; 3]>,
+    #[serde(skip_serializing_if = "Option::is_none")]
+    assist_level: Option<i8>,
 }
 
 /// Runs a `patient` subcommand.
@@ -223,6 +230,9 @@ pub fn run(cmd: &PatientCommand, config: &Config, global: &Context) -> anyhow::R
             let rx = Prescribed {
                 prescription,
                 varone_levels: args.varone_levels,
+                assist_level: args
+                    .assist
+                    .map(nurse_controller::assist::AssistLevel::percent),
             };
             emit(global.json, &rx, |rx| {
                 let mut text = format!(
@@ -232,6 +242,9 @@ pub fn run(cmd: &PatientCommand, config: &Config, global: &Context) -> anyhow::R
                 );
                 if let Some([p, d, f]) = rx.varone_levels {
                     text.push_str(&format!(", VARONE levels {p},{d},{f}"));
+                }
+                if let Some(level) = rx.assist_level {
+                    text.push_str(&format!(", assist level {level}"));
                 }
                 text
             })
@@ -417,7 +430,12 @@ pub fn prescribe(
         duration_s: args.duration,
         repetitions: args.repeat,
     };
-    nurse_app::run::exercise::check_prescription(&rx, config, global)?;
+    nurse_app::run::exercise::check_prescription_at(
+        &rx,
+        args.assist.unwrap_or_default(),
+        config,
+        global,
+    )?;
     let store = open_store(global)?;
     store
         .prescribe(&rx)
@@ -430,6 +448,9 @@ pub fn prescribe(
                         levels,
                     },
                 )?;
+            }
+            if let Some(level) = args.assist {
+                store.set_assist_level(&args.id, level)?;
             }
             Ok(rx)
         })

@@ -184,6 +184,7 @@ pub async fn prescribe(
             duration: rx.duration_s,
             repeat: rx.repeat.unwrap_or(1),
             varone_levels: None,
+            assist: None,
         };
         crate::commands::patient::prescribe(&args, &config, &global)
     })

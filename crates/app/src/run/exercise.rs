@@ -329,7 +329,8 @@ pub fn prepare(
 /// # Errors
 /// A [`Refusal`] naming the first point out of reach.
 fn refuse_channel(play: &CheckedExercise, config: &Config) -> anyhow::Result<()> {
-    let edge_mm = super::assisted::params(config).channel_edge_mm;
+    let params = super::assisted::params(config);
+    let edge_mm = params.channel_edge_mm;
     play.check_channel(edge_mm).map_err(|e| {
         let name = play.exercise().name();
         match e {
@@ -343,7 +344,57 @@ fn refuse_channel(play: &CheckedExercise, config: &Config) -> anyhow::Result<()>
             .into(),
             other => anyhow::Error::from(Refusal::new(format!("exercise {name}: {other}"))),
         }
-    })
+    })?;
+    refuse_channel_pace(play, &params, config)
+}
+
+/// Refuses an assisted exercise where the law's set-point could ask a joint for more than the
+/// supervisor's acceleration limit: the law bounds F's acceleration (`max_accel_mm_s2`, and by
+/// the smooth stop's deceleration more at the channel's edge), and near the workspace's edge,
+/// where the linkage stretches towards a singularity, a joint needs far more for the same
+/// acceleration at F (a circle centred at (0, 760) mm tripped on it). At every point of the
+/// channel, the joint accelerations J^-1 a for the largest `a` in any direction stay within the
+/// limit.
+///
+/// # Errors
+/// A [`Refusal`] naming the first point where they do not.
+fn refuse_channel_pace(
+    play: &CheckedExercise,
+    params: &nurse_controller::assist::AssistParams,
+    config: &Config,
+) -> anyhow::Result<()> {
+    let accel_mm_s2 = params.max_accel_mm_s2 + params.stop_decel_mm_s2;
+    let limit_rad_s2 = config.run.limits.max_accel_rad_s2;
+    let geometry = &config.geometry;
+    for (_, t_s, point) in play.channel_points(params.channel_edge_mm) {
+        // Reachable: the channel passed its check.
+        let Ok(angles) = geometry.inverse(point) else {
+            continue;
+        };
+        let needed_rad_s2 = geometry
+            .jacobian(angles)
+            .inverse()
+            .map_or(f64::INFINITY, |inv| {
+                (0..2)
+                    .map(|k| inv.row(k).norm() * accel_mm_s2)
+                    .fold(0.0, f64::max)
+            });
+        if needed_rad_s2 > limit_rad_s2 {
+            return Err(Refusal::limit(
+                format!(
+                    "exercise {} with assistance: near t = {t_s:.3} s, at F = ({:.1}, {:.1}) mm in the channel around its path, the law's {accel_mm_s2:.0} mm/s^2 at F would ask a joint for {:.0} deg/s^2, above the {:.0} deg/s^2 limit (the linkage stretches towards a singularity there): move it towards the middle of the workspace or make it smaller",
+                    play.exercise().name(),
+                    point.x_mm,
+                    point.y_mm,
+                    needed_rad_s2.to_degrees(),
+                    limit_rad_s2.to_degrees()
+                ),
+                "acceleration",
+            )
+            .into());
+        }
+    }
+    Ok(())
 }
 
 /// The checks a prescription passes before it is kept: those of `exercise run --patient` on
@@ -355,6 +406,20 @@ fn refuse_channel(play: &CheckedExercise, config: &Config) -> anyhow::Result<()>
 /// A [`Refusal`] naming what is wrong.
 pub fn check_prescription(
     rx: &nurse_store::Prescription,
+    config: &Config,
+    global: &Context,
+) -> anyhow::Result<()> {
+    check_prescription_at(rx, AssistLevel::PASSIVE, config, global)
+}
+
+/// [`check_prescription`] for a prescription played at `assist`: below 100 also the channel
+/// around its path (`patient prescribe --assist`).
+///
+/// # Errors
+/// A [`Refusal`] naming what is wrong.
+pub fn check_prescription_at(
+    rx: &nurse_store::Prescription,
+    assist: AssistLevel,
     config: &Config,
     global: &Context,
 ) -> anyhow::Result<()> {
@@ -371,7 +436,7 @@ pub fn check_prescription(
             .or(defaults.map(|d| [d.centre.x_mm, d.centre.y_mm])),
         duration_s: rx.duration_s.or(defaults.map(|d| d.period_s)),
         patient: Some(rx.patient_id.clone()),
-        assist: Some(AssistLevel::PASSIVE),
+        assist: Some(assist),
     };
     prepare(&request, config, global).map(drop)
 }

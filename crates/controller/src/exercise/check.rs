@@ -398,30 +398,44 @@ impl CheckedExercise {
     /// # Errors
     /// The first point out of reach, with the sample it lies around.
     pub fn check_channel(&self, width_mm: f64) -> Result<(), CheckError> {
-        const DIRECTIONS: u32 = 8;
         let narrowed = self.check.narrowed(&self.geometry)?;
-        let duration_s = self.duration_s();
-        let step_s = 1.0 / self.check.rate_hz;
-        let last = libm::ceil(duration_s * self.check.rate_hz) as usize;
-        for sample in 0..=last {
-            let t_s = (sample as f64 * step_s).min(duration_s);
-            let centre = self.exercise.position(t_s);
-            for radius_mm in [width_mm, 0.5 * width_mm] {
-                for k in 0..DIRECTIONS {
-                    let a = f64::from(k) * core::f64::consts::TAU / f64::from(DIRECTIONS);
-                    let point = centre + Point::new(libm::cos(a), libm::sin(a)) * radius_mm;
-                    if let Err(reason) = narrowed.inverse(point) {
-                        return Err(CheckError::Refused(OutOfReach {
-                            sample,
-                            t_s,
-                            point,
-                            reason,
-                        }));
-                    }
-                }
+        for (sample, t_s, point) in self.channel_points(width_mm) {
+            if let Err(reason) = narrowed.inverse(point) {
+                return Err(CheckError::Refused(OutOfReach {
+                    sample,
+                    t_s,
+                    point,
+                    reason,
+                }));
             }
         }
         Ok(())
+    }
+
+    /// The points [`CheckedExercise::check_channel`] checks: for each sample of the check (its
+    /// index and time), F on circles of `width_mm` and half of it around the path's point,
+    /// eight directions each.
+    pub fn channel_points(&self, width_mm: f64) -> impl Iterator<Item = (usize, f64, Point)> + '_ {
+        const DIRECTIONS: u32 = 8;
+        let duration_s = self.duration_s();
+        let step_s = 1.0 / self.check.rate_hz;
+        let last = libm::ceil(duration_s * self.check.rate_hz) as usize;
+        (0..=last).flat_map(move |sample| {
+            let t_s = (sample as f64 * step_s).min(duration_s);
+            let centre = self.exercise.position(t_s);
+            [width_mm, 0.5 * width_mm]
+                .into_iter()
+                .flat_map(move |radius_mm| {
+                    (0..DIRECTIONS).map(move |k| {
+                        let a = f64::from(k) * core::f64::consts::TAU / f64::from(DIRECTIONS);
+                        (
+                            sample,
+                            t_s,
+                            centre + Point::new(libm::cos(a), libm::sin(a)) * radius_mm,
+                        )
+                    })
+                })
+        })
     }
 
     fn difference_rates(&self, t_s: f64) -> Result<[f64; 2], Unreachable> {
