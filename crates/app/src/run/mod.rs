@@ -5,6 +5,8 @@
 //! both boards -> status replies -> forward kinematics -> supervisor and log -> next cycle.
 //!
 //! - [`assisted`]: the patient's force estimate an assisted exercise runs on.
+//! - [`assisted_exercise`]: an assisted exercise in a session: its checks, its repetitions,
+//!   its figures and the patient's next level.
 //! - [`settings`]: cycle rate, gains, limits, the home pose, the drive model.
 //! - [`device`]: the two boards as one device in radians and seconds.
 //! - [`device_run`]: one run on the device: lock, emergency stop, log, motions, close.
@@ -18,6 +20,7 @@
 //! - [`stats`]: the figures of a run.
 
 pub mod assisted;
+pub mod assisted_exercise;
 pub mod device;
 pub mod device_run;
 pub mod exercise;
