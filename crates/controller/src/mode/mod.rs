@@ -17,6 +17,12 @@
 //! [`StopPlan`] first. A fault (a supervisor trip) turns the motors off and needs a reset.
 //! Joint and Cartesian displacements are minimum-jerk strokes at a requested peak rate or
 //! speed; the Cartesian one is a straight line checked against the workspace like any exercise.
+//!
+//! An assisted exercise (`start_assisted`, assist as needed: `docs/assist.md`) is one more
+//! mode: its set-point is not a function of time but of what was measured, so each tick is
+//! [`ModeMachine::tick_assisted`] with the cycle's measurements, the assist law's set-point
+//! coming back through the geometry; it returns to Idle when the law has come to rest
+//! (completed, or its smooth stop with a reason).
 
 mod error;
 mod joint_move;
