@@ -35,6 +35,7 @@ fn completed(seq: i64, days_ago: f64, rms_mm: f64, range_deg: [f64; 2]) -> Figur
         rms_mm,
         range_deg,
         repetitions: 2,
+        assist: None,
     }
 }
 
@@ -73,7 +74,10 @@ async fn the_view_shows_what_the_devices_pushed_and_prescribes_for_home() {
                     stopped: "estop",
                     ..completed(4, 2.5, 4.0, [5.0, 5.0])
                 },
-                completed(5, 1.0, 1.2, [34.0, 25.0]),
+                Figures {
+                    assist: Some((50, 0.8)),
+                    ..completed(5, 1.0, 1.2, [34.0, 25.0])
+                },
                 // The device's clock was set back: its newest session has an earlier start. The
                 // history follows the device's numbers.
                 completed(6, 3.0, 1.1, [36.0, 26.0]),
@@ -164,6 +168,16 @@ async fn the_view_shows_what_the_devices_pushed_and_prescribes_for_home() {
         .map(|p| p["device_seq"].as_i64().unwrap())
         .collect();
     assert_eq!(seqs, [1, 2, 3, 5, 6], "the estop is not progress");
+    // Assist as needed in the trend: the level and the patient's share where it was played.
+    let assisted: Vec<&Value> = points.iter().map(|p| &p["assist"]).collect();
+    assert_eq!(assisted[..3], [&Value::Null; 3], "{trend}");
+    assert_eq!(assisted[3]["level"], 50, "{trend}");
+    assert_eq!(assisted[3]["next_level"], 40, "{trend}");
+    assert!(close(
+        assisted[3]["patient_work_share"].as_f64().unwrap(),
+        0.8
+    ));
+    assert_eq!(assisted[4], &Value::Null, "{trend}");
     for point in points {
         let f = a1_sessions
             .iter()

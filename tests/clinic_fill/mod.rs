@@ -71,6 +71,9 @@ pub(crate) struct Figures {
     pub(crate) range_deg: [f64; 2],
     /// Repetitions played.
     pub(crate) repetitions: i32,
+    /// The assist level played (`exercise run --assist`), if below 100, with the patient's
+    /// share of the work.
+    pub(crate) assist: Option<(i64, f64)>,
 }
 
 /// The session record `f` of `patient`, as the device's store would make it: the summary a run
@@ -93,7 +96,7 @@ pub(crate) fn session_record(patient: Uuid, f: &Figures) -> SessionRecord {
         })
     };
     let planned = 12.0 * f64::from(f.repetitions);
-    let summary = json!({
+    let mut summary = json!({
         "exercise": "figure-eight",
         "duration_s": planned,
         "planned_s": planned,
@@ -105,6 +108,20 @@ pub(crate) fn session_record(patient: Uuid, f: &Figures) -> SessionRecord {
         "reason": null,
         "session": f.seq,
     });
+    if let Some((level, share)) = f.assist {
+        summary["assist"] = json!({
+            "level": level,
+            "outcome": "completed",
+            "stop_reason": null,
+            "patient_work_share": share,
+            "patient_work_j": share,
+            "robot_work_j": 1.0 - share,
+            "peak_robot_force_n": 2.3,
+            "assist_force_n": 2.3,
+            "next_level": level - 10,
+            "repetitions": [],
+        });
+    }
     SessionRecord {
         id: Uuid::new_v4(),
         device_seq: Some(f.seq),

@@ -414,6 +414,22 @@ pub struct TrendPoint {
     pub max_error_mm: Option<f64>,
     /// Motors M1 and M2, from the session's summary (none when it holds no figures).
     pub joints: Option<[JointTrend; 2]>,
+    /// Assist as needed, from the session's summary: none for passive guidance.
+    pub assist: Option<AssistTrend>,
+}
+
+/// An assisted session's figures in a trend (the run's `assist` block, `docs/assist.md`).
+#[derive(Debug, Clone, PartialEq, Serialize, serde::Deserialize)]
+pub struct AssistTrend {
+    /// The level played, percent.
+    pub level: i64,
+    /// The patient's share of the work, 0 to 1.
+    pub patient_work_share: f64,
+    /// The largest force the robot put on the patient, N.
+    pub peak_robot_force_n: f64,
+    /// The level the progression rule set for the next session, if it set one.
+    #[serde(default)]
+    pub next_level: Option<i64>,
 }
 
 /// A patient's progress over its completed sessions.
@@ -436,7 +452,8 @@ pub fn trend(client: &mut Client, id: Uuid) -> Result<Trend, ClinicError> {
         .query(
             &format!(
                 "SELECT s.id, s.device_seq, {}, s.exercise, s.duration_s, s.rms_error_mm,
-                        s.max_error_mm, (s.summary -> 'joints')::text
+                        s.max_error_mm, (s.summary -> 'joints')::text,
+                        (s.summary -> 'assist')::text
                  FROM clinic.sessions s
                  WHERE s.patient_id = $1 AND s.stopped = 'completed'
                  ORDER BY s.device_seq DESC LIMIT $2",
@@ -456,6 +473,9 @@ pub fn trend(client: &mut Client, id: Uuid) -> Result<Trend, ClinicError> {
             rms_error_mm: r.get(5),
             max_error_mm: r.get(6),
             joints: joints_of(r.get(7)),
+            assist: r
+                .get::<_, Option<String>>(8)
+                .and_then(|text| serde_json::from_str(&text).ok()),
         })
         .collect();
     sessions.reverse();

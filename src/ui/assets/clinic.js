@@ -118,6 +118,15 @@
     chart($("chart-rom"), both("range_deg"), labels);
     chart($("chart-speed"), both("peak_speed_deg_s"), labels);
     chart($("chart-shake"), both("rms_acc_error_deg_s2"), labels);
+    const assist = (f) => sessions.map((s) => (s.assist ? f(s.assist) : null));
+    chart(
+      $("chart-assist"),
+      [
+        { values: assist((a) => a.level), colour: colours.blue },
+        { values: assist((a) => 100 * a.patient_work_share), colour: colours.warn, square: true },
+      ],
+      labels,
+    );
   }
 
   /** Another page of the latest session's repetitions (the API answers a page at a time). */
