@@ -420,3 +420,40 @@ fn repetitions_are_played_one_law_at_a_time() {
         assert_eq!(reps[0]["outcome"], reason, "{v}");
     }
 }
+
+/// A therapist sets the level with the prescription: stored, shown, played by the next
+/// session without `--assist`; a prescription whose channel leaves the workspace at its level
+/// is refused, though passive guidance would take it.
+#[test]
+fn a_prescription_sets_the_patients_level() {
+    let s = Scratch::new("assist-prescribed");
+    s.json(&["patient", "add", "P1", "--arm", "right"]);
+    let rx = s.json(&[
+        "patient",
+        "prescribe",
+        "P1",
+        "figure-eight",
+        "--assist",
+        "70",
+    ]);
+    assert_eq!(rx["assist_level"], 70, "{rx}");
+    assert_eq!(stored_level(&s), 70);
+    let v = session(&s, 1.0, None);
+    assert_eq!(v["assist"]["level"], 70, "{v}");
+    refused(
+        &s.run(&[
+            "patient",
+            "prescribe",
+            "P1",
+            "circle",
+            "--center",
+            "0,780",
+            "--assist",
+            "50",
+        ]),
+        "the channel of 30 mm around its path leaves the workspace",
+    );
+    let passive = s.json(&["patient", "prescribe", "P1", "circle", "--center", "0,780"]);
+    assert!(passive.get("assist_level").is_none(), "{passive}");
+    assert_ne!(stored_level(&s), Value::Null);
+}
