@@ -5,7 +5,7 @@
 //! law's input made of it. The law itself is the mode machine's
 //! ([`ModeMachine::tick_assisted`](nurse_controller::mode::ModeMachine::tick_assisted)).
 
-use nurse_controller::assist::{AssistInput, EstimatorInput, ForceEstimate, ForceEstimator};
+use nurse_controller::assist::{AssistInput, EstimatorInput, ForceEstimator};
 use nurse_controller::firmware::Gains;
 use nurse_kinematics::{Geometry, JointAngles, Point};
 use nurse_picservo::codec::SetGain;
@@ -55,8 +55,8 @@ impl Interaction {
     }
 
     /// The law's input for the cycle whose status is `readout` (its rates measured, sampled at
-    /// `t_s`), and the estimate it carries. A pose the estimate cannot be made at (singular,
-    /// not assembled) gives an unresolved zero force: the law then stops smoothly
+    /// `t_s`), the patient's force estimated from it. A pose the estimate cannot be made at
+    /// (singular, not assembled) gives an unresolved zero force: the law then stops smoothly
     /// (`force_beyond_estimate`).
     #[must_use]
     pub fn input(
@@ -65,7 +65,7 @@ impl Interaction {
         readout: &Readout,
         geometry: &Geometry,
         cycle_s: f64,
-    ) -> (AssistInput, Option<ForceEstimate>) {
+    ) -> AssistInput {
         let m = &readout.measured;
         let errors = readout
             .replies
@@ -97,14 +97,13 @@ impl Interaction {
             .forward_f(m.angles)
             .unwrap_or(Point::new(f64::NAN, f64::NAN));
         let measured_v_mm_s = geometry.jacobian(m.angles).apply(m.rates_rad_s);
-        let input = AssistInput {
+        AssistInput {
             t_s,
             measured_f_mm,
             measured_v_mm_s,
             patient_force_n: estimate.map_or(Point::ORIGIN, |e| e.force_n),
             force_resolved: estimate.is_some_and(|e| e.resolved),
-        };
-        (input, estimate)
+        }
     }
 }
 

@@ -549,7 +549,7 @@ impl<T: Transport + Clock> Player<T> {
                 .tick(sample_s + cycle_s, readout.measured.angles)
                 .map_err(AssistedTickError::Unreachable);
         };
-        let (input, _) = interaction.input(sample_s, readout, &self.geometry, cycle_s);
+        let input = interaction.input(sample_s, readout, &self.geometry, cycle_s);
         let Some(tick) = mode
             .tick_assisted(&input)
             .map_err(AssistedTickError::Unreachable)?
