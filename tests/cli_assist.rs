@@ -457,3 +457,53 @@ fn a_prescription_sets_the_patients_level() {
     assert!(passive.get("assist_level").is_none(), "{passive}");
     assert_ne!(stored_level(&s), Value::Null);
 }
+
+/// A device fault during an assisted exercise ends it as any motion's (exit status 1, the
+/// boards stopped and the motors off), its assist block `interrupted` with the work done so
+/// far; the patient's stored level does not move, since the fault says nothing of them.
+#[test]
+fn a_fault_interrupts_an_assisted_exercise_and_leaves_the_level() {
+    let s = Scratch::new("assist-fault");
+    s.json(&["patient", "add", "P1", "--arm", "right"]);
+    s.json(&[
+        "patient",
+        "prescribe",
+        "P1",
+        "figure-eight",
+        "--assist",
+        "60",
+    ]);
+    let out = s.run(&[
+        "--json",
+        "--sim-fault",
+        "supply@7",
+        "--sim-patient",
+        "strength=3,seed=7",
+        "exercise",
+        "run",
+        "figure-eight",
+        "--patient",
+        "P1",
+    ]);
+    assert_eq!(out.status.code(), Some(1), "{out:?}");
+    let v: Value = serde_json::from_slice(&out.stdout).unwrap();
+    assert_eq!(v["stopped"], "fault", "{v}");
+    assert!(
+        v["reason"].as_str().unwrap().contains("motor supply lost"),
+        "{v}"
+    );
+    let a = &v["assist"];
+    assert_eq!(a["level"], 60, "{v}");
+    assert_eq!(a["outcome"], "interrupted", "{v}");
+    assert!(number(a, "patient_work_j") > 0.0, "the work so far: {v}");
+    assert!(a.get("next_level").is_none(), "{v}");
+    assert_eq!(stored_level(&s), 60);
+    let log = v["log"].as_str().unwrap();
+    let safety = messages(Path::new(log), "/safety");
+    assert!(
+        safety
+            .iter()
+            .any(|e| e["kind"] == "power_lost" && e["action"] == "smooth_stop_then_motor_off"),
+        "{safety:?}"
+    );
+}
