@@ -1101,3 +1101,66 @@ async fn the_stop_stops_a_command_line_run_when_the_stop_file_cannot_be_written(
     assert_eq!(result["stopped"], "estop", "{result}");
     common::stop_server(device, "INT");
 }
+
+/// An assisted run from the interface (`assist` in the run's body, a simulated patient who
+/// tries given to `nurse-ctl ui`): the live view shows the patient the law's target, which is
+/// not the set-point that follows them, and the result has the assist block the patient view
+/// shows as their own share; a level out of range is a 400 naming the range.
+#[tokio::test(flavor = "multi_thread", worker_threads = 2)]
+async fn an_assisted_run_shows_the_laws_target_and_the_patients_share() {
+    let global = [
+        std::ffi::OsStr::new("--sim-patient"),
+        std::ffi::OsStr::new("strength=3,seed=7"),
+    ];
+    let s = UiServer::start_args("assisted", LOOPBACK, &[], &global);
+    let (status, doc) = s
+        .call(
+            "POST",
+            "/api/runs",
+            Some(&json!({ "exercise": "circle", "assist": 150 })),
+        )
+        .await;
+    assert_eq!(status, 400, "{doc}");
+    assert!(
+        doc["error"].as_str().unwrap().contains("-100 ..= 100"),
+        "{doc}"
+    );
+    let mut page = s.live().await;
+    page.next(Duration::from_secs(5)).await.unwrap();
+    let body = json!({ "exercise": "figure-eight", "scale": 0.6, "duration_s": 4.0, "assist": 50 });
+    let (status, started) = s.call("POST", "/api/runs", Some(&body)).await;
+    assert_eq!(status, 202, "{started}");
+    let (events, ended) = page.until("ended", Duration::from_secs(40)).await;
+    let result = ended.expect("the run ends")["result"].clone();
+    assert_eq!(result["stopped"], "completed", "{result}");
+    assert_eq!(result["assist"]["level"], 50, "{result}");
+    let share = result["assist"]["patient_work_share"].as_f64().unwrap();
+    assert!(share > 0.5 && share <= 1.0, "{result}");
+    // The target shown is the law's: during the exercise it leads the set-point the log has.
+    let log = std::path::PathBuf::from(result["log"].as_str().unwrap());
+    let logged = log_messages(&log, "/end_effector");
+    let commanded: std::collections::HashMap<u64, (f64, f64)> = logged
+        .iter()
+        .map(|m| {
+            (
+                m["t_s"].as_f64().unwrap().to_bits(),
+                (
+                    m["commanded_x_mm"].as_f64().unwrap(),
+                    m["commanded_y_mm"].as_f64().unwrap(),
+                ),
+            )
+        })
+        .collect();
+    let all = samples(&events);
+    let exercise: Vec<&&Value> = all.iter().filter(|e| e["phase"] == "exercise").collect();
+    assert!(exercise.len() > 100);
+    let apart = exercise
+        .iter()
+        .filter(|e| {
+            let (x, y) = commanded[&e["t_s"].as_f64().unwrap().to_bits()];
+            let t = &e["target_mm"];
+            (t[0].as_f64().unwrap() - x).hypot(t[1].as_f64().unwrap() - y) > 1.0
+        })
+        .count();
+    assert!(apart > exercise.len() / 2, "{apart} of {}", exercise.len());
+}

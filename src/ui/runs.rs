@@ -22,8 +22,8 @@ use crate::commands::estop::HolderSignal;
 use nurse_app::Context;
 use nurse_app::config::Config;
 use nurse_app::data::data_dir;
-use nurse_app::run::exercise::{ExerciseRequest, play_checked_live, prepare};
-use nurse_app::run::live::{LiveRun, LiveSample, LiveSink, RunStarted};
+use nurse_app::run::exercise::{ExerciseRequest, run_exercise_live};
+use nurse_app::run::live::{LiveSample, LiveSink, RunStarted};
 use nurse_app::stop::{ESTOP_FILE, EmergencyStop, EstopFile};
 
 /// A run started from the interface stops when no page has been heard from this long.
@@ -319,21 +319,7 @@ impl Runs {
             runs: Arc::clone(self),
             answer: Mutex::new(Some(answer)),
         };
-        let outcome = prepare(request, &self.config, &self.global).and_then(|(play, params, _)| {
-            let name = play.exercise().name().to_owned();
-            play_checked_live(
-                play,
-                &name,
-                request.patient.as_deref(),
-                &self.config,
-                &self.global,
-                Some(LiveRun {
-                    sink: &sink,
-                    repetitions: params.repetitions,
-                    stop: &stop,
-                }),
-            )
-        });
+        let outcome = run_exercise_live(request, &sink, &stop, &self.config, &self.global);
         let ended = match outcome {
             Ok(result) => {
                 let mut result = serde_json::to_value(&result).unwrap_or(Value::Null);

@@ -71,19 +71,29 @@ pub struct Customisation {
     /// Repetitions.
     #[serde(default)]
     pub repeat: Option<u32>,
+    /// The assist level (-100 to 100, `docs/assist.md`); left out, the patient's stored
+    /// level, else 100 (passive guidance).
+    #[serde(default)]
+    pub assist: Option<i32>,
 }
 
 impl Customisation {
-    fn request(&self) -> ExerciseRequest {
-        ExerciseRequest {
+    /// The request, or a 400 naming an assist level out of range.
+    fn request(&self) -> ApiResult<ExerciseRequest> {
+        let assist = self
+            .assist
+            .map(nurse_controller::assist::AssistLevel::new)
+            .transpose()
+            .map_err(|e| ApiError::bad_request(e.to_string()))?;
+        Ok(ExerciseRequest {
             name: self.exercise.clone(),
             repeat: self.repeat,
             scale: self.scale,
             center_mm: self.center_mm,
             duration_s: self.duration_s,
             patient: self.patient.clone(),
-            assist: Some(nurse_controller::assist::AssistLevel::PASSIVE),
-        }
+            assist,
+        })
     }
 }
 
@@ -111,9 +121,10 @@ pub async fn exercises() -> Json<Value> {
 /// `POST /api/preview`: the customised path, checked as `exercise run` checks it.
 pub async fn preview(State(state): State<AppState>, bytes: Bytes) -> ApiResult<Json<Value>> {
     let custom: Customisation = body(&bytes)?;
+    let request = custom.request()?;
     let (config, global) = (state.config.clone(), state.global.clone());
     blocking(move || {
-        let (play, params, _) = prepare(&custom.request(), &config, &global)?;
+        let (play, params, _) = prepare(&request, &config, &global)?;
         Ok(Json(json!({
             "exercise": play.exercise().name(),
             "duration_s": play.duration_s(),
@@ -158,7 +169,7 @@ pub async fn workspace(State(state): State<AppState>) -> ApiResult<Json<Value>> 
 /// session) or with why it did not (400 refused, 409 a run under way).
 pub async fn start_run(State(state): State<AppState>, bytes: Bytes) -> ApiResult<Response> {
     let custom: Customisation = body(&bytes)?;
-    match state.runs.start(custom.request()).await {
+    match state.runs.start(custom.request()?).await {
         Ok(started) => Ok((StatusCode::ACCEPTED, Json(started)).into_response()),
         Err(StartError::Busy(why)) => Err(ApiError::status(StatusCode::CONFLICT, why)),
         Err(StartError::Failed(e)) => Err(e.into()),

@@ -7,6 +7,8 @@
   const message = document.getElementById("message");
   const repetition = document.getElementById("repetition");
   const score = document.getElementById("score");
+  const own = document.getElementById("own");
+  const ownFigure = document.getElementById("own-figure");
   const params = new URLSearchParams(location.search);
   // Within this distance of the target counts as on target, mm.
   const toleranceMm = Number(params.get("tolerance_mm")) || 10;
@@ -40,6 +42,18 @@
     state.latest = null;
     repetition.textContent = run ? "0 / " + run.repetitions : "–";
     score.textContent = "–";
+    ownFigure.hidden = true;
+  }
+
+  /** How much of an assisted exercise's movement was the patient's own: a plain percentage,
+   * and a colour that needs no reading (green most of it, yellow part, blue a little: never
+   * red, a little is still their own). */
+  function showOwn(assist) {
+    if (!assist || !Number.isFinite(assist.patient_work_share)) return;
+    const pct = Math.round(100 * assist.patient_work_share);
+    own.textContent = pct + " %";
+    ownFigure.dataset.share = pct >= 60 ? "most" : pct >= 30 ? "part" : "little";
+    ownFigure.hidden = false;
   }
 
   function onEvent(e) {
@@ -85,6 +99,7 @@
       Nurse.setRunning(false);
       const r = e.result || {};
       message.dataset.phase = "";
+      showOwn(r.assist);
       if (r.stopped === "completed") message.textContent = "Well done! Exercise complete.";
       else if (r.stopped === "estop") message.textContent = "Stopped. The arm is at rest.";
       else message.textContent = "Stopped: " + (r.reason || r.error || "see the therapist");

@@ -16,7 +16,7 @@ use super::assisted_exercise::{
     RepetitionEnd, assist_figures, play_assisted_repetitions, progressed, refuse_channel,
 };
 use super::fivedof::{RideFigures, RideHandle, VaroneRide};
-use super::live::{LiveRun, LiveSample, Phase, RunStarted, repetition_at, wall_ms};
+use super::live::{LiveRun, LiveSample, LiveSink, Phase, RunStarted, repetition_at, wall_ms};
 use super::{CycleRecord, DeviceRun, JointFigures, RunStats, Stopped};
 use crate::Context;
 use crate::config::Config;
@@ -369,6 +369,32 @@ pub fn run_exercise_riding(
     config: &Config,
     global: &Context,
 ) -> anyhow::Result<ExerciseResult> {
+    run_exercise_with(args, ride, None, config, global)
+}
+
+/// [`run_exercise`], with every cycle of the approach and the exercise handed to a live view
+/// (the interface's patient view) and the view's own emergency stop: assisted too, the view
+/// shown the law's target.
+///
+/// # Errors
+/// As [`run_exercise`].
+pub fn run_exercise_live(
+    args: &ExerciseRequest,
+    sink: &dyn LiveSink,
+    stop: &EmergencyStop,
+    config: &Config,
+    global: &Context,
+) -> anyhow::Result<ExerciseResult> {
+    run_exercise_with(args, None, Some((sink, stop)), config, global)
+}
+
+fn run_exercise_with(
+    args: &ExerciseRequest,
+    ride: Option<VaroneRide>,
+    live: Option<(&dyn LiveSink, &EmergencyStop)>,
+    config: &Config,
+    global: &Context,
+) -> anyhow::Result<ExerciseResult> {
     if ride.is_some() && args.assist.is_some_and(|l| !l.is_passive()) {
         return Err(Refusal::new(
             "--assist below 100 with VARONE riding on F is not built: the force estimate's model of the linkage does not carry the wrist; leave out --assist or the --varone options",
@@ -396,13 +422,18 @@ pub fn run_exercise_riding(
         };
         Some(check_params(kind, &one, config)?)
     };
+    let live = live.map(|(sink, stop)| LiveRun {
+        sink,
+        repetitions: params.repetitions,
+        stop,
+    });
     play_repeated(
         play,
         &name,
         args.patient.as_deref(),
         config,
         global,
-        None,
+        live,
         params.repetitions,
         Movement {
             ride,
@@ -608,7 +639,12 @@ fn play_repeated(
                 t_s: rec.t_s,
                 exercise_t_s,
                 phase,
-                target_mm: [rec.setpoint.f.x_mm, rec.setpoint.f.y_mm],
+                target_mm: {
+                    // Assisted, the target the patient is shown is the law's, not the
+                    // set-point (which follows them).
+                    let target = rec.target_mm.unwrap_or(rec.setpoint.f);
+                    [target.x_mm, target.y_mm]
+                },
                 measured_mm: [rec.measured_f.x_mm, rec.measured_f.y_mm],
                 repetition: match phase {
                     Phase::Approach => 0,

@@ -82,6 +82,9 @@ pub struct CycleRecord {
     pub readout: Readout,
     /// Output torques estimated from the currents, N mm.
     pub torque_nmm: [f64; 2],
+    /// In an assisted exercise, the target the patient was last shown (the law's, which the
+    /// set-point does not follow), mm; `None` otherwise, where the set-point is the target.
+    pub target_mm: Option<Point>,
 }
 
 /// A set-point sent to the boards: `to` is due one cycle after `issued_s`, `from` was due then.
@@ -134,6 +137,8 @@ pub struct Player<T: Transport + Clock> {
     /// The patient's true force on F, where the link knows it (the simulated device's
     /// physics): logged beside the estimate of an assisted exercise, never fed to the law.
     patient_truth: Option<PatientTruth<T>>,
+    /// The target an assisted exercise showed the patient last, mm.
+    shown_target: Option<Point>,
 }
 
 /// The patient's true force on F, N, if the link can tell it.
@@ -170,6 +175,7 @@ impl<T: Transport + Clock> Player<T> {
             interaction: None,
             patient_view: None,
             patient_truth: None,
+            shown_target: None,
         }
     }
 
@@ -381,6 +387,7 @@ impl<T: Transport + Clock> Player<T> {
                     measured_f,
                     readout,
                     torque_nmm,
+                    target_mm: if assisted { self.shown_target } else { None },
                 };
                 let logged = self.log_cycle(&rec);
                 if let Err(e) = logged {
@@ -579,6 +586,7 @@ impl<T: Transport + Clock> Player<T> {
                 .map_err(AssistedTickError::Log)?;
         }
         self.show_patient(tick.output.target_mm);
+        self.shown_target = Some(tick.output.target_mm);
         Ok(tick.command)
     }
 
