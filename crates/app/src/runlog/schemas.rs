@@ -6,7 +6,7 @@ use schemars::generate::SchemaSettings;
 use serde_json::Value;
 
 use super::messages::{
-    BoardStatus, EndEffector, FrameTransforms, Joints, ModeChange, SafetyEvent, VaroneGrip,
+    BoardStatus, EndEffector, Force, FrameTransforms, Joints, ModeChange, SafetyEvent, VaroneGrip,
     VaroneImu, VaroneJoints,
 };
 
@@ -33,6 +33,13 @@ pub enum Topic {
     VaroneJoints,
     /// The handgrip's pose in NURSE's frame ([`VaroneGrip`]); only in 5-DoF session logs.
     VaroneGrip,
+    /// The patient's force at F, estimated ([`Force`]); only in assisted runs' logs.
+    ForceHand,
+    /// The robot's force on the patient at F ([`Force`]); only in assisted runs' logs.
+    ForceAssist,
+    /// The simulated patient's true force on F, from the physics ([`Force`]); only in the
+    /// logs of assisted runs on the simulated device, to judge the estimate against.
+    SimHand,
 }
 
 impl Topic {
@@ -54,6 +61,14 @@ impl Topic {
     /// VARONE's, and the handgrip in NURSE's frame.
     pub const FIVE_DOF: [Topic; 3] = [Topic::VaroneImu, Topic::VaroneJoints, Topic::VaroneGrip];
 
+    /// The topics an assisted exercise (`exercise run --assist LEVEL`, below 100) adds to
+    /// [`Topic::ALL`].
+    pub const ASSIST: [Topic; 2] = [Topic::ForceHand, Topic::ForceAssist];
+
+    /// [`Topic::ASSIST`] on the simulated device, with the patient's true force beside the
+    /// estimate.
+    pub const ASSIST_SIMULATED: [Topic; 3] = [Topic::ForceHand, Topic::ForceAssist, Topic::SimHand];
+
     /// The channel's topic name.
     #[must_use]
     pub const fn name(self) -> &'static str {
@@ -68,6 +83,9 @@ impl Topic {
             Topic::VaroneImu => "/varone/imu",
             Topic::VaroneJoints => "/varone/joints",
             Topic::VaroneGrip => "/varone/grip",
+            Topic::ForceHand => "/force/hand",
+            Topic::ForceAssist => "/force/assist",
+            Topic::SimHand => "/sim/hand",
         }
     }
 
@@ -84,6 +102,7 @@ impl Topic {
             Topic::VaroneImu => "nurse.VaroneImu",
             Topic::VaroneJoints => "nurse.VaroneJoints",
             Topic::VaroneGrip => "nurse.VaroneGrip",
+            Topic::ForceHand | Topic::ForceAssist | Topic::SimHand => "nurse.Force",
         }
     }
 
@@ -105,6 +124,9 @@ impl Topic {
             Topic::VaroneImu => generator.into_root_schema_for::<VaroneImu>(),
             Topic::VaroneJoints => generator.into_root_schema_for::<VaroneJoints>(),
             Topic::VaroneGrip => generator.into_root_schema_for::<VaroneGrip>(),
+            Topic::ForceHand | Topic::ForceAssist | Topic::SimHand => {
+                generator.into_root_schema_for::<Force>()
+            }
         };
         schema.to_value()
     }
@@ -116,7 +138,11 @@ mod tests {
 
     #[test]
     fn schemas_are_inline_and_name_their_unit_carrying_fields() {
-        for topic in Topic::ALL.into_iter().chain(Topic::FIVE_DOF) {
+        for topic in Topic::ALL
+            .into_iter()
+            .chain(Topic::FIVE_DOF)
+            .chain(Topic::ASSIST_SIMULATED)
+        {
             let text = topic.schema().to_string();
             assert!(!text.contains("$ref"), "{topic:?} has a $ref: {text}");
         }
