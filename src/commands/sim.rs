@@ -125,7 +125,7 @@ pub fn run(cmd: &SimCommand, config: &Config, global: &Context) -> anyhow::Resul
         outside.each(bus)
     });
     drop(slave);
-    let written = outside.write_pose(&bus);
+    let written = outside.finish(&bus);
     if let Some(path) = link {
         release_link(path, &port);
     }
@@ -176,7 +176,7 @@ struct Outside {
     power_cut: Arc<AtomicBool>,
     to_home_mark: Arc<AtomicBool>,
     hand: Option<HandMove>,
-    pose_file: Option<PathBuf>,
+    pose_file: Option<PoseWriter>,
     pose_written: Option<Instant>,
 }
 
@@ -200,7 +200,7 @@ impl Outside {
             power_cut,
             to_home_mark,
             hand: None,
-            pose_file,
+            pose_file: pose_file.map(PoseWriter::new),
             pose_written: None,
         })
     }
@@ -222,34 +222,119 @@ impl Outside {
             .pose_written
             .is_none_or(|at| at.elapsed() >= POSE_EVERY)
         {
-            self.write_pose(bus)
-                .map_err(|e| EmulatorError::Io(std::io::Error::other(format!("{e:#}"))))?;
+            self.pose_written = Some(Instant::now());
+            if let Some(writer) = &self.pose_file {
+                writer
+                    .send(true_pose(bus))
+                    .map_err(|e| EmulatorError::Io(std::io::Error::other(format!("{e:#}"))))?;
+            }
         }
         Ok(())
     }
 
-    /// Replaces the pose file (if asked for) with the linkage's pose now: written to a
-    /// temporary file beside it, then renamed over it, so a reader never sees half a file.
+    /// Writes the pose file (if asked for) with the linkage's pose now, and waits until it is
+    /// written: before the serving starts, so that a reader finds the file once the link is
+    /// there.
     fn write_pose(&mut self, bus: &SimulatedBus) -> anyhow::Result<()> {
         self.pose_written = Some(Instant::now());
-        let Some(path) = &self.pose_file else {
+        match &self.pose_file {
+            Some(writer) => write_pose_file(&writer.path, &true_pose(bus)),
+            None => Ok(()),
+        }
+    }
+
+    /// After the serving: the writer's last pose written, then the pose at exit.
+    fn finish(&mut self, bus: &SimulatedBus) -> anyhow::Result<()> {
+        if let Some(writer) = self.pose_file.take() {
+            let path = writer.path.clone();
+            writer.finish()?;
+            write_pose_file(&path, &true_pose(bus))?;
+        }
+        Ok(())
+    }
+}
+
+/// The linkage's true pose from the physics.
+fn true_pose(bus: &SimulatedBus) -> TruePose {
+    let plant = bus.plant();
+    let q = plant.joint_angles();
+    let f = plant.f_mm();
+    TruePose {
+        theta1_deg: q.theta1_rad.to_degrees(),
+        theta2_deg: q.theta2_rad.to_degrees(),
+        x_mm: f.x_mm,
+        y_mm: f.y_mm,
+    }
+}
+
+/// Replaces the file at `path` with `pose`: written to a temporary file beside it, then renamed
+/// over it, so a reader never sees half a file.
+fn write_pose_file(path: &Path, pose: &TruePose) -> anyhow::Result<()> {
+    let mut temp = path.to_path_buf().into_os_string();
+    temp.push(".tmp");
+    let temp = PathBuf::from(temp);
+    std::fs::write(&temp, serde_json::to_vec(pose)?)
+        .and_then(|()| std::fs::rename(&temp, path))
+        .with_context(|| format!("--pose-file {}: cannot write it", path.display()))
+}
+
+/// The pose file's writer, on a thread of its own: the served robot answers its bus as the
+/// hardware does, whatever the file system is doing. A rename on a disk busy with other
+/// writes can wait on the journal for longer than the host waits for a reply (three attempts,
+/// about 65 ms), and the serving loop must never wait on it.
+struct PoseWriter {
+    path: PathBuf,
+    poses: Option<std::sync::mpsc::SyncSender<TruePose>>,
+    thread: Option<std::thread::JoinHandle<anyhow::Result<()>>>,
+}
+
+impl PoseWriter {
+    fn new(path: PathBuf) -> Self {
+        // One pose waiting at most: a writer that is behind skips to the newest.
+        let (poses, incoming) = std::sync::mpsc::sync_channel::<TruePose>(1);
+        let target = path.clone();
+        let thread = std::thread::spawn(move || {
+            for pose in incoming {
+                write_pose_file(&target, &pose)?;
+            }
+            Ok(())
+        });
+        Self {
+            path,
+            poses: Some(poses),
+            thread: Some(thread),
+        }
+    }
+
+    /// Hands `pose` to the writer without waiting; a pose already waiting there is kept and
+    /// this one dropped (the next turn brings a newer one). A writer that has failed ends the
+    /// serving with its reason.
+    fn send(&self, pose: TruePose) -> anyhow::Result<()> {
+        let Some(poses) = &self.poses else {
             return Ok(());
         };
-        let plant = bus.plant();
-        let q = plant.joint_angles();
-        let f = plant.f_mm();
-        let pose = TruePose {
-            theta1_deg: q.theta1_rad.to_degrees(),
-            theta2_deg: q.theta2_rad.to_degrees(),
-            x_mm: f.x_mm,
-            y_mm: f.y_mm,
-        };
-        let mut temp = path.clone().into_os_string();
-        temp.push(".tmp");
-        let temp = PathBuf::from(temp);
-        std::fs::write(&temp, serde_json::to_vec(&pose)?)
-            .and_then(|()| std::fs::rename(&temp, path))
-            .with_context(|| format!("--pose-file {}: cannot write it", path.display()))
+        match poses.try_send(pose) {
+            Ok(()) | Err(std::sync::mpsc::TrySendError::Full(_)) => Ok(()),
+            Err(std::sync::mpsc::TrySendError::Disconnected(_)) => Err(self.failure()),
+        }
+    }
+
+    /// Why the writer stopped: its error, which ends it.
+    fn failure(&self) -> anyhow::Error {
+        anyhow::anyhow!("--pose-file {}: cannot write it", self.path.display())
+    }
+
+    /// Waits for the writer to write what it was given, and reports its error.
+    fn finish(mut self) -> anyhow::Result<()> {
+        drop(self.poses.take());
+        match self.thread.take().map(std::thread::JoinHandle::join) {
+            Some(Ok(result)) => result,
+            Some(Err(_)) => Err(anyhow::anyhow!(
+                "--pose-file {}: its writer failed",
+                self.path.display()
+            )),
+            None => Ok(()),
+        }
     }
 }
 
