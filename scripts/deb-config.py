@@ -1,6 +1,6 @@
 #!/usr/bin/env python3
 """Writes the package's /etc/nurse/config.toml (every key, commented out) to the path given,
-from the one list of keys there is: the example in src/config/mod.rs's module doc (a unit test
+from the one list of keys there is: the example in crates/app/src/config/mod.rs's module doc (a unit test
 keeps that example complete and accepted)."""
 import pathlib
 import sys
@@ -21,7 +21,7 @@ HEADER = """\
 
 def main() -> None:
     root = pathlib.Path(__file__).resolve().parent.parent
-    source = (root / "src/config/mod.rs").read_text().splitlines()
+    source = (root / "crates/app/src/config/mod.rs").read_text().splitlines()
     start = source.index("//! ```toml") + 1
     end = source.index("//! ```", start)
     out = [HEADER]
