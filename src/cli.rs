@@ -59,8 +59,9 @@ pub struct GlobalOptions {
     /// A simulated patient who tries, on the simulated device: their hand on F follows the
     /// target the run shows them (the set-point in passive guidance, the assist law's target
     /// with --assist) late by their reaction delay, within their strength, with smooth
-    /// corrections and a seeded tremor: strength=N (0 to 50 N)[,delay=S (0 to 1, default
-    /// 0.15)][,seed=K][,weak=DEG][,weak_share=F (0 to 1)][,tremor=N (default 0.05)]. Unlike
+    /// corrections and a seeded tremor:
+    /// `strength=N[,delay=S][,seed=K][,weak=DEG][,weak_share=F][,tremor=N]` (strength 0 to 50 N;
+    /// delay 0 to 1 s, default 0.15; weak_share 0 to 1; tremor default 0.05 N). Unlike
     /// --sim-fault hand=N, which only disturbs.
     #[arg(long, global = true, value_name = "SPEC", value_parser = parse_sim_patient)]
     pub sim_patient: Option<nurse_sim::PatientSpec>,

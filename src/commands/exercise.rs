@@ -57,7 +57,7 @@ pub struct RunArgs {
     pub varone_motion: Option<MotionArg>,
     /// How much the robot does, -100 to 100 (docs/assist.md): 100 passive guidance, the robot
     /// carries the arm along the path at the prescribed pace; 1 to 99 the patient leads and
-    /// the robot helps along the path, with up to LEVEL % of [limits] assist_force_n, when
+    /// the robot helps along the path, with up to LEVEL % of `[limits] assist_force_n`, when
     /// they fall behind; 0 active, no help, only the channel's walls; negative resistive, the
     /// robot opposes the motion with up to -LEVEL % of it [default: the patient's stored level,
     /// where the progression rule left it after their last assisted session, else 100].
