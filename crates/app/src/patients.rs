@@ -47,6 +47,9 @@ pub struct PrescribeRequest {
     /// The patient's VARONE resistance levels to set with it, pronosupination, deviation,
     /// flexion (0..10 each).
     pub varone_levels: Option<[u8; 3]>,
+    /// The patient's assist level to store with it (`exercise run --patient` plays it), the
+    /// prescription checked at that level.
+    pub assist: Option<nurse_controller::assist::AssistLevel>,
 }
 
 /// Refuses a segment length outside [`PLAUSIBLE_SEGMENT_MM`], naming the option.
@@ -144,7 +147,12 @@ pub fn prescribe(
         repetitions: request.repeat,
     };
     let store = CommandStore::new(ctx);
-    crate::run::exercise::check_prescription(&rx, config, &store)?;
+    crate::run::exercise::check_prescription_at(
+        &rx,
+        request.assist.unwrap_or_default(),
+        config,
+        &store,
+    )?;
     let store = store.get()?;
     store
         .prescribe(&rx)
@@ -157,6 +165,9 @@ pub fn prescribe(
                         levels,
                     },
                 )?;
+            }
+            if let Some(level) = request.assist {
+                store.set_assist_level(&request.id, level)?;
             }
             Ok(rx)
         })

@@ -2,6 +2,7 @@
 //! (the exercise and its customisation, from the command line, the interface or Python), the
 //! checks, the approach to its start, the run and the stored session, and the figures.
 
+use nurse_controller::assist::AssistLevel;
 use nurse_controller::exercise::{
     ArmModel, ArmSide, CheckError, CheckedExercise, Exercise, ExerciseKind, ExerciseParams,
 };
@@ -10,8 +11,12 @@ use nurse_picservo::driver::{BITS_PER_BYTE, LinkStats};
 use nurse_sim::PlantConfig;
 use serde::Serialize;
 
+pub use super::assisted_exercise::{AssistFigures, AssistRepetition};
+use super::assisted_exercise::{
+    RepetitionEnd, assist_figures, play_assisted_repetitions, progressed, refuse_channel,
+};
 use super::fivedof::{RideFigures, RideHandle, VaroneRide};
-use super::live::{LiveRun, LiveSample, Phase, RunStarted, repetition_at, wall_ms};
+use super::live::{LiveRun, LiveSample, LiveSink, Phase, RunStarted, repetition_at, wall_ms};
 use super::{CycleRecord, DeviceRun, JointFigures, RunStats, Stopped};
 use crate::Context;
 use crate::config::Config;
@@ -37,6 +42,10 @@ pub struct ExerciseRequest {
     pub duration_s: Option<f64>,
     /// The patient: arm side and lengths, prescription, and the history the session joins.
     pub patient: Option<String>,
+    /// How much the robot does (`--assist`). Left out: the patient's stored level (where the
+    /// progression rule left it after their last assisted session), else 100, passive
+    /// guidance.
+    pub assist: Option<AssistLevel>,
 }
 
 /// The result of playing an exercise (`exercise run`, `learn replay`; `docs/cli.md`), plus
@@ -73,6 +82,9 @@ pub struct ExerciseResult {
     /// VARONE's figures, for a 5-DoF session (VARONE riding on F).
     #[serde(skip_serializing_if = "Option::is_none")]
     pub varone: Option<RideFigures>,
+    /// Assist as needed's figures, for an assisted exercise (`--assist` below 100).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub assist: Option<AssistFigures>,
 }
 
 /// What the exercise cost the bus: the traffic both ways while it played.
@@ -147,6 +159,24 @@ impl ExerciseResult {
                 v.carried_kg, v.motion, v.samples, v.rms_error_deg
             ));
         }
+        if let Some(a) = &self.assist {
+            let ended = a.stop_reason.as_ref().map_or_else(
+                || a.outcome.to_owned(),
+                |r| format!("stopped by the law: {r}"),
+            );
+            text.push_str(&format!(
+                "\n  assist at level {}: {ended}; the patient's share of the work {:.0} % ({:.3} J of {:.3} J), the robot's force on them at most {:.2} N (limit {:.2} N)",
+                a.level,
+                a.patient_work_share * 100.0,
+                a.patient_work_j,
+                a.patient_work_j + a.robot_work_j,
+                a.peak_robot_force_n,
+                a.assist_force_n
+            ));
+            if let Some(next) = a.next_level {
+                text.push_str(&format!("; the next session at level {next}"));
+            }
+        }
         text.push_str(&format!("\n  log: {}", self.log));
         text
     }
@@ -171,7 +201,7 @@ pub fn prepare(
     args: &ExerciseRequest,
     config: &Config,
     store: &CommandStore<'_>,
-) -> anyhow::Result<(CheckedExercise, ExerciseParams)> {
+) -> anyhow::Result<(CheckedExercise, ExerciseParams, AssistLevel)> {
     let kind = ExerciseKind::from_name(&args.name).ok_or_else(|| {
         let names: Vec<_> = ExerciseKind::ALL.iter().map(|k| k.name()).collect();
         Refusal::new(format!(
@@ -181,6 +211,7 @@ pub fn prepare(
         ))
     })?;
     let mut params = ExerciseParams::defaults(kind);
+    let mut assist = args.assist.unwrap_or_default();
     if let Some(id) = &args.patient {
         let store = store.get()?;
         let patient = store.patient(id).map_err(refuse_user_errors)?;
@@ -193,6 +224,11 @@ pub fn prepare(
             forearm_mm: patient.forearm_mm,
             ..ArmModel::MEAN_ADULT
         };
+        if args.assist.is_none()
+            && let Some(stored) = store.assist_level(id).map_err(refuse_user_errors)?
+        {
+            assist = stored;
+        }
         if let Some(rx) = store
             .latest_prescription(id, kind.name())
             .map_err(refuse_user_errors)?
@@ -220,7 +256,10 @@ pub fn prepare(
         params.period_s = d;
     }
     let play = check_params(kind, &params, config)?;
-    Ok((play, params))
+    if !assist.is_passive() {
+        refuse_channel(&play, config)?;
+    }
+    Ok((play, params, assist))
 }
 
 /// The checks a prescription passes before it is kept: those of `exercise run --patient` on
@@ -232,6 +271,20 @@ pub fn prepare(
 /// A [`Refusal`] naming what is wrong.
 pub fn check_prescription(
     rx: &nurse_store::Prescription,
+    config: &Config,
+    store: &CommandStore<'_>,
+) -> anyhow::Result<()> {
+    check_prescription_at(rx, AssistLevel::PASSIVE, config, store)
+}
+
+/// [`check_prescription`] for a prescription played at `assist`: below 100 also the channel
+/// around its path (`patient prescribe --assist`).
+///
+/// # Errors
+/// A [`Refusal`] naming what is wrong.
+pub fn check_prescription_at(
+    rx: &nurse_store::Prescription,
+    assist: AssistLevel,
     config: &Config,
     store: &CommandStore<'_>,
 ) -> anyhow::Result<()> {
@@ -248,6 +301,7 @@ pub fn check_prescription(
             .or(defaults.map(|d| [d.centre.x_mm, d.centre.y_mm])),
         duration_s: rx.duration_s.or(defaults.map(|d| d.period_s)),
         patient: Some(rx.patient_id.clone()),
+        assist: Some(assist),
     };
     prepare(&request, config, store).map(drop)
 }
@@ -317,8 +371,66 @@ pub fn run_exercise_riding(
     global: &Context,
     store: &CommandStore<'_>,
 ) -> anyhow::Result<ExerciseResult> {
-    let (play, params) = prepare(args, config, store)?;
+    run_exercise_with(args, ride, None, config, global, store)
+}
+
+/// [`run_exercise`], with every cycle of the approach and the exercise handed to a live view
+/// (the interface's patient view) and the view's own emergency stop: assisted too, the view
+/// shown the law's target.
+///
+/// # Errors
+/// As [`run_exercise`].
+pub fn run_exercise_live(
+    args: &ExerciseRequest,
+    sink: &dyn LiveSink,
+    stop: &EmergencyStop,
+    config: &Config,
+    global: &Context,
+    store: &CommandStore<'_>,
+) -> anyhow::Result<ExerciseResult> {
+    run_exercise_with(args, None, Some((sink, stop)), config, global, store)
+}
+
+fn run_exercise_with(
+    args: &ExerciseRequest,
+    ride: Option<VaroneRide>,
+    live: Option<(&dyn LiveSink, &EmergencyStop)>,
+    config: &Config,
+    global: &Context,
+    store: &CommandStore<'_>,
+) -> anyhow::Result<ExerciseResult> {
+    if ride.is_some() && args.assist.is_some_and(|l| !l.is_passive()) {
+        return Err(Refusal::new(
+            "--assist below 100 with VARONE riding on F is not built: the force estimate's model of the linkage does not carry the wrist; leave out --assist or the --varone options",
+        )
+        .into());
+    }
+    let (play, params, assist) = prepare(args, config, store)?;
+    // A 5-DoF session is passive guidance, whatever level the patient has stored.
+    let assist = if ride.is_some() {
+        AssistLevel::PASSIVE
+    } else {
+        assist
+    };
     let name = play.exercise().name().to_owned();
+    let single = if assist.is_passive() {
+        None
+    } else if params.repetitions == 1 {
+        Some(play.clone())
+    } else {
+        let kind = ExerciseKind::from_name(&name)
+            .ok_or_else(|| Refusal::new(format!("unknown exercise '{name}'")))?;
+        let one = ExerciseParams {
+            repetitions: 1,
+            ..params
+        };
+        Some(check_params(kind, &one, config)?)
+    };
+    let live = live.map(|(sink, stop)| LiveRun {
+        sink,
+        repetitions: params.repetitions,
+        stop,
+    });
     play_repeated(
         play,
         &name,
@@ -326,9 +438,13 @@ pub fn run_exercise_riding(
         config,
         global,
         store,
-        None,
+        live,
         params.repetitions,
-        ride,
+        Movement {
+            ride,
+            assist,
+            single,
+        },
     )
 }
 
@@ -385,8 +501,17 @@ pub fn play_checked_live(
         store,
         live,
         repetitions,
-        None,
+        Movement::default(),
     )
+}
+
+/// How the exercise moves besides its path: VARONE riding on F, and the assistance.
+#[derive(Debug, Clone, Default)]
+struct Movement {
+    ride: Option<VaroneRide>,
+    assist: AssistLevel,
+    /// One repetition of the exercise, for an assisted one: the law plays one at a time.
+    single: Option<CheckedExercise>,
 }
 
 /// [`play_checked_live`] of an exercise of `repetitions`, which divide its figures per
@@ -401,8 +526,14 @@ fn play_repeated(
     store: &CommandStore<'_>,
     live: Option<LiveRun<'_>>,
     repetitions: u32,
-    ride: Option<VaroneRide>,
+    movement: Movement,
 ) -> anyhow::Result<ExerciseResult> {
+    let Movement {
+        ride,
+        assist,
+        single,
+    } = movement;
+    let assisted = !assist.is_passive();
     let name = name.to_owned();
     let path_mm = live.map(|_| super::live::path_points(&play));
     let duration_s = play.duration_s();
@@ -424,6 +555,19 @@ fn play_repeated(
             });
             let stop = live.map_or_else(EmergencyStop::new, |l| l.stop.clone());
             DeviceRun::open_with_topics(global, config, &name, plant, stop, &Topic::FIVE_DOF)?
+        }
+        (_, None) if assisted => {
+            let plant = PlantConfig {
+                geometry: config.geometry,
+                ..PlantConfig::default()
+            };
+            let stop = live.map_or_else(EmergencyStop::new, |l| l.stop.clone());
+            let topics: &[Topic] = if global.port.is_none() {
+                &Topic::ASSIST_SIMULATED
+            } else {
+                &Topic::ASSIST
+            };
+            DeviceRun::open_with_topics(global, config, &name, plant, stop, topics)?
         }
         (Some(live), None) => DeviceRun::open_stopped_by(global, config, &name, live.stop.clone())?,
         (None, None) => DeviceRun::open(global, config, &name)?,
@@ -450,6 +594,19 @@ fn play_repeated(
     // notes: a log can be shared for analysis). A failed write fails the log, and the run's
     // next write ends it as a fault with the session row.
     let _ = motion.log_metadata("session", session_metadata(session, patient));
+    if assisted {
+        let _ = motion.log_metadata(
+            "assist",
+            std::collections::BTreeMap::from([
+                ("level".to_owned(), assist.to_string()),
+                (
+                    "assist_force_n".to_owned(),
+                    config.run.assist_force_n.to_string(),
+                ),
+                ("gains".to_owned(), "assist".to_owned()),
+            ]),
+        );
+    }
     if let Some(ride) = ride {
         let _ = motion.log_metadata(
             "varone",
@@ -475,17 +632,32 @@ fn play_repeated(
             log: motion.log_path().map(|p| p.display().to_string()),
         });
     }
+    // The repetition an assisted exercise is playing (the law plays one at a time, at the
+    // patient's pace); a passive one's follows from the time.
+    let assisted_repetition = std::cell::Cell::new(1u32);
+    let repetition_of = |exercise_t_s: f64| {
+        if assisted {
+            assisted_repetition.get()
+        } else {
+            repetition_at(exercise_t_s, duration_s, repetitions)
+        }
+    };
     let show = |rec: &CycleRecord, phase: Phase, exercise_t_s: f64| {
         if let Some(live) = live {
             live.sink.sample(&LiveSample {
                 t_s: rec.t_s,
                 exercise_t_s,
                 phase,
-                target_mm: [rec.setpoint.f.x_mm, rec.setpoint.f.y_mm],
+                target_mm: {
+                    // Assisted, the target the patient is shown is the law's, not the
+                    // set-point (which follows them).
+                    let target = rec.target_mm.unwrap_or(rec.setpoint.f);
+                    [target.x_mm, target.y_mm]
+                },
                 measured_mm: [rec.measured_f.x_mm, rec.measured_f.y_mm],
                 repetition: match phase {
                     Phase::Approach => 0,
-                    Phase::Exercise => repetition_at(exercise_t_s, duration_s, repetitions),
+                    Phase::Exercise => repetition_of(exercise_t_s),
                 },
                 wall_ms: wall_ms(),
             });
@@ -498,6 +670,7 @@ fn play_repeated(
             show(rec, Phase::Approach, 0.0);
         })
         .unwrap_or_else(|e| Stopped::Fault(format!("{e:#}")));
+    let mut ends: Vec<RepetitionEnd> = Vec::new();
     let mut stats = RunStats::new(config.run.cycle.as_secs_f64());
     let mut per_repetition = super::RepetitionStats::new(config.run.cycle.as_secs_f64());
     let mut played = None::<(f64, f64)>;
@@ -508,42 +681,53 @@ fn play_repeated(
         let cycles = (duration_s / config.run.cycle.as_secs_f64()).ceil() as u64;
         let progress = crate::output::progress(cycles, &name);
         motion.set_companion(riding.as_ref().map(RideHandle::companion));
-        stopped = motion
-            .play(play, |rec| {
-                progress.inc(1);
-                played = Some(played.map_or((rec.t_s, rec.t_s), |(first, _)| (first, rec.t_s)));
-                show(
-                    rec,
-                    Phase::Exercise,
-                    played.map_or(0.0, |(first, t)| t - first),
-                );
-                per_repetition.push(
-                    repetition_at(
-                        played.map_or(0.0, |(first, t)| t - first),
-                        duration_s,
-                        repetitions,
-                    ),
-                    rec.t_s,
-                    rec.setpoint.f,
-                    rec.measured_f,
-                );
-                stats.push(
-                    rec.t_s,
-                    rec.setpoint.f,
-                    rec.measured_f,
-                    [
-                        rec.setpoint.angles.theta1_rad,
-                        rec.setpoint.angles.theta2_rad,
-                    ],
-                    [
-                        rec.readout.measured.angles.theta1_rad,
-                        rec.readout.measured.angles.theta2_rad,
-                    ],
-                    rec.readout.measured.rates_rad_s,
-                    rec.torque_nmm,
-                );
-            })
-            .unwrap_or_else(|e| Stopped::Fault(format!("{e:#}")));
+        let mut on_cycle = |rec: &CycleRecord| {
+            progress.inc(1);
+            played = Some(played.map_or((rec.t_s, rec.t_s), |(first, _)| (first, rec.t_s)));
+            show(
+                rec,
+                Phase::Exercise,
+                played.map_or(0.0, |(first, t)| t - first),
+            );
+            per_repetition.push(
+                repetition_of(played.map_or(0.0, |(first, t)| t - first)),
+                rec.t_s,
+                rec.setpoint.f,
+                rec.measured_f,
+            );
+            stats.push(
+                rec.t_s,
+                rec.setpoint.f,
+                rec.measured_f,
+                [
+                    rec.setpoint.angles.theta1_rad,
+                    rec.setpoint.angles.theta2_rad,
+                ],
+                [
+                    rec.readout.measured.angles.theta1_rad,
+                    rec.readout.measured.angles.theta2_rad,
+                ],
+                rec.readout.measured.rates_rad_s,
+                rec.torque_nmm,
+            );
+        };
+        let played_out = match &single {
+            Some(one) => {
+                let mut played_repetitions = |k: u32| assisted_repetition.set(k);
+                play_assisted_repetitions(
+                    &mut motion,
+                    one,
+                    repetitions,
+                    assist,
+                    config,
+                    &mut on_cycle,
+                    &mut played_repetitions,
+                    &mut ends,
+                )
+            }
+            None => motion.play(play, on_cycle),
+        };
+        stopped = played_out.unwrap_or_else(|e| Stopped::Fault(format!("{e:#}")));
         progress.finish_and_clear();
         motion.set_companion(None);
         let device = motion.device();
@@ -562,11 +746,13 @@ fn play_repeated(
         Stopped::Fault(r) => Some(r.clone()),
     };
     let played_s = match (&stopped, played) {
+        // The patient sets the pace of an assisted exercise: the time it took.
+        (Stopped::Completed, Some((first, last))) if assisted => last - first,
         (Stopped::Completed, _) => duration_s,
         (_, Some((first, last))) => (last - first).clamp(0.0, duration_s),
         (_, None) => 0.0,
     };
-    let result = ExerciseResult {
+    let mut result = ExerciseResult {
         exercise: name,
         duration_s: played_s,
         planned_s: duration_s,
@@ -581,7 +767,21 @@ fn play_repeated(
         session: Some(session),
         bus,
         varone: riding.as_ref().map(RideHandle::figures),
+        assist: assisted.then(|| assist_figures(assist, &ends, config)),
     };
+    // The patient's level for their next session, by the progression rule on how the law
+    // ended this one (a trip or the emergency stop says nothing of their ability).
+    let repetition_s = duration_s / f64::from(repetitions.max(1));
+    let next_level = match patient {
+        Some(id) if assisted => progressed(assist, &ends, repetition_s).map(|next| (id, next)),
+        _ => None,
+    };
+    if let Some((id, next)) = next_level {
+        store.set_assist_level(id, next)?;
+        if let Some(a) = result.assist.as_mut() {
+            a.next_level = Some(next.percent());
+        }
+    }
     if let Some(v) = &result.varone {
         store.record_varone(
             session,

@@ -4,6 +4,9 @@
 //! exercise -> F(t) -> inverse kinematics -> joint set-points in counts -> coordinated move of
 //! both boards -> status replies -> forward kinematics -> supervisor and log -> next cycle.
 //!
+//! - [`assisted`]: the patient's force estimate an assisted exercise runs on.
+//! - [`assisted_exercise`]: an assisted exercise in a session: its checks, its repetitions,
+//!   its figures and the patient's next level.
 //! - [`settings`]: cycle rate, gains, limits, the home pose, the drive model.
 //! - [`device`]: the two boards as one device in radians and seconds.
 //! - [`device_run`]: one run on the device: lock, emergency stop, log, motions, close.
@@ -16,6 +19,8 @@
 //! - [`player`]: the cycle loop and the safe stop.
 //! - [`stats`]: the figures of a run.
 
+pub mod assisted;
+pub mod assisted_exercise;
 pub mod device;
 pub mod device_run;
 pub mod exercise;

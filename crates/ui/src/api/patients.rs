@@ -181,6 +181,7 @@ pub async fn prescribe(
             duration: rx.duration_s,
             repeat: rx.repeat.unwrap_or(1),
             varone_levels: None,
+            assist: None,
         };
         patients::prescribe(&request, &config, &global)
     })
