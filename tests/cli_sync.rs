@@ -979,7 +979,7 @@ fn after_a_session_an_older_refused_record_does_not_say_the_session_was_kept() {
     let stderr = String::from_utf8_lossy(&out.stderr);
     assert!(!stderr.contains("its sync did not complete"), "{stderr}");
     assert!(
-        stderr.contains("notice: the session was synced with the clinic; 1 older record(s)")
+        stderr.contains("notice: the session was synced with the clinic; 1 older record(s) are refused by the clinic and kept on the device (")
             && stderr.contains(&format!("session {uuid} refused by the clinic")),
         "{stderr}"
     );

@@ -29,7 +29,7 @@ pub fn after_session(config: &Config, store: &CommandStore<'_>) {
         // that this session's sync did not complete.
         Ok(report) if session_synced(store) => {
             eprintln!(
-                "notice: the session was synced with the clinic; {} older record(s) are refused                  by the clinic and kept on the device ({}): see nurse-ctl sync",
+                "notice: the session was synced with the clinic; {} older record(s) are refused by the clinic and kept on the device ({}): see nurse-ctl sync",
                 report.refused.len(),
                 report.refused[0]
             );
