@@ -57,23 +57,7 @@ impl Store {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::{Arm, Patient};
-
-    fn store_with_patient() -> Store {
-        let store = Store::in_memory().unwrap();
-        store
-            .add_patient(&Patient {
-                id: "P1".into(),
-                name: String::new(),
-                arm: Arm::Right,
-                upper_arm_mm: 300.0,
-                forearm_mm: 367.5,
-                notes: String::new(),
-                created_at: String::new(),
-            })
-            .unwrap();
-        store
-    }
+    use crate::fixtures::store_with_patient;
 
     #[test]
     fn a_level_is_set_replaced_read_back_and_checked() {

@@ -456,24 +456,12 @@ mod tests {
         dir
     }
 
-    fn patient(id: &str) -> super::super::Patient {
-        super::super::Patient {
-            id: id.into(),
-            name: String::new(),
-            arm: super::super::Arm::Right,
-            upper_arm_mm: 300.0,
-            forearm_mm: 367.5,
-            notes: String::new(),
-            created_at: String::new(),
-        }
-    }
-
     #[test]
     fn a_backup_is_new_checked_journaled_and_restores() {
         let dir = scratch("round-trip");
         let db = dir.join("nurse.sqlite3");
         let store = Store::open(&db).unwrap();
-        store.add_patient(&patient("P1")).unwrap();
+        store.add_patient(&crate::fixtures::patient("P1")).unwrap();
         let copy = store.backup_to(&dir.join("b1.sqlite3")).unwrap();
         assert_eq!((copy.patients, copy.schema_version), (1, CURRENT_VERSION));
         assert!(matches!(
@@ -484,7 +472,7 @@ mod tests {
             newest_usable_backup(&dir).unwrap().file,
             std::path::absolute(dir.join("b1.sqlite3")).unwrap()
         );
-        store.add_patient(&patient("P2")).unwrap();
+        store.add_patient(&crate::fixtures::patient("P2")).unwrap();
         drop(store);
         let restored = restore(&db, &dir.join("b1.sqlite3")).unwrap();
         let kept = restored.previous_kept_as.unwrap();

@@ -166,17 +166,12 @@ impl Store {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::{Arm, Patient, Prescription, SessionStart};
+    use crate::{Patient, Prescription, SessionStart};
 
     fn patient(id: &str, name: &str) -> Patient {
         Patient {
-            id: id.into(),
             name: name.into(),
-            arm: Arm::Right,
-            upper_arm_mm: 300.0,
-            forearm_mm: 367.5,
-            notes: String::new(),
-            created_at: String::new(),
+            ..crate::fixtures::patient(id)
         }
     }
 

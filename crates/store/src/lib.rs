@@ -34,6 +34,9 @@ mod sessions;
 mod varone;
 mod writable;
 
+#[cfg(test)]
+mod fixtures;
+
 use std::path::{Path, PathBuf};
 
 use rusqlite::{Connection, OpenFlags};

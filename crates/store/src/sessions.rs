@@ -286,22 +286,10 @@ impl Store {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::{Arm, Patient};
 
     #[test]
     fn a_session_is_written_at_start_and_completed_at_end() {
-        let store = Store::in_memory().unwrap();
-        store
-            .add_patient(&Patient {
-                id: "P1".into(),
-                name: String::new(),
-                arm: Arm::Right,
-                upper_arm_mm: 300.0,
-                forearm_mm: 367.5,
-                notes: String::new(),
-                created_at: String::new(),
-            })
-            .unwrap();
+        let store = crate::fixtures::store_with_patient();
         let start = SessionStart {
             patient_id: Some("P1".into()),
             exercise: "figure-eight".into(),
