@@ -176,7 +176,7 @@ struct Outside {
     power_cut: Arc<AtomicBool>,
     to_home_mark: Arc<AtomicBool>,
     hand: Option<HandMove>,
-    pose_file: Option<PoseWriter>,
+    pose_writer: Option<PoseWriter>,
     pose_written: Option<Instant>,
 }
 
@@ -200,7 +200,7 @@ impl Outside {
             power_cut,
             to_home_mark,
             hand: None,
-            pose_file: pose_file.map(PoseWriter::new),
+            pose_writer: pose_file.map(PoseWriter::new),
             pose_written: None,
         })
     }
@@ -223,7 +223,7 @@ impl Outside {
             .is_none_or(|at| at.elapsed() >= POSE_EVERY)
         {
             self.pose_written = Some(Instant::now());
-            if let Some(writer) = &self.pose_file {
+            if let Some(writer) = &mut self.pose_writer {
                 writer
                     .send(true_pose(bus))
                     .map_err(|e| EmulatorError::Io(std::io::Error::other(format!("{e:#}"))))?;
@@ -237,7 +237,7 @@ impl Outside {
     /// there.
     fn write_pose(&mut self, bus: &SimulatedBus) -> anyhow::Result<()> {
         self.pose_written = Some(Instant::now());
-        match &self.pose_file {
+        match &self.pose_writer {
             Some(writer) => write_pose_file(&writer.path, &true_pose(bus)),
             None => Ok(()),
         }
@@ -245,7 +245,7 @@ impl Outside {
 
     /// After the serving: the writer's last pose written, then the pose at exit.
     fn finish(&mut self, bus: &SimulatedBus) -> anyhow::Result<()> {
-        if let Some(writer) = self.pose_file.take() {
+        if let Some(writer) = self.pose_writer.take() {
             let path = writer.path.clone();
             writer.finish()?;
             write_pose_file(&path, &true_pose(bus))?;
@@ -309,23 +309,23 @@ impl PoseWriter {
     /// Hands `pose` to the writer without waiting; a pose already waiting there is kept and
     /// this one dropped (the next turn brings a newer one). A writer that has failed ends the
     /// serving with its reason.
-    fn send(&self, pose: TruePose) -> anyhow::Result<()> {
+    fn send(&mut self, pose: TruePose) -> anyhow::Result<()> {
         let Some(poses) = &self.poses else {
             return Ok(());
         };
         match poses.try_send(pose) {
             Ok(()) | Err(std::sync::mpsc::TrySendError::Full(_)) => Ok(()),
-            Err(std::sync::mpsc::TrySendError::Disconnected(_)) => Err(self.failure()),
+            Err(std::sync::mpsc::TrySendError::Disconnected(_)) => self.join(),
         }
-    }
-
-    /// Why the writer stopped: its error, which ends it.
-    fn failure(&self) -> anyhow::Error {
-        anyhow::anyhow!("--pose-file {}: cannot write it", self.path.display())
     }
 
     /// Waits for the writer to write what it was given, and reports its error.
     fn finish(mut self) -> anyhow::Result<()> {
+        self.join()
+    }
+
+    /// Ends the writer once it has written what it was given: its error, if it had one.
+    fn join(&mut self) -> anyhow::Result<()> {
         drop(self.poses.take());
         match self.thread.take().map(std::thread::JoinHandle::join) {
             Some(Ok(result)) => result,

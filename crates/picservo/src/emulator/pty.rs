@@ -98,10 +98,11 @@ pub fn serve_pty_with<M: Mechanism>(
                 None => port.write_all(&output[..count])?,
                 Some(noise) => {
                     // Never before the bytes held already: a link keeps its order.
+                    let now = Instant::now();
                     let due = held
                         .back()
-                        .map_or(Instant::now(), |(at, _)| *at)
-                        .max(Instant::now() + noise.read_delay());
+                        .map_or(now, |(at, _)| *at)
+                        .max(now + noise.read_delay());
                     held.push_back((due, output[..count].to_vec()));
                 }
             }
