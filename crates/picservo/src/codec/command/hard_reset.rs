@@ -6,29 +6,11 @@
 use super::{CommandCode, CommandData};
 use crate::codec::{EepromFlags, Error};
 
-/// The simple Hard Reset (CMD `0F`), normally sent to
-/// [`Address::UNIVERSAL`](crate::codec::Address::UNIVERSAL), which every SC obeys for this
-/// command whatever its group.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, Default)]
-pub struct HardReset;
-
-impl CommandData for HardReset {
-    const CODE: CommandCode = CommandCode::HardReset;
-
-    fn encode_data(&self, _data: &mut [u8]) -> Result<usize, Error> {
-        Ok(0)
-    }
-
-    fn decode_data(data: &[u8]) -> Result<Self, Error> {
-        if data.is_empty() {
-            Ok(Self)
-        } else {
-            Err(Error::BadLength {
-                code: Self::CODE,
-                data_len: data.len(),
-            })
-        }
-    }
+no_data_command! {
+    /// The simple Hard Reset (CMD `0F`), normally sent to
+    /// [`Address::UNIVERSAL`](crate::codec::Address::UNIVERSAL), which every SC obeys for this
+    /// command whatever its group.
+    HardReset
 }
 
 /// The configuration reset (CMD `1F`): save the configuration and these power-up options to

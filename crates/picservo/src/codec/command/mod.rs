@@ -6,6 +6,40 @@
 //! the data length (Add Path Points and Start Path, Hard Reset and the configuration reset),
 //! each form is its own type.
 
+/// A command without data bytes: its unit type and a [`CommandData`] that writes nothing and
+/// refuses any data (`Name`, sent with the code of its own name, or `Name = Code` for a form
+/// that shares another command's code).
+macro_rules! no_data_command {
+    ($(#[$meta:meta])* $name:ident) => {
+        no_data_command! { $(#[$meta])* $name = $name }
+    };
+    ($(#[$meta:meta])* $name:ident = $code:ident) => {
+        $(#[$meta])*
+        #[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, Default)]
+        pub struct $name;
+
+        impl $crate::codec::command::CommandData for $name {
+            const CODE: $crate::codec::command::CommandCode =
+                $crate::codec::command::CommandCode::$code;
+
+            fn encode_data(&self, _data: &mut [u8]) -> Result<usize, $crate::codec::Error> {
+                Ok(0)
+            }
+
+            fn decode_data(data: &[u8]) -> Result<Self, $crate::codec::Error> {
+                if data.is_empty() {
+                    Ok(Self)
+                } else {
+                    Err($crate::codec::Error::BadLength {
+                        code: Self::CODE,
+                        data_len: data.len(),
+                    })
+                }
+            }
+        }
+    };
+}
+
 mod code;
 mod hard_reset;
 mod io_control;

@@ -44,30 +44,12 @@ impl CommandData for AddPathPoints {
     }
 }
 
-/// Add Path Points with no points (CMD `0D`): start executing the buffered path.
-///
-/// Usually sent to a group, so that the axes stay coordinated. PATH_MODE stays set until the
-/// buffer runs out or a Stop Motor arrives.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, Default)]
-pub struct StartPath;
-
-impl CommandData for StartPath {
-    const CODE: CommandCode = CommandCode::AddPathPoints;
-
-    fn encode_data(&self, _data: &mut [u8]) -> Result<usize, Error> {
-        Ok(0)
-    }
-
-    fn decode_data(data: &[u8]) -> Result<Self, Error> {
-        if data.is_empty() {
-            Ok(Self)
-        } else {
-            Err(Error::BadLength {
-                code: Self::CODE,
-                data_len: data.len(),
-            })
-        }
-    }
+no_data_command! {
+    /// Add Path Points with no points (CMD `0D`): start executing the buffered path.
+    ///
+    /// Usually sent to a group, so that the axes stay coordinated. PATH_MODE stays set until the
+    /// buffer runs out or a Stop Motor arrives.
+    StartPath = AddPathPoints
 }
 
 #[cfg(test)]

@@ -3,36 +3,6 @@
 //! Start Motion and Save as Home are usually sent to a group address, so that several axes
 //! start (or latch their home position) in the same servo tick.
 
-use super::{CommandCode, CommandData};
-use crate::codec::Error;
-
-macro_rules! no_data_command {
-    ($(#[$meta:meta])* $name:ident) => {
-        $(#[$meta])*
-        #[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, Default)]
-        pub struct $name;
-
-        impl CommandData for $name {
-            const CODE: CommandCode = CommandCode::$name;
-
-            fn encode_data(&self, _data: &mut [u8]) -> Result<usize, Error> {
-                Ok(0)
-            }
-
-            fn decode_data(data: &[u8]) -> Result<Self, Error> {
-                if data.is_empty() {
-                    Ok(Self)
-                } else {
-                    Err(Error::BadLength {
-                        code: Self::CODE,
-                        data_len: data.len(),
-                    })
-                }
-            }
-        }
-    };
-}
-
 no_data_command! {
     /// Start Motion (0x05): run the trajectory loaded without `START_NOW`.
     StartMotion
@@ -57,6 +27,8 @@ no_data_command! {
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::codec::Error;
+    use crate::codec::command::{CommandCode, CommandData};
     use crate::codec::command::vector::check;
 
     #[test]
