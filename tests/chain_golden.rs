@@ -12,7 +12,7 @@
 //! What the snapshot protects: any change anywhere in that chain that changes how the device
 //! moves shows up here, even one that every targeted test still accepts (a retuned solver, a
 //! reordered force, a firmware rounding, a bus timing change). The tolerance is tight on
-//! purpose (1e-6 relative; integers exact): the run is bit-for-bit deterministic, so on the
+//! purpose (`nurse_golden::Tolerance::SNAPSHOT`): the run is bit-for-bit deterministic, so on the
 //! same platform the figures repeat exactly, and the margin only absorbs the last bits a
 //! different `libm` or compiler could change. A deliberate change of behaviour means a new
 //! snapshot; regenerate it with
@@ -34,15 +34,6 @@ use chain::FigureEightRun;
 
 /// Seed of the patient's hand.
 const SEED: u64 = 2024;
-
-/// Relative tolerance on the snapshot's real figures.
-const RELATIVE_TOLERANCE: f64 = 1e-6;
-
-/// Below this magnitude a figure is compared absolutely (to [`RELATIVE_TOLERANCE`] of 1).
-const ABSOLUTE_FLOOR: f64 = 1e-3;
-
-/// Environment variable that rewrites the snapshot instead of checking it.
-const UPDATE_VAR: &str = "NURSE_UPDATE_GOLDEN";
 
 fn snapshot_path() -> PathBuf {
     PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("tests/golden/figure_eight_chain.json")
@@ -132,80 +123,11 @@ impl Summary {
     }
 }
 
-/// Checks that `actual` matches the snapshot's figure `key` and returns a line for each
-/// mismatch.
-fn compare(key: &str, expected: &Value, actual: &Value, mismatches: &mut Vec<String>) {
-    match (expected, actual) {
-        (Value::Array(e), Value::Array(a)) if e.len() == a.len() => {
-            for (i, (e, a)) in e.iter().zip(a).enumerate() {
-                compare(&format!("{key}[{i}]"), e, a, mismatches);
-            }
-        }
-        (Value::Number(e), Value::Number(a)) => {
-            if let (Some(e), Some(a)) = (e.as_i64(), a.as_i64()) {
-                if e != a {
-                    mismatches.push(format!("{key}: snapshot {e}, now {a}"));
-                }
-                return;
-            }
-            let (e, a) = (
-                e.as_f64().unwrap_or(f64::NAN),
-                a.as_f64().unwrap_or(f64::NAN),
-            );
-            let allowed = RELATIVE_TOLERANCE * e.abs().max(ABSOLUTE_FLOOR);
-            // Written so that a NaN on either side fails too.
-            let within = (e - a).abs() <= allowed;
-            if !within {
-                mismatches.push(format!(
-                    "{key}: snapshot {e}, now {a} (allowed +/- {allowed:.3e})"
-                ));
-            }
-        }
-        _ if expected == actual => {}
-        _ => mismatches.push(format!("{key}: snapshot {expected}, now {actual}")),
-    }
-}
-
 /// The seeded run's summary matches the committed snapshot.
 #[test]
 fn figure_eight_matches_the_golden_snapshot() {
     let summary = Summary::of(&chain::play_figure_eight(config()));
-    let actual = summary.to_json();
-    let path = snapshot_path();
-    if std::env::var_os(UPDATE_VAR).is_some() {
-        let text = serde_json::to_string_pretty(&actual).expect("json") + "\n";
-        std::fs::create_dir_all(path.parent().expect("parent")).expect("golden directory");
-        std::fs::write(&path, text).expect("write the snapshot");
-        eprintln!("wrote {}", path.display());
-        return;
-    }
-    let text = std::fs::read_to_string(&path).unwrap_or_else(|e| {
-        panic!(
-            "cannot read the snapshot {} ({e}); create it with {UPDATE_VAR}=1",
-            path.display()
-        )
-    });
-    let expected: Value = serde_json::from_str(&text).expect("the snapshot is JSON");
-    let (Value::Object(expected), Value::Object(actual)) = (&expected, &actual) else {
-        panic!("the snapshot is not a JSON object");
-    };
-    let mut mismatches = Vec::new();
-    for (key, value) in actual {
-        match expected.get(key) {
-            Some(e) => compare(key, e, value, &mut mismatches),
-            None => mismatches.push(format!("{key}: missing from the snapshot")),
-        }
-    }
-    for key in expected.keys().filter(|k| !actual.contains_key(*k)) {
-        mismatches.push(format!("{key}: in the snapshot, no longer produced"));
-    }
-    assert!(
-        mismatches.is_empty(),
-        "the figure eight no longer matches {}:\n  {}\nIf the change is intended, regenerate \
-         with {UPDATE_VAR}=1 and explain the new figures.",
-        path.display(),
-        mismatches.join("\n  ")
-    );
+    nurse_golden::Snapshot::at(snapshot_path()).check(&summary.to_json());
 }
 
 /// The summary is also sane in itself, so a snapshot regenerated from a broken chain does not

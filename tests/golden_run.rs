@@ -6,9 +6,9 @@
 //! What the snapshot protects: any change that changes how the product moves the arm, even one
 //! every targeted test still accepts (the run loop's lead and lag, a set-point's timing, the
 //! supervisor's filter, a firmware rounding, the physics). The simulated device runs on virtual
-//! time, so the run repeats to the bit on one platform; the tolerance (1e-6 relative, integers
-//! exact) only absorbs what another `libm` or compiler could change. A deliberate change of
-//! behaviour means a new snapshot:
+//! time, so the run repeats to the bit on one platform; the tolerance (the one rule of every
+//! snapshot, `nurse_golden::Tolerance::SNAPSHOT`) only absorbs what another `libm` or compiler
+//! could change. A deliberate change of behaviour means a new snapshot:
 //!
 //! ```text
 //! NURSE_UPDATE_GOLDEN=1 cargo test --test golden_run
@@ -25,12 +25,6 @@ use std::path::PathBuf;
 use common::Scratch;
 use serde_json::Value;
 
-/// Relative tolerance on the snapshot's real figures.
-const RELATIVE_TOLERANCE: f64 = 1e-6;
-
-/// Below this magnitude a figure is compared absolutely (to [`RELATIVE_TOLERANCE`] of 1).
-const ABSOLUTE_FLOOR: f64 = 1e-3;
-
 /// The result's keys that say how the run moved (not where its log went).
 const FIGURES: [&str; 7] = [
     "stopped",
@@ -41,33 +35,6 @@ const FIGURES: [&str; 7] = [
     "max_error_mm",
     "joints",
 ];
-
-fn compare(key: &str, expected: &Value, actual: &Value, mismatches: &mut Vec<String>) {
-    match (expected, actual) {
-        (Value::Array(e), Value::Array(a)) if e.len() == a.len() => {
-            for (i, (e, a)) in e.iter().zip(a).enumerate() {
-                compare(&format!("{key}[{i}]"), e, a, mismatches);
-            }
-        }
-        (Value::Object(e), Value::Object(a)) => {
-            for (k, e) in e {
-                match a.get(k) {
-                    Some(a) => compare(&format!("{key}.{k}"), e, a, mismatches),
-                    None => mismatches.push(format!("{key}.{k}: missing")),
-                }
-            }
-        }
-        (Value::Number(e), Value::Number(a)) if e.is_f64() || a.is_f64() => {
-            let (e, a) = (e.as_f64().unwrap(), a.as_f64().unwrap());
-            let scale = e.abs().max(ABSOLUTE_FLOOR);
-            if (e - a).abs() > RELATIVE_TOLERANCE * scale {
-                mismatches.push(format!("{key}: snapshot {e}, now {a}"));
-            }
-        }
-        (e, a) if e != a => mismatches.push(format!("{key}: snapshot {e}, now {a}")),
-        _ => {}
-    }
-}
 
 /// Runs the scenario with `motion` (`[device] motion`) and compares it with `snapshot`.
 fn matches_snapshot(name: &str, motion: &str, snapshot: &str) {
@@ -97,25 +64,12 @@ fn matches_snapshot(name: &str, motion: &str, snapshot: &str) {
     );
     now.extend(figures);
     let now = Value::Object(now);
-    let path = PathBuf::from(env!("CARGO_MANIFEST_DIR"))
-        .join("tests/golden")
-        .join(snapshot);
-    if std::env::var_os("NURSE_UPDATE_GOLDEN").is_some() {
-        std::fs::create_dir_all(path.parent().unwrap()).unwrap();
-        std::fs::write(&path, serde_json::to_string_pretty(&now).unwrap() + "\n").unwrap();
-        return;
-    }
-    let snapshot: Value = serde_json::from_str(
-        &std::fs::read_to_string(&path).expect("the snapshot; make it with NURSE_UPDATE_GOLDEN=1"),
+    nurse_golden::Snapshot::at(
+        PathBuf::from(env!("CARGO_MANIFEST_DIR"))
+            .join("tests/golden")
+            .join(snapshot),
     )
-    .unwrap();
-    let mut mismatches = Vec::new();
-    compare("", &snapshot, &now, &mut mismatches);
-    assert!(
-        mismatches.is_empty(),
-        "the run moved differently from the snapshot:\n{}",
-        mismatches.join("\n")
-    );
+    .check(&now);
 }
 
 /// The streamed mode, one trapezoidal goal per board per cycle: kept as it was before path

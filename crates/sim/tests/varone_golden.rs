@@ -8,7 +8,7 @@
 //! What the snapshot protects: the whole VARONE chain (Lagrangian dynamics, brake laws, level
 //! mapping, hand model, implicit step, IMU model and noise, orientation inverse, filter,
 //! metrics). A change anywhere in it that moves the figures shows up here even when every
-//! targeted test still passes. Tolerance 1e-6 relative, as in `golden.rs`: the run is
+//! targeted test still passes. Tolerance `nurse_golden::Tolerance::SNAPSHOT`, as every snapshot's: the run is
 //! deterministic, the margin only absorbs a different platform `libm`. Regenerate after a
 //! deliberate change with
 //!
@@ -25,8 +25,6 @@ use nurse_controller::varone::{
 };
 use nurse_sim::varone::{ImuNoise, WristRunConfig, simulate_wrist};
 use serde_json::{Value, json};
-
-const RELATIVE_TOLERANCE: f64 = 1e-6;
 
 fn summary() -> Value {
     let joint = WristJoint::Flexion;
@@ -61,41 +59,10 @@ fn summary() -> Value {
     })
 }
 
-fn close(a: &Value, b: &Value, path: &str) {
-    match (a, b) {
-        (Value::Object(x), Value::Object(y)) => {
-            assert_eq!(x.len(), y.len(), "{path}: keys differ");
-            for (k, v) in x {
-                close(v, &y[k], &format!("{path}.{k}"));
-            }
-        }
-        (Value::Array(x), Value::Array(y)) => {
-            assert_eq!(x.len(), y.len(), "{path}");
-            for (i, (v, w)) in x.iter().zip(y).enumerate() {
-                close(v, w, &format!("{path}[{i}]"));
-            }
-        }
-        (Value::Number(x), Value::Number(y)) => {
-            let (x, y) = (x.as_f64().unwrap(), y.as_f64().unwrap());
-            let scale = x.abs().max(1.0);
-            assert!(
-                (x - y).abs() <= RELATIVE_TOLERANCE * scale,
-                "{path}: {x} vs snapshot {y}"
-            );
-        }
-        _ => assert_eq!(a, b, "{path}"),
-    }
-}
-
 #[test]
 fn seeded_flexion_exercise_matches_the_snapshot() {
-    let path = PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("tests/golden/varone_flexion.json");
-    let now = summary();
-    if std::env::var_os("NURSE_UPDATE_GOLDEN").is_some() {
-        std::fs::write(&path, serde_json::to_string_pretty(&now).unwrap() + "\n").unwrap();
-        return;
-    }
-    let text = std::fs::read_to_string(&path).expect("the committed snapshot");
-    let snapshot: Value = serde_json::from_str(&text).unwrap();
-    close(&now, &snapshot, "summary");
+    nurse_golden::Snapshot::at(
+        PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("tests/golden/varone_flexion.json"),
+    )
+    .check(&summary());
 }

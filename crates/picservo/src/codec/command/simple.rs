@@ -28,8 +28,8 @@ no_data_command! {
 mod tests {
     use super::*;
     use crate::codec::Error;
-    use crate::codec::command::{CommandCode, CommandData};
     use crate::codec::command::vector::check;
+    use crate::codec::command::{CommandCode, CommandData};
 
     #[test]
     fn datasheet_start_motion() {
