@@ -247,6 +247,18 @@ async fn every_endpoint_answers_and_bad_input_is_a_400_that_moves_nothing() {
         "refused prescriptions are not stored"
     );
     assert_eq!(details["sessions"], 0);
+    // The page's details are `patient show --json`'s, key for key.
+    let show = std::process::Command::new(env!("CARGO_BIN_EXE_nurse-ctl"))
+        .args(["--json", "patient", "show", "P-001"])
+        .env("NURSE_DATA_DIR", &s.data)
+        .output()
+        .unwrap();
+    assert!(show.status.success());
+    let show: Value = serde_json::from_slice(&show.stdout).unwrap();
+    assert_eq!(
+        details, show,
+        "GET /api/patients/P-001 and `patient show --json`"
+    );
 
     // The preview: the prescription's path, and the refusals of the command line.
     let (status, preview) = s

@@ -7,12 +7,10 @@ use serde::Serialize;
 use crate::cli::{parse_point, positive_number};
 use nurse_app::Context;
 use nurse_app::config::Config;
-use nurse_app::data::open_store;
-use nurse_app::data::refuse_user_errors;
 use nurse_app::failure::Refusal;
 use nurse_app::output::{emit, field};
 use nurse_app::patients::{self, PrescribeRequest, Profile};
-use nurse_store::{Arm, Patient, Prescription};
+use nurse_store::{Arm, Prescription};
 
 /// The exercise library's default arm: the design paper's mean shoulder-to-mid-hand length
 /// (667.5 mm) split into upper arm and forearm.
@@ -119,19 +117,6 @@ pub struct PrescribeArgs {
     pub assist: Option<nurse_controller::assist::AssistLevel>,
 }
 
-#[derive(Serialize)]
-struct PatientDetails {
-    #[serde(flatten)]
-    patient: Patient,
-    prescriptions: Vec<Prescription>,
-    /// VARONE's resistance levels, `[pronosupination, deviation, flexion]`, if set.
-    varone_levels: Option<[u8; 3]>,
-    /// The assist level of their next session without `--assist`, if an assisted session
-    /// stored one (`docs/assist.md`, progression).
-    assist_level: Option<i8>,
-    sessions: usize,
-}
-
 /// A prescription, with the VARONE levels it set.
 #[derive(Serialize)]
 struct Prescribed {
@@ -153,7 +138,7 @@ pub fn run(cmd: &PatientCommand, config: &Config, global: &Context) -> anyhow::R
             })
         }
         PatientCommand::List => {
-            let patients = open_store(global)?.patients().map_err(refuse_user_errors)?;
+            let patients = patients::list(global)?;
             emit(global.json, &patients, |list| {
                 if list.is_empty() {
                     return "no patients yet: add one with `nurse-ctl patient add ID`".into();
@@ -174,21 +159,7 @@ pub fn run(cmd: &PatientCommand, config: &Config, global: &Context) -> anyhow::R
             })
         }
         PatientCommand::Show { id } => {
-            let store = open_store(global)?;
-            let patient = store.patient(id).map_err(refuse_user_errors)?;
-            let details = PatientDetails {
-                prescriptions: store.prescriptions(id).map_err(refuse_user_errors)?,
-                varone_levels: store
-                    .varone_levels(id)
-                    .map_err(refuse_user_errors)?
-                    .map(|r| r.levels),
-                assist_level: store
-                    .assist_level(id)
-                    .map_err(refuse_user_errors)?
-                    .map(nurse_controller::assist::AssistLevel::percent),
-                sessions: store.sessions(Some(id)).map_err(refuse_user_errors)?.len(),
-                patient,
-            };
+            let details = patients::details(id, global)?;
             emit(global.json, &details, |d| {
                 let mut text = format!(
                     "{} {}\n  arm: {}, upper arm {} mm, forearm {} mm\n  sessions: {}",

@@ -2,7 +2,9 @@
 //! them: each checked before the store is written (the id as a key, plausible segment lengths;
 //! a prescription as `exercise run` would check it, on this patient's arm).
 
+use nurse_controller::assist::AssistLevel;
 use nurse_store::{Arm, Patient, Prescription};
+use serde::Serialize;
 
 use crate::Context;
 use crate::config::Config;
@@ -88,6 +90,53 @@ impl Profile {
             created_at: String::new(),
         })
     }
+}
+
+/// One patient as `patient show` and the interface's patient page show them: the profile and
+/// what is stored for their sessions.
+#[derive(Debug, Clone, Serialize)]
+pub struct Details {
+    /// The profile.
+    #[serde(flatten)]
+    pub patient: Patient,
+    /// Their prescriptions, the newest of each exercise giving its defaults.
+    pub prescriptions: Vec<Prescription>,
+    /// VARONE's resistance levels, `[pronosupination, deviation, flexion]`, if set.
+    pub varone_levels: Option<[u8; 3]>,
+    /// The assist level of their next session without `--assist`, if a prescription or an
+    /// assisted session stored one (`docs/assist.md`, progression).
+    pub assist_level: Option<i8>,
+    /// How many sessions the store holds for them.
+    pub sessions: usize,
+}
+
+/// `patient list`: every stored patient's profile.
+///
+/// # Errors
+/// A damaged or unreadable store.
+pub fn list(ctx: &Context) -> anyhow::Result<Vec<Patient>> {
+    open_store(ctx)?.patients().map_err(refuse_user_errors)
+}
+
+/// `patient show`: patient `id`'s [`Details`].
+///
+/// # Errors
+/// A [`Refusal`] for an unknown patient; a damaged or unreadable store.
+pub fn details(id: &str, ctx: &Context) -> anyhow::Result<Details> {
+    let store = open_store(ctx)?;
+    Ok(Details {
+        patient: store.patient(id).map_err(refuse_user_errors)?,
+        prescriptions: store.prescriptions(id).map_err(refuse_user_errors)?,
+        varone_levels: store
+            .varone_levels(id)
+            .map_err(refuse_user_errors)?
+            .map(|r| r.levels),
+        assist_level: store
+            .assist_level(id)
+            .map_err(refuse_user_errors)?
+            .map(AssistLevel::percent),
+        sessions: store.sessions(Some(id)).map_err(refuse_user_errors)?.len(),
+    })
 }
 
 /// `patient add`: stores a new patient (the command line and the interface).

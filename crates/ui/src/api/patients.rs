@@ -79,13 +79,7 @@ impl ProfileBody {
 /// `GET /api/patients`.
 pub async fn patients(State(state): State<AppState>) -> ApiResult<Json<Value>> {
     let global = state.global.clone();
-    blocking(move || {
-        let list = open_store(&global)?
-            .patients()
-            .map_err(refuse_user_errors)?;
-        Ok(Json(serde_json::to_value(list)?))
-    })
-    .await
+    blocking(move || Ok(Json(serde_json::to_value(patients::list(&global)?)?))).await
 }
 
 /// `POST /api/patients`: `patient add`.
@@ -127,21 +121,17 @@ pub async fn edit_patient(
     .await
 }
 
-/// `GET /api/patients/{id}`: the profile, prescriptions and number of sessions.
+/// `GET /api/patients/{id}`: `patient show`'s details (profile, prescriptions, VARONE
+/// levels, assist level, number of sessions).
 pub async fn patient(
     State(state): State<AppState>,
     Path(id): Path<String>,
 ) -> ApiResult<Json<Value>> {
     let global = state.global.clone();
     blocking(move || {
-        let store = open_store(&global)?;
-        let patient = store.patient(&id).map_err(refuse_user_errors)?;
-        let prescriptions = store.prescriptions(&id).map_err(refuse_user_errors)?;
-        let sessions = store.sessions(Some(&id)).map_err(refuse_user_errors)?.len();
-        let mut doc = serde_json::to_value(patient)?;
-        doc["prescriptions"] = serde_json::to_value(prescriptions)?;
-        doc["sessions"] = json!(sessions);
-        Ok(Json(doc))
+        Ok(Json(serde_json::to_value(patients::details(
+            &id, &global,
+        )?)?))
     })
     .await
 }
