@@ -102,6 +102,8 @@ impl GlobalOptions {
     pub fn context(&self, config_port: Option<&str>) -> Context {
         Context {
             port: self.port.clone().or_else(|| config_port.map(str::to_owned)),
+            // A command's own option (`exercise run --imu-port`) sets it.
+            imu_port: None,
             baud: self.baud,
             log: self.log.clone(),
             json: self.json,

@@ -9,7 +9,7 @@ use crate::cli::{parse_point, positive_number};
 use crate::commands::varone::MotionArg;
 use nurse_app::Context;
 use nurse_app::config::Config;
-use nurse_app::data::{CommandStore, refuse_user_errors};
+use nurse_app::data::CommandStore;
 use nurse_app::output::emit;
 use nurse_app::run::exercise::{ExerciseRequest, ExerciseResult, run_exercise_riding};
 use nurse_app::run::fivedof::VaroneRide;
@@ -55,6 +55,13 @@ pub struct RunArgs {
     /// else the configuration's `[varone]` levels.
     #[arg(long, value_enum, value_name = "JOINT")]
     pub varone_motion: Option<MotionArg>,
+    /// The 5-DoF session with the real handgrip: its IMU stream is read on this serial port
+    /// (its wireless module, e.g. /dev/rfcomm0, or `sim handgrip`'s link) in place of the
+    /// simulated wrist, logged beside NURSE's channels, and assessed against the prescribed
+    /// motion (--varone-motion, --varone-levels or the patient's stored levels). A handgrip
+    /// that falls silent is reported; NURSE goes on unless `[varone] required = true`.
+    #[arg(long, value_name = "PATH")]
+    pub imu_port: Option<String>,
     /// How much the robot does, -100 to 100 (docs/assist.md): 100 passive guidance, the robot
     /// carries the arm along the path at the prescribed pace; 1 to 99 the patient leads and
     /// the robot helps along the path, with up to LEVEL % of `[limits] assist_force_n`, when
@@ -101,6 +108,10 @@ pub fn run(cmd: &ExerciseCommand, config: &Config, global: &Context) -> anyhow::
             // session and the sync after it.
             let store = CommandStore::new(global);
             let ride = args.ride(config, &store)?;
+            let global = &Context {
+                imu_port: args.imu_port.clone(),
+                ..global.clone()
+            };
             let result = run_exercise_riding(&args.request(), ride, config, global, &store)?;
             let reported = report(&result, global);
             // The session is stored whatever its end: it goes to the clinic, and a failed
@@ -123,8 +134,8 @@ pub fn report(result: &ExerciseResult, global: &Context) -> anyhow::Result<()> {
 }
 
 impl RunArgs {
-    /// VARONE on F, if asked: the levels given, else the patient's stored ones, else the
-    /// configuration's.
+    /// VARONE on F, if asked (a --varone option or --imu-port): the levels given, else the
+    /// patient's stored ones, else the configuration's.
     ///
     /// # Errors
     /// An unknown patient, or a store that cannot be read.
@@ -133,25 +144,18 @@ impl RunArgs {
         config: &Config,
         store: &CommandStore<'_>,
     ) -> anyhow::Result<Option<VaroneRide>> {
-        if self.varone_levels.is_none() && self.varone_motion.is_none() {
+        if self.varone_levels.is_none() && self.varone_motion.is_none() && self.imu_port.is_none()
+        {
             return Ok(None);
         }
-        let stored = match (&self.varone_levels, &self.patient) {
-            (None, Some(id)) => {
-                let store = store.get()?;
-                store.patient(id).map_err(refuse_user_errors)?;
-                store.varone_levels(id).map_err(refuse_user_errors)?
-            }
-            _ => None,
-        };
-        let levels = self
-            .varone_levels
-            .or(stored.map(|r| r.levels))
-            .unwrap_or(config.varone.levels.levels);
-        Ok(Some(VaroneRide {
-            motion: self.varone_motion.unwrap_or(MotionArg::Flexion).joint(),
-            levels,
-        }))
+        VaroneRide::prescribed(
+            self.varone_levels,
+            self.varone_motion.map(MotionArg::joint),
+            self.patient.as_deref(),
+            config,
+            store,
+        )
+        .map(Some)
     }
 
     /// The request these options make.

@@ -10,6 +10,10 @@ use std::path::PathBuf;
 pub struct Context {
     /// Serial port of the RS-485 adapter; without it, the simulated device.
     pub port: Option<String>,
+    /// Serial port of VARONE's handgrip (its wireless module): with it, a 5-DoF session reads
+    /// the real handgrip's stream there in place of the simulated wrist
+    /// (`exercise run --imu-port`, `nurse_app::handgrip::ride`).
+    pub imu_port: Option<String>,
     /// Bus speed after initialisation (the boards start at 19200).
     pub baud: u32,
     /// Where the run's log goes; without it, a new file under the data folder's `logs/`.
@@ -38,6 +42,7 @@ impl Context {
     pub fn simulated(data_dir: PathBuf, config: Option<PathBuf>) -> Self {
         Self {
             port: None,
+            imu_port: None,
             baud: 115_200,
             log: None,
             json: true,

@@ -9,6 +9,7 @@
 //! - [`data`]: where the database and the logs live, and the one store of a command
 //!   ([`data::CommandStore`]).
 //! - [`failure`]: one-line errors and the exit statuses (1 fault, 2 refused).
+//! - [`handgrip`]: the real handgrip's IMU stream, live: its port, its frames, its health.
 //! - [`input`]: files the user names, read only when regular and never beyond a bound.
 //! - [`link`]: the serial port or the simulated device.
 //! - [`lock`]: one device, one run: the run lock and the serial port's lock.
@@ -32,6 +33,7 @@ pub mod config;
 pub mod context;
 pub mod data;
 pub mod failure;
+pub mod handgrip;
 pub mod input;
 pub mod link;
 pub mod lock;

@@ -6,7 +6,6 @@ pub mod assess;
 pub mod fk;
 pub mod ik;
 pub mod live;
-pub mod live_figures;
 pub mod simulate;
 
 use clap::{Subcommand, ValueEnum};

@@ -559,6 +559,7 @@ pub(super) fn varone_of(s: &VaroneSection) -> Result<VaroneSettings, String> {
             levels,
         },
         cutoff_hz,
+        required: s.required.unwrap_or(d.required),
     })
 }
 

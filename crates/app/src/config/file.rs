@@ -38,6 +38,7 @@ pub(super) struct VaroneSection {
     pub(super) deviation_level: Option<i64>,
     pub(super) flexion_level: Option<i64>,
     pub(super) cutoff_hz: Option<f64>,
+    pub(super) required: Option<bool>,
 }
 
 #[derive(Debug, Default, Deserialize, Serialize)]
@@ -193,6 +194,7 @@ impl ConfigFile {
                     deviation_level: Some(d),
                     flexion_level: Some(f),
                     cutoff_hz: Some(config.varone.cutoff_hz),
+                    required: Some(config.varone.required),
                 }
             },
             clinic: ClinicSection {

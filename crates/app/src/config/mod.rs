@@ -63,6 +63,8 @@
 //! deviation_level = 0        # stored (`patient prescribe --varone-levels`), and of runs
 //! flexion_level = 0          # without a patient
 //! cutoff_hz = 5.0        # the assessment's low-pass cut-off; 1 to 20
+//! required = false       # true: a session on the real handgrip (`--imu-port`) stops NURSE
+//!                        # smoothly when the handgrip's stream ends; false: NURSE goes on
 //!
 //! [clinic]               # the clinic's database this device syncs with (docs/clinic.md)
 //! url = "postgresql://nurse_device_5f0c2a9e7b13d846:PASSWORD@clinic.example:5432/clinic?sslmode=require"
@@ -119,6 +121,10 @@ pub struct VaroneSettings {
     pub levels: PatientResistance,
     /// The assessment's low-pass cut-off, Hz.
     pub cutoff_hz: f64,
+    /// Whether a 5-DoF session on the real handgrip needs its stream: `true`, NURSE stops
+    /// smoothly when the stream ends before the exercise; `false`, NURSE goes on and the
+    /// result says so.
+    pub required: bool,
 }
 
 impl VaroneSettings {
@@ -129,6 +135,7 @@ impl VaroneSettings {
             levels: [0; 3],
         },
         cutoff_hz: AssessmentParams::DEFAULT.cutoff_hz,
+        required: false,
     };
 }
 

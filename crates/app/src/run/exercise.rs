@@ -153,11 +153,8 @@ impl ExerciseResult {
             ));
         }
         if let Some(v) = &self.varone {
-            let [p, d, f] = v.levels;
-            text.push_str(&format!(
-                "\n  VARONE on F ({:.3} kg): {} at levels {p},{d},{f}, {} samples, RMS {:.3} deg from the prescription",
-                v.carried_kg, v.motion, v.samples, v.rms_error_deg
-            ));
+            text.push_str("\n  ");
+            text.push_str(&v.text());
         }
         if let Some(a) = &self.assist {
             let ended = a.stop_reason.as_ref().map_or_else(
@@ -399,6 +396,29 @@ fn run_exercise_with(
     global: &Context,
     store: &CommandStore<'_>,
 ) -> anyhow::Result<ExerciseResult> {
+    // With the real handgrip's port, the session is a 5-DoF one whatever the caller asked:
+    // the patient's prescribed wrist motion, else the defaults.
+    let ride = match (ride, &global.imu_port) {
+        (None, Some(_)) => Some(VaroneRide::prescribed(
+            None,
+            None,
+            args.patient.as_deref(),
+            config,
+            store,
+        )?),
+        (ride, _) => ride,
+    };
+    // The handgrip streams in real time: the simulated NURSE keeps to the wall clock with it.
+    let paced;
+    let global = if global.imu_port.is_some() && global.port.is_none() {
+        paced = Context {
+            sim_wall_clock: true,
+            ..global.clone()
+        };
+        &paced
+    } else {
+        global
+    };
     if ride.is_some() && args.assist.is_some_and(|l| !l.is_passive()) {
         return Err(Refusal::new(
             "--assist below 100 with VARONE riding on F is not built: the force estimate's model of the linkage does not carry the wrist; leave out --assist or the --varone options",
@@ -544,9 +564,16 @@ fn play_repeated(
     // The store first: a data folder or database that is wrong is refused before the device
     // is brought up or a log is started.
     let store = store.get()?;
-    let riding = ride
-        .map(|r| RideHandle::new(r, config.geometry, duration_s))
-        .transpose()?;
+    let riding = match (ride, &global.imu_port) {
+        (Some(r), Some(port)) => Some(RideHandle::on_handgrip(
+            r,
+            config.geometry,
+            port,
+            config.varone.required,
+        )?),
+        (Some(r), None) => Some(RideHandle::new(r, config.geometry, duration_s)?),
+        (None, _) => None,
+    };
     let mut motion = match (&live, ride) {
         (_, Some(ride)) => {
             let plant = ride.carried_by(PlantConfig {
@@ -607,19 +634,26 @@ fn play_repeated(
             ]),
         );
     }
-    if let Some(ride) = ride {
-        let _ = motion.log_metadata(
-            "varone",
-            std::collections::BTreeMap::from([
-                ("motion".to_owned(), ride.motion.name().to_owned()),
-                ("levels".to_owned(), ride.levels_text()),
-                (
-                    "carried_kg".to_owned(),
-                    nurse_kinematics::varone::DEVICE_MASS_KG.to_string(),
-                ),
-                ("imu_rate_hz".to_owned(), "100".to_owned()),
-            ]),
-        );
+    if let (Some(ride), Some(riding)) = (ride, &riding) {
+        let mut metadata = std::collections::BTreeMap::from([
+            ("motion".to_owned(), ride.motion.name().to_owned()),
+            ("levels".to_owned(), ride.levels_text()),
+            (
+                "carried_kg".to_owned(),
+                nurse_kinematics::varone::DEVICE_MASS_KG.to_string(),
+            ),
+        ]);
+        if riding.is_handgrip() {
+            metadata.insert("source".to_owned(), "handgrip".to_owned());
+            metadata.insert(
+                "required".to_owned(),
+                config.varone.required.to_string(),
+            );
+        } else {
+            metadata.insert("source".to_owned(), "simulated".to_owned());
+            metadata.insert("imu_rate_hz".to_owned(), "100".to_owned());
+        }
+        let _ = motion.log_metadata("varone", metadata);
     }
     if let (Some(live), Some(path_mm)) = (live, path_mm) {
         live.sink.started(&RunStarted {
@@ -738,6 +772,12 @@ fn play_repeated(
             device.bits_per_second(),
         );
     }
+    // The wrist's figures before the log closes: the real handgrip's reading stops here, and
+    // its stream's health goes into the log.
+    let ride_figures = riding.as_ref().map(RideHandle::figures);
+    if let Some((_, Some(health))) = &ride_figures {
+        let _ = motion.log_metadata("stream_health", health.clone());
+    }
     let log = motion.close(&mut stopped);
     let (rms_error_mm, max_error_mm) = stats.tracking_error_mm();
     let reason = match &stopped {
@@ -766,7 +806,7 @@ fn play_repeated(
         patient: patient.map(str::to_owned),
         session: Some(session),
         bus,
-        varone: riding.as_ref().map(RideHandle::figures),
+        varone: ride_figures.map(|(figures, _)| figures),
         assist: assisted.then(|| assist_figures(assist, &ends, config)),
     };
     // The patient's level for their next session, by the progression rule on how the law

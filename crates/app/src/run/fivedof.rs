@@ -15,11 +15,21 @@
 //!   motor angles measured in that cycle and the wrist's angles.
 //! - The wrist starts with the exercise (not the approach) and runs for its duration; a stop
 //!   of NURSE (trip, fault, emergency stop) ends the wrist with it.
+//! - With the real handgrip (`--imu-port`, [`RideHandle::on_handgrip`]) there is no simulated
+//!   wrist: its stream is read and logged on the run's clock (`crate::handgrip::ride`), and the
+//!   levels and motion say what the patient was prescribed, so the figures are computed
+//!   against that motion.
+//! - The figures of either ([`RideFigures`]) are the IMU's assessment ([`WristMotion`]): the
+//!   range of motion of each joint and the exercised joint's SPARC; the RMS is the simulated
+//!   wrist's true angle's, the real handgrip's filtered IMU angle's.
 
+use std::collections::BTreeMap;
 use std::sync::{Arc, Mutex, PoisonError};
 use std::time::Duration;
 
-use nurse_controller::varone::{LevelScale, PatientResistance, PrescribedMotion, WristJoint};
+use nurse_controller::varone::{
+    ImuSample, LevelScale, PatientResistance, PrescribedMotion, WristJoint,
+};
 use nurse_kinematics::Geometry;
 use nurse_kinematics::varone::{DEVICE_MASS_KG, G_MM_S2, VaroneGeometry, quaternion};
 use nurse_sim::PlantConfig;
@@ -28,6 +38,10 @@ use serde::Serialize;
 
 use super::CycleRecord;
 use super::player::Companion;
+use super::wrist_figures::WristMotion;
+use crate::handgrip::ride::{HandgripRide, StreamReport};
+use crate::config::Config;
+use crate::data::{CommandStore, refuse_user_errors};
 use crate::failure::Refusal;
 use crate::runlog::messages::{Quaternion, VaroneGrip, VaroneJoints};
 use crate::runlog::{RunLog, Topic};
@@ -71,6 +85,34 @@ impl VaroneRide {
         Ok(config)
     }
 
+    /// What the patient is prescribed: `levels` if given, else the patient's stored ones,
+    /// else the configuration's `[varone]` levels; `motion` if given, else flexion.
+    ///
+    /// # Errors
+    /// An unknown patient, or a store that cannot be read.
+    pub fn prescribed(
+        levels: Option<[u8; 3]>,
+        motion: Option<WristJoint>,
+        patient: Option<&str>,
+        config: &Config,
+        store: &CommandStore<'_>,
+    ) -> anyhow::Result<Self> {
+        let stored = match (levels, patient) {
+            (None, Some(id)) => {
+                let store = store.get()?;
+                store.patient(id).map_err(refuse_user_errors)?;
+                store.varone_levels(id).map_err(refuse_user_errors)?
+            }
+            _ => None,
+        };
+        Ok(Self {
+            motion: motion.unwrap_or(WristJoint::Flexion),
+            levels: levels
+                .or(stored.map(|r| r.levels))
+                .unwrap_or(config.varone.levels.levels),
+        })
+    }
+
     /// The levels as `patient prescribe --varone-levels` and the store spell them, `P,D,F`.
     #[must_use]
     pub fn levels_text(&self) -> String {
@@ -85,18 +127,57 @@ pub struct RideFigures {
     pub motion: &'static str,
     /// `[pronosupination, deviation, flexion]`.
     pub levels: [u8; 3],
-    /// IMU samples taken (100 Hz over the exercise as played).
+    /// Where the wrist's samples came from: `simulated` (the simulated patient's wrist) or
+    /// `handgrip` (the real handgrip's stream, `--imu-port`).
+    pub source: &'static str,
+    /// IMU samples taken over the exercise as played (100 Hz).
     pub samples: usize,
-    /// RMS of the exercised joint's anatomical angle against the prescription, deg.
+    /// RMS of the exercised joint's anatomical angle against the prescription, deg: the true
+    /// angle of the simulated wrist, the IMU's filtered one of the real handgrip.
     pub rms_error_deg: f64,
-    /// The largest |torque| of each brake, N mm.
-    pub peak_resistance_nmm: [f64; 3],
-    /// The largest |torque| the hand applied on each joint, N mm.
-    pub peak_hand_torque_nmm: [f64; 3],
-    /// Energy the hand put into the wrist, J.
-    pub hand_work_j: f64,
+    /// Max minus min of each anatomical angle over the exercise, `[pronosupination,
+    /// deviation, flexion]`, deg (the IMU's, filtered).
+    pub range_of_motion_deg: [f64; 3],
+    /// SPARC of the exercised joint's angular speed (closer to 0 is smoother).
+    pub sparc: f64,
+    /// The largest |torque| of each brake, N mm (the simulated wrist only).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub peak_resistance_nmm: Option<[f64; 3]>,
+    /// The largest |torque| the hand applied on each joint, N mm (the simulated wrist only).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub peak_hand_torque_nmm: Option<[f64; 3]>,
+    /// Energy the hand put into the wrist, J (the simulated wrist only).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub hand_work_j: Option<f64>,
     /// The mass NURSE carried at F, kg.
     pub carried_kg: f64,
+    /// How the real handgrip's stream went (the real handgrip only).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub stream: Option<StreamReport>,
+}
+
+impl RideFigures {
+    /// The figures as lines for a person, below NURSE's.
+    #[must_use]
+    pub fn text(&self) -> String {
+        let [p, d, f] = self.levels;
+        let [rp, rd, rf] = self.range_of_motion_deg;
+        let mut text = format!(
+            "VARONE on F ({:.3} kg, {}): {} at levels {p},{d},{f}, {} samples, RMS {:.3} deg from the prescription, SPARC {:.3}; range of motion {rp:.1} deg pronosupination, {rd:.1} deg deviation, {rf:.1} deg flexion",
+            self.carried_kg, self.source, self.motion, self.samples, self.rms_error_deg, self.sparc
+        );
+        if let Some(s) = &self.stream {
+            text.push_str(&format!(
+                "\n  handgrip on {}: {}{}",
+                s.port,
+                s.health.line(),
+                s.reason
+                    .as_ref()
+                    .map_or(String::new(), |why| format!("; {why}"))
+            ));
+        }
+        text
+    }
 }
 
 /// The wrist while NURSE plays: the stepper, the samples so far, and the run time its
@@ -109,16 +190,26 @@ struct Riding {
     varone: VaroneGeometry,
 }
 
-/// The wrist of one 5-DoF session, shared between the run loop (which steps and logs it) and
-/// the caller (who reads its figures at the end).
+/// Where a 5-DoF session's wrist is.
+#[derive(Clone)]
+enum Wrist {
+    /// Simulated inside NURSE's loop.
+    Simulated(Arc<Mutex<Riding>>),
+    /// The real handgrip, read on its port.
+    Handgrip(HandgripRide),
+}
+
+/// The wrist of one 5-DoF session, shared between the run loop (which steps or reads it and
+/// logs it) and the caller (who reads its figures at the end).
 #[derive(Clone)]
 pub struct RideHandle {
     ride: VaroneRide,
-    state: Arc<Mutex<Riding>>,
+    wrist: Wrist,
 }
 
 impl RideHandle {
-    /// A wrist at rest, for an exercise of `duration_s` on NURSE of `nurse` geometry.
+    /// A simulated wrist at rest, for an exercise of `duration_s` on NURSE of `nurse`
+    /// geometry.
     ///
     /// # Errors
     /// As [`VaroneRide::wrist`].
@@ -127,51 +218,116 @@ impl RideHandle {
         let stepper = WristStepper::new(&config).map_err(|e| Refusal::new(e.to_string()))?;
         Ok(Self {
             ride,
-            state: Arc::new(Mutex::new(Riding {
+            wrist: Wrist::Simulated(Arc::new(Mutex::new(Riding {
                 stepper: Some(stepper),
                 records: Vec::new(),
                 start_s: None,
                 nurse,
                 varone: config.wrist.dynamics.geometry,
-            })),
+            }))),
         })
     }
 
-    /// The run loop's writer: steps the wrist up to each cycle and logs its samples.
+    /// The real handgrip on `imu_port` (`crate::handgrip::ride`), its patient prescribed
+    /// `ride`; with `required`, NURSE stops when its stream ends.
+    ///
+    /// # Errors
+    /// A level out of 0..=10, or a port that is not there or cannot be opened.
+    pub fn on_handgrip(
+        ride: VaroneRide,
+        nurse: Geometry,
+        imu_port: &str,
+        required: bool,
+    ) -> Result<Self, Refusal> {
+        PatientResistance {
+            scale: LevelScale::DEFAULT,
+            levels: ride.levels,
+        }
+        .commands()
+        .map_err(|e| Refusal::new(format!("--varone-levels: {e}")))?;
+        let motion = PrescribedMotion::paper(ride.motion);
+        Ok(Self {
+            ride,
+            wrist: Wrist::Handgrip(HandgripRide::open(imu_port, motion, nurse, required)?),
+        })
+    }
+
+    /// Whether the wrist is the real handgrip.
+    #[must_use]
+    pub fn is_handgrip(&self) -> bool {
+        matches!(self.wrist, Wrist::Handgrip(_))
+    }
+
+    /// The run loop's writer: steps (or reads) the wrist up to each cycle and logs its
+    /// samples.
     #[must_use]
     pub fn companion(&self) -> Companion {
-        let state = Arc::clone(&self.state);
-        Box::new(move |rec: &CycleRecord, log: &mut RunLog| {
-            let mut riding = state.lock().unwrap_or_else(PoisonError::into_inner);
-            riding.cycle(rec, log)
-        })
+        match &self.wrist {
+            Wrist::Simulated(state) => {
+                let state = Arc::clone(state);
+                Box::new(move |rec: &CycleRecord, log: &mut RunLog| {
+                    let mut riding = state.lock().unwrap_or_else(PoisonError::into_inner);
+                    riding.cycle(rec, log)
+                })
+            }
+            Wrist::Handgrip(handgrip) => handgrip.companion(),
+        }
     }
 
-    /// The wrist's figures once NURSE has stopped.
+    /// The wrist's figures once NURSE has stopped (the real handgrip's reading stops here),
+    /// and for the real handgrip the `stream_health` metadata record of the log.
     #[must_use]
-    pub fn figures(&self) -> RideFigures {
-        let mut riding = self.state.lock().unwrap_or_else(PoisonError::into_inner);
-        let records = std::mem::take(&mut riding.records);
-        let run: Option<WristRun> = riding.stepper.take().map(|s| s.finish(records));
-        let (samples, rms, brake, hand, work) = match &run {
-            Some(run) if !run.records.is_empty() => (
-                run.records.len(),
-                run.rms_error_deg(),
-                run.peak_resistance_nmm(),
-                run.peak_hand_nmm(),
-                run.hand_work_j,
-            ),
-            _ => (0, f64::NAN, [0.0; 3], [0.0; 3], 0.0),
-        };
-        RideFigures {
+    pub fn figures(&self) -> (RideFigures, Option<BTreeMap<String, String>>) {
+        let motion = PrescribedMotion::paper(self.ride.motion);
+        let mut figures = RideFigures {
             motion: self.ride.motion.name(),
             levels: self.ride.levels,
-            samples,
-            rms_error_deg: rms,
-            peak_resistance_nmm: brake,
-            peak_hand_torque_nmm: hand,
-            hand_work_j: work,
+            source: "simulated",
+            samples: 0,
+            rms_error_deg: f64::NAN,
+            range_of_motion_deg: [f64::NAN; 3],
+            sparc: f64::NAN,
+            peak_resistance_nmm: None,
+            peak_hand_torque_nmm: None,
+            hand_work_j: None,
             carried_kg: DEVICE_MASS_KG,
+            stream: None,
+        };
+        match &self.wrist {
+            Wrist::Simulated(state) => {
+                let mut riding = state.lock().unwrap_or_else(PoisonError::into_inner);
+                let records = std::mem::take(&mut riding.records);
+                let run: Option<WristRun> = riding.stepper.take().map(|s| s.finish(records));
+                let run = run.filter(|r| !r.records.is_empty());
+                if let Some(run) = run {
+                    let samples: Vec<ImuSample> = run.records.iter().map(|r| r.imu).collect();
+                    let assessed = WristMotion::of(&samples, &motion);
+                    figures.samples = run.records.len();
+                    figures.rms_error_deg = run.rms_error_deg();
+                    figures.range_of_motion_deg = assessed.range_of_motion_deg;
+                    figures.sparc = assessed.sparc;
+                    figures.peak_resistance_nmm = Some(run.peak_resistance_nmm());
+                    figures.peak_hand_torque_nmm = Some(run.peak_hand_nmm());
+                    figures.hand_work_j = Some(run.hand_work_j);
+                } else {
+                    figures.peak_resistance_nmm = Some([0.0; 3]);
+                    figures.peak_hand_torque_nmm = Some([0.0; 3]);
+                    figures.hand_work_j = Some(0.0);
+                }
+                (figures, None)
+            }
+            Wrist::Handgrip(handgrip) => {
+                let (samples, report, end) = handgrip.finish();
+                let assessed = WristMotion::of(&samples, &motion);
+                let metadata = report.log_metadata(&end);
+                figures.source = "handgrip";
+                figures.samples = samples.len();
+                figures.rms_error_deg = assessed.rms_error_deg;
+                figures.range_of_motion_deg = assessed.range_of_motion_deg;
+                figures.sparc = assessed.sparc;
+                figures.stream = Some(report);
+                (figures, Some(metadata))
+            }
         }
     }
 }

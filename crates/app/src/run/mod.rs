@@ -18,6 +18,7 @@
 //! - [`live`]: the run as it happens, for a live view (the interface's patient view).
 //! - [`player`]: the cycle loop and the safe stop.
 //! - [`stats`]: the figures of a run.
+//! - [`wrist_figures`]: VARONE's motion figures of a 5-DoF session, from its IMU samples.
 
 pub mod assisted;
 pub mod assisted_exercise;
@@ -31,6 +32,7 @@ pub mod path_feed;
 pub mod player;
 pub mod settings;
 pub mod stats;
+pub mod wrist_figures;
 
 pub use device::{Device, Readout};
 pub use device_run::DeviceRun;

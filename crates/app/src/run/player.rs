@@ -150,8 +150,21 @@ pub type PatientView<T> = fn(&mut T, Point);
 
 /// A writer called with every recorded cycle and the run's log, after the cycle's own
 /// messages, on the run's clock: another device simulated inside the loop (the 5-DoF session's
-/// wrist). An error it returns is a log failure: the motion stops as a fault.
+/// wrist, the real handgrip's stream). An error it returns stops the motion as a fault: a
+/// [`CompanionFault`] under its own kind, any other as a log failure.
 pub type Companion = Box<dyn FnMut(&CycleRecord, &mut RunLog) -> anyhow::Result<()>>;
+
+/// A [`Companion`]'s reason to stop the motion that is no log failure (a session that needs
+/// the wrist, whose handgrip fell silent): the motion stops smoothly as a fault with this
+/// reason, and the `/safety` event says `kind`.
+#[derive(Debug, Clone, PartialEq, Eq, thiserror::Error)]
+#[error("{reason}")]
+pub struct CompanionFault {
+    /// The `/safety` event's kind.
+    pub kind: &'static str,
+    /// Why, in a sentence.
+    pub reason: String,
+}
 
 impl<T: Transport + Clock> Player<T> {
     /// A loop over `device`; `estop` is polled every cycle. Run time zero is now.
@@ -391,7 +404,8 @@ impl<T: Transport + Clock> Player<T> {
                 };
                 let logged = self.log_cycle(&rec);
                 if let Err(e) = logged {
-                    return self.stop(Stopped::Fault(format!("{e:#}")), "log", t_s);
+                    let kind = e.downcast_ref::<CompanionFault>().map_or("log", |f| f.kind);
+                    return self.stop(Stopped::Fault(format!("{e:#}")), kind, t_s);
                 }
                 record(&rec);
                 if !assisted {

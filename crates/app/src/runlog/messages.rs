@@ -208,7 +208,9 @@ pub struct VaroneImu {
 }
 
 /// VARONE's joints against the prescription (`/varone/joints`); the simulator knows them
-/// exactly, so its logs carry them beside the IMU for plots (the paper's figures 17, 18).
+/// exactly, so its logs carry them beside the IMU for plots (the paper's figures 17, 18). From
+/// the real handgrip (`exercise run --imu-port`) they are the IMU's orientation through the
+/// inverse kinematics, and the torques are left out: the handgrip measures none.
 #[derive(Debug, Clone, Copy, Serialize, Deserialize, JsonSchema)]
 pub struct VaroneJoints {
     /// Run time, s.
@@ -221,10 +223,12 @@ pub struct VaroneJoints {
     pub deviation_deg: f64,
     /// Flexion/extension, deg (0 neutral).
     pub flexion_deg: f64,
-    /// The brakes' torques on pronosupination, deviation, flexion, N mm.
-    pub resistance_nmm: [f64; 3],
-    /// The hand's torques on pronosupination, deviation, flexion, N mm.
-    pub hand_nmm: [f64; 3],
+    /// The brakes' torques on pronosupination, deviation, flexion, N mm (the simulator's).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub resistance_nmm: Option<[f64; 3]>,
+    /// The hand's torques on pronosupination, deviation, flexion, N mm (the simulator's).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub hand_nmm: Option<[f64; 3]>,
 }
 
 impl VaroneJoints {
@@ -239,8 +243,8 @@ impl VaroneJoints {
             pronosupination_deg,
             deviation_deg,
             flexion_deg,
-            resistance_nmm: record.resistance_nmm,
-            hand_nmm: record.hand_nmm,
+            resistance_nmm: Some(record.resistance_nmm),
+            hand_nmm: Some(record.hand_nmm),
         }
     }
 }

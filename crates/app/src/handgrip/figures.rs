@@ -1,5 +1,6 @@
-//! The progress figures of `varone live`, kept up as the samples come: the RMS against the
-//! prescription so far and over the last seconds, and the exercised joint's range so far.
+//! The running figures of a live handgrip stream (`varone live`'s progress lines), kept up as
+//! the samples come: the RMS against the prescription so far and over the last seconds, and the
+//! exercised joint's range so far.
 //!
 //! They are the assessment's (`nurse_controller::varone::assess`: angles through the inverse
 //! kinematics, a zero-phase low-pass, the error against p(t)), computed on what is new only.
