@@ -86,14 +86,16 @@ mod tests {
     }
 
     #[test]
-    fn a_wrist_that_follows_the_prescription_has_its_range_and_a_smooth_sparc() {
+    fn a_wrist_that_follows_the_prescription_has_its_range_and_the_sparc_of_its_strokes() {
         let motion = PrescribedMotion::paper(WristJoint::Flexion);
         let f = WristMotion::of(&stream(periods(3), |t| motion.angle_deg(t)), &motion);
         assert!(f.rms_error_deg < 0.5, "{f:?}");
         // 30 cos(2 t): 60 deg from trough to crest on flexion, none on the others.
         assert!((f.range_of_motion_deg[2] - 60.0).abs() < 0.5, "{f:?}");
         assert!(f.range_of_motion_deg[0] < 0.1 && f.range_of_motion_deg[1] < 0.1, "{f:?}");
-        assert!(f.sparc < 0.0 && f.sparc > -3.0, "{f:?}");
+        // Three periods are six strokes, each a smooth bell of speed: longer than one bell's
+        // -1.41, far shorter than a tremor's (below).
+        assert!(f.sparc < -1.41 && f.sparc > -4.0, "{f:?}");
     }
 
     #[test]
