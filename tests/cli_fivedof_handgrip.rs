@@ -157,10 +157,7 @@ fn a_whole_session_on_the_real_handgrip_is_read_logged_and_assessed() {
         .map(|j| (f64_of(&j["flexion_deg"]) - f64_of(&j["prescribed_deg"])).abs())
         .fold(0.0, f64::max);
     assert!(worst < 5.0, "flexion {worst} deg from the prescription");
-    assert_eq!(
-        common::messages(&log, "/varone/grip").len() as u64,
-        samples
-    );
+    assert_eq!(common::messages(&log, "/varone/grip").len() as u64, samples);
     assert_eq!(metadata(&log, "stream_health")["ended"], "duration");
     assert_eq!(metadata(&log, "varone")["source"], "handgrip");
 
@@ -212,7 +209,10 @@ fn bad_frames_and_gaps_are_counted_and_a_silent_handgrip_is_reported_while_nurse
     let imu = common::messages(&log, "/varone/imu");
     let first_s = f64_of(&imu[0]["t_s"]);
     let ended_at = f64_of(&stream["ended_at_s"]) - first_s;
-    assert!((4.3..5.5).contains(&ended_at), "{ended_at} s into the exercise");
+    assert!(
+        (4.3..5.5).contains(&ended_at),
+        "{ended_at} s into the exercise"
+    );
     let events = common::messages(&log, "/safety");
     let event = events
         .iter()
@@ -262,7 +262,10 @@ fn a_session_that_needs_the_wrist_stops_nurse_smoothly_when_the_handgrip_falls_s
     let imu = common::messages(Path::new(log), "/varone/imu");
     assert_eq!(imu.len(), 200);
     let stopped_s = f64_of(&stop["t_s"]) - f64_of(&imu[0]["t_s"]);
-    assert!((2.8..4.0).contains(&stopped_s), "{stopped_s} s into the exercise");
+    assert!(
+        (2.8..4.0).contains(&stopped_s),
+        "{stopped_s} s into the exercise"
+    );
     let list = s.json(&["session", "list"]);
     assert_eq!(list[0]["stopped"], "fault", "{list}");
 }

@@ -144,8 +144,7 @@ impl RunArgs {
         config: &Config,
         store: &CommandStore<'_>,
     ) -> anyhow::Result<Option<VaroneRide>> {
-        if self.varone_levels.is_none() && self.varone_motion.is_none() && self.imu_port.is_none()
-        {
+        if self.varone_levels.is_none() && self.varone_motion.is_none() && self.imu_port.is_none() {
             return Ok(None);
         }
         VaroneRide::prescribed(

@@ -154,7 +154,11 @@ pub fn run(args: &LiveArgs, global: &Context) -> anyhow::Result<()> {
             let c = stream.health();
             let _ = to_progress.send(Progress::Line(format!(
                 "{} frames, {} bad, {} gaps ({} missing), {} out of order",
-                c.counts.frames, c.bad_frames, c.counts.gaps, c.counts.missing_frames, c.counts.out_of_order
+                c.counts.frames,
+                c.bad_frames,
+                c.counts.gaps,
+                c.counts.missing_frames,
+                c.counts.out_of_order
             )));
         }
     };
@@ -162,7 +166,10 @@ pub fn run(args: &LiveArgs, global: &Context) -> anyhow::Result<()> {
     let _ = progress_thread.join();
     let health = stream.health();
     let reason = end.fault(args.silence);
-    log.write_metadata("stream_health", health.log_metadata(&end, reason.as_deref()))?;
+    log.write_metadata(
+        "stream_health",
+        health.log_metadata(&end, reason.as_deref()),
+    )?;
     let log = log.finish()?;
 
     let assessed = assess(&VaroneGeometry::PROTOTYPE, &samples, &motion, &LIVE_PARAMS);
@@ -261,6 +268,10 @@ fn human(r: &LiveResult) -> String {
         (None, Some(why)) => text.push_str(&format!("\n  no assessment: {why}")),
         (None, None) => {}
     }
-    text.push_str(&format!("\n  stream: {}\n  log: {}", r.stream.line(), r.log));
+    text.push_str(&format!(
+        "\n  stream: {}\n  log: {}",
+        r.stream.line(),
+        r.log
+    ));
     text
 }

@@ -291,7 +291,11 @@ impl Reading {
 
 /// The reading thread: asks for the stream, then hands each read's samples to the loop
 /// until the stream ends or `stop` is set (the exercise is over: a [`End::Duration`]).
-fn read(mut stream: HandgripStream, to_loop: &mpsc::Sender<Event>, stop: &AtomicBool) -> (End, Health) {
+fn read(
+    mut stream: HandgripStream,
+    to_loop: &mpsc::Sender<Event>,
+    stop: &AtomicBool,
+) -> (End, Health) {
     if let Err(e) = stream.start() {
         let end = End::Closed(format!("{e:#}"));
         let _ = to_loop.send(Event::Ended(end.clone(), stream.health()));

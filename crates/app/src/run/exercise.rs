@@ -645,10 +645,7 @@ fn play_repeated(
         ]);
         if riding.is_handgrip() {
             metadata.insert("source".to_owned(), "handgrip".to_owned());
-            metadata.insert(
-                "required".to_owned(),
-                config.varone.required.to_string(),
-            );
+            metadata.insert("required".to_owned(), config.varone.required.to_string());
         } else {
             metadata.insert("source".to_owned(), "simulated".to_owned());
             metadata.insert("imu_rate_hz".to_owned(), "100".to_owned());

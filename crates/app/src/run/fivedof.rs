@@ -39,10 +39,10 @@ use serde::Serialize;
 use super::CycleRecord;
 use super::player::Companion;
 use super::wrist_figures::WristMotion;
-use crate::handgrip::ride::{HandgripRide, StreamReport};
 use crate::config::Config;
 use crate::data::{CommandStore, refuse_user_errors};
 use crate::failure::Refusal;
+use crate::handgrip::ride::{HandgripRide, StreamReport};
 use crate::runlog::messages::{Quaternion, VaroneGrip, VaroneJoints};
 use crate::runlog::{RunLog, Topic};
 

@@ -55,9 +55,7 @@ impl WristMotion {
             .collect();
         WristMotion {
             rms_error_deg: a.tracking.rms_error_deg,
-            range_of_motion_deg: a
-                .range
-                .map(|r| (r.max_rad - r.min_rad).to_degrees()),
+            range_of_motion_deg: a.range.map(|r| (r.max_rad - r.min_rad).to_degrees()),
             sparc: sparc(&speed, a.rate_hz, &SparcParams::STANDARD).map_or(f64::NAN, |s| s.value),
         }
     }
@@ -75,7 +73,8 @@ mod tests {
         (0..=(seconds * 100.0) as usize)
             .map(|i| {
                 let t_s = i as f64 / 100.0;
-                let a = AnatomicalAngles::new(5f64.to_radians(), 0.0, flexion_deg(t_s).to_radians());
+                let a =
+                    AnatomicalAngles::new(5f64.to_radians(), 0.0, flexion_deg(t_s).to_radians());
                 ImuSample {
                     t_s: 3.0 + t_s,
                     orientation: quaternion::from_rotation(&g.forward(a.to_dh()).rotation),
@@ -92,7 +91,10 @@ mod tests {
         assert!(f.rms_error_deg < 0.5, "{f:?}");
         // 30 cos(2 t): 60 deg from trough to crest on flexion, none on the others.
         assert!((f.range_of_motion_deg[2] - 60.0).abs() < 0.5, "{f:?}");
-        assert!(f.range_of_motion_deg[0] < 0.1 && f.range_of_motion_deg[1] < 0.1, "{f:?}");
+        assert!(
+            f.range_of_motion_deg[0] < 0.1 && f.range_of_motion_deg[1] < 0.1,
+            "{f:?}"
+        );
         // Three periods are six strokes, each a smooth bell of speed: longer than one bell's
         // -1.41, far shorter than a tremor's (below).
         assert!(f.sparc < -1.41 && f.sparc > -4.0, "{f:?}");
