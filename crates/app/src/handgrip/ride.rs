@@ -149,23 +149,22 @@ impl HandgripRide {
     pub fn finish(&self) -> (Vec<ImuSample>, StreamReport, End) {
         let mut reading = self.state.lock().unwrap_or_else(PoisonError::into_inner);
         reading.stop.store(true, Ordering::Relaxed);
-        let joined = reading.thread.take().and_then(|t| t.join().ok());
-        let health = |stream: &HandgripStream| stream.health();
+        let joined = reading.thread.take().map(JoinHandle::join);
         let (end, health, at) = match (reading.ended.take(), joined) {
             (Some(ended), _) => ended,
-            (None, Some((end, health))) => (end, health, f64::NAN),
+            (None, Some(Ok((end, health)))) => (end, health, f64::NAN),
+            (None, Some(Err(_))) => (
+                End::Closed("the handgrip's reading thread failed".to_owned()),
+                Health::none(reading.silence_s),
+                f64::NAN,
+            ),
+            // NURSE stopped before the exercise: the stream was never asked for.
             (None, None) => (
                 End::Duration,
-                reading.unstarted.as_ref().map_or(
-                    Health {
-                        counts: nurse_handgrip::sequence::SequenceCounts::default(),
-                        bad_frames: 0,
-                        joined_mid_frame: 0,
-                        longest_silence_s: 0.0,
-                        silence_limit_s: reading.silence_s,
-                    },
-                    health,
-                ),
+                reading
+                    .unstarted
+                    .as_ref()
+                    .map_or(Health::none(reading.silence_s), HandgripStream::health),
                 f64::NAN,
             ),
         };
@@ -290,7 +289,8 @@ impl Reading {
 }
 
 /// The reading thread: asks for the stream, then hands each read's samples to the loop
-/// until the stream ends or `stop` is set (the exercise is over: a [`End::Duration`]).
+/// until the stream ends, or `stop` is set or the loop's end of the channel is gone (the
+/// exercise is over: an [`End::Duration`]).
 fn read(
     mut stream: HandgripStream,
     to_loop: &mpsc::Sender<Event>,
@@ -307,8 +307,9 @@ fn read(
         }
         let mut came = Vec::new();
         let read = stream.read(&mut came);
-        if !came.is_empty() {
-            let _ = to_loop.send(Event::Samples(came));
+        // The run gone (its loop and its handle dropped): nobody reads on.
+        if !came.is_empty() && to_loop.send(Event::Samples(came)).is_err() {
+            return (End::Duration, stream.health());
         }
         if let Err(end) = read {
             let _ = to_loop.send(Event::Ended(end.clone(), stream.health()));

@@ -102,6 +102,18 @@ pub struct Health {
 }
 
 impl Health {
+    /// The health of a stream that sent nothing, with a silence limit of `silence_limit_s`.
+    #[must_use]
+    pub fn none(silence_limit_s: f64) -> Self {
+        Self {
+            counts: SequenceCounts::default(),
+            bad_frames: 0,
+            joined_mid_frame: 0,
+            longest_silence_s: 0.0,
+            silence_limit_s,
+        }
+    }
+
     /// The `stream_health` metadata record of a log: how the stream `ended` (and the
     /// `reason`, for an end that cut it short) and the counts.
     #[must_use]
@@ -139,9 +151,16 @@ impl Health {
     }
 }
 
+/// What the stream is read from: the serial port, or a test's scripted bytes. A read that
+/// finds nothing returns [`std::io::ErrorKind::TimedOut`] within a short wait (the serial
+/// port's [`super::port::READ_TIMEOUT`]), so that the silence is looked at.
+pub trait HandgripPort: std::io::Read + std::io::Write + Send {}
+
+impl<T: std::io::Read + std::io::Write + Send + ?Sized> HandgripPort for T {}
+
 /// The handgrip's stream on its port.
 pub struct HandgripStream {
-    port: Box<dyn serialport::SerialPort>,
+    port: Box<dyn HandgripPort>,
     path: String,
     silence: Duration,
     reader: FrameReader,
@@ -161,8 +180,17 @@ impl HandgripStream {
     /// # Errors
     /// As [`super::port::open`].
     pub fn open(path: &str, baud: u32, silence_s: f64) -> Result<Self, Refusal> {
-        let port = super::port::open(path, baud)?;
-        Ok(Self {
+        Ok(Self::on(
+            Box::new(super::port::open(path, baud)?),
+            path,
+            silence_s,
+        ))
+    }
+
+    /// The stream on `port`, called `path` in messages.
+    #[must_use]
+    pub fn on(port: Box<dyn HandgripPort>, path: &str, silence_s: f64) -> Self {
+        Self {
             port,
             path: path.to_owned(),
             silence: Duration::from_secs_f64(silence_s),
@@ -173,7 +201,7 @@ impl HandgripStream {
             last_frame: Instant::now(),
             longest_silence: Duration::ZERO,
             buf: [0; 512],
-        })
+        }
     }
 
     /// Asks the handgrip for its stream; the silence counts from now.
@@ -256,5 +284,139 @@ impl HandgripStream {
     #[must_use]
     pub fn path(&self) -> &str {
         &self.path
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use nurse_handgrip::emulator::wire_bytes;
+    use nurse_handgrip::frame::ImuFrame;
+    use nurse_kinematics::varone::{Vec3, quaternion};
+    use std::collections::VecDeque;
+
+    /// A port that hands out `reads` one at a time (a read times out after a short wait once
+    /// they are used up, or ends the file if `then_eof`), and takes what the host writes.
+    struct Scripted {
+        reads: VecDeque<Vec<u8>>,
+        then_eof: bool,
+    }
+
+    impl std::io::Read for Scripted {
+        fn read(&mut self, buf: &mut [u8]) -> std::io::Result<usize> {
+            match self.reads.pop_front() {
+                Some(bytes) => {
+                    buf[..bytes.len()].copy_from_slice(&bytes);
+                    Ok(bytes.len())
+                }
+                None if self.then_eof => Ok(0),
+                None => {
+                    std::thread::sleep(Duration::from_millis(5));
+                    Err(std::io::ErrorKind::TimedOut.into())
+                }
+            }
+        }
+    }
+
+    impl std::io::Write for Scripted {
+        fn write(&mut self, buf: &[u8]) -> std::io::Result<usize> {
+            Ok(buf.len())
+        }
+        fn flush(&mut self) -> std::io::Result<()> {
+            Ok(())
+        }
+    }
+
+    /// Frame `seq` at 100 Hz on the wire, bad if asked.
+    fn wire(seq: u16, bad: bool) -> Vec<u8> {
+        let sample = ImuSample {
+            t_s: 0.0,
+            orientation: quaternion::from_wxyz(1.0, 0.0, 0.0, 0.0).unwrap(),
+            rate_rad_s: Vec3::new(0.1, 0.0, 0.0),
+        };
+        wire_bytes(
+            &ImuFrame::of_sample(seq, u32::from(seq) * 10_000, &sample),
+            bad,
+        )
+        .to_vec()
+    }
+
+    fn stream(reads: Vec<Vec<u8>>, then_eof: bool) -> HandgripStream {
+        let port = Scripted {
+            reads: reads.into(),
+            then_eof,
+        };
+        HandgripStream::on(Box::new(port), "scripted", 0.05)
+    }
+
+    /// Reads until the stream ends, returning every sample and the end.
+    fn read_to_end(s: &mut HandgripStream) -> (Vec<ImuSample>, End) {
+        let mut out = Vec::new();
+        loop {
+            if let Err(end) = s.read(&mut out) {
+                return (out, end);
+            }
+        }
+    }
+
+    #[test]
+    fn bad_frames_and_gaps_are_counted_and_the_samples_stamped_from_the_first_frame() {
+        // Frames 0..10, frame 3 bad, 6 and 7 never sent; two frames in one read.
+        let mut reads: Vec<Vec<u8>> = (0..10u16)
+            .filter(|seq| !matches!(seq, 6 | 7))
+            .map(|seq| wire(seq, seq == 3))
+            .collect();
+        let last = reads.pop().unwrap();
+        reads.last_mut().unwrap().extend(last);
+        let mut s = stream(reads, false);
+        s.start().unwrap();
+        let (samples, end) = read_to_end(&mut s);
+        let h = s.health();
+        assert_eq!(h.bad_frames, 1);
+        assert_eq!(h.counts.gaps, 2);
+        assert_eq!(h.counts.missing_frames, 3);
+        assert_eq!(samples.len(), 7);
+        assert!((samples[6].t_s - 0.09).abs() < 1e-9, "{}", samples[6].t_s);
+        // Then nothing: silent after the newest frame, within a read or two of the limit.
+        match end {
+            End::Silent { since_s, last_seq } => {
+                assert_eq!(last_seq, Some(9));
+                assert!((0.05..0.2).contains(&since_s), "{since_s}");
+            }
+            other => panic!("{other:?}"),
+        }
+        assert!(end.fault(0.05).unwrap().contains("after sequence 9"));
+    }
+
+    #[test]
+    fn a_closed_port_and_a_restart_end_the_stream() {
+        let mut s = stream(vec![wire(0, false), wire(1, false)], true);
+        s.start().unwrap();
+        let (samples, end) = read_to_end(&mut s);
+        assert_eq!(samples.len(), 2);
+        assert_eq!(end.word(), "closed");
+        // A number far behind the newest: the handgrip started again.
+        let mut reads: Vec<Vec<u8>> = (0..40u16).map(|seq| wire(seq, false)).collect();
+        reads.push(wire(0, false));
+        let mut s = stream(reads, false);
+        s.start().unwrap();
+        let (samples, end) = read_to_end(&mut s);
+        assert_eq!(samples.len(), 40);
+        assert_eq!(end, End::Restart { from: 39, to: 0 });
+    }
+
+    #[test]
+    fn a_sensor_that_never_speaks_is_silent() {
+        let mut s = stream(Vec::new(), false);
+        s.start().unwrap();
+        let (samples, end) = read_to_end(&mut s);
+        assert!(samples.is_empty());
+        assert!(matches!(end, End::Silent { last_seq: None, .. }), "{end:?}");
+        assert!(
+            end.fault(0.05)
+                .unwrap()
+                .contains("since the port was opened")
+        );
+        assert_eq!(s.health().silence_limit_s, 0.05);
     }
 }
