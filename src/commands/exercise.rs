@@ -9,10 +9,11 @@ use crate::cli::{parse_point, positive_number};
 use crate::commands::varone::MotionArg;
 use nurse_app::Context;
 use nurse_app::config::Config;
-use nurse_app::data::{CommandStore, refuse_user_errors};
+use nurse_app::data::CommandStore;
 use nurse_app::output::emit;
 use nurse_app::run::exercise::{ExerciseRequest, ExerciseResult, run_exercise_riding};
 use nurse_app::run::fivedof::VaroneRide;
+use nurse_app::run::ride_request::RideRequest;
 
 /// `exercise` subcommands.
 #[derive(Debug, Subcommand)]
@@ -48,7 +49,7 @@ pub struct RunArgs {
     /// The 5-DoF session: VARONE rides on F at these resistance levels (pronosupination,
     /// deviation, flexion, 0..10 each, e.g. 2,5,8) while the patient's wrist works it. Without
     /// this or --varone-motion, NURSE runs alone, whatever the patient's stored levels.
-    #[arg(long, value_name = "P,D,F", value_parser = crate::commands::varone::parse_levels)]
+    #[arg(long, value_name = "P,D,F", value_parser = crate::commands::varone::parse_level_triple)]
     pub varone_levels: Option<[u8; 3]>,
     /// The 5-DoF session's wrist motion (p = 30 cos(2 t) deg on that joint) [default:
     /// flexion]; alone, at the patient's stored levels (`patient prescribe --varone-levels`),
@@ -124,10 +125,10 @@ pub fn report(result: &ExerciseResult, global: &Context) -> anyhow::Result<()> {
 
 impl RunArgs {
     /// VARONE on F, if asked: the levels given, else the patient's stored ones, else the
-    /// configuration's.
+    /// configuration's (`RideRequest::ride`, as the interface's runs).
     ///
     /// # Errors
-    /// An unknown patient, or a store that cannot be read.
+    /// A level above the scale, an unknown patient, or a store that cannot be read.
     pub fn ride(
         &self,
         config: &Config,
@@ -136,22 +137,11 @@ impl RunArgs {
         if self.varone_levels.is_none() && self.varone_motion.is_none() {
             return Ok(None);
         }
-        let stored = match (&self.varone_levels, &self.patient) {
-            (None, Some(id)) => {
-                let store = store.get()?;
-                store.patient(id).map_err(refuse_user_errors)?;
-                store.varone_levels(id).map_err(refuse_user_errors)?
-            }
-            _ => None,
+        let asked = RideRequest {
+            levels: self.varone_levels,
+            motion: self.varone_motion.map(MotionArg::joint),
         };
-        let levels = self
-            .varone_levels
-            .or(stored.map(|r| r.levels))
-            .unwrap_or(config.varone.levels.levels);
-        Ok(Some(VaroneRide {
-            motion: self.varone_motion.unwrap_or(MotionArg::Flexion).joint(),
-            levels,
-        }))
+        asked.ride(self.patient.as_deref(), config, store).map(Some)
     }
 
     /// The request these options make.

@@ -1,7 +1,6 @@
 //! `patient ...`: profiles and prescriptions.
 
 use clap::{Args, Subcommand, ValueEnum};
-use nurse_controller::exercise::ArmModel;
 use serde::Serialize;
 
 use crate::cli::{parse_point, positive_number};
@@ -14,10 +13,7 @@ use nurse_app::output::{emit, field};
 use nurse_app::patients::{self, PrescribeRequest, Profile};
 use nurse_store::{Arm, Patient, Prescription};
 
-/// The exercise library's default arm: the design paper's mean shoulder-to-mid-hand length
-/// (667.5 mm) split into upper arm and forearm.
-const DEFAULT_UPPER_ARM_MM: f64 = ArmModel::MEAN_ADULT.upper_arm_mm;
-const DEFAULT_FOREARM_MM: f64 = ArmModel::MEAN_ADULT.forearm_mm;
+use nurse_app::patients::{DEFAULT_ARM, DEFAULT_FOREARM_MM, DEFAULT_UPPER_ARM_MM};
 
 /// `patient` subcommands.
 #[derive(Debug, Subcommand)]
@@ -75,7 +71,7 @@ pub struct AddArgs {
     #[arg(long, default_value = "")]
     pub name: String,
     /// The arm being trained.
-    #[arg(long, value_enum, default_value = "right")]
+    #[arg(long, value_enum, default_value = DEFAULT_ARM.as_str())]
     pub arm: ArmArg,
     /// Shoulder to elbow, mm.
     #[arg(long, default_value_t = DEFAULT_UPPER_ARM_MM, value_parser = positive_number)]

@@ -12,6 +12,14 @@ use crate::failure::Refusal;
 /// Human arm segments outside this range are almost certainly typing errors (cm for mm).
 const PLAUSIBLE_SEGMENT_MM: std::ops::RangeInclusive<f64> = 150.0..=600.0;
 
+/// The arm of a new patient whose arm is left out (`patient add`, the interface's form).
+pub const DEFAULT_ARM: Arm = Arm::Right;
+/// The upper arm of a new patient whose lengths are left out, mm: the design paper's mean
+/// adult's shoulder-to-mid-hand length (667.5 mm) split into upper arm and forearm.
+pub const DEFAULT_UPPER_ARM_MM: f64 = nurse_controller::exercise::ArmModel::MEAN_ADULT.upper_arm_mm;
+/// The forearm (elbow to the middle of the hand) of such a patient, mm.
+pub const DEFAULT_FOREARM_MM: f64 = nurse_controller::exercise::ArmModel::MEAN_ADULT.forearm_mm;
+
 /// A patient's profile as a front end gives it: a new patient, or the whole of an edited one.
 #[derive(Debug, Clone, PartialEq)]
 pub struct Profile {

@@ -45,6 +45,8 @@ const FIELDS: &[(&str, &str)] = &[
     ("--center", "center_mm"),
     ("--duration", "duration_s"),
     ("--patient", "patient"),
+    ("--varone-levels", "varone.levels"),
+    ("--varone-motion", "varone.motion"),
 ];
 
 /// A library refusal's line as the API says it: the options of `exercise run` it names are the
@@ -118,6 +120,10 @@ mod tests {
         assert_eq!(
             in_api_words("choose another folder with --data-dir; --scaled --patients -- x"),
             "choose another folder with --data-dir; --scaled --patients -- x"
+        );
+        assert_eq!(
+            in_api_words("--varone-levels: resistance level 11 is above the top level 10"),
+            "varone.levels: resistance level 11 is above the top level 10"
         );
     }
 }

@@ -11,7 +11,10 @@ use serde::Serialize;
 
 use nurse_app::failure::Refusal;
 use nurse_app::runlog::Topic;
-use nurse_app::runlog::messages::{EndEffector, Joints};
+use nurse_app::runlog::messages::{EndEffector, Joints, VaroneJoints};
+use nurse_controller::varone::WristJoint;
+
+use crate::wrist_history::{WristFigures, wrist_figures};
 use nurse_store::Session;
 
 /// At most this many points of a session's tracking are sent to a chart.
@@ -106,6 +109,8 @@ pub struct SessionFigures {
     pub peak_speed_mm_s: Option<f64>,
     /// Smoothness of the hand's speed: SPARC (closer to 0 is smoother).
     pub sparc: Option<f64>,
+    /// A 5-DoF session's VARONE figures, from the log's `/varone/joints`.
+    pub varone: Option<WristFigures>,
 }
 
 /// The figures of `session`, from its log if it can be read (the tracking error is the
@@ -121,6 +126,7 @@ pub fn figures(session: &Session, rate_hz: f64) -> SessionFigures {
         mean_speed_mm_s: None,
         peak_speed_mm_s: None,
         sparc: None,
+        varone: None,
     };
     let Some(bytes) = session
         .log_path
@@ -149,5 +155,36 @@ pub fn figures(session: &Session, rate_hz: f64) -> SessionFigures {
     figures.range_of_motion_deg = range_of_motion(&angles)
         .ok()
         .map(|r| r.map(|j| j.span_rad().to_degrees()));
+    figures.varone = wrist_in(session, &bytes);
     figures
+}
+
+/// The VARONE figures of `session`, from its log at `path`.
+///
+/// # Errors
+/// A [`Refusal`] for a session without VARONE, a log that cannot be read, or one without the
+/// wrist's records.
+pub fn wrist(session: &Session, path: &Path) -> Result<WristFigures, Refusal> {
+    if session.varone.is_none() {
+        return Err(Refusal::new(format!(
+            "session {} had no VARONE on F",
+            session.id
+        )));
+    }
+    let bytes = read_log(path)?;
+    wrist_in(session, &bytes).ok_or_else(|| {
+        Refusal::new(format!(
+            "the log {} holds no VARONE joints to assess",
+            path.display()
+        ))
+    })
+}
+
+/// The VARONE figures of `session` from its log's `bytes`, if it had VARONE on F.
+fn wrist_in(session: &Session, bytes: &[u8]) -> Option<WristFigures> {
+    let motion = session
+        .varone
+        .as_ref()
+        .and_then(|v| WristJoint::from_name(&v.motion))?;
+    wrist_figures(&messages::<VaroneJoints>(bytes, Topic::VaroneJoints), motion)
 }

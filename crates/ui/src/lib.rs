@@ -10,7 +10,8 @@
 //!   calls.
 //! - [`runs`]: one run at a time on a thread of its own, the live channel, the emergency stop
 //!   and the dead man.
-//! - [`history`]: a session's tracking and the progress figures, from the logs.
+//! - [`history`]: a session's tracking and the progress figures, from the logs;
+//!   [`wrist_history`] the VARONE figures of a 5-DoF session among them.
 //! - [`assets`]: the pages (`crates/ui/assets/`), compiled in.
 //! - [`clinic`]: the clinic mode (`--clinic URL`): the view across devices, from the clinic's
 //!   database, with no device behind it.
@@ -30,6 +31,7 @@ pub mod error;
 pub mod history;
 pub mod runs;
 pub mod watchdog;
+pub mod wrist_history;
 
 use std::net::SocketAddr;
 use std::sync::{Arc, OnceLock};
@@ -93,6 +95,8 @@ pub fn router(state: AppState) -> Router {
         .route("/sessions", get(api::sessions::sessions))
         .route("/sessions/{id}", get(api::sessions::session))
         .route("/sessions/{id}/tracking", get(api::sessions::tracking))
+        .route("/sessions/{id}/varone", get(api::sessions::varone))
+        .route("/defaults", get(api::defaults))
         .route("/sessions/{id}/log", get(api::sessions::log))
         .route("/runs", post(api::start_run))
         .route("/run", get(api::run_state))

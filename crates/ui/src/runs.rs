@@ -23,6 +23,7 @@ use nurse_app::config::Config;
 use nurse_app::data::{CommandStore, data_dir};
 use nurse_app::run::exercise::{ExerciseRequest, run_exercise_live};
 use nurse_app::run::live::{LiveSample, LiveSink, RunStarted};
+use nurse_app::run::ride_request::RideRequest;
 use nurse_app::stop::{ESTOP_FILE, EmergencyStop, EstopFile, HolderSignal};
 
 /// A run started from the interface stops when no page has been heard from this long.
@@ -240,14 +241,16 @@ impl Runs {
         *lock(&self.slot) = Slot::Idle;
     }
 
-    /// Checks and starts `request` on a thread of its own; answers once it moves (the session
-    /// has started) or could not start.
+    /// Checks and starts `request` on a thread of its own, with VARONE on F if `ride` asks for
+    /// it (the 5-DoF session); answers once it moves (the session has started) or could not
+    /// start.
     ///
     /// # Errors
     /// [`StartError`].
     pub async fn start(
         self: &Arc<Self>,
         request: ExerciseRequest,
+        ride: Option<RideRequest>,
     ) -> Result<RunStarted, StartError> {
         {
             let mut slot = lock(&self.slot);
@@ -293,7 +296,7 @@ impl Runs {
         let runs = Arc::clone(self);
         let spawned = std::thread::Builder::new()
             .name("ui-run".into())
-            .spawn(move || runs.run(&request, answer));
+            .spawn(move || runs.run(&request, ride, answer));
         if let Err(e) = spawned {
             self.free();
             return Err(StartError::Failed(anyhow::anyhow!(
@@ -312,6 +315,7 @@ impl Runs {
     fn run(
         self: &Arc<Self>,
         request: &ExerciseRequest,
+        ride: Option<RideRequest>,
         answer: oneshot::Sender<Result<RunStarted, StartError>>,
     ) {
         // A panic on this thread frees the slot too.
@@ -323,7 +327,22 @@ impl Runs {
         };
         // One store for the run: the patient's prescription, the session and the sync after it.
         let store = CommandStore::new(&self.global);
-        let outcome = run_exercise_live(request, &sink, &stop, &self.config, &self.global, &store);
+        // The one place a run's VARONE part becomes the ride: the levels and motion as the
+        // command line chooses and checks them.
+        let outcome = ride
+            .map(|r| r.ride(request.patient.as_deref(), &self.config, &store))
+            .transpose()
+            .and_then(|ride| {
+                run_exercise_live(
+                    request,
+                    ride,
+                    &sink,
+                    &stop,
+                    &self.config,
+                    &self.global,
+                    &store,
+                )
+            });
         let ended = match outcome {
             Ok(result) => {
                 let mut result = serde_json::to_value(&result).unwrap_or(Value::Null);

@@ -10,7 +10,7 @@ pub mod live_figures;
 pub mod simulate;
 
 use clap::{Subcommand, ValueEnum};
-use nurse_controller::varone::{LevelScale, WristJoint};
+use nurse_controller::varone::WristJoint;
 
 use nurse_app::Context;
 use nurse_app::config::Config;
@@ -79,6 +79,17 @@ pub fn run(cmd: &VaroneCommand, config: &Config, global: &Context) -> anyhow::Re
 /// # Errors
 /// The text, and which part is not a level.
 pub fn parse_levels(s: &str) -> Result<[u8; 3], String> {
+    parse_level_triple(s)
+        .and_then(|l| nurse_app::run::ride_request::check_levels(l).map_err(|e| e.to_string()))
+}
+
+/// Three numbers 0..=255 separated by commas, not yet checked against the scale: `exercise
+/// run --varone-levels`, whose levels are checked where the interface's are
+/// ([`nurse_app::run::ride_request::RideRequest::ride`]), with the same line.
+///
+/// # Errors
+/// The text, and which part is not a number.
+pub fn parse_level_triple(s: &str) -> Result<[u8; 3], String> {
     let parts: Vec<&str> = s.split(',').map(str::trim).collect();
     let [p, d, f] = parts.as_slice() else {
         return Err(format!(
@@ -86,13 +97,8 @@ pub fn parse_levels(s: &str) -> Result<[u8; 3], String> {
         ));
     };
     let level = |v: &str| -> Result<u8, String> {
-        let l: u8 = v
-            .parse()
-            .map_err(|_| format!("'{v}' is not a level 0..=10"))?;
-        LevelScale::DEFAULT
-            .command(l)
-            .map(|_| l)
-            .map_err(|e| e.to_string())
+        v.parse()
+            .map_err(|_| format!("'{v}' is not a level 0..=10"))
     };
     Ok([level(p)?, level(d)?, level(f)?])
 }

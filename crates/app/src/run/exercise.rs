@@ -374,21 +374,23 @@ pub fn run_exercise_riding(
     run_exercise_with(args, ride, None, config, global, store)
 }
 
-/// [`run_exercise`], with every cycle of the approach and the exercise handed to a live view
-/// (the interface's patient view) and the view's own emergency stop: assisted too, the view
-/// shown the law's target.
+/// [`run_exercise_riding`], with every cycle of the approach and the exercise handed to a
+/// live view (the interface's patient view) and the view's own emergency stop: assisted too,
+/// the view shown the law's target; with VARONE riding, each sample carries the wrist's latest
+/// angles.
 ///
 /// # Errors
 /// As [`run_exercise`].
 pub fn run_exercise_live(
     args: &ExerciseRequest,
+    ride: Option<VaroneRide>,
     sink: &dyn LiveSink,
     stop: &EmergencyStop,
     config: &Config,
     global: &Context,
     store: &CommandStore<'_>,
 ) -> anyhow::Result<ExerciseResult> {
-    run_exercise_with(args, None, Some((sink, stop)), config, global, store)
+    run_exercise_with(args, ride, Some((sink, stop)), config, global, store)
 }
 
 fn run_exercise_with(
@@ -660,6 +662,7 @@ fn play_repeated(
                     Phase::Exercise => repetition_of(exercise_t_s),
                 },
                 wall_ms: wall_ms(),
+                wrist: riding.as_ref().and_then(RideHandle::latest),
             });
         }
     };

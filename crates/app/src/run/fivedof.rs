@@ -27,6 +27,7 @@ use nurse_sim::varone::{WristRecord, WristRun, WristRunConfig, WristStepper};
 use serde::Serialize;
 
 use super::CycleRecord;
+use super::live::LiveWrist;
 use super::player::Companion;
 use crate::failure::Refusal;
 use crate::runlog::messages::{Quaternion, VaroneGrip, VaroneJoints};
@@ -144,6 +145,19 @@ impl RideHandle {
         Box::new(move |rec: &CycleRecord, log: &mut RunLog| {
             let mut riding = state.lock().unwrap_or_else(PoisonError::into_inner);
             riding.cycle(rec, log)
+        })
+    }
+
+    /// The wrist's latest sample, for a live view; none before the first.
+    #[must_use]
+    pub fn latest(&self) -> Option<LiveWrist> {
+        let riding = self.state.lock().unwrap_or_else(PoisonError::into_inner);
+        let start_s = riding.start_s?;
+        riding.records.last().map(|r| LiveWrist {
+            t_s: start_s + r.imu.t_s,
+            joint: self.ride.motion.name(),
+            angles_deg: r.anatomical().to_degrees(),
+            prescribed_deg: r.prescribed_deg,
         })
     }
 

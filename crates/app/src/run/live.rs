@@ -39,6 +39,23 @@ pub struct LiveSample {
     /// When the sample was handed over, ms since the Unix epoch on this machine's clock: a
     /// viewer on the same machine measures its delay with it.
     pub wall_ms: f64,
+    /// In a 5-DoF session, the wrist's latest sample (`/varone/joints`); none before the
+    /// exercise's first wrist sample and without VARONE.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub wrist: Option<LiveWrist>,
+}
+
+/// The wrist on VARONE as a live view shows it: the latest `/varone/joints` record.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize)]
+pub struct LiveWrist {
+    /// Run time of the wrist's sample, s (at most one control cycle behind the NURSE sample's).
+    pub t_s: f64,
+    /// The exercised joint (`pronosupination`, `deviation`, `flexion`).
+    pub joint: &'static str,
+    /// Anatomical angles `[pronosupination, deviation, flexion]`, deg (0 neutral).
+    pub angles_deg: [f64; 3],
+    /// The exercised joint's prescribed angle now, deg.
+    pub prescribed_deg: f64,
 }
 
 /// What a live view needs to know when a session starts moving.

@@ -12,6 +12,7 @@
 //! - [`device_run`]: one run on the device: lock, emergency stop, log, motions, close.
 //! - [`exercise`]: an exercise played as a session of a patient's history.
 //! - [`fivedof`]: the 5-DoF session, VARONE riding on F with the wrist stepped in the loop.
+//! - [`ride_request`]: what a user asks of VARONE for a session (levels, motion), checked.
 //! - [`homing`]: whether the boards' counters are trusted, and `nurse-ctl home`.
 //! - [`path_feed`]: path mode's points: which are due, what each stands for, the path
 //!   played at any instant.
@@ -29,6 +30,7 @@ pub mod homing;
 pub mod live;
 pub mod path_feed;
 pub mod player;
+pub mod ride_request;
 pub mod settings;
 pub mod stats;
 

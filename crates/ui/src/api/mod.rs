@@ -26,6 +26,7 @@ use super::runs::StartError;
 use nurse_app::data::{CommandStore, open_store, refuse_user_errors};
 use nurse_app::run::exercise::{ExerciseRequest, prepare};
 use nurse_app::run::live::path_points;
+use nurse_app::run::ride_request::{RideRequest, motion_named};
 
 /// Grid step of the workspace map the exercise preview is drawn over, mm.
 pub const WORKSPACE_STEP_MM: f64 = 10.0;
@@ -75,6 +76,40 @@ pub struct Customisation {
     /// level, else 100 (passive guidance).
     #[serde(default)]
     pub assist: Option<i32>,
+    /// A run only: VARONE mounted on F, the 5-DoF session (a preview leaves it aside: the
+    /// path is the same).
+    #[serde(default)]
+    pub varone: Option<VaroneChoice>,
+}
+
+/// VARONE on F for a run: `exercise run --varone-levels P,D,F --varone-motion M`. What is left
+/// out is the command line's: the patient's stored levels, else the configuration's; flexion.
+#[derive(Debug, Default, Deserialize, Serialize)]
+#[serde(deny_unknown_fields)]
+pub struct VaroneChoice {
+    /// `[pronosupination, deviation, flexion]`, 0..=10 each.
+    #[serde(default)]
+    pub levels: Option<[u8; 3]>,
+    /// `pronosupination`, `deviation` or `flexion`.
+    #[serde(default)]
+    pub motion: Option<String>,
+}
+
+impl VaroneChoice {
+    /// The application's request, or a 400 naming a motion that is not one of the three (the
+    /// levels are checked with the patient's, where the command line checks them).
+    fn request(&self) -> ApiResult<RideRequest> {
+        let motion = self
+            .motion
+            .as_deref()
+            .map(motion_named)
+            .transpose()
+            .map_err(ApiError::from)?;
+        Ok(RideRequest {
+            levels: self.levels,
+            motion,
+        })
+    }
 }
 
 impl Customisation {
@@ -116,6 +151,29 @@ pub async fn exercises() -> Json<Value> {
         })
         .collect();
     Json(Value::Array(list))
+}
+
+/// `GET /api/defaults`: what every form offers before the therapist changes it, from the
+/// constants the command line takes when an option is left out: a new patient's arm and
+/// lengths (`patient add`), a run's assist level (`exercise run --assist`) and VARONE's levels
+/// and motion (`--varone-levels`, `--varone-motion`: the configuration's `[varone]` levels for
+/// a patient who has none stored). Each exercise's own defaults are `GET /api/exercises`'.
+pub async fn defaults(State(state): State<AppState>) -> Json<Value> {
+    use nurse_app::patients::{DEFAULT_ARM, DEFAULT_FOREARM_MM, DEFAULT_UPPER_ARM_MM};
+    Json(json!({
+        "patient": {
+            "arm": DEFAULT_ARM.as_str(),
+            "upper_arm_mm": DEFAULT_UPPER_ARM_MM,
+            "forearm_mm": DEFAULT_FOREARM_MM,
+        },
+        "run": {
+            "assist": nurse_controller::assist::AssistLevel::default().percent(),
+            "varone": {
+                "levels": state.config.varone.levels.levels,
+                "motion": nurse_app::run::ride_request::DEFAULT_MOTION.name(),
+            },
+        },
+    }))
 }
 
 /// `POST /api/preview`: the customised path, checked as `exercise run` checks it.
@@ -169,7 +227,12 @@ pub async fn workspace(State(state): State<AppState>) -> ApiResult<Json<Value>> 
 /// session) or with why it did not (400 refused, 409 a run under way).
 pub async fn start_run(State(state): State<AppState>, bytes: Bytes) -> ApiResult<Response> {
     let custom: Customisation = body(&bytes)?;
-    match state.runs.start(custom.request()?).await {
+    let ride = custom
+        .varone
+        .as_ref()
+        .map(VaroneChoice::request)
+        .transpose()?;
+    match state.runs.start(custom.request()?, ride).await {
         Ok(started) => Ok((StatusCode::ACCEPTED, Json(started)).into_response()),
         Err(StartError::Busy(why)) => Err(ApiError::status(StatusCode::CONFLICT, why)),
         Err(StartError::Failed(e)) => Err(e.into()),

@@ -42,9 +42,8 @@ impl ProfileBody {
     /// The profile for `id`, what is left out taken from `stored` (an edit) or from
     /// `patient add`'s defaults (a new patient).
     fn profile(self, id: String, stored: Option<&Patient>) -> Result<Profile, Refusal> {
-        let defaults = nurse_controller::exercise::ArmModel::MEAN_ADULT;
         let arm = match self.arm.as_deref() {
-            None => stored.map_or(Arm::Right, |p| p.arm),
+            None => stored.map_or(patients::DEFAULT_ARM, |p| p.arm),
             Some("right") => Arm::Right,
             Some("left") => Arm::Left,
             Some(other) => {
@@ -63,11 +62,11 @@ impl ProfileBody {
             upper_arm_mm: self
                 .upper_arm_mm
                 .or(stored.map(|p| p.upper_arm_mm))
-                .unwrap_or(defaults.upper_arm_mm),
+                .unwrap_or(patients::DEFAULT_UPPER_ARM_MM),
             forearm_mm: self
                 .forearm_mm
                 .or(stored.map(|p| p.forearm_mm))
-                .unwrap_or(defaults.forearm_mm),
+                .unwrap_or(patients::DEFAULT_FOREARM_MM),
             notes: self
                 .notes
                 .or_else(|| stored.map(|p| p.notes.clone()))
