@@ -30,6 +30,8 @@ fn api_refusal(server: &UiServer, args: &[&str]) -> String {
         ("--center", "center_mm"),
         ("--duration", "duration_s"),
         ("--patient", "patient"),
+        ("--varone-levels", "varone.levels"),
+        ("--varone-motion", "varone.motion"),
     ] {
         line = line.replace(option, field);
     }
@@ -1163,4 +1165,169 @@ async fn an_assisted_run_shows_the_laws_target_and_the_patients_share() {
         })
         .count();
     assert!(apart > exercise.len() / 2, "{apart} of {}", exercise.len());
+}
+
+/// `nurse-ctl ARGS` in the server's data folder, its `--json` document.
+fn cli_json(server: &UiServer, args: &[&str]) -> Value {
+    let out = std::process::Command::new(env!("CARGO_BIN_EXE_nurse-ctl"))
+        .arg("--json")
+        .args(args)
+        .env("NURSE_DATA_DIR", &server.data)
+        .output()
+        .unwrap();
+    assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+    serde_json::from_slice(&out.stdout).unwrap()
+}
+
+/// The 5-DoF session from the interface (`"varone"` in the run's body): the command line's
+/// refusals word for word with nothing moved, the patient's stored levels when the body leaves
+/// them out, the wrist's angles on the live channel as the log has them, and VARONE's figures
+/// (range of motion, RMS against the prescription, SPARC) in the history.
+#[tokio::test(flavor = "multi_thread", worker_threads = 2)]
+async fn a_five_dof_run_from_the_interface_rides_at_the_patients_levels_and_shows_the_wrist() {
+    let s = UiServer::start("fivedof", LOOPBACK);
+    s.call("POST", "/api/patients", Some(&json!({ "id": "P-001" })))
+        .await;
+    cli_json(
+        &s,
+        &["patient", "prescribe", "P-001", "circle", "--varone-levels", "2,4,6"],
+    );
+
+    // Refused as `exercise run` refuses, nothing moved and no log begun.
+    let cases: [(Value, &[&str]); 4] = [
+        (
+            json!({ "levels": [2, 11, 0] }),
+            &["figure-eight", "--varone-levels", "2,11,0"],
+        ),
+        (
+            json!({}),
+            &["figure-eight", "--patient", "NOBODY", "--varone-motion", "flexion"],
+        ),
+        (
+            json!({ "levels": [1, 1, 1] }),
+            &["figure-eight", "--assist", "50", "--varone-levels", "1,1,1"],
+        ),
+        (
+            json!({ "levels": [2, 11, 0], "motion": "deviation" }),
+            &["figure-eight", "--varone-levels", "2,11,0", "--varone-motion", "deviation"],
+        ),
+    ];
+    for (varone, args) in cases {
+        let mut body = json!({ "exercise": "figure-eight", "varone": varone });
+        if args.contains(&"NOBODY") {
+            body["patient"] = json!("NOBODY");
+        }
+        if args.contains(&"--assist") {
+            body["assist"] = json!(50);
+        }
+        let (status, doc) = s.call("POST", "/api/runs", Some(&body)).await;
+        assert_eq!(status, 400, "{doc}");
+        assert_eq!(doc["error"].as_str().unwrap(), api_refusal(&s, args), "{body}");
+    }
+    let (status, doc) = s
+        .call(
+            "POST",
+            "/api/runs",
+            Some(&json!({ "exercise": "circle", "varone": { "motion": "twist" } })),
+        )
+        .await;
+    refused(status, &doc, "pronosupination, deviation, flexion");
+    let (status, doc) = s
+        .call(
+            "POST",
+            "/api/runs",
+            Some(&json!({ "exercise": "circle", "varone": { "level": [1, 1, 1] } })),
+        )
+        .await;
+    refused(status, &doc, "unknown field `level`");
+    assert_eq!(log_files(&s), 0, "nothing started");
+
+    let mut page = s.live().await;
+    page.next(Duration::from_secs(5)).await.unwrap();
+    let mut body = short_eight("P-001");
+    body["varone"] = json!({ "motion": "deviation" });
+    let (status, started) = s.call("POST", "/api/runs", Some(&body)).await;
+    assert_eq!(status, 202, "{started}");
+    let session = started["session"].as_i64().unwrap();
+    let (events, ended) = page.until("ended", Duration::from_secs(40)).await;
+    let result = ended.expect("the run ends")["result"].clone();
+    assert_eq!(result["stopped"], "completed", "{result}");
+    assert_eq!(result["varone"]["levels"], json!([2, 4, 6]), "the stored levels");
+    assert_eq!(result["varone"]["motion"], "deviation");
+
+    // Live: no wrist in the approach; in the exercise the wrist's latest record, at most a
+    // cycle behind NURSE's sample, its angles those the log's /varone/joints has then.
+    let log = std::path::PathBuf::from(result["log"].as_str().unwrap());
+    let joints = log_messages(&log, "/varone/joints");
+    let by_time: std::collections::HashMap<u64, &Value> = joints
+        .iter()
+        .map(|m| (m["t_s"].as_f64().unwrap().to_bits(), m))
+        .collect();
+    let all = samples(&events);
+    assert!(all
+        .iter()
+        .filter(|e| e["phase"] == "approach")
+        .all(|e| e.get("wrist").is_none()));
+    let wrists: Vec<&Value> = all
+        .iter()
+        .filter(|e| e["phase"] == "exercise")
+        .filter_map(|e| {
+            let w = e.get("wrist")?;
+            let lag_s = e["t_s"].as_f64().unwrap() - w["t_s"].as_f64().unwrap();
+            assert!((-1e-9..=0.021).contains(&lag_s), "{lag_s} s behind: {e}");
+            Some(w)
+        })
+        .collect();
+    assert!(wrists.len() > 150, "{} samples with the wrist", wrists.len());
+    for w in &wrists {
+        assert_eq!(w["joint"], "deviation");
+        let m = by_time[&w["t_s"].as_f64().unwrap().to_bits()];
+        assert_eq!(w["angles_deg"][1], m["deviation_deg"]);
+        assert_eq!(w["angles_deg"][2], m["flexion_deg"]);
+        assert_eq!(w["prescribed_deg"], m["prescribed_deg"]);
+    }
+    let swing = wrists
+        .iter()
+        .map(|w| w["angles_deg"][1].as_f64().unwrap())
+        .fold((f64::INFINITY, f64::NEG_INFINITY), |(lo, hi), v| {
+            (lo.min(v), hi.max(v))
+        });
+    assert!(swing.1 - swing.0 > 20.0, "the exercised joint moves: {swing:?}");
+
+    // The session's VARONE figures, from the log: its RMS is the result's.
+    let (status, wrist) = s
+        .call("GET", &format!("/api/sessions/{session}/varone"), None)
+        .await;
+    assert_eq!(status, 200, "{wrist}");
+    assert_eq!(wrist["motion"], "deviation");
+    assert_eq!(wrist["samples"], result["varone"]["samples"]);
+    let rms = result["varone"]["rms_error_deg"].as_f64().unwrap();
+    assert!((wrist["rms_error_deg"].as_f64().unwrap() - rms).abs() < 1e-9, "{wrist}");
+    let rom = wrist["range_of_motion_deg"][1].as_f64().unwrap();
+    assert!((swing.1 - swing.0 - 1e-9..70.0).contains(&rom), "{wrist}");
+    assert!(wrist["sparc"].as_f64().unwrap() < 0.0, "{wrist}");
+    let (_, progress) = s.call("GET", "/api/patients/P-001/progress", None).await;
+    assert_eq!(progress["sessions"][0]["varone"], wrist);
+    // A session without VARONE has none to show.
+    let (status, doc) = s.call("GET", "/api/sessions/999/varone", None).await;
+    assert_eq!(status, 400, "{doc}");
+}
+
+/// The forms' defaults are the command line's: a patient added with nothing but an id has the
+/// lengths and arm `GET /api/defaults` offers, and a run's VARONE the configuration's levels.
+#[tokio::test(flavor = "multi_thread", worker_threads = 2)]
+async fn the_forms_defaults_are_the_command_lines() {
+    let s = UiServer::start("defaults", LOOPBACK);
+    let (status, defaults) = s.call("GET", "/api/defaults", None).await;
+    assert_eq!(status, 200, "{defaults}");
+    cli_json(&s, &["patient", "add", "P-CLI"]);
+    let added = cli_json(&s, &["patient", "show", "P-CLI"]);
+    for key in ["arm", "upper_arm_mm", "forearm_mm"] {
+        assert_eq!(defaults["patient"][key], added[key], "{key}: {added}");
+    }
+    assert_eq!(defaults["patient"]["upper_arm_mm"], 320.0);
+    assert_eq!(defaults["patient"]["forearm_mm"], 347.5);
+    assert_eq!(defaults["run"]["assist"], 100);
+    assert_eq!(defaults["run"]["varone"]["levels"], json!([0, 0, 0]));
+    assert_eq!(defaults["run"]["varone"]["motion"], "flexion");
 }
