@@ -30,6 +30,11 @@ use fantoccini::{Client, ClientBuilder, Locator};
 use serde_json::json;
 use ui_common::UiServer;
 
+/// The sessions of a therapist and a patient (two browsers and a run's physics each) take
+/// turns: two at once on a two-core machine drop the patient view's frames that the figure
+/// eight's test counts.
+static ONE_SESSION_AT_A_TIME: tokio::sync::Mutex<()> = tokio::sync::Mutex::const_new(());
+
 const CHROMIUM: &str = "/usr/bin/chromium";
 const CHROMEDRIVER: &str = "/usr/bin/chromedriver";
 
@@ -183,6 +188,7 @@ fn exercise_rms_from_log(log: &Path) -> f64 {
 #[tokio::test(flavor = "multi_thread", worker_threads = 2)]
 #[ignore = "needs Debian's chromium and chromium-driver: scripts/test installs them and runs it"]
 async fn a_therapist_runs_a_figure_eight_while_the_patient_watches() {
+    let _turn = ONE_SESSION_AT_A_TIME.lock().await;
     let server = UiServer::start("browser", "127.0.0.1:0");
     let driver = Driver::start();
     let profiles = PathBuf::from(env!("CARGO_TARGET_TMPDIR")).join("ui-browser-profiles");
@@ -469,6 +475,266 @@ async fn a_therapist_runs_a_figure_eight_while_the_patient_watches() {
         closing.elapsed()
     );
     assert_eq!(row["stopped"], "estop");
+
+    therapist.close().await.unwrap();
+    patient.close().await.unwrap();
+}
+
+/// The id of the therapist's view on screen and the page's address hash.
+async fn view_and_hash(c: &Client) -> (String, String) {
+    let shown = c
+        .execute(
+            "return [document.querySelector('.view.active').id, location.hash];",
+            vec![],
+        )
+        .await
+        .unwrap();
+    (
+        shown[0].as_str().unwrap().to_owned(),
+        shown[1].as_str().unwrap().to_owned(),
+    )
+}
+
+/// Waits until the therapist's page shows `view` at `#view`.
+async fn wait_view(c: &Client, view: &str) {
+    let deadline = Instant::now() + Duration::from_secs(5);
+    let want = (format!("view-{view}"), format!("#{view}"));
+    loop {
+        let shown = view_and_hash(c).await;
+        if shown == want {
+            return;
+        }
+        assert!(Instant::now() < deadline, "{shown:?}, not {want:?}");
+        tokio::time::sleep(Duration::from_millis(20)).await;
+    }
+}
+
+/// The form's input `css`, as a number, once it holds one (the page fills its forms from
+/// `GET /api/defaults` after it loads).
+async fn number_in(c: &Client, css: &str) -> f64 {
+    let deadline = Instant::now() + Duration::from_secs(5);
+    loop {
+        let field = c.find(Locator::Css(css)).await.unwrap();
+        let value = field.prop("value").await.unwrap().unwrap_or_default();
+        if let Ok(v) = value.parse() {
+            return v;
+        }
+        assert!(Instant::now() < deadline, "{css}: '{value}'");
+        tokio::time::sleep(Duration::from_millis(20)).await;
+    }
+}
+
+/// The 5-DoF session from the browser: the patient form offers the command line's defaults,
+/// each tab has its address (back, forward and a bookmark), the therapist starts a figure eight
+/// with VARONE mounted (levels and motion chosen on the page), the wrist's angles show beside
+/// the plane on both pages, the patient's gauge moving, and VARONE's figures come in the
+/// summary and the history.
+#[tokio::test(flavor = "multi_thread", worker_threads = 2)]
+#[ignore = "needs Debian's chromium and chromium-driver: scripts/test installs them and runs it"]
+async fn a_therapist_runs_a_five_dof_session_and_the_patient_sees_the_wrist() {
+    let _turn = ONE_SESSION_AT_A_TIME.lock().await;
+    let server = UiServer::start("browser-fivedof", "127.0.0.1:0");
+    let driver = Driver::start();
+    let profiles = PathBuf::from(env!("CARGO_TARGET_TMPDIR")).join("ui-browser-fivedof");
+    let therapist = driver.browser(&profiles.join("therapist")).await;
+    let patient = driver.browser(&profiles.join("patient")).await;
+    therapist.goto(&server.printed).await.unwrap();
+
+    // The new patient's form: what `patient add` stores when only an id is given.
+    let scratch = profiles.join("cli-data");
+    let _ = std::fs::remove_dir_all(&scratch);
+    let cli = |args: &[&str]| {
+        let out = Command::new(env!("CARGO_BIN_EXE_nurse-ctl"))
+            .arg("--json")
+            .args(args)
+            .env("NURSE_DATA_DIR", &scratch)
+            .output()
+            .unwrap();
+        assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+        serde_json::from_slice::<serde_json::Value>(&out.stdout).unwrap()
+    };
+    cli(&["patient", "add", "P-CLI"]);
+    let added = cli(&["patient", "show", "P-CLI"]);
+    wait_text(&therapist, "#patient-list tbody", Duration::from_secs(5), |t| {
+        t.contains("No patients yet")
+    })
+    .await;
+    for key in ["upper_arm_mm", "forearm_mm"] {
+        let offered = number_in(&therapist, &format!("#add-patient input[name={key}]")).await;
+        assert_eq!(offered, added[key].as_f64().unwrap(), "{key}");
+    }
+    let arm = therapist
+        .find(Locator::Css("#add-patient select[name=arm]"))
+        .await
+        .unwrap()
+        .prop("value")
+        .await
+        .unwrap();
+    assert_eq!(arm.as_deref(), added["arm"].as_str());
+    type_into(&therapist, "#add-patient input[name=id]", "P-005").await;
+    click(&therapist, "#add-patient button[type=submit]").await;
+    wait_text(&therapist, "#patient-title", Duration::from_secs(5), |t| {
+        t == "Patient P-005"
+    })
+    .await;
+    // After an add, the form is back at the defaults.
+    assert_eq!(
+        number_in(&therapist, "#add-patient input[name=forearm_mm]").await,
+        added["forearm_mm"].as_f64().unwrap()
+    );
+
+    // Each tab its address: back and forward walk the views, a bookmark opens one.
+    wait_view(&therapist, "patients").await;
+    for view in ["exercises", "run", "history"] {
+        click(&therapist, &format!("button[data-view={view}]")).await;
+        wait_view(&therapist, view).await;
+    }
+    therapist.back().await.unwrap();
+    wait_view(&therapist, "run").await;
+    therapist.back().await.unwrap();
+    wait_view(&therapist, "exercises").await;
+    therapist.forward().await.unwrap();
+    wait_view(&therapist, "run").await;
+    therapist.goto("about:blank").await.unwrap();
+    therapist
+        .goto(&format!("{}/#device", server.base))
+        .await
+        .unwrap();
+    wait_view(&therapist, "device").await;
+
+    // A figure eight of 6 s prescribed; the patient view on the second screen.
+    let (status, rx) = server
+        .call(
+            "POST",
+            "/api/patients/P-005/prescriptions",
+            Some(&json!({ "exercise": "figure-eight", "scale": 0.7, "duration_s": 6.0 })),
+        )
+        .await;
+    assert_eq!(status, 201, "{rx}");
+    click(&therapist, "button[data-view=patients]").await;
+    click(&therapist, "#patient-list tr[data-id=P-005]").await;
+    wait_text(&therapist, "#prescriptions tbody", Duration::from_secs(5), |t| {
+        t.contains("figure-eight")
+    })
+    .await;
+    patient
+        .goto(server.printed_patient.as_deref().unwrap())
+        .await
+        .unwrap();
+    wait_text(&patient, "#message", Duration::from_secs(5), |t| {
+        t.contains("Waiting")
+    })
+    .await;
+
+    // VARONE mounted, levels 2, 4, 6, the wrist's deviation exercised.
+    click(&therapist, "button[data-view=run]").await;
+    click(&therapist, "#varone-mounted").await;
+    for (name, level) in [("level_p", "2"), ("level_d", "4"), ("level_f", "6")] {
+        type_into(&therapist, &format!("#start input[name={name}]"), level).await;
+    }
+    therapist
+        .find(Locator::Css("#start select[name=motion]"))
+        .await
+        .unwrap()
+        .select_by_value("deviation")
+        .await
+        .unwrap();
+    click(&therapist, "#start-button").await;
+    wait_text(&therapist, "#run-state", Duration::from_secs(20), |t| {
+        t == "exercise"
+    })
+    .await;
+    wait_text(&therapist, "#wrist-deviation", Duration::from_secs(5), |t| {
+        t.ends_with("deg (exercised)")
+    })
+    .await;
+    // The patient's gauge: the exercised joint, its angle moving between two reads.
+    wait_text(&patient, "#wrist-joint", Duration::from_secs(5), |t| {
+        t == "Deviation"
+    })
+    .await;
+    assert!(
+        patient
+            .find(Locator::Css("#wrist-gauge"))
+            .await
+            .unwrap()
+            .is_displayed()
+            .await
+            .unwrap()
+    );
+    let first = wait_text(&patient, "#wrist-angle", Duration::from_secs(5), |t| {
+        t.ends_with('°')
+    })
+    .await;
+    tokio::time::sleep(Duration::from_millis(400)).await;
+    let second = text(&patient, "#wrist-angle").await;
+    let degrees = |t: &str| -> i32 { t.trim_end_matches('°').parse().unwrap() };
+    assert_ne!(degrees(&first), degrees(&second), "{first} then {second}");
+    assert!(text(&patient, "#wrist-target").await.ends_with('°'));
+    tokio::time::sleep(Duration::from_secs(1)).await;
+    screenshot(&therapist, "run-fivedof").await;
+    screenshot(&patient, "patient-fivedof").await;
+
+    // The summary: VARONE's block and its figures from the log.
+    let stopped = wait_text(
+        &therapist,
+        "#summary-stopped",
+        Duration::from_secs(40),
+        |t| !t.is_empty(),
+    )
+    .await;
+    assert_eq!(stopped, "completed");
+    assert_eq!(
+        text(&therapist, "#summary-varone").await,
+        "deviation at levels 2, 4, 6"
+    );
+    let (_, state) = server.call("GET", "/api/run", None).await;
+    let result = &state["last"];
+    let session = result["session"].as_i64().unwrap();
+    assert_eq!(
+        text(&therapist, "#summary-wrist-rms").await,
+        format!(
+            "{:.2} deg",
+            result["varone"]["rms_error_deg"].as_f64().unwrap()
+        )
+    );
+    let (_, wrist) = server
+        .call("GET", &format!("/api/sessions/{session}/varone"), None)
+        .await;
+    let sparc = wait_text(
+        &therapist,
+        "#summary-wrist-sparc",
+        Duration::from_secs(5),
+        |t| !t.is_empty(),
+    )
+    .await;
+    assert_eq!(sparc, format!("{:.2}", wrist["sparc"].as_f64().unwrap()));
+    let rom = text(&therapist, "#summary-wrist-rom").await;
+    assert!(
+        rom.contains(&format!(
+            "deviation {:.1}",
+            wrist["range_of_motion_deg"][1].as_f64().unwrap()
+        )),
+        "{rom}"
+    );
+    screenshot(&therapist, "run-fivedof-summary").await;
+
+    // The history's charts hold the session's VARONE figures.
+    click(&therapist, "button[data-view=history]").await;
+    wait_text(
+        &therapist,
+        "#sessions tbody tr:first-child",
+        Duration::from_secs(5),
+        |t| t.contains("deviation 2,4,6"),
+    )
+    .await;
+    let charted = therapist
+        .execute("return window.nurseWristProgress;", vec![])
+        .await
+        .unwrap();
+    assert_eq!(charted.as_array().unwrap().last().unwrap(), &wrist);
+    tokio::time::sleep(Duration::from_millis(500)).await;
+    screenshot(&therapist, "history-fivedof").await;
 
     therapist.close().await.unwrap();
     patient.close().await.unwrap();

@@ -12,20 +12,38 @@
     run: null, // the run under way (its `started` event)
     lastSample: null,
     livePath: [],
+    defaults: null, // GET /api/defaults: what each form offers first, the command line's
+    varoneFilledFor: null, // the patient whose levels the run form was last filled with
   };
 
   // The helpers both therapist pages share (common.js).
   const { notice, cell, fixed, facts, numberOrNull, chart } = Nurse;
 
   // ---- views ----
-  function show(view) {
-    document.querySelectorAll(".tab").forEach((t) => t.classList.toggle("active", t.dataset.view === view));
+  // Each view has its address (#patients, #exercises, #run, #device, #history): a tab
+  // changes the hash, so the browser's back button and a bookmark reach the view.
+  const VIEWS = Array.from(document.querySelectorAll(".tab")).map((t) => t.dataset.view);
+  function viewOfHash() {
+    const v = location.hash.replace(/^#/, "");
+    return VIEWS.includes(v) ? v : "patients";
+  }
+  function render(view) {
+    document.querySelectorAll(".tab").forEach((t) => {
+      t.classList.toggle("active", t.dataset.view === view);
+      if (t.dataset.view === view) t.setAttribute("aria-current", "page");
+      else t.removeAttribute("aria-current");
+    });
     document.querySelectorAll(".view").forEach((v) => v.classList.toggle("active", v.id === "view-" + view));
     if (view === "device") loadDevice();
     if (view === "history") loadHistory();
     if (view === "exercises") preview();
     if (view === "run") drawLive();
   }
+  function show(view) {
+    if (viewOfHash() === view && location.hash) render(view);
+    else location.hash = view; // renders on hashchange, one history entry per view
+  }
+  window.addEventListener("hashchange", () => render(viewOfHash()));
   document.querySelectorAll(".tab").forEach((t) => t.addEventListener("click", () => show(t.dataset.view)));
   $("patient-link").href = Nurse.link("patient.html");
 
@@ -88,6 +106,7 @@
       cell(body.insertRow(), "Nothing prescribed yet: see the Exercises view.").colSpan = 6;
     }
     fillStart();
+    fillVarone();
     await loadPatients();
   }
 
@@ -126,6 +145,17 @@
       notice(err.message, "bad");
     }
   });
+
+  /** The forms' first values, from the server (`GET /api/defaults`): as a form's own default,
+   * so that resetting it after an add comes back to them. */
+  function applyFormDefaults(d) {
+    const f = $("add-patient").elements;
+    f.upper_arm_mm.defaultValue = d.patient.upper_arm_mm;
+    f.forearm_mm.defaultValue = d.patient.forearm_mm;
+    for (const o of f.arm.options) o.defaultSelected = o.value === d.patient.arm;
+    $("add-patient").reset();
+    fillVarone();
+  }
 
   // ---- exercises ----
   async function loadLibrary() {
@@ -307,14 +337,115 @@
       return;
     }
     $("start-button").disabled = true;
+    const body = { exercise, patient: state.patient.id };
+    const v = varoneChoice();
+    if (v) body.varone = v;
     try {
-      const started = await api("POST", "/runs", { exercise, patient: state.patient.id });
+      const started = await api("POST", "/runs", body);
       notice("Session " + started.session + " started: " + started.exercise + ".", "good");
     } catch (err) {
       notice(err.message, "bad");
       $("start-button").disabled = false;
     }
   });
+
+  // ---- VARONE on F (the 5-DoF session) ----
+  const start = $("start").elements;
+  const LEVELS = ["level_p", "level_d", "level_f"];
+  /** The levels the run will play: the selected patient's stored ones, else the
+   * configuration's (`GET /api/defaults`), as `exercise run` chooses them. */
+  function fillVarone() {
+    const d = state.defaults;
+    // Once per patient selected: the therapist's own choice stays across their runs.
+    const who = state.patient ? state.patient.id : "";
+    if (!d || state.varoneFilledFor === who) return;
+    state.varoneFilledFor = who;
+    const stored = state.patient && state.patient.varone_levels;
+    const levels = stored || d.run.varone.levels;
+    LEVELS.forEach((name, i) => (start[name].value = levels[i]));
+    start.motion.value = d.run.varone.motion;
+    $("varone-origin").textContent = stored
+      ? "The levels stored for " + state.patient.id + " (patient prescribe --varone-levels)."
+      : "The configuration's [varone] levels: " + (state.patient ? state.patient.id + " has none stored." : "no patient selected.");
+  }
+  function syncVaroneFields() {
+    const on = start.varone.checked;
+    for (const name of [...LEVELS, "motion"]) start[name].disabled = !on;
+  }
+  start.varone.addEventListener("change", syncVaroneFields);
+  /** The run's `varone` part, or null when VARONE is not mounted. */
+  function varoneChoice() {
+    if (!start.varone.checked) return null;
+    return { levels: LEVELS.map((name) => Number(start[name].value)), motion: start.motion.value };
+  }
+
+  const JOINTS = ["pronosupination", "deviation", "flexion"];
+  /** The wrist's three angles beside the plane: a bar per joint from -60 to 60 deg, the
+   * exercised one with its prescription as a yellow ring. */
+  function drawWrist(w) {
+    const box = $("wrist-live");
+    box.hidden = !w;
+    if (!w) return;
+    JOINTS.forEach((j, i) => ($("wrist-" + j).textContent = fixed(w.angles_deg[i], 1) + " deg" + (w.joint === j ? " (exercised)" : "")));
+    $("wrist-prescribed").textContent = w.joint + " " + fixed(w.prescribed_deg, 1) + " deg";
+    const canvas = $("wrist-plot");
+    const ctx = Nurse.fit(canvas);
+    const W = canvas.width;
+    const H = canvas.height;
+    ctx.fillStyle = "#111";
+    ctx.fillRect(0, 0, W, H);
+    const span = 60;
+    const x = (deg) => 10 + ((W - 20) * (Math.max(-span, Math.min(span, deg)) + span)) / (2 * span);
+    ctx.font = "12px sans-serif";
+    JOINTS.forEach((j, i) => {
+      const y = 30 + i * ((H - 40) / 3);
+      ctx.strokeStyle = "#666";
+      ctx.lineWidth = 6;
+      ctx.beginPath();
+      ctx.moveTo(x(-span), y);
+      ctx.lineTo(x(span), y);
+      ctx.stroke();
+      ctx.fillStyle = "#ccc";
+      ctx.fillText(j, 10, y - 10);
+      ctx.fillRect(x(0) - 1, y - 8, 2, 16);
+      if (w.joint === j) {
+        ctx.strokeStyle = Nurse.colours.target;
+        ctx.lineWidth = 4;
+        ctx.beginPath();
+        ctx.arc(x(w.prescribed_deg), y, 10, 0, 2 * Math.PI);
+        ctx.stroke();
+      }
+      ctx.fillStyle = Nurse.colours.hand;
+      ctx.strokeStyle = "#fff";
+      ctx.lineWidth = 2;
+      ctx.beginPath();
+      ctx.arc(x(w.angles_deg[i]), y, 6, 0, 2 * Math.PI);
+      ctx.fill();
+      ctx.stroke();
+    });
+  }
+
+  /** The VARONE lines of a run's summary: the result's block, then the figures from the log
+   * (range of motion per joint, SPARC). */
+  async function varoneSummary(result, pairs) {
+    const v = result.varone;
+    if (!v) return;
+    pairs.push(
+      ["VARONE", v.motion + " at levels " + v.levels.join(", "), "summary-varone"],
+      ["Wrist against the prescription, RMS", fixed(v.rms_error_deg, 2) + " deg", "summary-wrist-rms"],
+    );
+    facts($("summary"), pairs);
+    try {
+      const f = await api("GET", "/sessions/" + result.session + "/varone");
+      pairs.push(
+        ["Wrist range of motion", JOINTS.map((j, i) => j + " " + fixed(f.range_of_motion_deg[i], 1)).join(", ") + " deg", "summary-wrist-rom"],
+        ["Wrist smoothness (SPARC)", fixed(f.sparc, 2), "summary-wrist-sparc"],
+      );
+      facts($("summary"), pairs);
+    } catch (err) {
+      notice("VARONE's figures: " + err.message, "bad");
+    }
+  }
 
   function onStarted(run) {
     state.run = run;
@@ -356,6 +487,7 @@
       ["Samples", result.samples],
     );
     facts($("summary"), pairs);
+    varoneSummary(result, pairs);
     notice(
       "Session " + result.session + " " + (result.stopped === "completed" ? "completed" : "stopped: " + (result.stopped_by || result.reason)) + ".",
       result.stopped === "completed" ? "good" : "bad",
@@ -402,6 +534,7 @@
         if (rep && state.run) rep.textContent = s.repetition + " / " + state.run.repetitions;
         const t = $("run-time");
         if (t && state.run) t.textContent = fixed(s.exercise_t_s, 1) + " of " + fixed(state.run.planned_s, 1) + " s";
+        if (s.wrist || !$("wrist-live").hidden) drawWrist(s.wrist || null);
       });
     }
   }
@@ -503,7 +636,7 @@
     const body = $("sessions").tBodies[0];
     body.replaceChildren();
     if (!state.patient) {
-      cell(body.insertRow(), "Select a patient first (Patients view).").colSpan = 6;
+      cell(body.insertRow(), "Select a patient first (Patients view).").colSpan = 7;
       return;
     }
     const id = encodeURIComponent(state.patient.id);
@@ -520,6 +653,7 @@
       const ended = cell(row, s.stopped + (s.reason ? ": " + s.reason : ""));
       ended.className = "stopped-" + s.stopped;
       cell(row, fixed(s.rms_error_mm, 2));
+      cell(row, s.varone ? s.varone.motion + " " + s.varone.levels.join(",") : "–");
       const actions = cell(row, "");
       const plot = document.createElement("button");
       plot.textContent = "Plot";
@@ -533,7 +667,7 @@
         actions.append(" ", a);
       }
     }
-    if (sessions.length === 0) cell(body.insertRow(), "No sessions yet.").colSpan = 6;
+    if (sessions.length === 0) cell(body.insertRow(), "No sessions yet.").colSpan = 7;
     const p = progress.sessions;
     const labels = p.map((s) => "#" + s.session);
     const c = Nurse.colours;
@@ -544,6 +678,16 @@
     ], labels);
     chart($("chart-speed"), [{ values: p.map((s) => s.mean_speed_mm_s), colour: c.good }], labels);
     chart($("chart-sparc"), [{ values: p.map((s) => s.sparc), colour: c.blue }], labels);
+    // VARONE's figures of the 5-DoF sessions (none for NURSE alone).
+    const wrist = (f) => p.map((s) => (s.varone ? f(s.varone) : null));
+    chart($("chart-wrist-rom"), [
+      { values: wrist((v) => v.range_of_motion_deg[0]), colour: c.blue },
+      { values: wrist((v) => v.range_of_motion_deg[1]), colour: c.warn, square: true },
+      { values: wrist((v) => v.range_of_motion_deg[2]), colour: c.good, triangle: true },
+    ], labels);
+    chart($("chart-wrist-rms"), [{ values: wrist((v) => v.rms_error_deg), colour: c.stop }], labels);
+    chart($("chart-wrist-sparc"), [{ values: wrist((v) => v.sparc), colour: c.blue }], labels);
+    window.nurseWristProgress = p.map((s) => s.varone);
     if (sessions.length > 0) await loadTracking(sessions[sessions.length - 1].id);
   }
 
@@ -593,8 +737,13 @@
   // ---- start ----
   (async () => {
     try {
-      await Promise.all([loadPatients(), loadLibrary()]);
+      const [defaults] = await Promise.all([api("GET", "/defaults"), loadPatients(), loadLibrary()]);
+      state.defaults = defaults;
+      applyFormDefaults(defaults);
       fillStart();
+      // The address always names the view on screen (replaced, not a new history entry).
+      if (viewOfHash() !== location.hash.replace(/^#/, "")) history.replaceState(null, "", "#" + viewOfHash());
+      render(viewOfHash());
     } catch (err) {
       notice(err.message, "bad");
     }

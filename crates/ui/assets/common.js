@@ -308,7 +308,7 @@ const Nurse = (() => {
   }
 
   /**
-   * A progress chart on `canvas`: each of `series` ({values, colour, square}) over the
+   * A progress chart on `canvas`: each of `series` ({values, colour, square or triangle}) over the
    * sessions, `labels` the first and last sessions' names.
    */
   function chart(canvas, series, labels) {
@@ -360,9 +360,16 @@ const Nurse = (() => {
       ctx.stroke();
       s.values.forEach((v, i) => {
         if (v === null) return;
-        // Squares and circles: the two series differ in shape as well as colour.
+        // Squares, triangles and circles: the series differ in shape as well as colour.
         if (s.square) ctx.fillRect(x(i) - 4, y(v) - 4, 8, 8);
-        else {
+        else if (s.triangle) {
+          ctx.beginPath();
+          ctx.moveTo(x(i), y(v) - 5);
+          ctx.lineTo(x(i) + 5, y(v) + 4);
+          ctx.lineTo(x(i) - 5, y(v) + 4);
+          ctx.closePath();
+          ctx.fill();
+        } else {
           ctx.beginPath();
           ctx.arc(x(i), y(v), 4, 0, 2 * Math.PI);
           ctx.fill();

@@ -9,6 +9,11 @@
   const score = document.getElementById("score");
   const own = document.getElementById("own");
   const ownFigure = document.getElementById("own-figure");
+  const gauge = document.getElementById("wrist-gauge");
+  const gaugeCanvas = document.getElementById("wrist-view");
+  const wristJoint = document.getElementById("wrist-joint");
+  const wristAngle = document.getElementById("wrist-angle");
+  const wristTarget = document.getElementById("wrist-target");
   const params = new URLSearchParams(location.search);
   // Within this distance of the target counts as on target, mm.
   const toleranceMm = Number(params.get("tolerance_mm")) || 10;
@@ -41,6 +46,7 @@
     state.counted = 0;
     state.latest = null;
     repetition.textContent = run ? "0 / " + run.repetitions : "–";
+    gauge.hidden = true;
     score.textContent = "–";
     ownFigure.hidden = true;
   }
@@ -90,6 +96,7 @@
       if (state.run) {
         repetition.textContent = e.repetition + " / " + state.run.repetitions;
       }
+      if (e.wrist) showWrist(e.wrist);
       if (state.counted > 0) {
         score.textContent = Math.round((100 * state.inside) / state.counted) + " %";
       }
@@ -104,6 +111,59 @@
       else if (r.stopped === "estop") message.textContent = "Stopped. The arm is at rest.";
       else message.textContent = "Stopped: " + (r.reason || r.error || "see the therapist");
     }
+  }
+
+  /** The exercised wrist joint in a 5-DoF session: its angle and its target, in whole degrees. */
+  function showWrist(w) {
+    const i = ["pronosupination", "deviation", "flexion"].indexOf(w.joint);
+    const name = w.joint.charAt(0).toUpperCase() + w.joint.slice(1);
+    if (wristJoint.textContent !== name) wristJoint.textContent = name;
+    wristAngle.textContent = Math.round(w.angles_deg[i]) + "°";
+    wristTarget.textContent = Math.round(w.prescribed_deg) + "°";
+    gauge.hidden = false;
+  }
+
+  /** The wrist's gauge beside the plane: a vertical scale of +/-45 deg, the target a yellow
+   * ring, the wrist a sky-blue disc with a white rim (shape as well as colour, as on the plane). */
+  function drawGauge(w) {
+    const ctx = Nurse.fit(gaugeCanvas);
+    const W = gaugeCanvas.width;
+    const H = gaugeCanvas.height;
+    ctx.fillStyle = "#000";
+    ctx.fillRect(0, 0, W, H);
+    const span = 45;
+    const top = 30;
+    const bottom = H - 30;
+    const y = (deg) => bottom - ((bottom - top) * (Math.max(-span, Math.min(span, deg)) + span)) / (2 * span);
+    const x = W / 2;
+    ctx.strokeStyle = "#555";
+    ctx.lineWidth = 14;
+    ctx.lineCap = "round";
+    ctx.beginPath();
+    ctx.moveTo(x, y(-span));
+    ctx.lineTo(x, y(span));
+    ctx.stroke();
+    ctx.fillStyle = "#ccc";
+    ctx.font = "bold " + Math.max(14, Math.round(W / 9)) + "px sans-serif";
+    ctx.textAlign = "right";
+    const r = Math.max(16, Math.min(W / 6, 30));
+    for (let d = -span; d <= span; d += 15) {
+      ctx.fillRect(x - 22, y(d) - 1.5, 44, 3);
+      ctx.fillText(d + "°", x - r - 16, y(d) + 6);
+    }
+    const i = ["pronosupination", "deviation", "flexion"].indexOf(w.joint);
+    ctx.lineWidth = 8;
+    ctx.strokeStyle = Nurse.colours.target;
+    ctx.beginPath();
+    ctx.arc(x, y(w.prescribed_deg), r + 6, 0, 2 * Math.PI);
+    ctx.stroke();
+    ctx.fillStyle = Nurse.colours.hand;
+    ctx.strokeStyle = "#fff";
+    ctx.lineWidth = 4;
+    ctx.beginPath();
+    ctx.arc(x, y(w.angles_deg[i]), r - 4, 0, 2 * Math.PI);
+    ctx.fill();
+    ctx.stroke();
   }
 
   Nurse.live(onEvent, (up) => {
@@ -162,6 +222,7 @@
         ctx.arc(hx, hy, 14, 0, 2 * Math.PI);
         ctx.fill();
         ctx.stroke();
+        if (s.wrist && !gauge.hidden) drawGauge(s.wrist);
         if (state.drawnSeq !== state.seq) {
           state.drawnSeq = state.seq;
           record.frames.push({ t_s: s.t_s, phase: s.phase, hand_px: [hx, hy], drawn_ms: Date.now() });

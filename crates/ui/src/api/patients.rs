@@ -126,7 +126,8 @@ pub async fn edit_patient(
     .await
 }
 
-/// `GET /api/patients/{id}`: the profile, prescriptions and number of sessions.
+/// `GET /api/patients/{id}`: the profile, prescriptions, number of sessions and stored VARONE
+/// levels.
 pub async fn patient(
     State(state): State<AppState>,
     Path(id): Path<String>,
@@ -140,6 +141,13 @@ pub async fn patient(
         let mut doc = serde_json::to_value(patient)?;
         doc["prescriptions"] = serde_json::to_value(prescriptions)?;
         doc["sessions"] = json!(sessions);
+        // As `patient show`: the stored VARONE levels a 5-DoF session of theirs plays.
+        doc["varone_levels"] = json!(
+            store
+                .varone_levels(&id)
+                .map_err(refuse_user_errors)?
+                .map(|r| r.levels)
+        );
         Ok(Json(doc))
     })
     .await
