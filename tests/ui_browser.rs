@@ -10,6 +10,11 @@
 //! session row says so; and closing the pages mid-run stops a run within 2.5 s (the dead man).
 //! A screenshot of every view is written under `target/tmp/ui-screenshots/`.
 //!
+//! The 5-DoF session: the patient form offers `patient add`'s defaults, the views' addresses
+//! work with back, forward and a bookmark, a figure eight starts with VARONE mounted (levels
+//! and motion chosen on the page), the patient's wrist gauge moves, and VARONE's figures reach
+//! the summary and the history.
+//!
 //! The clinic's page (`ui --clinic`, over a throwaway PostgreSQL cluster filled by two
 //! devices): the patients of both devices, one's latest session, and a prescription written
 //! for the next session at home, which that patient's device then reads.
