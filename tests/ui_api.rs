@@ -1175,7 +1175,11 @@ fn cli_json(server: &UiServer, args: &[&str]) -> Value {
         .env("NURSE_DATA_DIR", &server.data)
         .output()
         .unwrap();
-    assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
     serde_json::from_slice(&out.stdout).unwrap()
 }
 
@@ -1190,7 +1194,14 @@ async fn a_five_dof_run_from_the_interface_rides_at_the_patients_levels_and_show
         .await;
     cli_json(
         &s,
-        &["patient", "prescribe", "P-001", "circle", "--varone-levels", "2,4,6"],
+        &[
+            "patient",
+            "prescribe",
+            "P-001",
+            "circle",
+            "--varone-levels",
+            "2,4,6",
+        ],
     );
 
     // Refused as `exercise run` refuses, nothing moved and no log begun.
@@ -1201,7 +1212,13 @@ async fn a_five_dof_run_from_the_interface_rides_at_the_patients_levels_and_show
         ),
         (
             json!({}),
-            &["figure-eight", "--patient", "NOBODY", "--varone-motion", "flexion"],
+            &[
+                "figure-eight",
+                "--patient",
+                "NOBODY",
+                "--varone-motion",
+                "flexion",
+            ],
         ),
         (
             json!({ "levels": [1, 1, 1] }),
@@ -1209,7 +1226,13 @@ async fn a_five_dof_run_from_the_interface_rides_at_the_patients_levels_and_show
         ),
         (
             json!({ "levels": [2, 11, 0], "motion": "deviation" }),
-            &["figure-eight", "--varone-levels", "2,11,0", "--varone-motion", "deviation"],
+            &[
+                "figure-eight",
+                "--varone-levels",
+                "2,11,0",
+                "--varone-motion",
+                "deviation",
+            ],
         ),
     ];
     for (varone, args) in cases {
@@ -1222,7 +1245,11 @@ async fn a_five_dof_run_from_the_interface_rides_at_the_patients_levels_and_show
         }
         let (status, doc) = s.call("POST", "/api/runs", Some(&body)).await;
         assert_eq!(status, 400, "{doc}");
-        assert_eq!(doc["error"].as_str().unwrap(), api_refusal(&s, args), "{body}");
+        assert_eq!(
+            doc["error"].as_str().unwrap(),
+            api_refusal(&s, args),
+            "{body}"
+        );
     }
     let (status, doc) = s
         .call(
@@ -1252,7 +1279,11 @@ async fn a_five_dof_run_from_the_interface_rides_at_the_patients_levels_and_show
     let (events, ended) = page.until("ended", Duration::from_secs(40)).await;
     let result = ended.expect("the run ends")["result"].clone();
     assert_eq!(result["stopped"], "completed", "{result}");
-    assert_eq!(result["varone"]["levels"], json!([2, 4, 6]), "the stored levels");
+    assert_eq!(
+        result["varone"]["levels"],
+        json!([2, 4, 6]),
+        "the stored levels"
+    );
     assert_eq!(result["varone"]["motion"], "deviation");
 
     // Live: no wrist in the approach; in the exercise the wrist's latest record, at most a
@@ -1264,10 +1295,11 @@ async fn a_five_dof_run_from_the_interface_rides_at_the_patients_levels_and_show
         .map(|m| (m["t_s"].as_f64().unwrap().to_bits(), m))
         .collect();
     let all = samples(&events);
-    assert!(all
-        .iter()
-        .filter(|e| e["phase"] == "approach")
-        .all(|e| e.get("wrist").is_none()));
+    assert!(
+        all.iter()
+            .filter(|e| e["phase"] == "approach")
+            .all(|e| e.get("wrist").is_none())
+    );
     let wrists: Vec<&Value> = all
         .iter()
         .filter(|e| e["phase"] == "exercise")
@@ -1278,7 +1310,11 @@ async fn a_five_dof_run_from_the_interface_rides_at_the_patients_levels_and_show
             Some(w)
         })
         .collect();
-    assert!(wrists.len() > 150, "{} samples with the wrist", wrists.len());
+    assert!(
+        wrists.len() > 150,
+        "{} samples with the wrist",
+        wrists.len()
+    );
     for w in &wrists {
         assert_eq!(w["joint"], "deviation");
         let m = by_time[&w["t_s"].as_f64().unwrap().to_bits()];
@@ -1292,7 +1328,10 @@ async fn a_five_dof_run_from_the_interface_rides_at_the_patients_levels_and_show
         .fold((f64::INFINITY, f64::NEG_INFINITY), |(lo, hi), v| {
             (lo.min(v), hi.max(v))
         });
-    assert!(swing.1 - swing.0 > 20.0, "the exercised joint moves: {swing:?}");
+    assert!(
+        swing.1 - swing.0 > 20.0,
+        "the exercised joint moves: {swing:?}"
+    );
 
     // The session's VARONE figures, from the log: its RMS is the result's.
     let (status, wrist) = s
@@ -1302,7 +1341,10 @@ async fn a_five_dof_run_from_the_interface_rides_at_the_patients_levels_and_show
     assert_eq!(wrist["motion"], "deviation");
     assert_eq!(wrist["samples"], result["varone"]["samples"]);
     let rms = result["varone"]["rms_error_deg"].as_f64().unwrap();
-    assert!((wrist["rms_error_deg"].as_f64().unwrap() - rms).abs() < 1e-9, "{wrist}");
+    assert!(
+        (wrist["rms_error_deg"].as_f64().unwrap() - rms).abs() < 1e-9,
+        "{wrist}"
+    );
     let rom = wrist["range_of_motion_deg"][1].as_f64().unwrap();
     assert!((swing.1 - swing.0 - 1e-9..70.0).contains(&rom), "{wrist}");
     assert!(wrist["sparc"].as_f64().unwrap() < 0.0, "{wrist}");

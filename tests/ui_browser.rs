@@ -555,14 +555,21 @@ async fn a_therapist_runs_a_five_dof_session_and_the_patient_sees_the_wrist() {
             .env("NURSE_DATA_DIR", &scratch)
             .output()
             .unwrap();
-        assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+        assert!(
+            out.status.success(),
+            "{}",
+            String::from_utf8_lossy(&out.stderr)
+        );
         serde_json::from_slice::<serde_json::Value>(&out.stdout).unwrap()
     };
     cli(&["patient", "add", "P-CLI"]);
     let added = cli(&["patient", "show", "P-CLI"]);
-    wait_text(&therapist, "#patient-list tbody", Duration::from_secs(5), |t| {
-        t.contains("No patients yet")
-    })
+    wait_text(
+        &therapist,
+        "#patient-list tbody",
+        Duration::from_secs(5),
+        |t| t.contains("No patients yet"),
+    )
     .await;
     for key in ["upper_arm_mm", "forearm_mm"] {
         let offered = number_in(&therapist, &format!("#add-patient input[name={key}]")).await;
@@ -618,9 +625,12 @@ async fn a_therapist_runs_a_five_dof_session_and_the_patient_sees_the_wrist() {
     assert_eq!(status, 201, "{rx}");
     click(&therapist, "button[data-view=patients]").await;
     click(&therapist, "#patient-list tr[data-id=P-005]").await;
-    wait_text(&therapist, "#prescriptions tbody", Duration::from_secs(5), |t| {
-        t.contains("figure-eight")
-    })
+    wait_text(
+        &therapist,
+        "#prescriptions tbody",
+        Duration::from_secs(5),
+        |t| t.contains("figure-eight"),
+    )
     .await;
     patient
         .goto(server.printed_patient.as_deref().unwrap())
@@ -649,9 +659,12 @@ async fn a_therapist_runs_a_five_dof_session_and_the_patient_sees_the_wrist() {
         t == "exercise"
     })
     .await;
-    wait_text(&therapist, "#wrist-deviation", Duration::from_secs(5), |t| {
-        t.ends_with("deg (exercised)")
-    })
+    wait_text(
+        &therapist,
+        "#wrist-deviation",
+        Duration::from_secs(5),
+        |t| t.ends_with("deg (exercised)"),
+    )
     .await;
     // The patient's gauge: the exercised joint, its angle moving between two reads.
     wait_text(&patient, "#wrist-joint", Duration::from_secs(5), |t| {

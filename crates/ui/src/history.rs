@@ -186,5 +186,8 @@ fn wrist_in(session: &Session, bytes: &[u8]) -> Option<WristFigures> {
         .varone
         .as_ref()
         .and_then(|v| WristJoint::from_name(&v.motion))?;
-    wrist_figures(&messages::<VaroneJoints>(bytes, Topic::VaroneJoints), motion)
+    wrist_figures(
+        &messages::<VaroneJoints>(bytes, Topic::VaroneJoints),
+        motion,
+    )
 }

@@ -92,17 +92,16 @@ pub async fn tracking(
 
 /// `GET /api/sessions/{id}/varone`: a 5-DoF session's VARONE figures, from the log (range of
 /// motion per joint, RMS against the prescription, SPARC).
-pub async fn varone(
-    State(state): State<AppState>,
-    Path(id): Path<i64>,
-) -> ApiResult<Json<Value>> {
+pub async fn varone(State(state): State<AppState>, Path(id): Path<i64>) -> ApiResult<Json<Value>> {
     let global = state.global.clone();
     blocking(move || {
         let session = open_store(&global)?
             .session(id)
             .map_err(refuse_user_errors)?;
         let path = log_of(&global, id)?;
-        Ok(Json(serde_json::to_value(history::wrist(&session, &path)?)?))
+        Ok(Json(serde_json::to_value(history::wrist(
+            &session, &path,
+        )?)?))
     })
     .await
 }
