@@ -614,12 +614,12 @@ async fn a_therapist_runs_a_five_dof_session_and_the_patient_sees_the_wrist() {
         .unwrap();
     wait_view(&therapist, "device").await;
 
-    // A figure eight of 6 s prescribed; the patient view on the second screen.
+    // A figure eight of 10 s prescribed; the patient view on the second screen.
     let (status, rx) = server
         .call(
             "POST",
             "/api/patients/P-005/prescriptions",
-            Some(&json!({ "exercise": "figure-eight", "scale": 0.7, "duration_s": 6.0 })),
+            Some(&json!({ "exercise": "figure-eight", "scale": 0.7, "duration_s": 10.0 })),
         )
         .await;
     assert_eq!(status, 201, "{rx}");
@@ -689,7 +689,6 @@ async fn a_therapist_runs_a_five_dof_session_and_the_patient_sees_the_wrist() {
     let degrees = |t: &str| -> i32 { t.trim_end_matches('°').parse().unwrap() };
     assert_ne!(degrees(&first), degrees(&second), "{first} then {second}");
     assert!(text(&patient, "#wrist-target").await.ends_with('°'));
-    tokio::time::sleep(Duration::from_secs(1)).await;
     screenshot(&therapist, "run-fivedof").await;
     screenshot(&patient, "patient-fivedof").await;
 
