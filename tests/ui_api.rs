@@ -1203,6 +1203,8 @@ async fn a_five_dof_run_from_the_interface_rides_at_the_patients_levels_and_show
             "2,4,6",
         ],
     );
+    let (_, details) = s.call("GET", "/api/patients/P-001", None).await;
+    assert_eq!(details["varone_levels"], json!([2, 4, 6]), "{details}");
 
     // Refused as `exercise run` refuses, nothing moved and no log begun.
     let cases: [(Value, &[&str]); 4] = [
