@@ -684,8 +684,13 @@ async fn a_therapist_runs_a_five_dof_session_and_the_patient_sees_the_wrist() {
         t.ends_with('°')
     })
     .await;
+    // A read 0.4 s later could fall as far past a turn of the cosine as the first before it:
+    // the next reads until one differs, within a second.
     tokio::time::sleep(Duration::from_millis(400)).await;
-    let second = text(&patient, "#wrist-angle").await;
+    let second = wait_text(&patient, "#wrist-angle", Duration::from_secs(1), |t| {
+        t.ends_with('°') && t != first
+    })
+    .await;
     let degrees = |t: &str| -> i32 { t.trim_end_matches('°').parse().unwrap() };
     assert_ne!(degrees(&first), degrees(&second), "{first} then {second}");
     assert!(text(&patient, "#wrist-target").await.ends_with('°'));
@@ -701,39 +706,34 @@ async fn a_therapist_runs_a_five_dof_session_and_the_patient_sees_the_wrist() {
     )
     .await;
     assert_eq!(stopped, "completed");
-    assert_eq!(
-        text(&therapist, "#summary-varone").await,
-        "deviation at levels 2, 4, 6"
-    );
     let (_, state) = server.call("GET", "/api/run", None).await;
     let result = &state["last"];
     let session = result["session"].as_i64().unwrap();
-    assert_eq!(
-        text(&therapist, "#summary-wrist-rms").await,
-        format!(
-            "{:.2} deg",
-            result["varone"]["rms_error_deg"].as_f64().unwrap()
-        )
+    // The summary is drawn again once the log's figures come: each line read when it says
+    // what it must (a read while it is redrawn finds none).
+    let summary = Duration::from_secs(5);
+    wait_text(&therapist, "#summary-varone", summary, |t| {
+        t == "deviation at levels 2, 4, 6"
+    })
+    .await;
+    let rms = format!(
+        "{:.2} deg",
+        result["varone"]["rms_error_deg"].as_f64().unwrap()
     );
+    wait_text(&therapist, "#summary-wrist-rms", summary, |t| t == rms).await;
     let (_, wrist) = server
         .call("GET", &format!("/api/sessions/{session}/varone"), None)
         .await;
-    let sparc = wait_text(
-        &therapist,
-        "#summary-wrist-sparc",
-        Duration::from_secs(5),
-        |t| !t.is_empty(),
-    )
-    .await;
-    assert_eq!(sparc, format!("{:.2}", wrist["sparc"].as_f64().unwrap()));
-    let rom = text(&therapist, "#summary-wrist-rom").await;
-    assert!(
-        rom.contains(&format!(
-            "deviation {:.1}",
-            wrist["range_of_motion_deg"][1].as_f64().unwrap()
-        )),
-        "{rom}"
+    let sparc = format!("{:.2}", wrist["sparc"].as_f64().unwrap());
+    wait_text(&therapist, "#summary-wrist-sparc", summary, |t| t == sparc).await;
+    let rom = format!(
+        "deviation {:.1}",
+        wrist["range_of_motion_deg"][1].as_f64().unwrap()
     );
+    wait_text(&therapist, "#summary-wrist-rom", summary, |t| {
+        t.contains(&rom)
+    })
+    .await;
     screenshot(&therapist, "run-fivedof-summary").await;
 
     // The history's charts hold the session's VARONE figures.
