@@ -13,6 +13,7 @@ use nurse_app::data::CommandStore;
 use nurse_app::output::emit;
 use nurse_app::run::exercise::{ExerciseRequest, ExerciseResult, run_exercise_riding};
 use nurse_app::run::fivedof::VaroneRide;
+use nurse_app::run::ride_request::RideRequest;
 
 /// `exercise` subcommands.
 #[derive(Debug, Subcommand)]
@@ -48,7 +49,7 @@ pub struct RunArgs {
     /// The 5-DoF session: VARONE rides on F at these resistance levels (pronosupination,
     /// deviation, flexion, 0..10 each, e.g. 2,5,8) while the patient's wrist works it. Without
     /// this or --varone-motion, NURSE runs alone, whatever the patient's stored levels.
-    #[arg(long, value_name = "P,D,F", value_parser = crate::commands::varone::parse_levels)]
+    #[arg(long, value_name = "P,D,F", value_parser = crate::commands::varone::parse_level_triple)]
     pub varone_levels: Option<[u8; 3]>,
     /// The 5-DoF session's wrist motion (p = 30 cos(2 t) deg on that joint) [default:
     /// flexion]; alone, at the patient's stored levels (`patient prescribe --varone-levels`),
@@ -135,10 +136,11 @@ pub fn report(result: &ExerciseResult, global: &Context) -> anyhow::Result<()> {
 
 impl RunArgs {
     /// VARONE on F, if asked (a --varone option or --imu-port): the levels given, else the
-    /// patient's stored ones, else the configuration's.
+    /// patient's stored ones, else the configuration's (`RideRequest::ride`, as the
+    /// interface's runs).
     ///
     /// # Errors
-    /// An unknown patient, or a store that cannot be read.
+    /// A level above the scale, an unknown patient, or a store that cannot be read.
     pub fn ride(
         &self,
         config: &Config,
@@ -147,14 +149,11 @@ impl RunArgs {
         if self.varone_levels.is_none() && self.varone_motion.is_none() && self.imu_port.is_none() {
             return Ok(None);
         }
-        VaroneRide::prescribed(
-            self.varone_levels,
-            self.varone_motion.map(MotionArg::joint),
-            self.patient.as_deref(),
-            config,
-            store,
-        )
-        .map(Some)
+        let asked = RideRequest {
+            levels: self.varone_levels,
+            motion: self.varone_motion.map(MotionArg::joint),
+        };
+        asked.ride(self.patient.as_deref(), config, store).map(Some)
     }
 
     /// The request these options make.

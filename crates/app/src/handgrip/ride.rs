@@ -30,6 +30,7 @@ use serde::Serialize;
 use super::stream::{DEFAULT_SILENCE_S, End, HandgripStream, Health};
 use crate::failure::Refusal;
 use crate::run::CycleRecord;
+use crate::run::live::LiveWrist;
 use crate::run::player::{Companion, CompanionFault};
 use crate::runlog::messages::{Quaternion, SafetyEvent, VaroneGrip, VaroneJoints};
 use crate::runlog::{RunLog, Topic};
@@ -86,6 +87,8 @@ struct Reading {
     samples: Vec<ImuSample>,
     /// How the stream ended, and when (run time), once it has.
     ended: Option<(End, Health, f64)>,
+    /// The latest sample's angles, for a live view.
+    latest: Option<LiveWrist>,
     tracker: AngleTracker,
     nurse: Geometry,
     varone: VaroneGeometry,
@@ -125,6 +128,7 @@ impl HandgripRide {
                 start_s: None,
                 samples: Vec::new(),
                 ended: None,
+                latest: None,
                 tracker: AngleTracker::new(varone, NEAR_SINGULAR_DEG),
                 nurse,
                 varone,
@@ -141,6 +145,15 @@ impl HandgripRide {
             let mut reading = state.lock().unwrap_or_else(PoisonError::into_inner);
             reading.cycle(rec, log)
         })
+    }
+
+    /// The latest sample's angles, for a live view; none before the first.
+    #[must_use]
+    pub fn latest(&self) -> Option<LiveWrist> {
+        self.state
+            .lock()
+            .unwrap_or_else(PoisonError::into_inner)
+            .latest
     }
 
     /// Stops the reading (the exercise is over) and returns the samples logged, in time
@@ -252,14 +265,21 @@ impl Reading {
             &crate::varone_stream::to_message(&sample),
         )?;
         if let Ok(r) = self.tracker.update(sample.orientation) {
-            let [pronosupination_deg, deviation_deg, flexion_deg] =
-                r.angles.anatomical().to_degrees();
+            let angles_deg = r.angles.anatomical().to_degrees();
+            let [pronosupination_deg, deviation_deg, flexion_deg] = angles_deg;
+            let prescribed_deg = self.motion.angle_deg(exercise_t_s);
+            self.latest = Some(LiveWrist {
+                t_s: sample.t_s,
+                joint: self.motion.joint.name(),
+                angles_deg,
+                prescribed_deg,
+            });
             log.write(
                 Topic::VaroneJoints,
                 t,
                 &VaroneJoints {
                     t_s: sample.t_s,
-                    prescribed_deg: self.motion.angle_deg(exercise_t_s),
+                    prescribed_deg,
                     pronosupination_deg,
                     deviation_deg,
                     flexion_deg,

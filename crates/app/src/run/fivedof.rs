@@ -37,10 +37,9 @@ use nurse_sim::varone::{WristRecord, WristRun, WristRunConfig, WristStepper};
 use serde::Serialize;
 
 use super::CycleRecord;
+use super::live::LiveWrist;
 use super::player::Companion;
 use super::wrist_figures::WristMotion;
-use crate::config::Config;
-use crate::data::{CommandStore, refuse_user_errors};
 use crate::failure::Refusal;
 use crate::handgrip::ride::{HandgripRide, StreamReport};
 use crate::runlog::messages::{Quaternion, VaroneGrip, VaroneJoints};
@@ -83,34 +82,6 @@ impl VaroneRide {
             .steps_per_sample()
             .map_err(|e| Refusal::new(format!("--varone-levels: {e}")))?;
         Ok(config)
-    }
-
-    /// What the patient is prescribed: `levels` if given, else the patient's stored ones,
-    /// else the configuration's `[varone]` levels; `motion` if given, else flexion.
-    ///
-    /// # Errors
-    /// An unknown patient, or a store that cannot be read.
-    pub fn prescribed(
-        levels: Option<[u8; 3]>,
-        motion: Option<WristJoint>,
-        patient: Option<&str>,
-        config: &Config,
-        store: &CommandStore<'_>,
-    ) -> anyhow::Result<Self> {
-        let stored = match (levels, patient) {
-            (None, Some(id)) => {
-                let store = store.get()?;
-                store.patient(id).map_err(refuse_user_errors)?;
-                store.varone_levels(id).map_err(refuse_user_errors)?
-            }
-            _ => None,
-        };
-        Ok(Self {
-            motion: motion.unwrap_or(WristJoint::Flexion),
-            levels: levels
-                .or(stored.map(|r| r.levels))
-                .unwrap_or(config.varone.levels.levels),
-        })
     }
 
     /// The levels as `patient prescribe --varone-levels` and the store spell them, `P,D,F`.
@@ -271,6 +242,24 @@ impl RideHandle {
                 })
             }
             Wrist::Handgrip(handgrip) => handgrip.companion(),
+        }
+    }
+
+    /// The wrist's latest sample, for a live view; none before the first.
+    #[must_use]
+    pub fn latest(&self) -> Option<LiveWrist> {
+        match &self.wrist {
+            Wrist::Simulated(state) => {
+                let riding = state.lock().unwrap_or_else(PoisonError::into_inner);
+                let start_s = riding.start_s?;
+                riding.records.last().map(|r| LiveWrist {
+                    t_s: start_s + r.imu.t_s,
+                    joint: self.ride.motion.name(),
+                    angles_deg: r.anatomical().to_degrees(),
+                    prescribed_deg: r.prescribed_deg,
+                })
+            }
+            Wrist::Handgrip(handgrip) => handgrip.latest(),
         }
     }
 
