@@ -51,7 +51,8 @@ pub use outbox::{
 };
 pub use patients::{Arm, Patient, Prescription};
 pub use recordings::{Recording, RecordingSample};
-pub use sessions::{Session, SessionEnd, SessionStart, VaroneFigures};
+pub use sessions::{HandFigures, Session, SessionEnd, SessionStart, VaroneFigures};
+pub use varone::PulledVaroneLevels;
 
 /// What can go wrong with the store.
 #[derive(Debug, Error)]

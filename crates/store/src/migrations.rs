@@ -181,6 +181,20 @@ const MIGRATIONS: &[&str] = &[
         level INTEGER NOT NULL CHECK (level BETWEEN -100 AND 100),
         updated_at TEXT NOT NULL DEFAULT (strftime('%Y-%m-%dT%H:%M:%SZ', 'now'))
     );",
+    // 5: VARONE where the people are (docs/clinic.md): a session's wrist range of motion per
+    // joint and the exercised joint's SPARC, the arm's hand speed (mean and peak, mm/s, of F
+    // over the exercise) and its SPARC; a patient's VARONE levels say whether the clinic set
+    // them and which of its prescriptions was the last applied.
+    "ALTER TABLE sessions ADD COLUMN varone_rom_pronosupination_deg REAL;
+    ALTER TABLE sessions ADD COLUMN varone_rom_deviation_deg REAL;
+    ALTER TABLE sessions ADD COLUMN varone_rom_flexion_deg REAL;
+    ALTER TABLE sessions ADD COLUMN varone_sparc REAL;
+    ALTER TABLE sessions ADD COLUMN hand_mean_speed_mm_s REAL;
+    ALTER TABLE sessions ADD COLUMN hand_peak_speed_mm_s REAL;
+    ALTER TABLE sessions ADD COLUMN hand_sparc REAL;
+    ALTER TABLE varone_levels ADD COLUMN from_clinic INTEGER NOT NULL DEFAULT 0
+        CHECK (from_clinic IN (0, 1));
+    ALTER TABLE varone_levels ADD COLUMN clinic_uuid TEXT;",
 ];
 
 /// The schema version this build writes.

@@ -61,6 +61,9 @@ pub struct Session {
     /// VARONE's figures, for a session in which the wrist worked too.
     #[serde(skip_serializing_if = "Option::is_none")]
     pub varone: Option<VaroneFigures>,
+    /// The hand's speed and smoothness over the exercise (migration 5: older rows have none).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub hand: Option<HandFigures>,
 }
 
 /// What a session records of VARONE, beside NURSE's figures.
@@ -72,6 +75,23 @@ pub struct VaroneFigures {
     pub levels: [u8; 3],
     /// RMS of the exercised joint's anatomical angle against the prescription, deg.
     pub rms_error_deg: Option<f64>,
+    /// Range of motion per joint, `[pronosupination, deviation, flexion]`, deg (highest minus
+    /// lowest angle reached; `None` for a session stored before migration 5).
+    pub range_of_motion_deg: Option<[f64; 3]>,
+    /// SPARC of the exercised joint's speed (closer to 0 is smoother).
+    pub sparc: Option<f64>,
+}
+
+/// The arm's hand (F, measured) over a session's exercise: how fast and how smoothly it moved.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize)]
+pub struct HandFigures {
+    /// Path length over duration, mm/s.
+    pub mean_speed_mm_s: f64,
+    /// Largest speed between two consecutive samples, mm/s.
+    pub peak_speed_mm_s: f64,
+    /// SPARC of the speed profile (closer to 0 is smoother); `None` if it could not be taken
+    /// (a hand that never moved).
+    pub sparc: Option<f64>,
 }
 
 /// `"P,D,F"` as the three levels, or why not.
@@ -106,7 +126,19 @@ fn session_fields(r: &Row<'_>) -> rusqlite::Result<Session> {
         rms_error_mm: r.get("rms_error_mm")?,
         max_error_mm: r.get("max_error_mm")?,
         varone: None,
+        hand: hand_fields(r)?,
     })
+}
+
+fn hand_fields(r: &Row<'_>) -> rusqlite::Result<Option<HandFigures>> {
+    let mean: Option<f64> = r.get("hand_mean_speed_mm_s")?;
+    let peak: Option<f64> = r.get("hand_peak_speed_mm_s")?;
+    let sparc: Option<f64> = r.get("hand_sparc")?;
+    Ok(mean.zip(peak).map(|(mean, peak)| HandFigures {
+        mean_speed_mm_s: mean,
+        peak_speed_mm_s: peak,
+        sparc,
+    }))
 }
 
 /// The session with its VARONE columns read: a session that names a wrist motion has its
@@ -119,6 +151,12 @@ fn with_varone(r: &Row<'_>) -> rusqlite::Result<Result<Session, StoreError>> {
     let motion: Option<String> = r.get("varone_motion")?;
     let levels: Option<String> = r.get("varone_levels")?;
     let rms_error_deg: Option<f64> = r.get("varone_rms_error_deg")?;
+    let range: [Option<f64>; 3] = [
+        r.get("varone_rom_pronosupination_deg")?,
+        r.get("varone_rom_deviation_deg")?,
+        r.get("varone_rom_flexion_deg")?,
+    ];
+    let sparc: Option<f64> = r.get("varone_sparc")?;
     let Some(motion) = motion else {
         return Ok(Ok(session));
     };
@@ -137,6 +175,11 @@ fn with_varone(r: &Row<'_>) -> rusqlite::Result<Result<Session, StoreError>> {
             motion,
             levels,
             rms_error_deg,
+            range_of_motion_deg: match range {
+                [Some(p), Some(d), Some(f)] => Some([p, d, f]),
+                _ => None,
+            },
+            sparc,
         }),
         ..session
     }))
@@ -144,7 +187,10 @@ fn with_varone(r: &Row<'_>) -> rusqlite::Result<Result<Session, StoreError>> {
 
 const SESSION_COLUMNS: &str = "id, patient_id, exercise, started_at, ended_at, stopped, reason, \
                                log_path, rms_error_mm, max_error_mm, varone_motion, \
-                               varone_levels, varone_rms_error_deg";
+                               varone_levels, varone_rms_error_deg, \
+                               varone_rom_pronosupination_deg, varone_rom_deviation_deg, \
+                               varone_rom_flexion_deg, varone_sparc, hand_mean_speed_mm_s, \
+                               hand_peak_speed_mm_s, hand_sparc";
 
 impl Store {
     /// Records the start of a run and returns its session id.
@@ -263,24 +309,55 @@ impl Store {
     /// [`StoreError::NotFound`] for an unknown session.
     pub fn record_varone(&self, id: i64, figures: &VaroneFigures) -> Result<(), StoreError> {
         let [p, d, f] = figures.levels;
+        let range = figures.range_of_motion_deg;
         let changed = self.conn.execute(
-            "UPDATE sessions SET varone_motion = ?2, varone_levels = ?3, varone_rms_error_deg = ?4
+            "UPDATE sessions SET varone_motion = ?2, varone_levels = ?3, varone_rms_error_deg = ?4,
+                 varone_rom_pronosupination_deg = ?5, varone_rom_deviation_deg = ?6,
+                 varone_rom_flexion_deg = ?7, varone_sparc = ?8
              WHERE id = ?1",
             params![
                 id,
                 figures.motion,
                 format!("{p},{d},{f}"),
-                figures.rms_error_deg
+                figures.rms_error_deg,
+                range.map(|r| r[0]),
+                range.map(|r| r[1]),
+                range.map(|r| r[2]),
+                figures.sparc,
             ],
         )?;
-        if changed == 0 {
-            return Err(StoreError::NotFound {
-                what: "session",
-                key: id.to_string(),
-            });
-        }
-        Ok(())
+        found(changed, id)
     }
+
+    /// Records the hand's speed and smoothness over session `id`'s exercise.
+    ///
+    /// # Errors
+    /// [`StoreError::NotFound`] for an unknown session.
+    pub fn record_hand(&self, id: i64, figures: &HandFigures) -> Result<(), StoreError> {
+        let changed = self.conn.execute(
+            "UPDATE sessions SET hand_mean_speed_mm_s = ?2, hand_peak_speed_mm_s = ?3,
+                 hand_sparc = ?4
+             WHERE id = ?1",
+            params![
+                id,
+                figures.mean_speed_mm_s,
+                figures.peak_speed_mm_s,
+                figures.sparc
+            ],
+        )?;
+        found(changed, id)
+    }
+}
+
+/// `Ok` if an update of session `id` changed a row, else [`StoreError::NotFound`].
+fn found(changed: usize, id: i64) -> Result<(), StoreError> {
+    if changed == 0 {
+        return Err(StoreError::NotFound {
+            what: "session",
+            key: id.to_string(),
+        });
+    }
+    Ok(())
 }
 
 #[cfg(test)]
@@ -334,6 +411,31 @@ mod tests {
                 })
                 .is_err()
         );
+    }
+
+    #[test]
+    fn a_session_carries_the_hands_speed_and_smoothness() {
+        let store = crate::fixtures::store_with_patient();
+        let id = store
+            .begin_session(&SessionStart {
+                patient_id: Some("P1".into()),
+                exercise: "circle".into(),
+                log_path: None,
+            })
+            .unwrap();
+        // A session of a store before migration 5, or one not yet ended: none.
+        assert_eq!(store.session(id).unwrap().hand, None);
+        let hand = HandFigures {
+            mean_speed_mm_s: 42.5,
+            peak_speed_mm_s: 97.0,
+            sparc: Some(-1.75),
+        };
+        store.record_hand(id, &hand).unwrap();
+        assert_eq!(store.session(id).unwrap().hand, Some(hand));
+        assert!(matches!(
+            store.record_hand(id + 1, &hand),
+            Err(StoreError::NotFound { .. })
+        ));
     }
 
     #[test]

@@ -239,6 +239,13 @@ pub fn run(args: &SimulateArgs, config: &Config, global: &Context) -> anyhow::Re
                 motion: joint.name().to_owned(),
                 levels: patient.levels,
                 rms_error_deg: Some(result.rms_error_deg),
+                // The simulated wrist's range per joint, in WristJoint::ALL's order (the
+                // stored order); its SPARC is the run's assessment's, which this command
+                // does not take.
+                range_of_motion_deg: Some(core::array::from_fn(|i| {
+                    result.joints[i].max_deg - result.joints[i].min_deg
+                })),
+                sparc: None,
             },
         )?;
         store.end_session(

@@ -673,6 +673,7 @@ fn play_repeated(
     let mut ends: Vec<RepetitionEnd> = Vec::new();
     let mut stats = RunStats::new(config.run.cycle.as_secs_f64());
     let mut per_repetition = super::RepetitionStats::new(config.run.cycle.as_secs_f64());
+    let mut hand = super::hand::HandTrace::new(config.run.cycle.as_secs_f64());
     let mut played = None::<(f64, f64)>;
     let mut bus = BusFigures::default();
     if stopped == Stopped::Completed {
@@ -689,6 +690,7 @@ fn play_repeated(
                 Phase::Exercise,
                 played.map_or(0.0, |(first, t)| t - first),
             );
+            hand.push(rec.measured_f);
             per_repetition.push(
                 repetition_of(played.map_or(0.0, |(first, t)| t - first)),
                 rec.t_s,
@@ -789,8 +791,14 @@ fn play_repeated(
                 motion: v.motion.to_owned(),
                 levels: v.levels,
                 rms_error_deg: v.rms_error_deg.is_finite().then_some(v.rms_error_deg),
+                // wired when RideFigures carries them
+                range_of_motion_deg: None,
+                sparc: None,
             },
         )?;
+    }
+    if let Some(figures) = hand.figures() {
+        store.record_hand(session, &figures)?;
     }
     store.end_session(
         session,

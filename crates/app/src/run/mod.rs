@@ -25,6 +25,7 @@ pub mod device;
 pub mod device_run;
 pub mod exercise;
 pub mod fivedof;
+pub mod hand;
 pub mod homing;
 pub mod live;
 pub mod path_feed;
