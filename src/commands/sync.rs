@@ -90,6 +90,19 @@ fn text(r: &SyncReport) -> String {
             r.pulled.refused
         ));
     }
+    let varone = r.pulled_varone;
+    if varone.written + varone.removed > 0 {
+        line.push_str(&format!(
+            "; VARONE levels: {} pulled, {} withdrawn",
+            varone.written, varone.removed
+        ));
+    }
+    if varone.refused > 0 {
+        line.push_str(&format!(
+            "; {} VARONE prescription(s) the device cannot play left out",
+            varone.refused
+        ));
+    }
     if r.outbox_left > 0 {
         line.push_str(&format!("; {} left in the outbox", r.outbox_left));
     }

@@ -56,3 +56,39 @@ pub fn prescriptions(client: &mut Client) -> Result<Vec<PrescriptionRecord>, Cli
         })
         .collect())
 }
+
+/// A patient's VARONE levels as the clinic prescribed them (migration V5).
+#[derive(Debug, Clone, PartialEq, Eq)]
+pub struct VaronePrescriptionRecord {
+    /// The clinic's id of it.
+    pub id: Uuid,
+    /// The patient's record id.
+    pub patient_id: Uuid,
+    /// `[pronosupination, deviation, flexion]`, 0 to 10 (by the schema's checks).
+    pub levels: [i32; 3],
+}
+
+/// The latest VARONE prescription of each of the connected device's patients that has one
+/// (the one the device plays; an older one it never needs).
+///
+/// # Errors
+/// A database error.
+pub fn varone_prescriptions(
+    client: &mut Client,
+) -> Result<Vec<VaronePrescriptionRecord>, ClinicError> {
+    let rows = client
+        .query(
+            "SELECT DISTINCT ON (patient_id) id, patient_id, pronosupination, deviation, flexion
+             FROM clinic.varone_prescriptions ORDER BY patient_id, created_at DESC, id DESC",
+            &[],
+        )
+        .map_err(|e| ClinicError::database("pulling the VARONE prescriptions", &e))?;
+    Ok(rows
+        .iter()
+        .map(|r| VaronePrescriptionRecord {
+            id: r.get(0),
+            patient_id: r.get(1),
+            levels: [r.get(2), r.get(3), r.get(4)],
+        })
+        .collect())
+}

@@ -11,6 +11,7 @@
 //! The device side is [`super::sync`]: it reads the outbox of the SQLite store and calls these
 //! for each record, acknowledging it only once the transaction here has committed.
 
+use nurse_store::{HandFigures, VaroneFigures};
 use postgres::Client;
 use serde::Serialize;
 use uuid::Uuid;
@@ -95,6 +96,10 @@ pub struct SessionRecord {
     pub max_error_mm: Option<f64>,
     /// The run's whole result, JSON text.
     pub summary_json: Option<String>,
+    /// VARONE's figures, for a session in which the wrist worked too.
+    pub varone: Option<VaroneFigures>,
+    /// The hand's speed and smoothness over the exercise.
+    pub hand: Option<HandFigures>,
     /// The figures per repetition.
     pub repetitions: Vec<RepetitionRecord>,
     /// The run's MCAP log, with its record id, if it is to be sent.
@@ -162,8 +167,8 @@ pub fn patient_id_at_clinic(
 }
 
 /// Writes `session`, its repetitions and (if at most `log_limit_bytes`) its log as the
-/// connected device's, in one transaction: all of it or none (`clinic.push_session`,
-/// `push_repetition`, `push_log`, migration V4).
+/// connected device's, in one transaction: all of it or none (`clinic.push_session_v5`,
+/// migration V5, with the VARONE and hand figures; `push_repetition`, `push_log`, V4).
 ///
 /// # Errors
 /// [`ClinicError::Refused`] for another device's record with one of these ids;
@@ -179,11 +184,16 @@ pub fn push_session(
     let what = format!("session {}", session.id);
     let fail = |e: postgres::Error| ClinicError::record("pushing a session", &what, &e);
     let mut tx = client.transaction().map_err(fail)?;
+    let varone = session.varone.as_ref();
+    let levels: Option<Vec<i32>> = varone.map(|v| v.levels.iter().map(|&l| i32::from(l)).collect());
+    let range: Option<Vec<f64>> = varone.and_then(|v| v.range_of_motion_deg.map(Vec::from));
+    let hand = session.hand.as_ref();
     let row = tx
         .query_one(
-            "SELECT device_seq, written FROM clinic.push_session($1, $2, $3, $4,
+            "SELECT device_seq, written FROM clinic.push_session_v5($1, $2, $3, $4,
                  CAST($5::text AS timestamptz), CAST($6::text AS timestamptz), $7, $8, $9, $10,
-                 $11, $12, $13, CAST($14::text AS jsonb))",
+                 $11, $12, $13, CAST($14::text AS jsonb), $15, $16, $17, $18, $19, $20, $21,
+                 $22)",
             &[
                 &session.id,
                 &session.device_seq,
@@ -199,6 +209,14 @@ pub fn push_session(
                 &session.rms_error_mm,
                 &session.max_error_mm,
                 &session.summary_json,
+                &varone.map(|v| v.motion.as_str()),
+                &levels,
+                &varone.and_then(|v| v.rms_error_deg),
+                &range,
+                &varone.and_then(|v| v.sparc),
+                &hand.map(|h| h.mean_speed_mm_s),
+                &hand.map(|h| h.peak_speed_mm_s),
+                &hand.and_then(|h| h.sparc),
             ],
         )
         .map_err(fail)?;

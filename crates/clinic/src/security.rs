@@ -1,8 +1,8 @@
 //! The check that the clinic database still holds the rules its migrations made, run before a
 //! device syncs and before the therapists' view serves anything: row-level security switched
-//! on for every clinic table, exactly the policies of migrations V2 and V3, exactly the
-//! functions of the migrations (the one every device policy is keyed on, and those of V4 the
-//! devices write through, as their text in the migrations says), and no write privilege on a
+//! on for every clinic table, exactly the policies of migrations V2, V3 and V5, exactly the
+//! functions of the migrations (the one every device policy is keyed on, and those of V4 and
+//! V5 the devices write through, as their text in the migrations says), and no write privilege on a
 //! table for the devices. A table owner can switch row-level
 //! security off or rewrite a policy with one statement, and nothing else would notice: devices
 //! would then read each other's rows.
@@ -16,13 +16,14 @@ use super::ClinicError;
 use super::devices::{DEVICE_GROUP, THERAPIST_GROUP};
 
 /// The clinic tables under row-level security (every table but the migrations' history).
-pub const TABLES: [&str; 6] = [
+pub const TABLES: [&str; 7] = [
     "devices",
     "patients",
     "prescriptions",
     "sessions",
     "session_repetitions",
     "session_logs",
+    "varone_prescriptions",
 ];
 
 /// A device's own rows: the `USING` and `WITH CHECK` of every `device_own` policy.
@@ -42,9 +43,13 @@ type Policy = (
     Option<&'static str>,
 );
 
+/// A device's own patients' prescriptions (V2's `device_reads`, and V5's for VARONE's).
+const OWN_PATIENTS: &str = "(patient_id IN ( SELECT patients.id FROM clinic.patients WHERE \
+     (patients.device_id = ( SELECT clinic.current_device() AS current_device))))";
+
 /// The policies of this build's schema, by table and name, but for each table's
 /// `therapist_reads` ([`therapist_reads`]).
-const POLICIES: [Policy; 9] = [
+const POLICIES: [Policy; 13] = [
     (
         "devices",
         "device_self",
@@ -66,10 +71,7 @@ const POLICIES: [Policy; 9] = [
         "device_reads",
         "SELECT",
         "nurse_device",
-        Some(
-            "(patient_id IN ( SELECT patients.id FROM clinic.patients WHERE \
-             (patients.device_id = ( SELECT clinic.current_device() AS current_device))))",
-        ),
+        Some(OWN_PATIENTS),
         None,
     ),
     (
@@ -119,6 +121,38 @@ const POLICIES: [Policy; 9] = [
         "nurse_device",
         Some(OWN_DEVICE),
         Some(OWN_DEVICE),
+    ),
+    (
+        "varone_prescriptions",
+        "device_reads",
+        "SELECT",
+        "nurse_device",
+        Some(OWN_PATIENTS),
+        None,
+    ),
+    (
+        "varone_prescriptions",
+        "therapist_amends",
+        "UPDATE",
+        "nurse_therapist",
+        Some(OWN_PRESCRIPTION),
+        Some(OWN_PRESCRIPTION),
+    ),
+    (
+        "varone_prescriptions",
+        "therapist_prescribes",
+        "INSERT",
+        "nurse_therapist",
+        None,
+        Some(OWN_PRESCRIPTION),
+    ),
+    (
+        "varone_prescriptions",
+        "therapist_withdraws",
+        "DELETE",
+        "nurse_therapist",
+        Some(OWN_PRESCRIPTION),
+        None,
     ),
 ];
 
@@ -457,6 +491,7 @@ mod tests {
             "require_own",
             "push_patient",
             "push_session",
+            "push_session_v5",
             "push_repetition",
             "push_log",
         ] {

@@ -1,6 +1,7 @@
 //! The device's sync with the clinic (`nurse-ctl sync`, and after each session when the
 //! configuration names a clinic): the outbox of the SQLite store pushed through [`super::push`],
-//! then the clinic's prescriptions pulled through [`super::pull`].
+//! then the clinic's prescriptions (the exercises' and VARONE's levels) pulled through
+//! [`super::pull`].
 //!
 //! Each record is acknowledged in the outbox only after the clinic's transaction for it has
 //! committed, so a sync cut anywhere (the server killed, the connection lost, this process
@@ -21,7 +22,8 @@ use super::pull;
 use super::push::{self, PatientRecord, RepetitionRecord, SessionRecord};
 use nurse_store::folder::{DEFAULT_LOG_LIMIT_MIB, MIB};
 use nurse_store::{
-    OutboxEntry, OutboxItem, Pulled, PulledPrescription, SessionToSync, Store, StoreError,
+    OutboxEntry, OutboxItem, Pulled, PulledPrescription, PulledVaroneLevels, SessionToSync, Store,
+    StoreError,
 };
 
 /// The longest a sync's statement waits for a lock another session holds, ms.
@@ -73,6 +75,9 @@ pub struct SyncReport {
     pub logs_over_limit: usize,
     /// Prescriptions pulled: new or changed on the device, withdrawn, refused.
     pub pulled: Pulled,
+    /// VARONE prescriptions pulled (the latest per patient): levels new or changed on the
+    /// device, withdrawn, refused.
+    pub pulled_varone: Pulled,
     /// Records the clinic refused (another device's, or rejected by its rules), one line each
     /// naming the record and the reason: kept in the outbox, sent again at the next sync.
     pub refused: Vec<String>,
@@ -219,6 +224,7 @@ pub fn sync_checked(
     }
     bar.finish_and_clear();
     report.pulled = pull_prescriptions(store, client, playable)?;
+    report.pulled_varone = pull_varone_prescriptions(store, client)?;
     report.outbox_left = store.outbox()?.len();
     Ok(report)
 }
@@ -371,6 +377,8 @@ fn session_record(
         rms_error_mm: session.rms_error_mm,
         max_error_mm: session.max_error_mm,
         summary_json: session.summary_json.clone().filter(|_| summary.is_some()),
+        varone: session.varone.clone(),
+        hand: session.hand,
         repetitions,
         log: log.map(|bytes| (id, bytes)),
     })
@@ -395,6 +403,18 @@ fn pull_prescriptions(
         })
         .collect();
     Ok(store.store_pulled_prescriptions_if(&pulled, playable)?)
+}
+
+fn pull_varone_prescriptions(store: &Store, client: &mut Client) -> Result<Pulled, SyncError> {
+    let pulled: Vec<PulledVaroneLevels> = pull::varone_prescriptions(client)?
+        .into_iter()
+        .map(|r| PulledVaroneLevels {
+            uuid: r.id.to_string(),
+            patient_uuid: r.patient_id.to_string(),
+            levels: r.levels,
+        })
+        .collect();
+    Ok(store.store_pulled_varone_levels(&pulled)?)
 }
 
 fn parse_uuid(table: &'static str, key: &str, text: &str) -> Result<Uuid, SyncError> {

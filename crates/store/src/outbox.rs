@@ -11,7 +11,7 @@
 use rusqlite::{OptionalExtension as _, params};
 
 use super::patients::checked_prescription;
-use super::{Prescription, Store, StoreError, read_row};
+use super::{HandFigures, Prescription, Store, StoreError, VaroneFigures, read_row};
 
 /// What an outbox entry is for.
 #[derive(Debug, Clone, PartialEq, Eq)]
@@ -90,6 +90,10 @@ pub struct SessionToSync {
     pub max_error_mm: Option<f64>,
     /// The run's whole result, JSON.
     pub summary_json: Option<String>,
+    /// VARONE's figures, for a session in which the wrist worked too.
+    pub varone: Option<VaroneFigures>,
+    /// The hand's speed and smoothness over the exercise.
+    pub hand: Option<HandFigures>,
     /// Each repetition's figures with its stable id.
     pub repetitions: Vec<(String, RepetitionFigures)>,
 }
@@ -220,6 +224,8 @@ impl Store {
                                 rms_error_mm: r.get("rms_error_mm")?,
                                 max_error_mm: r.get("max_error_mm")?,
                                 summary_json: r.get("summary_json")?,
+                                varone: None,
+                                hand: None,
                                 repetitions: Vec::new(),
                             },
                         ))
@@ -254,6 +260,9 @@ impl Store {
             })
         })?;
         session.repetitions = rows.map(|r| r?).collect::<Result<_, _>>()?;
+        // The wrist's and the hand's figures as the session history reads them.
+        let stored = self.session(id)?;
+        (session.varone, session.hand) = (stored.varone, stored.hand);
         Ok(session)
     }
 
