@@ -13,6 +13,7 @@
 //! device), never in the order of the device's clock. Only the weekly counts read the clock
 //! (`started_at`): a week is a span of time.
 
+use nurse_store::{HandFigures, VaroneFigures};
 use postgres::Client;
 use serde::Serialize;
 use serde_json::Value;
@@ -20,6 +21,13 @@ use uuid::Uuid;
 
 use super::devices::{DEVICE_GROUP, THERAPIST_GROUP};
 use super::{ClinicError, schema};
+
+mod figures;
+mod log;
+mod varone_prescriptions;
+
+pub use log::session_log;
+pub use varone_prescriptions::{VaronePrescriptionRow, prescribe_varone, varone_prescriptions};
 
 /// The most weeks the dashboard counts sessions over.
 pub const MAX_WEEKS: u32 = 104;
@@ -162,6 +170,9 @@ pub struct LastSession {
     pub stopped: String,
     /// RMS tracking error at F, mm.
     pub rms_error_mm: Option<f64>,
+    /// VARONE's RMS of the exercised joint against its prescription, deg, for a session in
+    /// which the wrist worked too.
+    pub varone_rms_error_deg: Option<f64>,
 }
 
 /// One line of the dashboard.
@@ -208,7 +219,8 @@ pub fn check_weeks(weeks: u32) -> Result<(), ClinicError> {
 fn dashboard_sql() -> String {
     format!(
         "SELECT p.id, d.name, p.pseudonym, p.arm, p.upper_arm_mm, p.forearm_mm,
-                coalesce(c.n, 0), l.device_seq, {}, l.exercise, l.stopped, l.rms_error_mm
+                coalesce(c.n, 0), l.device_seq, {}, l.exercise, l.stopped, l.rms_error_mm,
+                l.varone_rms_error_deg
          FROM clinic.patients p
          JOIN clinic.devices d ON d.id = p.device_id
          LEFT JOIN (
@@ -216,7 +228,8 @@ fn dashboard_sql() -> String {
              WHERE n.patient_id IS NOT NULL GROUP BY n.patient_id
          ) c ON c.patient_id = p.id
          LEFT JOIN LATERAL (
-             SELECT s.device_seq, s.started_at, s.exercise, s.stopped, s.rms_error_mm
+             SELECT s.device_seq, s.started_at, s.exercise, s.stopped, s.rms_error_mm,
+                    s.varone_rms_error_deg
              FROM clinic.sessions s WHERE s.patient_id = p.id
              ORDER BY s.device_seq DESC LIMIT 1
          ) l ON true
@@ -321,6 +334,7 @@ pub fn dashboard(client: &mut Client, weeks: u32) -> Result<Dashboard, ClinicErr
                 exercise: r.get(9),
                 stopped: r.get(10),
                 rms_error_mm: r.get(11),
+                varone_rms_error_deg: r.get(12),
             });
             DashboardRow {
                 per_week: per_patient
@@ -416,6 +430,11 @@ pub struct TrendPoint {
     pub joints: Option<[JointTrend; 2]>,
     /// Assist as needed, from the session's summary: none for passive guidance.
     pub assist: Option<AssistTrend>,
+    /// VARONE's figures (RMS, range of motion per joint, SPARC), for a session in which the
+    /// wrist worked too.
+    pub varone: Option<VaroneFigures>,
+    /// The hand's speed and smoothness over the exercise (none from an older device).
+    pub hand: Option<HandFigures>,
 }
 
 /// An assisted session's figures in a trend (the run's `assist` block, `docs/assist.md`).
@@ -453,29 +472,35 @@ pub fn trend(client: &mut Client, id: Uuid) -> Result<Trend, ClinicError> {
             &format!(
                 "SELECT s.id, s.device_seq, {}, s.exercise, s.duration_s, s.rms_error_mm,
                         s.max_error_mm, (s.summary -> 'joints')::text,
-                        (s.summary -> 'assist')::text
+                        (s.summary -> 'assist')::text, {}
                  FROM clinic.sessions s
                  WHERE s.patient_id = $1 AND s.stopped = 'completed'
                  ORDER BY s.device_seq DESC LIMIT $2",
-                utc("s.started_at")
+                utc("s.started_at"),
+                figures::COLUMNS
             ),
             &[&id, &MAX_TREND_SESSIONS],
         )
         .map_err(|e| ClinicError::database("reading a patient's progress", &e))?;
     let mut sessions: Vec<TrendPoint> = rows
         .iter()
-        .map(|r| TrendPoint {
-            session: r.get(0),
-            device_seq: r.get(1),
-            started_at: r.get(2),
-            exercise: r.get(3),
-            duration_s: r.get(4),
-            rms_error_mm: r.get(5),
-            max_error_mm: r.get(6),
-            joints: joints_of(r.get(7)),
-            assist: r
-                .get::<_, Option<String>>(8)
-                .and_then(|text| serde_json::from_str(&text).ok()),
+        .map(|r| {
+            let (varone, hand) = figures::read(r, 9);
+            TrendPoint {
+                session: r.get(0),
+                device_seq: r.get(1),
+                started_at: r.get(2),
+                exercise: r.get(3),
+                duration_s: r.get(4),
+                rms_error_mm: r.get(5),
+                max_error_mm: r.get(6),
+                joints: joints_of(r.get(7)),
+                assist: r
+                    .get::<_, Option<String>>(8)
+                    .and_then(|text| serde_json::from_str(&text).ok()),
+                varone,
+                hand,
+            }
         })
         .collect();
     sessions.reverse();
@@ -535,7 +560,12 @@ pub struct SessionDetail {
     pub repetitions_total: i64,
     /// How many repetitions come before the page's first.
     pub repetitions_offset: i64,
-    /// The size of the MCAP log the device sent, bytes (none if it sent none).
+    /// VARONE's figures, for a session in which the wrist worked too.
+    pub varone: Option<VaroneFigures>,
+    /// The hand's speed and smoothness over the exercise.
+    pub hand: Option<HandFigures>,
+    /// The size of the MCAP log the device sent, bytes (none if it sent none): [`session_log`]
+    /// reads it.
     pub log_bytes: Option<i64>,
     /// When the clinic received the latest copy (UTC, RFC 3339).
     pub received_at: String,
@@ -593,12 +623,13 @@ pub fn latest_session(
                         (s.summary -> 'joints')::text,
                         (SELECT octet_length(l.mcap)::bigint FROM clinic.session_logs l
                          WHERE l.session_id = s.id),
-                        {}
+                        {}, {}
                  FROM clinic.sessions s WHERE s.patient_id = $1
                  ORDER BY s.device_seq DESC LIMIT 1",
                 utc("s.started_at"),
                 utc("s.ended_at"),
-                utc("s.received_at")
+                utc("s.received_at"),
+                figures::COLUMNS
             ),
             &[&id],
         )
@@ -607,6 +638,7 @@ pub fn latest_session(
         return Ok(None);
     };
     let session: Uuid = r.get(0);
+    let (varone, hand) = figures::read(&r, 15);
     let repetitions_total: i64 = client
         .query_one(
             "SELECT count(*) FROM clinic.session_repetitions WHERE session_id = $1",
@@ -647,6 +679,8 @@ pub fn latest_session(
         repetitions,
         repetitions_total,
         repetitions_offset: i64::from(page.offset),
+        varone,
+        hand,
         log_bytes: r.get(13),
         received_at: r.get(14),
     }))

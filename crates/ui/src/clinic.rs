@@ -1,6 +1,7 @@
 //! `nurse-ctl ui --clinic URL`: the interface pointed at the clinic's database instead of a
 //! device. The therapist's page shows every patient across devices (sessions per week, the
-//! trends, the latest session) and prescribes for the next session at home; the queries are
+//! trends, the arm's and VARONE's, the latest session and its log) and prescribes for the next
+//! session at home (the exercise, and VARONE's levels); the queries are
 //! [`nurse_clinic::view`]'s, run as the therapist's login under row-level security.
 //!
 //! A clinic server has no robot: no run, no emergency stop, no device panel, no patient view
@@ -39,6 +40,10 @@ use super::error::{ApiError, ApiResult};
 use nurse_app::config::Config;
 use nurse_clinic::view::{self, NewPrescription, Therapist};
 use nurse_clinic::{ClinicError, describe};
+
+mod varone;
+
+pub use varone::{prescribe_varone, session_log, varone_prescriptions};
 
 /// What the endpoints of the device answer on a clinic server.
 pub const NO_DEVICE: &str = "this is the clinic's interface (nurse-ctl ui --clinic): it has no \
@@ -249,18 +254,23 @@ fn internal(e: impl std::fmt::Display) -> ApiError {
     ApiError::status(StatusCode::INTERNAL_SERVER_ERROR, e.to_string())
 }
 
-/// `GET /api/clinic/patients/{id}`: the patient and its prescriptions.
+/// `GET /api/clinic/patients/{id}`: the patient, its prescriptions and its VARONE ones.
 pub async fn patient(
     State(state): State<AppState>,
     Path(id): Path<String>,
 ) -> ApiResult<Json<Value>> {
     let id = patient_id(&id)?;
-    let (patient, prescriptions) = query(&state, move |c| {
-        Ok((view::patient(c, id)?, view::prescriptions(c, id)?))
+    let (patient, prescriptions, varone) = query(&state, move |c| {
+        Ok((
+            view::patient(c, id)?,
+            view::prescriptions(c, id)?,
+            view::varone_prescriptions(c, id)?,
+        ))
     })
     .await?;
     let mut doc = serde_json::to_value(patient).map_err(internal)?;
     doc["prescriptions"] = serde_json::to_value(prescriptions).map_err(internal)?;
+    doc["varone_prescriptions"] = serde_json::to_value(varone).map_err(internal)?;
     Ok(Json(doc))
 }
 

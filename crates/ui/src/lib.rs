@@ -128,6 +128,14 @@ fn clinic_router(state: AppState) -> Router {
         .route(
             "/clinic/patients/{id}/prescriptions",
             get(clinic::prescriptions).post(clinic::prescribe),
+        )
+        .route(
+            "/clinic/patients/{id}/varone-prescriptions",
+            get(clinic::varone_prescriptions).post(clinic::prescribe_varone),
+        )
+        .route(
+            "/clinic/patients/{id}/sessions/{session}/log",
+            get(clinic::session_log),
         );
     let api = DEVICE_ENDPOINTS
         .iter()
