@@ -1,6 +1,7 @@
-// The clinic's page (`nurse-ctl ui --clinic`): every patient across devices, their progress,
-// the latest session, and a prescription for the next session at home. Every action is one
-// call of the JSON API under /api/clinic; there is no device behind this server.
+// The clinic's page (`nurse-ctl ui --clinic`): every patient across devices, their progress
+// (the arm's, the hand's and VARONE's), the latest session and its log, and a prescription for
+// the next session at home (the exercise, VARONE's levels). Every action is one call of the
+// JSON API under /api/clinic; there is no device behind this server.
 "use strict";
 
 (() => {
@@ -69,6 +70,7 @@
       const last = p.last_session;
       cell(tr, last ? last.started_at.slice(0, 10) + " " + last.exercise + (last.stopped === "completed" ? "" : " (" + last.stopped + ")") : "none");
       cell(tr, last ? fixed(last.rms_error_mm, 2) : "–");
+      cell(tr, last ? fixed(last.varone_rms_error_deg, 2) : "–");
       if (p.id === selected) tr.classList.add("selected");
       tr.addEventListener("click", () => selectPatient(p.id));
       tr.addEventListener("keydown", (e) => {
@@ -103,8 +105,10 @@
       ["Forearm, mm", fixed(patient.forearm_mm, 1)],
     ]);
     drawTrend(trend.sessions);
+    showVaroneTrend(trend.sessions);
     showLatest(latest);
     showPrescriptions(patient.prescriptions);
+    showVaronePrescriptions(patient.varone_prescriptions);
   }
 
   function drawTrend(sessions) {
@@ -127,6 +131,58 @@
       ],
       labels,
     );
+    const hand = (key) => sessions.map((s) => (s.hand ? s.hand[key] : null));
+    const varone = (f) => sessions.map((s) => (s.varone ? f(s.varone) : null));
+    chart(
+      $("chart-hand-speed"),
+      [
+        { values: hand("mean_speed_mm_s"), colour: colours.blue },
+        { values: hand("peak_speed_mm_s"), colour: colours.warn, square: true },
+      ],
+      labels,
+    );
+    chart(
+      $("chart-sparc"),
+      [
+        { values: hand("sparc"), colour: colours.blue },
+        { values: varone((v) => v.sparc), colour: colours.warn, square: true },
+      ],
+      labels,
+    );
+    chart($("chart-varone-rms"), [{ values: varone((v) => v.rms_error_deg), colour: colours.blue }], labels);
+    const range = (k) => varone((v) => (v.range_of_motion_deg ? v.range_of_motion_deg[k] : null));
+    chart(
+      $("chart-varone-rom"),
+      [
+        { values: range(0), colour: colours.blue },
+        { values: range(1), colour: colours.warn, square: true },
+        { values: range(2), colour: colours.good },
+      ],
+      labels,
+    );
+  }
+
+  /** The figures of the latest wrist sessions, newest first, as numbers. */
+  function showVaroneTrend(sessions) {
+    const body = $("varone-trend").tBodies[0];
+    body.replaceChildren();
+    const wrist = sessions.filter((s) => s.varone).slice(-10).reverse();
+    for (const s of wrist) {
+      const v = s.varone;
+      const tr = document.createElement("tr");
+      cell(tr, "#" + s.device_seq + " " + s.started_at.slice(0, 10));
+      cell(tr, v.motion);
+      cell(tr, v.levels.join(", "));
+      cell(tr, fixed(v.rms_error_deg, 2));
+      cell(tr, v.range_of_motion_deg ? v.range_of_motion_deg.map((r) => fixed(r, 1)).join(" / ") : "–");
+      cell(tr, fixed(v.sparc, 2));
+      body.appendChild(tr);
+    }
+    if (wrist.length === 0) {
+      const tr = document.createElement("tr");
+      cell(tr, "no session with VARONE yet");
+      body.appendChild(tr);
+    }
   }
 
   /** Another page of the latest session's repetitions (the API answers a page at a time). */
@@ -159,9 +215,22 @@
       ["RMS error, mm", fixed(s.rms_error_mm, 3), "latest-rms"],
       ["Max error, mm", fixed(s.max_error_mm, 3)],
       ["Range of motion, deg", s.joints ? fixed(s.joints[0].range_deg, 1) + " / " + fixed(s.joints[1].range_deg, 1) : "–"],
-      ["Log", s.log_bytes === null ? "not sent" : (s.log_bytes / 1024).toFixed(0) + " KiB at the clinic"],
+      ["Hand speed, mean / peak, mm/s", s.hand ? fixed(s.hand.mean_speed_mm_s, 1) + " / " + fixed(s.hand.peak_speed_mm_s, 1) : "–", "latest-hand-speed"],
+      ["Hand smoothness (SPARC)", s.hand ? fixed(s.hand.sparc, 2) : "–", "latest-hand-sparc"],
+      ["VARONE", s.varone ? s.varone.motion + " at levels " + s.varone.levels.join(",") + ", RMS " + fixed(s.varone.rms_error_deg, 2) + " deg" : "not used", "latest-varone"],
+      ["VARONE range P / D / F, deg", s.varone && s.varone.range_of_motion_deg ? s.varone.range_of_motion_deg.map((r) => fixed(r, 1)).join(" / ") : "–", "latest-varone-rom"],
+      ["VARONE smoothness (SPARC)", s.varone ? fixed(s.varone.sparc, 2) : "–"],
+      ["Log", s.log_bytes === null ? "not sent" : (s.log_bytes / 1024).toFixed(0) + " KiB at the clinic ", "latest-log"],
       ["Received", s.received_at],
     ]);
+    if (s.log_bytes !== null) {
+      const a = document.createElement("a");
+      a.id = "latest-log-download";
+      a.href = "/api/clinic/patients/" + selected + "/sessions/" + s.id + "/log";
+      a.download = "nurse-session-" + s.id + ".mcap";
+      a.textContent = "download (MCAP)";
+      $("latest-log").appendChild(a);
+    }
     for (const r of s.repetitions) {
       const tr = document.createElement("tr");
       cell(tr, String(r.repetition));
@@ -190,6 +259,40 @@
       cell(tr, rx.prescribed_by);
       cell(tr, rx.created_at.replace("T", " ").replace("Z", ""));
       body.appendChild(tr);
+    }
+  }
+
+  function showVaronePrescriptions(list) {
+    const body = $("varone-prescriptions").tBodies[0];
+    body.replaceChildren();
+    for (const rx of list) {
+      const tr = document.createElement("tr");
+      for (const level of rx.levels) cell(tr, String(level));
+      cell(tr, rx.prescribed_by);
+      cell(tr, rx.created_at.replace("T", " ").replace("Z", ""));
+      body.appendChild(tr);
+    }
+    if (list.length) {
+      const f = $("prescribe-varone").elements;
+      [f.p.value, f.d.value, f.f.value] = list[0].levels;
+    }
+  }
+
+  async function prescribeVarone(event) {
+    event.preventDefault();
+    const f = $("prescribe-varone").elements;
+    const box = $("refusal");
+    try {
+      const rx = await api("POST", "/clinic/patients/" + selected + "/varone-prescriptions", {
+        levels: [Number(f.p.value), Number(f.d.value), Number(f.f.value)],
+      });
+      box.hidden = true;
+      notice("VARONE levels " + rx.levels.join(",") + " set for the next sessions, as " + rx.prescribed_by + ".", "good");
+      const patient = await api("GET", "/clinic/patients/" + selected);
+      showVaronePrescriptions(patient.varone_prescriptions);
+    } catch (e) {
+      box.textContent = e.message;
+      box.hidden = false;
     }
   }
 
@@ -231,6 +334,7 @@
 
   $("weeks-form").addEventListener("change", loadPatients);
   $("prescribe").addEventListener("submit", prescribe);
+  $("prescribe-varone").addEventListener("submit", prescribeVarone);
   status();
   loadLibrary();
   loadPatients();
