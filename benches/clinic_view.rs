@@ -6,7 +6,8 @@
 //! `tests/cluster`). The 200 devices are registered with `clinic::devices::add` (a role each);
 //! their patients and history are then written in bulk by the administrator, as a year of
 //! syncs would leave them: 5 patients per device, 26 weeks of 1 to 5 sessions a week each
-//! (about 78,000 sessions, with the summary JSON a run gives), 3 repetitions per session.
+//! (about 78,000 sessions, with the summary JSON a run gives, the hand's figures and, every
+//! third, VARONE's: migration V5's columns), 3 repetitions per session.
 //!
 //! Run with `cargo bench -p nurse --bench clinic_view` (`-- --plans` also prints the plans).
 //! Under `cargo test --all-targets` (no `--bench` argument) it runs once on 4 devices, a check
@@ -49,7 +50,10 @@ fn main() {
 
              INSERT INTO clinic.sessions (id, device_id, device_seq, patient_id, exercise,
                  started_at, ended_at, stopped, reason, duration_s, planned_s, samples,
-                 rms_error_mm, max_error_mm, summary)
+                 rms_error_mm, max_error_mm, summary, hand_mean_speed_mm_s,
+                 hand_peak_speed_mm_s, hand_sparc, varone_motion, varone_levels,
+                 varone_rms_error_deg, varone_rom_pronosupination_deg, varone_rom_deviation_deg,
+                 varone_rom_flexion_deg, varone_sparc)
              SELECT gen_random_uuid(), h.device_id,
                     row_number() OVER (PARTITION BY h.device_id ORDER BY h.started_at),
                     h.patient_id, 'figure-eight', h.started_at, h.started_at + interval '70 s',
@@ -68,7 +72,16 @@ fn main() {
                                 'max_abs_vel_deg_s', 35, 'max_abs_acc_deg_s2', 180,
                                 'peak_torque_nmm', 700, 'rms_acc_error_deg_s2', 2.5)),
                         'bus', jsonb_build_object('bytes_per_s', 5400, 'wire_share', 0.47,
-                                                  'exchanges_per_s', 200))
+                                                  'exchanges_per_s', 200)),
+                    40 + 10 * h.rms, 110 + 20 * h.rms, -1.5 - h.rms,
+                    -- Every third session with VARONE on F (migration V5's figures).
+                    CASE WHEN h.j % 3 = 0 THEN 'flexion' END,
+                    CASE WHEN h.j % 3 = 0 THEN ARRAY[3, 2, 5] END,
+                    CASE WHEN h.j % 3 = 0 THEN 2 * h.rms END,
+                    CASE WHEN h.j % 3 = 0 THEN 4 + h.j % 3 END,
+                    CASE WHEN h.j % 3 = 0 THEN 6 + h.j % 4 END,
+                    CASE WHEN h.j % 3 = 0 THEN 30 + h.j % 15 END,
+                    CASE WHEN h.j % 3 = 0 THEN -1.6 - h.rms END
              FROM (
                  SELECT p.id AS patient_id, p.device_id, j, 0.5 + random() AS rms,
                         now() - make_interval(secs => j * 7.0 * 86400 / k + random() * 3600)

@@ -592,6 +592,8 @@ fn a_push_is_idempotent_and_never_takes_another_devices_record() {
         rms_error_mm: None,
         max_error_mm: None,
         summary_json: None,
+        varone: None,
+        hand: None,
         repetitions: Vec::new(),
         log: None,
     };
@@ -829,6 +831,8 @@ fn nan_infinity_and_more_repetitions_than_a_device_plays_are_refused() {
         rms_error_mm: Some(0.5),
         max_error_mm: Some(1.0),
         summary_json: None,
+        varone: None,
+        hand: None,
         repetitions: (1..=1001)
             .map(|repetition| RepetitionRecord {
                 id: Uuid::new_v4(),
@@ -1072,4 +1076,186 @@ fn init_and_add_device_wait_at_most_their_lock_timeout() {
     }
     assert_eq!(count(&mut admin, "devices"), 0);
     clinic.device("late");
+}
+
+/// Issue 28: migration V5 keeps V4's `push_session`, so that the call an older device makes is
+/// still accepted, writing the session without VARONE's figures; `push_session_v5` carries them, idempotent as V4's, held to the same rules.
+#[test]
+fn an_older_devices_push_is_accepted_and_a_newer_one_carries_varone() {
+    use nurse_clinic::push::{SessionRecord, push_session as push};
+    use nurse_store::{HandFigures, VaroneFigures};
+    let clinic = Clinic::new("varone_push");
+    let mut admin = clinic.admin();
+    assert_eq!(clinic.init()["version"], 5);
+    let (_, mut device) = clinic.device("varone-push");
+    let patient = add_patient(&mut device, "P-028");
+    // V4's call, as a nurse-ctl of V4 sends it (`push_session` above): accepted, twice.
+    let before = push_session(&mut device, Uuid::new_v4(), patient, 1, 1.25).unwrap();
+    let after = push_session(&mut device, Uuid::new_v4(), patient, 2, 1.5).unwrap();
+    for id in [before, after] {
+        let row = admin
+            .query_one(
+                "SELECT varone_motion, hand_mean_speed_mm_s FROM clinic.sessions WHERE id = $1",
+                &[&id],
+            )
+            .unwrap();
+        let (motion, mean): (Option<String>, Option<f64>) = (row.get(0), row.get(1));
+        assert_eq!((motion, mean), (None, None));
+    }
+    assert_eq!(count(&mut admin, "sessions"), 2);
+
+    let varone = VaroneFigures {
+        motion: "flexion".into(),
+        levels: [3, 2, 5],
+        rms_error_deg: Some(1.75),
+        range_of_motion_deg: Some([4.5, 6.25, 38.0]),
+        sparc: Some(-1.62),
+    };
+    let hand = HandFigures {
+        mean_speed_mm_s: 48.5,
+        peak_speed_mm_s: 121.0,
+        sparc: Some(-1.9),
+    };
+    let record = SessionRecord {
+        id: Uuid::new_v4(),
+        device_seq: None,
+        patient_id: Some(patient),
+        exercise: "circle".into(),
+        started_at: "2026-12-22T10:00:00Z".into(),
+        ended_at: Some("2026-12-22T10:00:30Z".into()),
+        stopped: "completed".into(),
+        reason: None,
+        duration_s: Some(30.0),
+        planned_s: Some(30.0),
+        samples: Some(1500),
+        rms_error_mm: Some(0.4),
+        max_error_mm: Some(1.1),
+        summary_json: None,
+        varone: Some(varone.clone()),
+        hand: Some(hand),
+        repetitions: Vec::new(),
+        log: None,
+    };
+    let first = push(&mut device, &record, 1024).unwrap();
+    assert!(first.session_written);
+    assert_eq!(first.device_seq, 3, "after the device's last at the clinic");
+    assert!(
+        !push(&mut device, &record, 1024).unwrap().session_written,
+        "the same push twice"
+    );
+    let r = admin
+        .query_one(
+            "SELECT varone_motion, varone_levels, varone_rms_error_deg,
+                    ARRAY[varone_rom_pronosupination_deg, varone_rom_deviation_deg,
+                          varone_rom_flexion_deg],
+                    varone_sparc, hand_mean_speed_mm_s, hand_peak_speed_mm_s, hand_sparc
+             FROM clinic.sessions WHERE id = $1",
+            &[&record.id],
+        )
+        .unwrap();
+    assert_eq!(r.get::<_, String>(0), "flexion");
+    assert_eq!(r.get::<_, Vec<i32>>(1), [3, 2, 5]);
+    assert_eq!(r.get::<_, f64>(2), 1.75);
+    assert_eq!(r.get::<_, Vec<f64>>(3), [4.5, 6.25, 38.0]);
+    assert_eq!(
+        (
+            r.get::<_, f64>(4),
+            r.get::<_, f64>(5),
+            r.get::<_, f64>(6),
+            r.get::<_, f64>(7)
+        ),
+        (-1.62, 48.5, 121.0, -1.9)
+    );
+    // A newer copy (its VARONE figures changed) replaces the older one.
+    let mut amended = record.clone();
+    amended.varone.as_mut().unwrap().rms_error_deg = Some(1.5);
+    assert!(push(&mut device, &amended, 1024).unwrap().session_written);
+
+    // The figures are held to the clinic's rules, named in the refusal, nothing written.
+    let mut refused_by = |change: &dyn Fn(&mut SessionRecord), rule: &str| {
+        let mut bad = SessionRecord {
+            id: Uuid::new_v4(),
+            device_seq: None,
+            ..record.clone()
+        };
+        change(&mut bad);
+        let err = push(&mut device, &bad, 1024).unwrap_err().to_string();
+        assert!(err.contains(&format!("rule {rule}")), "{rule}: {err}");
+    };
+    refused_by(
+        &|s| s.hand.as_mut().unwrap().sparc = Some(f64::NAN),
+        "sessions_hand_sparc",
+    );
+    refused_by(
+        &|s| s.hand.as_mut().unwrap().mean_speed_mm_s = f64::INFINITY,
+        "sessions_hand_mean_speed_mm_s",
+    );
+    refused_by(
+        &|s| s.varone.as_mut().unwrap().levels = [3, 11, 5],
+        "sessions_varone_levels",
+    );
+    refused_by(
+        &|s| s.varone.as_mut().unwrap().motion = "elbow".into(),
+        "sessions_varone_motion",
+    );
+    refused_by(
+        &|s| s.varone.as_mut().unwrap().sparc = Some(0.5),
+        "sessions_varone_sparc",
+    );
+    assert_eq!(count(&mut admin, "sessions"), 3);
+}
+
+/// Issue 28: VARONE's prescriptions under V3's rules: a therapist writes under its own name
+/// only and amends only its own; a device reads its own patients' only and writes none.
+#[test]
+fn varone_prescriptions_are_the_clinics_and_each_device_reads_its_own() {
+    let clinic = Clinic::new("varone_rx");
+    clinic.init();
+    let (_, mut a) = clinic.device("varone-rx-a");
+    let (_, mut b) = clinic.device("varone-rx-b");
+    let pa = add_patient(&mut a, "P-001");
+    let pb = add_patient(&mut b, "P-001");
+    let mut t1 = clinic.therapist("varone_t1");
+    let mut t2 = clinic.therapist("varone_t2");
+    let written = nurse_clinic::view::prescribe_varone(&mut t1, pa, [3, 2, 5]).unwrap();
+    assert_eq!(written.prescribed_by, "varone_t1");
+    nurse_clinic::view::prescribe_varone(&mut t2, pb, [1, 1, 1]).unwrap();
+    // Under a colleague's name: the policy's check refuses it.
+    let spoofed = t1.execute(
+        "INSERT INTO clinic.varone_prescriptions
+             (patient_id, pronosupination, deviation, flexion, prescribed_by)
+         VALUES ($1, 1, 1, 1, 'varone_t2')",
+        &[&pa],
+    );
+    assert!(db_message(&spoofed.unwrap_err()).contains("row-level security"));
+    // A colleague's is read but not amended.
+    assert_eq!(
+        t2.execute(
+            "UPDATE clinic.varone_prescriptions SET flexion = 9 WHERE id = $1",
+            &[&written.id]
+        )
+        .unwrap(),
+        0
+    );
+    assert_eq!(
+        nurse_clinic::view::varone_prescriptions(&mut t2, pa).unwrap(),
+        [written.clone()]
+    );
+    // Each device its own patients' only; no device writes one.
+    let pulled = nurse_clinic::pull::varone_prescriptions(&mut a).unwrap();
+    assert_eq!(pulled.len(), 1);
+    assert_eq!((pulled[0].patient_id, pulled[0].levels), (pa, [3, 2, 5]));
+    let written_by_device = a.execute(
+        "INSERT INTO clinic.varone_prescriptions (patient_id, pronosupination, deviation, flexion)
+         VALUES ($1, 0, 0, 0)",
+        &[&pa],
+    );
+    assert!(db_message(&written_by_device.unwrap_err()).contains("permission denied"));
+    // The latest per patient is what a device pulls.
+    nurse_clinic::view::prescribe_varone(&mut t1, pa, [4, 4, 4]).unwrap();
+    let pulled = nurse_clinic::pull::varone_prescriptions(&mut a).unwrap();
+    assert_eq!(
+        pulled.iter().map(|p| p.levels).collect::<Vec<_>>(),
+        [[4, 4, 4]]
+    );
 }

@@ -1018,3 +1018,197 @@ fn a_sync_runs_the_security_check_once() {
     assert_eq!(checks() - before, 1);
     in_step(&device);
 }
+
+/// A device's session with VARONE on F, as the clinic reads it back: the wrist's motion,
+/// levels and figures, the hand's speed and SPARC (migration V5), or `None` for no session.
+type VaroneAtClinic = (
+    Option<String>,
+    Option<Vec<i32>>,
+    Option<f64>,
+    [Option<f64>; 3],
+    Option<f64>,
+    [Option<f64>; 3],
+);
+
+fn varone_at_clinic(admin: &mut Client, session_uuid: &str) -> VaroneAtClinic {
+    let r = admin
+        .query_one(
+            "SELECT varone_motion, varone_levels, varone_rms_error_deg,
+                    varone_rom_pronosupination_deg, varone_rom_deviation_deg,
+                    varone_rom_flexion_deg, varone_sparc, hand_mean_speed_mm_s,
+                    hand_peak_speed_mm_s, hand_sparc
+             FROM clinic.sessions WHERE id = $1::text::uuid",
+            &[&session_uuid],
+        )
+        .unwrap();
+    (
+        r.get(0),
+        r.get(1),
+        r.get(2),
+        [r.get(3), r.get(4), r.get(5)],
+        r.get(6),
+        [r.get(7), r.get(8), r.get(9)],
+    )
+}
+
+/// Issue 28: a 5-DoF session (`exercise run ... --varone-levels 3,2,5 --varone-motion
+/// flexion`) synced after it ends reaches the clinic with VARONE's figures and the hand's, the
+/// same numbers the device's store recorded.
+#[test]
+fn a_fivedof_session_reaches_the_clinic_with_varone_and_hand_figures() {
+    let _use = shared_use();
+    let device = Device::new("fivedof");
+    device.fill(&["P1"], 0, 0);
+    let config = device.scratch.0.join("device.toml");
+    std::fs::write(&config, format!("[clinic]\nurl = \"{}\"\n", device.url())).unwrap();
+    let out = device
+        .scratch
+        .command(&["--json", "exercise", "run", "circle", "--patient", "P1"])
+        .args(["--varone-levels", "3,2,5", "--varone-motion", "flexion"])
+        .args(["--duration", "3", "--config"])
+        .arg(&config)
+        .output()
+        .unwrap();
+    let result = common::json_of(&["exercise", "run"], &out);
+    assert_eq!(result["stopped"], "completed", "{result}");
+    let stored = device
+        .store()
+        .session(result["session"].as_i64().unwrap())
+        .unwrap();
+    let uuid = device.store().session_to_sync(stored.id).unwrap().uuid;
+    assert!(
+        device.store().outbox().unwrap().is_empty(),
+        "synced after the session"
+    );
+    let (motion, levels, rms, range, sparc, hand) = varone_at_clinic(&mut device.admin(), &uuid);
+    let wrist = stored.varone.expect("the store's VARONE figures");
+    assert_eq!(motion.as_deref(), Some("flexion"));
+    assert_eq!(levels, Some(vec![3, 2, 5]));
+    let rms = rms.expect("VARONE's RMS at the clinic");
+    assert!(
+        (rms - result["varone"]["rms_error_deg"].as_f64().unwrap()).abs() < 1e-9,
+        "{rms} {result}"
+    );
+    // Whatever the run gives of the wrist's range and SPARC, the clinic holds the same.
+    assert_eq!(
+        range.map(|r| r.is_some()),
+        [wrist.range_of_motion_deg.is_some(); 3]
+    );
+    if let Some(stored_range) = wrist.range_of_motion_deg {
+        for (clinic, device) in range.iter().zip(stored_range) {
+            assert!(
+                (clinic.unwrap() - device).abs() < 1e-9,
+                "{range:?} {stored_range:?}"
+            );
+        }
+    }
+    assert_eq!(sparc, wrist.sparc);
+    // The hand's figures: measured over the exercise on the device, the same at the clinic.
+    let stored_hand = stored.hand.expect("the store's hand figures");
+    let [mean, peak, hand_sparc] = hand.map(|v| v.expect("a hand figure at the clinic"));
+    assert!(
+        (mean - stored_hand.mean_speed_mm_s).abs() < 1e-9,
+        "{mean} {stored_hand:?}"
+    );
+    assert!((peak - stored_hand.peak_speed_mm_s).abs() < 1e-9);
+    assert!((hand_sparc - stored_hand.sparc.unwrap()).abs() < 1e-9);
+    // A circle played in 3 s moves the hand tens of mm/s, smoothly.
+    assert!(
+        (5.0..500.0).contains(&mean) && peak >= mean,
+        "{mean} {peak}"
+    );
+    assert!((-10.0..0.0).contains(&hand_sparc), "{hand_sparc}");
+    in_step(&device);
+}
+
+/// Issue 28: VARONE's levels prescribed at the clinic are pulled by the device and played by
+/// its next wrist session without levels on the command line; levels set on the device later
+/// stay until the clinic prescribes anew.
+#[test]
+fn a_varone_prescription_set_at_the_clinic_is_pulled_and_played() {
+    let _use = shared_use();
+    let device = Device::new("varone_rx");
+    device.fill(&["P1"], 0, 0);
+    assert_eq!(device.synced()["pushed_patients"], 1);
+    let therapist = "sync_varone_therapist";
+    device
+        .admin()
+        .batch_execute(&format!(
+            "CREATE ROLE {therapist} LOGIN PASSWORD 'therapist-test' IN ROLE nurse_therapist"
+        ))
+        .unwrap();
+    let mut at_clinic = device
+        .cluster
+        .connect(therapist, "therapist-test", &device.db);
+    let patient =
+        uuid::Uuid::parse_str(&device.store().patient_to_sync("P1").unwrap().uuid).unwrap();
+    let rx = nurse_clinic::view::prescribe_varone(&mut at_clinic, patient, [1, 4, 7]).unwrap();
+    assert_eq!(
+        (rx.levels, rx.prescribed_by.as_str()),
+        ([1, 4, 7], therapist)
+    );
+    // Off the scale: refused before anything is written.
+    assert!(nurse_clinic::view::prescribe_varone(&mut at_clinic, patient, [1, 11, 7]).is_err());
+
+    let report = device.synced();
+    assert_eq!(report["pulled_varone"]["written"], 1, "{report}");
+    let shown = common::json_of(
+        &["patient", "show"],
+        &device.scratch.run(&["--json", "patient", "show", "P1"]),
+    );
+    assert_eq!(
+        shown["varone_levels"],
+        serde_json::json!([1, 4, 7]),
+        "{shown}"
+    );
+    let config = device.scratch.0.join("device.toml");
+    std::fs::write(&config, format!("[clinic]\nurl = \"{}\"\n", device.url())).unwrap();
+    let out = device
+        .scratch
+        .command(&["--json", "exercise", "run", "circle", "--patient", "P1"])
+        .args(["--varone-motion", "flexion", "--duration", "2", "--config"])
+        .arg(&config)
+        .output()
+        .unwrap();
+    let result = common::json_of(&["exercise", "run"], &out);
+    assert_eq!(
+        result["varone"]["levels"],
+        serde_json::json!([1, 4, 7]),
+        "{result}"
+    );
+    let uuid = device
+        .store()
+        .session_to_sync(result["session"].as_i64().unwrap())
+        .unwrap()
+        .uuid;
+    let (_, levels, ..) = varone_at_clinic(&mut device.admin(), &uuid);
+    assert_eq!(levels, Some(vec![1, 4, 7]));
+
+    // Set on the device afterwards: kept at the next sync (the clinic's is the same one).
+    let own = device.scratch.run(&[
+        "patient",
+        "prescribe",
+        "P1",
+        "circle",
+        "--varone-levels",
+        "2,2,2",
+    ]);
+    assert!(own.status.success(), "{own:?}");
+    assert_eq!(device.synced()["pulled_varone"]["written"], 0);
+    assert_eq!(
+        device.store().varone_levels("P1").unwrap().unwrap().levels,
+        [2, 2, 2]
+    );
+    // Withdrawn at the clinic: the device's own levels are not the clinic's to remove.
+    at_clinic
+        .execute(
+            "DELETE FROM clinic.varone_prescriptions WHERE id = $1",
+            &[&rx.id],
+        )
+        .unwrap();
+    assert_eq!(device.synced()["pulled_varone"]["removed"], 0);
+    assert_eq!(
+        device.store().varone_levels("P1").unwrap().unwrap().levels,
+        [2, 2, 2]
+    );
+}

@@ -494,6 +494,8 @@ async fn the_clinic_page_shows_two_devices_patients_and_prescribes() {
             range_deg: [range, 0.7 * range],
             repetitions: 3,
             assist: None,
+            varone: None,
+            hand: None,
         };
         for (seq, days, rms, range) in [
             (1, 20.0, 2.1, 22.0),

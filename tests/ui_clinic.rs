@@ -36,6 +36,8 @@ fn completed(seq: i64, days_ago: f64, rms_mm: f64, range_deg: [f64; 2]) -> Figur
         range_deg,
         repetitions: 2,
         assist: None,
+        varone: None,
+        hand: None,
     }
 }
 

@@ -57,7 +57,7 @@ pub(crate) fn patient(device: &mut Client, pseudonym: &str, arm: &str) -> Uuid {
 }
 
 /// What a session of the fill carries.
-#[derive(Debug, Clone, Copy)]
+#[derive(Debug, Clone)]
 pub(crate) struct Figures {
     /// Its number on the device.
     pub(crate) seq: i64,
@@ -74,6 +74,10 @@ pub(crate) struct Figures {
     /// The assist level played (`exercise run --assist`), if below 100, with the patient's
     /// share of the work.
     pub(crate) assist: Option<(i64, f64)>,
+    /// VARONE's figures, for a session with the wrist on F.
+    pub(crate) varone: Option<nurse_store::VaroneFigures>,
+    /// The hand's speed and smoothness.
+    pub(crate) hand: Option<nurse_store::HandFigures>,
 }
 
 /// The session record `f` of `patient`, as the device's store would make it: the summary a run
@@ -137,6 +141,8 @@ pub(crate) fn session_record(patient: Uuid, f: &Figures) -> SessionRecord {
         rms_error_mm: Some(f.rms_mm),
         max_error_mm: Some(3.0 * f.rms_mm),
         summary_json: Some(summary.to_string()),
+        varone: f.varone.clone(),
+        hand: f.hand,
         repetitions: (1..=f.repetitions)
             .map(|r| RepetitionRecord {
                 id: Uuid::new_v4(),

@@ -238,11 +238,17 @@ mod tests {
         assert_eq!(store.store_pulled_varone_levels(&[]).unwrap().removed, 0);
         // A new prescription replaces them; its withdrawal removes it.
         let second = [rx("c2", [0, 4, 9])];
-        assert_eq!(store.store_pulled_varone_levels(&second).unwrap().written, 1);
+        assert_eq!(
+            store.store_pulled_varone_levels(&second).unwrap().written,
+            1
+        );
         assert_eq!(levels(&store), Some([0, 4, 9]));
         // Amended at the clinic (same id, other levels): applied.
         let amended = [rx("c2", [0, 4, 8])];
-        assert_eq!(store.store_pulled_varone_levels(&amended).unwrap().written, 1);
+        assert_eq!(
+            store.store_pulled_varone_levels(&amended).unwrap().written,
+            1
+        );
         assert_eq!(levels(&store), Some([0, 4, 8]));
         assert_eq!(store.store_pulled_varone_levels(&[]).unwrap().removed, 1);
         assert_eq!(levels(&store), None);
