@@ -1166,7 +1166,7 @@ fn a_varone_prescription_set_at_the_clinic_is_pulled_and_played() {
     let out = device
         .scratch
         .command(&["--json", "exercise", "run", "circle", "--patient", "P1"])
-        .args(["--varone-motion", "flexion", "--duration", "2", "--config"])
+        .args(["--varone-motion", "flexion", "--duration", "3", "--config"])
         .arg(&config)
         .output()
         .unwrap();
