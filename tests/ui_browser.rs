@@ -584,6 +584,177 @@ async fn the_clinic_page_shows_two_devices_patients_and_prescribes() {
     drop((cluster, name));
 }
 
+/// Issue 28: the clinic's page shows VARONE's trend (RMS and range of motion per joint) and the
+/// hand's speed and SPARC beside the arm's, the latest session's figures, and its log as a
+/// download that gives the bytes the device sent; VARONE levels prescribed on the page reach
+/// the clinic's database under the therapist's name.
+#[tokio::test(flavor = "multi_thread", worker_threads = 2)]
+#[ignore = "needs Debian's chromium and chromium-driver: scripts/test installs them and runs it"]
+async fn the_clinic_page_shows_varone_and_the_hand_and_downloads_the_log() {
+    use nurse_store::{HandFigures, VaroneFigures};
+    let log: Vec<u8> = b"\x89MCAP0\r\n"
+        .iter()
+        .copied()
+        .chain((0..4000u32).map(|i| (i % 251) as u8))
+        .collect();
+    let (cluster, name, mut a, a1, latest, therapist) = tokio::task::block_in_place(|| {
+        let cluster = cluster::shared();
+        let name = cluster.new_database("browser_clinic_varone");
+        clinic_fill::init(&cluster, &name);
+        let mut a = clinic_fill::device(&cluster, &name, "home-wrist");
+        let a1 = clinic_fill::patient(&mut a, "P-028", "right");
+        let mut latest = None;
+        for (seq, rms_deg, flexion_deg, mean) in [
+            (1, 3.1, 24.0, 35.0),
+            (2, 2.6, 31.5, 41.0),
+            (3, 2.2, 38.25, 48.5),
+        ] {
+            let figures = clinic_fill::Figures {
+                seq,
+                days_ago: 10.0 - 3.0 * seq as f64,
+                stopped: "completed",
+                rms_mm: 1.5,
+                range_deg: [30.0, 20.0],
+                repetitions: 2,
+                assist: None,
+                varone: Some(VaroneFigures {
+                    motion: "flexion".into(),
+                    levels: [3, 2, 5],
+                    rms_error_deg: Some(rms_deg),
+                    range_of_motion_deg: Some([4.5, 6.0, flexion_deg]),
+                    sparc: Some(-1.7),
+                }),
+                hand: Some(HandFigures {
+                    mean_speed_mm_s: mean,
+                    peak_speed_mm_s: 2.5 * mean,
+                    sparc: Some(-1.85),
+                }),
+            };
+            let mut record = clinic_fill::session_record(a1, &figures);
+            if seq == 3 {
+                record.log = Some((record.id, log.clone()));
+            }
+            nurse_clinic::push::push_session(&mut a, &record, 1 << 20).expect("push a session");
+            latest = Some(record.id);
+        }
+        let therapist = clinic_fill::therapist(&cluster, &name, "browser_varone_therapist");
+        (
+            cluster,
+            name,
+            clinic_fill::OffRuntime(Some(a)),
+            a1,
+            latest.unwrap(),
+            therapist,
+        )
+    });
+    let server = UiServer::start_with(
+        "browser-clinic-varone",
+        "127.0.0.1:0",
+        &[("NURSE_UI_CLINIC", &therapist)],
+    );
+    let driver = Driver::start();
+    let c = driver.browser(&shots().join("profile-clinic-varone")).await;
+    c.goto(&server.printed).await.unwrap();
+    wait_text(&c, "#clinic-patients tbody", Duration::from_secs(10), |t| {
+        t.contains("P-028")
+    })
+    .await;
+    click(&c, &format!("#clinic-patients tr[data-id='{a1}']")).await;
+    let wrist = wait_text(&c, "#latest-varone", Duration::from_secs(10), |t| {
+        !t.is_empty()
+    })
+    .await;
+    assert_eq!(wrist, "flexion at levels 3,2,5, RMS 2.20 deg");
+    assert_eq!(text(&c, "#latest-varone-rom").await, "4.5 / 6.0 / 38.3");
+    assert_eq!(text(&c, "#latest-hand-speed").await, "48.5 / 121.3");
+    assert_eq!(text(&c, "#latest-hand-sparc").await, "-1.85");
+    // VARONE's trend as numbers, newest first.
+    let trend = text(&c, "#varone-trend tbody").await;
+    let rows: Vec<&str> = trend.lines().collect();
+    assert_eq!(rows.len(), 3, "{trend}");
+    assert!(
+        rows[0].starts_with("#3") && rows[0].contains("2.20"),
+        "{trend}"
+    );
+    assert!(
+        rows[2].starts_with("#1") && rows[2].contains("4.5 / 6.0 / 24.0"),
+        "{trend}"
+    );
+    // The log: downloaded with the page's own session, the bytes the device sent.
+    let href = c
+        .find(Locator::Css("#latest-log-download"))
+        .await
+        .unwrap()
+        .attr("href")
+        .await
+        .unwrap()
+        .unwrap();
+    assert!(href.ends_with(&format!("/sessions/{latest}/log")), "{href}");
+    let got = c
+        .execute_async(
+            "const done = arguments[arguments.length - 1];
+             fetch(arguments[0]).then(async (r) => done({
+                 status: r.status,
+                 disposition: r.headers.get('content-disposition'),
+                 bytes: Array.from(new Uint8Array(await r.arrayBuffer())),
+             }));",
+            vec![json!(href)],
+        )
+        .await
+        .unwrap();
+    assert_eq!(got["status"], 200, "{}", got["disposition"]);
+    assert!(
+        got["disposition"]
+            .as_str()
+            .unwrap()
+            .contains(&format!("nurse-session-{latest}.mcap")),
+        "{}",
+        got["disposition"]
+    );
+    let bytes: Vec<u8> = got["bytes"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .map(|b| b.as_u64().unwrap() as u8)
+        .collect();
+    assert!(bytes == log, "{} bytes, {} sent", bytes.len(), log.len());
+    // VARONE levels prescribed for the next sessions at home.
+    type_into(&c, "#prescribe-varone input[name=p]", "1").await;
+    type_into(&c, "#prescribe-varone input[name=d]", "4").await;
+    type_into(&c, "#prescribe-varone input[name=f]", "7").await;
+    click(&c, "#prescribe-varone-button").await;
+    let rx = wait_text(
+        &c,
+        "#varone-prescriptions tbody",
+        Duration::from_secs(10),
+        |t| t.contains("browser_varone_therapist"),
+    )
+    .await;
+    assert!(rx.starts_with("1 4 7") || rx.starts_with("1\t4\t7"), "{rx}");
+    c.execute(
+        "document.getElementById('chart-hand-speed').scrollIntoView()",
+        vec![],
+    )
+    .await
+    .unwrap();
+    screenshot(&c, "clinic-varone").await;
+    let seen: Vec<(i32, i32, i32, String)> = tokio::task::block_in_place(|| {
+        a.get()
+            .query(
+                "SELECT pronosupination, deviation, flexion, prescribed_by::text
+                 FROM clinic.varone_prescriptions WHERE patient_id = $1",
+                &[&a1],
+            )
+            .unwrap()
+            .iter()
+            .map(|r| (r.get(0), r.get(1), r.get(2), r.get(3)))
+            .collect()
+    });
+    assert_eq!(seen, [(1, 4, 7, "browser_varone_therapist".to_owned())]);
+    c.close().await.unwrap();
+    drop((cluster, name));
+}
+
 /// Before this fix the therapist's EMERGENCY STOP left the screen (gone at 800 px wide, cut at
 /// 1024 px, pushed off at 1400 px by a 60-character name without spaces) and the patient
 /// view's STOP was cut at 800 px and gone at 600 px. At every width here, scrolled to the top
