@@ -806,3 +806,122 @@ async fn the_latest_session_is_answered_a_page_of_repetitions_at_a_time() {
         assert!(!line.contains('\n'), "{line}");
     }
 }
+
+/// Issue 28: the view's VARONE and hand figures in the JSON API (the trend, the latest session,
+/// the dashboard), VARONE prescriptions written under the therapist's name and refused off the
+/// scale, and a session's log: as a download of its size, 404 for a session without one, 400
+/// for an id that is not one (the bytes themselves: `ui_browser.rs`).
+#[tokio::test(flavor = "multi_thread", worker_threads = 2)]
+async fn varone_figures_prescriptions_and_the_log_through_the_api() {
+    use nurse_store::{HandFigures, VaroneFigures};
+    let log = vec![7u8; 3000];
+    let (_cluster, patient, first, latest, url) = self::db(|| {
+        let (cluster, db) = clinic("varone");
+        let mut a = clinic_fill::device(&cluster, &db, "varone-a");
+        let p = clinic_fill::patient(&mut a, "P-001", "right");
+        let first = clinic_fill::session(&mut a, p, &completed(1, 2.0, 1.0, [30.0, 20.0]));
+        let wrist = Figures {
+            varone: Some(VaroneFigures {
+                motion: "deviation".into(),
+                levels: [0, 6, 1],
+                rms_error_deg: Some(1.25),
+                range_of_motion_deg: Some([3.0, 17.5, 2.0]),
+                sparc: Some(-1.5),
+            }),
+            hand: Some(HandFigures {
+                mean_speed_mm_s: 52.0,
+                peak_speed_mm_s: 130.0,
+                sparc: None,
+            }),
+            ..completed(2, 1.0, 0.9, [31.0, 21.0])
+        };
+        let mut record = clinic_fill::session_record(p, &wrist);
+        record.log = Some((record.id, log.clone()));
+        nurse_clinic::push::push_session(&mut a, &record, 1 << 20).unwrap();
+        let url = clinic_fill::therapist(&cluster, &db, "varone_therapist");
+        (cluster, p, first.id, record.id, url)
+    });
+    let s = UiServer::start_with("clinic-varone", LOOPBACK, &[("NURSE_UI_CLINIC", &url)]);
+    let base = format!("/api/clinic/patients/{patient}");
+    let (status, trend) = s.call("GET", &format!("{base}/progress"), None).await;
+    assert_eq!(status, 200, "{trend}");
+    let sessions = trend["sessions"].as_array().unwrap();
+    assert_eq!(
+        (sessions[0]["varone"].clone(), sessions[0]["hand"].clone()),
+        (Value::Null, Value::Null)
+    );
+    let v = &sessions[1]["varone"];
+    assert_eq!(
+        (v["motion"].as_str(), v["levels"].clone()),
+        (Some("deviation"), json!([0, 6, 1]))
+    );
+    assert_eq!(v["range_of_motion_deg"], json!([3.0, 17.5, 2.0]));
+    assert!(close(v["rms_error_deg"].as_f64().unwrap(), 1.25));
+    assert_eq!(
+        sessions[1]["hand"],
+        json!({"mean_speed_mm_s": 52.0, "peak_speed_mm_s": 130.0, "sparc": null})
+    );
+    let (_, detail) = s.call("GET", &format!("{base}/latest"), None).await;
+    assert_eq!(detail["varone"], *v);
+    assert_eq!(detail["log_bytes"], 3000);
+    let (_, board) = s.call("GET", "/api/clinic/patients", None).await;
+    assert_eq!(
+        board["patients"][0]["last_session"]["varone_rms_error_deg"],
+        1.25
+    );
+
+    // VARONE levels: written under the therapist's name, listed newest first; off the scale
+    // or not three of them, refused with nothing written.
+    let rx_path = format!("{base}/varone-prescriptions");
+    let (status, rx) = s
+        .call("POST", &rx_path, Some(&json!({"levels": [2, 3, 4]})))
+        .await;
+    assert_eq!(status, 201, "{rx}");
+    assert_eq!(
+        (rx["levels"].clone(), rx["prescribed_by"].as_str()),
+        (json!([2, 3, 4]), Some("varone_therapist"))
+    );
+    let (status, doc) = s
+        .call("POST", &rx_path, Some(&json!({"levels": [2, 11, 4]})))
+        .await;
+    refused(status, &doc, "VARONE level 11 is outside 0 to 10");
+    let (status, doc) = s
+        .call("POST", &rx_path, Some(&json!({"levels": [2, 3]})))
+        .await;
+    assert_eq!(status, 400, "{doc}");
+    let (_, shown) = s.call("GET", &base, None).await;
+    assert_eq!(
+        shown["varone_prescriptions"].as_array().unwrap().len(),
+        1,
+        "{shown}"
+    );
+
+    // The log, as a download.
+    let log_path = format!("{base}/sessions/{latest}/log");
+    let bearer = format!("Bearer {}", s.token.as_deref().unwrap_or_default());
+    let headers: Vec<(&str, &str)> = if s.token.is_some() {
+        vec![("authorization", &bearer)]
+    } else {
+        Vec::new()
+    };
+    let (status, answer, _) = s.call_headers("GET", &log_path, None, &headers).await;
+    assert_eq!(status, 200);
+    assert!(
+        answer["content-disposition"]
+            .to_str()
+            .unwrap()
+            .contains(&format!("nurse-session-{latest}.mcap"))
+    );
+    assert_eq!(
+        answer["content-length"].to_str().unwrap(),
+        log.len().to_string()
+    );
+    let (status, doc) = s
+        .call("GET", &format!("{base}/sessions/{first}/log"), None)
+        .await;
+    assert_eq!(status, 404, "{doc}");
+    let (status, doc) = s
+        .call("GET", &format!("{base}/sessions/not-a-uuid/log"), None)
+        .await;
+    refused(status, &doc, "not a record id");
+}

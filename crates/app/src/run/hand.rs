@@ -3,17 +3,20 @@
 //! (`docs/clinic.md`). The figures are the controller's analysis functions' (`SpeedStats`,
 //! `speed_profile`, `sparc`), as the therapist's history charts compute them from the log.
 //!
-//! The trace keeps one point per control cycle (16 bytes: an hour at 50 Hz is 2.9 MB). SPARC's
-//! direct DFT grows with the square of the samples: about 0.1 s for a minute at 50 Hz, tens of
-//! seconds for half an hour, so the trace keeps at most [`MAX_SPARC_SAMPLES`] points for it and
-//! a longer exercise's SPARC is left out (its speeds are still taken over the whole of it).
+//! SPARC's direct DFT (`analysis::sparc`) costs the samples times the bins below its 10 Hz
+//! ceiling, and the bins grow with the samples too (the profile is padded 16-fold): for 8,192
+//! samples at 50 Hz (2.7 min) about 2 x 10^8 complex products, a fraction of a second at the
+//! end of a session; for half an hour, 4 x 10^10, minutes on the device. So the trace keeps at
+//! most [`MAX_SPARC_SAMPLES`] points (16 bytes each), and a longer exercise's SPARC is left out:
+//! its speeds are still taken over the whole of it, in constant memory.
 
 use nurse_controller::analysis::{SparcParams, SpeedStats, sparc, speed_profile};
 use nurse_kinematics::Point;
 use nurse_store::HandFigures;
 
-/// The longest speed profile whose SPARC is taken at a session's end: 10 minutes at 50 Hz.
-pub const MAX_SPARC_SAMPLES: usize = 30_000;
+/// The longest speed profile whose SPARC is taken at a session's end: 2.7 minutes at 50 Hz
+/// (a power of two: the padded length, and so the cost, steps at each one).
+pub const MAX_SPARC_SAMPLES: usize = 8192;
 
 /// The measured F of each exercise cycle, in order.
 #[derive(Debug, Clone)]
