@@ -1239,7 +1239,7 @@ fn varone_prescriptions_are_the_clinics_and_each_device_reads_its_own() {
     );
     assert_eq!(
         nurse_clinic::view::varone_prescriptions(&mut t2, pa).unwrap(),
-        [written.clone()]
+        [written]
     );
     // Each device its own patients' only; no device writes one.
     let pulled = nurse_clinic::pull::varone_prescriptions(&mut a).unwrap();

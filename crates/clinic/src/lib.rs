@@ -7,11 +7,13 @@
 //!   revoking it.
 //! - [`push`]: the clinic's half of a device's sync: patients and sessions (figures, repetitions,
 //!   log) written as the device, idempotent by their UUIDs.
-//! - [`pull`]: the prescriptions the clinic set for the device's patients.
+//! - [`pull`]: the prescriptions the clinic set for the device's patients (the exercises', and
+//!   VARONE's levels, migration V5).
 //! - [`sync`]: the device's half: the store's outbox pushed, acknowledged record by record,
 //!   and the prescriptions pulled into the store.
 //! - [`view`]: the therapist's view across devices (`nurse-ctl ui --clinic`): the dashboard,
-//!   progress, the latest session, prescriptions.
+//!   progress (the arm's, the hand's and VARONE's), the latest session and its log,
+//!   prescriptions.
 //!
 //! - [`security`]: the check, before a sync and before the view serves, that the database
 //!   still holds the row-level security and privileges its migrations made.
