@@ -260,9 +260,14 @@ impl Store {
             })
         })?;
         session.repetitions = rows.map(|r| r?).collect::<Result<_, _>>()?;
-        // The wrist's and the hand's figures as the session history reads them.
-        let stored = self.session(id)?;
-        (session.varone, session.hand) = (stored.varone, stored.hand);
+        // The wrist's and the hand's figures as the session history reads them. A row whose
+        // VARONE columns are damaged (hand-edited levels) goes without them rather than
+        // holding up every sync; `session show` names the damage.
+        match self.session(id) {
+            Ok(stored) => (session.varone, session.hand) = (stored.varone, stored.hand),
+            Err(StoreError::Corrupt { .. }) => {}
+            Err(e) => return Err(e),
+        }
         Ok(session)
     }
 
@@ -470,6 +475,50 @@ mod tests {
         p.forearm_mm = 350.0;
         store.update_patient(&p).unwrap();
         assert_eq!(store.outbox().unwrap().len(), 1);
+    }
+
+    /// A session goes to the clinic with the wrist's and the hand's figures; one whose VARONE
+    /// columns were damaged by hand goes without them instead of failing every sync.
+    #[test]
+    fn a_session_to_sync_carries_varone_and_the_hand_unless_damaged() {
+        let store = Store::in_memory().unwrap();
+        store.add_patient(&patient("P1")).unwrap();
+        let id = store
+            .begin_session(&SessionStart {
+                patient_id: Some("P1".into()),
+                exercise: "circle".into(),
+                log_path: None,
+            })
+            .unwrap();
+        let varone = VaroneFigures {
+            motion: "flexion".into(),
+            levels: [3, 2, 5],
+            rms_error_deg: Some(1.5),
+            range_of_motion_deg: None,
+            sparc: None,
+        };
+        let hand = HandFigures {
+            mean_speed_mm_s: 40.0,
+            peak_speed_mm_s: 90.0,
+            sparc: Some(-1.6),
+        };
+        store.record_varone(id, &varone).unwrap();
+        store.record_hand(id, &hand).unwrap();
+        store.end_session(id, &ended()).unwrap();
+        let sent = store.session_to_sync(id).unwrap();
+        assert_eq!((sent.varone, sent.hand), (Some(varone), Some(hand)));
+        store
+            .conn
+            .execute(
+                "UPDATE sessions SET varone_levels = '3,2' WHERE id = ?1",
+                [id],
+            )
+            .unwrap();
+        let sent = store.session_to_sync(id).unwrap();
+        assert_eq!(
+            (sent.varone, sent.hand, sent.rms_error_mm),
+            (None, None, Some(0.5))
+        );
     }
 
     #[test]
