@@ -1347,20 +1347,27 @@ async fn a_five_dof_run_from_the_interface_rides_at_the_patients_levels_and_show
         "the exercised joint moves: {swing:?}"
     );
 
-    // The session's VARONE figures, from the log: its RMS is the result's.
+    // The session's VARONE figures, as the run stored them: the result's.
     let (status, wrist) = s
         .call("GET", &format!("/api/sessions/{session}/varone"), None)
         .await;
     assert_eq!(status, 200, "{wrist}");
     assert_eq!(wrist["motion"], "deviation");
-    assert_eq!(wrist["samples"], result["varone"]["samples"]);
+    for key in ["range_of_motion_deg", "sparc", "levels"] {
+        assert_eq!(wrist[key], result["varone"][key], "{key}");
+    }
     let rms = result["varone"]["rms_error_deg"].as_f64().unwrap();
     assert!(
         (wrist["rms_error_deg"].as_f64().unwrap() - rms).abs() < 1e-9,
         "{wrist}"
     );
+    // The range is the IMU's (filtered) over every sample, the live swing the true angle's at
+    // the samples shown: within a degree of each other.
     let rom = wrist["range_of_motion_deg"][1].as_f64().unwrap();
-    assert!((swing.1 - swing.0 - 1e-9..70.0).contains(&rom), "{wrist}");
+    assert!(
+        (rom - (swing.1 - swing.0)).abs() < 1.0 && rom < 70.0,
+        "{wrist} against the live swing {swing:?}"
+    );
     assert!(wrist["sparc"].as_f64().unwrap() < 0.0, "{wrist}");
     let (_, progress) = s.call("GET", "/api/patients/P-001/progress", None).await;
     assert_eq!(progress["sessions"][0]["varone"], wrist);

@@ -425,26 +425,16 @@
     });
   }
 
-  /** The VARONE lines of a run's summary: the result's block, then the figures from the log
-   * (range of motion per joint, SPARC). */
-  async function varoneSummary(result, pairs) {
+  /** The VARONE lines of a run's summary, from the result's block. */
+  function varoneSummary(result, pairs) {
     const v = result.varone;
     if (!v) return;
     pairs.push(
       ["VARONE", v.motion + " at levels " + v.levels.join(", "), "summary-varone"],
       ["Wrist against the prescription, RMS", fixed(v.rms_error_deg, 2) + " deg", "summary-wrist-rms"],
+      ["Wrist range of motion", JOINTS.map((j, i) => j + " " + fixed(v.range_of_motion_deg[i], 1)).join(", ") + " deg", "summary-wrist-rom"],
+      ["Wrist smoothness (SPARC)", fixed(v.sparc, 2), "summary-wrist-sparc"],
     );
-    facts($("summary"), pairs);
-    try {
-      const f = await api("GET", "/sessions/" + result.session + "/varone");
-      pairs.push(
-        ["Wrist range of motion", JOINTS.map((j, i) => j + " " + fixed(f.range_of_motion_deg[i], 1)).join(", ") + " deg", "summary-wrist-rom"],
-        ["Wrist smoothness (SPARC)", fixed(f.sparc, 2), "summary-wrist-sparc"],
-      );
-      facts($("summary"), pairs);
-    } catch (err) {
-      notice("VARONE's figures: " + err.message, "bad");
-    }
   }
 
   function onStarted(run) {
@@ -486,8 +476,8 @@
       ["Tracking error, max", fixed(result.max_error_mm, 3) + " mm"],
       ["Samples", result.samples],
     );
-    facts($("summary"), pairs);
     varoneSummary(result, pairs);
+    facts($("summary"), pairs);
     notice(
       "Session " + result.session + " " + (result.stopped === "completed" ? "completed" : "stopped: " + (result.stopped_by || result.reason)) + ".",
       result.stopped === "completed" ? "good" : "bad",

@@ -1,7 +1,8 @@
 //! A patient's history as the therapist's charts show it: one session's tracking (commanded
 //! and measured F over time, from its MCAP log) and the figures of each completed session
-//! (tracking error, range of motion, speed, smoothness), computed with the controller's
-//! analysis functions.
+//! (tracking error, range of motion, speed, smoothness): the figures the run stored with the
+//! session where it has them (the hand's speed and SPARC, VARONE's), else computed from the
+//! log with the controller's analysis functions (a session stored before the store kept them).
 
 use std::path::Path;
 
@@ -11,11 +12,8 @@ use serde::Serialize;
 
 use nurse_app::failure::Refusal;
 use nurse_app::runlog::Topic;
-use nurse_app::runlog::messages::{EndEffector, Joints, VaroneJoints};
-use nurse_controller::varone::WristJoint;
-
-use crate::wrist_history::{WristFigures, wrist_figures};
-use nurse_store::Session;
+use nurse_app::runlog::messages::{EndEffector, Joints};
+use nurse_store::{Session, VaroneFigures};
 
 /// At most this many points of a session's tracking are sent to a chart.
 pub const TRACKING_POINTS: usize = 3000;
@@ -109,8 +107,8 @@ pub struct SessionFigures {
     pub peak_speed_mm_s: Option<f64>,
     /// Smoothness of the hand's speed: SPARC (closer to 0 is smoother).
     pub sparc: Option<f64>,
-    /// A 5-DoF session's VARONE figures, from the log's `/varone/joints`.
-    pub varone: Option<WristFigures>,
+    /// A 5-DoF session's VARONE figures, as the run stored them.
+    pub varone: Option<VaroneFigures>,
 }
 
 /// The figures of `session`, from its log if it can be read (the tracking error is the
@@ -126,7 +124,7 @@ pub fn figures(session: &Session, rate_hz: f64) -> SessionFigures {
         mean_speed_mm_s: None,
         peak_speed_mm_s: None,
         sparc: None,
-        varone: None,
+        varone: session.varone.clone(),
     };
     let Some(bytes) = session
         .log_path
@@ -140,14 +138,20 @@ pub fn figures(session: &Session, rate_hz: f64) -> SessionFigures {
         .map(|m| Point::new(m.measured_x_mm, m.measured_y_mm))
         .filter(|p| p.x_mm.is_finite() && p.y_mm.is_finite())
         .collect();
-    if let Ok(speed) = SpeedStats::new(&hand, rate_hz) {
-        figures.mean_speed_mm_s = Some(speed.mean_mm_s);
-        figures.peak_speed_mm_s = Some(speed.peak_mm_s);
+    if let Some(stored) = session.hand {
+        figures.mean_speed_mm_s = Some(stored.mean_speed_mm_s);
+        figures.peak_speed_mm_s = Some(stored.peak_speed_mm_s);
+        figures.sparc = stored.sparc;
+    } else {
+        if let Ok(speed) = SpeedStats::new(&hand, rate_hz) {
+            figures.mean_speed_mm_s = Some(speed.mean_mm_s);
+            figures.peak_speed_mm_s = Some(speed.peak_mm_s);
+        }
+        figures.sparc = speed_profile(&hand, rate_hz)
+            .and_then(|v| sparc(&v, rate_hz, &SparcParams::STANDARD))
+            .ok()
+            .map(|s| s.value);
     }
-    figures.sparc = speed_profile(&hand, rate_hz)
-        .and_then(|v| sparc(&v, rate_hz, &SparcParams::STANDARD))
-        .ok()
-        .map(|s| s.value);
     let angles: Vec<JointAngles> = messages::<Joints>(&bytes, Topic::JointMeasured)
         .iter()
         .map(|j| JointAngles::new(j.theta1_deg.to_radians(), j.theta2_deg.to_radians()))
@@ -155,39 +159,16 @@ pub fn figures(session: &Session, rate_hz: f64) -> SessionFigures {
     figures.range_of_motion_deg = range_of_motion(&angles)
         .ok()
         .map(|r| r.map(|j| j.span_rad().to_degrees()));
-    figures.varone = wrist_in(session, &bytes);
     figures
 }
 
-/// The VARONE figures of `session`, from its log at `path`.
+/// The VARONE figures of `session`, as the run stored them.
 ///
 /// # Errors
-/// A [`Refusal`] for a session without VARONE, a log that cannot be read, or one without the
-/// wrist's records.
-pub fn wrist(session: &Session, path: &Path) -> Result<WristFigures, Refusal> {
-    if session.varone.is_none() {
-        return Err(Refusal::new(format!(
-            "session {} had no VARONE on F",
-            session.id
-        )));
-    }
-    let bytes = read_log(path)?;
-    wrist_in(session, &bytes).ok_or_else(|| {
-        Refusal::new(format!(
-            "the log {} holds no VARONE joints to assess",
-            path.display()
-        ))
-    })
-}
-
-/// The VARONE figures of `session` from its log's `bytes`, if it had VARONE on F.
-fn wrist_in(session: &Session, bytes: &[u8]) -> Option<WristFigures> {
-    let motion = session
+/// A [`Refusal`] for a session without VARONE.
+pub fn wrist(session: &Session) -> Result<VaroneFigures, Refusal> {
+    session
         .varone
-        .as_ref()
-        .and_then(|v| WristJoint::from_name(&v.motion))?;
-    wrist_figures(
-        &messages::<VaroneJoints>(bytes, Topic::VaroneJoints),
-        motion,
-    )
+        .clone()
+        .ok_or_else(|| Refusal::new(format!("session {} had no VARONE on F", session.id)))
 }

@@ -10,8 +10,8 @@
 //!   calls.
 //! - [`runs`]: one run at a time on a thread of its own, the live channel, the emergency stop
 //!   and the dead man.
-//! - [`history`]: a session's tracking and the progress figures, from the logs;
-//!   [`wrist_history`] the VARONE figures of a 5-DoF session among them.
+//! - [`history`]: a session's tracking and the progress figures: what the run stored with
+//!   the session (VARONE's, the hand's speed and SPARC), else from its log.
 //! - [`assets`]: the pages (`crates/ui/assets/`), compiled in.
 //! - [`clinic`]: the clinic mode (`--clinic URL`): the view across devices, from the clinic's
 //!   database, with no device behind it.
@@ -31,7 +31,6 @@ pub mod error;
 pub mod history;
 pub mod runs;
 pub mod watchdog;
-pub mod wrist_history;
 
 use std::net::SocketAddr;
 use std::sync::{Arc, OnceLock};
@@ -132,6 +131,14 @@ fn clinic_router(state: AppState) -> Router {
         .route(
             "/clinic/patients/{id}/prescriptions",
             get(clinic::prescriptions).post(clinic::prescribe),
+        )
+        .route(
+            "/clinic/patients/{id}/varone-prescriptions",
+            get(clinic::varone_prescriptions).post(clinic::prescribe_varone),
+        )
+        .route(
+            "/clinic/patients/{id}/sessions/{session}/log",
+            get(clinic::session_log),
         );
     let api = DEVICE_ENDPOINTS
         .iter()

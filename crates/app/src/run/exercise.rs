@@ -705,6 +705,7 @@ fn play_repeated(
     let mut ends: Vec<RepetitionEnd> = Vec::new();
     let mut stats = RunStats::new(config.run.cycle.as_secs_f64());
     let mut per_repetition = super::RepetitionStats::new(config.run.cycle.as_secs_f64());
+    let mut hand = super::hand::HandTrace::new(config.run.cycle.as_secs_f64());
     let mut played = None::<(f64, f64)>;
     let mut bus = BusFigures::default();
     if stopped == Stopped::Completed {
@@ -721,6 +722,7 @@ fn play_repeated(
                 Phase::Exercise,
                 played.map_or(0.0, |(first, t)| t - first),
             );
+            hand.push(rec.measured_f);
             per_repetition.push(
                 repetition_of(played.map_or(0.0, |(first, t)| t - first)),
                 rec.t_s,
@@ -827,8 +829,17 @@ fn play_repeated(
                 motion: v.motion.to_owned(),
                 levels: v.levels,
                 rms_error_deg: v.rms_error_deg.is_finite().then_some(v.rms_error_deg),
+                range_of_motion_deg: v
+                    .range_of_motion_deg
+                    .iter()
+                    .all(|d| d.is_finite())
+                    .then_some(v.range_of_motion_deg),
+                sparc: v.sparc.is_finite().then_some(v.sparc),
             },
         )?;
+    }
+    if let Some(figures) = hand.figures() {
+        store.record_hand(session, &figures)?;
     }
     store.end_session(
         session,
