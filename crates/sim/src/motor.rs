@@ -103,7 +103,7 @@ impl DcMotor {
         let steady_a =
             (voltage_v - p.torque_constant_nm_per_a * speed_rad_s) / p.terminal_resistance_ohm;
         self.current_a = if p.terminal_inductance_h > 0.0 {
-            let decay = (-dt_s * p.terminal_resistance_ohm / p.terminal_inductance_h).exp();
+            let decay = libm::exp(-dt_s * p.terminal_resistance_ohm / p.terminal_inductance_h);
             steady_a + (self.current_a - steady_a) * decay
         } else {
             steady_a

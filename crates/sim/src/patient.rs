@@ -53,8 +53,8 @@ impl SpringDamperHand {
     pub fn target_mm(&self, t_s: f64) -> Point {
         let [fx, fy] = self.frequency_hz;
         Point::new(
-            self.centre_mm.x_mm + self.amplitude_mm.x_mm * (TAU * fx * t_s).sin(),
-            self.centre_mm.y_mm + self.amplitude_mm.y_mm * (TAU * fy * t_s).sin(),
+            self.centre_mm.x_mm + self.amplitude_mm.x_mm * libm::sin(TAU * fx * t_s),
+            self.centre_mm.y_mm + self.amplitude_mm.y_mm * libm::sin(TAU * fy * t_s),
         )
     }
 

@@ -271,8 +271,8 @@ impl TryingPatient {
         self.force_rate_n_s = self.force_rate_n_s + accel * dt;
         self.force_n = self.force_n + self.force_rate_n_s * dt;
         let tremor = Point::new(
-            (TAU * self.tremor_hz[0] * t_s + self.tremor_phase_rad[0]).sin(),
-            (TAU * self.tremor_hz[1] * t_s + self.tremor_phase_rad[1]).sin(),
+            libm::sin(TAU * self.tremor_hz[0] * t_s + self.tremor_phase_rad[0]),
+            libm::sin(TAU * self.tremor_hz[1] * t_s + self.tremor_phase_rad[1]),
         ) * s.tremor_n;
         self.last_force_n = self.force_n + tremor - v_mm_s * s.passive_damping_n_s_per_mm;
         self.last_force_n

@@ -101,7 +101,7 @@ impl IdealPlant {
             }
             let target = axis.duty * parameters.full_scale_speed_counts_per_s;
             let tau = parameters.time_constant_s;
-            let decay = (-dt_s / tau).exp();
+            let decay = libm::exp(-dt_s / tau);
             axis.speed_counts_per_s = target + (start_speed - target) * decay;
             axis.position_counts += target * dt_s + (start_speed - target) * tau * (1.0 - decay);
         }

@@ -31,10 +31,10 @@ impl Gaussian {
             return v;
         }
         let (u1, u2) = (self.uniform(), self.uniform());
-        let r = (-2.0 * u1.ln()).sqrt();
+        let r = (-2.0 * libm::log(u1)).sqrt();
         let phi = std::f64::consts::TAU * u2;
-        self.spare = Some(r * phi.sin());
-        r * phi.cos()
+        self.spare = Some(r * libm::sin(phi));
+        r * libm::cos(phi)
     }
 }
 
