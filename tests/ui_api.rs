@@ -1394,3 +1394,64 @@ async fn the_forms_defaults_are_the_command_lines() {
     assert_eq!(defaults["run"]["varone"]["levels"], json!([0, 0, 0]));
     assert_eq!(defaults["run"]["varone"]["motion"], "flexion");
 }
+
+/// `ui --imu-port PATH`: a session started from the page reads the real handgrip's stream (here
+/// `sim handgrip`'s, the patient working flexion), logs it and shows the wrist live; its figures
+/// are the stream's.
+#[tokio::test(flavor = "multi_thread", worker_threads = 2)]
+async fn with_the_handgrips_port_a_run_from_the_page_reads_the_real_wrist() {
+    let _turn = common::one_real_time_run_at_a_time();
+    let scratch = common::Scratch::new("ui-handgrip");
+    let link = scratch.0.join("handgrip.pty");
+    let _grip = common::handgrip_on(&scratch, &link, &["--duration", "30"]);
+    let s = UiServer::start_ui(
+        "handgrip",
+        LOOPBACK,
+        &["--imu-port", link.to_str().unwrap()],
+    );
+    s.call("POST", "/api/patients", Some(&json!({ "id": "P-001" })))
+        .await;
+    let mut page = s.live().await;
+    page.next(Duration::from_secs(5)).await.unwrap();
+    let mut body = short_eight("P-001");
+    body["varone"] = json!({ "levels": [1, 2, 3], "motion": "flexion" });
+    let (status, started) = s.call("POST", "/api/runs", Some(&body)).await;
+    assert_eq!(status, 202, "{started}");
+    let (events, ended) = page.until("ended", Duration::from_secs(40)).await;
+    let result = ended.expect("the run ends")["result"].clone();
+    assert_eq!(result["stopped"], "completed", "{result}");
+    let v = &result["varone"];
+    assert_eq!(v["source"], "handgrip", "{v}");
+    assert_eq!(v["levels"], json!([1, 2, 3]), "{v}");
+    assert_eq!(v["stream"]["ended"], "duration", "{v}");
+    // The emulated patient sweeps the prescription's 60 deg of flexion, 100 samples a second.
+    let rom = v["range_of_motion_deg"][2].as_f64().unwrap();
+    assert!(rom > 20.0 && rom < 62.0, "{v}");
+    let wrists: Vec<&Value> = samples(&events)
+        .into_iter()
+        .filter_map(|e| e.get("wrist"))
+        .collect();
+    assert!(
+        wrists.len() > 100,
+        "{} samples with the wrist",
+        wrists.len()
+    );
+    assert!(wrists.iter().all(|w| w["joint"] == "flexion"));
+    let log = std::path::PathBuf::from(result["log"].as_str().unwrap());
+    let logged = log_messages(&log, "/varone/joints").len() as f64;
+    let expected = result["duration_s"].as_f64().unwrap() * 100.0;
+    assert!(logged > 0.5 * expected, "{logged} joints logged");
+    // The clinic's view has no device and so no handgrip.
+    let out = std::process::Command::new(env!("CARGO_BIN_EXE_nurse-ctl"))
+        .args([
+            "ui",
+            "--clinic",
+            "postgresql://x@localhost/x",
+            "--imu-port",
+            "/dev/null",
+        ])
+        .output()
+        .unwrap();
+    assert_eq!(out.status.code(), Some(2), "refused");
+    assert!(String::from_utf8_lossy(&out.stderr).contains("--imu-port"));
+}

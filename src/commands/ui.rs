@@ -23,8 +23,14 @@ pub struct UiArgs {
     /// A therapist's login (a role granted nurse_therapist):
     /// postgresql://USER:PASSWORD@HOST:PORT/DATABASE?sslmode=require. Better given in
     /// NURSE_UI_CLINIC. There is no device then: no run, no emergency stop, no patient view.
-    #[arg(long, value_name = "URL", env = CLINIC_ENV, hide_env_values = true)]
+    #[arg(long, value_name = "URL", env = CLINIC_ENV, hide_env_values = true, conflicts_with = "imu_port")]
     pub clinic: Option<String>,
+    /// The real VARONE handgrip's serial port (its wireless module, e.g. /dev/rfcomm0, or `sim
+    /// handgrip`'s link): every session started from the page is then a 5-DoF one whose wrist
+    /// is read from this stream, as `exercise run --imu-port` (the run's VARONE levels and
+    /// motion, else the patient's stored levels, say what was prescribed).
+    #[arg(long, value_name = "PATH")]
+    pub imu_port: Option<String>,
 }
 
 /// Where `ui --clinic` may be given instead, so that the password is not on the command line.
@@ -46,5 +52,9 @@ pub fn run(args: &UiArgs, config: &Config, global: &Context) -> anyhow::Result<(
     if let Some(url) = &args.clinic {
         crate::cli::url_source(url, "--clinic", CLINIC_ENV)?;
     }
+    let global = &Context {
+        imu_port: args.imu_port.clone(),
+        ..global.clone()
+    };
     nurse_ui::serve(args.listen, config, global, args.clinic.as_deref())
 }

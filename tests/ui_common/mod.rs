@@ -65,6 +65,22 @@ impl UiServer {
         global: &[&std::ffi::OsStr],
         wrapper: &[&str],
     ) -> Self {
+        Self::start_full(name, listen, env, global, wrapper, &[])
+    }
+
+    /// As [`start`](Self::start), with options of `ui` after `--listen` (`--imu-port PATH`).
+    pub(crate) fn start_ui(name: &str, listen: &str, ui: &[&str]) -> Self {
+        Self::start_full(name, listen, &[], &[], &[], ui)
+    }
+
+    fn start_full(
+        name: &str,
+        listen: &str,
+        env: &[(&str, &str)],
+        global: &[&std::ffi::OsStr],
+        wrapper: &[&str],
+        ui: &[&str],
+    ) -> Self {
         let data = std::env::temp_dir().join(format!("nurse-ui-{name}-{}", std::process::id()));
         let _ = std::fs::remove_dir_all(&data);
         std::fs::create_dir_all(&data).unwrap();
@@ -80,6 +96,7 @@ impl UiServer {
         let mut child = command
             .args(global)
             .args(["ui", "--listen", listen])
+            .args(ui)
             .env("NURSE_DATA_DIR", &data)
             .envs(env.iter().copied())
             .stdout(Stdio::piped())
