@@ -1400,7 +1400,6 @@ async fn the_forms_defaults_are_the_command_lines() {
 /// are the stream's.
 #[tokio::test(flavor = "multi_thread", worker_threads = 2)]
 async fn with_the_handgrips_port_a_run_from_the_page_reads_the_real_wrist() {
-    let _turn = common::one_real_time_run_at_a_time();
     let scratch = common::Scratch::new("ui-handgrip");
     let link = scratch.0.join("handgrip.pty");
     let _grip = common::handgrip_on(&scratch, &link, &["--duration", "30"]);
