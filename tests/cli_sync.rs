@@ -340,7 +340,7 @@ fn a_sync_pushes_each_record_once_and_pulls_the_prescriptions() {
         .latest_prescription("P2", "figure-eight")
         .unwrap()
         .expect("the clinic's prescription on the device");
-    assert_eq!((rx.scale, rx.repetitions), (0.8, 4));
+    assert_eq!((rx.dose.scale(), rx.dose.repetitions()), (0.8, 4));
     assert!(device.store().outbox().unwrap().is_empty());
     let quiet = run(&mut device.sync_command());
     assert_eq!(quiet["pulled"]["written"], 0);

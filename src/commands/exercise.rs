@@ -3,6 +3,7 @@
 use clap::{Args, Subcommand};
 use nurse_controller::assist::AssistLevel;
 use nurse_controller::exercise::ExerciseKind;
+use nurse_controller::exercise::dose::DoseChanges;
 use serde::Serialize;
 
 use crate::cli::{parse_point, positive_number};
@@ -161,10 +162,12 @@ impl RunArgs {
     pub fn request(&self) -> ExerciseRequest {
         ExerciseRequest {
             name: self.name.clone(),
-            repeat: self.repeat,
-            scale: self.scale,
-            center_mm: self.center,
-            duration_s: self.duration,
+            changes: DoseChanges {
+                scale: self.scale,
+                centre_mm: self.center,
+                period_s: self.duration,
+                repetitions: self.repeat.map(i64::from),
+            },
             patient: self.patient.clone(),
             assist: self.assist,
         }

@@ -169,14 +169,16 @@ pub fn run(cmd: &PatientCommand, config: &Config, global: &Context) -> anyhow::R
                 for rx in &d.prescriptions {
                     text.push_str(&format!(
                         "\n  prescribed: {} x{}, scale {}{}{}",
-                        field(&rx.exercise),
-                        rx.repetitions,
-                        rx.scale,
-                        rx.center_mm.map_or(String::new(), |c| format!(
+                        field(rx.dose.exercise().name()),
+                        rx.dose.repetitions(),
+                        rx.dose.scale(),
+                        rx.dose.centre_mm().map_or(String::new(), |c| format!(
                             ", centre ({}, {}) mm",
                             c[0], c[1]
                         )),
-                        rx.duration_s.map_or(String::new(), |d| format!(", {d} s"))
+                        rx.dose
+                            .period_s()
+                            .map_or(String::new(), |d| format!(", {d} s"))
                     ));
                 }
                 if let Some([p, dv, f]) = d.varone_levels {
@@ -202,7 +204,7 @@ pub fn run(cmd: &PatientCommand, config: &Config, global: &Context) -> anyhow::R
             emit(global.json, &rx, |rx| {
                 let mut text = format!(
                     "prescribed {} to {}",
-                    field(&rx.prescription.exercise),
+                    field(rx.prescription.dose.exercise().name()),
                     field(&rx.prescription.patient_id)
                 );
                 if let Some([p, d, f]) = rx.varone_levels {
@@ -331,7 +333,7 @@ impl From<&PrescribeArgs> for PrescribeRequest {
             scale: args.scale,
             center: args.center,
             duration: args.duration,
-            repeat: args.repeat,
+            repeat: i64::from(args.repeat),
             varone_levels: args.varone_levels,
             assist: args.assist,
         }

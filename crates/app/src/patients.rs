@@ -52,8 +52,9 @@ pub struct PrescribeRequest {
     pub center: Option<[f64; 2]>,
     /// Duration of one repetition, s.
     pub duration: Option<f64>,
-    /// Repetitions per session.
-    pub repeat: u32,
+    /// Repetitions per session (any integer: one out of `1..=MAX_REPETITIONS` is refused
+    /// naming it).
+    pub repeat: i64,
     /// The patient's VARONE resistance levels to set with it, pronosupination, deviation,
     /// flexion (0..10 each).
     pub varone_levels: Option<[u8; 3]>,
@@ -181,27 +182,18 @@ pub fn prescribe(
     config: &Config,
     ctx: &Context,
 ) -> anyhow::Result<Prescription> {
-    // A prescription of an exercise the library does not have could never be played.
-    if nurse_controller::exercise::ExerciseKind::from_name(&request.exercise).is_none() {
-        let names: Vec<_> = nurse_controller::exercise::ExerciseKind::ALL
-            .iter()
-            .map(|k| k.name())
-            .collect();
-        return Err(Refusal::new(format!(
-            "unknown exercise '{}': the library has {}",
-            request.exercise,
-            names.join(", ")
-        ))
-        .into());
-    }
+    // The dose's one check first: an exercise the library does not have, a dose out of range.
+    let dose = crate::preflight::checked_dose(
+        &request.exercise,
+        request.scale,
+        request.center,
+        request.duration,
+        request.repeat,
+    )?;
     let rx = Prescription {
         id: 0,
         patient_id: request.id.clone(),
-        exercise: request.exercise.clone(),
-        scale: request.scale,
-        center_mm: request.center,
-        duration_s: request.duration,
-        repetitions: request.repeat,
+        dose,
     };
     let store = CommandStore::new(ctx);
     crate::run::exercise::check_prescription_at(

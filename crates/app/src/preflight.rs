@@ -4,7 +4,7 @@
 //! them for the person at the command line, the interface and the Python package alike.
 
 use nurse_controller::dynamics::{BarSpec, LinkageDynamics, TableLoads};
-use nurse_controller::exercise::dose::{MAX_EXERCISE_S, MAX_REPETITIONS, MIN_PERIOD_S, MIN_SCALE};
+use nurse_controller::exercise::dose::{Dose, DoseError, DoseField, MIN_SCALE, lasts_too_long};
 use nurse_controller::exercise::{
     CheckedExercise, Exercise, ExerciseKind, ExerciseParams, PaceLimit, PeakTorque, WorkspaceCheck,
 };
@@ -240,22 +240,63 @@ fn largest_passing(low: f64, high: f64, passes: impl Fn(f64) -> bool) -> Option<
 }
 
 /// Refuses an exercise of `repetitions` of `period_s` that lasts longer than
-/// [`MAX_EXERCISE_S`].
+/// [`MAX_EXERCISE_S`](nurse_controller::exercise::dose::MAX_EXERCISE_S).
 ///
 /// # Errors
 /// The [`Refusal`].
 pub fn refuse_too_long(name: &str, period_s: f64, repetitions: u32) -> Result<(), Refusal> {
-    let total_s = period_s * f64::from(repetitions);
-    if total_s <= MAX_EXERCISE_S {
+    if !lasts_too_long(period_s, repetitions) {
         return Ok(());
     }
-    Err(Refusal::new(format!(
-        "exercise {name}: {repetitions} x {period_s} s is longer than the {MAX_EXERCISE_S} s one run may last: fewer repetitions (--repeat) or a shorter --duration"
-    )))
+    Err(dose_refusal(
+        name,
+        &DoseError::TooLong {
+            period_s,
+            repetitions,
+        },
+    ))
+}
+
+/// The command line's option for each field of a dose: the words a refusal names it with
+/// (the interface's refusals are the command line's).
+#[must_use]
+pub const fn dose_option(field: DoseField) -> &'static str {
+    match field {
+        DoseField::Scale => "--scale",
+        DoseField::Centre => "--center",
+        DoseField::Period => "--duration",
+        DoseField::Repetitions => "--repeat",
+    }
+}
+
+/// The refusal of a dose of exercise `name` the dose's check refused, in the command line's
+/// words.
+#[must_use]
+pub fn dose_refusal(name: &str, e: &DoseError) -> Refusal {
+    match e {
+        DoseError::UnknownExercise(_) => Refusal::new(e.to_string()),
+        _ => Refusal::new(format!("exercise {name}: {}", e.named(dose_option))),
+    }
+}
+
+/// The dose of exercise `name` with these numbers ([`Dose::new`], the one check), or its
+/// refusal in the command line's words.
+///
+/// # Errors
+/// The [`Refusal`], naming the option, its value and the limit.
+pub fn checked_dose(
+    name: &str,
+    scale: f64,
+    centre_mm: Option<[f64; 2]>,
+    period_s: Option<f64>,
+    repetitions: impl Into<i64>,
+) -> Result<Dose, Refusal> {
+    Dose::new(name, scale, centre_mm, period_s, repetitions).map_err(|e| dose_refusal(name, &e))
 }
 
 /// Refuses a size factor or a repetition time too small to make an exercise, and an exercise
-/// too long for one run: `exercise run` and `patient prescribe` check the same.
+/// too long for one run: the dose's one check ([`Dose::new`]), which `exercise run`,
+/// `patient prescribe`, the store and the clinic's pull all make.
 ///
 /// # Errors
 /// The [`Refusal`], naming the option.
@@ -265,33 +306,7 @@ pub fn refuse_odd_dose(
     period_s: Option<f64>,
     repetitions: u32,
 ) -> Result<(), Refusal> {
-    if !(1..=MAX_REPETITIONS).contains(&repetitions) {
-        return Err(Refusal::new(format!(
-            "exercise {name}: --repeat {repetitions} is outside 1..={MAX_REPETITIONS}"
-        )));
-    }
-    // The command line parses only finite numbers; a library caller may pass any.
-    for (option, value) in [("--scale", Some(scale)), ("--duration", period_s)] {
-        if let Some(v) = value.filter(|v| !v.is_finite()) {
-            return Err(Refusal::new(format!(
-                "exercise {name}: {option} {v} is not a finite number"
-            )));
-        }
-    }
-    if scale < MIN_SCALE {
-        return Err(Refusal::new(format!(
-            "exercise {name}: --scale {scale} is below the smallest, {MIN_SCALE}"
-        )));
-    }
-    if let Some(period_s) = period_s {
-        if period_s < MIN_PERIOD_S {
-            return Err(Refusal::new(format!(
-                "exercise {name}: --duration {period_s} s is shorter than the shortest repetition, {MIN_PERIOD_S} s"
-            )));
-        }
-        refuse_too_long(name, period_s, repetitions)?;
-    }
-    Ok(())
+    checked_dose(name, scale, None, period_s, repetitions).map(drop)
 }
 
 /// Refuses a control cycle shorter than one coordinated update takes on the wire at `baud`

@@ -2,6 +2,8 @@
 //! The clinic owns prescriptions (`docs/clinic.md`): the device reads them and never writes
 //! them back. Row-level security gives a device only its own patients' prescriptions.
 
+use nurse_controller::exercise::dose::{Dose, DoseError};
+use nurse_store::PulledPrescription;
 use postgres::Client;
 use uuid::Uuid;
 
@@ -24,6 +26,29 @@ pub struct PrescriptionRecord {
     pub duration_s: Option<f64>,
     /// Repetitions per session (1 to 1000, by the schema's check).
     pub repetitions: i32,
+}
+
+impl PrescriptionRecord {
+    /// The prescription as the device keeps it, its dose through the dose's one check: the
+    /// clinic's schema holds the scale only above 0 and older servers the repetitions not at
+    /// all, so a record the device could not play (a scale of 1e-9, a count of 0) is refused
+    /// here, where it enters, naming the value and the limit.
+    ///
+    /// # Errors
+    /// The [`DoseError`].
+    pub fn pulled(&self) -> Result<PulledPrescription, DoseError> {
+        Ok(PulledPrescription {
+            uuid: self.id.to_string(),
+            patient_uuid: self.patient_id.to_string(),
+            dose: Dose::new(
+                &self.exercise,
+                self.scale,
+                self.center_mm,
+                self.duration_s,
+                self.repetitions,
+            )?,
+        })
+    }
 }
 
 /// Every prescription the connected device may read, oldest first (the order the device
@@ -91,4 +116,56 @@ pub fn varone_prescriptions(
             levels: [r.get(2), r.get(3), r.get(4)],
         })
         .collect())
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn record(scale: f64, repetitions: i32) -> PrescriptionRecord {
+        PrescriptionRecord {
+            id: Uuid::from_u128(1),
+            patient_id: Uuid::from_u128(2),
+            exercise: "circle".into(),
+            scale,
+            center_mm: Some([0.0, 420.0]),
+            duration_s: Some(6.0),
+            repetitions,
+        }
+    }
+
+    #[test]
+    fn a_record_in_range_is_pulled_with_its_dose() {
+        let rx = record(0.8, 3).pulled().unwrap();
+        assert_eq!(rx.uuid, Uuid::from_u128(1).to_string());
+        assert_eq!(rx.patient_uuid, Uuid::from_u128(2).to_string());
+        assert_eq!(
+            rx.dose,
+            Dose::new("circle", 0.8, Some([0.0, 420.0]), Some(6.0), 3).unwrap()
+        );
+    }
+
+    /// Issue 27: the pull turned a count out of range into 0 (`unwrap_or(0)`); it is refused
+    /// with its value and the limit.
+    #[test]
+    fn a_count_out_of_range_is_refused_not_made_zero() {
+        for n in [0, -5, 1001, i32::MAX] {
+            let e = record(1.0, n).pulled().unwrap_err();
+            assert_eq!(
+                e.to_string(),
+                format!("{n} repetitions is outside 1..=1000")
+            );
+        }
+    }
+
+    /// Issue 27: a scale of 1e-9 passes the clinic's schema (`scale > 0`); the pull refuses
+    /// it as the store and the preflight do.
+    #[test]
+    fn a_scale_of_1e_9_is_refused_by_the_pull_as_by_preflight() {
+        let e = record(1e-9, 1).pulled().unwrap_err();
+        assert_eq!(
+            e.to_string(),
+            "scale 0.000000001 is below the smallest, 0.05"
+        );
+    }
 }

@@ -390,19 +390,19 @@ fn pull_prescriptions(
     playable: &dyn Fn(&nurse_store::Prescription) -> bool,
 ) -> Result<Pulled, SyncError> {
     let records = pull::prescriptions(client)?;
-    let pulled: Vec<PulledPrescription> = records
-        .into_iter()
-        .map(|r| PulledPrescription {
-            uuid: r.id.to_string(),
-            patient_uuid: r.patient_id.to_string(),
-            exercise: r.exercise,
-            scale: r.scale,
-            center_mm: r.center_mm,
-            duration_s: r.duration_s,
-            repetitions: u32::try_from(r.repetitions).unwrap_or(0),
-        })
-        .collect();
-    Ok(store.store_pulled_prescriptions_if(&pulled, playable)?)
+    // A record whose dose the device refuses is not kept (and one the device held before under
+    // its id is removed with the withdrawn ones): it counts as refused.
+    let mut pulled: Vec<PulledPrescription> = Vec::with_capacity(records.len());
+    let mut refused = 0;
+    for record in &records {
+        match record.pulled() {
+            Ok(rx) => pulled.push(rx),
+            Err(_) => refused += 1,
+        }
+    }
+    let mut report = store.store_pulled_prescriptions_if(&pulled, playable)?;
+    report.refused += refused;
+    Ok(report)
 }
 
 fn pull_varone_prescriptions(store: &Store, client: &mut Client) -> Result<Pulled, SyncError> {

@@ -713,16 +713,8 @@ pub struct PrescriptionRow {
 /// patient's arm and the device (`run::exercise::check_params`).
 #[derive(Debug, Clone, PartialEq)]
 pub struct NewPrescription {
-    /// Exercise name in the library.
-    pub exercise: String,
-    /// Size factor.
-    pub scale: f64,
-    /// Centre, mm.
-    pub center_mm: Option<[f64; 2]>,
-    /// One repetition, s.
-    pub duration_s: Option<f64>,
-    /// Repetitions.
-    pub repetitions: i32,
+    /// The exercise and its dose.
+    pub dose: nurse_controller::exercise::dose::Dose,
 }
 
 fn prescription_query(filter: &str) -> String {
@@ -781,7 +773,15 @@ pub fn prescribe(
     rx: &NewPrescription,
 ) -> Result<PrescriptionRow, ClinicError> {
     patient(client, id)?;
-    let (x, y) = (rx.center_mm.map(|c| c[0]), rx.center_mm.map(|c| c[1]));
+    let centre = rx.dose.centre_mm();
+    let (x, y) = (centre.map(|c| c[0]), centre.map(|c| c[1]));
+    // At most MAX_REPETITIONS by the dose's check, so it fits the column's integer.
+    let repetitions = i32::try_from(rx.dose.repetitions()).map_err(|_| {
+        ClinicError::Refused(format!(
+            "{} repetitions do not fit the clinic's integer",
+            rx.dose.repetitions()
+        ))
+    })?;
     let row = client
         .query_one(
             "INSERT INTO clinic.prescriptions
@@ -789,12 +789,12 @@ pub fn prescribe(
              VALUES ($1, $2, $3, $4, $5, $6, $7) RETURNING id",
             &[
                 &id,
-                &rx.exercise,
-                &rx.scale,
+                &rx.dose.exercise().name(),
+                &rx.dose.scale(),
                 &x,
                 &y,
-                &rx.duration_s,
-                &rx.repetitions,
+                &rx.dose.period_s(),
+                &repetitions,
             ],
         )
         .map_err(|e| ClinicError::database("writing a prescription", &e))?;

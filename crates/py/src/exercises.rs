@@ -1,6 +1,7 @@
 //! The exercise library: list it, customise an exercise for a patient (checked against the
 //! workspace exactly as `nurse-ctl exercise run` checks it), and sample it to numpy.
 
+use nurse_controller::exercise::dose::{Dose, DoseError, DoseField};
 use nurse_controller::exercise::{
     ArmModel, ArmSide, CheckError, CheckedExercise, Exercise, ExerciseKind, ExerciseParams,
     WorkspaceCheck,
@@ -43,14 +44,14 @@ pub(crate) struct PyExercise {
     params: ExerciseParams,
 }
 
-fn kind_of(name: &str) -> PyResult<ExerciseKind> {
-    ExerciseKind::from_name(name).ok_or_else(|| {
-        let names: Vec<_> = ExerciseKind::ALL.iter().map(|k| k.name()).collect();
-        errors::exercise(format!(
-            "unknown exercise '{name}': the library has {}",
-            names.join(", ")
-        ))
-    })
+/// Each field of a dose as this module's keyword arguments name it.
+const fn keyword(field: DoseField) -> &'static str {
+    match field {
+        DoseField::Scale => "scale",
+        DoseField::Centre => "centre_mm",
+        DoseField::Period => "period_s",
+        DoseField::Repetitions => "repetitions",
+    }
 }
 
 #[pymethods]
@@ -64,7 +65,7 @@ impl PyExercise {
         centre_mm: (f64, f64),
         scale: f64,
         period_s: Option<f64>,
-        repetitions: u32,
+        repetitions: i64,
         side: &str,
         upper_arm_mm: f64,
         forearm_mm: f64,
@@ -72,7 +73,19 @@ impl PyExercise {
         geometry: Option<PyRef<'_, PyGeometry>>,
         joint_margin_deg: Option<f64>,
     ) -> PyResult<Self> {
-        let kind = kind_of(name)?;
+        // The dose's one check, as `nurse-ctl` makes it: an unknown exercise, a dose out of range.
+        let dose = Dose::new(
+            name,
+            scale,
+            Some([centre_mm.0, centre_mm.1]),
+            period_s,
+            repetitions,
+        )
+        .map_err(|e| match e {
+            DoseError::UnknownExercise(_) => errors::exercise(e.to_string()),
+            _ => errors::exercise(format!("exercise {name}: {}", e.named(keyword))),
+        })?;
+        let kind = dose.exercise();
         let side = match side {
             "right" => ArmSide::Right,
             "left" => ArmSide::Left,
@@ -82,13 +95,9 @@ impl PyExercise {
                 )));
             }
         };
-        let params = ExerciseParams {
-            centre: Point::new(centre_mm.0, centre_mm.1),
-            scale,
-            period_s: period_s.unwrap_or(kind.default_period_s()),
-            repetitions,
+        let params = dose.params(
             side,
-            arm: ArmModel {
+            ArmModel {
                 upper_arm_mm,
                 forearm_mm,
                 shoulder_from_centre: Point::new(
@@ -96,7 +105,7 @@ impl PyExercise {
                     shoulder_from_centre_mm.1,
                 ),
             },
-        };
+        );
         let geometry = geometry.map_or_else(nurse_kinematics::Geometry::prototype, |g| g.inner);
         let margin_rad = joint_margin_deg.map_or_else(
             || {

@@ -35,7 +35,7 @@ pub(crate) fn run_exercise<'py>(
     py: Python<'py>,
     name: String,
     data_dir: PathBuf,
-    repetitions: Option<u32>,
+    repetitions: Option<i64>,
     scale: Option<f64>,
     centre_mm: Option<(f64, f64)>,
     period_s: Option<f64>,
@@ -60,10 +60,12 @@ pub(crate) fn run_exercise<'py>(
         .map_err(|e| refused(e.to_string()))?;
     let request = ExerciseRequest {
         name,
-        repeat: repetitions,
-        scale,
-        center_mm: centre_mm.map(|(x, y)| [x, y]),
-        duration_s: period_s,
+        changes: nurse_controller::exercise::dose::DoseChanges {
+            scale,
+            centre_mm: centre_mm.map(|(x, y)| [x, y]),
+            period_s,
+            repetitions,
+        },
         patient,
         assist,
     };

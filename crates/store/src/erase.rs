@@ -184,11 +184,9 @@ mod tests {
                 .prescribe(&Prescription {
                     id: 0,
                     patient_id: id.into(),
-                    exercise: "circle".into(),
-                    scale: 1.0,
-                    center_mm: None,
-                    duration_s: None,
-                    repetitions: 1,
+                    dose: nurse_controller::exercise::dose::Dose::defaults(
+                        nurse_controller::exercise::ExerciseKind::Circle,
+                    ),
                 })
                 .unwrap();
             store

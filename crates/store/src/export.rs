@@ -226,12 +226,12 @@ impl Store {
             for rx in &prescriptions {
                 csv.serialize(PrescriptionRow {
                     id: rx.id,
-                    exercise: &rx.exercise,
-                    scale: rx.scale,
-                    center_x_mm: rx.center_mm.map(|c| c[0]),
-                    center_y_mm: rx.center_mm.map(|c| c[1]),
-                    duration_s: rx.duration_s,
-                    repetitions: rx.repetitions,
+                    exercise: rx.dose.exercise().name(),
+                    scale: rx.dose.scale(),
+                    center_x_mm: rx.dose.centre_mm().map(|c| c[0]),
+                    center_y_mm: rx.dose.centre_mm().map(|c| c[1]),
+                    duration_s: rx.dose.period_s(),
+                    repetitions: rx.dose.repetitions(),
                 })
                 .map_err(std::io::Error::other)?;
             }

@@ -10,7 +10,6 @@
 
 use rusqlite::{OptionalExtension as _, params};
 
-use super::patients::checked_prescription;
 use super::{HandFigures, Prescription, Store, StoreError, VaroneFigures, read_row};
 
 /// What an outbox entry is for.
@@ -105,16 +104,8 @@ pub struct PulledPrescription {
     pub uuid: String,
     /// The patient's stable id.
     pub patient_uuid: String,
-    /// Exercise name.
-    pub exercise: String,
-    /// Size factor.
-    pub scale: f64,
-    /// Centre, mm.
-    pub center_mm: Option<[f64; 2]>,
-    /// Duration of one repetition, s.
-    pub duration_s: Option<f64>,
-    /// Repetitions per session.
-    pub repetitions: u32,
+    /// The exercise and its dose, checked where the clinic's record entered the device.
+    pub dose: nurse_controller::exercise::dose::Dose,
 }
 
 /// What storing the pulled prescriptions did.
@@ -338,16 +329,12 @@ impl Store {
                 report.refused += 1;
                 continue;
             };
-            let checked = checked_prescription(Prescription {
+            let checked = Prescription {
                 id: 0,
                 patient_id,
-                exercise: rx.exercise.clone(),
-                scale: rx.scale,
-                center_mm: rx.center_mm,
-                duration_s: rx.duration_s,
-                repetitions: rx.repetitions,
-            });
-            let Some(checked) = checked.ok().filter(|rx| playable(rx)) else {
+                dose: rx.dose,
+            };
+            if !playable(&checked) {
                 report.refused += 1;
                 continue;
             };
@@ -370,12 +357,12 @@ impl Store {
                 params![
                     rx.uuid,
                     checked.patient_id,
-                    checked.exercise,
-                    checked.scale,
-                    checked.center_mm.map(|c| c[0]),
-                    checked.center_mm.map(|c| c[1]),
-                    checked.duration_s,
-                    checked.repetitions,
+                    checked.dose.exercise().name(),
+                    checked.dose.scale(),
+                    checked.dose.centre_mm().map(|c| c[0]),
+                    checked.dose.centre_mm().map(|c| c[1]),
+                    checked.dose.period_s(),
+                    checked.dose.repetitions(),
                 ],
             )?;
         }
@@ -402,6 +389,7 @@ fn missing_uuid(table: &'static str, id: impl ToString) -> StoreError {
 mod tests {
     use super::*;
     use crate::{Arm, Patient, SessionEnd, SessionStart};
+    use nurse_controller::exercise::dose::Dose;
 
     fn patient(id: &str) -> Patient {
         Patient {
@@ -529,26 +517,19 @@ mod tests {
             .prescribe(&Prescription {
                 id: 0,
                 patient_id: "P1".into(),
-                exercise: "circle".into(),
-                scale: 1.0,
-                center_mm: None,
-                duration_s: None,
-                repetitions: 2,
+                dose: Dose::new("circle", 1.0, None, None, 2).unwrap(),
             })
             .unwrap();
         let p1 = store.patient_to_sync("P1").unwrap().uuid;
         let rx = PulledPrescription {
             uuid: "6f1c1d3e-0000-4000-8000-000000000001".into(),
             patient_uuid: p1.clone(),
-            exercise: "figure-eight".into(),
-            scale: 0.8,
-            center_mm: Some([0.0, 420.0]),
-            duration_s: Some(12.0),
-            repetitions: 3,
+            dose: Dose::new("figure-eight", 0.8, Some([0.0, 420.0]), Some(12.0), 3).unwrap(),
         };
+        // A prescription a device may not play is refused by its owner's check.
         let bad = PulledPrescription {
             uuid: "6f1c1d3e-0000-4000-8000-000000000002".into(),
-            scale: f64::INFINITY,
+            dose: Dose::new("circle", 1.0, None, None, 1).unwrap(),
             ..rx.clone()
         };
         let stranger = PulledPrescription {
@@ -557,18 +538,23 @@ mod tests {
             ..rx.clone()
         };
         let pulled = [rx.clone(), bad, stranger];
-        let first = store.store_pulled_prescriptions(&pulled).unwrap();
+        let playable = |rx: &Prescription| rx.dose.exercise().name() != "circle";
+        let first = store
+            .store_pulled_prescriptions_if(&pulled, &playable)
+            .unwrap();
         assert_eq!((first.written, first.removed, first.refused), (1, 0, 2));
-        let again = store.store_pulled_prescriptions(&pulled).unwrap();
+        let again = store
+            .store_pulled_prescriptions_if(&pulled, &playable)
+            .unwrap();
         assert_eq!((again.written, again.removed), (0, 0));
         let latest = store
             .latest_prescription("P1", "figure-eight")
             .unwrap()
             .unwrap();
-        assert_eq!((latest.scale, latest.repetitions), (0.8, 3));
+        assert_eq!((latest.dose.scale(), latest.dose.repetitions()), (0.8, 3));
         // Changed at the clinic, then withdrawn: the device follows; its own stays.
         let changed = PulledPrescription {
-            repetitions: 5,
+            dose: Dose::new("figure-eight", 0.8, Some([0.0, 420.0]), Some(12.0), 5).unwrap(),
             ..rx.clone()
         };
         assert_eq!(

@@ -1,7 +1,8 @@
 //! Patient profiles and the exercises prescribed to them.
 
+use nurse_controller::exercise::dose::Dose;
 use rusqlite::{OptionalExtension as _, Row, params};
-use serde::Serialize;
+use serde::{Deserialize, Serialize};
 
 use super::{Store, StoreError, read_row, taken};
 
@@ -53,23 +54,17 @@ pub struct Patient {
     pub created_at: String,
 }
 
-/// An exercise prescribed to a patient with that patient's customisation.
-#[derive(Debug, Clone, PartialEq, Serialize)]
+/// An exercise prescribed to a patient with that patient's customisation: the dose, checked
+/// ([`Dose::new`]), in the dose's one JSON spelling beside the row's `id` and `patient_id`.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct Prescription {
     /// Row id (0 before it is stored).
     pub id: i64,
     /// The patient.
     pub patient_id: String,
-    /// Exercise name from the library.
-    pub exercise: String,
-    /// Size factor.
-    pub scale: f64,
-    /// Centre of the exercise, mm; `None` keeps the exercise's own.
-    pub center_mm: Option<[f64; 2]>,
-    /// Duration of one repetition, s; `None` keeps the exercise's own.
-    pub duration_s: Option<f64>,
-    /// Repetitions per session.
-    pub repetitions: u32,
+    /// The exercise and its dose.
+    #[serde(flatten)]
+    pub dose: Dose,
 }
 
 fn patient_from_row(row: &Row<'_>) -> rusqlite::Result<Result<(Patient, String), StoreError>> {
@@ -114,37 +109,36 @@ fn with_arm((mut patient, arm): (Patient, String)) -> Result<Patient, StoreError
     Ok(patient)
 }
 
-use nurse_controller::exercise::dose::MAX_REPETITIONS;
-
-/// A stored prescription whose numbers the command line would have refused (a hand-edited
-/// row: a scale of 0 or 1e999, a centre at infinity, a million repetitions) is damaged: played,
-/// it would make no exercise or one that runs for days.
-pub(super) fn checked_prescription(rx: Prescription) -> Result<Prescription, StoreError> {
-    let corrupt = |reason: String| StoreError::Corrupt {
+/// The dose of a prescription row, from the numbers SQLite holds: a row the dose's check
+/// refuses (a hand-edited scale of 0, 1e-9 or 1e999, a centre at infinity, a million
+/// repetitions, an exercise the library does not have) is damaged: played, it would make no
+/// exercise or one that runs for days.
+pub(super) fn dose_of_row(
+    id: impl ToString,
+    (exercise, scale, centre_mm, period_s, repetitions): RowDose,
+) -> Result<Dose, StoreError> {
+    Dose::new(&exercise, scale, centre_mm, period_s, repetitions).map_err(|e| StoreError::Corrupt {
         table: "prescriptions",
-        id: rx.id.to_string(),
-        reason,
-    };
-    let positive = |v: f64| v.is_finite() && v > 0.0;
-    if !positive(rx.scale) {
-        return Err(corrupt(format!(
-            "scale {} is not a positive number",
-            rx.scale
-        )));
-    }
-    if let Some(d) = rx.duration_s.filter(|&d| !positive(d)) {
-        return Err(corrupt(format!("duration_s {d} is not a positive number")));
-    }
-    if let Some([x, y]) = rx.center_mm.filter(|c| !c.iter().all(|v| v.is_finite())) {
-        return Err(corrupt(format!("centre ({x}, {y}) mm is not finite")));
-    }
-    if !(1..=MAX_REPETITIONS).contains(&rx.repetitions) {
-        return Err(corrupt(format!(
-            "{} repetitions is outside 1..={MAX_REPETITIONS}",
-            rx.repetitions
-        )));
-    }
-    Ok(rx)
+        id: id.to_string(),
+        reason: e.to_string(),
+    })
+}
+
+/// A dose's columns as a row holds them: exercise, scale, centre (x and y, both or neither),
+/// repetition time, repetitions (any integer SQLite holds, checked by [`dose_of_row`]).
+pub(super) type RowDose = (String, f64, Option<[f64; 2]>, Option<f64>, i64);
+
+/// The dose's columns of `row`, from column `first` on: exercise, scale, centre x, centre y,
+/// duration, repetitions.
+pub(super) fn row_dose(row: &Row<'_>, first: usize) -> rusqlite::Result<RowDose> {
+    let (cx, cy): (Option<f64>, Option<f64>) = (row.get(first + 2)?, row.get(first + 3)?);
+    Ok((
+        row.get(first)?,
+        row.get(first + 1)?,
+        cx.zip(cy).map(|(x, y)| [x, y]),
+        row.get(first + 4)?,
+        row.get(first + 5)?,
+    ))
 }
 
 impl Store {
@@ -246,12 +240,12 @@ impl Store {
              VALUES (?1, ?2, ?3, ?4, ?5, ?6, ?7)",
             params![
                 rx.patient_id,
-                rx.exercise,
-                rx.scale,
-                rx.center_mm.map(|c| c[0]),
-                rx.center_mm.map(|c| c[1]),
-                rx.duration_s,
-                rx.repetitions,
+                rx.dose.exercise().name(),
+                rx.dose.scale(),
+                rx.dose.centre_mm().map(|c| c[0]),
+                rx.dose.centre_mm().map(|c| c[1]),
+                rx.dose.period_s(),
+                rx.dose.repetitions(),
             ],
         )?;
         Ok(Prescription {
@@ -272,19 +266,18 @@ impl Store {
         )?;
         let rows = stmt.query_map([patient_id], |r| {
             read_row("prescriptions", r, "id", |r| {
-                let (cx, cy): (Option<f64>, Option<f64>) = (r.get(4)?, r.get(5)?);
-                Ok(Prescription {
-                    id: r.get(0)?,
-                    patient_id: r.get(1)?,
-                    exercise: r.get(2)?,
-                    scale: r.get(3)?,
-                    center_mm: cx.zip(cy).map(|(x, y)| [x, y]),
-                    duration_s: r.get(6)?,
-                    repetitions: r.get(7)?,
-                })
+                Ok((r.get::<_, i64>(0)?, r.get::<_, String>(1)?, row_dose(r, 2)?))
             })
         })?;
-        rows.map(|r| checked_prescription(r??)).collect()
+        rows.map(|r| {
+            let (id, patient_id, dose) = r??;
+            Ok(Prescription {
+                id,
+                patient_id,
+                dose: dose_of_row(id, dose)?,
+            })
+        })
+        .collect()
     }
 
     /// The most recent prescription of `exercise` for a patient, if any.
@@ -300,7 +293,7 @@ impl Store {
             .prescriptions(patient_id)?
             .into_iter()
             .rev()
-            .find(|rx| rx.exercise == exercise))
+            .find(|rx| rx.dose.exercise().name() == exercise))
     }
 }
 
@@ -391,16 +384,12 @@ mod tests {
         let rx = Prescription {
             id: 0,
             patient_id: "P1".into(),
-            exercise: "figure-eight".into(),
-            scale: 0.8,
-            center_mm: Some([-20.0, 430.0]),
-            duration_s: None,
-            repetitions: 3,
+            dose: Dose::new("figure-eight", 0.8, Some([-20.0, 430.0]), None, 3).unwrap(),
         };
         store.prescribe(&rx).unwrap();
         store
             .prescribe(&Prescription {
-                scale: 0.9,
+                dose: Dose::new("figure-eight", 0.9, Some([-20.0, 430.0]), None, 3).unwrap(),
                 ..rx.clone()
             })
             .unwrap();
@@ -409,7 +398,11 @@ mod tests {
             .unwrap()
             .unwrap();
         assert_eq!(
-            (latest.scale, latest.center_mm, latest.repetitions),
+            (
+                latest.dose.scale(),
+                latest.dose.centre_mm(),
+                latest.dose.repetitions()
+            ),
             (0.9, Some([-20.0, 430.0]), 3)
         );
         assert!(
@@ -420,5 +413,76 @@ mod tests {
                 })
                 .is_err()
         );
+    }
+
+    /// Issue 27: a stored scale of 1e-9 passed the store's own check (any positive number)
+    /// and was refused by the preflight (below 0.05). The store now reads a row through the
+    /// dose's one check, so the row is damaged, named with its value and the limit.
+    #[test]
+    fn a_scale_of_1e_9_is_refused_by_the_store_as_by_preflight() {
+        let store = Store::in_memory().unwrap();
+        store.add_patient(&patient("P1")).unwrap();
+        let rx = store
+            .prescribe(&Prescription {
+                id: 0,
+                patient_id: "P1".into(),
+                dose: Dose::new("circle", 1.0, None, None, 2).unwrap(),
+            })
+            .unwrap();
+        store
+            .conn
+            .execute("UPDATE prescriptions SET scale = 1e-9", [])
+            .unwrap();
+        match store.prescriptions("P1").unwrap_err() {
+            StoreError::Corrupt { table, id, reason } => {
+                assert_eq!((table, id), ("prescriptions", rx.id.to_string()));
+                assert_eq!(reason, "scale 0.000000001 is below the smallest, 0.05");
+            }
+            other => panic!("{other}"),
+        }
+    }
+
+    /// A repetition count no `u32` holds is refused with its value, not wrapped.
+    #[test]
+    fn a_stored_count_out_of_range_is_refused_with_its_value() {
+        let store = Store::in_memory().unwrap();
+        store.add_patient(&patient("P1")).unwrap();
+        store
+            .prescribe(&Prescription {
+                id: 0,
+                patient_id: "P1".into(),
+                dose: Dose::new("circle", 1.0, None, None, 2).unwrap(),
+            })
+            .unwrap();
+        store
+            .conn
+            .execute("UPDATE prescriptions SET repetitions = 4294967297", [])
+            .unwrap();
+        let err = store.prescriptions("P1").unwrap_err().to_string();
+        assert!(
+            err.contains("4294967297 repetitions is outside 1..=1000"),
+            "{err}"
+        );
+    }
+
+    /// A prescription's JSON: the dose's one spelling beside the row's keys, and the older
+    /// keys (`centre_mm`, `period_s`, `repeat`) still read.
+    #[test]
+    fn a_prescription_s_json_reads_the_old_keys() {
+        let rx = Prescription {
+            id: 4,
+            patient_id: "P1".into(),
+            dose: Dose::new("elbow", 0.5, Some([0.0, 410.0]), Some(7.0), 2).unwrap(),
+        };
+        let json = serde_json::to_string(&rx).unwrap();
+        assert_eq!(
+            json,
+            r#"{"id":4,"patient_id":"P1","exercise":"elbow","scale":0.5,"center_mm":[0.0,410.0],"duration_s":7.0,"repetitions":2}"#
+        );
+        let old: Prescription = serde_json::from_str(
+            r#"{"id":4,"patient_id":"P1","exercise":"elbow","scale":0.5,"centre_mm":[0.0,410.0],"period_s":7.0,"repeat":2}"#,
+        )
+        .unwrap();
+        assert_eq!(old, rx);
     }
 }

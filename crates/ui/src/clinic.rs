@@ -27,8 +27,7 @@ use axum::body::Bytes;
 use axum::extract::{Path, Query, State};
 use axum::http::StatusCode;
 use axum::response::{IntoResponse, Response};
-use nurse_controller::exercise::{ArmModel, ArmSide, ExerciseKind, ExerciseParams};
-use nurse_kinematics::Point;
+use nurse_controller::exercise::{ArmModel, ArmSide};
 use postgres::Client;
 use serde_json::{Value, json};
 use uuid::Uuid;
@@ -346,41 +345,25 @@ fn checked(
 ) -> Result<NewPrescription, ClinicError> {
     let refuse =
         |e: anyhow::Error| ClinicError::Refused(nurse_app::failure::one_line(&format!("{e:#}")));
-    let kind = ExerciseKind::from_name(&rx.exercise).ok_or_else(|| {
-        let names: Vec<_> = ExerciseKind::ALL.iter().map(|k| k.name()).collect();
-        ClinicError::Refused(format!(
-            "unknown exercise '{}': the library has {}",
-            rx.exercise,
-            names.join(", ")
-        ))
-    })?;
-    let repeat = rx.repeat.unwrap_or(1);
-    let scale = rx.scale.unwrap_or(1.0);
-    let mut params = ExerciseParams::defaults(kind);
-    params.side = if patient.arm == "left" {
+    let dose = nurse_app::preflight::checked_dose(
+        &rx.exercise,
+        rx.scale.unwrap_or(1.0),
+        rx.center_mm,
+        rx.duration_s,
+        rx.repeat.unwrap_or(1),
+    )
+    .map_err(|e| refuse(e.into()))?;
+    let side = if patient.arm == "left" {
         ArmSide::Left
     } else {
         ArmSide::Right
     };
-    params.arm = ArmModel {
+    let arm = ArmModel {
         upper_arm_mm: patient.upper_arm_mm,
         forearm_mm: patient.forearm_mm,
         ..ArmModel::MEAN_ADULT
     };
-    params.scale = scale;
-    params.repetitions = repeat;
-    if let Some([x, y]) = rx.center_mm {
-        params.centre = Point::new(x, y);
-    }
-    if let Some(d) = rx.duration_s {
-        params.period_s = d;
-    }
-    nurse_app::run::exercise::check_params(kind, &params, config).map_err(refuse)?;
-    Ok(NewPrescription {
-        exercise: kind.name().to_owned(),
-        scale,
-        center_mm: rx.center_mm,
-        duration_s: rx.duration_s,
-        repetitions: i32::try_from(repeat).unwrap_or(i32::MAX),
-    })
+    nurse_app::run::exercise::check_params(dose.exercise(), &dose.params(side, arm), config)
+        .map_err(refuse)?;
+    Ok(NewPrescription { dose })
 }

@@ -3,10 +3,10 @@
 //! checks, the approach to its start, the run and the stored session, and the figures.
 
 use nurse_controller::assist::AssistLevel;
+use nurse_controller::exercise::dose::{Dose, DoseChanges, DoseError};
 use nurse_controller::exercise::{
     ArmModel, ArmSide, CheckError, CheckedExercise, Exercise, ExerciseKind, ExerciseParams,
 };
-use nurse_kinematics::Point;
 use nurse_picservo::driver::{BITS_PER_BYTE, LinkStats};
 use nurse_sim::PlantConfig;
 use serde::Serialize;
@@ -32,14 +32,8 @@ use nurse_store::{Arm, SessionEnd, SessionStart, VaroneFigures};
 pub struct ExerciseRequest {
     /// The exercise's name in the library.
     pub name: String,
-    /// Repetitions.
-    pub repeat: Option<u32>,
-    /// Size factor.
-    pub scale: Option<f64>,
-    /// Centre, mm.
-    pub center_mm: Option<[f64; 2]>,
-    /// Duration of one repetition, s.
-    pub duration_s: Option<f64>,
+    /// What the request changes of the dose (repetitions, scale, centre, repetition time).
+    pub changes: DoseChanges,
     /// The patient: arm side and lengths, prescription, and the history the session joins.
     pub patient: Option<String>,
     /// How much the robot does (`--assist`). Left out: the patient's stored level (where the
@@ -199,24 +193,30 @@ pub fn prepare(
     config: &Config,
     store: &CommandStore<'_>,
 ) -> anyhow::Result<(CheckedExercise, ExerciseParams, AssistLevel)> {
-    let kind = ExerciseKind::from_name(&args.name).ok_or_else(|| {
-        let names: Vec<_> = ExerciseKind::ALL.iter().map(|k| k.name()).collect();
-        Refusal::new(format!(
-            "unknown exercise '{}': the library has {}",
-            args.name,
-            names.join(", ")
-        ))
-    })?;
-    let mut params = ExerciseParams::defaults(kind);
+    prepare_from(args, None, config, store)
+}
+
+/// [`prepare`], from `prescribed` rather than the patient's latest prescription if given.
+fn prepare_from(
+    args: &ExerciseRequest,
+    prescribed: Option<Dose>,
+    config: &Config,
+    store: &CommandStore<'_>,
+) -> anyhow::Result<(CheckedExercise, ExerciseParams, AssistLevel)> {
+    let refused = |e: DoseError| crate::preflight::dose_refusal(&args.name, &e);
+    let kind = ExerciseKind::from_name(&args.name)
+        .ok_or_else(|| refused(DoseError::UnknownExercise(args.name.clone())))?;
+    let mut dose = prescribed.unwrap_or(Dose::defaults(kind));
+    let (mut side, mut arm) = (ArmSide::Right, ArmModel::MEAN_ADULT);
     let mut assist = args.assist.unwrap_or_default();
     if let Some(id) = &args.patient {
         let store = store.get()?;
         let patient = store.patient(id).map_err(refuse_user_errors)?;
-        params.side = match patient.arm {
+        side = match patient.arm {
             Arm::Left => ArmSide::Left,
             Arm::Right => ArmSide::Right,
         };
-        params.arm = ArmModel {
+        arm = ArmModel {
             upper_arm_mm: patient.upper_arm_mm,
             forearm_mm: patient.forearm_mm,
             ..ArmModel::MEAN_ADULT
@@ -226,32 +226,18 @@ pub fn prepare(
         {
             assist = stored;
         }
-        if let Some(rx) = store
-            .latest_prescription(id, kind.name())
-            .map_err(refuse_user_errors)?
+        if prescribed.is_none()
+            && let Some(rx) = store
+                .latest_prescription(id, kind.name())
+                .map_err(refuse_user_errors)?
         {
-            params.scale = rx.scale;
-            params.repetitions = rx.repetitions;
-            if let Some([x, y]) = rx.center_mm {
-                params.centre = Point::new(x, y);
-            }
-            if let Some(d) = rx.duration_s {
-                params.period_s = d;
-            }
+            dose = rx.dose;
         }
     }
-    if let Some(s) = args.scale {
-        params.scale = s;
-    }
-    if let Some(n) = args.repeat {
-        params.repetitions = n;
-    }
-    if let Some([x, y]) = args.center_mm {
-        params.centre = Point::new(x, y);
-    }
-    if let Some(d) = args.duration_s {
-        params.period_s = d;
-    }
+    let params = dose
+        .changed(&args.changes)
+        .map_err(refused)?
+        .params(side, arm);
     let play = check_params(kind, &params, config)?;
     if !assist.is_passive() {
         refuse_channel(&play, config)?;
@@ -285,22 +271,13 @@ pub fn check_prescription_at(
     config: &Config,
     store: &CommandStore<'_>,
 ) -> anyhow::Result<()> {
-    crate::preflight::refuse_odd_dose(&rx.exercise, rx.scale, rx.duration_s, rx.repetitions)?;
-    let kind = ExerciseKind::from_name(&rx.exercise);
-    // Every value given, so that the check sees this prescription and not the patient's last.
-    let defaults = kind.map(ExerciseParams::defaults);
     let request = ExerciseRequest {
-        name: rx.exercise.clone(),
-        repeat: Some(rx.repetitions),
-        scale: Some(rx.scale),
-        center_mm: rx
-            .center_mm
-            .or(defaults.map(|d| [d.centre.x_mm, d.centre.y_mm])),
-        duration_s: rx.duration_s.or(defaults.map(|d| d.period_s)),
+        name: rx.dose.exercise().name().to_owned(),
+        changes: DoseChanges::default(),
         patient: Some(rx.patient_id.clone()),
         assist: Some(assist),
     };
-    prepare(&request, config, store).map(drop)
+    prepare_from(&request, Some(rx.dose), config, store).map(drop)
 }
 
 /// The checks of [`prepare`] on the parameters of an exercise already put together (the
@@ -314,9 +291,10 @@ pub fn check_params(
     params: &ExerciseParams,
     config: &Config,
 ) -> anyhow::Result<CheckedExercise> {
-    crate::preflight::refuse_odd_dose(
+    crate::preflight::checked_dose(
         kind.name(),
         params.scale,
+        Some([params.centre.x_mm, params.centre.y_mm]),
         Some(params.period_s),
         params.repetitions,
     )?;
@@ -438,8 +416,9 @@ fn run_exercise_with(
     } else if params.repetitions == 1 {
         Some(play.clone())
     } else {
-        let kind = ExerciseKind::from_name(&name)
-            .ok_or_else(|| Refusal::new(format!("unknown exercise '{name}'")))?;
+        let kind = ExerciseKind::from_name(&name).ok_or_else(|| {
+            crate::preflight::dose_refusal(&name, &DoseError::UnknownExercise(name.clone()))
+        })?;
         let one = ExerciseParams {
             repetitions: 1,
             ..params

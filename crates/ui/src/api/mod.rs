@@ -14,6 +14,7 @@ use axum::body::Bytes;
 use axum::extract::State;
 use axum::http::StatusCode;
 use axum::response::{IntoResponse, Response};
+use nurse_controller::exercise::dose::DoseChanges;
 use nurse_controller::exercise::{ExerciseKind, ExerciseParams};
 use nurse_kinematics::WorkspaceGrid;
 use serde::de::DeserializeOwned;
@@ -69,9 +70,9 @@ pub struct Customisation {
     /// Duration of one repetition, s.
     #[serde(default)]
     pub duration_s: Option<f64>,
-    /// Repetitions.
-    #[serde(default)]
-    pub repeat: Option<u32>,
+    /// Repetitions (any integer: one outside `1..=MAX_REPETITIONS` is refused naming it).
+    #[serde(default, alias = "repetitions")]
+    pub repeat: Option<i64>,
     /// The assist level (-100 to 100, `docs/assist.md`); left out, the patient's stored
     /// level, else 100 (passive guidance).
     #[serde(default)]
@@ -122,10 +123,12 @@ impl Customisation {
             .map_err(|e| ApiError::bad_request(e.to_string()))?;
         Ok(ExerciseRequest {
             name: self.exercise.clone(),
-            repeat: self.repeat,
-            scale: self.scale,
-            center_mm: self.center_mm,
-            duration_s: self.duration_s,
+            changes: DoseChanges {
+                scale: self.scale,
+                centre_mm: self.center_mm,
+                period_s: self.duration_s,
+                repetitions: self.repeat,
+            },
             patient: self.patient.clone(),
             assist,
         })

@@ -147,8 +147,9 @@ pub struct PrescriptionBody {
     pub(crate) center_mm: Option<[f64; 2]>,
     #[serde(default)]
     pub(crate) duration_s: Option<f64>,
-    #[serde(default)]
-    pub(crate) repeat: Option<u32>,
+    /// Repetitions (any integer: one outside `1..=MAX_REPETITIONS` is refused naming it).
+    #[serde(default, alias = "repetitions")]
+    pub(crate) repeat: Option<i64>,
 }
 
 /// `POST /api/patients/{id}/prescriptions`: `patient prescribe`, after the exercise's

@@ -39,7 +39,9 @@ pub enum DoseError {
     UnknownExercise(String),
     /// A repetition count outside `1..=MAX_REPETITIONS`.
     Repetitions(i64),
-    /// A scale, centre coordinate or repetition time that is not a finite number.
+    /// A centre with a coordinate that is not a finite number, mm.
+    CentreNotFinite([f64; 2]),
+    /// A scale or repetition time that is not a finite number.
     NotFinite {
         /// Which field.
         field: DoseField,
@@ -66,6 +68,7 @@ impl DoseError {
         match self {
             DoseError::UnknownExercise(_) => None,
             DoseError::Repetitions(_) | DoseError::TooLong { .. } => Some(DoseField::Repetitions),
+            DoseError::CentreNotFinite(_) => Some(DoseField::Centre),
             DoseError::NotFinite { field, .. } => Some(*field),
             DoseError::ScaleTooSmall(_) => Some(DoseField::Scale),
             DoseError::PeriodTooShort(_) => Some(DoseField::Period),
@@ -73,21 +76,36 @@ impl DoseError {
     }
 
     /// The refusal in words, each field named by `name` (the command line's options, say);
-    /// `Display` names them by their JSON keys ([`DoseField::key`]).
+    /// `Display` names them by their JSON keys ([`DoseField::key`]), in a stored row's words ("5
+    /// repetitions", "centre (x, y) mm").
     #[must_use]
     pub fn named(&self, name: fn(DoseField) -> &'static str) -> impl fmt::Display + '_ {
-        Named { error: self, name }
+        Named {
+            error: self,
+            name: Some(name),
+        }
     }
 }
 
+/// A [`DoseError`] in words: each field named by `name`, or (`None`) in the words of a stored
+/// row, where a count reads "5 repetitions" and a centre "centre (x, y) mm".
 struct Named<'a> {
     error: &'a DoseError,
-    name: fn(DoseField) -> &'static str,
+    name: Option<fn(DoseField) -> &'static str>,
 }
 
 impl fmt::Display for Named<'_> {
     fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
-        let name = self.name;
+        let name = self.name.unwrap_or(DoseField::key);
+        match (self.error, self.name) {
+            (DoseError::Repetitions(n), None) => {
+                return write!(f, "{n} repetitions is outside 1..={MAX_REPETITIONS}");
+            }
+            (DoseError::CentreNotFinite([x, y]), None) => {
+                return write!(f, "centre ({x}, {y}) mm is not finite");
+            }
+            _ => {}
+        }
         match self.error {
             DoseError::UnknownExercise(exercise) => {
                 write!(f, "unknown exercise '{exercise}': the library has ")?;
@@ -102,6 +120,9 @@ impl fmt::Display for Named<'_> {
                 "{} {n} is outside 1..={MAX_REPETITIONS}",
                 name(DoseField::Repetitions)
             ),
+            DoseError::CentreNotFinite([x, y]) => {
+                write!(f, "{} ({x}, {y}) mm is not finite", name(DoseField::Centre))
+            }
             DoseError::NotFinite { field, value } => {
                 write!(f, "{} {value} is not a finite number", name(*field))
             }
@@ -130,7 +151,11 @@ impl fmt::Display for Named<'_> {
 
 impl fmt::Display for DoseError {
     fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
-        self.named(DoseField::key).fmt(f)
+        Named {
+            error: self,
+            name: None,
+        }
+        .fmt(f)
     }
 }
 

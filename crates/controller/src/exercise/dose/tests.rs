@@ -40,7 +40,7 @@ fn each_limit_is_refused_naming_the_value_and_the_limit() {
     for n in [0_i64, -1, 1001, i64::from(u32::MAX) + 1] {
         assert_eq!(
             refused(Dose::new("circle", 1.0, None, None, n)),
-            format!("repetitions {n} is outside 1..=1000")
+            format!("{n} repetitions is outside 1..=1000")
         );
     }
     assert_eq!(
@@ -55,7 +55,7 @@ fn each_limit_is_refused_naming_the_value_and_the_limit() {
             None,
             1
         )),
-        "center_mm inf is not a finite number"
+        "centre (0, inf) mm is not finite"
     );
     assert!(
         refused(Dose::new("circle", 1.0, None, Some(600.0), 1000))

@@ -80,8 +80,8 @@ impl Dose {
         if let Some(p) = period_s {
             finite(DoseField::Period, p)?;
         }
-        for v in centre_mm.into_iter().flatten() {
-            finite(DoseField::Centre, v)?;
+        if let Some(c) = centre_mm.filter(|c| !c.iter().all(|v| v.is_finite())) {
+            return Err(DoseError::CentreNotFinite(c));
         }
         if scale < MIN_SCALE {
             return Err(DoseError::ScaleTooSmall(scale));
