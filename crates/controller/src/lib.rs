@@ -16,7 +16,9 @@
 //! - [`exercise`]: the papers' four exercises by stable name, customised per patient (centre,
 //!   scale, period, repetitions, arm side, arm lengths), accepted only after a sampled workspace
 //!   check that names the first refused sample; a [`exercise::CheckedExercise`] yields joint
-//!   set-points.
+//!   set-points. [`exercise::dose::Dose`] is the one validated dose (exercise, scale, centre,
+//!   repetition time, repetitions) the store, the clinic and the front ends carry (with `alloc`;
+//!   its JSON with the feature `serde`).
 //! - [`dynamics`]: the linkage's rigid-body inverse dynamics, the torques a motion needs at
 //!   the gear outputs (the exercises' current check).
 //! - [`mode`]: joint, Cartesian, exercise and learning modes as one state machine with its

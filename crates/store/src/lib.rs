@@ -16,9 +16,9 @@
 //!   in the database file or its `-wal`.
 //!
 //! The data folder's commands call these through `nurse-ctl`'s `data` module, which turns their
-//! errors into refusals with what to do. The crate depends on nothing of the run loop: the
-//! dose's limits a stored prescription is checked against are the exercises' own
-//! (`nurse_controller::exercise::dose`).
+//! errors into refusals with what to do. The crate depends on nothing of the run loop: a stored
+//! prescription holds the exercises' own dose type (`nurse_controller::exercise::dose::Dose`),
+//! and a row is read through its one check.
 
 mod assist;
 pub mod backup;
