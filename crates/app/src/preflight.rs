@@ -279,8 +279,10 @@ pub fn dose_refusal(name: &str, e: &DoseError) -> Refusal {
     }
 }
 
-/// The dose of exercise `name` with these numbers ([`Dose::new`], the one check), or its
-/// refusal in the command line's words.
+/// The dose of exercise `name` with these numbers ([`Dose::new`], the one check that
+/// `exercise run`, `patient prescribe`, the store and the clinic's pull all make: a size
+/// factor or a repetition time too small to make an exercise, an exercise too long for one
+/// run), or its refusal in the command line's words.
 ///
 /// # Errors
 /// The [`Refusal`], naming the option, its value and the limit.
@@ -292,21 +294,6 @@ pub fn checked_dose(
     repetitions: impl Into<i64>,
 ) -> Result<Dose, Refusal> {
     Dose::new(name, scale, centre_mm, period_s, repetitions).map_err(|e| dose_refusal(name, &e))
-}
-
-/// Refuses a size factor or a repetition time too small to make an exercise, and an exercise
-/// too long for one run: the dose's one check ([`Dose::new`]), which `exercise run`,
-/// `patient prescribe`, the store and the clinic's pull all make.
-///
-/// # Errors
-/// The [`Refusal`], naming the option.
-pub fn refuse_odd_dose(
-    name: &str,
-    scale: f64,
-    period_s: Option<f64>,
-    repetitions: u32,
-) -> Result<(), Refusal> {
-    checked_dose(name, scale, None, period_s, repetitions).map(drop)
 }
 
 /// Refuses a control cycle shorter than one coordinated update takes on the wire at `baud`
