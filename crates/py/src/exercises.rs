@@ -36,8 +36,9 @@ pub(crate) fn exercises(py: Python<'_>) -> PyResult<Vec<Bound<'_, PyDict>>> {
 
 /// A library exercise customised for a patient and accepted by the workspace check (sampled
 /// at 200 Hz through the inverse kinematics, joint limits narrowed by `joint_margin_deg`,
-/// by default the safety supervisor's margin as `nurse-ctl` uses it). Raises `ExerciseError`
-/// naming the first refused sample and the limit it breaks.
+/// by default the safety supervisor's margin as `nurse-ctl` uses it), its dose first through
+/// the dose's one check (`Dose::new`). Raises `ExerciseError` naming the dose's value and limit,
+/// or the first refused sample and the limit it breaks.
 #[pyclass(name = "Exercise", module = "nurse", frozen)]
 pub(crate) struct PyExercise {
     play: CheckedExercise,

@@ -55,3 +55,14 @@ def test_an_exercise_out_of_the_workspace_names_the_limit():
         nurse.Exercise("figure_eight")
     with pytest.raises(nurse.ExerciseError, match="scale"):
         nurse.Exercise("circle", scale=-1.0)
+
+
+def test_the_dose_is_checked_once_as_nurse_ctl_checks_it():
+    # The dose's one check (Dose::new): the value and the limit named with this module's
+    # keywords; a count no 32-bit integer holds refused, not wrapped.
+    with pytest.raises(nurse.ExerciseError, match=r"exercise circle: scale 0\.000000001 is below the smallest, 0\.05"):
+        nurse.Exercise("circle", scale=1e-9)
+    with pytest.raises(nurse.ExerciseError, match=r"repetitions 1099511627776 is outside 1\.\.=1000"):
+        nurse.Exercise("circle", repetitions=2**40)
+    with pytest.raises(nurse.ExerciseError, match=r"period_s 0\.01 s is shorter than the shortest repetition, 0\.1 s"):
+        nurse.Exercise("circle", period_s=0.01)

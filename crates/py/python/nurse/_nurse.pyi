@@ -142,7 +142,10 @@ class Geometry:
     ) -> WorkspaceMap: ...
 
 class Exercise:
-    """A library exercise customised for a patient and accepted by the workspace check."""
+    """A library exercise customised for a patient and accepted by the workspace check. Its dose
+    (scale, centre, period, repetitions) passes the one check ``nurse-ctl`` makes first: a
+    scale below 0.05, a period below 0.1 s, repetitions outside 1 to 1000 or a run longer than
+    four hours raise ``ExerciseError`` naming the keyword, the value and the limit."""
 
     def __init__(
         self,
