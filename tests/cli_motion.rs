@@ -301,7 +301,7 @@ fn a_pulled_cable_mid_exercise_ends_the_run_with_exit_1_and_a_readable_log() {
 fn backlash_makes_the_simulated_arm_less_repeatable() {
     let s = Scratch::new("backlash");
     let stiff = s.json(&["repeatability", "--cycles", "3"]);
-    let loose = s.json(&["repeatability", "--cycles", "3", "--backlash-deg", "0.2"]);
+    let loose = s.json(&["repeatability", "--cycles", "3", "--backlash-deg", "0.15"]);
     let worst = |v: &Value, key: &str| {
         v["positions"]
             .as_array()
@@ -310,8 +310,10 @@ fn backlash_makes_the_simulated_arm_less_repeatable() {
             .map(|p| p[key].as_f64().unwrap())
             .fold(0.0, f64::max)
     };
-    // 0.2 degrees of play at the motors lets F wander by up to 0.2 deg x 720 mm/rad = 2.5 mm.
-    // (At 0.5 degrees the servo hunts in the play and the current trip ends the test.)
+    // 0.15 degrees of play at the motors lets F wander by up to 0.15 deg x 720 mm/rad = 1.9 mm.
+    // (From about 0.2 degrees the servo can hunt in the play until the current trip stops the
+    // run safely: 0.2 stayed under it with the platform's float functions and crosses it, at
+    // 3.19 A, with libm's, whose last bits differ; 0.15 stays clear of it, at 1.3 mm.)
     assert!(
         worst(&loose, "accuracy_mm") > 2.0 * worst(&stiff, "accuracy_mm"),
         "{loose} vs {stiff}"

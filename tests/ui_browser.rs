@@ -531,14 +531,27 @@ async fn number_in(c: &Client, css: &str) -> f64 {
 
 /// The 5-DoF session from the browser: the patient form offers the command line's defaults,
 /// each tab has its address (back, forward and a bookmark), the therapist starts a figure eight
-/// with VARONE mounted (levels and motion chosen on the page), the wrist's angles show beside
+/// with VARONE mounted (levels and motion chosen on the page; the wrist read from the real
+/// handgrip's stream, `ui --imu-port` on `sim handgrip`), the wrist's angles show beside
 /// the plane on both pages, the patient's gauge moving, and VARONE's figures come in the
 /// summary and the history.
 #[tokio::test(flavor = "multi_thread", worker_threads = 2)]
 #[ignore = "needs Debian's chromium and chromium-driver: scripts/test installs them and runs it"]
 async fn a_therapist_runs_a_five_dof_session_and_the_patient_sees_the_wrist() {
     let _turn = ONE_SESSION_AT_A_TIME.lock().await;
-    let server = UiServer::start("browser-fivedof", "127.0.0.1:0");
+    // The real handgrip's stream, from its emulator: the patient works deviation.
+    let grip_scratch = common::Scratch::new("browser-fivedof-handgrip");
+    let grip_link = grip_scratch.0.join("handgrip.pty");
+    let _grip = common::handgrip_on(
+        &grip_scratch,
+        &grip_link,
+        &["--duration", "60", "--motion", "deviation"],
+    );
+    let server = UiServer::start_ui(
+        "browser-fivedof",
+        "127.0.0.1:0",
+        &["--imu-port", grip_link.to_str().unwrap()],
+    );
     let driver = Driver::start();
     let profiles = PathBuf::from(env!("CARGO_TARGET_TMPDIR")).join("ui-browser-fivedof");
     let therapist = driver.browser(&profiles.join("therapist")).await;
@@ -697,7 +710,7 @@ async fn a_therapist_runs_a_five_dof_session_and_the_patient_sees_the_wrist() {
     screenshot(&therapist, "run-fivedof").await;
     screenshot(&patient, "patient-fivedof").await;
 
-    // The summary: VARONE's block and its figures from the log.
+    // The summary: VARONE's block with its figures, as the run stored them.
     let stopped = wait_text(
         &therapist,
         "#summary-stopped",
@@ -708,9 +721,9 @@ async fn a_therapist_runs_a_five_dof_session_and_the_patient_sees_the_wrist() {
     assert_eq!(stopped, "completed");
     let (_, state) = server.call("GET", "/api/run", None).await;
     let result = &state["last"];
+    assert_eq!(result["varone"]["source"], "handgrip", "{result}");
     let session = result["session"].as_i64().unwrap();
-    // The summary is drawn again once the log's figures come: each line read when it says
-    // what it must (a read while it is redrawn finds none).
+    // The summary: each line read when it says what it must.
     let summary = Duration::from_secs(5);
     wait_text(&therapist, "#summary-varone", summary, |t| {
         t == "deviation at levels 2, 4, 6"

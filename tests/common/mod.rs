@@ -229,7 +229,7 @@ pub(crate) fn spawn_exercise(s: &Scratch, link: &Path, name: &str) -> Child {
 }
 
 /// The store's schema version this build writes (`crates/store/src/migrations.rs`).
-pub(crate) const STORE_VERSION: i64 = 4;
+pub(crate) const STORE_VERSION: i64 = 5;
 
 /// The store's schema as the first nurse-ctl made it (migration 1, text exactly): what a store
 /// of an older nurse-ctl holds.
