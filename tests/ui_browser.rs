@@ -1075,6 +1075,11 @@ async fn the_emergency_stop_stays_on_screen_at_every_width_and_with_any_name() {
     let profiles = PathBuf::from(env!("CARGO_TARGET_TMPDIR")).join("ui-browser-profiles");
     let c = driver.browser(&profiles.join("widths")).await;
     c.goto(&server.printed).await.unwrap();
+    // The list is drawn once the page has its defaults and the patients: wait for the row.
+    wait_text(&c, "#patient-list tbody", Duration::from_secs(5), |t| {
+        t.contains("P-001")
+    })
+    .await;
     click(&c, "#patient-list tr[data-id='P-001']").await;
     wait_text(&c, "#who", Duration::from_secs(5), |t| t.contains(&name)).await;
     let check = r#"
