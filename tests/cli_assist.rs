@@ -143,6 +143,57 @@ fn the_laws_smooth_stops_end_the_exercise_with_their_reasons() {
     }
 }
 
+/// A blocked arm (`--sim-fault block@T`: the simulated device's obstacle holds F where it is)
+/// ends the repetition with the no-progress smooth stop at most two seconds after the arm last
+/// advanced with the robot's help whole, long before the stall's 16 s, whether it strikes early in the figure eight or at
+/// speed; no supervisor rule trips. A slow patient who moves (the 0 N patient carried at level
+/// 40, 1.8 times the prescribed time) is not stopped by it.
+#[test]
+fn a_blocked_arm_ends_the_repetition_for_no_progress() {
+    let s = Scratch::new("assist-blocked");
+    // The approach takes the device clock's first 5.3 s: these strike 2.7 and 6.7 s into it.
+    for block in ["block@8", "block@12"] {
+        let v = s.json(&[
+            "--sim-patient",
+            "strength=0,seed=7",
+            "--sim-fault",
+            block,
+            "exercise",
+            "run",
+            "figure-eight",
+            "--assist",
+            "50",
+        ]);
+        assert_eq!(v["stopped"], "completed", "{block}: {v}");
+        let a = &v["assist"];
+        assert_eq!(a["outcome"], "no_progress", "{block}: {v}");
+        assert!(
+            a["stop_reason"].as_str().unwrap().contains("no progress"),
+            "{v}"
+        );
+        let struck_s = block[6..].parse::<f64>().unwrap() - 5.3;
+        let took = number(&v, "duration_s");
+        // The help was whole already (the 0 N patient is carried a second or more behind):
+        // two seconds at most after the arm's last 5 mm, and the stop's last cycles.
+        assert!(
+            took > struck_s + 1.0 && took < struck_s + 2.5,
+            "{block}: {took} s"
+        );
+        let log = v["log"].as_str().unwrap();
+        let safety = messages(Path::new(log), "/safety");
+        let stops: Vec<_> = safety
+            .iter()
+            .filter(|e| e["kind"] != "injected_fault")
+            .collect();
+        assert_eq!(stops.len(), 1, "{safety:?}");
+        assert_eq!(stops[0]["kind"], "no_progress", "{safety:?}");
+        assert_eq!(stops[0]["action"], "assist_smooth_stop", "{safety:?}");
+    }
+    let slow = assisted(&s, "0", "40");
+    assert_eq!(slow["assist"]["outcome"], "completed", "{slow}");
+    assert!(number(&slow, "duration_s") > 12.0, "{slow}");
+}
+
 /// `--assist 100` is the default, passive guidance: the same figures to the bit as without
 /// the option, and no assist block.
 #[test]

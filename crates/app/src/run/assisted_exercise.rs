@@ -19,7 +19,7 @@ pub struct AssistFigures {
     /// The level, percent: 1 to 99 active-assisted, 0 active, negative resistive.
     pub level: i8,
     /// `completed`, or the name of the law's smooth stop that ended the exercise early
-    /// (`left_channel`, `spasm_like_pull`, `force_beyond_estimate`, `stalled`).
+    /// (`left_channel`, `spasm_like_pull`, `force_beyond_estimate`, `no_progress`, `stalled`).
     pub outcome: &'static str,
     /// Why the law stopped it, for a smooth stop.
     pub stop_reason: Option<String>,

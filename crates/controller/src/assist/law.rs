@@ -7,6 +7,7 @@ use core::fmt;
 use nurse_kinematics::Point;
 
 use super::level::AssistLevel;
+use super::no_progress::ProgressWatch;
 use super::params::{AssistParams, ParamError};
 use crate::path::{Motion, Trajectory};
 
@@ -56,6 +57,12 @@ pub enum StopReason {
     },
     /// A current at the estimate's ceiling: the force can no longer be told.
     ForceBeyondEstimate,
+    /// The arm did not advance along the path for `no_progress_s` while the robot's help could
+    /// grow no more: held still against the robot, or caught on something.
+    NoProgress {
+        /// How long it had not advanced, s.
+        held_s: f64,
+    },
     /// The repetition took longer than its allowance.
     Stalled {
         /// How long it had run, s.
@@ -71,6 +78,7 @@ impl StopReason {
             StopReason::LeftChannel { .. } => "left_channel",
             StopReason::SpasmLikePull { .. } => "spasm_like_pull",
             StopReason::ForceBeyondEstimate => "force_beyond_estimate",
+            StopReason::NoProgress { .. } => "no_progress",
             StopReason::Stalled { .. } => "stalled",
         }
     }
@@ -88,6 +96,10 @@ impl fmt::Display for StopReason {
             StopReason::ForceBeyondEstimate => {
                 write!(f, "a motor current beyond what the force estimate resolves")
             }
+            StopReason::NoProgress { held_s } => write!(
+                f,
+                "no progress along the path for {held_s:.1} s with all the help the level gives"
+            ),
             StopReason::Stalled { elapsed_s } => {
                 write!(f, "the repetition stalled ({elapsed_s:.1} s)")
             }
@@ -182,6 +194,8 @@ pub struct AssistLaw<T> {
     /// The patient's force magnitude over the last cycles, newest at `force_slot`.
     force_history_n: [f64; FORCE_HISTORY],
     force_slot: usize,
+    /// The no-progress rule's watch over the measured arm.
+    progress_watch: ProgressWatch,
     summary: AssistSummary,
 }
 
@@ -249,6 +263,7 @@ impl<T: Trajectory> AssistLaw<T> {
             state: AssistState::Running,
             force_history_n: [0.0; FORCE_HISTORY],
             force_slot: 0,
+            progress_watch: ProgressWatch::default(),
             summary: AssistSummary::default(),
         })
     }
@@ -356,7 +371,16 @@ impl<T: Trajectory> AssistLaw<T> {
             AssistState::Stopping(_) | AssistState::Finished(_) => {}
         }
         if let AssistState::Stopping(outcome) = self.state {
-            self.decelerate(dt);
+            // A held arm does not follow the set-point: coasting on would only stretch the soft
+            // servo against what holds it (a caught arm at speed, stopped at the usual
+            // deceleration, tripped the supervisor's following error). That stop brakes at the
+            // law's own largest acceleration, which the channel's check holds within the joints'
+            // limit (`docs/assist.md`).
+            let decel_mm_s2 = match outcome {
+                Outcome::Stopped(StopReason::NoProgress { .. }) => p.max_accel_mm_s2,
+                _ => p.stop_decel_mm_s2,
+            };
+            self.decelerate(decel_mm_s2, dt);
             if self.v_mm_s == Point::ORIGIN {
                 self.state = AssistState::Finished(outcome);
             }
@@ -416,6 +440,20 @@ impl<T: Trajectory> AssistLaw<T> {
             && input.measured_f_mm.distance(self.path.position(end_s)) < p.end_tolerance_mm
         {
             return Some(Outcome::Completed);
+        }
+        // The help can grow no more: its whole share, or whatever it is once the target waits
+        // at the path's end (it cannot lead by more there).
+        let help_spent = self.level.help_share() > 0.0
+            && (self.target_s - self.progress_s >= p.help_full_s || self.target_s >= end_s);
+        if let Some(held_s) = self.progress_watch.observe(
+            &self.path,
+            input.t_s,
+            measured_s,
+            help_spent,
+            p.no_progress_mm,
+            p.no_progress_s,
+        ) {
+            return Some(Outcome::Stopped(StopReason::NoProgress { held_s }));
         }
         if self.summary.elapsed_s > p.time_allowance * end_s {
             return Some(Outcome::Stopped(StopReason::Stalled {
@@ -503,9 +541,8 @@ impl<T: Trajectory> AssistLaw<T> {
         }
     }
 
-    /// One cycle of the smooth stop.
-    fn decelerate(&mut self, dt: f64) {
-        let decel = self.params.stop_decel_mm_s2;
+    /// One cycle of the smooth stop, at `decel` mm/s^2.
+    fn decelerate(&mut self, decel: f64, dt: f64) {
         let speed = self.v_mm_s.norm();
         if speed <= decel * dt || dt == 0.0 {
             self.x_mm = self.x_mm + self.v_mm_s * (0.5 * dt);

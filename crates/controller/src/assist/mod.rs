@@ -12,8 +12,8 @@
 //!   a target runs ahead at the prescribed pace and waits for the patient; help along the
 //!   path grows with how far they fall behind, up to the level's share of `assist_force_n`;
 //!   walls keep F in a channel; the repetition ends smoothly with a named [`StopReason`] when
-//!   F leaves the channel, on a spasm-like pull, when the estimate saturates, or when it
-//!   stalls.
+//!   F leaves the channel, on a spasm-like pull, when the estimate saturates, when the arm
+//!   makes no progress though the help is whole, or when it stalls.
 //! - [`Progression`]: the level after a session, at most one step from the last.
 //!
 //! ```
@@ -49,6 +49,7 @@ mod drive;
 mod estimator;
 mod law;
 mod level;
+mod no_progress;
 mod params;
 mod progression;
 

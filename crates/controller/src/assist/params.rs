@@ -47,6 +47,13 @@ pub struct AssistParams {
     pub spasm_cycles: u32,
     /// The longest a repetition may take, in prescribed durations: then it has stalled.
     pub time_allowance: f64,
+    /// No progress: while the help can grow no more (the level's whole share, or what it is
+    /// once the target waits at the path's end), the measured arm must
+    /// advance along the path by at least this much, mm, ...
+    pub no_progress_mm: f64,
+    /// ... within this long, s, else it is held or caught and the repetition stops (a patient
+    /// slower than `no_progress_mm / no_progress_s` with all the help the level gives).
+    pub no_progress_s: f64,
     /// How near the path's end F must come, once the virtual point has reached it, for the
     /// repetition to be complete, mm: the virtual arm coasts past the end (3 kg at 150 mm/s
     /// against 10 N s/m runs 45 mm), and the walls bring it back to about 10 mm.
@@ -75,6 +82,8 @@ impl AssistParams {
         spasm_force_n: 6.0,
         spasm_cycles: 5,
         time_allowance: 2.0,
+        no_progress_mm: 5.0,
+        no_progress_s: 2.0,
         end_tolerance_mm: 15.0,
     };
 
@@ -97,6 +106,8 @@ impl AssistParams {
             ("spasm_rate_n_per_s", self.spasm_rate_n_per_s),
             ("spasm_force_n", self.spasm_force_n),
             ("time_allowance", self.time_allowance),
+            ("no_progress_mm", self.no_progress_mm),
+            ("no_progress_s", self.no_progress_s),
             ("end_tolerance_mm", self.end_tolerance_mm),
         ];
         for (name, value) in positive {

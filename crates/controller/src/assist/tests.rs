@@ -371,3 +371,5 @@ fn a_set_point_pulled_off_the_path_comes_to_the_channels_edge_gently() {
         r.outcome
     );
 }
+
+mod no_progress;
