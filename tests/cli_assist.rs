@@ -194,6 +194,71 @@ fn a_blocked_arm_ends_the_repetition_for_no_progress() {
     assert!(number(&slow, "duration_s") > 12.0, "{slow}");
 }
 
+/// SPARC of F's measured speed over the assisted cycles of the log (from the `/mode` record
+/// that starts the assisted exercise to the one that ends it), at the run's 50 Hz.
+fn sparc_from_log(log: &str) -> f64 {
+    use nurse_controller::analysis::{SparcParams, sparc, speed_profile};
+    use nurse_kinematics::Point;
+    let modes = messages(Path::new(log), "/mode");
+    let from = modes.iter().position(|m| m["mode"] == "assisted").unwrap();
+    let (start_s, end_s) = (number(&modes[from], "t_s"), number(&modes[from + 1], "t_s"));
+    let hand: Vec<Point> = messages(Path::new(log), "/end_effector")
+        .iter()
+        .filter(|m| (start_s..end_s).contains(&number(m, "t_s")))
+        .map(|m| Point::new(number(m, "measured_x_mm"), number(m, "measured_y_mm")))
+        .collect();
+    let speed = speed_profile(&hand, 50.0).unwrap();
+    sparc(&speed, 50.0, &SparcParams::STANDARD).unwrap().value
+}
+
+/// The assist block carries the hand's smoothness, SPARC of F's measured speed (the project's
+/// one, `nurse_controller::analysis::sparc`), in the text and in --json, the exercise's and
+/// each repetition's: it is the one the log's measured positions give (to 1e-9), a smooth patient's
+/// lies near the test host's figures (-1.8 to -2.2), and a tremor of 1 N at 4 to 7 Hz on
+/// the same patient makes it markedly more negative.
+#[test]
+fn the_hands_smoothness_is_reported_and_a_tremor_lowers_it() {
+    let s = Scratch::new("assist-sparc");
+    let run = |tremor: &str| {
+        s.json(&[
+            "--sim-patient",
+            &format!("strength=3,seed=7,tremor={tremor}"),
+            "exercise",
+            "run",
+            "figure-eight",
+            "--assist",
+            "50",
+        ])
+    };
+    let smooth = run("0");
+    let a = &smooth["assist"];
+    let sparc = number(a, "sparc");
+    assert!((-2.4..-1.5).contains(&sparc), "{a}");
+    assert_eq!(a["repetitions"][0]["sparc"], a["sparc"], "{a}");
+    let from_log = sparc_from_log(smooth["log"].as_str().unwrap());
+    assert!(
+        (sparc - from_log).abs() < 1e-9,
+        "{sparc} against {from_log} from the log"
+    );
+    let shaky = run("1");
+    let shaky_sparc = number(&shaky["assist"], "sparc");
+    assert!(shaky_sparc < sparc - 0.5, "{shaky_sparc} against {sparc}");
+
+    let out = s.run(&[
+        "--sim-patient",
+        "strength=3,seed=7",
+        "exercise",
+        "run",
+        "figure-eight",
+        "--assist",
+        "50",
+        "--repeat",
+        "2",
+    ]);
+    let text = String::from_utf8_lossy(&out.stdout);
+    assert!(text.contains("the hand's smoothness (SPARC) -"), "{text}");
+}
+
 /// `--assist 100` is the default, passive guidance: the same figures to the bit as without
 /// the option, and no assist block.
 #[test]

@@ -3,6 +3,7 @@
 //! acceleration limit), its repetitions played one law at a time, the assist block of its
 //! result, and the level the progression rule gives the patient's next session.
 
+use nurse_controller::analysis::{SparcParams, sparc, speed_profile};
 use nurse_controller::assist::{
     AssistLevel, AssistParams, AssistSummary, Outcome, Progression, RepetitionResult,
 };
@@ -34,6 +35,13 @@ pub struct AssistFigures {
     pub peak_robot_force_n: f64,
     /// The limit on it, N (`[limits] assist_force_n`).
     pub assist_force_n: f64,
+    /// The smoothness of the hand's movement over the exercise: SPARC (the spectral arc
+    /// length, `nurse_controller::analysis::sparc`) of F's measured speed every cycle of a
+    /// repetition, the mean over the repetitions (SPARC is a measure of one movement: the
+    /// repetitions' speeds end to end would count each pause between them as one more
+    /// submovement). Closer to 0 is smoother, about -1.4 for one smooth stroke; `None` when
+    /// the hand did not move at all.
+    pub sparc: Option<f64>,
     /// For a patient: the level the progression rule stores for their next session
     /// (`Progression::DEFAULT`), when the law ended the exercise (completed or stopped) at a
     /// level the rule moves (0 to 99; a resistive level is the therapist's to change).
@@ -57,14 +65,26 @@ pub struct AssistRepetition {
     pub patient_work_share: f64,
     /// The largest force the robot put on the patient in it, N.
     pub peak_robot_force_n: f64,
+    /// SPARC of the hand's speed in it (as the exercise's `sparc`).
+    pub sparc: Option<f64>,
 }
 
 /// How the law ended one repetition (`None`: it did not; a trip or the emergency stop
-/// interrupted it), and its work.
-#[derive(Debug, Clone, Copy)]
+/// interrupted it), its work, and the hand's speed every cycle of it (F as measured), mm/s.
+#[derive(Debug, Clone)]
 pub(super) struct RepetitionEnd {
     pub(super) ended: Option<Outcome>,
     pub(super) summary: AssistSummary,
+    pub(super) hand_speed_mm_s: Vec<f64>,
+}
+
+/// SPARC of the hand's speed sampled every cycle of `config`, or `None` when it did not move
+/// (or too few cycles were played).
+fn hand_sparc(speed_mm_s: &[f64], config: &Config) -> Option<f64> {
+    let rate_hz = 1.0 / config.run.cycle.as_secs_f64();
+    sparc(speed_mm_s, rate_hz, &SparcParams::STANDARD)
+        .ok()
+        .map(|s| s.value)
 }
 
 impl RepetitionEnd {
@@ -196,19 +216,28 @@ pub(super) fn play_assisted_repetitions(
             }
         }
         starting(k);
+        let mut hand_mm = Vec::new();
         stopped = motion.play_assisted(
             one.clone(),
             level,
             params,
             estimator.clone(),
-            &mut *on_cycle,
+            |rec: &CycleRecord| {
+                hand_mm.push(rec.measured_f);
+                on_cycle(rec);
+            },
         )?;
         let ended = motion
             .assisted()
             .map(|(outcome, _)| outcome)
             .filter(|_| stopped == Stopped::Completed);
         let summary = motion.assist_summary().unwrap_or_default();
-        ends.push(RepetitionEnd { ended, summary });
+        let rate_hz = 1.0 / config.run.cycle.as_secs_f64();
+        ends.push(RepetitionEnd {
+            ended,
+            summary,
+            hand_speed_mm_s: speed_profile(&hand_mm, rate_hz).unwrap_or_default(),
+        });
         if ended != Some(Outcome::Completed) {
             break;
         }
@@ -249,7 +278,7 @@ pub(super) fn progressed(
 
 /// The assist block of an assisted exercise's result from how its repetitions ended: the
 /// outcome `completed` when all of them were, else the first that was not; the work and the
-/// peak force over all of them.
+/// peak force over all of them, the hand's SPARC their mean.
 pub(super) fn assist_figures(
     level: AssistLevel,
     ends: &[RepetitionEnd],
@@ -268,6 +297,10 @@ pub(super) fn assist_figures(
         all.elapsed_s += e.summary.elapsed_s;
         all
     });
+    let sparcs: Vec<f64> = ends
+        .iter()
+        .filter_map(|e| hand_sparc(&e.hand_speed_mm_s, config))
+        .collect();
     AssistFigures {
         level: level.percent(),
         outcome,
@@ -277,6 +310,7 @@ pub(super) fn assist_figures(
         robot_work_j: total.robot_work_j,
         peak_robot_force_n: total.peak_robot_force_n,
         assist_force_n: config.run.assist_force_n,
+        sparc: (!sparcs.is_empty()).then(|| sparcs.iter().sum::<f64>() / sparcs.len() as f64),
         next_level: None,
         repetitions: ends
             .iter()
@@ -288,6 +322,7 @@ pub(super) fn assist_figures(
                     duration_s: e.summary.elapsed_s,
                     patient_work_share: e.summary.patient_work_share(),
                     peak_robot_force_n: e.summary.peak_robot_force_n,
+                    sparc: hand_sparc(&e.hand_speed_mm_s, config),
                 }
             })
             .collect(),

@@ -173,6 +173,9 @@ impl ExerciseResult {
                 a.peak_robot_force_n,
                 a.assist_force_n
             ));
+            if let Some(sparc) = a.sparc {
+                text.push_str(&format!("; the hand's smoothness (SPARC) {sparc:.2}"));
+            }
             if let Some(next) = a.next_level {
                 text.push_str(&format!("; the next session at level {next}"));
             }
