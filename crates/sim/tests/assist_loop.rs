@@ -90,6 +90,7 @@ fn repetition(strength_n: f64, level: i32) -> Repetition {
         let judged = supervisor.check(&Cycle {
             t_s: m.t_s,
             commanded,
+            commanded_t_s: m.t_s,
             measured: Measured {
                 angles: m.angles,
                 rates_rad_s: m.rates_rad_s,

@@ -87,19 +87,56 @@ pub struct CycleRecord {
     pub target_mm: Option<Point>,
 }
 
-/// A set-point sent to the boards: `to` is due one cycle after `issued_s`, `from` was due then.
+/// A set-point sent to the boards: `to` is the one for `to_s` (the instant the host computed
+/// it for, a cycle after the samples it was computed from), `from` the one sent before it,
+/// for `from_s`. Each is placed at its own instant, not at when its exchange happened: cycles
+/// run back to back to catch up after a late exchange (a retry) carry set-points a cycle's
+/// worth of motion apart or more, a few milliseconds apart on the clock.
 #[derive(Debug, Clone, Copy)]
 struct Sent {
-    issued_s: f64,
+    from_s: f64,
     from: JointSetpoint,
+    to_s: f64,
     to: JointSetpoint,
 }
 
 impl Sent {
-    /// The set-point a `share` of the cycle after `issued_s`, by linear interpolation (over
-    /// 20 ms the path's curvature is far below the tracking error).
-    fn at(&self, share: f64) -> JointSetpoint {
-        self.from.lerp(&self.to, share.clamp(0.0, 1.5))
+    /// The first set-point sent, for `to_s`: nothing before it.
+    fn first(to: JointSetpoint, to_s: f64) -> Self {
+        Self {
+            from_s: to_s,
+            from: to,
+            to_s,
+            to,
+        }
+    }
+
+    /// The set-point `next`, for `next_s`, sent after this one.
+    fn then(&self, next: JointSetpoint, next_s: f64) -> Self {
+        Self {
+            from_s: self.to_s,
+            from: self.to,
+            to_s: next_s,
+            to: next,
+        }
+    }
+
+    /// The set-point at `t_s`, and the instant its rates are for. Angles and F by linear
+    /// interpolation between the two (over 20 ms the path's curvature is far below the
+    /// tracking error), on for up to half their interval past `to` (the boards cruise on at
+    /// its pace); the rates no further than `to`'s: a sample that comes in late is not judged
+    /// on rates the next set-point may contradict, and the supervisor takes their change over
+    /// the instants they are for, a late sample's being `to_s`.
+    fn at(&self, t_s: f64) -> (JointSetpoint, f64) {
+        let span_s = self.to_s - self.from_s;
+        if span_s <= 0.0 {
+            return (self.to, self.to_s);
+        }
+        let share = (t_s - self.from_s) / span_s;
+        let mut setpoint = self.from.lerp(&self.to, share.clamp(0.0, 1.5));
+        let rates_share = share.clamp(0.0, 1.0);
+        setpoint.rates_rad_s = self.from.lerp(&self.to, rates_share).rates_rad_s;
+        (setpoint, self.from_s + rates_share * span_s)
     }
 }
 
@@ -349,13 +386,14 @@ impl<T: Transport + Clock> Player<T> {
             }
             // The set-point at the instant the boards sampled what they reported.
             let commanded = match feed.as_mut() {
-                Some(f) => Some(self.path_commanded(f, &readout)),
-                None => sent.map(|sent| sent.at((sample_s - sent.issued_s) / cycle_s)),
+                Some(f) => Some((self.path_commanded(f, &readout), sample_s)),
+                None => sent.map(|sent| sent.at(sample_s)),
             };
-            if let Some(sp) = commanded {
+            if let Some((sp, commanded_t_s)) = commanded {
                 let cycle_state = Cycle {
                     t_s: sample_s,
                     commanded: sp,
+                    commanded_t_s,
                     measured: nurse_controller::safety::Measured {
                         current_a,
                         ..readout.measured
@@ -470,16 +508,22 @@ impl<T: Transport + Clock> Player<T> {
                 self.device.wait_until(next);
                 continue;
             }
-            let ticked = if assisted && mode.mode() == ModeName::Assisted {
-                match self.assisted_tick(mode, &readout, sample_s) {
+            // The instant the next set-point is for: a cycle on from the samples the law is
+            // stepped on, or from the cycle's own time.
+            let (ticked, next_s) = if assisted && mode.mode() == ModeName::Assisted {
+                let ticked = match self.assisted_tick(mode, &readout, sample_s) {
                     Ok(c) => Ok(c),
                     Err(AssistedTickError::Log(e)) => {
                         return self.stop(Stopped::Fault(format!("{e:#}")), "log", t_s);
                     }
                     Err(AssistedTickError::Unreachable(why)) => Err(why),
-                }
+                };
+                (ticked, sample_s + cycle_s)
             } else {
-                mode.tick(t_s + cycle_s, readout.measured.angles)
+                (
+                    mode.tick(t_s + cycle_s, readout.measured.angles),
+                    t_s + cycle_s,
+                )
             };
             let command = match ticked {
                 Ok(c) => c,
@@ -499,11 +543,11 @@ impl<T: Transport + Clock> Player<T> {
                         if let Some(interaction) = self.interaction.as_mut() {
                             interaction.sent(next.angles);
                         }
-                        sent = Some(Sent {
-                            issued_s: t_s,
-                            from: sent.map_or(next, |s| s.to),
-                            to: next,
-                        });
+                        sent =
+                            Some(sent.map_or_else(
+                                || Sent::first(next, next_s),
+                                |s| s.then(next, next_s),
+                            ));
                         self.device.command(goal, &readout)
                     }
                     Err(e) => {
@@ -879,5 +923,57 @@ fn trip_kind_name(kind: &nurse_controller::safety::TripKind) -> &'static str {
         K::Rate { .. } => "rate",
         K::Acceleration { .. } => "acceleration",
         K::FollowingError { .. } => "following_error",
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn setpoint(theta1_rad: f64, rate_rad_s: f64) -> JointSetpoint {
+        JointSetpoint {
+            f: Point::new(theta1_rad, 0.0),
+            angles: JointAngles::new(theta1_rad, 0.0),
+            rates_rad_s: [rate_rad_s, 0.0],
+        }
+    }
+
+    /// Between two set-points the one at a sample's instant is interpolated, rates and all, and
+    /// its rates are for that instant.
+    #[test]
+    fn a_sample_between_two_set_points_is_interpolated() {
+        let sent = Sent::first(setpoint(0.0, 1.0), 0.02).then(setpoint(0.02, 1.2), 0.04);
+        let (at, rates_s) = sent.at(0.025);
+        assert!((at.angles.theta1_rad - 0.005).abs() < 1e-12);
+        assert!((at.rates_rad_s[0] - 1.05).abs() < 1e-12);
+        assert!((rates_s - 0.025).abs() < 1e-12);
+    }
+
+    /// A sample that comes in late, past the newer set-point's instant: the angles go on at
+    /// the boards' pace (up to half an interval), the rates stay the newer set-point's, for its
+    /// instant, so that the next set-point cannot contradict what was judged.
+    #[test]
+    fn a_late_sample_holds_the_newer_set_points_rates() {
+        let sent = Sent::first(setpoint(0.0, 1.0), 0.02).then(setpoint(0.02, 1.2), 0.04);
+        let (at, rates_s) = sent.at(0.05);
+        assert!((at.angles.theta1_rad - 0.03).abs() < 1e-12);
+        assert_eq!(at.rates_rad_s[0], 1.2);
+        assert_eq!(rates_s, 0.04);
+        // Far past it, the angles stop at half an interval on.
+        let (far, _) = sent.at(1.0);
+        assert!((far.angles.theta1_rad - 0.03).abs() < 1e-12);
+    }
+
+    /// Set-points sent back to back (cycles catching up, a few milliseconds apart) keep the
+    /// instants they are for: the interval between two is theirs, not the exchanges'.
+    #[test]
+    fn set_points_sent_back_to_back_keep_their_own_instants() {
+        let a = Sent::first(setpoint(0.0, 1.0), 0.02);
+        let b = a.then(setpoint(0.0315, 1.06), 0.0515);
+        let c = b.then(setpoint(0.04, 1.07), 0.0592);
+        assert_eq!((c.from_s, c.to_s), (0.0515, 0.0592));
+        let (at, rates_s) = c.at(0.05535);
+        assert!((rates_s - 0.05535).abs() < 1e-12);
+        assert!((at.rates_rad_s[0] - 1.065).abs() < 1e-9);
     }
 }

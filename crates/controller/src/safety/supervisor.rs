@@ -25,6 +25,12 @@ pub struct Cycle {
     pub t_s: f64,
     /// The set-point sent this cycle.
     pub commanded: JointSetpoint,
+    /// The instant the commanded rates are for, s, in the set-points' own time: the
+    /// acceleration rule takes their change over the change of this instant. Where the
+    /// set-point is the motion evaluated at the cycle's time (a path), `t_s`; a streamed
+    /// set-point is for the instant the host computed it for, which an exchange that came
+    /// back late (a retry) or cycles run back to back to catch up do not move.
+    pub commanded_t_s: f64,
     /// The latest status.
     pub measured: Measured,
     /// Whether the digital or physical emergency stop is pressed.
@@ -35,8 +41,8 @@ pub struct Cycle {
 ///
 /// Order of the checks, most urgent first: emergency stop, lost communication, over-current,
 /// measured then commanded joint limits, workspace of the commanded F, commanded then measured
-/// rate, commanded acceleration (the change of commanded rate since the last cycle), following
-/// error. Each trips when its value is strictly past the limit.
+/// rate, commanded acceleration (the change of commanded rate since the last cycle, over the
+/// change of the instant those rates are for, [`Cycle::commanded_t_s`]), following error. Each trips when its value is strictly past the limit.
 #[derive(Debug, Clone, PartialEq)]
 pub struct Supervisor {
     limits: SafetyLimits,
@@ -91,7 +97,7 @@ impl Supervisor {
         }
         let previous = self
             .previous
-            .replace((cycle.t_s, cycle.commanded.rates_rad_s));
+            .replace((cycle.commanded_t_s, cycle.commanded.rates_rad_s));
         match self.first_broken(cycle, previous) {
             None => Ok(()),
             Some((kind, at)) => {
@@ -164,7 +170,7 @@ impl Supervisor {
             }
         }
         if let Some((t0_s, rates0)) = previous {
-            let dt_s = c.t_s - t0_s;
+            let dt_s = c.commanded_t_s - t0_s;
             if dt_s > 0.0 {
                 let r = c.commanded.rates_rad_s;
                 let accel = [(r[0] - rates0[0]) / dt_s, (r[1] - rates0[1]) / dt_s];

@@ -20,6 +20,7 @@ fn nominal() -> Cycle {
             angles,
             rates_rad_s: [0.0; 2],
         },
+        commanded_t_s: 1.0,
         measured: Measured {
             angles,
             rates_rad_s: [0.0; 2],
@@ -183,6 +184,7 @@ fn commanded_acceleration_between_cycles() {
         s.check(&nominal()).unwrap();
         let mut c = nominal();
         c.t_s += dt_s;
+        c.commanded_t_s += dt_s;
         c.measured.status_t_s = c.t_s;
         c.commanded.rates_rad_s = [0.0, limit * dt_s * factor];
         s.check(&c)
@@ -191,6 +193,37 @@ fn commanded_acceleration_between_cycles() {
     let trip = run(1.0 + 1e-6).unwrap_err();
     assert!(matches!(trip.kind, TripKind::Acceleration { .. }), "{trip}");
     assert_eq!(trip.at, Location::Joint(Joint::Theta2));
+}
+
+/// The change of commanded rate is taken over the set-points' own time, not the cycles':
+/// a set-point whose exchange came back late, or one of the cycles run back to back to catch
+/// up (7.7 ms apart here), is judged on how fast its rates change where it was computed for.
+/// A change too fast in that time trips however far apart the cycles are; one within the
+/// limit there passes though the cycles come close together.
+#[test]
+fn commanded_acceleration_is_judged_in_the_set_points_own_time() {
+    let limit = SafetyLimits::PROTOTYPE.max_accel_rad_s2;
+    let run = |cycle_dt_s: f64, own_dt_s: f64, factor: f64| {
+        let mut s = supervisor();
+        s.check(&nominal()).unwrap();
+        let mut c = nominal();
+        c.t_s += cycle_dt_s;
+        c.commanded_t_s += own_dt_s;
+        c.measured.status_t_s = c.t_s;
+        c.commanded.rates_rad_s = [limit * own_dt_s * factor, 0.0];
+        s.check(&c)
+    };
+    // Back to back: 7.7 ms between cycles, 20 ms between the set-points' instants.
+    assert_eq!(run(0.0077, 0.02, 0.99), Ok(()));
+    assert!(matches!(
+        run(0.0077, 0.02, 1.01).unwrap_err().kind,
+        TripKind::Acceleration { .. }
+    ));
+    // Late: 44 ms between cycles, 20 ms between the set-points' instants.
+    assert!(matches!(
+        run(0.044, 0.02, 1.01).unwrap_err().kind,
+        TripKind::Acceleration { .. }
+    ));
 }
 
 #[test]
@@ -248,6 +281,7 @@ fn the_default_figure_eight_played_perfectly_never_trips() {
         let cycle = Cycle {
             t_s,
             commanded,
+            commanded_t_s: t_s,
             measured: Measured {
                 angles: commanded.angles,
                 rates_rad_s: commanded.rates_rad_s,
