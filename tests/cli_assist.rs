@@ -34,8 +34,8 @@ fn number(v: &Value, key: &str) -> f64 {
 /// Patients of 0, 1, 3 and 10 N at level 50 all complete the figure eight without a trip; the
 /// share of the work that is theirs lies between 0 and 1 and rises with strength (from the
 /// carried 0 N patient's few per cent to the 10 N patient's whole); the robot's force on them
-/// never passes `assist_force_n`; the run is streamed and its log carries both forces every
-/// cycle, within that limit for the robot's.
+/// never passes `assist_force_n`; the run is streamed and its log carries the forces every
+/// cycle, within that limit for the robot's and within the level's share of it for its help.
 #[test]
 fn assisted_patients_complete_and_their_share_rises_with_strength() {
     let s = Scratch::new("assist-strengths");
@@ -72,6 +72,13 @@ fn assisted_patients_complete_and_their_share_rises_with_strength() {
         for m in &robot {
             let f = number(m, "x_n").hypot(number(m, "y_n"));
             assert!(f <= limit + 1e-9, "{m}");
+        }
+        // The help, the part of it along the path: the level's half of the limit at most.
+        let help = messages(Path::new(log), "/force/help");
+        assert_eq!(help.len(), robot.len());
+        for m in &help {
+            let f = number(m, "x_n").hypot(number(m, "y_n"));
+            assert!(f <= 0.5 * limit + 1e-9, "{m}");
         }
         let safety = messages(Path::new(log), "/safety");
         assert!(safety.is_empty(), "no trip, no stop: {safety:?}");

@@ -147,3 +147,49 @@ def test_five_dof_session_from_its_log(tmp_path, nurse_ctl):
     assert [line.get_label() for line in current.get_lines()] == ["M1", "M2"]
     assert all(np.all(np.asarray(line.get_ydata()) >= 0.0) for line in current.get_lines())
     assert "flexion at levels 0,0,6" in fig.get_suptitle()
+
+
+@pytest.fixture(scope="module")
+def assisted_run(tmp_path_factory):
+    """A weak patient who tries (1 N) at level 50: help and effort both show."""
+    return nurse.simulate_exercise(
+        "figure-eight",
+        data_dir=tmp_path_factory.mktemp("assisted"),
+        assist=50,
+        sim_patient="strength=1,seed=7",
+    )
+
+
+def test_assisted_run_plots_assistance_and_effort(tmp_path, assisted_run):
+    out = tmp_path / "assist.png"
+    fig = plot.assisted_run(assisted_run, path=out)
+    assert _is_png(out)
+    assert len(fig.axes) == 2
+    forces, work = fig.axes
+    assert [ax.get_ylabel() for ax in fig.axes] == ["force at F (N)", "positive work on F (J)"]
+    labels = [line.get_label() for line in forces.get_lines()]
+    assert labels == ["patient (estimated)", "patient (true)", "robot", "robot's help", "assist_force_n"]
+    a = assisted_run.result["assist"]
+    limit = forces.get_lines()[4]
+    assert np.allclose(limit.get_ydata(), a["assist_force_n"])
+    robot = np.asarray(forces.get_lines()[2].get_ydata())
+    assert len(robot) > 300 and np.nanmax(robot) <= a["assist_force_n"] + 1e-6
+    # The help is the level's share at most (50 % of assist_force_n), and this patient needs it.
+    help_n = np.asarray(forces.get_lines()[3].get_ydata())
+    assert 0.1 < np.nanmax(help_n) <= 0.5 * a["assist_force_n"] + 1e-6
+    # Over the exercise only: it starts at 0 and lasts the time the patient took.
+    x = np.asarray(work.get_lines()[0].get_xdata())
+    assert x[0] == pytest.approx(0.0, abs=0.05)
+    assert x[-1] == pytest.approx(assisted_run.result["duration_s"], abs=0.1)
+    assert [line.get_label() for line in work.get_lines()] == ["patient", "robot's help"]
+    patient_j, help_j = (float(line.get_ydata()[-1]) for line in work.get_lines())
+    # The work each did, near the run's own figures (the law's velocity is a cycle's
+    # difference of the counts, the plot's a gradient of the logged positions).
+    assert patient_j == pytest.approx(a["patient_work_j"], rel=0.2)
+    assert help_j == pytest.approx(a["robot_work_j"], rel=0.2)
+    assert "level 50" in fig._suptitle.get_text()
+
+
+def test_assisted_run_refuses_a_passive_run(figure_eight_run):
+    with pytest.raises(ValueError, match="not an assisted run"):
+        plot.assisted_run(figure_eight_run)

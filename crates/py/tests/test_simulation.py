@@ -179,17 +179,20 @@ def test_an_assisted_run_has_its_forces_and_refuses_bad_levels(tmp_path):
     assert window is not None
     inside = (s["t_s"] > window[0] + 0.1) & (s["t_s"] < window[1] - 0.1)
     assert inside.sum() > 300
-    for key in ("force_hand_n", "force_assist_n", "force_true_n"):
+    for key in ("force_hand_n", "force_assist_n", "force_help_n", "force_true_n"):
         assert s[key].shape == (n, 2), key
         assert np.all(np.isfinite(s[key][inside])), key
     robot = np.hypot(*s["force_assist_n"][inside].T)
     assert robot.max() <= a["assist_force_n"] + 1e-6
+    # The help is the level's share of the limit at most.
+    assert np.hypot(*s["force_help_n"][inside].T).max() <= 0.5 * a["assist_force_n"] + 1e-6
     error = s["force_hand_n"][inside] - s["force_true_n"][inside]
     assert np.sqrt(np.mean(np.sum(error**2, axis=1))) < 1.0
     # Passive guidance has no forces at F in its log.
     passive = nurse.simulate_exercise("circle", data_dir=tmp_path / "passive")
     assert "assist" not in passive.result
     assert np.all(np.isnan(passive.series["force_hand_n"]))
+    assert np.all(np.isnan(passive.series["force_help_n"]))
     for bad, named in [
         (dict(assist=150), "-100 ..= 100"),
         (dict(sim_patient="strength=99"), "strength = '99' is outside 0 ..= 50 N"),

@@ -623,6 +623,7 @@ impl<T: Transport + Clock> Player<T> {
             };
             log.write(Topic::ForceHand, t, &force(input.patient_force_n))
                 .and_then(|()| log.write(Topic::ForceAssist, t, &force(tick.output.robot_force_n)))
+                .and_then(|()| log.write(Topic::ForceHelp, t, &force(tick.output.help_force_n)))
                 .and_then(|()| match truth {
                     Some(f) if log.has(Topic::SimHand) => log.write(Topic::SimHand, t, &force(f)),
                     _ => Ok(()),

@@ -80,7 +80,8 @@ pub struct BoardStatus {
 }
 
 /// A force at F in the device frame (`/force/hand`: the patient's, estimated from the motor
-/// currents; `/force/assist`: the robot's on the patient), in assist as needed.
+/// currents; `/force/assist`: the robot's on the patient; `/force/help`: the part of it that
+/// helps along the path), in assist as needed.
 #[derive(Debug, Clone, Copy, Serialize, JsonSchema)]
 pub struct Force {
     /// Run time, s.

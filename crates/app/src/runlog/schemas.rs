@@ -37,6 +37,9 @@ pub enum Topic {
     ForceHand,
     /// The robot's force on the patient at F ([`Force`]); only in assisted runs' logs.
     ForceAssist,
+    /// The part of it that helps along the path ([`Force`]): the assistance the level gives;
+    /// only in assisted runs' logs.
+    ForceHelp,
     /// The simulated patient's true force on F, from the physics ([`Force`]); only in the
     /// logs of assisted runs on the simulated device, to judge the estimate against.
     SimHand,
@@ -63,11 +66,16 @@ impl Topic {
 
     /// The topics an assisted exercise (`exercise run --assist LEVEL`, below 100) adds to
     /// [`Topic::ALL`].
-    pub const ASSIST: [Topic; 2] = [Topic::ForceHand, Topic::ForceAssist];
+    pub const ASSIST: [Topic; 3] = [Topic::ForceHand, Topic::ForceAssist, Topic::ForceHelp];
 
     /// [`Topic::ASSIST`] on the simulated device, with the patient's true force beside the
     /// estimate.
-    pub const ASSIST_SIMULATED: [Topic; 3] = [Topic::ForceHand, Topic::ForceAssist, Topic::SimHand];
+    pub const ASSIST_SIMULATED: [Topic; 4] = [
+        Topic::ForceHand,
+        Topic::ForceAssist,
+        Topic::ForceHelp,
+        Topic::SimHand,
+    ];
 
     /// The channel's topic name.
     #[must_use]
@@ -85,6 +93,7 @@ impl Topic {
             Topic::VaroneGrip => "/varone/grip",
             Topic::ForceHand => "/force/hand",
             Topic::ForceAssist => "/force/assist",
+            Topic::ForceHelp => "/force/help",
             Topic::SimHand => "/sim/hand",
         }
     }
@@ -102,7 +111,9 @@ impl Topic {
             Topic::VaroneImu => "nurse.VaroneImu",
             Topic::VaroneJoints => "nurse.VaroneJoints",
             Topic::VaroneGrip => "nurse.VaroneGrip",
-            Topic::ForceHand | Topic::ForceAssist | Topic::SimHand => "nurse.Force",
+            Topic::ForceHand | Topic::ForceAssist | Topic::ForceHelp | Topic::SimHand => {
+                "nurse.Force"
+            }
         }
     }
 
@@ -124,7 +135,7 @@ impl Topic {
             Topic::VaroneImu => generator.into_root_schema_for::<VaroneImu>(),
             Topic::VaroneJoints => generator.into_root_schema_for::<VaroneJoints>(),
             Topic::VaroneGrip => generator.into_root_schema_for::<VaroneGrip>(),
-            Topic::ForceHand | Topic::ForceAssist | Topic::SimHand => {
+            Topic::ForceHand | Topic::ForceAssist | Topic::ForceHelp | Topic::SimHand => {
                 generator.into_root_schema_for::<Force>()
             }
         };

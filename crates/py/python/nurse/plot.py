@@ -15,6 +15,9 @@ Agg included, works), returns it, and also saves it as a PNG when ``path`` is gi
 - ``five_dof_session``: a 5-DoF session's log (VARONE riding on NURSE): F and the handgrip in
   the table plane, and on the run's one clock the error at F, the wrist's exercised joint and
   the motor currents.
+- ``assisted_run``: an assisted exercise (``simulate_exercise(..., assist=LEVEL)``): the
+  robot's assistance and the patient's effort at F over the exercise, as forces and as the
+  positive work each has done.
 """
 
 from __future__ import annotations
@@ -391,5 +394,61 @@ def five_dof_session(log, *, path: Optional[PathLike] = None) -> Figure:
         f"5-DoF session: {run} on NURSE, VARONE {motion}"
         + (f" at levels {levels}" if levels else "")
         + (f", {float(ride['carried_kg']):g} kg carried at F" if "carried_kg" in ride else "")
+    )
+    return _save(fig, path)
+
+
+def assisted_run(run: Run, *, path: Optional[PathLike] = None) -> Figure:
+    """Assistance and effort in an assisted exercise (``simulate_exercise(..., assist=LEVEL,
+    sim_patient=SPEC)``; ``docs/assist.md``), over the exercise (``exercise_window_s``).
+
+    Top: the size of the forces at F, N: the patient's as estimated from the motor currents
+    (what the law acts on; on the simulated device also their true force), the robot's whole
+    force on the patient (help, the channel's walls, the virtual drag) with its limit
+    ``assist_force_n`` as a line, and its help along the path, the assistance. Bottom: the
+    positive work each has done on F so far, J (force times F's measured velocity, as the law
+    counts it): the patient's effort and the help's, whose ends are the result's
+    ``patient_work_j`` and ``robot_work_j``. The title gives the level, how the exercise ended
+    and the result's ``patient_work_share``.
+    """
+    assist = run.result.get("assist")
+    if assist is None:
+        raise ValueError("not an assisted run: simulate_exercise(..., assist=LEVEL) below 100")
+    s = run.series
+    window = s["exercise_window_s"]
+    if window is None:
+        raise ValueError("the run never reached the exercise")
+    t = s["t_s"]
+    inside = (t >= window[0]) & (t <= window[1])
+    t_ex = t[inside] - window[0]
+    velocity_mm_s = np.gradient(s["f_measured_mm"], t, axis=0)[inside]
+
+    def magnitude(key: str) -> np.ndarray:
+        return np.hypot(*s[key][inside].T)
+
+    def positive_work_j(key: str) -> np.ndarray:
+        power_w = np.nansum(s[key][inside] * velocity_mm_s, axis=1) * 1e-3
+        dt = np.diff(t_ex, prepend=t_ex[0] if len(t_ex) else 0.0)
+        return np.cumsum(np.clip(power_w, 0.0, None) * dt)
+
+    fig = Figure(figsize=(9.0, 6.5), layout="constrained")
+    forces = fig.add_subplot(2, 1, 1)
+    forces.plot(t_ex, magnitude("force_hand_n"), "-", color="tab:green", linewidth=0.9, label="patient (estimated)")
+    if np.isfinite(s["force_true_n"][inside]).any():
+        forces.plot(t_ex, magnitude("force_true_n"), ":", color="tab:green", linewidth=0.9, label="patient (true)")
+    forces.plot(t_ex, magnitude("force_assist_n"), "-", color="tab:purple", linewidth=0.9, label="robot")
+    forces.plot(t_ex, magnitude("force_help_n"), "-", color="tab:orange", linewidth=1.2, label="robot's help")
+    forces.axhline(assist["assist_force_n"], color="0.4", linestyle="--", linewidth=0.8, label="assist_force_n")
+    forces.set_ylabel("force at F (N)")
+    forces.legend(fontsize="small")
+    work = fig.add_subplot(2, 1, 2, sharex=forces)
+    work.plot(t_ex, positive_work_j("force_hand_n"), "-", color="tab:green", label="patient")
+    work.plot(t_ex, positive_work_j("force_help_n"), "-", color="tab:orange", label="robot's help")
+    work.set_ylabel("positive work on F (J)")
+    work.set_xlabel("exercise time (s)")
+    work.legend(fontsize="small")
+    fig.suptitle(
+        f"{run.result['exercise']} at assist level {assist['level']}: {assist['outcome']}, "
+        f"the patient's share of the work {100.0 * assist['patient_work_share']:.0f} %"
     )
     return _save(fig, path)

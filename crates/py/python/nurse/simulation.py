@@ -168,10 +168,11 @@ def log_series(log: Union[PathLike, dict]) -> dict:
     - ``torque_nmm`` (N, 2): output torque estimated from that current,
       current x ``device.torque_nmm_per_a`` of the run's configuration (the same estimate as
       ``peak_torque_nmm`` in the run's result): a magnitude as well.
-    - ``force_hand_n``, ``force_assist_n``, ``force_true_n`` (N, 2): in an assisted run
-      (``assist`` below 100) the patient's force at F estimated from the currents, the robot's
-      force on the patient, and (on the simulated device) the patient's true force from the
-      physics, N; NaN where the run has none (passive guidance, the approach).
+    - ``force_hand_n``, ``force_assist_n``, ``force_help_n``, ``force_true_n`` (N, 2): in an
+      assisted run (``assist`` below 100) the patient's force at F estimated from the currents,
+      the robot's force on the patient, the part of it that helps along the path (the
+      assistance the level gives), and (on the simulated device) the patient's true force from
+      the physics, N; NaN where the run has none (passive guidance, the approach).
     - ``modes``: list of (t_s, mode, reason) mode changes; ``exercise_window_s``: (start,
       end) of the exercise mode (passive or assisted), or None when the run never reached it.
     - ``configuration``: the run's settings (str -> str).
@@ -242,6 +243,7 @@ def log_series(log: Union[PathLike, dict]) -> dict:
         "torque_nmm": current * torque_per_a,
         "force_hand_n": force("/force/hand"),
         "force_assist_n": force("/force/assist"),
+        "force_help_n": force("/force/help"),
         "force_true_n": force("/sim/hand"),
         "modes": modes,
         "exercise_window_s": window,
