@@ -34,8 +34,8 @@ fn number(v: &Value, key: &str) -> f64 {
 /// Patients of 0, 1, 3 and 10 N at level 50 all complete the figure eight without a trip; the
 /// share of the work that is theirs lies between 0 and 1 and rises with strength (from the
 /// carried 0 N patient's few per cent to the 10 N patient's whole); the robot's force on them
-/// never passes `assist_force_n`; the run is streamed and its log carries both forces every
-/// cycle, within that limit for the robot's.
+/// never passes `assist_force_n`; the run is streamed and its log carries the forces every
+/// cycle, within that limit for the robot's and within the level's share of it for its help.
 #[test]
 fn assisted_patients_complete_and_their_share_rises_with_strength() {
     let s = Scratch::new("assist-strengths");
@@ -72,6 +72,13 @@ fn assisted_patients_complete_and_their_share_rises_with_strength() {
         for m in &robot {
             let f = number(m, "x_n").hypot(number(m, "y_n"));
             assert!(f <= limit + 1e-9, "{m}");
+        }
+        // The help, the part of it along the path: the level's half of the limit at most.
+        let help = messages(Path::new(log), "/force/help");
+        assert_eq!(help.len(), robot.len());
+        for m in &help {
+            let f = number(m, "x_n").hypot(number(m, "y_n"));
+            assert!(f <= 0.5 * limit + 1e-9, "{m}");
         }
         let safety = messages(Path::new(log), "/safety");
         assert!(safety.is_empty(), "no trip, no stop: {safety:?}");
@@ -141,6 +148,122 @@ fn the_laws_smooth_stops_end_the_exercise_with_their_reasons() {
             assert!(number(a, "patient_work_share") < 0.05, "{v}");
         }
     }
+}
+
+/// A blocked arm (`--sim-fault block@T`: the simulated device's obstacle holds F where it is)
+/// ends the repetition with the no-progress smooth stop at most two seconds after the arm last
+/// advanced with the robot's help whole, long before the stall's 16 s, whether it strikes early in the figure eight or at
+/// speed; no supervisor rule trips. A slow patient who moves (the 0 N patient carried at level
+/// 40, 1.8 times the prescribed time) is not stopped by it.
+#[test]
+fn a_blocked_arm_ends_the_repetition_for_no_progress() {
+    let s = Scratch::new("assist-blocked");
+    // The approach takes the device clock's first 5.3 s: these strike 2.7 and 6.7 s into it.
+    for block in ["block@8", "block@12"] {
+        let v = s.json(&[
+            "--sim-patient",
+            "strength=0,seed=7",
+            "--sim-fault",
+            block,
+            "exercise",
+            "run",
+            "figure-eight",
+            "--assist",
+            "50",
+        ]);
+        assert_eq!(v["stopped"], "completed", "{block}: {v}");
+        let a = &v["assist"];
+        assert_eq!(a["outcome"], "no_progress", "{block}: {v}");
+        assert!(
+            a["stop_reason"].as_str().unwrap().contains("no progress"),
+            "{v}"
+        );
+        let struck_s = block[6..].parse::<f64>().unwrap() - 5.3;
+        let took = number(&v, "duration_s");
+        // The help was whole already (the 0 N patient is carried a second or more behind):
+        // two seconds at most after the arm's last 5 mm, and the stop's last cycles.
+        assert!(
+            took > struck_s + 1.0 && took < struck_s + 2.5,
+            "{block}: {took} s"
+        );
+        let log = v["log"].as_str().unwrap();
+        let safety = messages(Path::new(log), "/safety");
+        let stops: Vec<_> = safety
+            .iter()
+            .filter(|e| e["kind"] != "injected_fault")
+            .collect();
+        assert_eq!(stops.len(), 1, "{safety:?}");
+        assert_eq!(stops[0]["kind"], "no_progress", "{safety:?}");
+        assert_eq!(stops[0]["action"], "assist_smooth_stop", "{safety:?}");
+    }
+    let slow = assisted(&s, "0", "40");
+    assert_eq!(slow["assist"]["outcome"], "completed", "{slow}");
+    assert!(number(&slow, "duration_s") > 12.0, "{slow}");
+}
+
+/// SPARC of F's measured speed over the assisted cycles of the log (from the `/mode` record
+/// that starts the assisted exercise to the one that ends it), at the run's 50 Hz.
+fn sparc_from_log(log: &str) -> f64 {
+    use nurse_controller::analysis::{SparcParams, sparc, speed_profile};
+    use nurse_kinematics::Point;
+    let modes = messages(Path::new(log), "/mode");
+    let from = modes.iter().position(|m| m["mode"] == "assisted").unwrap();
+    let (start_s, end_s) = (number(&modes[from], "t_s"), number(&modes[from + 1], "t_s"));
+    let hand: Vec<Point> = messages(Path::new(log), "/end_effector")
+        .iter()
+        .filter(|m| (start_s..end_s).contains(&number(m, "t_s")))
+        .map(|m| Point::new(number(m, "measured_x_mm"), number(m, "measured_y_mm")))
+        .collect();
+    let speed = speed_profile(&hand, 50.0).unwrap();
+    sparc(&speed, 50.0, &SparcParams::STANDARD).unwrap().value
+}
+
+/// The assist block carries the hand's smoothness, SPARC of F's measured speed (the project's
+/// one, `nurse_controller::analysis::sparc`), in the text and in --json, the exercise's and
+/// each repetition's: it is the one the log's measured positions give (to 1e-9), a smooth patient's
+/// lies near the test host's figures (-1.8 to -2.2), and a tremor of 1 N at 4 to 7 Hz on
+/// the same patient makes it markedly more negative.
+#[test]
+fn the_hands_smoothness_is_reported_and_a_tremor_lowers_it() {
+    let s = Scratch::new("assist-sparc");
+    let run = |tremor: &str| {
+        s.json(&[
+            "--sim-patient",
+            &format!("strength=3,seed=7,tremor={tremor}"),
+            "exercise",
+            "run",
+            "figure-eight",
+            "--assist",
+            "50",
+        ])
+    };
+    let smooth = run("0");
+    let a = &smooth["assist"];
+    let sparc = number(a, "sparc");
+    assert!((-2.4..-1.5).contains(&sparc), "{a}");
+    assert_eq!(a["repetitions"][0]["sparc"], a["sparc"], "{a}");
+    let from_log = sparc_from_log(smooth["log"].as_str().unwrap());
+    assert!(
+        (sparc - from_log).abs() < 1e-9,
+        "{sparc} against {from_log} from the log"
+    );
+    let shaky = run("1");
+    let shaky_sparc = number(&shaky["assist"], "sparc");
+    assert!(shaky_sparc < sparc - 0.5, "{shaky_sparc} against {sparc}");
+
+    let out = s.run(&[
+        "--sim-patient",
+        "strength=3,seed=7",
+        "exercise",
+        "run",
+        "figure-eight",
+        "--assist",
+        "50",
+        "--repeat",
+        "2",
+    ]);
+    let text = String::from_utf8_lossy(&out.stdout);
+    assert!(text.contains("the hand's smoothness (SPARC) -"), "{text}");
 }
 
 /// `--assist 100` is the default, passive guidance: the same figures to the bit as without
