@@ -24,15 +24,16 @@ use std::time::Duration;
 
 use nurse_controller::varone::{AngleTracker, ImuSample, NEAR_SINGULAR_DEG, PrescribedMotion};
 use nurse_kinematics::Geometry;
-use nurse_kinematics::varone::{VaroneGeometry, quaternion};
+use nurse_kinematics::varone::VaroneGeometry;
 use serde::Serialize;
 
 use super::stream::{DEFAULT_SILENCE_S, End, HandgripStream, Health};
 use crate::failure::Refusal;
 use crate::run::CycleRecord;
+use crate::run::fivedof::grip_pose;
 use crate::run::live::LiveWrist;
 use crate::run::player::{Companion, CompanionFault};
-use crate::runlog::messages::{Quaternion, SafetyEvent, VaroneGrip, VaroneJoints};
+use crate::runlog::messages::{SafetyEvent, VaroneJoints};
 use crate::runlog::{RunLog, Topic};
 
 /// The `/safety` event's kind of a handgrip whose stream ended during the exercise.
@@ -288,19 +289,9 @@ impl Reading {
                 },
             )?;
             let motors = rec.readout.measured.angles;
-            if let Ok(grip) = self.varone.forward_on_nurse(&self.nurse, motors, r.angles) {
-                let [w, x, y, z] = quaternion::wxyz(&quaternion::from_rotation(&grip.rotation));
-                log.write(
-                    Topic::VaroneGrip,
-                    t,
-                    &VaroneGrip {
-                        t_s: sample.t_s,
-                        x_mm: grip.translation.x,
-                        y_mm: grip.translation.y,
-                        z_mm: grip.translation.z,
-                        orientation: Quaternion { x, y, z, w },
-                    },
-                )?;
+            let grip = grip_pose(&self.varone, &self.nurse, motors, r.angles, sample.t_s);
+            if let Some(grip) = grip {
+                log.write(Topic::VaroneGrip, t, &grip)?;
             }
         }
         self.samples.push(sample);

@@ -30,8 +30,8 @@ use std::time::Duration;
 use nurse_controller::varone::{
     ImuSample, LevelScale, PatientResistance, PrescribedMotion, WristJoint,
 };
-use nurse_kinematics::Geometry;
-use nurse_kinematics::varone::{DEVICE_MASS_KG, G_MM_S2, VaroneGeometry, quaternion};
+use nurse_kinematics::varone::{DEVICE_MASS_KG, G_MM_S2, VaroneGeometry, WristAngles, quaternion};
+use nurse_kinematics::{Geometry, JointAngles};
 use nurse_sim::PlantConfig;
 use nurse_sim::varone::{WristRecord, WristRun, WristRunConfig, WristStepper};
 use serde::Serialize;
@@ -338,22 +338,32 @@ impl Riding {
             log.write(Topic::VaroneJoints, t, &VaroneJoints::of(&r, t_s))?;
             // Encoders that give no pose of F leave the grip out for that sample; the
             // supervisor judges such a cycle on its own.
-            if let Ok(grip) = self.varone.forward_on_nurse(&self.nurse, motors, r.angles) {
-                let [w, x, y, z] = quaternion::wxyz(&quaternion::from_rotation(&grip.rotation));
-                log.write(
-                    Topic::VaroneGrip,
-                    t,
-                    &VaroneGrip {
-                        t_s,
-                        x_mm: grip.translation.x,
-                        y_mm: grip.translation.y,
-                        z_mm: grip.translation.z,
-                        orientation: Quaternion { x, y, z, w },
-                    },
-                )?;
+            if let Some(grip) = grip_pose(&self.varone, &self.nurse, motors, r.angles, t_s) {
+                log.write(Topic::VaroneGrip, t, &grip)?;
             }
             self.records.push(r);
         }
         Ok(())
     }
+}
+
+/// The handgrip's pose in NURSE's frame at `t_s`, from the chain of NURSE's measured `motors`
+/// and the wrist's `angles` (the simulated wrist's and the real handgrip's `/varone/grip`);
+/// none where the motor angles give no pose of F.
+pub(crate) fn grip_pose(
+    varone: &VaroneGeometry,
+    nurse: &Geometry,
+    motors: JointAngles,
+    angles: WristAngles,
+    t_s: f64,
+) -> Option<VaroneGrip> {
+    let grip = varone.forward_on_nurse(nurse, motors, angles).ok()?;
+    let [w, x, y, z] = quaternion::wxyz(&quaternion::from_rotation(&grip.rotation));
+    Some(VaroneGrip {
+        t_s,
+        x_mm: grip.translation.x,
+        y_mm: grip.translation.y,
+        z_mm: grip.translation.z,
+        orientation: Quaternion { x, y, z, w },
+    })
 }
